@@ -1,0 +1,251 @@
+//! The `cobble` command: `info` and `render`. It parses arguments, loads
+//! scenes through `cobble-scene`, drives `cobble`'s renderer and writes
+//! files; it holds no rendering logic.
+//!
+//! Exit codes: 0 success; 1 validation messages (with `--validation`) or a
+//! failure while rendering; 2 usage errors, bad input and a missing Vulkan
+//! driver.
+
+mod output;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{bail, Context};
+use clap::{Parser, Subcommand};
+use cobble::renderer::View;
+use cobble::scene::Scene;
+use cobble::vk::{Device, Instance, InstanceDesc, ValidationLog, VkError};
+use cobble::{Method, Quality, RenderOptions, Renderer};
+
+#[derive(Parser)]
+#[command(
+    name = "cobble",
+    version,
+    about = "Practical dynamic parallax occlusion mapping on Vulkan"
+)]
+struct Cli {
+    /// Enable the Vulkan validation layer with synchronization validation
+    /// (also COBBLE_VALIDATION=1); any message makes the exit status 1.
+    #[arg(long, global = true)]
+    validation: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List Vulkan devices, their features and memory.
+    Info,
+    /// Render a scene offscreen to a PNG.
+    Render {
+        /// Built-in scene: `sidewalk` (default) or `plane`.
+        #[arg(long, default_value = "sidewalk")]
+        builtin: String,
+        /// Output PNG.
+        #[arg(long, default_value = "cobble.png")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 768)]
+        height: u32,
+        /// Method: bump or pom.
+        #[arg(long, default_value = "pom")]
+        method: String,
+        /// Quality preset: low, medium, high or ultra.
+        #[arg(long, default_value = "high")]
+        quality: String,
+        /// Debug view: 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
+        #[arg(long, default_value_t = 0)]
+        debug_view: u32,
+        /// Also write the AOVs as a float EXR with named channels.
+        #[arg(long)]
+        aov: Option<PathBuf>,
+    },
+}
+
+/// An error that should exit with status 2 (bad input or environment).
+#[derive(Debug)]
+struct InputError(String);
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for InputError {}
+
+fn input(msg: impl Into<String>) -> anyhow::Error {
+    InputError(msg.into()).into()
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let mut desc = InstanceDesc::from_env();
+    desc.validation |= cli.validation;
+    let mut log: Option<Arc<ValidationLog>> = None;
+    let result = run(&cli, &desc, &mut log);
+    let mut code = match &result {
+        Ok(()) => 0u8,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if is_input_error(e) {
+                2
+            } else {
+                1
+            }
+        }
+    };
+    if desc.validation {
+        if let Some(log) = log {
+            let (errors, warnings) = log.counts();
+            if errors + warnings > 0 {
+                eprintln!("{}", log.report());
+                code = code.max(1);
+            }
+            eprintln!("validation: {errors} errors, {warnings} warnings");
+        }
+    }
+    ExitCode::from(code)
+}
+
+fn is_input_error(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<InputError>()
+            || c.is::<cobble::scene::SceneError>()
+            || matches!(
+                c.downcast_ref::<VkError>(),
+                Some(
+                    VkError::NoLoader(_)
+                        | VkError::NoDriver(_)
+                        | VkError::NoSuitableDevice(_)
+                        | VkError::DeviceNotFound(..)
+                        | VkError::MissingFeature { .. }
+                        | VkError::NoValidationLayer
+                )
+            )
+            || matches!(
+                c.downcast_ref::<cobble::RenderError>(),
+                Some(cobble::RenderError::Material { .. } | cobble::RenderError::Option { .. })
+            )
+    })
+}
+
+fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Info => {
+            let instance = Instance::new(desc)?;
+            *log = Some(instance.log().clone());
+            info(&instance)
+        }
+        Command::Render {
+            builtin,
+            out,
+            width,
+            height,
+            method,
+            quality,
+            debug_view,
+            aov,
+        } => {
+            let opts = RenderOptions {
+                width: *width,
+                height: *height,
+                method: Method::parse(method).ok_or_else(|| {
+                    input(format!("--method: unknown method `{method}` (expected bump or pom)"))
+                })?,
+                quality: Quality::parse(quality).ok_or_else(|| {
+                    input(format!(
+                        "--quality: unknown preset `{quality}` (expected low, medium, high or ultra)"
+                    ))
+                })?,
+                aov: aov.is_some(),
+                debug_view: *debug_view,
+            };
+            opts.validate().map_err(|e| input(format!("{e}")))?;
+            output::check_extension(out, "png").map_err(|m| input(format!("--out: {m}")))?;
+            if let Some(a) = aov {
+                output::check_extension(a, "exr").map_err(|m| input(format!("--aov: {m}")))?;
+            }
+            let scene = match builtin.as_str() {
+                "sidewalk" => Scene::sidewalk(),
+                "plane" => Scene::plane(),
+                other => bail!(input(format!(
+                    "--builtin: unknown scene `{other}` (expected sidewalk or plane)"
+                ))),
+            };
+            let instance = Arc::new(Instance::new(desc)?);
+            *log = Some(instance.log().clone());
+            let adapter = instance.choose_adapter()?;
+            let device = Device::with_adapter(instance, adapter)?;
+            let mut renderer = Renderer::new(device)?;
+            let prepared = renderer.prepare(&scene)?;
+            let frame = renderer
+                .render(&prepared, &View::of(&scene), &opts)
+                .context("rendering")?;
+            output::write_png(out, frame.width, frame.height, &frame.rgba8)?;
+            if let (Some(path), Some(a)) = (aov, frame.aov.as_ref()) {
+                output::write_aov_exr(path, a)?;
+            }
+            eprintln!(
+                "wrote {} ({}x{}, {} on {}, GPU {:.2} ms)",
+                out.display(),
+                frame.width,
+                frame.height,
+                opts.method.name(),
+                renderer.device().adapter().name,
+                frame.gpu_ms
+            );
+            Ok(())
+        }
+    }
+}
+
+fn info(instance: &Instance) -> anyhow::Result<()> {
+    println!("Vulkan loader {}", instance.loader_version());
+    for a in instance.adapters()? {
+        println!(
+            "device {}: {} ({:?}), Vulkan {}, driver {} ({:#x})",
+            a.index,
+            a.name,
+            a.device_type,
+            a.api_string(),
+            a.driver_name,
+            a.driver_version
+        );
+        for (name, ok) in &a.features {
+            println!("  {:<24} {}", name, if *ok { "present" } else { "ABSENT" });
+        }
+        println!(
+            "  timestamp period        {} ns{}",
+            a.timestamp_period_ns,
+            if a.timestamps_on_graphics {
+                ""
+            } else {
+                " (no timestamps on graphics)"
+            }
+        );
+        for (i, (size, local)) in a.heaps.iter().enumerate() {
+            println!(
+                "  heap {i}: {:.1} MiB{}",
+                *size as f64 / (1024.0 * 1024.0),
+                if *local { " device-local" } else { "" }
+            );
+        }
+        println!(
+            "  suitable for cobble     {}",
+            if a.suitable() { "yes" } else { "no" }
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! Images as cobble uses them: single-channel height maps (8 or 16 bit,
+//! precision kept) and RGBA8 colour/normal maps. Decoding validates size
+//! and content and names the file on failure.
+
+use std::path::Path;
+
+use crate::error::SceneError;
+
+/// Height samples, row-major, row 0 at v = 0 (the top of the image file).
+#[derive(Clone, Debug, PartialEq)]
+pub enum HeightData {
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+}
+
+/// A single-channel height (or depth) map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightMap {
+    pub width: u32,
+    pub height: u32,
+    pub data: HeightData,
+}
+
+impl HeightMap {
+    /// Sample (i, j) normalised to [0, 1].
+    pub fn get(&self, i: u32, j: u32) -> f32 {
+        let k = (j * self.width + i) as usize;
+        match &self.data {
+            HeightData::U8(d) => d[k] as f32 / 255.0,
+            HeightData::U16(d) => d[k] as f32 / 65535.0,
+        }
+    }
+
+    /// Raw little-endian bytes for upload.
+    pub fn bytes(&self) -> Vec<u8> {
+        match &self.data {
+            HeightData::U8(d) => d.clone(),
+            HeightData::U16(d) => d.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        }
+    }
+
+    /// Decodes an image file's bytes. Colour images use the red channel
+    /// (said in `note`); 16-bit sources keep 16 bits; float (EXR) sources
+    /// are checked for NaN/Inf and quantised to 16 bits after clamping to
+    /// [0, 1].
+    pub fn decode(path: &Path, bytes: &[u8]) -> Result<(Self, Option<String>), SceneError> {
+        let err = |m: String| SceneError::Image {
+            path: path.to_path_buf(),
+            message: m,
+        };
+        let img = image::load_from_memory(bytes).map_err(|e| err(e.to_string()))?;
+        let (w, h) = (img.width(), img.height());
+        if w == 0 || h == 0 {
+            return Err(err("image has zero size".into()));
+        }
+        use image::DynamicImage as D;
+        let channels = img.color().channel_count();
+        let note = (channels > 2).then(|| {
+            format!("{channels}-channel image used as a height map: the red channel is used")
+        });
+        let data = match &img {
+            D::ImageLuma8(_) | D::ImageLumaA8(_) => HeightData::U8(img.to_luma8().into_raw()),
+            D::ImageRgb8(_) | D::ImageRgba8(_) => {
+                HeightData::U8(img.to_rgba8().pixels().map(|p| p.0[0]).collect())
+            }
+            D::ImageLuma16(_) | D::ImageLumaA16(_) => HeightData::U16(img.to_luma16().into_raw()),
+            D::ImageRgb16(_) | D::ImageRgba16(_) => {
+                HeightData::U16(img.to_rgba16().pixels().map(|p| p.0[0]).collect())
+            }
+            _ => {
+                let f = img.to_rgba32f();
+                let mut out = Vec::with_capacity((w * h) as usize);
+                for (k, p) in f.pixels().enumerate() {
+                    let v = p.0[0];
+                    if !v.is_finite() {
+                        return Err(err(format!(
+                            "height is not finite ({v}) at pixel ({}, {})",
+                            k as u32 % w,
+                            k as u32 / w
+                        )));
+                    }
+                    out.push((v.clamp(0.0, 1.0) * 65535.0).round() as u16);
+                }
+                HeightData::U16(out)
+            }
+        };
+        Ok((
+            HeightMap {
+                width: w,
+                height: h,
+                data,
+            },
+            note,
+        ))
+    }
+}
+
+/// An RGBA8 image (albedo in sRGB, or a tangent-space normal map).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rgba8Image {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<u8>,
+}
+
+impl Rgba8Image {
+    /// Decodes any supported image to RGBA8.
+    pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self, SceneError> {
+        let img = image::load_from_memory(bytes).map_err(|e| SceneError::Image {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if img.width() == 0 || img.height() == 0 {
+            return Err(SceneError::Image {
+                path: path.to_path_buf(),
+                message: "image has zero size".into(),
+            });
+        }
+        let rgba = img.to_rgba8();
+        Ok(Rgba8Image {
+            width: rgba.width(),
+            height: rgba.height(),
+            data: rgba.into_raw(),
+        })
+    }
+}

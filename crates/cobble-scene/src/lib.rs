@@ -1,0 +1,16 @@
+//! `cobble-scene`: plain CPU data for what cobble renders — cameras,
+//! directional lights, meshes with MikkTSpace tangents, height/normal/albedo
+//! images and material parameters — and the loaders that produce it. It
+//! never depends on `ash`.
+
+pub mod error;
+pub mod images;
+pub mod material;
+pub mod mesh;
+pub mod scene;
+
+pub use error::SceneError;
+pub use images::{HeightMap, Rgba8Image};
+pub use material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
+pub use mesh::{Mesh, Shape, Vertex};
+pub use scene::{Camera, DirLight, Object, Scene};

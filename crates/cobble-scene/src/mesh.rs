@@ -1,0 +1,292 @@
+//! Triangle meshes on the CPU: the vertex format, built-in shapes and
+//! MikkTSpace tangent frames.
+//!
+//! Invariant: every `Mesh` has finite positions, unit normals, tangents from
+//! MikkTSpace with the bitangent sign in `tangent[3]` (±1), and indices in
+//! range. Vertices whose MikkTSpace tangents differ (mirror seams) are split.
+
+use std::collections::HashMap;
+
+/// One vertex as the GPU reads it (48 bytes, tightly packed).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub tangent: [f32; 4],
+    pub uv: [f32; 2],
+}
+
+impl Vertex {
+    /// Raw bytes of a vertex slice for upload.
+    pub fn as_bytes(v: &[Vertex]) -> &[u8] {
+        // SAFETY: `Vertex` is `repr(C)` of f32s with no padding.
+        unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, std::mem::size_of_val(v)) }
+    }
+}
+
+/// An indexed triangle mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+}
+
+/// Built-in shapes, all with UVs spanning [0, tiling].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// Square in the XZ plane, normal +Y, side `size`.
+    Plane { size: f32 },
+    /// UV sphere of radius 1 (UV seam at u = 0).
+    Sphere,
+    /// Unit cube [-1,1]^3, each face with its own [0,1] UVs.
+    Cube,
+    /// Torus with major radius 1 and minor radius `minor`.
+    Torus { minor: f32 },
+}
+
+struct Tangents<'a> {
+    tri: &'a mut [Vertex],
+}
+
+impl bevy_mikktspace::Geometry for Tangents<'_> {
+    fn num_faces(&self) -> usize {
+        self.tri.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.tri[face * 3 + vert].position
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.tri[face * 3 + vert].normal
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.tri[face * 3 + vert].uv
+    }
+    fn set_tangent_encoded(&mut self, t: [f32; 4], face: usize, vert: usize) {
+        self.tri[face * 3 + vert].tangent = t;
+    }
+}
+
+impl Mesh {
+    /// Computes MikkTSpace tangents, splitting vertices where faces disagree.
+    /// Degenerate UV triangles get an arbitrary tangent perpendicular to the
+    /// normal (never NaN).
+    pub fn generate_tangents(&mut self) {
+        let mut tri: Vec<Vertex> = self
+            .indices
+            .iter()
+            .map(|&i| self.vertices[i as usize])
+            .collect();
+        let _ = bevy_mikktspace::generate_tangents(&mut Tangents { tri: &mut tri });
+        for v in &mut tri {
+            let t = v.tangent;
+            let ok = t.iter().all(|x| x.is_finite())
+                && (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) > 1e-12;
+            if !ok {
+                let n = v.normal;
+                let a = if n[0].abs() < 0.9 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 1.0, 0.0]
+                };
+                let d = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
+                let mut tt = [a[0] - d * n[0], a[1] - d * n[1], a[2] - d * n[2]];
+                let l = (tt[0] * tt[0] + tt[1] * tt[1] + tt[2] * tt[2])
+                    .sqrt()
+                    .max(1e-12);
+                tt.iter_mut().for_each(|x| *x /= l);
+                v.tangent = [tt[0], tt[1], tt[2], 1.0];
+            }
+            v.tangent[3] = if v.tangent[3] < 0.0 { -1.0 } else { 1.0 };
+        }
+        // Re-weld identical vertices.
+        let mut map: HashMap<[u32; 12], u32> = HashMap::new();
+        let mut vertices = Vec::new();
+        let mut indices = Vec::with_capacity(tri.len());
+        for v in tri {
+            let key = bits(&v);
+            let idx = *map.entry(key).or_insert_with(|| {
+                vertices.push(v);
+                (vertices.len() - 1) as u32
+            });
+            indices.push(idx);
+        }
+        self.vertices = vertices;
+        self.indices = indices;
+    }
+
+    /// A built-in shape with UVs scaled by `tiling`, tangents generated.
+    pub fn shape(shape: Shape, tiling: f32) -> Mesh {
+        let mut m = match shape {
+            Shape::Plane { size } => grid(16, 16, |s, t| {
+                let p = [(s - 0.5) * size, 0.0, (t - 0.5) * size];
+                (p, [0.0, 1.0, 0.0], [s, t])
+            }),
+            Shape::Sphere => grid(64, 32, |s, t| {
+                let (phi, theta) = (s * std::f32::consts::TAU, t * std::f32::consts::PI);
+                let n = [
+                    -phi.cos() * theta.sin(),
+                    theta.cos(),
+                    phi.sin() * theta.sin(),
+                ];
+                (n, n, [s, t])
+            }),
+            Shape::Torus { minor } => grid(64, 32, |s, t| {
+                let (a, b) = (s * std::f32::consts::TAU, t * std::f32::consts::TAU);
+                let n = [a.cos() * b.cos(), b.sin(), -a.sin() * b.cos()];
+                let p = [
+                    a.cos() * (1.0 + minor * b.cos()),
+                    minor * b.sin(),
+                    -a.sin() * (1.0 + minor * b.cos()),
+                ];
+                (p, n, [s, 1.0 - t])
+            }),
+            Shape::Cube => cube(),
+        };
+        for v in &mut m.vertices {
+            v.uv = [v.uv[0] * tiling, v.uv[1] * tiling];
+        }
+        m.generate_tangents();
+        m
+    }
+}
+
+fn bits(v: &Vertex) -> [u32; 12] {
+    let mut k = [0u32; 12];
+    let all = v
+        .position
+        .iter()
+        .chain(v.normal.iter())
+        .chain(v.tangent.iter())
+        .chain(v.uv.iter());
+    for (i, x) in all.enumerate() {
+        k[i] = x.to_bits();
+    }
+    k
+}
+
+/// A (nu+1)×(nv+1) vertex grid over s,t ∈ [0,1], counter-clockwise seen
+/// from the side the normal points to.
+fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> ([f32; 3], [f32; 3], [f32; 2])) -> Mesh {
+    let mut m = Mesh::default();
+    for j in 0..=nv {
+        for i in 0..=nu {
+            let (p, n, uv) = f(i as f32 / nu as f32, j as f32 / nv as f32);
+            m.vertices.push(Vertex {
+                position: p,
+                normal: n,
+                tangent: [0.0; 4],
+                uv,
+            });
+        }
+    }
+    let row = nu + 1;
+    for j in 0..nv {
+        for i in 0..nu {
+            let a = j * row + i;
+            let (b, c, d) = (a + 1, a + row, a + row + 1);
+            m.indices.extend_from_slice(&[a, c, b, b, c, d]);
+        }
+    }
+    fix_winding(&mut m);
+    m
+}
+
+/// Flips triangles whose geometric normal disagrees with the vertex normals.
+fn fix_winding(m: &mut Mesh) {
+    for t in m.indices.chunks_mut(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.vertices[i as usize]);
+        let e1 = sub(b.position, a.position);
+        let e2 = sub(c.position, a.position);
+        let g = cross(e1, e2);
+        let n = [
+            a.normal[0] + b.normal[0] + c.normal[0],
+            a.normal[1] + b.normal[1] + c.normal[1],
+            a.normal[2] + b.normal[2] + c.normal[2],
+        ];
+        if g[0] * n[0] + g[1] * n[1] + g[2] * n[2] < 0.0 {
+            t.swap(1, 2);
+        }
+    }
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn cube() -> Mesh {
+    let mut m = Mesh::default();
+    // (normal, u axis, v axis): u to the right and v down as seen from outside.
+    let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
+        ([1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]),
+        ([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]),
+        ([0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]),
+        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]),
+        ([0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]),
+    ];
+    for (n, a, b) in faces {
+        let base = m.vertices.len() as u32;
+        for (s, t) in [(0.0f32, 0.0f32), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let (x, y) = (2.0 * s - 1.0, 2.0 * t - 1.0);
+            let p = [
+                n[0] + a[0] * x + b[0] * y,
+                n[1] + a[1] * x + b[1] * y,
+                n[2] + a[2] * x + b[2] * y,
+            ];
+            m.vertices.push(Vertex {
+                position: p,
+                normal: n,
+                tangent: [0.0; 4],
+                uv: [s, t],
+            });
+        }
+        m.indices
+            .extend_from_slice(&[base, base + 2, base + 1, base + 1, base + 2, base + 3]);
+    }
+    fix_winding(&mut m);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_have_valid_frames() {
+        for s in [
+            Shape::Plane { size: 2.0 },
+            Shape::Sphere,
+            Shape::Cube,
+            Shape::Torus { minor: 0.4 },
+        ] {
+            let m = Mesh::shape(s, 2.0);
+            assert!(!m.indices.is_empty());
+            assert!(m.indices.iter().all(|&i| (i as usize) < m.vertices.len()));
+            for v in &m.vertices {
+                assert!(v.tangent[3].abs() == 1.0, "{s:?} sign");
+                let t = v.tangent;
+                let n = v.normal;
+                let dot = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
+                assert!(dot.abs() < 1e-3, "{s:?}: tangent not orthogonal ({dot})");
+            }
+        }
+    }
+
+    #[test]
+    fn plane_tangent_follows_u() {
+        let m = Mesh::shape(Shape::Plane { size: 2.0 }, 1.0);
+        let v = m.vertices[0];
+        assert!((v.tangent[0] - 1.0).abs() < 1e-4, "{:?}", v.tangent);
+    }
+}

@@ -1,0 +1,561 @@
+//! Command recording. A [`CommandBuffer`] owns a transient pool and one
+//! primary buffer in the recording state; [`CommandBuffer::submit`] ends
+//! it, submits it signalling the next timeline value, and queues the pool
+//! for deferred destruction. Barriers are expressed as [`Access`] pairs.
+//!
+//! Invariant: every command is recorded through this type (no other crate
+//! calls `vkCmd*`), and every region is labelled for debuggers.
+
+use std::ffi::CString;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::access::{info, Access};
+use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
+use crate::error::{CallExt, Result, VkError};
+use crate::pipeline::Pipeline;
+use crate::query::TimestampPool;
+use crate::resource::{aspect_of, Buffer, Image};
+use crate::sync::Semaphore;
+
+/// One resource binding for a push-descriptor update.
+pub enum Descriptor<'a> {
+    /// A combined image sampler.
+    Sampled {
+        binding: u32,
+        view: vk::ImageView,
+        sampler: vk::Sampler,
+    },
+    /// A storage image in GENERAL layout.
+    Storage { binding: u32, view: vk::ImageView },
+    /// A whole uniform buffer.
+    Uniform { binding: u32, buffer: &'a Buffer },
+}
+
+/// A colour attachment for [`CommandBuffer::begin_rendering`].
+pub struct ColorTarget<'a> {
+    pub image: &'a Image,
+    /// `Some` clears to this colour, `None` loads.
+    pub clear: Option<[f32; 4]>,
+}
+
+/// A primary command buffer being recorded.
+pub struct CommandBuffer {
+    shared: Arc<DeviceShared>,
+    pool: vk::CommandPool,
+    raw: vk::CommandBuffer,
+    submitted: bool,
+}
+
+impl CommandBuffer {
+    /// Begins a one-time-submit command buffer.
+    pub fn new(device: &Device, name: &str) -> Result<Self> {
+        let shared = device.shared.clone();
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(shared.queue_family)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: valid device and family.
+        let pool =
+            unsafe { shared.raw.create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: `pool` is live.
+        let raw = match unsafe { shared.raw.allocate_command_buffers(&alloc) } {
+            Ok(v) => v[0],
+            Err(result) => {
+                shared.defer(Garbage::CommandPool(pool));
+                return Err(VkError::Call {
+                    call: "vkAllocateCommandBuffers",
+                    result,
+                });
+            }
+        };
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: freshly allocated buffer.
+        if let Err(result) = unsafe { shared.raw.begin_command_buffer(raw, &begin) } {
+            shared.defer(Garbage::CommandPool(pool));
+            return Err(VkError::Call {
+                call: "vkBeginCommandBuffer",
+                result,
+            });
+        }
+        shared.set_name(pool, &format!("{name} pool"));
+        shared.set_name(raw, name);
+        Ok(CommandBuffer {
+            shared,
+            pool,
+            raw,
+            submitted: false,
+        })
+    }
+
+    /// The raw handle (engine integration).
+    ///
+    /// # Safety
+    /// Commands recorded through it bypass cobble's state tracking.
+    pub unsafe fn raw(&self) -> vk::CommandBuffer {
+        self.raw
+    }
+
+    fn d(&self) -> &ash::Device {
+        &self.shared.raw
+    }
+
+    /// Opens a named region (debug utils label).
+    pub fn begin_label(&mut self, name: &str) {
+        let Ok(name) = CString::new(name) else { return };
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: recording state.
+        unsafe {
+            self.shared
+                .debug_utils
+                .cmd_begin_debug_utils_label(self.raw, &label)
+        };
+    }
+
+    /// Closes the innermost region.
+    pub fn end_label(&mut self) {
+        // SAFETY: paired with `begin_label`.
+        unsafe { self.shared.debug_utils.cmd_end_debug_utils_label(self.raw) };
+    }
+
+    /// Transitions mip levels `[base, base+count)` of `image` (all when `None`).
+    pub fn image_barrier(
+        &mut self,
+        image: &Image,
+        from: Access,
+        to: Access,
+        levels: Option<(u32, u32)>,
+    ) {
+        let (src_stage, src_access, old_layout) = info(from);
+        let (dst_stage, dst_access, new_layout) = info(to);
+        let (base, count) = levels.unwrap_or((0, image.mips()));
+        let b = [vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(src_stage)
+            .src_access_mask(src_access)
+            .dst_stage_mask(dst_stage)
+            .dst_access_mask(dst_access)
+            .old_layout(old_layout)
+            .new_layout(new_layout)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image.raw())
+            .subresource_range(
+                vk::ImageSubresourceRange::default()
+                    .aspect_mask(aspect_of(image.format()))
+                    .base_mip_level(base)
+                    .level_count(count)
+                    .layer_count(1),
+            )];
+        let dep = vk::DependencyInfo::default().image_memory_barriers(&b);
+        // SAFETY: recording state; the image is live.
+        unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
+    }
+
+    /// Makes `from` accesses of a buffer visible to `to` accesses.
+    pub fn buffer_barrier(&mut self, buffer: &Buffer, from: Access, to: Access) {
+        let (src_stage, src_access, _) = info(from);
+        let (dst_stage, dst_access, _) = info(to);
+        let b = [vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(src_stage)
+            .src_access_mask(src_access)
+            .dst_stage_mask(dst_stage)
+            .dst_access_mask(dst_access)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(buffer.raw())
+            .offset(0)
+            .size(vk::WHOLE_SIZE)];
+        let dep = vk::DependencyInfo::default().buffer_memory_barriers(&b);
+        // SAFETY: recording state; the buffer is live.
+        unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
+    }
+
+    /// Begins dynamic rendering into `colors` (layout COLOR_ATTACHMENT_OPTIMAL)
+    /// and optional `depth` (DEPTH_ATTACHMENT_OPTIMAL, cleared to the value).
+    /// Sets a full-target viewport (y down, depth 0..1) and scissor.
+    pub fn begin_rendering(&mut self, colors: &[ColorTarget], depth: Option<(&Image, f32)>) {
+        let (w, h) = colors
+            .first()
+            .map(|c| (c.image.width(), c.image.height()))
+            .or(depth.map(|(d, _)| (d.width(), d.height())))
+            .unwrap_or((1, 1));
+        let atts: Vec<_> = colors
+            .iter()
+            .map(|c| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(c.image.view())
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(if c.clear.is_some() {
+                        vk::AttachmentLoadOp::CLEAR
+                    } else {
+                        vk::AttachmentLoadOp::LOAD
+                    })
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue {
+                            float32: c.clear.unwrap_or([0.0; 4]),
+                        },
+                    })
+            })
+            .collect();
+        let depth_att = depth.map(|(img, clear)| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(img.view())
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: clear,
+                        stencil: 0,
+                    },
+                })
+        });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D {
+                width: w,
+                height: h,
+            },
+        };
+        let mut ri = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&atts);
+        if let Some(d) = depth_att.as_ref() {
+            ri = ri.depth_attachment(d);
+        }
+        let viewport = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: w as f32,
+            height: h as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        // SAFETY: attachments are live and in the stated layouts (the caller
+        // transitions them through the access table).
+        unsafe {
+            self.d().cmd_begin_rendering(self.raw, &ri);
+            self.d().cmd_set_viewport(self.raw, 0, &viewport);
+            self.d().cmd_set_scissor(self.raw, 0, &[area]);
+        }
+    }
+
+    /// Ends dynamic rendering.
+    pub fn end_rendering(&mut self) {
+        // SAFETY: paired with `begin_rendering`.
+        unsafe { self.d().cmd_end_rendering(self.raw) };
+    }
+
+    /// Binds a graphics or compute pipeline.
+    pub fn bind_pipeline(&mut self, p: &Pipeline) {
+        // SAFETY: recording state; pipeline live.
+        unsafe {
+            self.d()
+                .cmd_bind_pipeline(self.raw, p.bind_point(), p.raw())
+        };
+    }
+
+    /// Pushes set 0 of `p`'s layout.
+    pub fn push_descriptors(&mut self, p: &Pipeline, descriptors: &[Descriptor]) {
+        let mut images = Vec::with_capacity(descriptors.len());
+        let mut buffers = Vec::with_capacity(descriptors.len());
+        for d in descriptors {
+            match d {
+                Descriptor::Sampled { view, sampler, .. } => images.push(
+                    vk::DescriptorImageInfo::default()
+                        .image_view(*view)
+                        .sampler(*sampler)
+                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                ),
+                Descriptor::Storage { view, .. } => images.push(
+                    vk::DescriptorImageInfo::default()
+                        .image_view(*view)
+                        .image_layout(vk::ImageLayout::GENERAL),
+                ),
+                Descriptor::Uniform { buffer, .. } => buffers.push(
+                    vk::DescriptorBufferInfo::default()
+                        .buffer(buffer.raw())
+                        .offset(0)
+                        .range(vk::WHOLE_SIZE),
+                ),
+            }
+        }
+        let (mut ii, mut bi) = (0, 0);
+        let writes: Vec<_> = descriptors
+            .iter()
+            .map(|d| {
+                let w = vk::WriteDescriptorSet::default();
+                match d {
+                    Descriptor::Sampled { binding, .. } => {
+                        ii += 1;
+                        w.dst_binding(*binding)
+                            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                            .image_info(std::slice::from_ref(&images[ii - 1]))
+                    }
+                    Descriptor::Storage { binding, .. } => {
+                        ii += 1;
+                        w.dst_binding(*binding)
+                            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                            .image_info(std::slice::from_ref(&images[ii - 1]))
+                    }
+                    Descriptor::Uniform { binding, .. } => {
+                        bi += 1;
+                        w.dst_binding(*binding)
+                            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                            .buffer_info(std::slice::from_ref(&buffers[bi - 1]))
+                    }
+                }
+            })
+            .collect();
+        // SAFETY: layout has the push-descriptor flag; resources are live.
+        unsafe {
+            self.shared.push_descriptor.cmd_push_descriptor_set(
+                self.raw,
+                p.bind_point(),
+                p.layout(),
+                0,
+                &writes,
+            )
+        };
+    }
+
+    /// Sets push constants (all stages of the layout) from `bytes`.
+    pub fn push_constants(&mut self, p: &Pipeline, bytes: &[u8]) {
+        // SAFETY: the layout's range covers `bytes` for these stages.
+        unsafe {
+            self.d()
+                .cmd_push_constants(self.raw, p.layout(), p.push_stages(), 0, bytes)
+        };
+    }
+
+    /// Binds a vertex buffer at binding 0 and an index buffer (u32).
+    pub fn bind_mesh(&mut self, vertices: &Buffer, indices: &Buffer) {
+        // SAFETY: live buffers with the right usage flags.
+        unsafe {
+            self.d()
+                .cmd_bind_vertex_buffers(self.raw, 0, &[vertices.raw()], &[0]);
+            self.d()
+                .cmd_bind_index_buffer(self.raw, indices.raw(), 0, vk::IndexType::UINT32);
+        }
+    }
+
+    /// Indexed draw of `count` indices.
+    pub fn draw_indexed(&mut self, count: u32) {
+        // SAFETY: a graphics pipeline and mesh are bound.
+        unsafe { self.d().cmd_draw_indexed(self.raw, count, 1, 0, 0, 0) };
+    }
+
+    /// Non-indexed draw.
+    pub fn draw(&mut self, vertices: u32) {
+        // SAFETY: a graphics pipeline is bound.
+        unsafe { self.d().cmd_draw(self.raw, vertices, 1, 0, 0) };
+    }
+
+    /// Compute dispatch.
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        // SAFETY: a compute pipeline is bound.
+        unsafe { self.d().cmd_dispatch(self.raw, x, y, z) };
+    }
+
+    /// Copies a whole buffer into mip `level` of `image` (TRANSFER_DST layout).
+    pub fn copy_buffer_to_image(&mut self, buffer: &Buffer, image: &Image, level: u32) {
+        let region = [image_copy(image, level)];
+        // SAFETY: the image is in TRANSFER_DST_OPTIMAL (caller's barrier).
+        unsafe {
+            self.d().cmd_copy_buffer_to_image(
+                self.raw,
+                buffer.raw(),
+                image.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            )
+        };
+    }
+
+    /// Copies mip 0 of `image` (in `layout`) into `buffer`, tightly packed.
+    pub fn copy_image_to_buffer(&mut self, image: &Image, layout: Access, buffer: &Buffer) {
+        let region = [image_copy(image, 0)];
+        // SAFETY: the image is in `layout` (caller's barrier or test path).
+        unsafe {
+            self.d().cmd_copy_image_to_buffer(
+                self.raw,
+                image.raw(),
+                info(layout).2,
+                buffer.raw(),
+                &region,
+            )
+        };
+    }
+
+    /// Clears every level of `image`, which is in `layout` (TRANSFER_DST or GENERAL).
+    pub fn clear_color(&mut self, image: &Image, layout: Access, color: [f32; 4]) {
+        let range = [vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .level_count(image.mips())
+            .layer_count(1)];
+        // SAFETY: colour image in a transfer-capable layout.
+        unsafe {
+            self.d().cmd_clear_color_image(
+                self.raw,
+                image.raw(),
+                info(layout).2,
+                &vk::ClearColorValue { float32: color },
+                &range,
+            )
+        };
+    }
+
+    /// Linear blit of level `level-1` (TRANSFER_SRC) into `level` (TRANSFER_DST).
+    pub fn blit_down(&mut self, image: &Image, level: u32) {
+        let dim = |v: u32, l: u32| (v >> l).max(1) as i32;
+        let sub = |l: u32| {
+            vk::ImageSubresourceLayers::default()
+                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                .mip_level(l)
+                .layer_count(1)
+        };
+        let (w, h) = (image.width(), image.height());
+        let region = [vk::ImageBlit::default()
+            .src_subresource(sub(level - 1))
+            .src_offsets([
+                vk::Offset3D::default(),
+                vk::Offset3D {
+                    x: dim(w, level - 1),
+                    y: dim(h, level - 1),
+                    z: 1,
+                },
+            ])
+            .dst_subresource(sub(level))
+            .dst_offsets([
+                vk::Offset3D::default(),
+                vk::Offset3D {
+                    x: dim(w, level),
+                    y: dim(h, level),
+                    z: 1,
+                },
+            ])];
+        // SAFETY: caller put level-1 in TRANSFER_SRC and level in TRANSFER_DST.
+        unsafe {
+            self.d().cmd_blit_image(
+                self.raw,
+                image.raw(),
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                image.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+                vk::Filter::LINEAR,
+            )
+        };
+    }
+
+    /// Resets every query of `pool` (must precede its timestamps).
+    pub fn reset_queries(&mut self, pool: &TimestampPool) {
+        // SAFETY: live pool, outside rendering.
+        unsafe {
+            self.d()
+                .cmd_reset_query_pool(self.raw, pool.raw(), 0, pool.count())
+        };
+    }
+
+    /// Writes timestamp `index` after all prior work completes.
+    pub fn timestamp(&mut self, pool: &TimestampPool, index: u32) {
+        // SAFETY: index < count, reset earlier in this buffer.
+        unsafe {
+            self.d().cmd_write_timestamp2(
+                self.raw,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                pool.raw(),
+                index,
+            )
+        };
+    }
+
+    /// Ends recording and submits, signalling the next timeline value after
+    /// waiting for `waits` (timeline semaphore, value) at all stages.
+    pub fn submit(mut self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
+        // SAFETY: recording state.
+        unsafe { self.d().end_command_buffer(self.raw) }.call("vkEndCommandBuffer")?;
+        let shared = self.shared.clone();
+        let _guard = shared
+            .submit_lock
+            .lock()
+            .map_err(|_| VkError::Invalid("submit lock poisoned".into()))?;
+        let value = shared.submitted.load(Ordering::SeqCst) + 1;
+        let cbi = [vk::CommandBufferSubmitInfo::default().command_buffer(self.raw)];
+        let signal = [vk::SemaphoreSubmitInfo::default()
+            .semaphore(shared.timeline)
+            .value(value)
+            .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
+        let wait: Vec<_> = waits
+            .iter()
+            .map(|(s, v)| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(s.raw())
+                    .value(*v)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            })
+            .collect();
+        let submit = [vk::SubmitInfo2::default()
+            .command_buffer_infos(&cbi)
+            .wait_semaphore_infos(&wait)
+            .signal_semaphore_infos(&signal)];
+        // SAFETY: the queue is externally synchronised by `submit_lock`.
+        unsafe {
+            shared
+                .raw
+                .queue_submit2(shared.queue, &submit, vk::Fence::null())
+        }
+        .call("vkQueueSubmit2")?;
+        shared.submitted.store(value, Ordering::SeqCst);
+        self.submitted = true;
+        Ok(SubmitIndex(value))
+    }
+}
+
+fn image_copy(image: &Image, level: u32) -> vk::BufferImageCopy {
+    vk::BufferImageCopy::default()
+        .image_subresource(
+            vk::ImageSubresourceLayers::default()
+                .aspect_mask(aspect_of(image.format()))
+                .mip_level(level)
+                .layer_count(1),
+        )
+        .image_extent(vk::Extent3D {
+            width: (image.width() >> level).max(1),
+            height: (image.height() >> level).max(1),
+            depth: 1,
+        })
+}
+
+impl Drop for CommandBuffer {
+    fn drop(&mut self) {
+        // Submitted or not, the pool goes through the deferred queue: after
+        // submission the pool's value covers this buffer's execution.
+        let _ = self.submitted;
+        self.shared.defer(Garbage::CommandPool(self.pool));
+    }
+}
+
+impl CommandBuffer {
+    /// Copies the whole of `src` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer) {
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size: src.size().min(dst.size()),
+        }];
+        // SAFETY: live buffers with TRANSFER usage.
+        unsafe {
+            self.d()
+                .cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region)
+        };
+    }
+}

@@ -1,0 +1,361 @@
+//! The logical device: one graphics+compute queue, the memory allocator, a
+//! timeline semaphore that orders every submission, and the deferred
+//! destruction queue.
+//!
+//! Invariants:
+//! - Every submission signals the device timeline with the next value; a
+//!   resource dropped by its owner is queued with the last *submitted*
+//!   value and destroyed only once the timeline's completed value reaches
+//!   it (DESIGN §6.3). Only device teardown destroys immediately, after
+//!   `vkDeviceWaitIdle`.
+//! - All allocations are freed and the allocator dropped before
+//!   `vkDestroyDevice`; the instance outlives the device (it is held by
+//!   `Arc`).
+//! - Only this crate calls `ash::Device` functions; `raw()` is the escape
+//!   hatch for engine integration.
+
+use std::ffi::CString;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use ash::vk::Handle;
+use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
+
+use crate::error::{CallExt, Result, VkError};
+use crate::instance::{AdapterInfo, Instance, InstanceDesc, DEVICE_EXTENSIONS};
+use crate::validation::ValidationLog;
+
+/// A handle queued for destruction once the GPU passes `value`.
+pub(crate) enum Garbage {
+    Buffer(vk::Buffer, Option<Allocation>),
+    Image(vk::Image, Option<Allocation>),
+    ImageView(vk::ImageView),
+    Sampler(vk::Sampler),
+    Pipeline(vk::Pipeline),
+    PipelineLayout(vk::PipelineLayout),
+    DescriptorSetLayout(vk::DescriptorSetLayout),
+    CommandPool(vk::CommandPool),
+    QueryPool(vk::QueryPool),
+}
+
+pub(crate) struct DeviceShared {
+    pub(crate) instance: Arc<Instance>,
+    pub(crate) adapter: AdapterInfo,
+    pub(crate) raw: ash::Device,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+    pub(crate) allocator: Mutex<Option<Allocator>>,
+    pub(crate) debug_utils: ash::ext::debug_utils::Device,
+    pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
+    pub(crate) timeline: vk::Semaphore,
+    /// Serialises queue submission and the timeline's next value.
+    pub(crate) submit_lock: Mutex<()>,
+    pub(crate) submitted: AtomicU64,
+    pub(crate) garbage: Mutex<Vec<(u64, Garbage)>>,
+}
+
+/// A position on the device timeline: the value one submission signals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct SubmitIndex(pub u64);
+
+/// The logical device. Cheap to clone (an `Arc`).
+#[derive(Clone)]
+pub struct Device {
+    pub(crate) shared: Arc<DeviceShared>,
+}
+
+impl Device {
+    /// Creates an instance from `desc` and a device on the chosen adapter.
+    pub fn new(desc: &InstanceDesc) -> Result<Self> {
+        let instance = Arc::new(Instance::new(desc)?);
+        let adapter = instance.choose_adapter()?;
+        Self::with_adapter(instance, adapter)
+    }
+
+    /// Creates a device on a specific adapter of `instance`.
+    pub fn with_adapter(instance: Arc<Instance>, adapter: AdapterInfo) -> Result<Self> {
+        if let Some(name) = adapter.missing() {
+            return Err(VkError::MissingFeature {
+                device: adapter.name.clone(),
+                what: "feature",
+                name,
+            });
+        }
+        let pd = adapter.raw;
+        // SAFETY: `pd` belongs to `instance`.
+        let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
+        let queue_family = families
+            .iter()
+            .position(|q| {
+                q.queue_flags
+                    .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+            })
+            .ok_or_else(|| {
+                VkError::NoSuitableDevice(format!("{} has no graphics+compute queue", adapter.name))
+            })? as u32;
+        let priorities = [1.0f32];
+        let queue_infos = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+            .shader_demote_to_helper_invocation(true);
+        let base = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(true);
+        let exts: Vec<_> = DEVICE_EXTENSIONS.iter().map(|e| e.as_ptr()).collect();
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_extension_names(&exts)
+            .enabled_features(&base)
+            .push_next(&mut f12)
+            .push_next(&mut f13);
+        // SAFETY: features were checked present on `pd`; pointers outlive the call.
+        let raw = unsafe { instance.raw.create_device(pd, &info, None) }.call("vkCreateDevice")?;
+        // SAFETY: queue 0 of a family we created.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        let mut type_info = vk::SemaphoreTypeCreateInfo::default()
+            .semaphore_type(vk::SemaphoreType::TIMELINE)
+            .initial_value(0);
+        let sem_info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
+        // SAFETY: valid device.
+        let timeline = match unsafe { raw.create_semaphore(&sem_info, None) } {
+            Ok(s) => s,
+            Err(result) => {
+                // SAFETY: nothing else was created on this device.
+                unsafe { raw.destroy_device(None) };
+                return Err(VkError::Call {
+                    call: "vkCreateSemaphore",
+                    result,
+                });
+            }
+        };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: pd,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: only the semaphore was created.
+                unsafe {
+                    raw.destroy_semaphore(timeline, None);
+                    raw.destroy_device(None);
+                }
+                return Err(VkError::Alloc {
+                    name: "allocator".into(),
+                    source,
+                });
+            }
+        };
+        let debug_utils = ash::ext::debug_utils::Device::new(&instance.raw, &raw);
+        let push_descriptor = ash::khr::push_descriptor::Device::new(&instance.raw, &raw);
+        let device = Device {
+            shared: Arc::new(DeviceShared {
+                instance,
+                adapter,
+                raw,
+                queue,
+                queue_family,
+                allocator: Mutex::new(Some(allocator)),
+                debug_utils,
+                push_descriptor,
+                timeline,
+                submit_lock: Mutex::new(()),
+                submitted: AtomicU64::new(0),
+                garbage: Mutex::new(Vec::new()),
+            }),
+        };
+        device.set_name(device.shared.timeline, "device timeline");
+        device.set_name(device.shared.queue, "main queue");
+        Ok(device)
+    }
+
+    /// The adapter this device runs on.
+    pub fn adapter(&self) -> &AdapterInfo {
+        &self.shared.adapter
+    }
+
+    /// The instance's validation log.
+    pub fn log(&self) -> &Arc<ValidationLog> {
+        self.shared.instance.log()
+    }
+
+    /// The instance.
+    pub fn instance(&self) -> &Arc<Instance> {
+        &self.shared.instance
+    }
+
+    /// Escape hatch for engine integration: the raw `ash::Device`.
+    ///
+    /// # Safety
+    /// The caller must not destroy objects owned by cobble and must
+    /// externally synchronise queue access with cobble's submissions.
+    pub unsafe fn raw(&self) -> &ash::Device {
+        &self.shared.raw
+    }
+
+    /// Names a Vulkan object for debuggers and validation messages.
+    pub fn set_name<H: Handle>(&self, handle: H, name: &str) {
+        self.shared.set_name(handle, name);
+    }
+
+    /// The last value submitted to the timeline.
+    pub fn last_submitted(&self) -> SubmitIndex {
+        SubmitIndex(self.shared.submitted.load(Ordering::SeqCst))
+    }
+
+    /// The timeline's completed value.
+    pub fn completed(&self) -> Result<SubmitIndex> {
+        // SAFETY: the timeline semaphore is alive while the device is.
+        let v = unsafe {
+            self.shared
+                .raw
+                .get_semaphore_counter_value(self.shared.timeline)
+        }
+        .call("vkGetSemaphoreCounterValue")?;
+        Ok(SubmitIndex(v))
+    }
+
+    /// Blocks until the timeline reaches `index`, then collects garbage.
+    pub fn wait(&self, index: SubmitIndex) -> Result<()> {
+        let sems = [self.shared.timeline];
+        let values = [index.0];
+        let info = vk::SemaphoreWaitInfo::default()
+            .semaphores(&sems)
+            .values(&values);
+        // 60 s: a CPU driver rendering a large frame is slow, never that slow.
+        // SAFETY: live semaphore.
+        match unsafe { self.shared.raw.wait_semaphores(&info, 60_000_000_000) } {
+            Ok(()) => {}
+            Err(vk::Result::TIMEOUT) => return Err(VkError::Timeout("vkWaitSemaphores")),
+            Err(result) => {
+                return Err(VkError::Call {
+                    call: "vkWaitSemaphores",
+                    result,
+                })
+            }
+        }
+        self.collect_garbage()
+    }
+
+    /// Waits for every submission so far.
+    pub fn wait_idle(&self) -> Result<()> {
+        self.wait(self.last_submitted())
+    }
+
+    /// Destroys every queued handle whose submission has completed.
+    pub fn collect_garbage(&self) -> Result<()> {
+        let done = self.completed()?.0;
+        self.shared.collect(done);
+        Ok(())
+    }
+
+    /// Number of handles waiting for the GPU before destruction.
+    pub fn pending_destruction(&self) -> usize {
+        self.shared.garbage.lock().map(|g| g.len()).unwrap_or(0)
+    }
+
+    /// Total bytes allocated through the allocator (for memory reports).
+    pub fn allocated_bytes(&self) -> u64 {
+        self.shared
+            .allocator
+            .lock()
+            .ok()
+            .and_then(|a| {
+                a.as_ref()
+                    .map(|a| a.generate_report().total_allocated_bytes)
+            })
+            .unwrap_or(0)
+    }
+}
+
+impl DeviceShared {
+    pub(crate) fn set_name<H: Handle>(&self, handle: H, name: &str) {
+        let Ok(name) = CString::new(name) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: the handle belongs to this device; naming has no other effect.
+        let _ = unsafe { self.debug_utils.set_debug_utils_object_name(&info) };
+    }
+
+    /// Queues `g` for destruction after everything submitted so far.
+    pub(crate) fn defer(&self, g: Garbage) {
+        let value = self.submitted.load(Ordering::SeqCst);
+        if let Ok(mut list) = self.garbage.lock() {
+            list.push((value, g));
+        }
+    }
+
+    pub(crate) fn collect(&self, done: u64) {
+        let ready: Vec<Garbage> = match self.garbage.lock() {
+            Ok(mut list) => {
+                let (ready, keep): (Vec<_>, Vec<_>) = list.drain(..).partition(|(v, _)| *v <= done);
+                *list = keep;
+                ready.into_iter().map(|(_, g)| g).collect()
+            }
+            Err(_) => return,
+        };
+        for g in ready {
+            self.destroy(g);
+        }
+    }
+
+    fn destroy(&self, g: Garbage) {
+        let d = &self.raw;
+        let free = |a: Option<Allocation>| {
+            if let (Some(a), Ok(mut guard)) = (a, self.allocator.lock()) {
+                if let Some(alloc) = guard.as_mut() {
+                    let _ = alloc.free(a);
+                }
+            }
+        };
+        // SAFETY: `g` was queued after its last use and the timeline has
+        // passed that submission (or the device is idle at teardown).
+        unsafe {
+            match g {
+                Garbage::Buffer(b, a) => {
+                    d.destroy_buffer(b, None);
+                    free(a);
+                }
+                Garbage::Image(i, a) => {
+                    if a.is_some() {
+                        d.destroy_image(i, None);
+                    }
+                    free(a);
+                }
+                Garbage::ImageView(v) => d.destroy_image_view(v, None),
+                Garbage::Sampler(s) => d.destroy_sampler(s, None),
+                Garbage::Pipeline(p) => d.destroy_pipeline(p, None),
+                Garbage::PipelineLayout(l) => d.destroy_pipeline_layout(l, None),
+                Garbage::DescriptorSetLayout(l) => d.destroy_descriptor_set_layout(l, None),
+                Garbage::CommandPool(p) => d.destroy_command_pool(p, None),
+                Garbage::QueryPool(p) => d.destroy_query_pool(p, None),
+            }
+        }
+    }
+}
+
+impl Drop for DeviceShared {
+    fn drop(&mut self) {
+        // SAFETY: last owner; after idle nothing is in flight.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+        }
+        self.collect(u64::MAX);
+        if let Ok(mut a) = self.allocator.lock() {
+            a.take();
+        }
+        // SAFETY: all children are destroyed and the allocator is dropped.
+        unsafe {
+            self.raw.destroy_semaphore(self.timeline, None);
+            self.raw.destroy_device(None);
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! Error type of the device layer. Every Vulkan failure names the call that
+//! failed and the `VkResult`; environment problems say what to install.
+
+use ash::vk;
+
+/// Errors from `cobble-vk`.
+#[derive(Debug, thiserror::Error)]
+pub enum VkError {
+    /// The Vulkan loader library could not be opened.
+    #[error(
+        "no Vulkan loader found ({0}); install the loader and a driver, e.g. \
+         `apt-get install libvulkan1 mesa-vulkan-drivers`"
+    )]
+    NoLoader(String),
+    /// The loader is present but reports no usable driver.
+    #[error(
+        "no Vulkan driver found ({0}); install a driver, e.g. \
+         `apt-get install mesa-vulkan-drivers` (lavapipe, a CPU driver)"
+    )]
+    NoDriver(String),
+    /// No physical device meets cobble's requirements.
+    #[error("no suitable Vulkan device: {0}")]
+    NoSuitableDevice(String),
+    /// `COBBLE_DEVICE` names no device.
+    #[error("COBBLE_DEVICE={0:?} matches no device (devices: {1})")]
+    DeviceNotFound(String, String),
+    /// A required feature or extension is missing on the chosen device.
+    #[error("device `{device}` lacks required {what} `{name}`")]
+    MissingFeature {
+        device: String,
+        what: &'static str,
+        name: &'static str,
+    },
+    /// The validation layer was requested but is not installed.
+    #[error(
+        "validation requested but VK_LAYER_KHRONOS_validation is not installed; \
+         install it with `apt-get install vulkan-validationlayers`"
+    )]
+    NoValidationLayer,
+    /// A Vulkan call failed.
+    #[error("{call} failed: {result:?}")]
+    Call {
+        call: &'static str,
+        result: vk::Result,
+    },
+    /// Memory allocation failed.
+    #[error("allocating `{name}`: {source}")]
+    Alloc {
+        name: String,
+        #[source]
+        source: gpu_allocator::AllocationError,
+    },
+    /// A caller passed something the layer cannot honour.
+    #[error("invalid argument: {0}")]
+    Invalid(String),
+    /// A wait on the GPU timed out.
+    #[error("timed out waiting for the GPU ({0})")]
+    Timeout(&'static str),
+}
+
+/// Result alias for the device layer.
+pub type Result<T> = std::result::Result<T, VkError>;
+
+/// Extension used to attach the failing call's name to a `VkResult`.
+pub(crate) trait CallExt<T> {
+    fn call(self, call: &'static str) -> Result<T>;
+}
+
+impl<T> CallExt<T> for std::result::Result<T, vk::Result> {
+    fn call(self, call: &'static str) -> Result<T> {
+        self.map_err(|result| VkError::Call { call, result })
+    }
+}

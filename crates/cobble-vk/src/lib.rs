@@ -1,0 +1,31 @@
+//! `cobble-vk`: the only owner of `ash::Device` calls in cobble.
+//!
+//! It owns the instance and its validation log, adapter choice, the device
+//! and its queue, memory through `gpu-allocator`, RAII buffers, images and
+//! samplers with deferred destruction keyed to a timeline semaphore,
+//! command recording, sync2 barriers from one access table, timestamp
+//! queries and host transfers. It knows nothing about materials or scenes.
+
+pub mod access;
+pub mod command;
+pub mod device;
+pub mod error;
+pub mod instance;
+pub mod pipeline;
+pub mod query;
+pub mod resource;
+pub mod sync;
+pub mod transfer;
+pub mod validation;
+
+pub use access::Access;
+pub use ash::vk;
+pub use command::{ColorTarget, CommandBuffer, Descriptor};
+pub use device::{Device, SubmitIndex};
+pub use error::{Result, VkError};
+pub use instance::{AdapterInfo, Instance, InstanceDesc};
+pub use pipeline::{Binding, BindingKind, ComputeDesc, GraphicsDesc, Pipeline, VertexAttribute};
+pub use query::TimestampPool;
+pub use resource::{Buffer, Image, ImageDesc, ImageView, Memory, Sampler, SamplerDesc};
+pub use sync::Semaphore;
+pub use validation::{Message, Severity, ValidationLog};

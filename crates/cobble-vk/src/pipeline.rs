@@ -1,0 +1,387 @@
+//! Pipelines (graphics with dynamic rendering, and compute) with their
+//! push-descriptor set layout and push-constant range. Shader modules live
+//! only for pipeline creation. The layout is built from a binding table the
+//! caller states; the root crate checks that table against its shaders.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::device::{Device, DeviceShared, Garbage};
+use crate::error::{CallExt, Result, VkError};
+
+/// The kind of resource at a binding of set 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    SampledImage,
+    StorageImage,
+    UniformBuffer,
+}
+
+/// One binding of set 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Binding {
+    pub binding: u32,
+    pub kind: BindingKind,
+    pub stages: vk::ShaderStageFlags,
+}
+
+/// One vertex attribute at binding 0.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexAttribute {
+    pub location: u32,
+    pub format: vk::Format,
+    pub offset: u32,
+}
+
+/// A graphics pipeline description.
+pub struct GraphicsDesc<'a> {
+    pub name: &'a str,
+    pub vertex: &'a [u32],
+    pub fragment: &'a [u32],
+    /// Specialization constants (id, 32-bit value) for both stages.
+    pub specialization: &'a [(u32, u32)],
+    pub vertex_stride: u32,
+    pub attributes: &'a [VertexAttribute],
+    pub color_formats: &'a [vk::Format],
+    pub depth_format: Option<vk::Format>,
+    pub cull_back: bool,
+    pub bindings: &'a [Binding],
+    pub push_constant_bytes: u32,
+}
+
+/// A compute pipeline description.
+pub struct ComputeDesc<'a> {
+    pub name: &'a str,
+    pub shader: &'a [u32],
+    pub specialization: &'a [(u32, u32)],
+    pub bindings: &'a [Binding],
+    pub push_constant_bytes: u32,
+}
+
+/// A pipeline, its layout and its push-descriptor set layout.
+pub struct Pipeline {
+    shared: Arc<DeviceShared>,
+    raw: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    bind_point: vk::PipelineBindPoint,
+    push_stages: vk::ShaderStageFlags,
+}
+
+struct Layout {
+    set: vk::DescriptorSetLayout,
+    pipeline: vk::PipelineLayout,
+    push_stages: vk::ShaderStageFlags,
+}
+
+fn make_layout(
+    shared: &DeviceShared,
+    name: &str,
+    bindings: &[Binding],
+    push_bytes: u32,
+    push_stages: vk::ShaderStageFlags,
+) -> Result<Layout> {
+    let b: Vec<_> = bindings
+        .iter()
+        .map(|b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b.binding)
+                .descriptor_count(1)
+                .stage_flags(b.stages)
+                .descriptor_type(match b.kind {
+                    BindingKind::SampledImage => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+                    BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+                })
+        })
+        .collect();
+    let info = vk::DescriptorSetLayoutCreateInfo::default()
+        .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+        .bindings(&b);
+    // SAFETY: valid create info.
+    let set = unsafe { shared.raw.create_descriptor_set_layout(&info, None) }
+        .call("vkCreateDescriptorSetLayout")?;
+    let sets = [set];
+    let ranges = [vk::PushConstantRange::default()
+        .stage_flags(push_stages)
+        .offset(0)
+        .size(push_bytes)];
+    let mut li = vk::PipelineLayoutCreateInfo::default().set_layouts(&sets);
+    if push_bytes > 0 {
+        li = li.push_constant_ranges(&ranges);
+    }
+    // SAFETY: valid create info.
+    let pipeline = match unsafe { shared.raw.create_pipeline_layout(&li, None) } {
+        Ok(l) => l,
+        Err(result) => {
+            shared.defer(Garbage::DescriptorSetLayout(set));
+            return Err(VkError::Call {
+                call: "vkCreatePipelineLayout",
+                result,
+            });
+        }
+    };
+    shared.set_name(set, &format!("{name} set layout"));
+    shared.set_name(pipeline, &format!("{name} layout"));
+    Ok(Layout {
+        set,
+        pipeline,
+        push_stages,
+    })
+}
+
+struct Module<'a>(&'a DeviceShared, vk::ShaderModule);
+
+impl<'a> Module<'a> {
+    fn new(shared: &'a DeviceShared, code: &[u32]) -> Result<Self> {
+        let info = vk::ShaderModuleCreateInfo::default().code(code);
+        // SAFETY: `code` is SPIR-V produced by build.rs.
+        let m =
+            unsafe { shared.raw.create_shader_module(&info, None) }.call("vkCreateShaderModule")?;
+        Ok(Module(shared, m))
+    }
+}
+
+impl Drop for Module<'_> {
+    fn drop(&mut self) {
+        // SAFETY: modules may be destroyed once pipelines are created.
+        unsafe { self.0.raw.destroy_shader_module(self.1, None) };
+    }
+}
+
+fn spec_data(spec: &[(u32, u32)]) -> (Vec<vk::SpecializationMapEntry>, Vec<u8>) {
+    let entries = spec
+        .iter()
+        .enumerate()
+        .map(|(i, (id, _))| vk::SpecializationMapEntry {
+            constant_id: *id,
+            offset: (i * 4) as u32,
+            size: 4,
+        })
+        .collect();
+    let data = spec.iter().flat_map(|(_, v)| v.to_ne_bytes()).collect();
+    (entries, data)
+}
+
+impl Pipeline {
+    /// Creates a graphics pipeline for dynamic rendering.
+    pub fn graphics(device: &Device, desc: &GraphicsDesc) -> Result<Self> {
+        let shared = &device.shared;
+        let stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let layout = make_layout(
+            shared,
+            desc.name,
+            desc.bindings,
+            desc.push_constant_bytes,
+            stages_all,
+        )?;
+        let result = Self::create_graphics(shared, desc, layout.pipeline);
+        Self::finish(
+            device,
+            desc.name,
+            result,
+            layout,
+            vk::PipelineBindPoint::GRAPHICS,
+        )
+    }
+
+    fn create_graphics(
+        shared: &DeviceShared,
+        desc: &GraphicsDesc,
+        layout: vk::PipelineLayout,
+    ) -> Result<vk::Pipeline> {
+        let vs = Module::new(shared, desc.vertex)?;
+        let fs = Module::new(shared, desc.fragment)?;
+        let (entries, data) = spec_data(desc.specialization);
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
+        let main = c"main";
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs.1)
+                .name(main)
+                .specialization_info(&spec),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs.1)
+                .name(main)
+                .specialization_info(&spec),
+        ];
+        let vb = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: desc.vertex_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attrs: Vec<_> = desc
+            .attributes
+            .iter()
+            .map(|a| vk::VertexInputAttributeDescription {
+                location: a.location,
+                binding: 0,
+                format: a.format,
+                offset: a.offset,
+            })
+            .collect();
+        let mut vi = vk::PipelineVertexInputStateCreateInfo::default();
+        if !attrs.is_empty() {
+            vi = vi
+                .vertex_binding_descriptions(&vb)
+                .vertex_attribute_descriptions(&attrs);
+        }
+        let ia = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let vp = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let rs = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(if desc.cull_back {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::NONE
+            })
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let ms = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth_format.is_some())
+            .depth_write_enable(desc.depth_format.is_some())
+            .depth_compare_op(vk::CompareOp::LESS);
+        let blend: Vec<_> = desc
+            .color_formats
+            .iter()
+            .map(|_| {
+                vk::PipelineColorBlendAttachmentState::default()
+                    .color_write_mask(vk::ColorComponentFlags::RGBA)
+            })
+            .collect();
+        let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+        let dyn_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dyn_states);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(desc.color_formats)
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vi)
+            .input_assembly_state(&ia)
+            .viewport_state(&vp)
+            .rasterization_state(&rs)
+            .multisample_state(&ms)
+            .depth_stencil_state(&ds)
+            .color_blend_state(&cb)
+            .dynamic_state(&dy)
+            .layout(layout)
+            .push_next(&mut rendering);
+        // SAFETY: every pointer in `info` outlives the call.
+        unsafe {
+            shared
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map(|v| v[0])
+        .map_err(|(_, result)| VkError::Call {
+            call: "vkCreateGraphicsPipelines",
+            result,
+        })
+    }
+
+    /// Creates a compute pipeline.
+    pub fn compute(device: &Device, desc: &ComputeDesc) -> Result<Self> {
+        let shared = &device.shared;
+        let layout = make_layout(
+            shared,
+            desc.name,
+            desc.bindings,
+            desc.push_constant_bytes,
+            vk::ShaderStageFlags::COMPUTE,
+        )?;
+        let result = (|| {
+            let cs = Module::new(shared, desc.shader)?;
+            let (entries, data) = spec_data(desc.specialization);
+            let spec = vk::SpecializationInfo::default()
+                .map_entries(&entries)
+                .data(&data);
+            let stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::COMPUTE)
+                .module(cs.1)
+                .name(c"main")
+                .specialization_info(&spec);
+            let info = vk::ComputePipelineCreateInfo::default()
+                .stage(stage)
+                .layout(layout.pipeline);
+            // SAFETY: pointers outlive the call.
+            unsafe {
+                shared
+                    .raw
+                    .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+            }
+            .map(|v| v[0])
+            .map_err(|(_, result)| VkError::Call {
+                call: "vkCreateComputePipelines",
+                result,
+            })
+        })();
+        Self::finish(
+            device,
+            desc.name,
+            result,
+            layout,
+            vk::PipelineBindPoint::COMPUTE,
+        )
+    }
+
+    fn finish(
+        device: &Device,
+        name: &str,
+        result: Result<vk::Pipeline>,
+        layout: Layout,
+        bind_point: vk::PipelineBindPoint,
+    ) -> Result<Self> {
+        let shared = &device.shared;
+        match result {
+            Ok(raw) => {
+                shared.set_name(raw, name);
+                Ok(Pipeline {
+                    shared: shared.clone(),
+                    raw,
+                    layout: layout.pipeline,
+                    set_layout: layout.set,
+                    bind_point,
+                    push_stages: layout.push_stages,
+                })
+            }
+            Err(e) => {
+                shared.defer(Garbage::PipelineLayout(layout.pipeline));
+                shared.defer(Garbage::DescriptorSetLayout(layout.set));
+                Err(e)
+            }
+        }
+    }
+
+    pub fn raw(&self) -> vk::Pipeline {
+        self.raw
+    }
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout
+    }
+    pub fn bind_point(&self) -> vk::PipelineBindPoint {
+        self.bind_point
+    }
+    pub fn push_stages(&self) -> vk::ShaderStageFlags {
+        self.push_stages
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        self.shared.defer(Garbage::Pipeline(self.raw));
+        self.shared.defer(Garbage::PipelineLayout(self.layout));
+        self.shared
+            .defer(Garbage::DescriptorSetLayout(self.set_layout));
+    }
+}

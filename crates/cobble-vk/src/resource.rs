@@ -1,0 +1,446 @@
+//! RAII buffers, images (with their default view) and samplers.
+//!
+//! Invariant: dropping a resource never destroys it immediately; the handle
+//! is queued on the device and destroyed once the timeline passes every
+//! submission made before the drop. Images created with [`Image::borrowed`]
+//! (swapchain or engine images) are never destroyed by us.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use crate::device::{Device, DeviceShared, Garbage};
+use crate::error::{CallExt, Result, VkError};
+
+/// Where a buffer lives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Memory {
+    /// Device-local, not mapped.
+    Gpu,
+    /// Host-visible, mapped, written by the CPU (uploads, uniforms).
+    Upload,
+    /// Host-visible, mapped, read by the CPU (readback).
+    Readback,
+}
+
+fn allocate(
+    shared: &DeviceShared,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation> {
+    let mut guard = shared
+        .allocator
+        .lock()
+        .map_err(|_| VkError::Invalid("allocator lock poisoned".into()))?;
+    let alloc = guard
+        .as_mut()
+        .ok_or_else(|| VkError::Invalid("allocator already dropped".into()))?;
+    alloc
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|source| VkError::Alloc {
+            name: name.into(),
+            source,
+        })
+}
+
+/// A buffer with its memory.
+pub struct Buffer {
+    shared: Arc<DeviceShared>,
+    raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    size: u64,
+}
+
+impl Buffer {
+    /// Creates a buffer of `size` bytes.
+    pub fn new(
+        device: &Device,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        memory: Memory,
+    ) -> Result<Self> {
+        let shared = &device.shared;
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(4))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info.
+        let raw = unsafe { shared.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+        // SAFETY: `raw` was just created on this device.
+        let req = unsafe { shared.raw.get_buffer_memory_requirements(raw) };
+        let location = match memory {
+            Memory::Gpu => MemoryLocation::GpuOnly,
+            Memory::Upload => MemoryLocation::CpuToGpu,
+            Memory::Readback => MemoryLocation::GpuToCpu,
+        };
+        let allocation = match allocate(shared, name, req, location, true) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: unused, just created.
+                unsafe { shared.raw.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: memory from the allocator satisfies `req`.
+        if let Err(result) = unsafe {
+            shared
+                .raw
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        } {
+            shared.defer(Garbage::Buffer(raw, Some(allocation)));
+            return Err(VkError::Call {
+                call: "vkBindBufferMemory",
+                result,
+            });
+        }
+        shared.set_name(raw, name);
+        Ok(Buffer {
+            shared: shared.clone(),
+            raw,
+            allocation: Some(allocation),
+            size,
+        })
+    }
+
+    /// The raw handle.
+    pub fn raw(&self) -> vk::Buffer {
+        self.raw
+    }
+
+    /// Size in bytes as requested.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// Copies `data` to the start of a mapped buffer.
+    pub fn write(&mut self, data: &[u8]) -> Result<()> {
+        self.write_at(0, data)
+    }
+
+    /// Copies `data` at byte `offset` of a mapped buffer.
+    pub fn write_at(&mut self, offset: usize, data: &[u8]) -> Result<()> {
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| VkError::Invalid("buffer is not host-visible".into()))?;
+        let end = offset
+            .checked_add(data.len())
+            .filter(|e| *e <= slice.len())
+            .ok_or_else(|| VkError::Invalid("write past the end of the buffer".into()))?;
+        slice[offset..end].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The mapped contents (readback and upload buffers).
+    pub fn read(&self) -> Result<&[u8]> {
+        let size = self.size as usize;
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..size.min(s.len())])
+            .ok_or_else(|| VkError::Invalid("buffer is not host-visible".into()))
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        self.shared
+            .defer(Garbage::Buffer(self.raw, self.allocation.take()));
+    }
+}
+
+/// Description of a 2D image.
+#[derive(Clone, Debug)]
+pub struct ImageDesc<'a> {
+    pub name: &'a str,
+    pub width: u32,
+    pub height: u32,
+    pub mips: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+}
+
+impl ImageDesc<'_> {
+    /// Number of levels of a full mip chain for `w`×`h`.
+    pub fn full_mips(w: u32, h: u32) -> u32 {
+        32 - w.max(h).max(1).leading_zeros()
+    }
+}
+
+/// A 2D image with memory and a view of all its levels.
+pub struct Image {
+    shared: Arc<DeviceShared>,
+    raw: vk::Image,
+    view: vk::ImageView,
+    allocation: Option<Allocation>,
+    width: u32,
+    height: u32,
+    mips: u32,
+    format: vk::Format,
+    owned: bool,
+}
+
+pub(crate) fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+fn create_view(
+    shared: &DeviceShared,
+    image: vk::Image,
+    format: vk::Format,
+    base_mip: u32,
+    mips: u32,
+) -> Result<vk::ImageView> {
+    let info = vk::ImageViewCreateInfo::default()
+        .image(image)
+        .view_type(vk::ImageViewType::TYPE_2D)
+        .format(format)
+        .subresource_range(
+            vk::ImageSubresourceRange::default()
+                .aspect_mask(aspect_of(format))
+                .base_mip_level(base_mip)
+                .level_count(mips)
+                .layer_count(1),
+        );
+    // SAFETY: `image` is a live image of this device with these levels.
+    unsafe { shared.raw.create_image_view(&info, None) }.call("vkCreateImageView")
+}
+
+impl Image {
+    /// Creates a device-local image and its view.
+    pub fn new(device: &Device, desc: &ImageDesc) -> Result<Self> {
+        let shared = &device.shared;
+        if desc.width == 0 || desc.height == 0 || desc.mips == 0 {
+            return Err(VkError::Invalid(format!(
+                "image `{}` has zero size ({}x{}, {} mips)",
+                desc.name, desc.width, desc.height, desc.mips
+            )));
+        }
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(desc.mips)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info.
+        let raw = unsafe { shared.raw.create_image(&info, None) }.call("vkCreateImage")?;
+        // SAFETY: live image.
+        let req = unsafe { shared.raw.get_image_memory_requirements(raw) };
+        let allocation = match allocate(shared, desc.name, req, MemoryLocation::GpuOnly, false) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: unused, just created.
+                unsafe { shared.raw.destroy_image(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: the allocation satisfies `req`.
+        let bound = unsafe {
+            shared
+                .raw
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .call("vkBindImageMemory")
+        .and_then(|_| create_view(shared, raw, desc.format, 0, desc.mips));
+        let view = match bound {
+            Ok(v) => v,
+            Err(e) => {
+                shared.defer(Garbage::Image(raw, Some(allocation)));
+                return Err(e);
+            }
+        };
+        shared.set_name(raw, desc.name);
+        shared.set_name(view, &format!("{} view", desc.name));
+        Ok(Image {
+            shared: shared.clone(),
+            raw,
+            view,
+            allocation: Some(allocation),
+            width: desc.width,
+            height: desc.height,
+            mips: desc.mips,
+            format: desc.format,
+            owned: true,
+        })
+    }
+
+    /// Wraps an image cobble does not own (a swapchain or engine image).
+    /// A view is created (and destroyed by us); the image never is.
+    ///
+    /// # Safety
+    /// `raw` must be a live 2D image of `device` with at least `mips` levels
+    /// of `format`, outliving this wrapper and every submission using it.
+    pub unsafe fn borrowed(
+        device: &Device,
+        raw: vk::Image,
+        width: u32,
+        height: u32,
+        mips: u32,
+        format: vk::Format,
+    ) -> Result<Self> {
+        let view = create_view(&device.shared, raw, format, 0, mips)?;
+        Ok(Image {
+            shared: device.shared.clone(),
+            raw,
+            view,
+            allocation: None,
+            width,
+            height,
+            mips,
+            format,
+            owned: false,
+        })
+    }
+
+    /// A view of one mip level (for storage writes per level). The caller
+    /// owns the returned view.
+    pub fn level_view(&self, level: u32) -> Result<ImageView> {
+        let view = create_view(&self.shared, self.raw, self.format, level, 1)?;
+        Ok(ImageView {
+            shared: self.shared.clone(),
+            raw: view,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    pub fn mips(&self) -> u32 {
+        self.mips
+    }
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+    /// Whether cobble owns (and will destroy) the image.
+    pub fn owned(&self) -> bool {
+        self.owned
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        self.shared.defer(Garbage::ImageView(self.view));
+        // Borrowed images carry no allocation: `destroy` skips them.
+        self.shared
+            .defer(Garbage::Image(self.raw, self.allocation.take()));
+    }
+}
+
+/// An extra image view (e.g. one mip level) with deferred destruction.
+pub struct ImageView {
+    shared: Arc<DeviceShared>,
+    raw: vk::ImageView,
+}
+
+impl ImageView {
+    pub fn raw(&self) -> vk::ImageView {
+        self.raw
+    }
+}
+
+impl Drop for ImageView {
+    fn drop(&mut self) {
+        self.shared.defer(Garbage::ImageView(self.raw));
+    }
+}
+
+/// Sampler settings cobble uses.
+#[derive(Clone, Copy, Debug)]
+pub struct SamplerDesc {
+    pub address: vk::SamplerAddressMode,
+    pub linear: bool,
+    pub mipmaps: bool,
+    /// 1.0 disables anisotropic filtering.
+    pub anisotropy: f32,
+}
+
+/// A sampler.
+pub struct Sampler {
+    shared: Arc<DeviceShared>,
+    raw: vk::Sampler,
+}
+
+impl Sampler {
+    pub fn new(device: &Device, name: &str, desc: &SamplerDesc) -> Result<Self> {
+        let filter = if desc.linear {
+            vk::Filter::LINEAR
+        } else {
+            vk::Filter::NEAREST
+        };
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(filter)
+            .min_filter(filter)
+            .mipmap_mode(if desc.linear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            })
+            .address_mode_u(desc.address)
+            .address_mode_v(desc.address)
+            .address_mode_w(desc.address)
+            .anisotropy_enable(desc.anisotropy > 1.0)
+            .max_anisotropy(desc.anisotropy.max(1.0))
+            .min_lod(0.0)
+            .max_lod(if desc.mipmaps {
+                vk::LOD_CLAMP_NONE
+            } else {
+                0.0
+            });
+        // SAFETY: valid create info; anisotropy was enabled at device creation.
+        let raw =
+            unsafe { device.shared.raw.create_sampler(&info, None) }.call("vkCreateSampler")?;
+        device.shared.set_name(raw, name);
+        Ok(Sampler {
+            shared: device.shared.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Sampler {
+        self.raw
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        self.shared.defer(Garbage::Sampler(self.raw));
+    }
+}

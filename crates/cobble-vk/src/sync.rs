@@ -1,0 +1,67 @@
+//! Extra timeline semaphores (the device's own timeline lives in `device`).
+//! Used to gate submissions on host or external events.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::device::{Device, DeviceShared};
+use crate::error::{CallExt, Result};
+
+/// A timeline semaphore owned by cobble.
+pub struct Semaphore {
+    shared: Arc<DeviceShared>,
+    raw: vk::Semaphore,
+}
+
+impl Semaphore {
+    /// Creates a timeline semaphore at value 0.
+    pub fn timeline(device: &Device, name: &str) -> Result<Self> {
+        let mut ty = vk::SemaphoreTypeCreateInfo::default()
+            .semaphore_type(vk::SemaphoreType::TIMELINE)
+            .initial_value(0);
+        let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
+        // SAFETY: valid device.
+        let raw =
+            unsafe { device.shared.raw.create_semaphore(&info, None) }.call("vkCreateSemaphore")?;
+        device.shared.set_name(raw, name);
+        Ok(Semaphore {
+            shared: device.shared.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Semaphore {
+        self.raw
+    }
+
+    /// Signals `value` from the host.
+    pub fn signal(&self, value: u64) -> Result<()> {
+        let info = vk::SemaphoreSignalInfo::default()
+            .semaphore(self.raw)
+            .value(value);
+        // SAFETY: live semaphore, value increases (caller's contract).
+        unsafe { self.shared.raw.signal_semaphore(&info) }.call("vkSignalSemaphore")
+    }
+}
+
+impl Drop for Semaphore {
+    fn drop(&mut self) {
+        // Semaphores may be waited on by in-flight work: wait for the device
+        // timeline to pass everything submitted so far, then destroy.
+        let value = self
+            .shared
+            .submitted
+            .load(std::sync::atomic::Ordering::SeqCst);
+        let sems = [self.shared.timeline];
+        let values = [value];
+        let info = vk::SemaphoreWaitInfo::default()
+            .semaphores(&sems)
+            .values(&values);
+        // SAFETY: live handles; after the wait no submission references `raw`.
+        unsafe {
+            let _ = self.shared.raw.wait_semaphores(&info, 60_000_000_000);
+            self.shared.raw.destroy_semaphore(self.raw, None);
+        }
+    }
+}

@@ -1,0 +1,113 @@
+//! Uploads and readbacks through staging buffers: one submission each,
+//! waited on before returning (setup and test paths, not per-frame paths).
+
+use ash::vk;
+
+use crate::access::Access;
+use crate::command::CommandBuffer;
+use crate::device::Device;
+use crate::error::{Result, VkError};
+use crate::resource::{Buffer, Image, Memory};
+
+/// Bytes per texel of the formats cobble reads or writes from the host.
+pub fn texel_bytes(format: vk::Format) -> Result<usize> {
+    Ok(match format {
+        vk::Format::R8_UNORM => 1,
+        vk::Format::R16_UNORM | vk::Format::R8G8_UNORM => 2,
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::B8G8R8A8_SRGB
+        | vk::Format::R32_SFLOAT
+        | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        f => {
+            return Err(VkError::Invalid(format!(
+                "no host transfer for format {f:?}"
+            )))
+        }
+    })
+}
+
+/// Creates a device-local buffer holding `data`.
+pub fn upload_buffer(
+    device: &Device,
+    name: &str,
+    data: &[u8],
+    usage: vk::BufferUsageFlags,
+) -> Result<Buffer> {
+    let mut staging = Buffer::new(
+        device,
+        &format!("{name} staging"),
+        data.len() as u64,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Memory::Upload,
+    )?;
+    staging.write(data)?;
+    let buffer = Buffer::new(
+        device,
+        name,
+        data.len() as u64,
+        usage | vk::BufferUsageFlags::TRANSFER_DST,
+        Memory::Gpu,
+    )?;
+    let mut cmd = CommandBuffer::new(device, &format!("upload {name}"))?;
+    cmd.copy_buffer(&staging, &buffer);
+    let done = cmd.submit(&[])?;
+    device.wait(done)?;
+    Ok(buffer)
+}
+
+/// Writes `data` (tightly packed mip 0) into `image`, leaving level 0 in
+/// `TransferWrite` state. Record the following barrier yourself.
+pub fn upload_level0(
+    cmd: &mut CommandBuffer,
+    device: &Device,
+    image: &Image,
+    data: &[u8],
+) -> Result<Buffer> {
+    let expect = image.width() as usize * image.height() as usize * texel_bytes(image.format())?;
+    if data.len() != expect {
+        return Err(VkError::Invalid(format!(
+            "upload of {} bytes into a {}x{} {:?} image (expects {expect})",
+            data.len(),
+            image.width(),
+            image.height(),
+            image.format()
+        )));
+    }
+    let mut staging = Buffer::new(
+        device,
+        "image staging",
+        data.len() as u64,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Memory::Upload,
+    )?;
+    staging.write(data)?;
+    cmd.image_barrier(image, Access::Undefined, Access::TransferWrite, None);
+    cmd.copy_buffer_to_image(&staging, image, 0);
+    Ok(staging)
+}
+
+/// Reads mip 0 of `image`, currently in state `from`, into tightly packed
+/// bytes. The image is left in `TransferRead` state.
+pub fn read_image(device: &Device, image: &Image, from: Access) -> Result<Vec<u8>> {
+    let size = image.width() as u64 * image.height() as u64 * texel_bytes(image.format())? as u64;
+    let buffer = Buffer::new(
+        device,
+        "readback",
+        size,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        Memory::Readback,
+    )?;
+    let mut cmd = CommandBuffer::new(device, "readback")?;
+    cmd.begin_label("readback");
+    cmd.image_barrier(image, from, Access::TransferRead, None);
+    cmd.copy_image_to_buffer(image, Access::TransferRead, &buffer);
+    cmd.buffer_barrier(&buffer, Access::TransferWrite, Access::HostRead);
+    cmd.end_label();
+    let done = cmd.submit(&[])?;
+    device.wait(done)?;
+    Ok(buffer.read()?.to_vec())
+}

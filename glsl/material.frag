@@ -1,0 +1,134 @@
+#version 460
+// material.frag: the parallax material. One core (pom.glsl) for every
+// method; the method and output set are compile-time defines:
+//   METHOD      0 bump mapping, 1 parallax occlusion mapping (the paper)
+//   PIXEL_DEPTH 1 writes the displaced depth (conservative depth_greater)
+//   AOV         1 writes the per-pixel AOVs to attachments 1..3
+#extension GL_GOOGLE_include_directive : require
+#include "pom.glsl"
+
+#ifndef METHOD
+#define METHOD 1
+#endif
+
+layout(set = 0, binding = 2) uniform sampler2D normal_tex;
+layout(set = 0, binding = 3) uniform sampler2D albedo_tex;
+
+layout(location = 0) in vec3 v_world;
+layout(location = 1) in vec2 v_uv;
+layout(location = 2) in vec3 v_normal;
+layout(location = 3) in vec4 v_tangent;
+
+layout(location = 0) out vec4 out_color;
+#if AOV
+layout(location = 1) out vec4 out_aov0;   // entry.u, entry.v, ppd.u, ppd.v
+layout(location = 2) out vec4 out_aov1;   // hit.u, hit.v, hit.depth, visibility
+layout(location = 3) out vec4 out_aov2;   // lod, steps, coverage, 0
+#endif
+#if PIXEL_DEPTH
+layout(depth_greater) out float gl_FragDepth;
+#endif
+
+vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
+    vec3 n = textureGrad(normal_tex, uv, dx, dy).xyz * 2.0 - 1.0;
+    // Internal tangent space: +Y along +v (image down). OpenGL maps store
+    // green toward image-up, DirectX maps toward image-down.
+    n.y = NORMAL_DX ? n.y : -n.y;
+    return safe_dir(n, 1e-3);
+}
+
+void main() {
+    // Derivatives first, in uniform control flow.
+    vec2 uv0 = v_uv;
+    vec2 dx = dFdx(uv0);
+    vec2 dy = dFdy(uv0);
+#if PIXEL_DEPTH
+    vec3 dpx = dFdx(v_world);
+    vec3 dpy = dFdy(v_world);
+#endif
+
+    // Per-pixel orthonormal frame (Gram-Schmidt), robust to degenerate input.
+    vec3 N = v_normal;
+    N = length(N) > EPS ? normalize(N) : vec3(0.0, 0.0, 1.0);
+    vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
+    if (length(T) < EPS) {
+        T = abs(N.x) < 0.9 ? cross(N, vec3(1, 0, 0)) : cross(N, vec3(0, 1, 0));
+    }
+    T = normalize(T);
+    float sgn = v_tangent.w < 0.0 ? -1.0 : 1.0;
+    vec3 B = sgn * cross(N, T);
+    mat3 to_ts = transpose(mat3(T, B, N));
+
+    vec3 to_eye = u.camera_pos.xyz - v_world;
+    vec3 Vw = length(to_eye) > EPS ? normalize(to_eye) : N;
+    vec3 V = safe_dir(to_ts * Vw, 1e-3);
+    vec3 Lw = u.light_dir.xyz;
+    Lw = length(Lw) > EPS ? normalize(Lw) : N;
+    vec3 Lraw = to_ts * Lw;
+    vec3 L = safe_dir(Lraw, -1.0);
+
+    float lod = lod_level(dx, dy);
+    float w = (METHOD == 0) ? 0.0 : lod_weight(lod);
+    vec2 ppd = -DEPTH_SCALE * V.xy / V.z;
+
+    float d_hit = 0.0;
+    float steps = 0.0;
+    float vis = 1.0;
+    if (w > 0.0) {
+        // The paper's sample count, n = mix(n_max, n_min, N.V), reduced
+        // toward n_min through the LOD band.
+        float n = mix(N_MAX, N_MIN, clamp(V.z, 0.0, 1.0));
+        n = mix(N_MIN, n, w);
+        RayHit hit = ray_cast(uv0, ppd, n, dx, dy);
+        d_hit = hit.depth;
+        steps = hit.steps;
+        if (SHADOWS && L.z > 0.0) {
+            vec2 uvh = uv0 + ppd * d_hit;
+            vis = mix(1.0, soft_shadow(uvh, L, lod, dx, dy, steps), w);
+        }
+    }
+    // Through the band the offset (and so the depth) fades to bump mapping.
+    float d_eff = d_hit * w;
+    vec2 uv = uv0 + ppd * d_eff;
+
+    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.p2.xy)) || any(greaterThan(uv, u.p2.zw)))) {
+        discard;
+    }
+
+    vec3 n = decode_normal(uv, dx, dy);
+    vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
+    // Fade light that reaches below the geometric horizon instead of
+    // cutting it (bump normals can face a light the polygon does not).
+    float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
+    float ndl = max(dot(n, L), 0.0) * horizon;
+    vec3 H = safe_dir(L + V, -1.0);
+    float spec = u.p3.x * pow(max(dot(n, H), 0.0), max(u.p3.y, 1.0)) * horizon * step(0.0, ndl);
+    vec3 light = u.light_color.rgb * u.light_dir.w;
+    vec3 color = albedo * (u.light_color.a + light * ndl * vis) + light * spec * vis;
+
+    if (DEBUG_VIEW == 1) {
+        color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
+    } else if (DEBUG_VIEW == 2) {
+        color = vec3(steps / 64.0);
+    } else if (DEBUG_VIEW == 3) {
+        color = vec3(d_eff);
+    }
+    out_color = vec4(max(color, vec3(0.0)), 1.0);
+
+#if PIXEL_DEPTH
+    // Displaced point on the view ray: tangent-space length d*s/V.z in UV
+    // units, converted to world with this triangle's world-per-UV scale.
+    float area_w = length(cross(dpx, dpy));
+    float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
+    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
+    float t = DEPTH_SCALE * d_eff / V.z * scale;
+    vec4 clip = u.view_proj * vec4(v_world - Vw * t, 1.0);
+    float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
+    gl_FragDepth = (z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
+#endif
+#if AOV
+    out_aov0 = vec4(uv0, ppd);
+    out_aov1 = vec4(uv0 + ppd * d_eff, d_eff, vis);
+    out_aov2 = vec4(lod, steps, 1.0, 0.0);
+#endif
+}

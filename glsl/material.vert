@@ -1,0 +1,26 @@
+#version 460
+// material.vert: world position, UV and the per-vertex tangent frame
+// (MikkTSpace, bitangent sign in tangent.w). The fragment stage rebuilds
+// an orthonormal frame per pixel and forms V and L in tangent space there.
+#include "common.glsl"
+
+layout(location = 0) in vec3 in_pos;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec4 in_tangent;
+layout(location = 3) in vec2 in_uv;
+
+layout(location = 0) out vec3 v_world;
+layout(location = 1) out vec2 v_uv;
+layout(location = 2) out vec3 v_normal;
+layout(location = 3) out vec4 v_tangent;
+
+void main() {
+    vec4 world = u.model * vec4(in_pos, 1.0);
+    v_world = world.xyz;
+    v_uv = in_uv;
+    v_normal = mat3(u.normal_matrix) * in_normal;
+    // Tangents transform with the model matrix; a mirroring transform
+    // (negative determinant) flips handedness, folded into the sign.
+    v_tangent = vec4(mat3(u.model) * in_tangent.xyz, in_tangent.w * u.p3.z);
+    gl_Position = u.view_proj * world;
+}

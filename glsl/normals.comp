@@ -1,0 +1,34 @@
+#version 460
+// normals.comp: tangent-space normal map from the height map, with the
+// material's depth scale, written in the OpenGL convention (green toward
+// image-up) so it decodes like an artist's GL map. Central differences of
+// mip 0 with the material's addressing (wrap or clamp).
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0) uniform sampler2D height_tex;
+layout(set = 0, binding = 1, rgba8) uniform writeonly image2D normal_out;
+
+layout(push_constant) uniform Push {
+    float depth_scale;   // UV units per unit of depth
+    int height_is_depth; // 1: texel stores depth (black = top)
+    int wrap;            // 1: repeat, 0: clamp
+    int pad;
+} pc;
+
+float h_at(ivec2 p, ivec2 size) {
+    p = pc.wrap != 0 ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+    float t = texelFetch(height_tex, p, 0).r;
+    return pc.height_is_depth != 0 ? 1.0 - t : t;
+}
+
+void main() {
+    ivec2 size = textureSize(height_tex, 0);
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (p.x >= size.x || p.y >= size.y) return;
+    // Surface z = depth_scale * h (UV units); derivatives per UV unit.
+    float dhdu = 0.5 * (h_at(p + ivec2(1, 0), size) - h_at(p - ivec2(1, 0), size)) * float(size.x);
+    float dhdv = 0.5 * (h_at(p + ivec2(0, 1), size) - h_at(p - ivec2(0, 1), size)) * float(size.y);
+    vec3 n = normalize(vec3(-pc.depth_scale * dhdu, -pc.depth_scale * dhdv, 1.0));
+    n.y = -n.y; // internal +v is image-down; GL green is image-up
+    imageStore(normal_out, p, vec4(n * 0.5 + 0.5, 1.0));
+}

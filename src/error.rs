@@ -1,0 +1,23 @@
+//! Renderer errors.
+
+/// Errors from preparing or rendering a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Vulkan(#[from] cobble_vk::VkError),
+    #[error("material `{material}`: `{field}`: {message}")]
+    Material {
+        material: String,
+        field: &'static str,
+        message: String,
+    },
+    #[error("scene: {0}")]
+    Scene(String),
+    #[error("render option `{field}`: {message}")]
+    Option {
+        field: &'static str,
+        message: String,
+    },
+}
+
+pub type Result<T> = std::result::Result<T, RenderError>;
