@@ -201,7 +201,7 @@ impl Device {
     }
 
     /// Names a Vulkan object for debuggers and validation messages.
-    pub fn set_name<H: Handle>(&self, handle: H, name: &str) {
+    pub fn set_name<H: Handle + Copy>(&self, handle: H, name: &str) {
         self.shared.set_name(handle, name);
     }
 
@@ -276,7 +276,10 @@ impl Device {
 }
 
 impl DeviceShared {
-    pub(crate) fn set_name<H: Handle>(&self, handle: H, name: &str) {
+    pub(crate) fn set_name<H: Handle + Copy>(&self, handle: H, name: &str) {
+        if handle.as_raw() == 0 {
+            return;
+        }
         let Ok(name) = CString::new(name) else { return };
         let info = vk::DebugUtilsObjectNameInfoEXT::default()
             .object_handle(handle)

@@ -226,8 +226,18 @@ fn create_view(
     unsafe { shared.raw.create_image_view(&info, None) }.call("vkCreateImageView")
 }
 
+/// Usages that allow an image view; transfer-only images get none.
+const VIEW_USAGES: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::SAMPLED.as_raw()
+        | vk::ImageUsageFlags::STORAGE.as_raw()
+        | vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::INPUT_ATTACHMENT.as_raw(),
+);
+
 impl Image {
-    /// Creates a device-local image and its view.
+    /// Creates a device-local image and, when its usage allows one, a view
+    /// of all its levels (`view()` is null for transfer-only images).
     pub fn new(device: &Device, desc: &ImageDesc) -> Result<Self> {
         let shared = &device.shared;
         if desc.width == 0 || desc.height == 0 || desc.mips == 0 {
@@ -270,7 +280,13 @@ impl Image {
                 .bind_image_memory(raw, allocation.memory(), allocation.offset())
         }
         .call("vkBindImageMemory")
-        .and_then(|_| create_view(shared, raw, desc.format, 0, desc.mips));
+        .and_then(|_| {
+            if desc.usage.intersects(VIEW_USAGES) {
+                create_view(shared, raw, desc.format, 0, desc.mips)
+            } else {
+                Ok(vk::ImageView::null())
+            }
+        });
         let view = match bound {
             Ok(v) => v,
             Err(e) => {
@@ -357,7 +373,9 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        self.shared.defer(Garbage::ImageView(self.view));
+        if self.view != vk::ImageView::null() {
+            self.shared.defer(Garbage::ImageView(self.view));
+        }
         // Borrowed images carry no allocation: `destroy` skips them.
         self.shared
             .defer(Garbage::Image(self.raw, self.allocation.take()));

@@ -1,0 +1,113 @@
+//! End-to-end tests of the `cobble` binary: exit codes, messages, outputs.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn cobble(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args(args)
+        .output()
+        .expect("run cobble")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn render_with_validation_reports_zero_messages() {
+    let out = tmp("plane.png");
+    let o = cobble(&[
+        "render", "--builtin", "plane", "--validation", "--out",
+        out.to_str().unwrap(), "--width", "256", "--height", "256",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("validation: 0 errors, 0 warnings"), "{err}");
+    let img = image::open(&out).expect("output PNG decodes");
+    assert_eq!((img.width(), img.height()), (256, 256));
+}
+
+#[test]
+fn default_scene_renders_with_aov() {
+    let out = tmp("default.png");
+    let aov = tmp("default.exr");
+    let o = cobble(&[
+        "render", "--validation", "--out", out.to_str().unwrap(), "--aov",
+        aov.to_str().unwrap(), "--width", "128", "--height", "96",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("validation: 0 errors, 0 warnings"), "{err}");
+    let exr = exr::prelude::read_all_flat_layers_from_file(&aov).expect("AOV EXR reads");
+    let names: Vec<String> = exr.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    for want in cobble::AOV_CHANNELS {
+        assert!(names.iter().any(|n| n == want), "missing channel {want} in {names:?}");
+    }
+}
+
+#[test]
+fn missing_driver_is_a_clear_error_with_exit_2() {
+    let out = tmp("nodriver.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args(["render", "--out", out.to_str().unwrap()])
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no Vulkan driver"), "{err}");
+    assert!(err.contains("mesa-vulkan-drivers"), "names what to install: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists(), "no output file on failure");
+}
+
+#[test]
+fn bad_arguments_exit_2_and_name_the_field() {
+    let out = tmp("bad.png");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["render", "--out", o, "--width", "0"], "width"),
+        (vec!["render", "--out", o, "--height", "99999"], "height"),
+        (vec!["render", "--out", o, "--method", "magic"], "--method"),
+        (vec!["render", "--out", o, "--quality", "insane"], "--quality"),
+        (vec!["render", "--out", o, "--builtin", "moon"], "--builtin"),
+        (vec!["render", "--out", "/tmp/x.jpg"], "--out"),
+        (vec!["render", "--out", o, "--width", "abc"], "width"),
+        (vec!["render", "--out", o, "--debug-view", "9"], "debug_view"),
+        (vec!["frobnicate"], "frobnicate"),
+    ] {
+        let r = cobble(&args);
+        let err = stderr(&r);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote an output");
+    }
+}
+
+#[test]
+fn info_lists_devices_and_features() {
+    let o = cobble(&["info", "--validation"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(text.contains("Vulkan loader"), "{text}");
+    for f in ["dynamicRendering", "synchronization2", "timelineSemaphore", "timestamp period", "heap 0"] {
+        assert!(text.contains(f), "missing {f}: {text}");
+    }
+    assert!(text.contains("suitable for cobble     yes"), "{text}");
+}

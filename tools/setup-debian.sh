@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs what cobble needs on Debian 12 that a fresh machine lacks:
+# the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver), the validation
+# layers and tools, and the toolchain shaderc's source build needs.
+# Idempotent: installs only missing packages. Needs root or sudo.
+set -euo pipefail
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
+          cmake ninja-build g++ python3 pkg-config)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust (https://rustup.rs)" >&2; exit 1; }
