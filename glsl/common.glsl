@@ -15,7 +15,7 @@ layout(set = 0, binding = 0, std140) uniform Uniforms {
     vec4 p0;                 // depth_scale, n_min, n_max, lod_threshold
     vec4 p1;                 // lod_band, shadow_softening, height map width, height (texels)
     vec4 p2;                 // uv domain min.xy, max.xy (for discard)
-    vec4 p3;                 // specular strength, specular power, model det sign, unused
+    vec4 p3;                 // specular strength, specular power, model det sign, object index + 1
 } u;
 
 #define DEPTH_SCALE     u.p0.x

@@ -23,7 +23,7 @@ layout(location = 0) out vec4 out_color;
 #if AOV
 layout(location = 1) out vec4 out_aov0;   // entry.u, entry.v, ppd.u, ppd.v
 layout(location = 2) out vec4 out_aov1;   // hit.u, hit.v, hit.depth, visibility
-layout(location = 3) out vec4 out_aov2;   // lod, steps, coverage, 0
+layout(location = 3) out vec4 out_aov2;   // lod, steps, coverage, object
 #endif
 #if PIXEL_DEPTH
 layout(depth_greater) out float gl_FragDepth;
@@ -129,6 +129,7 @@ void main() {
 #if AOV
     out_aov0 = vec4(uv0, ppd);
     out_aov1 = vec4(uv0 + ppd * d_eff, d_eff, vis);
-    out_aov2 = vec4(lod, steps, 1.0, 0.0);
+    // Coverage: a parallax material (depth_scale > 0) was shaded here.
+    out_aov2 = vec4(lod, steps, DEPTH_SCALE > 0.0 ? 1.0 : 0.0, u.p3.w);
 #endif
 }

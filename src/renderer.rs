@@ -28,8 +28,9 @@ use crate::options::{Method, RenderOptions};
 use crate::shaders;
 use crate::texture::{self, MaterialTextures};
 
-/// AOV channel names, in order (see docs/material.md).
-pub const AOV_CHANNELS: [&str; 11] = [
+/// AOV channel names, in order (see docs/material.md). `object` is the
+/// scene object's index + 1 (0 where nothing was drawn).
+pub const AOV_CHANNELS: [&str; 12] = [
     "entry.u",
     "entry.v",
     "ppd.u",
@@ -41,6 +42,7 @@ pub const AOV_CHANNELS: [&str; 11] = [
     "lod",
     "steps",
     "coverage",
+    "object",
 ];
 
 /// Colour format of the frame (linear shading, sRGB encoding on store).
@@ -419,7 +421,7 @@ impl Renderer {
                 p.specular,
                 p.specular_power,
                 if det < 0.0 { -1.0 } else { 1.0 },
-                0.0,
+                (i + 1) as f32,
             ];
             let mut ub = Buffer::new(
                 &d,

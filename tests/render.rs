@@ -50,5 +50,8 @@ fn pom_differs_from_bump() {
         .zip(bump.rgba8.chunks(4))
         .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 8))
         .count();
-    assert!(differing > pom.rgba8.len() / 4 / 10, "only {differing} pixels differ");
+    assert!(
+        differing > pom.rgba8.len() / 4 / 10,
+        "only {differing} pixels differ"
+    );
 }

@@ -37,7 +37,9 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
         .join("tests/goldens")
         .join(format!("{name}.png"));
     let actual = image::RgbaImage::from_raw(w, h, rgba.to_vec()).expect("frame size");
-    let update = std::env::var("COBBLE_UPDATE_GOLDENS").map(|v| v == "1").unwrap_or(false);
+    let update = std::env::var("COBBLE_UPDATE_GOLDENS")
+        .map(|v| v == "1")
+        .unwrap_or(false);
     if update {
         actual.save(&golden).expect("write golden");
         eprintln!("updated golden {}", golden.display());
@@ -53,7 +55,11 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
         );
     };
     let reference = reference.to_rgb8();
-    assert_eq!((reference.width(), reference.height()), (w, h), "golden size differs");
+    assert_eq!(
+        (reference.width(), reference.height()),
+        (w, h),
+        "golden size differs"
+    );
     let test_rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
     let ref_img = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
     let test_img = nv_flip::FlipImageRgb8::with_data(w, h, test_rgb.as_raw());
@@ -63,7 +69,10 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
         actual.save(&act_path).unwrap();
         let diff = err.apply_color_lut(&nv_flip::magma_lut());
         let diff_path = out_dir().join(format!("{name}-diff.png"));
-        image::RgbImage::from_raw(w, h, diff.to_vec()).unwrap().save(&diff_path).unwrap();
+        image::RgbImage::from_raw(w, h, diff.to_vec())
+            .unwrap()
+            .save(&diff_path)
+            .unwrap();
         panic!(
             "{name}: mean FLIP {mean:.4} > {max_mean_flip} (actual {}, diff {})",
             act_path.display(),

@@ -36,11 +36,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// List Vulkan devices, their features and memory.
-    Info,
+    /// List Vulkan devices, their features and memory; with a scene, the
+    /// GPU memory of each of its materials.
+    Info {
+        /// Scene file (TOML) to measure.
+        scene: Option<PathBuf>,
+    },
     /// Render a scene offscreen to a PNG.
     Render {
-        /// Built-in scene: `sidewalk` (default) or `plane`.
+        /// Scene file (TOML). Without one, the embedded default is rendered.
+        scene: Option<PathBuf>,
+        /// Built-in scene when no file is given: `sidewalk` (default) or `plane`.
         #[arg(long, default_value = "sidewalk")]
         builtin: String,
         /// Output PNG.
@@ -143,12 +149,28 @@ fn is_input_error(e: &anyhow::Error) -> bool {
 
 fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> anyhow::Result<()> {
     match &cli.command {
-        Command::Info => {
-            let instance = Instance::new(desc)?;
+        Command::Info { scene } => {
+            let instance = Arc::new(Instance::new(desc)?);
             *log = Some(instance.log().clone());
-            info(&instance)
+            info(&instance)?;
+            if let Some(path) = scene {
+                let scene = cobble::scene::load_scene(path)?;
+                let adapter = instance.choose_adapter()?;
+                let device = Device::with_adapter(instance, adapter)?;
+                let renderer = Renderer::new(device)?;
+                let prepared = renderer.prepare(&scene)?;
+                println!("scene {}", path.display());
+                for (name, bytes) in prepared.material_memory() {
+                    println!(
+                        "  material {name}: {:.2} MiB GPU memory",
+                        bytes as f64 / (1024.0 * 1024.0)
+                    );
+                }
+            }
+            Ok(())
         }
         Command::Render {
+            scene: scene_path,
             builtin,
             out,
             width,
@@ -177,13 +199,17 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             if let Some(a) = aov {
                 output::check_extension(a, "exr").map_err(|m| input(format!("--aov: {m}")))?;
             }
-            let scene = match builtin.as_str() {
-                "sidewalk" => Scene::sidewalk(),
-                "plane" => Scene::plane(),
-                other => bail!(input(format!(
+            let scene = match (scene_path, builtin.as_str()) {
+                (Some(p), _) => cobble::scene::load_scene(p)?,
+                (None, "sidewalk") => Scene::sidewalk(),
+                (None, "plane") => Scene::plane(),
+                (None, other) => bail!(input(format!(
                     "--builtin: unknown scene `{other}` (expected sidewalk or plane)"
                 ))),
             };
+            for n in &scene.notes {
+                eprintln!("note: {n}");
+            }
             let instance = Arc::new(Instance::new(desc)?);
             *log = Some(instance.log().clone());
             let adapter = instance.choose_adapter()?;

@@ -26,8 +26,16 @@ fn stderr(o: &Output) -> String {
 fn render_with_validation_reports_zero_messages() {
     let out = tmp("plane.png");
     let o = cobble(&[
-        "render", "--builtin", "plane", "--validation", "--out",
-        out.to_str().unwrap(), "--width", "256", "--height", "256",
+        "render",
+        "--builtin",
+        "plane",
+        "--validation",
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "256",
+        "--height",
+        "256",
     ]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
@@ -41,8 +49,16 @@ fn default_scene_renders_with_aov() {
     let out = tmp("default.png");
     let aov = tmp("default.exr");
     let o = cobble(&[
-        "render", "--validation", "--out", out.to_str().unwrap(), "--aov",
-        aov.to_str().unwrap(), "--width", "128", "--height", "96",
+        "render",
+        "--validation",
+        "--out",
+        out.to_str().unwrap(),
+        "--aov",
+        aov.to_str().unwrap(),
+        "--width",
+        "128",
+        "--height",
+        "96",
     ]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
@@ -55,7 +71,10 @@ fn default_scene_renders_with_aov() {
         .map(|c| c.name.to_string())
         .collect();
     for want in cobble::AOV_CHANNELS {
-        assert!(names.iter().any(|n| n == want), "missing channel {want} in {names:?}");
+        assert!(
+            names.iter().any(|n| n == want),
+            "missing channel {want} in {names:?}"
+        );
     }
 }
 
@@ -71,7 +90,10 @@ fn missing_driver_is_a_clear_error_with_exit_2() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("no Vulkan driver"), "{err}");
-    assert!(err.contains("mesa-vulkan-drivers"), "names what to install: {err}");
+    assert!(
+        err.contains("mesa-vulkan-drivers"),
+        "names what to install: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "no output file on failure");
 }
@@ -84,11 +106,17 @@ fn bad_arguments_exit_2_and_name_the_field() {
         (vec!["render", "--out", o, "--width", "0"], "width"),
         (vec!["render", "--out", o, "--height", "99999"], "height"),
         (vec!["render", "--out", o, "--method", "magic"], "--method"),
-        (vec!["render", "--out", o, "--quality", "insane"], "--quality"),
+        (
+            vec!["render", "--out", o, "--quality", "insane"],
+            "--quality",
+        ),
         (vec!["render", "--out", o, "--builtin", "moon"], "--builtin"),
         (vec!["render", "--out", "/tmp/x.jpg"], "--out"),
         (vec!["render", "--out", o, "--width", "abc"], "width"),
-        (vec!["render", "--out", o, "--debug-view", "9"], "debug_view"),
+        (
+            vec!["render", "--out", o, "--debug-view", "9"],
+            "debug_view",
+        ),
         (vec!["frobnicate"], "frobnicate"),
     ] {
         let r = cobble(&args);
@@ -106,7 +134,13 @@ fn info_lists_devices_and_features() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(text.contains("Vulkan loader"), "{text}");
-    for f in ["dynamicRendering", "synchronization2", "timelineSemaphore", "timestamp period", "heap 0"] {
+    for f in [
+        "dynamicRendering",
+        "synchronization2",
+        "timelineSemaphore",
+        "timestamp period",
+        "heap 0",
+    ] {
         assert!(text.contains(f), "missing {f}: {text}");
     }
     assert!(text.contains("suitable for cobble     yes"), "{text}");

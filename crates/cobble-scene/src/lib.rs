@@ -5,12 +5,15 @@
 
 pub mod error;
 pub mod images;
+pub mod load;
 pub mod material;
 pub mod mesh;
+mod obj;
 pub mod scene;
 
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
+pub use load::{load_scene, parse_scene};
 pub use material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
 pub use mesh::{Mesh, Shape, Vertex};
 pub use scene::{Camera, DirLight, Object, Scene};

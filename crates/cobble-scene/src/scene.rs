@@ -59,6 +59,8 @@ pub struct Scene {
     pub ambient: f32,
     pub objects: Vec<Object>,
     pub materials: Vec<Material>,
+    /// Non-fatal remarks from loading (e.g. which image channel was used).
+    pub notes: Vec<String>,
 }
 
 static COBBLE_HEIGHT: &[u8] = include_bytes!("../../../data/textures/cobble_height.png");
@@ -108,6 +110,7 @@ impl Scene {
                 uv_max: 2.0,
             }],
             materials: vec![cobblestone_material()],
+            notes: Vec::new(),
         }
     }
 
@@ -156,6 +159,7 @@ impl Scene {
                 },
             ],
             materials: vec![stone, ball],
+            notes: Vec::new(),
         }
     }
 }

@@ -43,6 +43,67 @@ impl HeightField {
     }
 }
 
+impl HeightField {
+    /// The next mip level as a GPU linear blit of an exact halving makes
+    /// it: the mean of each 2×2 block (odd sizes clamp the last column/row).
+    pub fn downsample(&self) -> HeightField {
+        let (w, h) = ((self.width / 2).max(1), (self.height / 2).max(1));
+        let mut data = Vec::with_capacity(w * h);
+        for j in 0..h {
+            for i in 0..w {
+                let (x, y) = ((2 * i) as i64, (2 * j) as i64);
+                let clamp = |a: i64, n: usize| a.min(n as i64 - 1);
+                let t = |a: i64, b: i64| {
+                    self.data[(clamp(b, self.height) as usize) * self.width
+                        + clamp(a, self.width) as usize]
+                };
+                data.push(0.25 * (t(x, y) + t(x + 1, y) + t(x, y + 1) + t(x + 1, y + 1)));
+            }
+        }
+        HeightField {
+            width: w,
+            height: h,
+            data,
+            wrap: self.wrap,
+        }
+    }
+}
+
+/// A full mip chain of a height field, sampled like a trilinear sampler.
+#[derive(Clone, Debug)]
+pub struct MipChain {
+    pub levels: Vec<HeightField>,
+}
+
+impl MipChain {
+    pub fn new(base: HeightField) -> MipChain {
+        let mut levels = vec![base];
+        while levels
+            .last()
+            .map(|l| l.width > 1 || l.height > 1)
+            .unwrap_or(false)
+        {
+            let next = levels.last().unwrap().downsample();
+            levels.push(next);
+        }
+        MipChain { levels }
+    }
+
+    /// Trilinear sample at level-of-detail `lod` (clamped to the chain;
+    /// `lod <= 0` is bilinear on mip 0).
+    pub fn sample(&self, u: f64, v: f64, lod: f64) -> f64 {
+        let max = (self.levels.len() - 1) as f64;
+        let l = lod.clamp(0.0, max);
+        let i = l.floor() as usize;
+        let f = l - i as f64;
+        let a = self.levels[i].bilinear(u, v);
+        if f == 0.0 || i + 1 >= self.levels.len() {
+            return a;
+        }
+        a + (self.levels[i + 1].bilinear(u, v) - a) * f
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,5 +124,22 @@ mod tests {
         let r = HeightField { wrap: true, ..f };
         // Repeat: between the last centre and the first (wrapped) one.
         assert!((r.bilinear(1.0, 0.5) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn mip_chain_averages_and_interpolates_levels() {
+        let f = HeightField {
+            width: 2,
+            height: 2,
+            data: vec![0.0, 1.0, 1.0, 0.0],
+            wrap: true,
+        };
+        let c = MipChain::new(f);
+        assert_eq!(c.levels.len(), 2);
+        assert_eq!(c.levels[1].data, vec![0.5]);
+        let at0 = c.sample(0.25, 0.25, 0.0);
+        assert_eq!(at0, 0.0);
+        assert!((c.sample(0.25, 0.25, 0.5) - 0.25).abs() < 1e-12);
+        assert_eq!(c.sample(0.25, 0.25, 9.0), 0.5);
     }
 }

@@ -41,7 +41,10 @@ fn readback_rgba8_and_rgba32f() {
         (vk::Format::R8G8B8A8_UNORM, vec![255u8, 0, 255, 255]),
         (
             vk::Format::R32G32B32A32_SFLOAT,
-            [1.0f32, 0.0, 1.0, 1.0].iter().flat_map(|f| f.to_le_bytes()).collect(),
+            [1.0f32, 0.0, 1.0, 1.0]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect(),
         ),
     ] {
         let img = image(&d, format);
@@ -94,8 +97,22 @@ fn validation_log_catches_a_missing_barrier() {
 fn deferred_destruction_waits_for_the_timeline() {
     let d = device();
     let gate = Semaphore::timeline(&d, "gate").unwrap();
-    let src = Buffer::new(&d, "src", 1024, vk::BufferUsageFlags::TRANSFER_SRC, Memory::Upload).unwrap();
-    let dst = Buffer::new(&d, "dst", 1024, vk::BufferUsageFlags::TRANSFER_DST, Memory::Gpu).unwrap();
+    let src = Buffer::new(
+        &d,
+        "src",
+        1024,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Memory::Upload,
+    )
+    .unwrap();
+    let dst = Buffer::new(
+        &d,
+        "dst",
+        1024,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        Memory::Gpu,
+    )
+    .unwrap();
     let mut cmd = CommandBuffer::new(&d, "gated copy").unwrap();
     cmd.copy_buffer(&src, &dst);
     let done = cmd.submit(&[(&gate, 1)]).unwrap();
@@ -103,7 +120,10 @@ fn deferred_destruction_waits_for_the_timeline() {
     drop(src);
     drop(dst);
     d.collect_garbage().unwrap();
-    assert!(d.completed().unwrap() < done, "submission ran before its gate opened");
+    assert!(
+        d.completed().unwrap() < done,
+        "submission ran before its gate opened"
+    );
     assert_eq!(
         d.pending_destruction(),
         before + 2,
@@ -111,7 +131,11 @@ fn deferred_destruction_waits_for_the_timeline() {
     );
     gate.signal(1).unwrap();
     d.wait(done).unwrap();
-    assert_eq!(d.pending_destruction(), 0, "garbage not collected after the timeline passed");
+    assert_eq!(
+        d.pending_destruction(),
+        0,
+        "garbage not collected after the timeline passed"
+    );
     assert_clean(&d);
 }
 
