@@ -78,7 +78,7 @@ fn check_height_equation(scene: &Scene, aov: &Aov, object: usize) -> usize {
     let (hu, hv, hd) = (ch("hit.u"), ch("hit.v"), ch("hit.depth"));
     let (lod, cov, obj) = (ch("lod"), ch("coverage"), ch("object"));
     let mut checked = 0;
-    let mut worst = 0.0f64;
+    let mut worst = 0.0f64; // largest residual / tolerance
     for k in 0..eu.len() {
         if cov[k] != 1.0 || obj[k] != (object + 1) as f32 || lod[k] >= p.lod_threshold {
             continue;
@@ -142,14 +142,14 @@ fn check_height_equation(scene: &Scene, aov: &Aov, object: usize) -> usize {
         };
         let residual = (d - s(d)).abs();
         let tol = bound + lod_slack + 1.0 / 256.0 + 1e-4;
-        worst = worst.max(residual - tol);
+        worst = worst.max(residual / tol);
         assert!(
             residual <= tol,
             "pixel {k}: |d - (1 - H)| = {residual:.5} > {tol:.5} (d {d:.4}, n {n0}, lod {l}, p ({ppu}, {ppv}), uv0 ({u0}, {v0}))"
         );
         checked += 1;
     }
-    eprintln!("checked {checked} pixels, worst margin {worst:.5}");
+    eprintln!("checked {checked} pixels, largest residual/tolerance {worst:.3}");
     checked
 }
 
@@ -191,4 +191,322 @@ fn aov_hits_satisfy_the_height_equation_tilted_plane() {
     let f = render_aov(&scene, 256, 256);
     let checked = check_height_equation(&scene, f.aov.as_ref().unwrap(), 0);
     assert!(checked > 20_000, "too few mip-0 pixels checked ({checked})");
+}
+
+fn luma(f: &Frame, x: u32, y: u32) -> f32 {
+    let k = ((y * f.width + x) * 4) as usize;
+    let p = &f.rgba8[k..k + 3];
+    (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0
+}
+
+/// Mirrored UVs (u = |x|, opposite bitangent signs on the two halves),
+/// seen from above with the light in the mirror plane: the left half must
+/// be the mirror image of the right. A wrong bitangent sign flips the
+/// parallax offset and the shadows on one half, which changes ~30% of the
+/// pixels by > 0.1; the bound allows rasterisation and filtering noise.
+#[test]
+fn mirrored_uvs_render_as_the_mirror_image() {
+    let scene = load_scene(&data("scenes/mirrored.toml")).unwrap();
+    let opts = RenderOptions::default();
+    let f = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
+    let (w, h) = (f.width, f.height);
+    let mut diffs = Vec::new();
+    for y in 0..h {
+        for x in 0..w / 2 {
+            diffs.push((luma(&f, x, y) - luma(&f, w - 1 - x, y)).abs());
+        }
+    }
+    diffs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    let p99 = diffs[diffs.len() * 99 / 100];
+    eprintln!("mirror: mean {mean:.4}, p99 {p99:.4}");
+    assert!(
+        mean < 0.01 && p99 < 0.08,
+        "halves differ: mean {mean:.4}, p99 {p99:.4}"
+    );
+}
+
+/// Close-up (one texel over ~50 pixels): hit depth along the middle
+/// scanline must be smooth. A stair-stepped surface (nearest sampling, or
+/// a step search without the linear intersection) jumps by ~1/n (> 0.02)
+/// between neighbours; the bilinear surface changes by the local slope
+/// times one pixel's footprint (1/50 texel), far below. Bound: 0.01 per
+/// pixel, and the depth really varies along the line (> 0.05 in total).
+#[test]
+fn close_up_is_smooth() {
+    let scene = load_scene(&data("scenes/closeup.toml")).unwrap();
+    let f = render_aov(&scene, 256, 256);
+    let aov = f.aov.as_ref().unwrap();
+    let u = aov.channel("entry.u").unwrap();
+    let (u_min, u_max) = u
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    let px_per_texel = 256.0 / ((u_max - u_min) * 512.0);
+    assert!(
+        px_per_texel > 30.0,
+        "not a close-up: {px_per_texel:.1} px per texel"
+    );
+    let d = aov.channel("hit.depth").unwrap();
+    let row = &d[128 * 256..129 * 256];
+    let max_step = row
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f32::max);
+    let range =
+        row.iter().fold(f32::MIN, |a, x| a.max(*x)) - row.iter().fold(f32::MAX, |a, x| a.min(*x));
+    eprintln!("close-up: {px_per_texel:.1} px/texel, max step {max_step:.5}, range {range:.4}");
+    assert!(range > 0.05, "depth barely varies ({range})");
+    assert!(max_step < 0.01, "step of {max_step} in hit depth");
+}
+
+/// A dolly of 60 frames through the LOD band. Popping shows as a
+/// frame-to-frame jump in the band. Measure per frame pair the mean
+/// absolute colour change over pixels inside the band; the same measure
+/// for bump mapping (no band, no LOD switch at all) over the same pixels
+/// bounds what motion alone causes. Bound: POM's largest change in the
+/// band is at most 1.5× bump's largest change there plus 0.01 (POM adds
+/// shadows and parallax, so it legitimately changes a little more).
+#[test]
+fn lod_band_does_not_pop_during_a_dolly() {
+    let scene = Scene::sidewalk();
+    let views: Vec<View> = (0..60)
+        .map(|i| {
+            let mut v = View::of(&scene);
+            let t = i as f32 / 59.0;
+            let dz = -3.0 * t;
+            v.camera.position.z += dz;
+            v.camera.target.z += dz;
+            v
+        })
+        .collect();
+    let mut opts = RenderOptions {
+        width: 160,
+        height: 120,
+        aov: true,
+        ..Default::default()
+    };
+    let pom = render_all(&scene, &views, &opts);
+    opts.method = Method::Bump;
+    let bump = render_all(&scene, &views, &opts);
+    let p = &scene.materials[0].params;
+    let (lo, hi) = (p.lod_threshold, p.lod_threshold + p.lod_band);
+    let mut worst_pom = 0.0f32;
+    let mut worst_bump = 0.0f32;
+    let mut band_pixels = 0;
+    for i in 1..pom.len() {
+        let lod = pom[i].aov.as_ref().unwrap().channel("lod").unwrap();
+        let obj = pom[i].aov.as_ref().unwrap().channel("object").unwrap();
+        let in_band: Vec<usize> = (0..lod.len())
+            .filter(|&k| obj[k] == 1.0 && lod[k] > lo && lod[k] < hi)
+            .collect();
+        band_pixels = band_pixels.max(in_band.len());
+        let change = |f: &[Frame]| {
+            in_band
+                .iter()
+                .map(|&k| {
+                    let (x, y) = (k as u32 % f[i].width, k as u32 / f[i].width);
+                    (luma(&f[i], x, y) - luma(&f[i - 1], x, y)).abs()
+                })
+                .sum::<f32>()
+                / in_band.len().max(1) as f32
+        };
+        worst_pom = worst_pom.max(change(&pom));
+        worst_bump = worst_bump.max(change(&bump));
+    }
+    eprintln!(
+        "dolly: band pixels {band_pixels}, worst change pom {worst_pom:.4}, bump {worst_bump:.4}"
+    );
+    assert!(
+        band_pixels > 200,
+        "the band is not in view ({band_pixels} pixels)"
+    );
+    assert!(
+        worst_pom <= 1.5 * worst_bump + 0.01,
+        "LOD band pops: {worst_pom:.4} vs bump {worst_bump:.4}"
+    );
+}
+
+const SUNK: &str = r#"
+[camera]
+position = [0.0, 2.5, 0.001]
+target = [0.0, 0.0, 0.0]
+fov = 30
+[[lights]]
+direction = [-0.3, 0.9, -0.2]
+[materials.stone]
+height = "builtin:cobblestone"
+albedo = "builtin:cobblestone"
+depth_scale = 0.06
+pixel_depth = PIXEL_DEPTH
+[materials.flat]
+height = "builtin:cobblestone"
+depth_scale = 0.0
+[[objects]]
+name = "floor"
+mesh = "plane"
+size = 4
+tiling = 2
+material = "stone"
+[[objects]]
+name = "slab"
+mesh = "cube"
+scale = [0.5, 0.06, 0.5]
+translate = [0.0, -0.12, 0.0]
+material = "flat"
+"#;
+
+/// Interpenetration: a flat slab whose top lies halfway down the relief
+/// (world depth 0.06 of 0.12). With the displaced depth written, the slab
+/// shows through wherever the relief is deeper than half (mortar and low
+/// stones) and is hidden by the stones elsewhere; against the flat
+/// reference plane it would be hidden everywhere. Seen from straight
+/// above, the visible fraction must match the fraction of the height map
+/// below 0.5 within ±15% (parallax near the slab's edges and the view's
+/// slight perspective move it), and be zero with pixel depth off.
+#[test]
+fn relief_cuts_a_sunk_object() {
+    let run = |on: bool| {
+        let text = SUNK.replace("PIXEL_DEPTH", if on { "true" } else { "false" });
+        let scene = parse_scene(Path::new("sunk.toml"), &text).unwrap();
+        let f = render_aov(&scene, 256, 256);
+        let obj = f.aov.as_ref().unwrap().channel("object").unwrap().to_vec();
+        (scene, obj)
+    };
+    let (scene, on) = run(true);
+    let (_, off) = run(false);
+    // The slab's top is 1.0 x 1.0 world units at the centre: the screen
+    // region it covers from above (fov 30 at 2.5: ~1.34 units across).
+    let region: Vec<usize> = (0..256 * 256)
+        .filter(|k| {
+            let (x, y) = ((k % 256) as f32, (k / 256) as f32);
+            let half = 256.0 * 0.5 / 1.34 * 0.9;
+            (x - 128.0).abs() < half && (y - 128.0).abs() < half
+        })
+        .collect();
+    let frac = |obj: &[f32]| {
+        region.iter().filter(|&&k| obj[k] == 2.0).count() as f64 / region.len() as f64
+    };
+    let h = &scene.materials[0].height;
+    let below = (0..h.height)
+        .flat_map(|j| (0..h.width).map(move |i| (i, j)))
+        .filter(|&(i, j)| h.get(i, j) < 0.5)
+        .count() as f64
+        / (h.width * h.height) as f64;
+    let (f_on, f_off) = (frac(&on), frac(&off));
+    eprintln!(
+        "slab visible: {f_on:.3} with pixel depth, {f_off:.3} without; height < 0.5: {below:.3}"
+    );
+    assert_eq!(f_off, 0.0, "slab visible through the flat reference plane");
+    assert!(
+        (f_on - below).abs() <= 0.15 * below,
+        "visible fraction {f_on:.3} does not follow the relief ({below:.3})"
+    );
+}
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write_height(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> f32) {
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(w, h, |i, j| {
+        image::Luma([(f(i, j).clamp(0.0, 1.0) * 65535.0) as u16])
+    });
+    img.save(path).unwrap();
+}
+
+/// Hard cases of DESIGN §5 that threaten NaN/Inf: grazing views (89°),
+/// light at 1° and parallel to the surface, one-texel spikes, vertical
+/// steps, NPOT maps and degenerate UV triangles. Every AOV channel must be
+/// finite on every pixel, and validation stays clean.
+#[test]
+fn hard_cases_produce_no_nan_or_inf() {
+    let dir = tmp_dir("hardcases");
+    write_height(&dir.join("spike.png"), 64, 64, |i, j| {
+        if i == 31 && j == 31 {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    write_height(&dir.join("step.png"), 300, 200, |i, _| {
+        if i < 150 {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    std::fs::write(
+        dir.join("degenerate.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0.5 0.5\nvn 0 1 0\nf 1/1/1 4/1/1 3/1/1 2/1/1\n",
+    )
+    .unwrap();
+    let cases = [
+        // (height map, camera position, light direction, depth scale, mesh)
+        (
+            "spike.png",
+            "[0.0, 0.0175, 1.0]",
+            "[0.3, 0.0175, -1.0]",
+            0.2,
+            "plane",
+        ),
+        (
+            "step.png",
+            "[0.0, 0.0175, 1.0]",
+            "[1.0, 0.0, 0.0]",
+            0.1,
+            "plane",
+        ),
+        (
+            "step.png",
+            "[0.2, 1.5, 0.3]",
+            "[0.0, 0.0175, 1.0]",
+            0.5,
+            "plane",
+        ),
+        (
+            "spike.png",
+            "[0.0, 1.0, 1.0]",
+            "[0.2, 1.0, 0.1]",
+            1.0,
+            "degenerate.obj",
+        ),
+    ];
+    for (k, (height, cam, light, ds, mesh)) in cases.iter().enumerate() {
+        let text = format!(
+            "[camera]\nposition = {cam}\ntarget = [0.0, 0.0, 0.0]\nfov = 60\n\
+             [[lights]]\ndirection = {light}\n\
+             [materials.m]\nheight = \"{height}\"\ndepth_scale = {ds}\n\
+             [[objects]]\nmesh = \"{mesh}\"\nsize = 2\ntiling = 1\nmaterial = \"m\"\n"
+        );
+        let scene = parse_scene(&dir.join(format!("case{k}.toml")), &text).unwrap();
+        let f = render_aov(&scene, 128, 128);
+        let aov = f.aov.unwrap();
+        for (name, plane) in cobble::AOV_CHANNELS.iter().zip(&aov.channels) {
+            let bad = plane.iter().filter(|v| !v.is_finite()).count();
+            assert_eq!(bad, 0, "case {k}: {bad} non-finite values in `{name}`");
+        }
+        let covered = aov
+            .channel("coverage")
+            .unwrap()
+            .iter()
+            .filter(|c| **c == 1.0)
+            .count();
+        assert!(
+            covered > 100,
+            "case {k}: surface not in view ({covered} px)"
+        );
+    }
+}
+
+/// Goldens of every data scene (same bound as the built-in goldens).
+#[test]
+fn golden_data_scenes() {
+    for name in ["sidewalk", "closeup", "mirrored", "obj-mesh"] {
+        let scene = load_scene(&data(&format!("scenes/{name}.toml"))).unwrap();
+        let opts = RenderOptions::default();
+        let f = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
+        common::check_golden(&format!("scene-{name}"), f.width, f.height, &f.rgba8, 0.02);
+    }
 }

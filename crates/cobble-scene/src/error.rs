@@ -8,7 +8,6 @@ pub enum SceneError {
     #[error("{path}: cannot read: {source}")]
     Io {
         path: PathBuf,
-        #[source]
         source: std::io::Error,
     },
     #[error("{path}: {message}")]

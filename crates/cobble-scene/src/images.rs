@@ -48,6 +48,9 @@ impl HeightMap {
             path: path.to_path_buf(),
             message: m,
         };
+        if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+            return decode_exr(bytes).map_err(err);
+        }
         let img = image::load_from_memory(bytes).map_err(|e| err(e.to_string()))?;
         let (w, h) = (img.width(), img.height());
         if w == 0 || h == 0 {
@@ -93,6 +96,57 @@ impl HeightMap {
             note,
         ))
     }
+}
+
+/// Float EXR heights: channel `Y`, `H`, `R` or else the first, checked
+/// for NaN/Inf, clamped to [0, 1] and kept at 16 bits.
+fn decode_exr(bytes: &[u8]) -> Result<(HeightMap, Option<String>), String> {
+    use exr::prelude::*;
+    let img = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(|e| format!("EXR: {e}"))?;
+    let layer = &img.layer_data;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    if w == 0 || h == 0 {
+        return Err("image has zero size".into());
+    }
+    let list = &layer.channel_data.list;
+    let pick = ["Y", "H", "R"]
+        .iter()
+        .find_map(|n| list.iter().find(|c| c.name.to_string() == *n))
+        .or(list.first())
+        .ok_or("EXR has no channels")?;
+    let note = (list.len() > 1).then(|| {
+        format!(
+            "{}-channel EXR used as a height map: channel `{}` is used",
+            list.len(),
+            pick.name
+        )
+    });
+    let mut out = Vec::with_capacity(w * h);
+    for (k, v) in pick.sample_data.values_as_f32().enumerate() {
+        if !v.is_finite() {
+            return Err(format!(
+                "height is not finite ({v}) at pixel ({}, {})",
+                k % w,
+                k / w
+            ));
+        }
+        out.push((v.clamp(0.0, 1.0) * 65535.0).round() as u16);
+    }
+    Ok((
+        HeightMap {
+            width: w as u32,
+            height: h as u32,
+            data: HeightData::U16(out),
+        },
+        note,
+    ))
 }
 
 /// An RGBA8 image (albedo in sRGB, or a tangent-space normal map).

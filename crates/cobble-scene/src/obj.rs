@@ -133,10 +133,19 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
     let material = match (models[0].mesh.material_id, mtl) {
         (Some(id), Ok(mats)) if id < mats.len() => {
             let m = &mats[id];
-            let abs = |s: &str| dir.join(s).to_string_lossy().into_owned();
-            let mut def = MaterialDef::default();
-            def.albedo = m.diffuse_texture.as_deref().map(|s| abs(&map_spec(s).0));
-            def.normal = m.unknown_param.get("norm").map(|s| abs(&map_spec(s).0));
+            // Absolute, so the scene's own directory is not prepended again.
+            let abs = |s: &str| {
+                let p = dir.join(s);
+                std::path::absolute(&p)
+                    .unwrap_or(p)
+                    .to_string_lossy()
+                    .into_owned()
+            };
+            let mut def = MaterialDef {
+                albedo: m.diffuse_texture.as_deref().map(|s| abs(&map_spec(s).0)),
+                normal: m.unknown_param.get("norm").map(|s| abs(&map_spec(s).0)),
+                ..Default::default()
+            };
             let height = m
                 .unknown_param
                 .get("disp")

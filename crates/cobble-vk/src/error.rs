@@ -47,7 +47,6 @@ pub enum VkError {
     #[error("allocating `{name}`: {source}")]
     Alloc {
         name: String,
-        #[source]
         source: gpu_allocator::AllocationError,
     },
     /// A caller passed something the layer cannot honour.
