@@ -1,7 +1,18 @@
-//! `cobble-truth`: the exact reference. Double-precision evaluation of the
-//! bilinear height field of DESIGN §3 (mip 0, texel centres at (i+0.5)/N,
-//! repeat or clamp addressing); the ray intersection walks arrive with the
-//! accuracy work.
+//! `cobble-truth`: the exact reference, in f64, never touching the GPU.
+//!
+//! - [`HeightField`]: the bilinear height field of DESIGN §3 (mip 0, texel
+//!   centres at (i+0.5)/N, repeat or clamp addressing) and a [`MipChain`]
+//!   built as GPU blits build it.
+//! - [`HeightField::intersect`]: the exact first intersection of a view ray
+//!   with that field — a 2D DDA over the bilinear cells the ray's UV
+//!   footprint crosses, and in each cell the exact, stably solved quadratic.
+//! - [`HeightField::visible`]: exact hard visibility toward a light.
+//! - [`metrics`]: error statistics of a method's AOVs against these.
+
+pub mod metrics;
+mod walk;
+
+pub use walk::Cell;
 
 /// A height field in f64 with its addressing.
 #[derive(Clone, Debug)]
