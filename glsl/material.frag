@@ -1,15 +1,31 @@
 #version 460
 // material.frag: the parallax material. One core (pom.glsl) for every
 // method; the method and output set are compile-time defines:
-//   METHOD      0 bump mapping, 1 parallax occlusion mapping (the paper)
+//   METHOD      0 bump           normal mapping only
+//               1 pom            the paper: n by N.V, chord intersection
+//               2 parallax       offset limiting (one fetch)
+//               3 steep          linear search, no refinement
+//               4 relief         linear search + REFINE_STEPS bisections
+//               5 pom-dxsdk      the ATI/DX SDK sample's choices and flaws
+//               6 pom-secant     steps budgeted by the ray's texel length at
+//                                the LOD mip, then Illinois secant steps
 //   PIXEL_DEPTH 1 writes the displaced depth (conservative depth_greater)
-//   AOV         1 writes the per-pixel AOVs to attachments 1..3
+//   AOV         1 writes the per-pixel AOVs to attachments 1..4
 #extension GL_GOOGLE_include_directive : require
-#include "pom.glsl"
 
 #ifndef METHOD
 #define METHOD 1
 #endif
+#if METHOD == 3
+#define REFINE_MODE 1
+#elif METHOD == 4
+#define REFINE_MODE 2
+#elif METHOD == 6
+#define REFINE_MODE 3
+#else
+#define REFINE_MODE 0
+#endif
+#include "pom.glsl"
 
 layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 layout(set = 0, binding = 3) uniform sampler2D albedo_tex;
@@ -24,6 +40,7 @@ layout(location = 0) out vec4 out_color;
 layout(location = 1) out vec4 out_aov0;   // entry.u, entry.v, ppd.u, ppd.v
 layout(location = 2) out vec4 out_aov1;   // hit.u, hit.v, hit.depth, visibility
 layout(location = 3) out vec4 out_aov2;   // lod, steps, coverage, object
+layout(location = 4) out vec4 out_aov3;   // light.x, light.y, light.z (tangent space), 0
 #endif
 #if PIXEL_DEPTH
 layout(depth_greater) out float gl_FragDepth;
@@ -68,28 +85,57 @@ void main() {
     vec3 L = safe_dir(Lraw, -1.0);
 
     float lod = lod_level(dx, dy);
-    float w = (METHOD == 0) ? 0.0 : lod_weight(lod);
+#if METHOD == 0
+    float w = 0.0;
+#elif METHOD == 5
+    // The sample's LOD: a one-level blend just below the threshold, and
+    // shadows that stop abruptly at it.
+    float w = 1.0 - clamp(lod - (LOD_THRESHOLD - 1.0), 0.0, 1.0);
+#else
+    float w = lod_weight(lod);
+#endif
     vec2 ppd = -DEPTH_SCALE * V.xy / V.z;
 
     float d_hit = 0.0;
+    vec2 off = vec2(0.0);   // UV offset of the hit at the full effect
     float steps = 0.0;
     float vis = 1.0;
     if (w > 0.0) {
-        // The paper's sample count, n = mix(n_max, n_min, N.V), reduced
-        // toward n_min through the LOD band.
+#if METHOD == 2
+        // Offset limiting: one fetch, offset by the height along V.xy
+        // without the 1/V.z (the hit is not on the view ray).
+        d_hit = surface_depth(uv0, dx, dy);
+        off = -DEPTH_SCALE * V.xy * d_hit;
+        steps = 1.0;
+#else
+#if METHOD == 6
+        // Budget: one sample per texel the ray crosses at the LOD mip.
+        float texels = length(ppd * TEX_SIZE) * exp2(-max(lod, 0.0));
+        float n = clamp(ceil(texels), N_MIN, N_MAX);
+#else
+        // The paper's sample count, n = mix(n_max, n_min, N.V).
         float n = mix(N_MAX, N_MIN, clamp(V.z, 0.0, 1.0));
+#endif
+#if METHOD != 5
+        // Fewer samples toward the end of the LOD band.
         n = mix(N_MIN, n, w);
+#endif
         RayHit hit = ray_cast(uv0, ppd, n, dx, dy);
         d_hit = hit.depth;
+        off = ppd * d_hit;
         steps = hit.steps;
+#endif
         if (SHADOWS && L.z > 0.0) {
-            vec2 uvh = uv0 + ppd * d_hit;
-            vis = mix(1.0, soft_shadow(uvh, L, lod, dx, dy, steps), w);
+#if METHOD == 5
+            vis = lod < LOD_THRESHOLD ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
+#else
+            vis = mix(1.0, soft_shadow(uv0 + off, L, lod, dx, dy, steps), w);
+#endif
         }
     }
     // Through the band the offset (and so the depth) fades to bump mapping.
     float d_eff = d_hit * w;
-    vec2 uv = uv0 + ppd * d_eff;
+    vec2 uv = uv0 + off * w;
 
     if (DISCARD_OUTSIDE && (any(lessThan(uv, u.p2.xy)) || any(greaterThan(uv, u.p2.zw)))) {
         discard;
@@ -128,8 +174,9 @@ void main() {
 #endif
 #if AOV
     out_aov0 = vec4(uv0, ppd);
-    out_aov1 = vec4(uv0 + ppd * d_eff, d_eff, vis);
+    out_aov1 = vec4(uv, d_eff, vis);
     // Coverage: a parallax material (depth_scale > 0) was shaded here.
     out_aov2 = vec4(lod, steps, DEPTH_SCALE > 0.0 ? 1.0 : 0.0, u.p3.w);
+    out_aov3 = vec4(L, 0.0);
 #endif
 }

@@ -55,9 +55,21 @@ struct RayHit {
     float steps;  // height samples taken
 };
 
-// Linear search from d = 0 with `n` uniform steps, then the intersection
-// of the ray with the piecewise-linear profile between the bracketing
-// samples (the paper), then REFINE_STEPS Illinois secant steps.
+// How the bracket found by the linear search is resolved (per method):
+//   REFINE_CHORD    intersection with the chord of the two samples (the paper)
+//   REFINE_NONE     the first sample below the surface (steep parallax)
+//   REFINE_BINARY   REFINE_STEPS bisections (relief mapping)
+//   REFINE_ILLINOIS chord, then REFINE_STEPS Illinois secant steps
+#define REFINE_CHORD 0
+#define REFINE_NONE 1
+#define REFINE_BINARY 2
+#define REFINE_ILLINOIS 3
+#ifndef REFINE_MODE
+#define REFINE_MODE REFINE_CHORD
+#endif
+
+// Linear search from d = 0 with `n` uniform steps, then the method's
+// refinement of the bracket [d_prev, d_cur].
 RayHit ray_cast(vec2 uv0, vec2 p, float n, vec2 dx, vec2 dy) {
     RayHit r;
     float s0 = surface_depth(uv0, dx, dy);
@@ -86,33 +98,65 @@ RayHit ray_cast(vec2 uv0, vec2 p, float n, vec2 dx, vec2 dy) {
         f_prev = f;
     }
     // f(1) >= 0 always (s <= 1), so [d_prev, d_cur] brackets a crossing.
+#if REFINE_MODE == REFINE_NONE
+    r.depth = d_cur;
+#elif REFINE_MODE == REFINE_BINARY
+    float a = d_prev, b = d_cur;
+    for (int k = 0; k < REFINE_STEPS; ++k) {
+        float c = 0.5 * (a + b);
+        float fc = c - surface_depth(uv0 + p * c, dx, dy);
+        r.steps += 1.0;
+        if (fc >= 0.0) b = c; else a = c;
+    }
+    r.depth = b;
+#else
     float denom = f_prev - f_cur;
     float t = abs(denom) > EPS ? clamp(f_prev / denom, 0.0, 1.0) : 1.0;
     float d_hit = mix(d_prev, d_cur, t);
-    if (REFINE_STEPS > 0) {
-        // Illinois: keep the bracket, halve the stale end's weight.
-        float a = d_prev, fa = f_prev, b = d_cur, fb = f_cur;
-        int side = 0;
-        for (int k = 0; k < REFINE_STEPS; ++k) {
-            float dd = fb - fa;
-            float c = abs(dd) > EPS ? clamp(a - fa * (b - a) / dd, a, b) : 0.5 * (a + b);
-            float fc = c - surface_depth(uv0 + p * c, dx, dy);
-            r.steps += 1.0;
-            if (fc >= 0.0) {
-                b = c; fb = fc;
-                if (side == -1) fa *= 0.5;
-                side = -1;
-            } else {
-                a = c; fa = fc;
-                if (side == 1) fb *= 0.5;
-                side = 1;
-            }
-        }
+#if REFINE_MODE == REFINE_ILLINOIS
+    // Illinois: keep the bracket, halve the stale end's weight.
+    float a = d_prev, fa = f_prev, b = d_cur, fb = f_cur;
+    int side = 0;
+    for (int k = 0; k < REFINE_STEPS; ++k) {
         float dd = fb - fa;
-        d_hit = abs(dd) > EPS ? clamp(a - fa * (b - a) / dd, a, b) : 0.5 * (a + b);
+        float c = abs(dd) > EPS ? clamp(a - fa * (b - a) / dd, a, b) : 0.5 * (a + b);
+        float fc = c - surface_depth(uv0 + p * c, dx, dy);
+        r.steps += 1.0;
+        if (fc >= 0.0) {
+            b = c; fb = fc;
+            if (side == -1) fa *= 0.5;
+            side = -1;
+        } else {
+            a = c; fa = fc;
+            if (side == 1) fb *= 0.5;
+            side = 1;
+        }
     }
+    float dd = fb - fa;
+    d_hit = abs(dd) > EPS ? clamp(a - fa * (b - a) / dd, a, b) : 0.5 * (a + b);
+#endif
     r.depth = d_hit;
+#endif
     return r;
+}
+
+// The DirectX SDK / ATI sample's soft shadow, replicated with its flaws
+// for the `pom-dxsdk` baseline: 7 taps at fixed fractions of
+// L.xy * depth_scale (the ray's rise L.z ignored, so low suns
+// under-shadow), weights 1..12 growing toward the receiver, softening
+// 0.58, and the sample's final 0.6 v + 0.4 rescale.
+float dxsdk_shadow(vec2 uv_hit, vec3 L, vec2 dx, vec2 dy, inout float steps) {
+    vec2 ray = L.xy * DEPTH_SCALE;
+    float h0 = 1.0 - surface_depth(uv_hit, dx, dy);
+    const float f[7] = float[7](0.88, 0.77, 0.66, 0.55, 0.44, 0.33, 0.22);
+    const float k[7] = float[7](1.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0);
+    float m = -1e9;
+    for (int i = 0; i < 7; ++i) {
+        float h = 1.0 - surface_depth(uv_hit + ray * f[i], dx, dy);
+        m = max(m, (h - h0 - f[i]) * k[i] * 0.58);
+    }
+    steps += 8.0;
+    return clamp(1.0 - m, 0.0, 1.0) * 0.6 + 0.4;
 }
 
 // Soft visibility of the light from the point at uv_hit on the surface.

@@ -10,20 +10,71 @@ pub enum Method {
     Bump,
     /// Parallax occlusion mapping as in the paper (default).
     Pom,
+    /// Parallax mapping with offset limiting (one height fetch).
+    Parallax,
+    /// Steep parallax: linear search, the first sample below the surface.
+    Steep,
+    /// Relief mapping: linear search, then bisection.
+    Relief,
+    /// A replica of the ATI/DX SDK sample: 8/50 samples by N·V, 7-tap
+    /// shadows ignoring L.z, a one-level LOD blend with abrupt shadows.
+    PomDxsdk,
+    /// Steps budgeted by the ray's texel length at the LOD mip, then
+    /// Illinois secant refinement.
+    PomSecant,
 }
 
 impl Method {
-    pub const ALL: [Method; 2] = [Method::Bump, Method::Pom];
+    pub const ALL: [Method; 7] = [
+        Method::Bump,
+        Method::Pom,
+        Method::Parallax,
+        Method::Steep,
+        Method::Relief,
+        Method::PomDxsdk,
+        Method::PomSecant,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Bump => "bump",
             Method::Pom => "pom",
+            Method::Parallax => "parallax",
+            Method::Steep => "steep",
+            Method::Relief => "relief",
+            Method::PomDxsdk => "pom-dxsdk",
+            Method::PomSecant => "pom-secant",
         }
     }
 
     pub fn parse(s: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// The `METHOD` define of the shader variant.
+    pub fn index(self) -> u32 {
+        Method::ALL.iter().position(|m| *m == self).unwrap_or(1) as u32
+    }
+
+    /// Refinement steps after the linear search (bisections or secants).
+    pub fn refine_steps(self) -> u32 {
+        match self {
+            Method::Relief => 6,
+            Method::PomSecant => 4,
+            _ => 0,
+        }
+    }
+
+    /// (n_min, n_max) this method uses for a quality `q` (its largest
+    /// sample count) when a sweep overrides the material's range.
+    pub fn samples_for(self, q: u32) -> (f32, f32) {
+        let q = q.clamp(1, 256) as f32;
+        match self {
+            // The sample's ratio: 8 of 50.
+            Method::PomDxsdk => ((q * 8.0 / 50.0).max(1.0), q),
+            Method::PomSecant => (2.0f32.min(q), q),
+            _ => ((q / 6.0).max(1.0), q),
+        }
     }
 }
 
@@ -75,6 +126,9 @@ pub struct RenderOptions {
     pub aov: bool,
     /// 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
     pub debug_view: u32,
+    /// Overrides every material's sample range with the method's range for
+    /// this quality (its largest sample count); `None` keeps the materials'.
+    pub samples: Option<u32>,
 }
 
 impl Default for RenderOptions {
@@ -86,6 +140,7 @@ impl Default for RenderOptions {
             quality: Quality::High,
             aov: false,
             debug_view: 0,
+            samples: None,
         }
     }
 }
@@ -100,6 +155,14 @@ impl RenderOptions {
                 return Err(RenderError::Option {
                     field,
                     message: format!("must be in 1..={}, got {v}", Self::MAX_SIZE),
+                });
+            }
+        }
+        if let Some(q) = self.samples {
+            if !(1..=256).contains(&q) {
+                return Err(RenderError::Option {
+                    field: "samples",
+                    message: format!("must be in 1..=256, got {q}"),
                 });
             }
         }

@@ -29,8 +29,9 @@ use crate::shaders;
 use crate::texture::{self, MaterialTextures};
 
 /// AOV channel names, in order (see docs/material.md). `object` is the
-/// scene object's index + 1 (0 where nothing was drawn).
-pub const AOV_CHANNELS: [&str; 12] = [
+/// scene object's index + 1 (0 where nothing was drawn); `light.*` is the
+/// tangent-space direction toward the light (for the exact shadow).
+pub const AOV_CHANNELS: [&str; 15] = [
     "entry.u",
     "entry.v",
     "ppd.u",
@@ -43,7 +44,13 @@ pub const AOV_CHANNELS: [&str; 12] = [
     "steps",
     "coverage",
     "object",
+    "light.x",
+    "light.y",
+    "light.z",
 ];
+
+/// RGBA32F targets holding the AOV channels.
+const AOV_TARGETS: usize = AOV_CHANNELS.len().div_ceil(4);
 
 /// Colour format of the frame (linear shading, sRGB encoding on store).
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -292,14 +299,16 @@ impl Renderer {
 
     fn pipeline(&mut self, key: PipelineKey) -> Result<&Pipeline> {
         if !self.pipelines.contains_key(&key) {
-            let frag = match (key.method, key.pixel_depth, key.aov) {
-                (Method::Bump, _, false) => shaders::MATERIAL_BUMP,
-                (Method::Bump, _, true) => shaders::MATERIAL_BUMP_AOV,
-                (Method::Pom, false, false) => shaders::MATERIAL_POM,
-                (Method::Pom, true, false) => shaders::MATERIAL_POM_DEPTH,
-                (Method::Pom, false, true) => shaders::MATERIAL_POM_AOV,
-                (Method::Pom, true, true) => shaders::MATERIAL_POM_DEPTH_AOV,
-            };
+            let pixel_depth = key.pixel_depth && key.method != Method::Bump;
+            let frag = shaders::MATERIAL_VARIANTS
+                .iter()
+                .find(|(m, d, a, _, _)| {
+                    *m == key.method.index() && *d == pixel_depth && *a == key.aov
+                })
+                .map(|v| v.3)
+                .ok_or_else(|| {
+                    RenderError::Scene(format!("no shader variant for {}", key.method.name()))
+                })?;
             let vs = shaders::words(shaders::MATERIAL_VERT);
             let fs = shaders::words(frag);
             let spec = [
@@ -308,13 +317,13 @@ impl Renderer {
                 (2, key.normal_dx as u32),
                 (3, key.height_is_depth as u32),
                 (4, key.discard as u32),
-                (5, 0),
+                (5, key.method.refine_steps()),
                 (6, 24),
                 (7, key.debug_view),
             ];
             let mut formats = vec![COLOR_FORMAT];
             if key.aov {
-                formats.extend([AOV_FORMAT; 3]);
+                formats.extend([AOV_FORMAT; AOV_TARGETS]);
             }
             let name = format!("material {}", key.method.name());
             let p = Pipeline::graphics(
@@ -372,7 +381,7 @@ impl Renderer {
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
         )?;
         let aovs = if opts.aov {
-            (0..3)
+            (0..AOV_TARGETS)
                 .map(|i| {
                     target(
                         &format!("aov {i}"),
@@ -405,8 +414,13 @@ impl Renderer {
             u.light_dir = [l.x, l.y, l.z, view.light.intensity];
             let c = view.light.color;
             u.light_color = [c.x, c.y, c.z, view.ambient];
-            let n_min = (p.n_min as f32 * qf).clamp(1.0, 256.0);
-            let n_max = (p.n_max as f32 * qf).clamp(n_min, 256.0);
+            let (n_min, n_max) = match opts.samples {
+                Some(q) => opts.method.samples_for(q),
+                None => {
+                    let n_min = (p.n_min as f32 * qf).clamp(1.0, 256.0);
+                    (n_min, (p.n_max as f32 * qf).clamp(n_min, 256.0))
+                }
+            };
             u.p0 = [p.depth_scale, n_min, n_max, p.lod_threshold + qoff];
             let ht = &m.textures.height;
             u.p1 = [
@@ -565,14 +579,11 @@ mod tests {
             .iter()
             .map(|b| (b.binding, kind_code(b.kind)))
             .collect();
-        for (name, frag) in [
-            ("material_pom", shaders::MATERIAL_POM_BINDINGS),
-            (
-                "material_pom_depth_aov",
-                shaders::MATERIAL_POM_DEPTH_AOV_BINDINGS,
-            ),
-            ("material_bump", shaders::MATERIAL_BUMP_BINDINGS),
-        ] {
+        assert_eq!(
+            shaders::MATERIAL_VARIANTS.len(),
+            2 + 4 * (Method::ALL.len() - 1)
+        );
+        for (method, depth, aov, _, frag) in shaders::MATERIAL_VARIANTS {
             let mut used: Vec<(u32, u8)> = frag.to_vec();
             used.extend_from_slice(shaders::MATERIAL_VERT_BINDINGS);
             used.sort();
@@ -580,7 +591,7 @@ mod tests {
             for b in &used {
                 assert!(
                     rust.contains(b),
-                    "{name} uses binding {b:?} missing from MATERIAL_BINDINGS"
+                    "method {method} (depth {depth}, aov {aov}) uses binding {b:?} missing from MATERIAL_BINDINGS"
                 );
             }
         }

@@ -56,9 +56,13 @@ enum Command {
         width: u32,
         #[arg(long, default_value_t = 768)]
         height: u32,
-        /// Method: bump or pom.
+        /// Method: bump, pom, parallax, steep, relief, pom-dxsdk, pom-secant.
         #[arg(long, default_value = "pom")]
         method: String,
+        /// Override every material's sample range with the method's range
+        /// for this largest sample count (1..=256).
+        #[arg(long)]
+        samples: Option<u32>,
         /// Quality preset: low, medium, high or ultra.
         #[arg(long, default_value = "high")]
         quality: String,
@@ -176,6 +180,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             width,
             height,
             method,
+            samples,
             quality,
             debug_view,
             aov,
@@ -184,8 +189,13 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 width: *width,
                 height: *height,
                 method: Method::parse(method).ok_or_else(|| {
-                    input(format!("--method: unknown method `{method}` (expected bump or pom)"))
+                    let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
+                    input(format!(
+                        "--method: unknown method `{method}` (expected one of {})",
+                        names.join(", ")
+                    ))
                 })?,
+                samples: *samples,
                 quality: Quality::parse(quality).ok_or_else(|| {
                     input(format!(
                         "--quality: unknown preset `{quality}` (expected low, medium, high or ultra)"
