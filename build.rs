@@ -73,7 +73,7 @@ fn main() {
         }
     }
     let mut table = String::from(
-        "/// Material fragment variants: (method, pixel depth, AOV, SPIR-V, set-0 bindings).\npub static MATERIAL_VARIANTS: &[(u32, bool, bool, &[u8], &[(u32, u8)])] = &[\n",
+        "/// Every material fragment variant.\npub static MATERIAL_VARIANTS: &[Variant] = &[\n",
     );
 
     let mut generated =
@@ -103,7 +103,7 @@ fn main() {
                     };
                     writeln!(
                         table,
-                        "    ({}, {}, {}, {upper}, {upper}_BINDINGS),",
+                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, spirv: {upper}, bindings: {upper}_BINDINGS }},",
                         get("METHOD"),
                         get("PIXEL_DEPTH") == "1",
                         get("AOV") == "1"

@@ -305,7 +305,7 @@ impl Renderer {
                 .find(|(m, d, a, _, _)| {
                     *m == key.method.index() && *d == pixel_depth && *a == key.aov
                 })
-                .map(|v| v.3)
+                .map(|v| v.spirv)
                 .ok_or_else(|| {
                     RenderError::Scene(format!("no shader variant for {}", key.method.name()))
                 })?;
@@ -583,8 +583,9 @@ mod tests {
             shaders::MATERIAL_VARIANTS.len(),
             2 + 4 * (Method::ALL.len() - 1)
         );
-        for (method, depth, aov, _, frag) in shaders::MATERIAL_VARIANTS {
-            let mut used: Vec<(u32, u8)> = frag.to_vec();
+        for v in shaders::MATERIAL_VARIANTS {
+            let (method, depth, aov) = (v.method, v.pixel_depth, v.aov);
+            let mut used: Vec<(u32, u8)> = v.bindings.to_vec();
             used.extend_from_slice(shaders::MATERIAL_VERT_BINDINGS);
             used.sort();
             used.dedup();

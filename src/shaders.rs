@@ -3,6 +3,18 @@
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
+/// One compiled variant of `glsl/material.frag`.
+pub struct Variant {
+    /// The `METHOD` define (see [`crate::Method::index`]).
+    pub method: u32,
+    pub pixel_depth: bool,
+    pub aov: bool,
+    pub spirv: &'static [u8],
+    /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
+    /// 1 storage image, 2 uniform buffer.
+    pub bindings: &'static [(u32, u8)],
+}
+
 /// Decodes embedded SPIR-V bytes into aligned words.
 pub fn words(bytes: &[u8]) -> Vec<u32> {
     bytes
