@@ -302,8 +302,10 @@ impl Renderer {
             let pixel_depth = key.pixel_depth && key.method != Method::Bump;
             let frag = shaders::MATERIAL_VARIANTS
                 .iter()
-                .find(|(m, d, a, _, _)| {
-                    *m == key.method.index() && *d == pixel_depth && *a == key.aov
+                .find(|v| {
+                    v.method == key.method.index()
+                        && v.pixel_depth == pixel_depth
+                        && v.aov == key.aov
                 })
                 .map(|v| v.spirv)
                 .ok_or_else(|| {
