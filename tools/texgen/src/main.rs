@@ -7,6 +7,9 @@
 //! - `../meshes/vase.obj` + `vase.mtl`: a lathed vase with UVs and
 //!   normals whose MTL points at the textures (`map_Kd`, `disp -bm`).
 //!
+//! - `../hardcases/`: the hard-case suite (DESIGN §5): height maps that
+//!   stress the methods and one scene per case.
+//!
 //! Run: `cargo run -p texgen -- data/textures` (output is deterministic).
 
 use std::path::PathBuf;
@@ -162,6 +165,7 @@ fn main() -> anyhow::Result<()> {
         }
     }
     write_vase(&dir.join("../meshes"))?;
+    write_hardcases(&dir.join("../hardcases"))?;
     height.save(dir.join("cobble_height.png"))?;
     albedo.save(dir.join("cobble_albedo.png"))?;
     println!(
@@ -219,6 +223,195 @@ fn write_vase(dir: &std::path::Path) -> anyhow::Result<()> {
     std::fs::write(
         dir.join("vase.mtl"),
         "# Material of vase.obj: cobble's textures\nnewmtl vase\nKd 0.8 0.8 0.8\nmap_Kd ../textures/cobble_albedo.png\ndisp -bm 0.03 ../textures/cobble_height.png\n",
+    )?;
+    Ok(())
+}
+
+fn save16(path: &std::path::Path, n: u32, f: impl Fn(u32, u32) -> f32) -> anyhow::Result<()> {
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(n, n, |i, j| {
+        image::Luma([(f(i, j).clamp(0.0, 1.0) * 65535.0).round() as u16])
+    });
+    img.save(path)?;
+    Ok(())
+}
+
+fn save8(path: &std::path::Path, n: u32, f: impl Fn(u32, u32) -> f32) -> anyhow::Result<()> {
+    let img = image::GrayImage::from_fn(n, n, |i, j| {
+        image::Luma([(f(i, j).clamp(0.0, 1.0) * 255.0).round() as u8])
+    });
+    img.save(path)?;
+    Ok(())
+}
+
+/// Height maps and scenes of the hard-case suite.
+fn write_hardcases(dir: &std::path::Path) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir)?;
+    let n = 256;
+    // Vertical steps: four terraces.
+    save16(&dir.join("steps.png"), n, |i, _| {
+        1.0 - (i * 4 / n) as f32 / 3.0
+    })?;
+    // Binary mask: random 16-texel squares at 0 or 1.
+    save16(&dir.join("binary.png"), n, |i, j| {
+        if rand((i / 16) as i32, (j / 16) as i32, 50) > 0.5 {
+            1.0
+        } else {
+            0.0
+        }
+    })?;
+    // One-texel spikes on a low floor, every 16 texels.
+    save16(&dir.join("spikes.png"), n, |i, j| {
+        if i % 16 == 8 && j % 16 == 8 {
+            1.0
+        } else {
+            0.1
+        }
+    })?;
+    // One-texel thin walls on a grid of 32.
+    save16(&dir.join("walls.png"), n, |i, j| {
+        if i % 32 == 0 || j % 32 == 0 {
+            1.0
+        } else {
+            0.2
+        }
+    })?;
+    // Smooth ridges (rays skim just above their crests at grazing views).
+    save16(&dir.join("ridges.png"), n, |i, _| {
+        let x = i as f32 / n as f32 * 8.0 * std::f32::consts::TAU;
+        0.5 + 0.5 * x.cos()
+    })?;
+    // Gaussian bumps in 16 and 8 bits (the same field).
+    let bumps = |i: u32, j: u32| {
+        let (x, y) = ((i % 64) as f32 - 31.5, (j % 64) as f32 - 31.5);
+        (-(x * x + y * y) / 200.0).exp()
+    };
+    save16(&dir.join("bumps16.png"), n, bumps)?;
+    save8(&dir.join("bumps8.png"), n, bumps)?;
+    std::fs::write(
+        dir.join("degenerate.obj"),
+        "# A quad whose left triangle has all three UVs equal (degenerate).\n\
+         v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\n\
+         vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nvn 0 1 0\n\
+         f 1/4/1 4/4/1 3/4/1\nf 1/1/1 3/3/1 2/2/1\n",
+    )?;
+
+    // (name, height, depth scale, camera angle from the normal in degrees,
+    //  light elevation in degrees, extra material keys, object keys)
+    let cob = "builtin:cobblestone";
+    let cases: &[(&str, &str, f32, f32, f32, &str, &str)] = &[
+        ("grazing-60", cob, 0.05, 60.0, 35.0, "", ""),
+        ("grazing-80", cob, 0.05, 80.0, 35.0, "", ""),
+        ("grazing-85", cob, 0.05, 85.0, 35.0, "", ""),
+        ("grazing-88", cob, 0.05, 88.0, 35.0, "", ""),
+        ("grazing-89", cob, 0.05, 89.0, 35.0, "", ""),
+        ("deep", cob, 0.2, 60.0, 35.0, "", ""),
+        ("steps", "steps.png", 0.08, 70.0, 35.0, "", ""),
+        ("binary", "binary.png", 0.05, 70.0, 35.0, "", ""),
+        ("spikes", "spikes.png", 0.05, 70.0, 30.0, "", ""),
+        ("thin-walls", "walls.png", 0.05, 75.0, 30.0, "", ""),
+        ("ridge-skim", "ridges.png", 0.03, 86.0, 30.0, "", ""),
+        ("light-1", cob, 0.05, 45.0, 1.0, "", ""),
+        ("light-3", cob, 0.05, 45.0, 3.0, "", ""),
+        ("light-5", cob, 0.05, 45.0, 5.0, "", ""),
+        ("bits-8", "bumps8.png", 0.05, 70.0, 30.0, "", ""),
+        ("bits-16", "bumps16.png", 0.05, 70.0, 30.0, "", ""),
+        (
+            "outside-uv",
+            cob,
+            0.1,
+            70.0,
+            35.0,
+            "addressing = \"clamp\"\ndiscard_outside = true\n",
+            "",
+        ),
+        (
+            "mirrored",
+            cob,
+            0.05,
+            60.0,
+            35.0,
+            "",
+            "mesh = \"../meshes/mirrored_quad.obj\"\n",
+        ),
+        (
+            "non-uniform",
+            cob,
+            0.05,
+            60.0,
+            35.0,
+            "",
+            "scale = [1.6, 1.0, 0.6]\n",
+        ),
+        (
+            "degenerate-uv",
+            cob,
+            0.05,
+            50.0,
+            35.0,
+            "",
+            "mesh = \"degenerate.obj\"\n",
+        ),
+    ];
+    for (name, height, ds, view, light, mat, obj) in cases {
+        let (va, la) = (view.to_radians(), light.to_radians());
+        let dist = 1.6;
+        let mut t = String::new();
+        writeln!(t, "# Hard case `{name}` (generated by tools/texgen).")?;
+        writeln!(t, "[camera]")?;
+        writeln!(
+            t,
+            "position = [0.0, {:.6}, {:.6}]",
+            dist * va.cos(),
+            dist * va.sin()
+        )?;
+        writeln!(
+            t,
+            "target = [0.0, 0.0, 0.0]\nfov = 40\nnear = 0.01\nfar = 50"
+        )?;
+        writeln!(
+            t,
+            "[[lights]]\ndirection = [{:.6}, {:.6}, {:.6}]",
+            -0.8 * la.cos(),
+            la.sin(),
+            -0.6 * la.cos()
+        )?;
+        let h = if height.starts_with("builtin:") {
+            height.to_string()
+        } else {
+            height.to_string()
+        };
+        writeln!(
+            t,
+            "[materials.m]\nheight = \"{h}\"\ndepth_scale = {ds}\n{mat}"
+        )?;
+        writeln!(t, "[[objects]]")?;
+        if obj.contains("mesh =") {
+            write!(t, "{obj}")?;
+        } else {
+            write!(t, "mesh = \"plane\"\nsize = 2\n{obj}")?;
+        }
+        let tiling = if *name == "outside-uv" { 1 } else { 2 };
+        writeln!(t, "tiling = {tiling}\nmaterial = \"m\"")?;
+        std::fs::write(dir.join(format!("{name}.toml")), t)?;
+    }
+    // Magnification (one texel over ~50 px at 512²) and minification
+    // through the LOD band.
+    std::fs::write(
+        dir.join("magnify.toml"),
+        "# Hard case `magnify`: one texel over ~50 pixels at 512x512.\n\
+         [camera]\nposition = [-0.0606, 0.05, 0.0732]\ntarget = [-0.0606, 0.0, 0.0332]\nfov = 32\nnear = 0.001\nfar = 10\n\
+         [[lights]]\ndirection = [-0.7, 0.45, -0.3]\n\
+         [materials.m]\nheight = \"builtin:cobblestone\"\ndepth_scale = 0.02\n\
+         [[objects]]\nmesh = \"plane\"\nsize = 2\ntiling = 1\nmaterial = \"m\"\n",
+    )?;
+    std::fs::write(
+        dir.join("minify.toml"),
+        "# Hard case `minify`: a long plane through the LOD band to bump mapping.\n\
+         [camera]\nposition = [0.0, 0.8, 2.0]\ntarget = [0.0, 0.0, -4.0]\nfov = 50\nnear = 0.05\nfar = 100\n\
+         [[lights]]\ndirection = [-0.7, 0.35, -0.45]\n\
+         [materials.m]\nheight = \"builtin:cobblestone\"\ndepth_scale = 0.06\n\
+         [[objects]]\nmesh = \"plane\"\nsize = 40\ntiling = 20\ntranslate = [0.0, 0.0, -16.0]\nmaterial = \"m\"\n",
     )?;
     Ok(())
 }
