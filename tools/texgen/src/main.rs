@@ -376,14 +376,9 @@ fn write_hardcases(dir: &std::path::Path) -> anyhow::Result<()> {
             la.sin(),
             -0.6 * la.cos()
         )?;
-        let h = if height.starts_with("builtin:") {
-            height.to_string()
-        } else {
-            height.to_string()
-        };
         writeln!(
             t,
-            "[materials.m]\nheight = \"{h}\"\ndepth_scale = {ds}\n{mat}"
+            "[materials.m]\nheight = \"{height}\"\ndepth_scale = {ds}\n{mat}"
         )?;
         writeln!(t, "[[objects]]")?;
         if obj.contains("mesh =") {
