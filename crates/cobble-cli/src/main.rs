@@ -6,6 +6,7 @@
 //! failure while rendering; 2 usage errors, bad input and a missing Vulkan
 //! driver.
 
+mod bench;
 mod output;
 
 use std::path::PathBuf;
@@ -41,6 +42,31 @@ enum Command {
     Info {
         /// Scene file (TOML) to measure.
         scene: Option<PathBuf>,
+    },
+    /// Sweep methods × quality settings × hard cases: GPU time against
+    /// error measured by the exact reference.
+    Bench {
+        /// A scene file or a directory of them.
+        #[arg(long, default_value = "data/hardcases")]
+        scenes: PathBuf,
+        /// Comma-separated methods (default: all).
+        #[arg(long)]
+        methods: Option<String>,
+        /// Comma-separated largest sample counts to sweep.
+        #[arg(long, default_value = "8,16,32,64")]
+        qualities: String,
+        /// Width and height of every render.
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        /// Timed frames per configuration (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
+        /// A CI-sized smoke run: 64², one timed frame, three scenes, q 16.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory (default bench/<date>).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Render a scene offscreen to a PNG.
     Render {
@@ -172,6 +198,64 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 }
             }
             Ok(())
+        }
+        Command::Bench {
+            scenes,
+            methods,
+            qualities,
+            size,
+            frames,
+            quick,
+            out,
+        } => {
+            let methods = match methods {
+                None => Method::ALL.to_vec(),
+                Some(list) => list
+                    .split(',')
+                    .map(|m| {
+                        Method::parse(m.trim())
+                            .ok_or_else(|| input(format!("--methods: unknown method `{m}`")))
+                    })
+                    .collect::<anyhow::Result<Vec<_>>>()?,
+            };
+            let mut qualities = qualities
+                .split(',')
+                .map(|q| match q.trim().parse::<u32>() {
+                    Ok(v) if (2..=256).contains(&v) => Ok(v),
+                    _ => Err(input(format!(
+                        "--qualities: `{q}` is not a sample count in 2..=256"
+                    ))),
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            let (mut size, mut frames) = (*size, *frames);
+            if *quick {
+                qualities = vec![16];
+                size = 64;
+                frames = 1;
+            }
+            if !(16..=4096).contains(&size) {
+                bail!(input(format!("--size: must be in 16..=4096, got {size}")));
+            }
+            if frames == 0 || frames > 1000 {
+                bail!(input(format!(
+                    "--frames: must be in 1..=1000, got {frames}"
+                )));
+            }
+            let instance = Arc::new(Instance::new(desc)?);
+            *log = Some(instance.log().clone());
+            let adapter = instance.choose_adapter()?;
+            let device = Device::with_adapter(instance, adapter)?;
+            let mut renderer = Renderer::new(device)?;
+            let args = bench::BenchArgs {
+                scenes: scenes.clone(),
+                methods,
+                qualities,
+                size,
+                frames,
+                quick: *quick,
+                out: out.clone(),
+            };
+            bench::run(&args, &mut renderer).map(|_| ())
         }
         Command::Render {
             scene: scene_path,

@@ -145,3 +145,54 @@ fn info_lists_devices_and_features() {
     }
     assert!(text.contains("suitable for cobble     yes"), "{text}");
 }
+
+/// `cobble bench --quick`: the CSV has the documented columns and every
+/// configuration produced finite figures; the Markdown and plots exist.
+#[test]
+fn bench_quick_writes_finite_results() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-quick");
+    let _ = std::fs::remove_dir_all(&out);
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/hardcases");
+    let o = cobble(&[
+        "bench",
+        "--quick",
+        "--validation",
+        "--scenes",
+        scenes,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("validation: 0 errors, 0 warnings"), "{err}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "scene",
+        "method",
+        "quality",
+        "gpu_ms",
+        "texel_p99",
+        "wrong_layer",
+        "visibility_mean",
+        "flip_mean",
+    ] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // 3 scenes × (bump, parallax at one setting + 5 methods at q 16).
+    assert_eq!(rows.len(), 3 * 7, "{csv}");
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        for (name, v) in header.iter().zip(r).skip(2) {
+            let x: f64 = v
+                .parse()
+                .unwrap_or_else(|_| panic!("{name} = {v} is not a number"));
+            assert!(x.is_finite(), "{name} = {v} in {r:?}");
+        }
+    }
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("| method |"));
+    assert!(out.join("pareto-steps.svg").exists());
+}

@@ -243,6 +243,10 @@ fn save8(path: &std::path::Path, n: u32, f: impl Fn(u32, u32) -> f32) -> anyhow:
     Ok(())
 }
 
+/// The hard cases measure the intersection itself, so they keep the full
+/// effect at every distance (only `minify` exercises the LOD fade).
+const LOD_OFF: &str = "lod_threshold = 10\n";
+
 /// Height maps and scenes of the hard-case suite.
 fn write_hardcases(dir: &std::path::Path) -> anyhow::Result<()> {
     use std::fmt::Write as _;
@@ -378,7 +382,7 @@ fn write_hardcases(dir: &std::path::Path) -> anyhow::Result<()> {
         )?;
         writeln!(
             t,
-            "[materials.m]\nheight = \"{height}\"\ndepth_scale = {ds}\n{mat}"
+            "[materials.m]\nheight = \"{height}\"\ndepth_scale = {ds}\n{LOD_OFF}{mat}"
         )?;
         writeln!(t, "[[objects]]")?;
         if obj.contains("mesh =") {
@@ -397,7 +401,7 @@ fn write_hardcases(dir: &std::path::Path) -> anyhow::Result<()> {
         "# Hard case `magnify`: one texel over ~50 pixels at 512x512.\n\
          [camera]\nposition = [-0.0606, 0.05, 0.0732]\ntarget = [-0.0606, 0.0, 0.0332]\nfov = 32\nnear = 0.001\nfar = 10\n\
          [[lights]]\ndirection = [-0.7, 0.45, -0.3]\n\
-         [materials.m]\nheight = \"builtin:cobblestone\"\ndepth_scale = 0.02\n\
+         [materials.m]\nheight = \"builtin:cobblestone\"\ndepth_scale = 0.02\nlod_threshold = 10\n\
          [[objects]]\nmesh = \"plane\"\nsize = 2\ntiling = 1\nmaterial = \"m\"\n",
     )?;
     std::fs::write(
