@@ -96,6 +96,18 @@ void main() {
 #endif
     vec2 ppd = -DEPTH_SCALE * V.xy / V.z;
 
+#if METHOD == 6
+    // Heights for the intersection come from the mip of the footprint's
+    // minor axis: at grazing views the isotropic level (the major axis)
+    // blurs the profile the ray is intersected with; the minor axis keeps
+    // it close to mip 0 at the cost of some aliasing along the major axis,
+    // which the exact reference shows is the smaller error.
+    float lx = dot(dx, dx), ly = dot(dy, dy);
+    float k = sqrt(min(lx, ly) / max(max(lx, ly), 1e-30));
+    vec2 hdx = dx * k, hdy = dy * k;
+#else
+    vec2 hdx = dx, hdy = dy;
+#endif
     float d_hit = 0.0;
     vec2 off = vec2(0.0);   // UV offset of the hit at the full effect
     float steps = 0.0;
@@ -120,7 +132,7 @@ void main() {
         // Fewer samples toward the end of the LOD band.
         n = mix(N_MIN, n, w);
 #endif
-        RayHit hit = ray_cast(uv0, ppd, n, dx, dy);
+        RayHit hit = ray_cast(uv0, ppd, n, hdx, hdy);
         d_hit = hit.depth;
         off = ppd * d_hit;
         steps = hit.steps;
@@ -129,7 +141,7 @@ void main() {
 #if METHOD == 5
             vis = lod < LOD_THRESHOLD ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
 #else
-            vis = mix(1.0, soft_shadow(uv0 + off, L, lod, dx, dy, steps), w);
+            vis = mix(1.0, soft_shadow(uv0 + off, L, lod, hdx, hdy, steps), w);
 #endif
         }
     }
