@@ -8,7 +8,7 @@ use crate::error::{RenderError, Result};
 pub enum Method {
     /// Normal mapping only: no ray cast, no self-shadows.
     Bump,
-    /// Parallax occlusion mapping as in the paper (default).
+    /// Parallax occlusion mapping as in the paper.
     Pom,
     /// Parallax mapping with offset limiting (one height fetch).
     Parallax,
@@ -19,8 +19,10 @@ pub enum Method {
     /// A replica of the ATI/DX SDK sample: 8/50 samples by N·V, 7-tap
     /// shadows ignoring L.z, a one-level LOD blend with abrupt shadows.
     PomDxsdk,
-    /// Steps budgeted by the ray's texel length at the LOD mip, then
-    /// Illinois secant refinement.
+    /// Steps budgeted by the ray's texel length at the LOD mip, heights
+    /// fetched at the footprint's minor-axis mip, then Illinois secant
+    /// refinement. The default: Pareto-best on every hard case
+    /// (docs/speed-vs-error.md).
     PomSecant,
 }
 
@@ -49,6 +51,11 @@ impl Method {
 
     pub fn parse(s: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// The method `RenderOptions::default()` and the CLI use.
+    pub fn default_method() -> Method {
+        Method::PomSecant
     }
 
     /// The `METHOD` define of the shader variant.
@@ -136,7 +143,7 @@ impl Default for RenderOptions {
         RenderOptions {
             width: 256,
             height: 256,
-            method: Method::Pom,
+            method: Method::default_method(),
             quality: Quality::High,
             aov: false,
             debug_view: 0,

@@ -30,10 +30,15 @@ fn render_all(scene: &Scene, views: &[View], opts: &RenderOptions) -> Vec<Frame>
 }
 
 fn render_aov(scene: &Scene, w: u32, h: u32) -> Frame {
+    render_aov_with(scene, w, h, Method::default_method())
+}
+
+fn render_aov_with(scene: &Scene, w: u32, h: u32, method: Method) -> Frame {
     let opts = RenderOptions {
         width: w,
         height: h,
         aov: true,
+        method,
         ..Default::default()
     };
     render_all(scene, &[View::of(scene)], &opts).remove(0)
@@ -53,7 +58,8 @@ fn field_of(scene: &Scene, material: usize) -> HeightField {
 }
 
 /// Checks the height equation of DESIGN §3 for every covered pixel of
-/// `object` shaded with the full effect (lod below the LOD threshold). The
+/// `object` shaded by `pom` (the paper's method, whose chord bracket the
+/// tolerance below is derived for) with the full effect (lod below the LOD threshold). The
 /// shader samples with explicit gradients, so the surface it intersects is
 /// the trilinear sample of the mip chain at the pixel's LOD (mip 0 when
 /// magnified); the CPU evaluates exactly that surface, with the mip chain
@@ -156,7 +162,7 @@ fn check_height_equation(scene: &Scene, aov: &Aov, object: usize) -> usize {
 #[test]
 fn aov_hits_satisfy_the_height_equation_default_scene() {
     let scene = Scene::sidewalk();
-    let f = render_aov(&scene, 256, 256);
+    let f = render_aov_with(&scene, 256, 256, Method::Pom);
     let aov = f.aov.as_ref().unwrap();
     let floor = check_height_equation(&scene, aov, 0);
     let sphere = check_height_equation(&scene, aov, 1);
@@ -188,7 +194,7 @@ material = "stone"
 #[test]
 fn aov_hits_satisfy_the_height_equation_tilted_plane() {
     let scene = parse_scene(Path::new("tilted.toml"), TILTED).unwrap();
-    let f = render_aov(&scene, 256, 256);
+    let f = render_aov_with(&scene, 256, 256, Method::Pom);
     let checked = check_height_equation(&scene, f.aov.as_ref().unwrap(), 0);
     assert!(checked > 20_000, "too few mip-0 pixels checked ({checked})");
 }
@@ -507,6 +513,6 @@ fn golden_data_scenes() {
         let scene = load_scene(&data(&format!("scenes/{name}.toml"))).unwrap();
         let opts = RenderOptions::default();
         let f = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
-        common::check_golden(&format!("scene-{name}"), f.width, f.height, &f.rgba8, 0.02);
+        common::check_golden(&format!("scene-{name}"), f.width, f.height, &f.rgba8, 0.005);
     }
 }

@@ -15,15 +15,15 @@ fn render(scene: &Scene, opts: &RenderOptions) -> (cobble::Frame, cobble::vk::De
 }
 
 /// The textured, normal-mapped plane. Bound: lavapipe is deterministic on
-/// one machine (FLIP 0); 0.02 mean FLIP allows LLVM code-generation
-/// differences across CPUs (AVX2 vs AVX-512 vector widths) without hiding
-/// a changed shading result, which moves the mean by > 0.05.
+/// one machine (mean FLIP 0); 0.005 allows rounding differences of LLVM's
+/// code generation across CPUs, while a change of method (pom to
+/// pom-secant) moves the default scene by 0.018 and a shading change more.
 #[test]
 fn golden_plane() {
     let opts = RenderOptions::default();
     let (f, d) = render(&Scene::plane(), &opts);
     common::assert_clean(&d);
-    common::check_golden("plane", f.width, f.height, &f.rgba8, 0.02);
+    common::check_golden("plane", f.width, f.height, &f.rgba8, 0.005);
 }
 
 /// The default sidewalk, same bound as the plane.
@@ -32,7 +32,7 @@ fn golden_sidewalk() {
     let opts = RenderOptions::default();
     let (f, d) = render(&Scene::sidewalk(), &opts);
     common::assert_clean(&d);
-    common::check_golden("sidewalk", f.width, f.height, &f.rgba8, 0.02);
+    common::check_golden("sidewalk", f.width, f.height, &f.rgba8, 0.005);
 }
 
 /// Bump mapping and POM differ where the relief occludes: the methods are

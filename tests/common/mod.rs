@@ -65,6 +65,7 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
     let test_img = nv_flip::FlipImageRgb8::with_data(w, h, test_rgb.as_raw());
     let err = nv_flip::flip(ref_img, test_img, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
     let mean = nv_flip::FlipPool::from_image(&err).mean();
+    eprintln!("{name}: mean FLIP {mean:.5} (bound {max_mean_flip})");
     if mean > max_mean_flip {
         actual.save(&act_path).unwrap();
         let diff = err.apply_color_lut(&nv_flip::magma_lut());

@@ -83,7 +83,7 @@ enum Command {
         #[arg(long, default_value_t = 768)]
         height: u32,
         /// Method: bump, pom, parallax, steep, relief, pom-dxsdk, pom-secant.
-        #[arg(long, default_value = "pom")]
+        #[arg(long, default_value = "pom-secant")]
         method: String,
         /// Override every material's sample range with the method's range
         /// for this largest sample count (1..=256).
