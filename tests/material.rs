@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use cobble::renderer::View;
 use cobble::scene::{load_scene, parse_scene, Scene};
 use cobble::{Aov, Frame, Method, RenderOptions, Renderer};
-use cobble_truth::{HeightField, MipChain};
+use cobble_truth::MipChain;
 
 fn data(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(p)
@@ -44,19 +44,6 @@ fn render_aov_with(scene: &Scene, w: u32, h: u32, method: Method) -> Frame {
     render_all(scene, &[View::of(scene)], &opts).remove(0)
 }
 
-fn field_of(scene: &Scene, material: usize) -> HeightField {
-    let m = &scene.materials[material].height;
-    HeightField {
-        width: m.width as usize,
-        height: m.height as usize,
-        data: (0..m.height)
-            .flat_map(|j| (0..m.width).map(move |i| (i, j)))
-            .map(|(i, j)| m.get(i, j) as f64)
-            .collect(),
-        wrap: true,
-    }
-}
-
 /// Checks the height equation of DESIGN §3 for every covered pixel of
 /// `object` shaded by `pom` (the paper's method, whose chord bracket the
 /// tolerance below is derived for) with the full effect (lod below the LOD threshold). The
@@ -77,7 +64,9 @@ fn field_of(scene: &Scene, material: usize) -> HeightField {
 /// bounded here by 1/256, plus 1e-4 for f32 arithmetic.
 fn check_height_equation(scene: &Scene, aov: &Aov, object: usize) -> usize {
     let material = scene.objects[object].material;
-    let chain = MipChain::new(field_of(scene, material));
+    let chain = MipChain::new(cobble_truth::HeightField::of_material(
+        &scene.materials[material],
+    ));
     let p = &scene.materials[material].params;
     let ch = |n: &str| aov.channel(n).unwrap();
     let (eu, ev, pu, pv) = (ch("entry.u"), ch("entry.v"), ch("ppd.u"), ch("ppd.v"));

@@ -72,7 +72,7 @@ fn more_samples_never_add_wrong_layers_on_a_smooth_field() {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let prepared = r.prepare(&scene).unwrap();
-    let field = common::height_field(&scene.materials[0]);
+    let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
     let ds = scene.materials[0].params.depth_scale as f64;
     let mut last = f64::INFINITY;
     for q in [8, 32, 128] {

@@ -82,26 +82,6 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
     }
 }
 
-/// The mip-0 height field of a material for the exact reference.
-pub fn height_field(m: &cobble::scene::Material) -> cobble_truth::HeightField {
-    let h = &m.height;
-    cobble_truth::HeightField {
-        width: h.width as usize,
-        height: h.height as usize,
-        data: (0..h.height)
-            .flat_map(|j| (0..h.width).map(move |i| (i, j)))
-            .map(|(i, j)| {
-                let v = h.get(i, j) as f64;
-                match m.params.height_convention {
-                    cobble::scene::HeightConvention::Depth => 1.0 - v,
-                    cobble::scene::HeightConvention::Height => v,
-                }
-            })
-            .collect(),
-        wrap: m.params.addressing == cobble::scene::Addressing::Repeat,
-    }
-}
-
 /// Covered pixels of object 1 below the LOD threshold as metric samples.
 pub fn pixel_samples(aov: &cobble::Aov, lod_max: f32) -> Vec<cobble_truth::metrics::PixelSample> {
     let ch = |n: &str| aov.channel(n).unwrap();

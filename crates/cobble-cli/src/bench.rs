@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use cobble::renderer::View;
-use cobble::scene::{load_scene, Addressing, HeightConvention, Material};
+use cobble::scene::load_scene;
 use cobble::{Frame, Method, RenderOptions, Renderer};
 use cobble_truth::metrics::{Report, Stats};
 use cobble_truth::HeightField;
@@ -74,26 +74,6 @@ impl Row {
             r.visibility.p99,
             self.flip_mean
         )
-    }
-}
-
-fn field_of(m: &Material) -> HeightField {
-    let h = &m.height;
-    HeightField {
-        width: h.width as usize,
-        height: h.height as usize,
-        data: (0..h.height)
-            .flat_map(|j| (0..h.width).map(move |i| (i, j)))
-            .map(|(i, j)| {
-                let v = h.get(i, j) as f64;
-                if m.params.height_convention == HeightConvention::Depth {
-                    1.0 - v
-                } else {
-                    v
-                }
-            })
-            .collect(),
-        wrap: m.params.addressing == Addressing::Repeat,
     }
 }
 
@@ -283,7 +263,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
         let view = View::of(&scene);
         let object = &scene.objects[0];
         let material = &scene.materials[object.material];
-        let field = field_of(material);
+        let field = HeightField::of_material(material);
         let ds = material.params.depth_scale as f64;
         let base = RenderOptions {
             width: args.size,

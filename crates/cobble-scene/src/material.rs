@@ -140,3 +140,23 @@ pub struct Material {
     pub albedo: Option<Rgba8Image>,
     pub params: MaterialParams,
 }
+
+impl Material {
+    /// Mip-0 heights in [0, 1] (white = top) as the shader sees them, with
+    /// the height convention applied; row-major, row 0 at v = 0.
+    pub fn heights(&self) -> Vec<f64> {
+        let h = &self.height;
+        let depth = self.params.height_convention == HeightConvention::Depth;
+        (0..h.height)
+            .flat_map(|j| (0..h.width).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let v = h.get(i, j) as f64;
+                if depth {
+                    1.0 - v
+                } else {
+                    v
+                }
+            })
+            .collect()
+    }
+}

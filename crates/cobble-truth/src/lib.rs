@@ -26,6 +26,17 @@ pub struct HeightField {
 }
 
 impl HeightField {
+    /// The mip-0 field of a material as its shader samples it (height
+    /// convention applied, the sampler's addressing).
+    pub fn of_material(m: &cobble_scene::Material) -> HeightField {
+        HeightField {
+            width: m.height.width as usize,
+            height: m.height.height as usize,
+            data: m.heights(),
+            wrap: m.params.addressing == cobble_scene::Addressing::Repeat,
+        }
+    }
+
     fn texel(&self, i: i64, j: i64) -> f64 {
         let (w, h) = (self.width as i64, self.height as i64);
         let (i, j) = if self.wrap {
