@@ -196,3 +196,24 @@ fn bench_quick_writes_finite_results() {
     assert!(md.contains("| method |"));
     assert!(out.join("pareto-steps.svg").exists());
 }
+
+#[test]
+fn info_with_a_scene_reports_memory_per_material() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/scenes/sidewalk.toml"
+    );
+    let o = cobble(&["info", scene, "--validation"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for m in ["material stone:", "material ball:"] {
+        let line = text
+            .lines()
+            .find(|l| l.contains(m))
+            .unwrap_or_else(|| panic!("no {m}: {text}"));
+        let mib: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
+        // 512² R16 height + RGBA8 normal + RGBA8 albedo, full mip chains:
+        // (2 + 4 + 4) bytes × 512² × 4/3 = 3.33 MiB.
+        assert!((mib - 3.33).abs() < 0.01, "{line}");
+    }
+}
