@@ -101,6 +101,36 @@ pub(crate) struct MaterialDef {
     pub specular_power: Option<f32>,
 }
 
+impl MaterialDef {
+    /// This definition with every key `over` sets replacing ours.
+    pub(crate) fn overridden_by(&self, over: &MaterialDef) -> MaterialDef {
+        macro_rules! pick {
+            ($($f:ident),*) => {
+                MaterialDef { $($f: over.$f.clone().or_else(|| self.$f.clone()),)* }
+            };
+        }
+        pick!(
+            height,
+            normal,
+            albedo,
+            depth_scale,
+            n_min,
+            n_max,
+            lod_threshold,
+            lod_band,
+            shadows,
+            shadow_softening,
+            height_convention,
+            normal_convention,
+            addressing,
+            pixel_depth,
+            discard_outside,
+            specular,
+            specular_power
+        )
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObjectDef {
@@ -125,6 +155,10 @@ struct ObjectDef {
     /// Mirror the U coordinate (u -> tiling - u): mirrored tangent frames.
     #[serde(default)]
     mirror_u: bool,
+    /// Material keys that override the OBJ's MTL material (e.g. its
+    /// depth scale or LOD settings).
+    #[serde(default)]
+    overrides: Option<MaterialDef>,
 }
 
 #[derive(Deserialize)]
@@ -335,6 +369,10 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
                 )
             })?,
             (None, Some((mtl_name, def))) => {
+                let def = match &o.overrides {
+                    Some(over) => def.overridden_by(over),
+                    None => def,
+                };
                 let mat = build_material(
                     &ctx,
                     &field("mesh"),
