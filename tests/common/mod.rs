@@ -84,20 +84,5 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
 
 /// Covered pixels of object 1 below the LOD threshold as metric samples.
 pub fn pixel_samples(aov: &cobble::Aov, lod_max: f32) -> Vec<cobble_truth::metrics::PixelSample> {
-    let ch = |n: &str| aov.channel(n).unwrap();
-    let (cov, obj, lod) = (ch("coverage"), ch("object"), ch("lod"));
-    (0..cov.len())
-        .filter(|&k| cov[k] == 1.0 && obj[k] == 1.0 && lod[k] < lod_max)
-        .map(|k| {
-            let g = |n: &str| ch(n)[k] as f64;
-            cobble_truth::metrics::PixelSample {
-                entry: [g("entry.u"), g("entry.v")],
-                ppd: [g("ppd.u"), g("ppd.v")],
-                hit: [g("hit.u"), g("hit.v")],
-                depth: g("hit.depth"),
-                visibility: g("visibility"),
-                light: [g("light.x"), g("light.y"), g("light.z")],
-            }
-        })
-        .collect()
+    cobble_truth::metrics::samples_from_channels(|n| aov.channel(n), 1.0, lod_max)
 }

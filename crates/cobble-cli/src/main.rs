@@ -68,6 +68,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Error metrics of an AOV EXR (from `render --aov`) against the exact
+    /// reference, for the scene's first object.
+    Evaluate {
+        /// The scene the AOVs were rendered from.
+        scene: PathBuf,
+        /// The AOV EXR.
+        #[arg(long)]
+        aov: PathBuf,
+    },
     /// Render a scene offscreen to a PNG.
     Render {
         /// Scene file (TOML). Without one, the embedded default is rendered.
@@ -256,6 +265,46 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 out: out.clone(),
             };
             bench::run(&args, &mut renderer).map(|_| ())
+        }
+        Command::Evaluate { scene, aov } => {
+            let scene = cobble::scene::load_scene(scene)?;
+            let channels = cobble_truth::metrics::read_exr_channels(aov).map_err(input)?;
+            let get = |n: &str| {
+                channels
+                    .iter()
+                    .find(|(c, _)| c == n)
+                    .map(|(_, v)| v.as_slice())
+            };
+            for n in cobble::AOV_CHANNELS {
+                if get(n).is_none() {
+                    bail!(input(format!(
+                        "{}: missing AOV channel `{n}`",
+                        aov.display()
+                    )));
+                }
+            }
+            let material = &scene.materials[scene.objects[0].material];
+            let px = cobble_truth::metrics::samples_from_channels(
+                get,
+                1.0,
+                material.params.lod_threshold,
+            );
+            let field = cobble_truth::HeightField::of_material(material);
+            let r =
+                cobble_truth::metrics::evaluate(&field, material.params.depth_scale as f64, &px);
+            println!("pixels {}", r.pixels);
+            for (name, s) in [
+                ("texel", r.texel),
+                ("depth", r.depth),
+                ("visibility", r.visibility),
+            ] {
+                println!(
+                    "{name:<10} p50 {:.4} p95 {:.4} p99 {:.4} max {:.4} mean {:.4}",
+                    s.p50, s.p95, s.p99, s.max, s.mean
+                );
+            }
+            println!("wrong layer {:.4}", r.wrong_layer);
+            Ok(())
         }
         Command::Render {
             scene: scene_path,

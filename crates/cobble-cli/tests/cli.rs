@@ -217,3 +217,63 @@ fn info_with_a_scene_reports_memory_per_material() {
         assert!((mib - 3.33).abs() < 0.01, "{line}");
     }
 }
+
+/// `cobble evaluate` reads an AOV EXR and reports the exact-reference
+/// metrics. Bump mapping never moves the hit, so nearly every pixel is on
+/// the wrong layer; the paper's ray cast must do far better on the same
+/// pixels.
+#[test]
+fn evaluate_reports_metrics_of_an_aov_file() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/hardcases/grazing-60.toml"
+    );
+    let wrong_layer = |method: &str| -> f64 {
+        let (png, exr) = (
+            tmp(&format!("eval-{method}.png")),
+            tmp(&format!("eval-{method}.exr")),
+        );
+        let o = cobble(&[
+            "render",
+            scene,
+            "--method",
+            method,
+            "--out",
+            png.to_str().unwrap(),
+            "--aov",
+            exr.to_str().unwrap(),
+            "--width",
+            "128",
+            "--height",
+            "128",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = cobble(&["evaluate", scene, "--aov", exr.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let num = |key: &str| -> f64 {
+            let line = text
+                .lines()
+                .find(|l| l.starts_with(key))
+                .unwrap_or_else(|| panic!("{key}: {text}"));
+            line.split_whitespace().last().unwrap().parse().unwrap()
+        };
+        assert!(num("pixels") > 1000.0, "{text}");
+        num("wrong layer")
+    };
+    let (bump, pom) = (wrong_layer("bump"), wrong_layer("pom"));
+    assert!(bump > 0.9, "bump mapping found the hit? {bump}");
+    assert!(pom < 0.5 * bump, "pom {pom} vs bump {bump}");
+
+    // An EXR without the AOV channels is an input error naming the file
+    // and the channel.
+    let plain = tmp("plain-rgb.exr");
+    image::Rgb32FImage::new(4, 4).save(&plain).unwrap();
+    let o = cobble(&["evaluate", scene, "--aov", plain.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("plain-rgb.exr") && err.contains("missing AOV channel"),
+        "{err}"
+    );
+}

@@ -91,3 +91,68 @@ pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -
         wrong_layer: if n == 0 { 0.0 } else { wrong as f64 / n as f64 },
     }
 }
+
+/// Metric samples from named AOV channels (see `cobble::AOV_CHANNELS`):
+/// the covered pixels of object `object` (index + 1 as stored) whose level
+/// of detail is below `lod_max`. Missing channels give no samples.
+pub fn samples_from_channels<'a>(
+    get: impl Fn(&str) -> Option<&'a [f32]>,
+    object: f32,
+    lod_max: f32,
+) -> Vec<PixelSample> {
+    let names = [
+        "coverage",
+        "object",
+        "lod",
+        "entry.u",
+        "entry.v",
+        "ppd.u",
+        "ppd.v",
+        "hit.u",
+        "hit.v",
+        "hit.depth",
+        "visibility",
+        "light.x",
+        "light.y",
+        "light.z",
+    ];
+    let Some(ch) = names
+        .iter()
+        .map(|n| get(n))
+        .collect::<Option<Vec<&[f32]>>>()
+    else {
+        return Vec::new();
+    };
+    let g = |c: usize, k: usize| ch[c][k] as f64;
+    (0..ch[0].len())
+        .filter(|&k| ch[0][k] == 1.0 && ch[1][k] == object && ch[2][k] < lod_max)
+        .map(|k| PixelSample {
+            entry: [g(3, k), g(4, k)],
+            ppd: [g(5, k), g(6, k)],
+            hit: [g(7, k), g(8, k)],
+            depth: g(9, k),
+            visibility: g(10, k),
+            light: [g(11, k), g(12, k), g(13, k)],
+        })
+        .collect()
+}
+
+/// Named float channels of an AOV EXR (first layer).
+pub fn read_exr_channels(path: &std::path::Path) -> Result<Vec<(String, Vec<f32>)>, String> {
+    use exr::prelude::*;
+    let img = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(img
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect())
+}
