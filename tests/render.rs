@@ -4,7 +4,7 @@ mod common;
 
 use cobble::renderer::View;
 use cobble::scene::Scene;
-use cobble::{Method, RenderOptions, Renderer};
+use cobble::{Method, Quality, RenderOptions, Renderer};
 
 fn render(scene: &Scene, opts: &RenderOptions) -> (cobble::Frame, cobble::vk::Device) {
     let d = common::device();
@@ -54,4 +54,46 @@ fn pom_differs_from_bump() {
         differing > pom.rgba8.len() / 4 / 10,
         "only {differing} pixels differ"
     );
+}
+
+/// The quality presets scale the work: `low` takes fewer height samples
+/// per pixel than `high`, and `ultra` more (mean of the `steps` AOV over
+/// the covered pixels of the default scene).
+#[test]
+fn quality_presets_scale_the_sample_count() {
+    let scene = Scene::sidewalk();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let prepared = r.prepare(&scene).unwrap();
+    let mut mean_steps = |q: Quality| {
+        let opts = RenderOptions {
+            quality: q,
+            aov: true,
+            ..Default::default()
+        };
+        let f = r.render(&prepared, &View::of(&scene), &opts).unwrap();
+        let a = f.aov.unwrap();
+        let (steps, cov) = (a.channel("steps").unwrap(), a.channel("coverage").unwrap());
+        let n = cov.iter().filter(|c| **c == 1.0).count() as f64;
+        steps
+            .iter()
+            .zip(cov)
+            .filter(|(_, c)| **c == 1.0)
+            .map(|(s, _)| *s as f64)
+            .sum::<f64>()
+            / n
+    };
+    let (low, high, ultra) = (
+        mean_steps(Quality::Low),
+        mean_steps(Quality::High),
+        mean_steps(Quality::Ultra),
+    );
+    eprintln!("steps per pixel: low {low:.1}, high {high:.1}, ultra {ultra:.1}");
+    assert!(
+        low < high && high < ultra,
+        "low {low}, high {high}, ultra {ultra}"
+    );
+    drop(prepared);
+    drop(r);
+    common::assert_clean(&d);
 }
