@@ -19,7 +19,7 @@ use anyhow::{bail, Context};
 use cobble::renderer::View;
 use cobble::scene::load_scene;
 use cobble::{Frame, Method, RenderOptions, Renderer};
-use cobble_truth::metrics::{Report, Stats};
+use cobble_truth::metrics::{compare, exact, AovView, Exact, Report};
 use cobble_truth::HeightField;
 
 /// What to sweep.
@@ -77,23 +77,16 @@ impl Row {
     }
 }
 
-/// The exact answer for one pixel.
-#[derive(Clone, Copy)]
-struct Truth {
-    t: f64,
-    hit: [f64; 2],
-    visible: bool,
-}
-
 fn channel<'a>(f: &'a Frame, name: &str) -> &'a [f32] {
     f.aov.as_ref().and_then(|a| a.channel(name)).unwrap_or(&[])
 }
 
+fn aov_view(f: &Frame) -> anyhow::Result<AovView<'_>> {
+    AovView::new(|n| f.aov.as_ref().and_then(|a| a.channel(n))).context("frame has no AOVs")
+}
+
 /// Exact hits and hard visibility for the pixels in `mask`, on all cores.
-fn truths(field: &HeightField, ds: f64, reference: &Frame, mask: &[usize]) -> Vec<Truth> {
-    let g = |n: &str| channel(reference, n);
-    let (eu, ev, pu, pv) = (g("entry.u"), g("entry.v"), g("ppd.u"), g("ppd.v"));
-    let (lx, ly, lz) = (g("light.x"), g("light.y"), g("light.z"));
+fn truths(field: &HeightField, ds: f64, reference: &AovView, mask: &[usize]) -> Vec<Exact> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(2);
@@ -104,18 +97,7 @@ fn truths(field: &HeightField, ds: f64, reference: &Frame, mask: &[usize]) -> Ve
             .map(|part| {
                 s.spawn(move || {
                     part.iter()
-                        .map(|&k| {
-                            let uv0 = [eu[k] as f64, ev[k] as f64];
-                            let p = [pu[k] as f64, pv[k] as f64];
-                            let t = field.intersect(uv0, p);
-                            let hit = [uv0[0] + p[0] * t, uv0[1] + p[1] * t];
-                            let l = [lx[k] as f64, ly[k] as f64, lz[k] as f64];
-                            Truth {
-                                t,
-                                hit,
-                                visible: field.visible(hit, t, l, ds),
-                            }
-                        })
+                        .map(|&k| exact(field, ds, &reference.sample(k)))
                         .collect::<Vec<_>>()
                 })
             })
@@ -127,40 +109,18 @@ fn truths(field: &HeightField, ds: f64, reference: &Frame, mask: &[usize]) -> Ve
     })
 }
 
-fn compare(frame: &Frame, mask: &[usize], truth: &[Truth], field: &HeightField) -> (Report, f64) {
-    let g = |n: &str| channel(frame, n);
-    let (hu, hv, hd, vis, steps) = (
-        g("hit.u"),
-        g("hit.v"),
-        g("hit.depth"),
-        g("visibility"),
-        g("steps"),
-    );
-    let (w, h) = (field.width as f64, field.height as f64);
-    let mut texel = Vec::with_capacity(mask.len());
-    let mut depth = Vec::with_capacity(mask.len());
-    let mut visibility = Vec::with_capacity(mask.len());
-    let mut steps_sum = 0.0;
-    for (&k, t) in mask.iter().zip(truth) {
-        let du = (hu[k] as f64 - t.hit[0]) * w;
-        let dv = (hv[k] as f64 - t.hit[1]) * h;
-        texel.push((du * du + dv * dv).sqrt());
-        depth.push((hd[k] as f64 - t.t).abs());
-        visibility.push((vis[k] as f64 - if t.visible { 1.0 } else { 0.0 }).abs());
-        steps_sum += steps[k] as f64;
-    }
-    let n = mask.len();
-    let wrong = texel.iter().filter(|e| **e > 1.0 || e.is_nan()).count();
-    (
-        Report {
-            pixels: n,
-            texel: Stats::of(texel),
-            depth: Stats::of(depth),
-            visibility: Stats::of(visibility),
-            wrong_layer: if n == 0 { 0.0 } else { wrong as f64 / n as f64 },
-        },
-        if n == 0 { 0.0 } else { steps_sum / n as f64 },
-    )
+/// The method's errors on the reference's pixels, and its mean samples.
+fn errors(
+    frame: &Frame,
+    mask: &[usize],
+    truth: &[Exact],
+    field: &HeightField,
+) -> anyhow::Result<(Report, f64)> {
+    let v = aov_view(frame)?;
+    let pixels: Vec<_> = mask.iter().map(|&k| v.sample(k)).collect();
+    let steps = channel(frame, "steps");
+    let mean = mask.iter().map(|&k| steps[k] as f64).sum::<f64>() / mask.len().max(1) as f64;
+    Ok((compare(field, &pixels, truth), mean))
 }
 
 fn flip_mean(reference: &Frame, test: &Frame) -> f64 {
@@ -281,15 +241,11 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             },
         )?;
         let lod_max = material.params.lod_threshold - 1.0;
-        let (cov, obj, lod) = (
-            channel(&reference, "coverage"),
-            channel(&reference, "object"),
-            channel(&reference, "lod"),
-        );
-        let mask: Vec<usize> = (0..cov.len())
-            .filter(|&k| cov[k] == 1.0 && obj[k] == 1.0 && lod[k] < lod_max)
+        let refv = aov_view(&reference)?;
+        let mask: Vec<usize> = (0..refv.len())
+            .filter(|&k| refv.selected(k, 1.0, lod_max))
             .collect();
-        let truth = truths(&field, ds, &reference, &mask);
+        let truth = truths(&field, ds, &refv, &mask);
         for &method in &args.methods {
             for q in qualities_of(method, &args.qualities) {
                 bar.set_message(format!("{name} {} {q}", method.name()));
@@ -317,7 +273,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                         ..opts.clone()
                     },
                 )?;
-                let (report, steps_mean) = compare(&aov, &mask, &truth, &field);
+                let (report, steps_mean) = errors(&aov, &mask, &truth, &field)?;
                 let gpu_ms = median(times);
                 rows.push(Row {
                     scene: name.clone(),

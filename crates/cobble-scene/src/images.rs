@@ -98,9 +98,11 @@ impl HeightMap {
     }
 }
 
-/// Float EXR heights: channel `Y`, `H`, `R` or else the first, checked
-/// for NaN/Inf, clamped to [0, 1] and kept at 16 bits.
-fn decode_exr(bytes: &[u8]) -> Result<(HeightMap, Option<String>), String> {
+/// The named float channels of an EXR's first layer, with its size.
+pub type ExrChannels = (usize, usize, Vec<(String, Vec<f32>)>);
+
+/// Reads every channel of an EXR's first layer as f32 (any sample type).
+pub fn exr_channels(bytes: &[u8]) -> Result<ExrChannels, String> {
     use exr::prelude::*;
     let img = read()
         .no_deep_data()
@@ -111,25 +113,36 @@ fn decode_exr(bytes: &[u8]) -> Result<(HeightMap, Option<String>), String> {
         .from_buffered(std::io::Cursor::new(bytes))
         .map_err(|e| format!("EXR: {e}"))?;
     let layer = &img.layer_data;
-    let (w, h) = (layer.size.width(), layer.size.height());
+    let list = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    Ok((layer.size.width(), layer.size.height(), list))
+}
+
+/// Float EXR heights: channel `Y`, `H`, `R` or else the first, checked
+/// for NaN/Inf, clamped to [0, 1] and kept at 16 bits.
+fn decode_exr(bytes: &[u8]) -> Result<(HeightMap, Option<String>), String> {
+    let (w, h, list) = exr_channels(bytes)?;
     if w == 0 || h == 0 {
         return Err("image has zero size".into());
     }
-    let list = &layer.channel_data.list;
     let pick = ["Y", "H", "R"]
         .iter()
-        .find_map(|n| list.iter().find(|c| c.name.to_string() == *n))
+        .find_map(|n| list.iter().find(|c| c.0 == *n))
         .or(list.first())
         .ok_or("EXR has no channels")?;
     let note = (list.len() > 1).then(|| {
         format!(
             "{}-channel EXR used as a height map: channel `{}` is used",
             list.len(),
-            pick.name
+            pick.0
         )
     });
     let mut out = Vec::with_capacity(w * h);
-    for (k, v) in pick.sample_data.values_as_f32().enumerate() {
+    for (k, &v) in pick.1.iter().enumerate() {
         if !v.is_finite() {
             return Err(format!(
                 "height is not finite ({v}) at pixel ({}, {})",

@@ -61,26 +61,40 @@ pub struct Report {
     pub wrong_layer: f64,
 }
 
-/// Compares every pixel with the exact hit and hard shadow.
-pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -> Report {
-    let n = pixels.len();
+/// The exact answer for one pixel's ray.
+#[derive(Clone, Copy, Debug)]
+pub struct Exact {
+    /// Depth of the exact hit.
+    pub t: f64,
+    pub hit: [f64; 2],
+    /// Exact hard visibility of the light from the hit.
+    pub visible: bool,
+}
+
+/// The exact hit and hard shadow for a pixel's ray (entry, offset, light).
+pub fn exact(field: &HeightField, depth_scale: f64, px: &PixelSample) -> Exact {
+    let t = field.intersect(px.entry, px.ppd);
+    let hit = [px.entry[0] + px.ppd[0] * t, px.entry[1] + px.ppd[1] * t];
+    Exact {
+        t,
+        hit,
+        visible: field.visible(hit, t, px.light, depth_scale),
+    }
+}
+
+/// Errors of a method's pixels against their exact answers (same order).
+pub fn compare(field: &HeightField, pixels: &[PixelSample], exact: &[Exact]) -> Report {
+    let n = pixels.len().min(exact.len());
     let mut texel = Vec::with_capacity(n);
     let mut depth = Vec::with_capacity(n);
     let mut vis = Vec::with_capacity(n);
     let (w, h) = (field.width as f64, field.height as f64);
-    for px in pixels {
-        let t = field.intersect(px.entry, px.ppd);
-        let exact = [px.entry[0] + px.ppd[0] * t, px.entry[1] + px.ppd[1] * t];
-        let du = (px.hit[0] - exact[0]) * w;
-        let dv = (px.hit[1] - exact[1]) * h;
+    for (px, e) in pixels.iter().zip(exact) {
+        let du = (px.hit[0] - e.hit[0]) * w;
+        let dv = (px.hit[1] - e.hit[1]) * h;
         texel.push((du * du + dv * dv).sqrt());
-        depth.push((px.depth - t).abs());
-        let v = if field.visible(exact, t, px.light, depth_scale) {
-            1.0
-        } else {
-            0.0
-        };
-        vis.push((px.visibility - v).abs());
+        depth.push((px.depth - e.t).abs());
+        vis.push((px.visibility - if e.visible { 1.0 } else { 0.0 }).abs());
     }
     let wrong = texel.iter().filter(|e| **e > 1.0 || e.is_nan()).count();
     Report {
@@ -92,67 +106,97 @@ pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -
     }
 }
 
-/// Metric samples from named AOV channels (see `cobble::AOV_CHANNELS`):
-/// the covered pixels of object `object` (index + 1 as stored) whose level
-/// of detail is below `lod_max`. Missing channels give no samples.
+/// Compares every pixel with the exact hit and hard shadow.
+pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -> Report {
+    let exact: Vec<Exact> = pixels
+        .iter()
+        .map(|p| exact(field, depth_scale, p))
+        .collect();
+    compare(field, pixels, &exact)
+}
+
+/// The AOV channels the metrics read, in one place.
+const CHANNELS: [&str; 14] = [
+    "coverage",
+    "object",
+    "lod",
+    "entry.u",
+    "entry.v",
+    "ppd.u",
+    "ppd.v",
+    "hit.u",
+    "hit.v",
+    "hit.depth",
+    "visibility",
+    "light.x",
+    "light.y",
+    "light.z",
+];
+
+/// Per-pixel access to the AOV channels the metrics need.
+pub struct AovView<'a> {
+    ch: Vec<&'a [f32]>,
+}
+
+impl<'a> AovView<'a> {
+    /// Looks the channels up by name; `None` if any is missing.
+    pub fn new(get: impl Fn(&str) -> Option<&'a [f32]>) -> Option<AovView<'a>> {
+        Some(AovView {
+            ch: CHANNELS
+                .iter()
+                .map(|n| get(n))
+                .collect::<Option<Vec<_>>>()?,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.ch[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether pixel `k` shows object `object` (index + 1) with a parallax
+    /// material below level of detail `lod_max`.
+    pub fn selected(&self, k: usize, object: f32, lod_max: f32) -> bool {
+        self.ch[0][k] == 1.0 && self.ch[1][k] == object && self.ch[2][k] < lod_max
+    }
+
+    /// Pixel `k` as a metric sample.
+    pub fn sample(&self, k: usize) -> PixelSample {
+        let g = |c: usize| self.ch[c][k] as f64;
+        PixelSample {
+            entry: [g(3), g(4)],
+            ppd: [g(5), g(6)],
+            hit: [g(7), g(8)],
+            depth: g(9),
+            visibility: g(10),
+            light: [g(11), g(12), g(13)],
+        }
+    }
+}
+
+/// Metric samples of the covered pixels of object `object` (index + 1 as
+/// stored) below level of detail `lod_max`. Missing channels give none.
 pub fn samples_from_channels<'a>(
     get: impl Fn(&str) -> Option<&'a [f32]>,
     object: f32,
     lod_max: f32,
 ) -> Vec<PixelSample> {
-    let names = [
-        "coverage",
-        "object",
-        "lod",
-        "entry.u",
-        "entry.v",
-        "ppd.u",
-        "ppd.v",
-        "hit.u",
-        "hit.v",
-        "hit.depth",
-        "visibility",
-        "light.x",
-        "light.y",
-        "light.z",
-    ];
-    let Some(ch) = names
-        .iter()
-        .map(|n| get(n))
-        .collect::<Option<Vec<&[f32]>>>()
-    else {
+    let Some(v) = AovView::new(get) else {
         return Vec::new();
     };
-    let g = |c: usize, k: usize| ch[c][k] as f64;
-    (0..ch[0].len())
-        .filter(|&k| ch[0][k] == 1.0 && ch[1][k] == object && ch[2][k] < lod_max)
-        .map(|k| PixelSample {
-            entry: [g(3, k), g(4, k)],
-            ppd: [g(5, k), g(6, k)],
-            hit: [g(7, k), g(8, k)],
-            depth: g(9, k),
-            visibility: g(10, k),
-            light: [g(11, k), g(12, k), g(13, k)],
-        })
+    (0..v.len())
+        .filter(|&k| v.selected(k, object, lod_max))
+        .map(|k| v.sample(k))
         .collect()
 }
 
-/// Named float channels of an AOV EXR (first layer).
+/// Named float channels of an AOV EXR file (first layer).
 pub fn read_exr_channels(path: &std::path::Path) -> Result<Vec<(String, Vec<f32>)>, String> {
-    use exr::prelude::*;
-    let img = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(img
-        .layer_data
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
-        .collect())
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    cobble_scene::images::exr_channels(&bytes)
+        .map(|(_, _, c)| c)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
