@@ -105,3 +105,15 @@ fn more_samples_never_add_wrong_layers_on_a_smooth_field() {
     drop(r);
     common::assert_clean(&d);
 }
+
+/// The exact-reference metrics read AOV channels by name: every one must
+/// be a channel the renderer writes.
+#[test]
+fn metric_channels_are_rendered_channels() {
+    for n in cobble_truth::metrics::CHANNELS {
+        assert!(
+            cobble::AOV_CHANNELS.contains(&n),
+            "metrics read `{n}`, not an AOV channel"
+        );
+    }
+}

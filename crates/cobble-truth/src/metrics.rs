@@ -116,7 +116,7 @@ pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -
 }
 
 /// The AOV channels the metrics read, in one place.
-const CHANNELS: [&str; 14] = [
+pub const CHANNELS: [&str; 14] = [
     "coverage",
     "object",
     "lod",
