@@ -46,7 +46,6 @@ pub struct CommandBuffer {
     shared: Arc<DeviceShared>,
     pool: vk::CommandPool,
     raw: vk::CommandBuffer,
-    submitted: bool,
 }
 
 impl CommandBuffer {
@@ -86,12 +85,7 @@ impl CommandBuffer {
         }
         shared.set_name(pool, &format!("{name} pool"));
         shared.set_name(raw, name);
-        Ok(CommandBuffer {
-            shared,
-            pool,
-            raw,
-            submitted: false,
-        })
+        Ok(CommandBuffer { shared, pool, raw })
     }
 
     /// The raw handle (engine integration).
@@ -480,7 +474,7 @@ impl CommandBuffer {
 
     /// Ends recording and submits, signalling the next timeline value after
     /// waiting for `waits` (timeline semaphore, value) at all stages.
-    pub fn submit(mut self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
+    pub fn submit(self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
         // SAFETY: recording state.
         unsafe { self.d().end_command_buffer(self.raw) }.call("vkEndCommandBuffer")?;
         let shared = self.shared.clone();
@@ -515,7 +509,6 @@ impl CommandBuffer {
         }
         .call("vkQueueSubmit2")?;
         shared.submitted.store(value, Ordering::SeqCst);
-        self.submitted = true;
         Ok(SubmitIndex(value))
     }
 }
@@ -539,7 +532,6 @@ impl Drop for CommandBuffer {
     fn drop(&mut self) {
         // Submitted or not, the pool goes through the deferred queue: after
         // submission the pool's value covers this buffer's execution.
-        let _ = self.submitted;
         self.shared.defer(Garbage::CommandPool(self.pool));
     }
 }
