@@ -301,9 +301,10 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
     Ok(rows)
 }
 
-/// Indices of the rows of one scene on the time / p99-error Pareto front.
+/// Indices of the rows of one scene on the time / p99-error Pareto front,
+/// fastest first.
 pub fn pareto(rows: &[&Row]) -> Vec<usize> {
-    (0..rows.len())
+    let mut front: Vec<usize> = (0..rows.len())
         .filter(|&i| {
             let a = rows[i];
             !rows.iter().any(|b| {
@@ -312,7 +313,14 @@ pub fn pareto(rows: &[&Row]) -> Vec<usize> {
                     && (b.gpu_ms < a.gpu_ms || b.report.texel.p99 < a.report.texel.p99)
             })
         })
-        .collect()
+        .collect();
+    front.sort_by(|&a, &b| {
+        rows[a]
+            .gpu_ms
+            .partial_cmp(&rows[b].gpu_ms)
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    front
 }
 
 fn scenes_of(rows: &[Row]) -> Vec<String> {
@@ -324,12 +332,7 @@ fn scenes_of(rows: &[Row]) -> Vec<String> {
 fn print_fronts(rows: &[Row]) {
     for scene in scenes_of(rows) {
         let rs: Vec<&Row> = rows.iter().filter(|r| r.scene == scene).collect();
-        let mut front: Vec<&Row> = pareto(&rs).into_iter().map(|i| rs[i]).collect();
-        front.sort_by(|a, b| {
-            a.gpu_ms
-                .partial_cmp(&b.gpu_ms)
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
+        let front: Vec<&Row> = pareto(&rs).into_iter().map(|i| rs[i]).collect();
         let list: Vec<String> = front
             .iter()
             .map(|r| {
@@ -496,14 +499,9 @@ fn svg(scene: &str, rows: &[&Row], front: &[usize]) -> String {
             m.name()
         ));
     }
-    let mut f: Vec<&Row> = front.iter().map(|&i| rows[i]).collect();
-    f.sort_by(|a, b| {
-        a.gpu_ms
-            .partial_cmp(&b.gpu_ms)
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    let path: Vec<String> = f
+    let path: Vec<String> = front
         .iter()
+        .map(|&i| rows[i])
         .map(|r| format!("{:.1},{:.1}", px(r.gpu_ms), py(r.report.texel.p99)))
         .collect();
     s.push_str(&format!(
