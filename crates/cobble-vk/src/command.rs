@@ -13,11 +13,12 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::access::{info, Access};
+use crate::conv::{aspect_of, descriptor_layout, descriptor_type, load_op};
 use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
 use crate::error::{CallExt, Result, VkError};
-use crate::pipeline::Pipeline;
+use crate::pipeline::{BindingKind, Pipeline};
 use crate::query::TimestampPool;
-use crate::resource::{aspect_of, Buffer, Image};
+use crate::resource::{Buffer, Image};
 use crate::sync::Semaphore;
 
 /// One resource binding for a push-descriptor update.
@@ -32,6 +33,26 @@ pub enum Descriptor<'a> {
     Storage { binding: u32, view: vk::ImageView },
     /// A whole uniform buffer.
     Uniform { binding: u32, buffer: &'a Buffer },
+}
+
+impl Descriptor<'_> {
+    /// The binding this descriptor fills.
+    pub fn binding(&self) -> u32 {
+        match self {
+            Descriptor::Sampled { binding, .. }
+            | Descriptor::Storage { binding, .. }
+            | Descriptor::Uniform { binding, .. } => *binding,
+        }
+    }
+
+    /// The kind of binding this descriptor fills.
+    pub fn kind(&self) -> BindingKind {
+        match self {
+            Descriptor::Sampled { .. } => BindingKind::SampledImage,
+            Descriptor::Storage { .. } => BindingKind::StorageImage,
+            Descriptor::Uniform { .. } => BindingKind::UniformBuffer,
+        }
+    }
 }
 
 /// A colour attachment for [`CommandBuffer::begin_rendering`].
@@ -185,11 +206,7 @@ impl CommandBuffer {
                 vk::RenderingAttachmentInfo::default()
                     .image_view(c.image.view())
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(if c.clear.is_some() {
-                        vk::AttachmentLoadOp::CLEAR
-                    } else {
-                        vk::AttachmentLoadOp::LOAD
-                    })
+                    .load_op(load_op(c.clear.is_some()))
                     .store_op(vk::AttachmentStoreOp::STORE)
                     .clear_value(vk::ClearValue {
                         color: vk::ClearColorValue {
@@ -259,53 +276,42 @@ impl CommandBuffer {
 
     /// Pushes set 0 of `p`'s layout.
     pub fn push_descriptors(&mut self, p: &Pipeline, descriptors: &[Descriptor]) {
-        let mut images = Vec::with_capacity(descriptors.len());
-        let mut buffers = Vec::with_capacity(descriptors.len());
-        for d in descriptors {
-            match d {
-                Descriptor::Sampled { view, sampler, .. } => images.push(
-                    vk::DescriptorImageInfo::default()
-                        .image_view(*view)
-                        .sampler(*sampler)
-                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                ),
-                Descriptor::Storage { view, .. } => images.push(
-                    vk::DescriptorImageInfo::default()
-                        .image_view(*view)
-                        .image_layout(vk::ImageLayout::GENERAL),
-                ),
-                Descriptor::Uniform { buffer, .. } => buffers.push(
-                    vk::DescriptorBufferInfo::default()
-                        .buffer(buffer.raw())
-                        .offset(0)
-                        .range(vk::WHOLE_SIZE),
-                ),
-            }
-        }
-        let (mut ii, mut bi) = (0, 0);
-        let writes: Vec<_> = descriptors
+        // One image and one buffer info per descriptor, so write `i` points
+        // at entry `i` of whichever it uses.
+        let images: Vec<_> = descriptors
             .iter()
             .map(|d| {
-                let w = vk::WriteDescriptorSet::default();
+                let (view, sampler) = match d {
+                    Descriptor::Sampled { view, sampler, .. } => (*view, *sampler),
+                    Descriptor::Storage { view, .. } => (*view, vk::Sampler::null()),
+                    Descriptor::Uniform { .. } => (vk::ImageView::null(), vk::Sampler::null()),
+                };
+                vk::DescriptorImageInfo::default()
+                    .image_view(view)
+                    .sampler(sampler)
+                    .image_layout(descriptor_layout(d.kind()))
+            })
+            .collect();
+        let buffers: Vec<_> = descriptors
+            .iter()
+            .map(|d| match d {
+                Descriptor::Uniform { buffer, .. } => vk::DescriptorBufferInfo::default()
+                    .buffer(buffer.raw())
+                    .offset(0)
+                    .range(vk::WHOLE_SIZE),
+                _ => vk::DescriptorBufferInfo::default(),
+            })
+            .collect();
+        let writes: Vec<_> = descriptors
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_binding(d.binding())
+                    .descriptor_type(descriptor_type(d.kind()));
                 match d {
-                    Descriptor::Sampled { binding, .. } => {
-                        ii += 1;
-                        w.dst_binding(*binding)
-                            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                            .image_info(std::slice::from_ref(&images[ii - 1]))
-                    }
-                    Descriptor::Storage { binding, .. } => {
-                        ii += 1;
-                        w.dst_binding(*binding)
-                            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
-                            .image_info(std::slice::from_ref(&images[ii - 1]))
-                    }
-                    Descriptor::Uniform { binding, .. } => {
-                        bi += 1;
-                        w.dst_binding(*binding)
-                            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                            .buffer_info(std::slice::from_ref(&buffers[bi - 1]))
-                    }
+                    Descriptor::Uniform { .. } => w.buffer_info(std::slice::from_ref(&buffers[i])),
+                    _ => w.image_info(std::slice::from_ref(&images[i])),
                 }
             })
             .collect();

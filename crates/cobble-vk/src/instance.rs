@@ -12,8 +12,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use crate::conv;
 use crate::error::{CallExt, Result, VkError};
-use crate::validation::{Message, Severity, ValidationLog};
+use crate::validation::{Message, ValidationLog};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -73,13 +74,7 @@ impl AdapterInfo {
 
     /// "major.minor.patch" of the API version.
     pub fn api_string(&self) -> String {
-        let v = self.api_version;
-        format!(
-            "{}.{}.{}",
-            vk::api_version_major(v),
-            vk::api_version_minor(v),
-            vk::api_version_patch(v)
-        )
+        conv::version_string(self.api_version)
     }
 
     /// Preference rank for adapter choice: discrete > integrated > virtual > CPU.
@@ -128,15 +123,8 @@ unsafe extern "system" fn messenger_callback(
             unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
         }
     };
-    let severity = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
-        Severity::Error
-    } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
-        Severity::Warning
-    } else {
-        Severity::Info
-    };
     log.push(Message {
-        severity,
+        severity: conv::severity(severity),
         id_name: cstr(data.p_message_id_name),
         text: cstr(data.p_message),
     });
@@ -263,12 +251,7 @@ impl Instance {
             .ok()
             .flatten()
             .unwrap_or(vk::API_VERSION_1_0);
-        format!(
-            "{}.{}.{}",
-            vk::api_version_major(v),
-            vk::api_version_minor(v),
-            vk::api_version_patch(v)
-        )
+        conv::version_string(v)
     }
 
     /// Every physical device with what cobble needs to know about it.

@@ -8,6 +8,7 @@
 
 pub mod access;
 pub mod command;
+pub mod conv;
 pub mod device;
 pub mod error;
 pub mod instance;

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use crate::conv::{cull_mode, descriptor_type};
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result, VkError};
 
@@ -89,11 +90,7 @@ fn make_layout(
                 .binding(b.binding)
                 .descriptor_count(1)
                 .stage_flags(b.stages)
-                .descriptor_type(match b.kind {
-                    BindingKind::SampledImage => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
-                    BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
-                })
+                .descriptor_type(descriptor_type(b.kind))
         })
         .collect();
     let info = vk::DescriptorSetLayoutCreateInfo::default()
@@ -238,11 +235,7 @@ impl Pipeline {
             .scissor_count(1);
         let rs = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(if desc.cull_back {
-                vk::CullModeFlags::BACK
-            } else {
-                vk::CullModeFlags::NONE
-            })
+            .cull_mode(cull_mode(desc.cull_back))
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let ms = vk::PipelineMultisampleStateCreateInfo::default()

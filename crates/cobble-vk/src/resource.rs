@@ -9,8 +9,8 @@ use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
-use gpu_allocator::MemoryLocation;
 
+use crate::conv::{aspect_of, filter, memory_location, mipmap_mode};
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result, VkError};
 
@@ -29,7 +29,7 @@ fn allocate(
     shared: &DeviceShared,
     name: &str,
     requirements: vk::MemoryRequirements,
-    location: MemoryLocation,
+    memory: Memory,
     linear: bool,
 ) -> Result<Allocation> {
     let mut guard = shared
@@ -43,7 +43,7 @@ fn allocate(
         .allocate(&AllocationCreateDesc {
             name,
             requirements,
-            location,
+            location: memory_location(memory),
             linear,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })
@@ -79,12 +79,7 @@ impl Buffer {
         let raw = unsafe { shared.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
         // SAFETY: `raw` was just created on this device.
         let req = unsafe { shared.raw.get_buffer_memory_requirements(raw) };
-        let location = match memory {
-            Memory::Gpu => MemoryLocation::GpuOnly,
-            Memory::Upload => MemoryLocation::CpuToGpu,
-            Memory::Readback => MemoryLocation::GpuToCpu,
-        };
-        let allocation = match allocate(shared, name, req, location, true) {
+        let allocation = match allocate(shared, name, req, memory, true) {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: unused, just created.
@@ -192,18 +187,6 @@ pub struct Image {
     owned: bool,
 }
 
-pub(crate) fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
-    match format {
-        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
-            vk::ImageAspectFlags::DEPTH
-        }
-        vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
-            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
-        }
-        _ => vk::ImageAspectFlags::COLOR,
-    }
-}
-
 fn create_view(
     shared: &DeviceShared,
     image: vk::Image,
@@ -265,7 +248,7 @@ impl Image {
         let raw = unsafe { shared.raw.create_image(&info, None) }.call("vkCreateImage")?;
         // SAFETY: live image.
         let req = unsafe { shared.raw.get_image_memory_requirements(raw) };
-        let allocation = match allocate(shared, desc.name, req, MemoryLocation::GpuOnly, false) {
+        let allocation = match allocate(shared, desc.name, req, Memory::Gpu, false) {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: unused, just created.
@@ -418,19 +401,10 @@ pub struct Sampler {
 
 impl Sampler {
     pub fn new(device: &Device, name: &str, desc: &SamplerDesc) -> Result<Self> {
-        let filter = if desc.linear {
-            vk::Filter::LINEAR
-        } else {
-            vk::Filter::NEAREST
-        };
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(filter)
-            .min_filter(filter)
-            .mipmap_mode(if desc.linear {
-                vk::SamplerMipmapMode::LINEAR
-            } else {
-                vk::SamplerMipmapMode::NEAREST
-            })
+            .mag_filter(filter(desc.linear))
+            .min_filter(filter(desc.linear))
+            .mipmap_mode(mipmap_mode(desc.linear))
             .address_mode_u(desc.address)
             .address_mode_v(desc.address)
             .address_mode_w(desc.address)

@@ -5,30 +5,10 @@ use ash::vk;
 
 use crate::access::Access;
 use crate::command::CommandBuffer;
+use crate::conv::texel_bytes;
 use crate::device::Device;
 use crate::error::{Result, VkError};
 use crate::resource::{Buffer, Image, Memory};
-
-/// Bytes per texel of the formats cobble reads or writes from the host.
-pub fn texel_bytes(format: vk::Format) -> Result<usize> {
-    Ok(match format {
-        vk::Format::R8_UNORM => 1,
-        vk::Format::R16_UNORM | vk::Format::R8G8_UNORM => 2,
-        vk::Format::R8G8B8A8_UNORM
-        | vk::Format::R8G8B8A8_SRGB
-        | vk::Format::B8G8R8A8_UNORM
-        | vk::Format::B8G8R8A8_SRGB
-        | vk::Format::R32_SFLOAT
-        | vk::Format::D32_SFLOAT => 4,
-        vk::Format::R16G16B16A16_SFLOAT => 8,
-        vk::Format::R32G32B32A32_SFLOAT => 16,
-        f => {
-            return Err(VkError::Invalid(format!(
-                "no host transfer for format {f:?}"
-            )))
-        }
-    })
-}
 
 /// Creates a device-local buffer holding `data`.
 pub fn upload_buffer(

@@ -1,0 +1,172 @@
+//! Every conversion between cobble's descriptions and Vulkan (or
+//! `gpu-allocator`) enums and sizes, in one place.
+//!
+//! Invariant: these are pure functions of their arguments; no other module
+//! matches on a `vk::Format` or maps a cobble enum to a Vulkan one itself.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::access::{info, Access};
+use crate::error::{Result, VkError};
+use crate::pipeline::BindingKind;
+use crate::resource::Memory;
+use crate::validation::Severity;
+
+/// The aspects of an image of `format` (depth, depth+stencil or colour).
+pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// Bytes per texel of the formats cobble reads or writes from the host.
+pub fn texel_bytes(format: vk::Format) -> Result<usize> {
+    Ok(match format {
+        vk::Format::R8_UNORM => 1,
+        vk::Format::R16_UNORM | vk::Format::R8G8_UNORM => 2,
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::B8G8R8A8_SRGB
+        | vk::Format::R32_SFLOAT
+        | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        f => {
+            return Err(VkError::Invalid(format!(
+                "no host transfer for format {f:?}"
+            )))
+        }
+    })
+}
+
+/// Bytes of levels `0..mips` of a `width`×`height` image of `format`,
+/// tightly packed; `None` for a format [`texel_bytes`] does not know, or
+/// on overflow.
+pub fn image_bytes(format: vk::Format, width: u32, height: u32, mips: u32) -> Option<u64> {
+    let texel = texel_bytes(format).ok()? as u64;
+    (0..mips).try_fold(0u64, |sum, l| {
+        let w = u64::from(width.checked_shr(l).unwrap_or(0).max(1));
+        let h = u64::from(height.checked_shr(l).unwrap_or(0).max(1));
+        sum.checked_add(w.checked_mul(h)?.checked_mul(texel)?)
+    })
+}
+
+/// The descriptor type of a set-0 binding.
+pub fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
+    match kind {
+        BindingKind::SampledImage => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+        BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+    }
+}
+
+/// The layout an image bound at a binding of `kind` must be in (the layout
+/// of [`Access::FragmentSampled`]/[`Access::ComputeRead`] for sampled images,
+/// of [`Access::ComputeWrite`] for storage images).
+pub fn descriptor_layout(kind: BindingKind) -> vk::ImageLayout {
+    match kind {
+        BindingKind::SampledImage => info(Access::FragmentSampled).2,
+        BindingKind::StorageImage => info(Access::ComputeWrite).2,
+        BindingKind::UniformBuffer => vk::ImageLayout::UNDEFINED,
+    }
+}
+
+/// Where the allocator places a buffer of kind `memory`.
+pub(crate) fn memory_location(memory: Memory) -> MemoryLocation {
+    match memory {
+        Memory::Gpu => MemoryLocation::GpuOnly,
+        Memory::Upload => MemoryLocation::CpuToGpu,
+        Memory::Readback => MemoryLocation::GpuToCpu,
+    }
+}
+
+/// Minification/magnification filter of a sampler.
+pub fn filter(linear: bool) -> vk::Filter {
+    if linear {
+        vk::Filter::LINEAR
+    } else {
+        vk::Filter::NEAREST
+    }
+}
+
+/// Mipmap mode of a sampler: it follows the texel filter.
+pub fn mipmap_mode(linear: bool) -> vk::SamplerMipmapMode {
+    if linear {
+        vk::SamplerMipmapMode::LINEAR
+    } else {
+        vk::SamplerMipmapMode::NEAREST
+    }
+}
+
+/// Back-face culling on or off.
+pub fn cull_mode(cull_back: bool) -> vk::CullModeFlags {
+    if cull_back {
+        vk::CullModeFlags::BACK
+    } else {
+        vk::CullModeFlags::NONE
+    }
+}
+
+/// Load op of an attachment: clear when a clear value is given, else load.
+pub fn load_op(clear: bool) -> vk::AttachmentLoadOp {
+    if clear {
+        vk::AttachmentLoadOp::CLEAR
+    } else {
+        vk::AttachmentLoadOp::LOAD
+    }
+}
+
+/// The log's severity of a debug-utils message (the highest bit set).
+pub fn severity(flags: vk::DebugUtilsMessageSeverityFlagsEXT) -> Severity {
+    if flags.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        Severity::Error
+    } else if flags.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
+        Severity::Warning
+    } else {
+        Severity::Info
+    }
+}
+
+/// A packed Vulkan version as "major.minor.patch".
+pub fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn image_bytes_sums_every_level() {
+        // 4x2 RGBA8: 4*2 + 2*1 + 1*1 texels.
+        assert_eq!(image_bytes(vk::Format::R8G8B8A8_UNORM, 4, 2, 3), Some(44));
+        assert_eq!(image_bytes(vk::Format::R8_UNORM, 16, 8, 1), Some(128));
+        assert_eq!(image_bytes(vk::Format::R8_UNORM, 16, 8, 0), Some(0));
+        assert_eq!(image_bytes(vk::Format::BC1_RGB_UNORM_BLOCK, 4, 4, 1), None);
+    }
+
+    #[test]
+    fn depth_formats_have_the_depth_aspect() {
+        assert_eq!(
+            aspect_of(vk::Format::D32_SFLOAT),
+            vk::ImageAspectFlags::DEPTH
+        );
+        assert_eq!(
+            aspect_of(vk::Format::R8G8B8A8_SRGB),
+            vk::ImageAspectFlags::COLOR
+        );
+    }
+}
