@@ -13,7 +13,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::access::{info, Access};
-use crate::conv::{aspect_of, descriptor_layout, descriptor_type, load_op};
+use crate::conv::{aspect_of, descriptor_layout, descriptor_type};
 use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
 use crate::error::{CallExt, Result, VkError};
 use crate::pipeline::{BindingKind, Pipeline};
@@ -84,26 +84,17 @@ impl CommandBuffer {
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: `pool` is live.
-        let raw = match unsafe { shared.raw.allocate_command_buffers(&alloc) } {
-            Ok(v) => v[0],
-            Err(result) => {
-                shared.defer(Garbage::CommandPool(pool));
-                return Err(VkError::Call {
-                    call: "vkAllocateCommandBuffers",
-                    result,
-                });
-            }
-        };
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: freshly allocated buffer.
-        if let Err(result) = unsafe { shared.raw.begin_command_buffer(raw, &begin) } {
-            shared.defer(Garbage::CommandPool(pool));
-            return Err(VkError::Call {
-                call: "vkBeginCommandBuffer",
-                result,
-            });
-        }
+        let raw = unsafe { shared.raw.allocate_command_buffers(&alloc) }
+            .call("vkAllocateCommandBuffers")
+            .and_then(|v| {
+                let begin = vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+                // SAFETY: freshly allocated buffer.
+                unsafe { shared.raw.begin_command_buffer(v[0], &begin) }
+                    .call("vkBeginCommandBuffer")
+                    .map(|()| v[0])
+            })
+            .inspect_err(|_| shared.defer(Garbage::CommandPool(pool)))?;
         shared.set_name(pool, &format!("{name} pool"));
         shared.set_name(raw, name);
         Ok(CommandBuffer { shared, pool, raw })
@@ -206,7 +197,11 @@ impl CommandBuffer {
                 vk::RenderingAttachmentInfo::default()
                     .image_view(c.image.view())
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(load_op(c.clear.is_some()))
+                    .load_op(if c.clear.is_some() {
+                        vk::AttachmentLoadOp::CLEAR
+                    } else {
+                        vk::AttachmentLoadOp::LOAD
+                    })
                     .store_op(vk::AttachmentStoreOp::STORE)
                     .clear_value(vk::ClearValue {
                         color: vk::ClearColorValue {

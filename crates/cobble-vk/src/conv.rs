@@ -88,39 +88,13 @@ pub(crate) fn memory_location(memory: Memory) -> MemoryLocation {
     }
 }
 
-/// Minification/magnification filter of a sampler.
-pub fn filter(linear: bool) -> vk::Filter {
+/// Texel filter and mipmap mode of a sampler: the mipmap mode follows the
+/// texel filter.
+pub fn filter(linear: bool) -> (vk::Filter, vk::SamplerMipmapMode) {
     if linear {
-        vk::Filter::LINEAR
+        (vk::Filter::LINEAR, vk::SamplerMipmapMode::LINEAR)
     } else {
-        vk::Filter::NEAREST
-    }
-}
-
-/// Mipmap mode of a sampler: it follows the texel filter.
-pub fn mipmap_mode(linear: bool) -> vk::SamplerMipmapMode {
-    if linear {
-        vk::SamplerMipmapMode::LINEAR
-    } else {
-        vk::SamplerMipmapMode::NEAREST
-    }
-}
-
-/// Back-face culling on or off.
-pub fn cull_mode(cull_back: bool) -> vk::CullModeFlags {
-    if cull_back {
-        vk::CullModeFlags::BACK
-    } else {
-        vk::CullModeFlags::NONE
-    }
-}
-
-/// Load op of an attachment: clear when a clear value is given, else load.
-pub fn load_op(clear: bool) -> vk::AttachmentLoadOp {
-    if clear {
-        vk::AttachmentLoadOp::CLEAR
-    } else {
-        vk::AttachmentLoadOp::LOAD
+        (vk::Filter::NEAREST, vk::SamplerMipmapMode::NEAREST)
     }
 }
 

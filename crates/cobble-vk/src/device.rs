@@ -24,6 +24,7 @@ use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 
 use crate::error::{CallExt, Result, VkError};
 use crate::instance::{AdapterInfo, Instance, InstanceDesc, DEVICE_EXTENSIONS};
+use crate::sync::create_timeline;
 use crate::validation::ValidationLog;
 
 /// A handle queued for destruction once the GPU passes `value`.
@@ -115,22 +116,9 @@ impl Device {
         let raw = unsafe { instance.raw.create_device(pd, &info, None) }.call("vkCreateDevice")?;
         // SAFETY: queue 0 of a family we created.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
-        let mut type_info = vk::SemaphoreTypeCreateInfo::default()
-            .semaphore_type(vk::SemaphoreType::TIMELINE)
-            .initial_value(0);
-        let sem_info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
-        // SAFETY: valid device.
-        let timeline = match unsafe { raw.create_semaphore(&sem_info, None) } {
-            Ok(s) => s,
-            Err(result) => {
-                // SAFETY: nothing else was created on this device.
-                unsafe { raw.destroy_device(None) };
-                return Err(VkError::Call {
-                    call: "vkCreateSemaphore",
-                    result,
-                });
-            }
-        };
+        let timeline = create_timeline(&raw)
+            // SAFETY: nothing else was created on this device.
+            .inspect_err(|_| unsafe { raw.destroy_device(None) })?;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.raw.clone(),
             device: raw.clone(),
@@ -232,14 +220,8 @@ impl Device {
         // 60 s: a CPU driver rendering a large frame is slow, never that slow.
         // SAFETY: live semaphore.
         match unsafe { self.shared.raw.wait_semaphores(&info, 60_000_000_000) } {
-            Ok(()) => {}
             Err(vk::Result::TIMEOUT) => return Err(VkError::Timeout("vkWaitSemaphores")),
-            Err(result) => {
-                return Err(VkError::Call {
-                    call: "vkWaitSemaphores",
-                    result,
-                })
-            }
+            waited => waited.call("vkWaitSemaphores")?,
         }
         self.collect_garbage()
     }

@@ -200,30 +200,21 @@ impl Instance {
                 .push_next(&mut features);
         }
         // SAFETY: every pointer in `info` outlives the call.
-        let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-                VkError::NoDriver("vkCreateInstance: ERROR_INCOMPATIBLE_DRIVER".into())
+        let raw = match unsafe { entry.create_instance(&info, None) } {
+            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
+                return Err(VkError::NoDriver(
+                    "vkCreateInstance: ERROR_INCOMPATIBLE_DRIVER".into(),
+                ))
             }
-            result => VkError::Call {
-                call: "vkCreateInstance",
-                result,
-            },
-        })?;
+            created => created.call("vkCreateInstance")?,
+        };
         let debug_utils = ash::ext::debug_utils::Instance::new(&entry, &raw);
         // SAFETY: `messenger_info`'s user data points at `log`, which this
         // Instance keeps alive until after the messenger is destroyed.
-        let messenger =
-            match unsafe { debug_utils.create_debug_utils_messenger(&messenger_info, None) } {
-                Ok(m) => m,
-                Err(result) => {
-                    // SAFETY: nothing was created from the instance yet.
-                    unsafe { raw.destroy_instance(None) };
-                    return Err(VkError::Call {
-                        call: "vkCreateDebugUtilsMessengerEXT",
-                        result,
-                    });
-                }
-            };
+        let messenger = unsafe { debug_utils.create_debug_utils_messenger(&messenger_info, None) }
+            .call("vkCreateDebugUtilsMessengerEXT")
+            // SAFETY: nothing was created from the instance yet.
+            .inspect_err(|_| unsafe { raw.destroy_instance(None) })?;
         Ok(Instance {
             entry,
             raw,

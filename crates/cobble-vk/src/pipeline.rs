@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::conv::{cull_mode, descriptor_type};
+use crate::conv::descriptor_type;
 use crate::device::{Device, DeviceShared, Garbage};
-use crate::error::{CallExt, Result, VkError};
+use crate::error::{CallExt, Result};
 
 /// The kind of resource at a binding of set 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,16 +109,9 @@ fn make_layout(
         li = li.push_constant_ranges(&ranges);
     }
     // SAFETY: valid create info.
-    let pipeline = match unsafe { shared.raw.create_pipeline_layout(&li, None) } {
-        Ok(l) => l,
-        Err(result) => {
-            shared.defer(Garbage::DescriptorSetLayout(set));
-            return Err(VkError::Call {
-                call: "vkCreatePipelineLayout",
-                result,
-            });
-        }
-    };
+    let pipeline = unsafe { shared.raw.create_pipeline_layout(&li, None) }
+        .call("vkCreatePipelineLayout")
+        .inspect_err(|_| shared.defer(Garbage::DescriptorSetLayout(set)))?;
     shared.set_name(set, &format!("{name} set layout"));
     shared.set_name(pipeline, &format!("{name} layout"));
     Ok(Layout {
@@ -159,6 +152,18 @@ fn spec_data(spec: &[(u32, u32)]) -> (Vec<vk::SpecializationMapEntry>, Vec<u8>) 
         .collect();
     let data = spec.iter().flat_map(|(_, v)| v.to_ne_bytes()).collect();
     (entries, data)
+}
+
+/// The one pipeline of a single-pipeline `vkCreate*Pipelines` call. On
+/// failure no pipeline of a one-element batch was created.
+fn first_pipeline(
+    created: std::result::Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
+    call: &'static str,
+) -> Result<vk::Pipeline> {
+    created
+        .map_err(|(_, result)| result)
+        .call(call)
+        .map(|v| v[0])
 }
 
 impl Pipeline {
@@ -235,7 +240,11 @@ impl Pipeline {
             .scissor_count(1);
         let rs = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(cull_mode(desc.cull_back))
+            .cull_mode(if desc.cull_back {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::NONE
+            })
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let ms = vk::PipelineMultisampleStateCreateInfo::default()
@@ -271,16 +280,12 @@ impl Pipeline {
             .layout(layout)
             .push_next(&mut rendering);
         // SAFETY: every pointer in `info` outlives the call.
-        unsafe {
+        let created = unsafe {
             shared
                 .raw
                 .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map(|v| v[0])
-        .map_err(|(_, result)| VkError::Call {
-            call: "vkCreateGraphicsPipelines",
-            result,
-        })
+        };
+        first_pipeline(created, "vkCreateGraphicsPipelines")
     }
 
     /// Creates a compute pipeline.
@@ -308,16 +313,12 @@ impl Pipeline {
                 .stage(stage)
                 .layout(layout.pipeline);
             // SAFETY: pointers outlive the call.
-            unsafe {
+            let created = unsafe {
                 shared
                     .raw
                     .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
-            }
-            .map(|v| v[0])
-            .map_err(|(_, result)| VkError::Call {
-                call: "vkCreateComputePipelines",
-                result,
-            })
+            };
+            first_pipeline(created, "vkCreateComputePipelines")
         })();
         Self::finish(
             device,

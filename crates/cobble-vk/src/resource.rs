@@ -10,7 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
-use crate::conv::{aspect_of, filter, memory_location, mipmap_mode};
+use crate::conv::{aspect_of, filter, memory_location};
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result, VkError};
 
@@ -88,16 +88,15 @@ impl Buffer {
             }
         };
         // SAFETY: memory from the allocator satisfies `req`.
-        if let Err(result) = unsafe {
+        let bound = unsafe {
             shared
                 .raw
                 .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
-        } {
+        }
+        .call("vkBindBufferMemory");
+        if let Err(e) = bound {
             shared.defer(Garbage::Buffer(raw, Some(allocation)));
-            return Err(VkError::Call {
-                call: "vkBindBufferMemory",
-                result,
-            });
+            return Err(e);
         }
         shared.set_name(raw, name);
         Ok(Buffer {
@@ -401,10 +400,11 @@ pub struct Sampler {
 
 impl Sampler {
     pub fn new(device: &Device, name: &str, desc: &SamplerDesc) -> Result<Self> {
+        let (filter, mipmap_mode) = filter(desc.linear);
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(filter(desc.linear))
-            .min_filter(filter(desc.linear))
-            .mipmap_mode(mipmap_mode(desc.linear))
+            .mag_filter(filter)
+            .min_filter(filter)
+            .mipmap_mode(mipmap_mode)
             .address_mode_u(desc.address)
             .address_mode_v(desc.address)
             .address_mode_w(desc.address)

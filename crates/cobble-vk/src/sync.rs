@@ -8,6 +8,17 @@ use ash::vk;
 use crate::device::{Device, DeviceShared};
 use crate::error::{CallExt, Result};
 
+/// Creates a timeline semaphore at value 0 on `device` (the device's own
+/// timeline and every [`Semaphore`]).
+pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
+    let mut ty = vk::SemaphoreTypeCreateInfo::default()
+        .semaphore_type(vk::SemaphoreType::TIMELINE)
+        .initial_value(0);
+    let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
+    // SAFETY: `device` is live; the chain outlives the call.
+    unsafe { device.create_semaphore(&info, None) }.call("vkCreateSemaphore")
+}
+
 /// A timeline semaphore owned by cobble.
 pub struct Semaphore {
     shared: Arc<DeviceShared>,
@@ -17,13 +28,7 @@ pub struct Semaphore {
 impl Semaphore {
     /// Creates a timeline semaphore at value 0.
     pub fn timeline(device: &Device, name: &str) -> Result<Self> {
-        let mut ty = vk::SemaphoreTypeCreateInfo::default()
-            .semaphore_type(vk::SemaphoreType::TIMELINE)
-            .initial_value(0);
-        let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
-        // SAFETY: valid device.
-        let raw =
-            unsafe { device.shared.raw.create_semaphore(&info, None) }.call("vkCreateSemaphore")?;
+        let raw = create_timeline(&device.shared.raw)?;
         device.shared.set_name(raw, name);
         Ok(Semaphore {
             shared: device.shared.clone(),
