@@ -23,14 +23,8 @@ pub enum Access {
     ComputeRead,
     /// Written as a storage image/buffer by compute shaders.
     ComputeWrite,
-    /// Read by vertex input (vertex/index buffers).
-    VertexInput,
-    /// Read as a uniform buffer by any graphics stage.
-    Uniform,
     /// Read by the host after the GPU wrote it.
     HostRead,
-    /// Handed to the presentation engine.
-    Present,
     /// General layout, any shader/transfer use (test and debug paths).
     General,
 }
@@ -65,18 +59,7 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
             L::SHADER_READ_ONLY_OPTIMAL,
         ),
         Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
-        Access::VertexInput => (
-            S::VERTEX_INPUT,
-            A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ,
-            L::UNDEFINED,
-        ),
-        Access::Uniform => (
-            S::VERTEX_SHADER | S::FRAGMENT_SHADER,
-            A::UNIFORM_READ,
-            L::UNDEFINED,
-        ),
         Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
-        Access::Present => (S::NONE, A::NONE, L::PRESENT_SRC_KHR),
         Access::General => (
             S::ALL_COMMANDS,
             A::MEMORY_READ | A::MEMORY_WRITE,

@@ -348,16 +348,24 @@ impl CommandBuffer {
         unsafe { self.d().cmd_draw_indexed(self.raw, count, 1, 0, 0, 0) };
     }
 
-    /// Non-indexed draw.
-    pub fn draw(&mut self, vertices: u32) {
-        // SAFETY: a graphics pipeline is bound.
-        unsafe { self.d().cmd_draw(self.raw, vertices, 1, 0, 0) };
-    }
-
     /// Compute dispatch.
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
         // SAFETY: a compute pipeline is bound.
         unsafe { self.d().cmd_dispatch(self.raw, x, y, z) };
+    }
+
+    /// Copies the whole of `src` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer) {
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size: src.size().min(dst.size()),
+        }];
+        // SAFETY: live buffers with TRANSFER usage.
+        unsafe {
+            self.d()
+                .cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region)
+        };
     }
 
     /// Copies a whole buffer into mip `level` of `image` (TRANSFER_DST layout).
@@ -534,21 +542,5 @@ impl Drop for CommandBuffer {
         // Submitted or not, the pool goes through the deferred queue: after
         // submission the pool's value covers this buffer's execution.
         self.shared.defer(Garbage::CommandPool(self.pool));
-    }
-}
-
-impl CommandBuffer {
-    /// Copies the whole of `src` to the start of `dst`.
-    pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer) {
-        let region = [vk::BufferCopy {
-            src_offset: 0,
-            dst_offset: 0,
-            size: src.size().min(dst.size()),
-        }];
-        // SAFETY: live buffers with TRANSFER usage.
-        unsafe {
-            self.d()
-                .cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region)
-        };
     }
 }
