@@ -6,8 +6,8 @@
 //! - Every submission signals the device timeline with the next value; a
 //!   resource dropped by its owner is queued with the last *submitted*
 //!   value and destroyed only once the timeline's completed value reaches
-//!   it (DESIGN §6.3). Only device teardown destroys immediately, after
-//!   `vkDeviceWaitIdle`.
+//!   it (docs/architecture.md, "Object model and ownership"). Only device
+//!   teardown destroys immediately, after `vkDeviceWaitIdle`.
 //! - All allocations are freed and the allocator dropped before
 //!   `vkDestroyDevice`; the instance outlives the device (it is held by
 //!   `Arc`).
@@ -47,6 +47,8 @@ pub(crate) struct DeviceShared {
     pub(crate) queue: vk::Queue,
     pub(crate) queue_family: u32,
     pub(crate) allocator: Mutex<Option<Allocator>>,
+    /// Allocations made through `allocator` so far (never decreases).
+    pub(crate) allocations: AtomicU64,
     pub(crate) debug_utils: ash::ext::debug_utils::Device,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
     pub(crate) timeline: vk::Semaphore,
@@ -151,6 +153,7 @@ impl Device {
                 queue,
                 queue_family,
                 allocator: Mutex::new(Some(allocator)),
+                allocations: AtomicU64::new(0),
                 debug_utils,
                 push_descriptor,
                 timeline,
@@ -243,17 +246,12 @@ impl Device {
         self.shared.garbage.lock().map(|g| g.len()).unwrap_or(0)
     }
 
-    /// Total bytes allocated through the allocator (for memory reports).
-    pub fn allocated_bytes(&self) -> u64 {
-        self.shared
-            .allocator
-            .lock()
-            .ok()
-            .and_then(|a| {
-                a.as_ref()
-                    .map(|a| a.generate_report().total_allocated_bytes)
-            })
-            .unwrap_or(0)
+    /// How many memory allocations (buffers and images) have been made
+    /// through the allocator since the device was created. Monotonic: frees
+    /// do not lower it, so the difference over a span of frames counts the
+    /// allocations those frames made.
+    pub fn allocations_made(&self) -> u64 {
+        self.shared.allocations.load(Ordering::Relaxed)
     }
 }
 

@@ -5,6 +5,7 @@
 //! submission made before the drop. Images created with [`Image::borrowed`]
 //! (swapchain or engine images) are never destroyed by us.
 
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use ash::vk;
@@ -39,7 +40,7 @@ fn allocate(
     let alloc = guard
         .as_mut()
         .ok_or_else(|| VkError::Invalid("allocator already dropped".into()))?;
-    alloc
+    let allocation = alloc
         .allocate(&AllocationCreateDesc {
             name,
             requirements,
@@ -50,7 +51,9 @@ fn allocate(
         .map_err(|source| VkError::Alloc {
             name: name.into(),
             source,
-        })
+        })?;
+    shared.allocations.fetch_add(1, Ordering::Relaxed);
+    Ok(allocation)
 }
 
 /// A buffer with its memory.

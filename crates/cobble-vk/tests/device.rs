@@ -174,3 +174,24 @@ fn zero_sized_image_is_an_error_not_a_panic() {
     assert!(r.is_err());
     assert_clean(&d);
 }
+
+#[test]
+fn allocations_made_counts_each_allocation() {
+    let d = device();
+    let before = d.allocations_made();
+    let buf = Buffer::new(
+        &d,
+        "counted",
+        256,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Memory::Upload,
+    )
+    .unwrap();
+    assert_eq!(d.allocations_made(), before + 1);
+    let img = image(&d, vk::Format::R8G8B8A8_UNORM);
+    assert_eq!(d.allocations_made(), before + 2);
+    drop((buf, img));
+    d.wait_idle().unwrap();
+    assert_eq!(d.allocations_made(), before + 2, "frees must not lower it");
+    assert_clean(&d);
+}
