@@ -1,7 +1,9 @@
 //! Command recording. A [`CommandBuffer`] owns a transient pool and one
 //! primary buffer in the recording state; [`CommandBuffer::submit`] ends
 //! it, submits it signalling the next timeline value, and queues the pool
-//! for deferred destruction. Barriers are expressed as [`Access`] pairs.
+//! for deferred destruction. Image barriers name only the new [`Access`]
+//! state: the old one is the image's tracked state (see `resource`), and
+//! commands that use an image take their layouts from it too.
 //!
 //! Invariant: every command is recorded through this type (no other crate
 //! calls `vkCmd*`), and every region is labelled for debuggers.
@@ -130,36 +132,65 @@ impl CommandBuffer {
         unsafe { self.shared.debug_utils.cmd_end_debug_utils_label(self.raw) };
     }
 
-    /// Transitions mip levels `[base, base+count)` of `image` (all when `None`).
-    pub fn image_barrier(
-        &mut self,
-        image: &Image,
-        from: Access,
-        to: Access,
-        levels: Option<(u32, u32)>,
-    ) {
-        let (src_stage, src_access, old_layout) = info(from);
+    /// Moves every level of `image` to state `to` (see [`barrier_levels`]).
+    ///
+    /// [`barrier_levels`]: CommandBuffer::barrier_levels
+    pub fn barrier(&mut self, image: &Image, to: Access) {
+        self.barrier_levels(image, to, 0, image.mips());
+    }
+
+    /// Moves levels `[base, base+count)` of `image` from their tracked
+    /// states to `to`: one `vkCmdPipelineBarrier2` with one image barrier
+    /// per run of consecutive levels that share an old state. Levels
+    /// already in `to` are skipped unless `to` writes (write after write
+    /// still needs a barrier); nothing is recorded when every level is
+    /// skipped. `to` must not be `Undefined`, and the range must lie within
+    /// the image (both checked in debug builds; a range past the last
+    /// level is cut there).
+    pub fn barrier_levels(&mut self, image: &Image, to: Access, base: u32, count: u32) {
+        debug_assert_ne!(to, Access::Undefined, "no barrier can go to Undefined");
+        debug_assert!(
+            base.checked_add(count)
+                .is_some_and(|end| end <= image.mips()),
+            "levels {base}..{base}+{count} of a {}-level image",
+            image.mips()
+        );
+        if to == Access::Undefined {
+            return;
+        }
+        let base = base.min(image.mips());
+        let count = count.min(image.mips() - base);
         let (dst_stage, dst_access, new_layout) = info(to);
-        let (base, count) = levels.unwrap_or((0, image.mips()));
-        let b = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(src_stage)
-            .src_access_mask(src_access)
-            .dst_stage_mask(dst_stage)
-            .dst_access_mask(dst_access)
-            .old_layout(old_layout)
-            .new_layout(new_layout)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image.raw())
-            .subresource_range(
-                vk::ImageSubresourceRange::default()
-                    .aspect_mask(aspect_of(image.format()))
-                    .base_mip_level(base)
-                    .level_count(count)
-                    .layer_count(1),
-            )];
-        let dep = vk::DependencyInfo::default().image_memory_barriers(&b);
-        // SAFETY: recording state; the image is live.
+        let barriers: Vec<_> = image
+            .transition(base, count, to)
+            .into_iter()
+            .map(|run| {
+                let (src_stage, src_access, old_layout) = info(run.from);
+                vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(src_stage)
+                    .src_access_mask(src_access)
+                    .dst_stage_mask(dst_stage)
+                    .dst_access_mask(dst_access)
+                    .old_layout(old_layout)
+                    .new_layout(new_layout)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(image.raw())
+                    .subresource_range(
+                        vk::ImageSubresourceRange::default()
+                            .aspect_mask(aspect_of(image.format()))
+                            .base_mip_level(run.base)
+                            .level_count(run.count)
+                            .layer_count(1),
+                    )
+            })
+            .collect();
+        if barriers.is_empty() {
+            return;
+        }
+        let dep = vk::DependencyInfo::default().image_memory_barriers(&barriers);
+        // SAFETY: recording state; the image is live and each run's old
+        // layout is its tracked state (module invariant of `resource`).
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 
@@ -182,8 +213,9 @@ impl CommandBuffer {
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 
-    /// Begins dynamic rendering into `colors` (layout COLOR_ATTACHMENT_OPTIMAL)
-    /// and optional `depth` (DEPTH_ATTACHMENT_OPTIMAL, cleared to the value).
+    /// Begins dynamic rendering into `colors` (in state `ColorAttachment`)
+    /// and optional `depth` (in state `DepthAttachment`, cleared to the
+    /// value); `General` is accepted for either.
     /// Sets a full-target viewport (y down, depth 0..1) and scissor.
     pub fn begin_rendering(&mut self, colors: &[ColorTarget], depth: Option<(&Image, f32)>) {
         let (w, h) = colors
@@ -196,7 +228,12 @@ impl CommandBuffer {
             .map(|c| {
                 vk::RenderingAttachmentInfo::default()
                     .image_view(c.image.view())
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .image_layout(layout_in(
+                        c.image,
+                        0,
+                        &[Access::ColorAttachment, Access::General],
+                        "colour attachment",
+                    ))
                     .load_op(if c.clear.is_some() {
                         vk::AttachmentLoadOp::CLEAR
                     } else {
@@ -213,7 +250,12 @@ impl CommandBuffer {
         let depth_att = depth.map(|(img, clear)| {
             vk::RenderingAttachmentInfo::default()
                 .image_view(img.view())
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .image_layout(layout_in(
+                    img,
+                    0,
+                    &[Access::DepthAttachment, Access::General],
+                    "depth attachment",
+                ))
                 .load_op(vk::AttachmentLoadOp::CLEAR)
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(vk::ClearValue {
@@ -245,8 +287,7 @@ impl CommandBuffer {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        // SAFETY: attachments are live and in the stated layouts (the caller
-        // transitions them through the access table).
+        // SAFETY: attachments are live and in their tracked layouts.
         unsafe {
             self.d().cmd_begin_rendering(self.raw, &ri);
             self.d().cmd_set_viewport(self.raw, 0, &viewport);
@@ -368,55 +409,57 @@ impl CommandBuffer {
         };
     }
 
-    /// Copies a whole buffer into mip `level` of `image` (TRANSFER_DST layout).
+    /// Copies a whole buffer into mip `level` of `image`, which must be in
+    /// state `TransferWrite` (or `General`).
     pub fn copy_buffer_to_image(&mut self, buffer: &Buffer, image: &Image, level: u32) {
         let region = [image_copy(image, level)];
-        // SAFETY: the image is in TRANSFER_DST_OPTIMAL (caller's barrier).
+        let layout = layout_in(image, level, TRANSFER_DST, "copy destination");
+        // SAFETY: the image is live and in its tracked layout.
         unsafe {
-            self.d().cmd_copy_buffer_to_image(
-                self.raw,
-                buffer.raw(),
-                image.raw(),
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &region,
-            )
+            self.d()
+                .cmd_copy_buffer_to_image(self.raw, buffer.raw(), image.raw(), layout, &region)
         };
     }
 
-    /// Copies mip 0 of `image` (in `layout`) into `buffer`, tightly packed.
-    pub fn copy_image_to_buffer(&mut self, image: &Image, layout: Access, buffer: &Buffer) {
+    /// Copies mip 0 of `image` into `buffer`, tightly packed. Level 0 must
+    /// be in state `TransferRead` (or `General`): the barrier there, and
+    /// any after, are the caller's.
+    pub fn copy_image_to_buffer(&mut self, image: &Image, buffer: &Buffer) {
         let region = [image_copy(image, 0)];
-        // SAFETY: the image is in `layout` (caller's barrier or test path).
+        let layout = layout_in(image, 0, TRANSFER_SRC, "copy source");
+        // SAFETY: the image is live and in its tracked layout.
         unsafe {
-            self.d().cmd_copy_image_to_buffer(
-                self.raw,
-                image.raw(),
-                info(layout).2,
-                buffer.raw(),
-                &region,
-            )
+            self.d()
+                .cmd_copy_image_to_buffer(self.raw, image.raw(), layout, buffer.raw(), &region)
         };
     }
 
-    /// Clears every level of `image`, which is in `layout` (TRANSFER_DST or GENERAL).
-    pub fn clear_color(&mut self, image: &Image, layout: Access, color: [f32; 4]) {
+    /// Clears every level of a colour `image`; every level must be in state
+    /// `TransferWrite` (or `General`), all in the same one.
+    pub fn clear_color(&mut self, image: &Image, color: [f32; 4]) {
+        let layout = layout_in(image, 0, TRANSFER_DST, "clear");
+        debug_assert!(
+            (1..image.mips()).all(|l| image.state(l) == image.state(0)),
+            "clear: the levels of an image are in different states"
+        );
         let range = [vk::ImageSubresourceRange::default()
             .aspect_mask(vk::ImageAspectFlags::COLOR)
             .level_count(image.mips())
             .layer_count(1)];
-        // SAFETY: colour image in a transfer-capable layout.
+        // SAFETY: colour image, live, in its tracked transfer-capable layout.
         unsafe {
             self.d().cmd_clear_color_image(
                 self.raw,
                 image.raw(),
-                info(layout).2,
+                layout,
                 &vk::ClearColorValue { float32: color },
                 &range,
             )
         };
     }
 
-    /// Linear blit of level `level-1` (TRANSFER_SRC) into `level` (TRANSFER_DST).
+    /// Linear blit of level `level-1` (state `TransferRead`) into `level`
+    /// (state `TransferWrite`); `General` is accepted for either.
     pub fn blit_down(&mut self, image: &Image, level: u32) {
         let dim = |v: u32, l: u32| (v >> l).max(1) as i32;
         let sub = |l: u32| {
@@ -445,14 +488,16 @@ impl CommandBuffer {
                     z: 1,
                 },
             ])];
-        // SAFETY: caller put level-1 in TRANSFER_SRC and level in TRANSFER_DST.
+        let src = layout_in(image, level - 1, TRANSFER_SRC, "blit source");
+        let dst = layout_in(image, level, TRANSFER_DST, "blit destination");
+        // SAFETY: both levels are live and in their tracked layouts.
         unsafe {
             self.d().cmd_blit_image(
                 self.raw,
                 image.raw(),
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                src,
                 image.raw(),
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                dst,
                 &region,
                 vk::Filter::LINEAR,
             )
@@ -520,6 +565,24 @@ impl CommandBuffer {
         shared.submitted.store(value, Ordering::SeqCst);
         Ok(SubmitIndex(value))
     }
+}
+
+/// States a transfer may read an image level in.
+const TRANSFER_SRC: &[Access] = &[Access::TransferRead, Access::General];
+/// States a transfer may write an image level in.
+const TRANSFER_DST: &[Access] = &[Access::TransferWrite, Access::General];
+
+/// The layout of `level` of `image` by its tracked state, which must be one
+/// of `allowed` for the command `what` (checked in debug builds; in release
+/// a wrong state reaches validation as a wrong layout).
+fn layout_in(image: &Image, level: u32, allowed: &[Access], what: &str) -> vk::ImageLayout {
+    let state = image.state(level);
+    debug_assert!(
+        allowed.contains(&state),
+        "{what}: level {level} of image {:?} is in {state:?}, not one of {allowed:?}",
+        image.raw()
+    );
+    info(state).2
 }
 
 fn image_copy(image: &Image, level: u32) -> vk::BufferImageCopy {

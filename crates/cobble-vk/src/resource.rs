@@ -1,16 +1,33 @@
-//! RAII buffers, images (with their default view) and samplers.
+//! RAII buffers, images (with their default view) and samplers, and the
+//! tracked [`Access`] state of every image level.
 //!
-//! Invariant: dropping a resource never destroys it immediately; the handle
-//! is queued on the device and destroyed once the timeline passes every
-//! submission made before the drop. Images created with [`Image::borrowed`]
-//! (swapchain or engine images) are never destroyed by us.
+//! Invariants:
+//! - Dropping a resource never destroys it immediately; the handle is
+//!   queued on the device and destroyed once the timeline passes every
+//!   submission made before the drop. Images created with
+//!   [`Image::borrowed`] (swapchain or engine images) are never destroyed by
+//!   us.
+//! - Every image remembers the state of each of its mip levels, starting at
+//!   [`Access::Undefined`]. The state is *recording-order* state: it changes
+//!   when a barrier is recorded ([`CommandBuffer::barrier`]), not when the
+//!   GPU executes it. That is the GPU's state at that point of the command
+//!   stream because cobble submits on one queue, in the order command
+//!   buffers were recorded. Hence two limits: a command buffer that records
+//!   barriers on an image and is then dropped unsubmitted leaves the image's
+//!   state wrong, and two command buffers recorded concurrently (or
+//!   submitted in another order than recorded) that both use one image are
+//!   not supported. Commands recorded through `CommandBuffer::raw` are not
+//!   seen; tell the image with [`Image::assume_state`].
+//!
+//! [`CommandBuffer::barrier`]: crate::CommandBuffer::barrier
 
 use std::sync::atomic::Ordering;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
+use crate::access::{writes, Access};
 use crate::conv::{aspect_of, filter, memory_location};
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result, VkError};
@@ -187,6 +204,17 @@ pub struct Image {
     mips: u32,
     format: vk::Format,
     owned: bool,
+    /// Recording-order state of each level (see the module invariants).
+    state: Mutex<Vec<Access>>,
+}
+
+/// Consecutive levels `[base, base+count)` of an image that were all in
+/// state `from` before a transition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct LevelRun {
+    pub(crate) from: Access,
+    pub(crate) base: u32,
+    pub(crate) count: u32,
 }
 
 fn create_view(
@@ -291,6 +319,7 @@ impl Image {
             mips: desc.mips,
             format: desc.format,
             owned: true,
+            state: Mutex::new(vec![Access::Undefined; desc.mips as usize]),
         })
     }
 
@@ -319,6 +348,7 @@ impl Image {
             mips,
             format,
             owned: false,
+            state: Mutex::new(vec![Access::Undefined; mips as usize]),
         })
     }
 
@@ -353,6 +383,62 @@ impl Image {
     /// Whether cobble owns (and will destroy) the image.
     pub fn owned(&self) -> bool {
         self.owned
+    }
+
+    /// The state level `level` is in after every command recorded so far
+    /// (see the module invariants). Panics if `level >= mips()`.
+    pub fn state(&self, level: u32) -> Access {
+        let state = self.lock_state();
+        assert!(
+            level < self.mips,
+            "level {level} of a {}-level image",
+            self.mips
+        );
+        state[level as usize]
+    }
+
+    /// Declares that every level is in state `state` at this point of the
+    /// command stream, without recording anything.
+    ///
+    /// For images cobble does not own ([`Image::borrowed`]: swapchain or
+    /// engine images), which start as [`Access::Undefined`] here whatever
+    /// their real layout: call it before recording anything on the image,
+    /// with the state (layout and last access) the engine left it in, and
+    /// again whenever the engine has used the image outside cobble. A wrong
+    /// state makes cobble's next barrier name the wrong old layout or miss a
+    /// dependency; validation reports both.
+    pub fn assume_state(&self, state: Access) {
+        self.lock_state().fill(state);
+    }
+
+    /// Moves levels `[base, base+count)` to `to` in the tracked state and
+    /// returns the runs of levels that need a barrier, each with the state
+    /// it leaves. A level needs none when it is already in `to` and `to`
+    /// does not write (a read after the same read, in the same layout);
+    /// a repeated write state still needs one (write after write).
+    pub(crate) fn transition(&self, base: u32, count: u32, to: Access) -> Vec<LevelRun> {
+        let mut state = self.lock_state();
+        let levels = &mut state[base as usize..(base + count) as usize];
+        let mut runs: Vec<LevelRun> = Vec::new();
+        for (level, from) in (base..).zip(levels.iter_mut()) {
+            if *from != to || writes(to) {
+                match runs.last_mut() {
+                    Some(r) if r.from == *from && r.base + r.count == level => r.count += 1,
+                    _ => runs.push(LevelRun {
+                        from: *from,
+                        base: level,
+                        count: 1,
+                    }),
+                }
+            }
+            *from = to;
+        }
+        runs
+    }
+
+    fn lock_state(&self) -> MutexGuard<'_, Vec<Access>> {
+        // The state is plain data, whole after any panic: poisoning is moot.
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
     }
 }
 
@@ -437,5 +523,63 @@ impl Sampler {
 impl Drop for Sampler {
     fn drop(&mut self) {
         self.shared.defer(Garbage::Sampler(self.raw));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::InstanceDesc;
+
+    fn run(from: Access, base: u32, count: u32) -> LevelRun {
+        LevelRun { from, base, count }
+    }
+
+    #[test]
+    fn transition_groups_levels_by_old_state_and_skips_repeated_reads() {
+        use Access::*;
+        let device = Device::new(&InstanceDesc {
+            validation: true,
+            extensions: Vec::new(),
+        })
+        .unwrap();
+        let image = Image::new(
+            &device,
+            &ImageDesc {
+                name: "runs",
+                width: 64,
+                height: 64,
+                mips: 6,
+                format: vk::Format::R8G8B8A8_UNORM,
+                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            image.transition(0, 6, TransferWrite),
+            [run(Undefined, 0, 6)]
+        );
+        // Write after the same write: every level, one run.
+        assert_eq!(
+            image.transition(2, 2, TransferWrite),
+            [run(TransferWrite, 2, 2)]
+        );
+        assert_eq!(
+            image.transition(1, 2, FragmentSampled),
+            [run(TransferWrite, 1, 2)]
+        );
+        // Levels 1 and 2 are already FragmentSampled: they split the rest.
+        assert_eq!(
+            image.transition(0, 6, FragmentSampled),
+            [run(TransferWrite, 0, 1), run(TransferWrite, 3, 3)]
+        );
+        assert_eq!(image.transition(0, 6, FragmentSampled), []);
+        image.assume_state(ComputeRead);
+        assert_eq!(image.transition(4, 2, General), [run(ComputeRead, 4, 2)]);
+        assert_eq!(
+            image.transition(0, 6, TransferRead),
+            [run(ComputeRead, 0, 4), run(General, 4, 2)]
+        );
+        assert_eq!(device.log().counts(), (0, 0), "{}", device.log().report());
     }
 }

@@ -39,8 +39,11 @@ pub fn upload_buffer(
     Ok(buffer)
 }
 
-/// Writes `data` (tightly packed mip 0) into `image`, leaving level 0 in
-/// `TransferWrite` state. Record the following barrier yourself.
+/// Records a write of `data` (tightly packed mip 0) into `image`: moves
+/// every level to `TransferWrite` and copies level 0, leaving every level
+/// in `TransferWrite` state. Record the following barrier yourself; keep
+/// the returned staging buffer until the submission completes (dropping it
+/// defers its destruction, so dropping it right away is also safe).
 pub fn upload_level0(
     cmd: &mut CommandBuffer,
     device: &Device,
@@ -65,14 +68,15 @@ pub fn upload_level0(
         Memory::Upload,
     )?;
     staging.write(data)?;
-    cmd.image_barrier(image, Access::Undefined, Access::TransferWrite, None);
+    cmd.barrier(image, Access::TransferWrite);
     cmd.copy_buffer_to_image(&staging, image, 0);
     Ok(staging)
 }
 
-/// Reads mip 0 of `image`, currently in state `from`, into tightly packed
-/// bytes. The image is left in `TransferRead` state.
-pub fn read_image(device: &Device, image: &Image, from: Access) -> Result<Vec<u8>> {
+/// Reads mip 0 of `image` into tightly packed bytes, in one submission
+/// waited on: moves level 0 from its tracked state to `TransferRead` (where
+/// it is left) and copies it; the other levels keep their states.
+pub fn read_image(device: &Device, image: &Image) -> Result<Vec<u8>> {
     let size = image.width() as u64 * image.height() as u64 * texel_bytes(image.format())? as u64;
     let buffer = Buffer::new(
         device,
@@ -83,8 +87,8 @@ pub fn read_image(device: &Device, image: &Image, from: Access) -> Result<Vec<u8
     )?;
     let mut cmd = CommandBuffer::new(device, "readback")?;
     cmd.begin_label("readback");
-    cmd.image_barrier(image, from, Access::TransferRead, None);
-    cmd.copy_image_to_buffer(image, Access::TransferRead, &buffer);
+    cmd.barrier_levels(image, Access::TransferRead, 0, 1);
+    cmd.copy_image_to_buffer(image, &buffer);
     cmd.buffer_barrier(&buffer, Access::TransferWrite, Access::HostRead);
     cmd.end_label();
     let done = cmd.submit(&[])?;

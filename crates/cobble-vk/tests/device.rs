@@ -20,18 +20,29 @@ fn assert_clean(d: &Device) {
 }
 
 fn image(d: &Device, format: vk::Format) -> Image {
+    image_with_mips(d, format, 1)
+}
+
+/// A 16x8 transfer and sampled image with `mips` levels.
+fn image_with_mips(d: &Device, format: vk::Format, mips: u32) -> Image {
     Image::new(
         d,
         &ImageDesc {
             name: "test image",
             width: 16,
             height: 8,
-            mips: 1,
+            mips,
             format,
-            usage: vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST,
+            usage: vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::SAMPLED,
         },
     )
     .unwrap()
+}
+
+fn states(img: &Image) -> Vec<Access> {
+    (0..img.mips()).map(|l| img.state(l)).collect()
 }
 
 #[test]
@@ -49,11 +60,11 @@ fn readback_rgba8_and_rgba32f() {
     ] {
         let img = image(&d, format);
         let mut cmd = CommandBuffer::new(&d, "clear").unwrap();
-        cmd.image_barrier(&img, Access::Undefined, Access::TransferWrite, None);
-        cmd.clear_color(&img, Access::TransferWrite, [1.0, 0.0, 1.0, 1.0]);
+        cmd.barrier(&img, Access::TransferWrite);
+        cmd.clear_color(&img, [1.0, 0.0, 1.0, 1.0]);
         let done = cmd.submit(&[]).unwrap();
         d.wait(done).unwrap();
-        let bytes = cobble_vk::transfer::read_image(&d, &img, Access::TransferWrite).unwrap();
+        let bytes = cobble_vk::transfer::read_image(&d, &img).unwrap();
         assert_eq!(bytes.len(), 16 * 8 * expect.len());
         for px in bytes.chunks(expect.len()) {
             assert_eq!(px, expect.as_slice(), "{format:?}");
@@ -78,10 +89,11 @@ fn validation_log_catches_a_missing_barrier() {
     )
     .unwrap();
     let mut cmd = CommandBuffer::new(&d, "hazard").unwrap();
-    cmd.image_barrier(&img, Access::Undefined, Access::General, None);
-    cmd.clear_color(&img, Access::General, [1.0; 4]);
-    // Deliberately no barrier here.
-    cmd.copy_image_to_buffer(&img, Access::General, &buf);
+    cmd.barrier(&img, Access::General);
+    cmd.clear_color(&img, [1.0; 4]);
+    // Deliberately no barrier here: General serves both the clear and the
+    // copy, so only the missing dependency is wrong.
+    cmd.copy_image_to_buffer(&img, &buf);
     let done = cmd.submit(&[]).unwrap();
     d.wait(done).unwrap();
     let msgs = d.log().messages();
@@ -147,8 +159,8 @@ fn timestamps_measure_gpu_time() {
     let mut cmd = CommandBuffer::new(&d, "timed").unwrap();
     cmd.reset_queries(&pool);
     cmd.timestamp(&pool, 0);
-    cmd.image_barrier(&img, Access::Undefined, Access::TransferWrite, None);
-    cmd.clear_color(&img, Access::TransferWrite, [0.5; 4]);
+    cmd.barrier(&img, Access::TransferWrite);
+    cmd.clear_color(&img, [0.5; 4]);
     cmd.timestamp(&pool, 1);
     let done = cmd.submit(&[]).unwrap();
     d.wait(done).unwrap();
@@ -193,5 +205,105 @@ fn allocations_made_counts_each_allocation() {
     drop((buf, img));
     d.wait_idle().unwrap();
     assert_eq!(d.allocations_made(), before + 2, "frees must not lower it");
+    assert_clean(&d);
+}
+
+#[test]
+fn images_are_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<Image>();
+}
+
+#[test]
+fn tracked_state_follows_recorded_barriers() {
+    use Access::*;
+    let d = device();
+    let img = image_with_mips(&d, vk::Format::R8G8B8A8_UNORM, 4);
+    assert_eq!(states(&img), [Undefined; 4]);
+    let mut cmd = CommandBuffer::new(&d, "states").unwrap();
+    cmd.barrier_levels(&img, TransferWrite, 1, 3);
+    assert_eq!(
+        states(&img),
+        [Undefined, TransferWrite, TransferWrite, TransferWrite]
+    );
+    cmd.barrier_levels(&img, TransferRead, 0, 2);
+    assert_eq!(
+        states(&img),
+        [TransferRead, TransferRead, TransferWrite, TransferWrite]
+    );
+    cmd.barrier(&img, FragmentSampled);
+    assert_eq!(states(&img), [FragmentSampled; 4]);
+    // Read after the same read: nothing to record, the state stays.
+    cmd.barrier(&img, FragmentSampled);
+    assert_eq!(states(&img), [FragmentSampled; 4]);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    // The state carries over to the next command buffer.
+    assert_eq!(img.state(3), FragmentSampled);
+    img.assume_state(General);
+    assert_eq!(states(&img), [General; 4]);
+    assert_clean(&d);
+}
+
+/// Transitions of partial level ranges through several states, across two
+/// submissions, with a mip chain built by blits in between: sync
+/// validation must find nothing, and level 0 must read back as uploaded.
+#[test]
+fn partial_level_transitions_are_clean() {
+    use Access::*;
+    let d = device();
+    let img = image_with_mips(&d, vk::Format::R8G8B8A8_UNORM, ImageDesc::full_mips(16, 8));
+    let data: Vec<u8> = (0..16 * 8 * 4).map(|i| (i * 7 % 251) as u8).collect();
+    let mut cmd = CommandBuffer::new(&d, "mips").unwrap();
+    let staging = cobble_vk::transfer::upload_level0(&mut cmd, &d, &img, &data).unwrap();
+    cmd.barrier_levels(&img, TransferRead, 0, 1);
+    for l in 1..img.mips() {
+        // Level l is still TransferWrite from the upload: a write after a
+        // write, so this barrier is recorded, not skipped.
+        cmd.barrier_levels(&img, TransferWrite, l, 1);
+        cmd.blit_down(&img, l);
+        cmd.barrier_levels(&img, TransferRead, l, 1);
+    }
+    cmd.barrier(&img, FragmentSampled);
+    cmd.barrier_levels(&img, FragmentSampled, 1, 2);
+    cmd.barrier_levels(&img, ComputeRead, 2, 3);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    drop(staging);
+
+    let mut cmd = CommandBuffer::new(&d, "more states").unwrap();
+    cmd.barrier_levels(&img, TransferWrite, 3, 2);
+    cmd.barrier_levels(&img, General, 1, 3);
+    cmd.barrier_levels(&img, TransferRead, 1, 1);
+    cmd.barrier_levels(&img, TransferWrite, 2, 1);
+    cmd.blit_down(&img, 2);
+    cmd.barrier(&img, FragmentSampled);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    assert_eq!(states(&img), [FragmentSampled; 5]);
+    assert_eq!(cobble_vk::transfer::read_image(&d, &img).unwrap(), data);
+    assert_eq!(img.state(0), TransferRead);
+    assert_eq!(img.state(1), FragmentSampled);
+    assert_clean(&d);
+}
+
+/// Clearing twice with a barrier to the same write state between: the
+/// barrier must be recorded (write after write), or sync validation reports
+/// a hazard.
+#[test]
+fn a_repeated_write_state_still_gets_a_barrier() {
+    let d = device();
+    let img = image(&d, vk::Format::R8G8B8A8_UNORM);
+    let mut cmd = CommandBuffer::new(&d, "clear twice").unwrap();
+    cmd.barrier(&img, Access::TransferWrite);
+    cmd.clear_color(&img, [1.0; 4]);
+    cmd.barrier(&img, Access::TransferWrite);
+    cmd.clear_color(&img, [0.0; 4]);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    assert_eq!(
+        cobble_vk::transfer::read_image(&d, &img).unwrap(),
+        vec![0u8; 16 * 8 * 4]
+    );
     assert_clean(&d);
 }
