@@ -1,7 +1,12 @@
 //! Command recording. A [`CommandBuffer`] owns a transient pool and one
-//! primary buffer in the recording state; [`CommandBuffer::submit`] ends
-//! it, submits it signalling the next timeline value, and queues the pool
-//! for deferred destruction. Image barriers name only the new [`Access`]
+//! primary buffer, created in the recording state;
+//! [`CommandBuffer::submit`] ends and submits it, signalling the next
+//! timeline value, which it remembers; [`CommandBuffer::restart`], once the
+//! timeline has passed that value, resets the pool and begins recording
+//! again, so a frame loop reuses one buffer and creates no Vulkan objects.
+//! Dropping it queues the pool for deferred destruction. A buffer from
+//! [`CommandBuffer::borrowed`] wraps an engine's buffer: cobble records
+//! into it but neither submits, resets nor frees it. Image barriers name only the new [`Access`]
 //! state: the old one is the image's tracked state (see `resource`), and
 //! commands that use an image take their layouts from it too.
 //!
@@ -64,11 +69,17 @@ pub struct ColorTarget<'a> {
     pub clear: Option<[f32; 4]>,
 }
 
-/// A primary command buffer being recorded.
+/// A primary command buffer: recording, or submitted and waiting for
+/// [`CommandBuffer::restart`].
 pub struct CommandBuffer {
     shared: Arc<DeviceShared>,
+    /// Null for a borrowed buffer (the engine owns its pool).
     pool: vk::CommandPool,
     raw: vk::CommandBuffer,
+    /// `None` while recording; after `submit`, the timeline value that
+    /// signals its completion (0 when the submission failed, so nothing of
+    /// it runs).
+    last_submit: Option<u64>,
 }
 
 impl CommandBuffer {
@@ -88,18 +99,83 @@ impl CommandBuffer {
         // SAFETY: `pool` is live.
         let raw = unsafe { shared.raw.allocate_command_buffers(&alloc) }
             .call("vkAllocateCommandBuffers")
-            .and_then(|v| {
-                let begin = vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-                // SAFETY: freshly allocated buffer.
-                unsafe { shared.raw.begin_command_buffer(v[0], &begin) }
-                    .call("vkBeginCommandBuffer")
-                    .map(|()| v[0])
-            })
+            .and_then(|v| begin(&shared, v[0]).map(|()| v[0]))
             .inspect_err(|_| shared.defer(Garbage::CommandPool(pool)))?;
         shared.set_name(pool, &format!("{name} pool"));
         shared.set_name(raw, name);
-        Ok(CommandBuffer { shared, pool, raw })
+        Ok(CommandBuffer {
+            shared,
+            pool,
+            raw,
+            last_submit: None,
+        })
+    }
+
+    /// Wraps a command buffer owned by an engine, already in the recording
+    /// state, so that cobble can record into it. [`submit`] and [`restart`]
+    /// return [`VkError::Invalid`]: the engine ends, submits and resets it.
+    /// Dropping the wrapper frees nothing.
+    ///
+    /// # Safety
+    /// `raw` must be a primary command buffer of `device`, from a pool of
+    /// the device's queue family, in the recording state and outside a
+    /// render pass, for as long as the wrapper lives; nothing else may
+    /// record into it (or use its pool) meanwhile. The engine must submit it
+    /// to the device's queue, externally synchronised with cobble's
+    /// submissions, before cobble records or submits anything else that
+    /// uses the same images (image states are tracked in recording order),
+    /// and must keep every resource it references alive until it completes.
+    ///
+    /// [`submit`]: CommandBuffer::submit
+    /// [`restart`]: CommandBuffer::restart
+    pub unsafe fn borrowed(device: &Device, raw: vk::CommandBuffer) -> CommandBuffer {
+        CommandBuffer {
+            shared: device.shared.clone(),
+            pool: vk::CommandPool::null(),
+            raw,
+            last_submit: None,
+        }
+    }
+
+    fn own_pool(&self, what: &str) -> Result<vk::CommandPool> {
+        if self.pool == vk::CommandPool::null() {
+            return Err(VkError::Invalid(format!(
+                "{what} of a borrowed command buffer (its engine does that)"
+            )));
+        }
+        Ok(self.pool)
+    }
+
+    /// Resets the buffer and begins recording again, reusing its pool and
+    /// memory. Fails with [`VkError::Invalid`] while the buffer is still
+    /// recording (submit it first: restarting would drop commands whose
+    /// image states are already recorded) or while the device timeline has
+    /// not completed its last submission (wait on the [`SubmitIndex`] that
+    /// `submit` returned), and for a borrowed buffer.
+    pub fn restart(&mut self) -> Result<()> {
+        let pool = self.own_pool("restart")?;
+        let Some(value) = self.last_submit else {
+            return Err(VkError::Invalid(
+                "restart of a command buffer still recording (submit it first)".into(),
+            ));
+        };
+        let completed = self.shared.completed()?;
+        if completed < value {
+            return Err(VkError::Invalid(format!(
+                "restart of a command buffer in flight (submission {value}, \
+                 the timeline has completed {completed})"
+            )));
+        }
+        // SAFETY: the pool is ours and externally synchronised by `&mut
+        // self`; its one buffer's last submission has completed.
+        unsafe {
+            self.d()
+                .reset_command_pool(pool, vk::CommandPoolResetFlags::empty())
+        }
+        .call("vkResetCommandPool")?;
+        begin(&self.shared, self.raw)?;
+        self.last_submit = None;
+        Ok(())
     }
 
     /// The raw handle (engine integration).
@@ -527,8 +603,20 @@ impl CommandBuffer {
     }
 
     /// Ends recording and submits, signalling the next timeline value after
-    /// waiting for `waits` (timeline semaphore, value) at all stages.
-    pub fn submit(self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
+    /// waiting for `waits` (timeline semaphore, value) at all stages. The
+    /// buffer remembers the value; [`CommandBuffer::restart`] reuses it once
+    /// the value has completed. Fails with [`VkError::Invalid`] when the
+    /// buffer was already submitted since it last began, or is borrowed.
+    pub fn submit(&mut self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
+        self.own_pool("submit")?;
+        if self.last_submit.is_some() {
+            return Err(VkError::Invalid(
+                "submit of a command buffer already submitted (restart it first)".into(),
+            ));
+        }
+        // From here on the buffer is no longer recording; until the queue
+        // accepts it, nothing of it will run.
+        self.last_submit = Some(0);
         // SAFETY: recording state.
         unsafe { self.d().end_command_buffer(self.raw) }.call("vkEndCommandBuffer")?;
         let shared = self.shared.clone();
@@ -563,6 +651,7 @@ impl CommandBuffer {
         }
         .call("vkQueueSubmit2")?;
         shared.submitted.store(value, Ordering::SeqCst);
+        self.last_submit = Some(value);
         Ok(SubmitIndex(value))
     }
 }
@@ -600,8 +689,20 @@ fn image_copy(image: &Image, level: u32) -> vk::BufferImageCopy {
         })
 }
 
+/// Begins recording `raw` (fresh, or its pool just reset) for one submission.
+fn begin(shared: &DeviceShared, raw: vk::CommandBuffer) -> Result<()> {
+    let info =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    // SAFETY: `raw` is in the initial state and its pool is not in use.
+    unsafe { shared.raw.begin_command_buffer(raw, &info) }.call("vkBeginCommandBuffer")
+}
+
 impl Drop for CommandBuffer {
     fn drop(&mut self) {
+        // A borrowed buffer's pool is its engine's.
+        if self.pool == vk::CommandPool::null() {
+            return;
+        }
         // Submitted or not, the pool goes through the deferred queue: after
         // submission the pool's value covers this buffer's execution.
         self.shared.defer(Garbage::CommandPool(self.pool));

@@ -203,14 +203,7 @@ impl Device {
 
     /// The timeline's completed value.
     pub fn completed(&self) -> Result<SubmitIndex> {
-        // SAFETY: the timeline semaphore is alive while the device is.
-        let v = unsafe {
-            self.shared
-                .raw
-                .get_semaphore_counter_value(self.shared.timeline)
-        }
-        .call("vkGetSemaphoreCounterValue")?;
-        Ok(SubmitIndex(v))
+        self.shared.completed().map(SubmitIndex)
     }
 
     /// Blocks until the timeline reaches `index`, then collects garbage.
@@ -236,8 +229,7 @@ impl Device {
 
     /// Destroys every queued handle whose submission has completed.
     pub fn collect_garbage(&self) -> Result<()> {
-        let done = self.completed()?.0;
-        self.shared.collect(done);
+        self.shared.collect(self.shared.completed()?);
         Ok(())
     }
 
@@ -266,6 +258,13 @@ impl DeviceShared {
             .object_name(&name);
         // SAFETY: the handle belongs to this device; naming has no other effect.
         let _ = unsafe { self.debug_utils.set_debug_utils_object_name(&info) };
+    }
+
+    /// The timeline's completed value.
+    pub(crate) fn completed(&self) -> Result<u64> {
+        // SAFETY: the timeline semaphore is alive while the device is.
+        unsafe { self.raw.get_semaphore_counter_value(self.timeline) }
+            .call("vkGetSemaphoreCounterValue")
     }
 
     /// Queues `g` for destruction after everything submitted so far.

@@ -3,7 +3,7 @@
 
 use cobble_vk::{
     vk, Access, Buffer, CommandBuffer, Device, Image, ImageDesc, InstanceDesc, Memory, Semaphore,
-    TimestampPool,
+    TimestampPool, VkError,
 };
 
 fn device() -> Device {
@@ -305,5 +305,105 @@ fn a_repeated_write_state_still_gets_a_barrier() {
         cobble_vk::transfer::read_image(&d, &img).unwrap(),
         vec![0u8; 16 * 8 * 4]
     );
+    assert_clean(&d);
+}
+
+/// One command buffer reused for several frames: each frame clears the
+/// image to its own colour and copies it out. No frame after the first
+/// creates a Vulkan object or allocates, and validation stays clean.
+#[test]
+fn restart_reuses_one_command_buffer() {
+    let d = device();
+    let img = image(&d, vk::Format::R8G8B8A8_UNORM);
+    let buf = Buffer::new(
+        &d,
+        "frame readback",
+        16 * 8 * 4,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        Memory::Readback,
+    )
+    .unwrap();
+    let mut cmd = CommandBuffer::new(&d, "frame").unwrap();
+    let allocations = d.allocations_made();
+    for frame in 0..4u8 {
+        if frame > 0 {
+            cmd.restart().unwrap();
+        }
+        cmd.barrier(&img, Access::TransferWrite);
+        cmd.clear_color(&img, [f32::from(frame) / 255.0, 0.0, 0.0, 1.0]);
+        cmd.barrier(&img, Access::TransferRead);
+        cmd.copy_image_to_buffer(&img, &buf);
+        cmd.buffer_barrier(&buf, Access::TransferWrite, Access::HostRead);
+        let done = cmd.submit(&[]).unwrap();
+        d.wait(done).unwrap();
+        assert_eq!(&buf.read().unwrap()[..4], [frame, 0, 0, 255]);
+        assert_eq!(d.pending_destruction(), 0, "frame {frame} left garbage");
+    }
+    assert_eq!(d.allocations_made(), allocations);
+    assert_clean(&d);
+}
+
+/// `restart` refuses while the last submission is in flight (held back by
+/// a gate semaphore, so the timing is certain) or before any submission;
+/// a second `submit` without a restart is refused too.
+#[test]
+fn restart_refuses_a_buffer_in_flight() {
+    let d = device();
+    let gate = Semaphore::timeline(&d, "gate").unwrap();
+    let img = image(&d, vk::Format::R8G8B8A8_UNORM);
+    let mut cmd = CommandBuffer::new(&d, "gated").unwrap();
+    assert!(
+        matches!(cmd.restart(), Err(VkError::Invalid(_))),
+        "restart while recording"
+    );
+    cmd.barrier(&img, Access::TransferWrite);
+    cmd.clear_color(&img, [1.0; 4]);
+    let done = cmd.submit(&[(&gate, 1)]).unwrap();
+    assert!(matches!(cmd.submit(&[]), Err(VkError::Invalid(_))));
+    assert!(d.completed().unwrap() < done);
+    assert!(
+        matches!(cmd.restart(), Err(VkError::Invalid(_))),
+        "restart while in flight"
+    );
+    gate.signal(1).unwrap();
+    d.wait(done).unwrap();
+    cmd.restart().unwrap();
+    cmd.barrier(&img, Access::TransferWrite);
+    cmd.clear_color(&img, [0.0; 4]);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    assert_clean(&d);
+}
+
+/// A borrowed buffer records, refuses submit and restart, and frees nothing
+/// when dropped: its pool stays the engine's to destroy.
+#[test]
+fn borrowed_command_buffer_is_left_to_its_engine() {
+    let d = device();
+    let pending = d.pending_destruction();
+    // SAFETY: the test plays the engine: it creates the pool and buffer,
+    // begins it, and ends and destroys them after the wrapper is gone.
+    unsafe {
+        let raw = d.raw();
+        let pool = raw
+            .create_command_pool(&vk::CommandPoolCreateInfo::default(), None)
+            .unwrap();
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let cb = raw.allocate_command_buffers(&alloc).unwrap()[0];
+        raw.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default())
+            .unwrap();
+        let mut cmd = CommandBuffer::borrowed(&d, cb);
+        cmd.begin_label("engine pass");
+        cmd.end_label();
+        assert!(matches!(cmd.submit(&[]), Err(VkError::Invalid(_))));
+        assert!(matches!(cmd.restart(), Err(VkError::Invalid(_))));
+        drop(cmd);
+        assert_eq!(d.pending_destruction(), pending);
+        raw.end_command_buffer(cb).unwrap();
+        raw.destroy_command_pool(pool, None);
+    }
     assert_clean(&d);
 }
