@@ -29,7 +29,9 @@ use crate::validation::ValidationLog;
 
 /// A handle queued for destruction once the GPU passes `value`.
 pub(crate) enum Garbage {
+    /// A buffer and its memory (`None` when allocation failed).
     Buffer(vk::Buffer, Option<Allocation>),
+    /// An image cobble owns and its memory (`None` when allocation failed).
     Image(vk::Image, Option<Allocation>),
     ImageView(vk::ImageView),
     Sampler(vk::Sampler),
@@ -307,9 +309,7 @@ impl DeviceShared {
                     free(a);
                 }
                 Garbage::Image(i, a) => {
-                    if a.is_some() {
-                        d.destroy_image(i, None);
-                    }
+                    d.destroy_image(i, None);
                     free(a);
                 }
                 Garbage::ImageView(v) => d.destroy_image_view(v, None),

@@ -73,6 +73,60 @@ fn allocate(
     Ok(allocation)
 }
 
+/// A buffer or image just created, with no memory bound yet.
+#[derive(Clone, Copy)]
+enum Fresh {
+    Buffer(vk::Buffer),
+    Image(vk::Image),
+}
+
+/// Allocates memory for `fresh` (buffers linear, images optimal-tiled in
+/// `memory`) and binds it. On failure the handle goes to the deferred queue
+/// with whatever memory it got, so the caller only returns the error.
+fn allocate_and_bind(
+    shared: &DeviceShared,
+    name: &str,
+    fresh: Fresh,
+    memory: Memory,
+) -> Result<Allocation> {
+    let d = &shared.raw;
+    let garbage = |a| match fresh {
+        Fresh::Buffer(b) => Garbage::Buffer(b, a),
+        Fresh::Image(i) => Garbage::Image(i, a),
+    };
+    // SAFETY: `fresh` was just created on this device.
+    let req = unsafe {
+        match fresh {
+            Fresh::Buffer(b) => d.get_buffer_memory_requirements(b),
+            Fresh::Image(i) => d.get_image_memory_requirements(i),
+        }
+    };
+    let linear = matches!(fresh, Fresh::Buffer(_));
+    let allocation =
+        allocate(shared, name, req, memory, linear).inspect_err(|_| shared.defer(garbage(None)))?;
+    // SAFETY: the allocation satisfies `req` and is not freed before the
+    // handle is destroyed (both go to the deferred queue together); nothing
+    // is bound to the handle yet.
+    let bound = unsafe {
+        let (mem, offset) = (allocation.memory(), allocation.offset());
+        match fresh {
+            Fresh::Buffer(b) => d
+                .bind_buffer_memory(b, mem, offset)
+                .call("vkBindBufferMemory"),
+            Fresh::Image(i) => d
+                .bind_image_memory(i, mem, offset)
+                .call("vkBindImageMemory"),
+        }
+    };
+    match bound {
+        Ok(()) => Ok(allocation),
+        Err(e) => {
+            shared.defer(garbage(Some(allocation)));
+            Err(e)
+        }
+    }
+}
+
 /// A buffer with its memory.
 pub struct Buffer {
     shared: Arc<DeviceShared>,
@@ -97,27 +151,7 @@ impl Buffer {
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info.
         let raw = unsafe { shared.raw.create_buffer(&info, None) }.call("vkCreateBuffer")?;
-        // SAFETY: `raw` was just created on this device.
-        let req = unsafe { shared.raw.get_buffer_memory_requirements(raw) };
-        let allocation = match allocate(shared, name, req, memory, true) {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: unused, just created.
-                unsafe { shared.raw.destroy_buffer(raw, None) };
-                return Err(e);
-            }
-        };
-        // SAFETY: memory from the allocator satisfies `req`.
-        let bound = unsafe {
-            shared
-                .raw
-                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
-        }
-        .call("vkBindBufferMemory");
-        if let Err(e) = bound {
-            shared.defer(Garbage::Buffer(raw, Some(allocation)));
-            return Err(e);
-        }
+        let allocation = allocate_and_bind(shared, name, Fresh::Buffer(raw), memory)?;
         shared.set_name(raw, name);
         Ok(Buffer {
             shared: shared.clone(),
@@ -276,31 +310,13 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info.
         let raw = unsafe { shared.raw.create_image(&info, None) }.call("vkCreateImage")?;
-        // SAFETY: live image.
-        let req = unsafe { shared.raw.get_image_memory_requirements(raw) };
-        let allocation = match allocate(shared, desc.name, req, Memory::Gpu, false) {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: unused, just created.
-                unsafe { shared.raw.destroy_image(raw, None) };
-                return Err(e);
-            }
+        let allocation = allocate_and_bind(shared, desc.name, Fresh::Image(raw), Memory::Gpu)?;
+        let view = if desc.usage.intersects(VIEW_USAGES) {
+            create_view(shared, raw, desc.format, 0, desc.mips)
+        } else {
+            Ok(vk::ImageView::null())
         };
-        // SAFETY: the allocation satisfies `req`.
-        let bound = unsafe {
-            shared
-                .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        }
-        .call("vkBindImageMemory")
-        .and_then(|_| {
-            if desc.usage.intersects(VIEW_USAGES) {
-                create_view(shared, raw, desc.format, 0, desc.mips)
-            } else {
-                Ok(vk::ImageView::null())
-            }
-        });
-        let view = match bound {
+        let view = match view {
             Ok(v) => v,
             Err(e) => {
                 shared.defer(Garbage::Image(raw, Some(allocation)));
@@ -447,9 +463,11 @@ impl Drop for Image {
         if self.view != vk::ImageView::null() {
             self.shared.defer(Garbage::ImageView(self.view));
         }
-        // Borrowed images carry no allocation: `destroy` skips them.
-        self.shared
-            .defer(Garbage::Image(self.raw, self.allocation.take()));
+        // A borrowed image is its owner's to destroy.
+        if self.owned {
+            self.shared
+                .defer(Garbage::Image(self.raw, self.allocation.take()));
+        }
     }
 }
 
