@@ -41,6 +41,18 @@ fn image_with_mips(d: &Device, format: vk::Format, mips: u32) -> Image {
     .unwrap()
 }
 
+/// A host-readable buffer the size of an RGBA8 test image.
+fn readback(d: &Device, name: &str) -> Buffer {
+    Buffer::new(
+        d,
+        name,
+        16 * 8 * 4,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        Memory::Readback,
+    )
+    .unwrap()
+}
+
 fn states(img: &Image) -> Vec<Access> {
     (0..img.mips()).map(|l| img.state(l)).collect()
 }
@@ -80,14 +92,7 @@ fn readback_rgba8_and_rgba32f() {
 fn validation_log_catches_a_missing_barrier() {
     let d = device();
     let img = image(&d, vk::Format::R8G8B8A8_UNORM);
-    let buf = Buffer::new(
-        &d,
-        "hazard readback",
-        16 * 8 * 4,
-        vk::BufferUsageFlags::TRANSFER_DST,
-        Memory::Readback,
-    )
-    .unwrap();
+    let buf = readback(&d, "hazard readback");
     let mut cmd = CommandBuffer::new(&d, "hazard").unwrap();
     cmd.barrier(&img, Access::General);
     cmd.clear_color(&img, [1.0; 4]);
@@ -315,14 +320,7 @@ fn a_repeated_write_state_still_gets_a_barrier() {
 fn restart_reuses_one_command_buffer() {
     let d = device();
     let img = image(&d, vk::Format::R8G8B8A8_UNORM);
-    let buf = Buffer::new(
-        &d,
-        "frame readback",
-        16 * 8 * 4,
-        vk::BufferUsageFlags::TRANSFER_DST,
-        Memory::Readback,
-    )
-    .unwrap();
+    let buf = readback(&d, "frame readback");
     let mut cmd = CommandBuffer::new(&d, "frame").unwrap();
     let allocations = d.allocations_made();
     for frame in 0..4u8 {
