@@ -1,6 +1,8 @@
 //! The one access table every barrier comes from (sync2). A resource is
 //! always in one of these states between commands; a barrier is the pair
-//! (from, to) looked up here, never hand-written stage/access masks.
+//! (from, to) looked up here, never hand-written stage/access masks. For
+//! images `from` is the level's tracked state (`Image::state`), for buffers
+//! the caller names it.
 
 use ash::vk;
 

@@ -1,10 +1,16 @@
 //! `cobble-vk`: the only owner of `ash::Device` calls in cobble.
 //!
 //! It owns the instance and its validation log, adapter choice, the device
-//! and its queue, memory through `gpu-allocator`, RAII buffers, images and
-//! samplers with deferred destruction keyed to a timeline semaphore,
-//! command recording, sync2 barriers from one access table, timestamp
-//! queries and host transfers. It knows nothing about materials or scenes.
+//! and its queue, memory through `gpu-allocator` (with a count of
+//! allocations made), RAII buffers, images and samplers with deferred
+//! destruction keyed to a timeline semaphore, the tracked state of every
+//! image level, reusable command buffers, sync2 barriers from one access
+//! table, timestamp queries, host transfers, and the format and enum
+//! conversions (`conv`). It knows nothing about materials or scenes.
+//!
+//! Invariant: image states are tracked in recording order, which is
+//! submission order because everything goes through one queue; see
+//! `resource` for what that rules out.
 
 pub mod access;
 pub mod command;
