@@ -6,9 +6,11 @@
 //! again, so a frame loop reuses one buffer and creates no Vulkan objects.
 //! Dropping it queues the pool for deferred destruction. A buffer from
 //! [`CommandBuffer::borrowed`] wraps an engine's buffer: cobble records
-//! into it but neither submits, resets nor frees it. Image barriers name only the new [`Access`]
-//! state: the old one is the image's tracked state (see `resource`), and
-//! commands that use an image take their layouts from it too.
+//! into it but neither submits, resets nor frees it.
+//!
+//! Image barriers name only the new [`Access`] state: the old one is the
+//! image's tracked state (see `resource`), and commands that use an image
+//! take their layouts from it too.
 //!
 //! Invariant: every command is recorded through this type (no other crate
 //! calls `vkCmd*`), and every region is labelled for debuggers.
