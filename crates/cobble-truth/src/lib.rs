@@ -1,8 +1,8 @@
 //! `cobble-truth`: the exact reference, in f64, never touching the GPU.
 //!
-//! - [`HeightField`]: the bilinear height field of DESIGN §3 (mip 0, texel
-//!   centres at (i+0.5)/N, repeat or clamp addressing) and a [`MipChain`]
-//!   built as GPU blits build it.
+//! - [`HeightField`]: the bilinear height field of docs/material.md,
+//!   "Conventions" (mip 0, texel centres at (i+0.5)/N, repeat or clamp
+//!   addressing) and a [`MipChain`] built as GPU blits build it.
 //! - [`HeightField::intersect`]: the exact first intersection of a view ray
 //!   with that field — a 2D DDA over the bilinear cells the ray's UV
 //!   footprint crosses, and in each cell the exact, stably solved quadratic.
