@@ -3,6 +3,7 @@
 //! images and material parameters — and the loaders that produce it. It
 //! never depends on `ash`.
 
+mod def;
 pub mod error;
 pub mod images;
 pub mod load;

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 
+use crate::def::MaterialDef;
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
@@ -77,58 +78,6 @@ fn default_color() -> [f32; 3] {
 }
 fn default_intensity() -> f32 {
     1.0
-}
-
-#[derive(Deserialize, Default, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct MaterialDef {
-    pub height: Option<String>,
-    pub normal: Option<String>,
-    pub albedo: Option<String>,
-    pub depth_scale: Option<f32>,
-    pub n_min: Option<i64>,
-    pub n_max: Option<i64>,
-    pub lod_threshold: Option<f32>,
-    pub lod_band: Option<f32>,
-    pub shadows: Option<bool>,
-    pub shadow_softening: Option<f32>,
-    pub height_convention: Option<String>,
-    pub normal_convention: Option<String>,
-    pub addressing: Option<String>,
-    pub pixel_depth: Option<bool>,
-    pub discard_outside: Option<bool>,
-    pub specular: Option<f32>,
-    pub specular_power: Option<f32>,
-}
-
-impl MaterialDef {
-    /// This definition with every key `over` sets replacing ours.
-    pub(crate) fn overridden_by(&self, over: &MaterialDef) -> MaterialDef {
-        macro_rules! pick {
-            ($($f:ident),*) => {
-                MaterialDef { $($f: over.$f.clone().or_else(|| self.$f.clone()),)* }
-            };
-        }
-        pick!(
-            height,
-            normal,
-            albedo,
-            depth_scale,
-            n_min,
-            n_max,
-            lod_threshold,
-            lod_band,
-            shadows,
-            shadow_softening,
-            height_convention,
-            normal_convention,
-            addressing,
-            pixel_depth,
-            discard_outside,
-            specular,
-            specular_power
-        )
-    }
 }
 
 #[derive(Deserialize)]

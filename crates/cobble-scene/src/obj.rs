@@ -7,8 +7,8 @@
 
 use std::path::Path;
 
+use crate::def::MaterialDef;
 use crate::error::SceneError;
-use crate::load::MaterialDef;
 use crate::mesh::{Mesh, Vertex};
 
 pub(crate) struct LoadedObj {
