@@ -5,6 +5,7 @@
 
 mod def;
 pub mod error;
+mod file;
 pub mod images;
 pub mod load;
 pub mod material;

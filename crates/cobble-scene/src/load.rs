@@ -153,8 +153,8 @@ impl Ctx<'_> {
     }
 }
 
-pub(crate) fn read(path: &Path) -> Result<Vec<u8>, SceneError> {
-    std::fs::read(path).map_err(|source| SceneError::Io {
+fn read(path: &Path) -> Result<Vec<u8>, SceneError> {
+    crate::file::read_regular(path).map_err(|source| SceneError::Io {
         path: path.to_path_buf(),
         source,
     })

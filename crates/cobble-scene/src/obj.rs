@@ -44,12 +44,11 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
         path: path.to_path_buf(),
         message: m,
     };
-    if !path.exists() {
-        return Err(SceneError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        });
-    }
+    // tobj opens the file itself: refuse what is not a regular file first.
+    crate::file::check_regular(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

@@ -50,3 +50,44 @@ fn every_data_scene_loads() {
         }
     }
 }
+
+/// A FIFO or a directory where a file is expected is an error naming the
+/// path, at once: nothing is opened that is not a regular file.
+#[test]
+fn non_regular_files_are_refused_without_blocking() {
+    let dir = std::env::temp_dir().join(format!("cobble-scene-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("height.png");
+    let _ = std::fs::remove_file(&fifo);
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo failed");
+    let scene = |mesh: &str, height: &str| {
+        format!(
+            "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [materials.m]\nheight = \"{height}\"\n\
+             [[objects]]\nmesh = \"{mesh}\"\nmaterial = \"m\"\n"
+        )
+    };
+    let start = std::time::Instant::now();
+    for (text, culprit) in [
+        (scene("plane", "height.png"), fifo.clone()),
+        (scene("plane", "."), dir.clone()),
+        (scene("height.png", "builtin:cobblestone"), fifo.clone()),
+    ] {
+        let Err(err) = cobble_scene::parse_scene(&dir.join("s.toml"), &text) else {
+            panic!("{} accepted", culprit.display());
+        };
+        let err = err.to_string();
+        let name = culprit.display().to_string();
+        assert!(err.contains(name.trim_end_matches('/')), "{err}");
+        assert!(err.contains("not a regular file"), "{err}");
+    }
+    let Err(err) = cobble_scene::load_scene(&fifo) else {
+        panic!("a FIFO scene accepted");
+    };
+    assert!(err.to_string().contains("not a regular file"), "{err}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(1));
+}
