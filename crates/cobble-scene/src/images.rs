@@ -1,6 +1,8 @@
 //! Images as cobble uses them: single-channel height maps (8 or 16 bit,
 //! precision kept) and RGBA8 colour/normal maps. Decoding validates size
-//! and content and names the file on failure.
+//! and content and names the file on failure. EXR files are read through
+//! one reader, [`exr_channels`] (height maps here, AOVs in `aov`), which
+//! bounds the decoded size before allocating.
 
 use std::path::Path;
 
@@ -98,12 +100,24 @@ impl HeightMap {
     }
 }
 
+/// Largest EXR side accepted, in pixels.
+pub const EXR_MAX_SIDE: usize = 16384;
+/// Largest EXR layer accepted, in pixels (16384²).
+pub const EXR_MAX_PIXELS: usize = 1 << 28;
+/// Largest EXR layer accepted, in samples over all its channels (4 GiB of
+/// f32; a 15-channel AOV file of up to about 8400² pixels).
+pub const EXR_MAX_SAMPLES: usize = 1 << 30;
+
 /// The named float channels of an EXR's first layer, with its size.
 pub type ExrChannels = (usize, usize, Vec<(String, Vec<f32>)>);
 
 /// Reads every channel of an EXR's first layer as f32 (any sample type).
+/// The headers are read first and a layer larger than [`EXR_MAX_SIDE`],
+/// [`EXR_MAX_PIXELS`] or [`EXR_MAX_SAMPLES`] is refused before any pixel
+/// storage is allocated, whatever the file's size.
 pub fn exr_channels(bytes: &[u8]) -> Result<ExrChannels, String> {
     use exr::prelude::*;
+    check_exr_size(bytes)?;
     let img = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -120,6 +134,29 @@ pub fn exr_channels(bytes: &[u8]) -> Result<ExrChannels, String> {
         .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
         .collect();
     Ok((layer.size.width(), layer.size.height(), list))
+}
+
+/// Refuses an EXR any of whose layers the size limits exclude.
+fn check_exr_size(bytes: &[u8]) -> Result<(), String> {
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .map_err(|e| format!("EXR: {e}"))?;
+    for h in &meta.headers {
+        let (w, ht) = (h.layer_size.width(), h.layer_size.height());
+        let pixels = w.saturating_mul(ht);
+        let samples = pixels.saturating_mul(h.channels.list.len());
+        if w > EXR_MAX_SIDE
+            || ht > EXR_MAX_SIDE
+            || pixels > EXR_MAX_PIXELS
+            || samples > EXR_MAX_SAMPLES
+        {
+            return Err(format!(
+                "EXR layer of {w}×{ht} pixels with {} channels is larger than accepted \
+                 ({EXR_MAX_SIDE} per side, {EXR_MAX_PIXELS} pixels, {EXR_MAX_SAMPLES} samples)",
+                h.channels.list.len()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Float EXR heights: channel `Y`, `H`, `R` or else the first, checked
@@ -189,5 +226,63 @@ impl Rgba8Image {
             height: rgba.height(),
             data: rgba.into_raw(),
         })
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Rewrites an EXR's `dataWindow` to claim `w × h` pixels, its data
+    /// left as it is.
+    pub(crate) fn claim_size(bytes: &mut [u8], w: i32, h: i32) {
+        let key = b"dataWindow\0box2i\0";
+        let at = bytes
+            .windows(key.len())
+            .position(|k| k == key)
+            .expect("a data window attribute")
+            + key.len()
+            + 4;
+        // xMin, yMin, xMax, yMax (i32, little-endian) after the size field.
+        for (k, v) in [0, 0, w - 1, h - 1].into_iter().enumerate() {
+            bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+    }
+
+    fn exr_height(w: usize, h: usize) -> Vec<u8> {
+        use exr::prelude::*;
+        let channel = AnyChannel::new("Y", FlatSamples::F32(vec![0.5; w * h]));
+        let layer = Layer::new(
+            (w, h),
+            LayerAttributes::default(),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(vec![channel])),
+        );
+        let mut out = std::io::Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut out)
+            .unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn exr_height_decodes() {
+        let (map, note) = HeightMap::decode(Path::new("h.exr"), &exr_height(8, 8)).unwrap();
+        assert_eq!((map.width, map.height, note), (8, 8, None));
+        assert!((map.get(3, 3) - 0.5).abs() < 1e-4);
+    }
+
+    /// An 8×8 file claiming 100000×100000 pixels is refused from its
+    /// header, before the decoder allocates for the claim.
+    #[test]
+    fn exr_height_with_a_lying_header_is_refused() {
+        let mut bytes = exr_height(8, 8);
+        claim_size(&mut bytes, 100_000, 100_000);
+        let start = std::time::Instant::now();
+        let e = HeightMap::decode(Path::new("h.exr"), &bytes).unwrap_err();
+        assert!(start.elapsed() < std::time::Duration::from_secs(1));
+        let e = e.to_string();
+        assert!(e.contains("h.exr") && e.contains("100000×100000"), "{e}");
     }
 }
