@@ -1,8 +1,10 @@
-//! `cobble-scene`: plain CPU data for what cobble renders — cameras,
+//! `cobble-scene`: plain CPU data for what cobble renders (cameras,
 //! directional lights, meshes with MikkTSpace tangents, height/normal/albedo
-//! images and material parameters — and the loaders that produce it. It
-//! never depends on `ash`.
+//! images and material parameters), the loaders that produce it, and the
+//! AOV contract ([`aov`]: channel names, GPU packing, EXR files). It never
+//! depends on `ash`.
 
+pub mod aov;
 mod def;
 pub mod error;
 mod file;
@@ -13,6 +15,7 @@ pub mod mesh;
 mod obj;
 pub mod scene;
 
+pub use aov::Aov;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
 pub use load::{load_scene, parse_scene};
