@@ -7,12 +7,16 @@
 //!   with that field — a 2D DDA over the bilinear cells the ray's UV
 //!   footprint crosses, and in each cell the exact, stably solved quadratic.
 //! - [`HeightField::visible`]: exact hard visibility toward a light.
+//! - Rays the reference cannot answer (non-finite, or crossing more than
+//!   [`CELL_BUDGET`] cells) are reported as skipped by the `_checked`
+//!   forms, never answered with a made-up value; nothing here panics on
+//!   such input or loops without bound.
 //! - [`metrics`]: error statistics of a method's AOVs against these.
 
 pub mod metrics;
 mod walk;
 
-pub use walk::Cell;
+pub use walk::{Cell, Walk, CELL_BUDGET, MAX_START};
 
 /// A height field in f64 with its addressing.
 #[derive(Clone, Debug)]
@@ -37,14 +41,38 @@ impl HeightField {
         }
     }
 
+    /// Texel (i, j) under the field's addressing; NaN for a field whose
+    /// data does not cover `width × height` (never a panic).
     fn texel(&self, i: i64, j: i64) -> f64 {
+        self.texel_with(i, j, self.wrap)
+    }
+
+    /// Texel (i, j), repeating when `wrap`, else clamped to the edge.
+    fn texel_with(&self, i: i64, j: i64, wrap: bool) -> f64 {
         let (w, h) = (self.width as i64, self.height as i64);
-        let (i, j) = if self.wrap {
+        if w <= 0 || h <= 0 {
+            return f64::NAN;
+        }
+        let (i, j) = if wrap {
             (i.rem_euclid(w), j.rem_euclid(h))
         } else {
             (i.clamp(0, w - 1), j.clamp(0, h - 1))
         };
-        self.data[(j * w + i) as usize]
+        self.data
+            .get((j * w + i) as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    }
+
+    /// The four texels around the lattice cell (i, j): h00, h10, h01, h11.
+    fn corners(&self, i: i64, j: i64) -> [f64; 4] {
+        let (i1, j1) = (i.saturating_add(1), j.saturating_add(1));
+        [
+            self.texel(i, j),
+            self.texel(i1, j),
+            self.texel(i, j1),
+            self.texel(i1, j1),
+        ]
     }
 
     /// Bilinear height H(u, v) exactly as a GPU linear sampler of mip 0
@@ -54,11 +82,7 @@ impl HeightField {
         let y = v * self.height as f64 - 0.5;
         let (i, j) = (x.floor(), y.floor());
         let (fx, fy) = (x - i, y - j);
-        let (i, j) = (i as i64, j as i64);
-        let h00 = self.texel(i, j);
-        let h10 = self.texel(i + 1, j);
-        let h01 = self.texel(i, j + 1);
-        let h11 = self.texel(i + 1, j + 1);
+        let [h00, h10, h01, h11] = self.corners(i as i64, j as i64);
         let top = h00 + (h10 - h00) * fx;
         let bot = h01 + (h11 - h01) * fx;
         top + (bot - top) * fy
@@ -74,11 +98,7 @@ impl HeightField {
         for j in 0..h {
             for i in 0..w {
                 let (x, y) = ((2 * i) as i64, (2 * j) as i64);
-                let clamp = |a: i64, n: usize| a.min(n as i64 - 1);
-                let t = |a: i64, b: i64| {
-                    self.data[(clamp(b, self.height) as usize) * self.width
-                        + clamp(a, self.width) as usize]
-                };
+                let t = |a: i64, b: i64| self.texel_with(a, b, false);
                 data.push(0.25 * (t(x, y) + t(x + 1, y) + t(x, y + 1) + t(x + 1, y + 1)));
             }
         }
@@ -100,20 +120,23 @@ pub struct MipChain {
 impl MipChain {
     pub fn new(base: HeightField) -> MipChain {
         let mut levels = vec![base];
-        while levels
-            .last()
-            .map(|l| l.width > 1 || l.height > 1)
-            .unwrap_or(false)
-        {
-            let next = levels.last().unwrap().downsample();
+        loop {
+            let last = &levels[levels.len() - 1];
+            if last.width <= 1 && last.height <= 1 {
+                break;
+            }
+            let next = last.downsample();
             levels.push(next);
         }
         MipChain { levels }
     }
 
     /// Trilinear sample at level-of-detail `lod` (clamped to the chain;
-    /// `lod <= 0` is bilinear on mip 0).
+    /// `lod <= 0` is bilinear on mip 0; NaN for an empty chain).
     pub fn sample(&self, u: f64, v: f64, lod: f64) -> f64 {
+        if self.levels.is_empty() {
+            return f64::NAN;
+        }
         let max = (self.levels.len() - 1) as f64;
         let l = lod.clamp(0.0, max);
         let i = l.floor() as usize;

@@ -1,6 +1,8 @@
 //! Error metrics of a method's per-pixel AOVs against the exact reference:
 //! hit UV error in mip-0 texels, depth error, visibility error against the
 //! exact hard shadow, their distribution, and the wrong-layer fraction.
+//! Pixels whose ray the reference cannot answer (see [`crate::Walk`]) are
+//! counted in [`Report::skipped`] and left out of every statistic.
 
 use crate::HeightField;
 
@@ -25,13 +27,13 @@ impl Stats {
                 *x = f64::INFINITY;
             }
         }
-        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        v.sort_by(f64::total_cmp);
         let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
         Stats {
             p50: at(0.5),
             p95: at(0.95),
             p99: at(0.99),
-            max: *v.last().unwrap(),
+            max: at(1.0),
             mean: v.iter().sum::<f64>() / v.len() as f64,
         }
     }
@@ -52,7 +54,11 @@ pub struct PixelSample {
 /// Errors of one method on one image.
 #[derive(Clone, Debug, Default)]
 pub struct Report {
+    /// Pixels in the statistics (compared with an exact answer).
     pub pixels: usize,
+    /// Pixels left out because the reference skipped their ray
+    /// (non-finite or absurd input; see [`crate::Walk`]).
+    pub skipped: usize,
     pub texel: Stats,
     pub depth: Stats,
     pub visibility: Stats,
@@ -71,25 +77,31 @@ pub struct Exact {
     pub visible: bool,
 }
 
-/// The exact hit and hard shadow for a pixel's ray (entry, offset, light).
-pub fn exact(field: &HeightField, depth_scale: f64, px: &PixelSample) -> Exact {
-    let t = field.intersect(px.entry, px.ppd);
+/// The exact hit and hard shadow for a pixel's ray (entry, offset, light);
+/// `None` when either ray is skipped (non-finite or beyond the cell budget).
+pub fn exact(field: &HeightField, depth_scale: f64, px: &PixelSample) -> Option<Exact> {
+    let t = field.intersect_checked(px.entry, px.ppd)?;
     let hit = [px.entry[0] + px.ppd[0] * t, px.entry[1] + px.ppd[1] * t];
-    Exact {
+    Some(Exact {
         t,
         hit,
-        visible: field.visible(hit, t, px.light, depth_scale),
-    }
+        visible: field.visible_checked(hit, t, px.light, depth_scale)?,
+    })
 }
 
-/// Errors of a method's pixels against their exact answers (same order).
-pub fn compare(field: &HeightField, pixels: &[PixelSample], exact: &[Exact]) -> Report {
+/// Errors of a method's pixels against their exact answers (same order;
+/// `None` answers are counted as skipped).
+pub fn compare(field: &HeightField, pixels: &[PixelSample], exact: &[Option<Exact>]) -> Report {
     let n = pixels.len().min(exact.len());
     let mut texel = Vec::with_capacity(n);
     let mut depth = Vec::with_capacity(n);
     let mut vis = Vec::with_capacity(n);
     let (w, h) = (field.width as f64, field.height as f64);
-    for (px, e) in pixels.iter().zip(exact) {
+    let answered = pixels
+        .iter()
+        .zip(exact)
+        .filter_map(|(px, e)| e.as_ref().map(|e| (px, e)));
+    for (px, e) in answered {
         let du = (px.hit[0] - e.hit[0]) * w;
         let dv = (px.hit[1] - e.hit[1]) * h;
         texel.push((du * du + dv * dv).sqrt());
@@ -97,8 +109,10 @@ pub fn compare(field: &HeightField, pixels: &[PixelSample], exact: &[Exact]) -> 
         vis.push((px.visibility - if e.visible { 1.0 } else { 0.0 }).abs());
     }
     let wrong = texel.iter().filter(|e| **e > 1.0 || e.is_nan()).count();
+    let (skipped, n) = (n - texel.len(), texel.len());
     Report {
         pixels: n,
+        skipped,
         texel: Stats::of(texel),
         depth: Stats::of(depth),
         visibility: Stats::of(vis),
@@ -108,7 +122,7 @@ pub fn compare(field: &HeightField, pixels: &[PixelSample], exact: &[Exact]) -> 
 
 /// Compares every pixel with the exact hit and hard shadow.
 pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -> Report {
-    let exact: Vec<Exact> = pixels
+    let exact: Vec<Option<Exact>> = pixels
         .iter()
         .map(|p| exact(field, depth_scale, p))
         .collect();

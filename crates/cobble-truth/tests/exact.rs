@@ -1,6 +1,8 @@
 //! The exact reference against closed forms and properties.
 
-use cobble_truth::metrics::{evaluate, PixelSample, Stats};
+use std::time::{Duration, Instant};
+
+use cobble_truth::metrics::{compare, evaluate, exact, PixelSample, Stats};
 use cobble_truth::HeightField;
 use proptest::prelude::*;
 
@@ -167,6 +169,79 @@ fn metrics_of_the_exact_answer_are_zero() {
     assert_eq!(r.texel, Stats::default());
     assert_eq!(r.wrong_layer, 0.0);
     assert_eq!(r.visibility.max, 0.0);
+}
+
+fn pixel(entry: [f64; 2], ppd: [f64; 2], light: [f64; 3]) -> PixelSample {
+    PixelSample {
+        entry,
+        ppd,
+        hit: entry,
+        depth: 0.5,
+        visibility: 1.0,
+        light,
+    }
+}
+
+/// Non-finite and absurd rays finish at once, without a panic, and are
+/// counted as skipped rather than answered; a valid pixel beside them is
+/// still compared.
+#[test]
+fn absurd_rays_are_skipped() {
+    let f = field(8, 8, true, |i, j| ((i * 3 + j) % 5) as f64 / 5.0);
+    let light = [0.0, 0.6, 0.8];
+    let bad = [
+        pixel([f64::NAN, 0.5], [0.1, 0.0], light),
+        pixel([0.5, 0.5], [f64::NAN, 0.0], light),
+        pixel([0.5, 0.5], [1e30, 0.0], light),
+        pixel([0.5, 0.5], [1e12, 0.0], light),
+        pixel([0.5, 0.5], [0.0, -1e12], light),
+        pixel([0.5, f64::INFINITY], [0.1, 0.0], light),
+        pixel([1e30, 0.5], [0.1, 0.0], light),
+        pixel([0.5, 0.5], [0.1, 0.0], [f64::NAN, 0.0, 0.8]),
+    ];
+    for px in &bad {
+        let start = Instant::now();
+        assert!(exact(&f, 0.05, px).is_none(), "{px:?} answered");
+        assert!(f.intersect_checked(px.entry, px.ppd).is_none() || px.light[0].is_nan());
+        assert!(start.elapsed() < Duration::from_millis(200), "{px:?} slow");
+    }
+    let mut all = bad.to_vec();
+    all.push(pixel([0.5, 0.5], [0.1, 0.0], light));
+    let start = Instant::now();
+    let r = evaluate(&f, 0.05, &all);
+    assert!(start.elapsed() < Duration::from_millis(500));
+    assert_eq!((r.pixels, r.skipped), (1, bad.len()));
+    assert!(r.texel.max.is_finite() && r.depth.max.is_finite());
+    let answers: Vec<_> = all.iter().map(|p| exact(&f, 0.05, p)).collect();
+    let c = compare(&f, &all, &answers);
+    assert_eq!((c.pixels, c.skipped), (1, bad.len()));
+}
+
+/// Light rays likewise; the last two walk the whole cell budget (a light
+/// ray is walked until blocked, however long) and still end quickly.
+#[test]
+fn absurd_light_rays_are_skipped() {
+    let f = field(8, 8, true, |i, _| (i % 2) as f64);
+    let up = [0.0, 0.6, 0.8];
+    for (uv, d, l) in [
+        ([0.5, 0.5], 0.5, [f64::NAN, 0.0, 0.5]),
+        ([0.5, 0.5], 0.5, [0.6, 0.0, f64::NAN]),
+        ([0.5, f64::NAN], 0.5, up),
+        ([0.5, 0.5], f64::NAN, up),
+        ([0.5, 0.5], 0.5, [1e30, 0.0, 0.5]),
+        ([0.5, 0.5], 0.5, [1.0, 0.0, 1e-300]),
+    ] {
+        let start = Instant::now();
+        assert_eq!(f.visible_checked(uv, d, l, 0.05), None, "{uv:?} {d} {l:?}");
+        assert!(start.elapsed() < Duration::from_millis(500), "{l:?} slow");
+    }
+}
+
+/// Errors of the method itself that are not finite still count as +inf.
+#[test]
+fn stats_count_nan_as_infinite() {
+    let s = Stats::of(vec![1.0, f64::NAN, 0.5]);
+    assert_eq!((s.p50, s.max), (1.0, f64::INFINITY));
 }
 
 proptest! {
