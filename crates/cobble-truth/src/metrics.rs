@@ -1,8 +1,11 @@
 //! Error metrics of a method's per-pixel AOVs against the exact reference:
 //! hit UV error in mip-0 texels, depth error, visibility error against the
 //! exact hard shadow, their distribution, and the wrong-layer fraction.
+//! AOVs are read by the names of the contract in [`cobble_scene::aov`].
 //! Pixels whose ray the reference cannot answer (see [`crate::Walk`]) are
 //! counted in [`Report::skipped`] and left out of every statistic.
+
+use cobble_scene::aov::{self, Aov};
 
 use crate::HeightField;
 
@@ -129,88 +132,84 @@ pub fn evaluate(field: &HeightField, depth_scale: f64, pixels: &[PixelSample]) -
     compare(field, pixels, &exact)
 }
 
-/// The AOV channels the metrics read, in one place.
-pub const CHANNELS: [&str; 14] = [
-    "coverage",
-    "object",
-    "lod",
-    "entry.u",
-    "entry.v",
-    "ppd.u",
-    "ppd.v",
-    "hit.u",
-    "hit.v",
-    "hit.depth",
-    "visibility",
-    "light.x",
-    "light.y",
-    "light.z",
-];
-
-/// Per-pixel access to the AOV channels the metrics need.
+/// Per-pixel access to the AOV channels the metrics need, by the names of
+/// the contract.
 pub struct AovView<'a> {
-    ch: Vec<&'a [f32]>,
+    coverage: &'a [f32],
+    object: &'a [f32],
+    lod: &'a [f32],
+    entry: [&'a [f32]; 2],
+    ppd: [&'a [f32]; 2],
+    hit: [&'a [f32]; 2],
+    depth: &'a [f32],
+    visibility: &'a [f32],
+    light: [&'a [f32]; 3],
 }
 
 impl<'a> AovView<'a> {
-    /// Looks the channels up by name; `None` if any is missing.
-    pub fn new(get: impl Fn(&str) -> Option<&'a [f32]>) -> Option<AovView<'a>> {
-        Some(AovView {
-            ch: CHANNELS
-                .iter()
-                .map(|n| get(n))
-                .collect::<Option<Vec<_>>>()?,
-        })
+    /// The channels of `aov`; `None` if any is missing or the planes'
+    /// lengths differ.
+    pub fn new(aov: &'a Aov) -> Option<AovView<'a>> {
+        let g = |n: &str| aov.channel(n);
+        let v = AovView {
+            coverage: g(aov::COVERAGE)?,
+            object: g(aov::OBJECT)?,
+            lod: g(aov::LOD)?,
+            entry: [g(aov::ENTRY_U)?, g(aov::ENTRY_V)?],
+            ppd: [g(aov::PPD_U)?, g(aov::PPD_V)?],
+            hit: [g(aov::HIT_U)?, g(aov::HIT_V)?],
+            depth: g(aov::HIT_DEPTH)?,
+            visibility: g(aov::VISIBILITY)?,
+            light: [g(aov::LIGHT_X)?, g(aov::LIGHT_Y)?, g(aov::LIGHT_Z)?],
+        };
+        let n = v.coverage.len();
+        let mut planes = [v.object, v.lod, v.depth, v.visibility]
+            .into_iter()
+            .chain(v.entry)
+            .chain(v.ppd)
+            .chain(v.hit)
+            .chain(v.light);
+        planes.all(|p| p.len() == n).then_some(v)
     }
 
+    /// Pixels per plane.
     pub fn len(&self) -> usize {
-        self.ch[0].len()
+        self.coverage.len()
     }
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Whether pixel `k` shows object `object` (index + 1) with a parallax
-    /// material below level of detail `lod_max`.
+    /// Whether pixel `k` (`< len()`) shows object `object` (index + 1) with
+    /// a parallax material below level of detail `lod_max`.
     pub fn selected(&self, k: usize, object: f32, lod_max: f32) -> bool {
-        self.ch[0][k] == 1.0 && self.ch[1][k] == object && self.ch[2][k] < lod_max
+        self.coverage[k] == 1.0 && self.object[k] == object && self.lod[k] < lod_max
     }
 
-    /// Pixel `k` as a metric sample.
+    /// Pixel `k` (`< len()`) as a metric sample.
     pub fn sample(&self, k: usize) -> PixelSample {
-        let g = |c: usize| self.ch[c][k] as f64;
+        let g = |c: &[f32]| c[k] as f64;
         PixelSample {
-            entry: [g(3), g(4)],
-            ppd: [g(5), g(6)],
-            hit: [g(7), g(8)],
-            depth: g(9),
-            visibility: g(10),
-            light: [g(11), g(12), g(13)],
+            entry: self.entry.map(g),
+            ppd: self.ppd.map(g),
+            hit: self.hit.map(g),
+            depth: g(self.depth),
+            visibility: g(self.visibility),
+            light: self.light.map(g),
         }
     }
 }
 
 /// Metric samples of the covered pixels of object `object` (index + 1 as
-/// stored) below level of detail `lod_max`. Missing channels give none.
-pub fn samples_from_channels<'a>(
-    get: impl Fn(&str) -> Option<&'a [f32]>,
-    object: f32,
-    lod_max: f32,
-) -> Vec<PixelSample> {
-    let Some(v) = AovView::new(get) else {
+/// stored) below level of detail `lod_max`. An AOV missing a channel the
+/// metrics need gives none.
+pub fn samples(aov: &Aov, object: f32, lod_max: f32) -> Vec<PixelSample> {
+    let Some(v) = AovView::new(aov) else {
         return Vec::new();
     };
     (0..v.len())
         .filter(|&k| v.selected(k, object, lod_max))
         .map(|k| v.sample(k))
         .collect()
-}
-
-/// Named float channels of an AOV EXR file (first layer).
-pub fn read_exr_channels(path: &std::path::Path) -> Result<Vec<(String, Vec<f32>)>, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    cobble_scene::images::exr_channels(&bytes)
-        .map(|(_, _, c)| c)
-        .map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -274,3 +274,41 @@ proptest! {
         }
     }
 }
+
+/// Samples are read from an AOV by the contract's channel names.
+#[test]
+fn samples_read_the_aov_contract() {
+    use cobble_scene::aov::{self, Aov, CHANNELS};
+    use cobble_truth::metrics::{samples, AovView};
+    // Two pixels: the first is object 1 with a parallax material.
+    let mut a = Aov {
+        width: 2,
+        height: 1,
+        channels: vec![vec![0.0; 2]; CHANNELS.len()],
+    };
+    let mut set = |name: &str, v: [f32; 2]| {
+        let k = CHANNELS.iter().position(|c| *c == name).unwrap();
+        a.channels[k] = v.to_vec();
+    };
+    set(aov::COVERAGE, [1.0, 1.0]);
+    set(aov::OBJECT, [1.0, 2.0]);
+    set(aov::ENTRY_U, [0.25, 0.0]);
+    set(aov::PPD_V, [-0.5, 0.0]);
+    set(aov::HIT_DEPTH, [0.75, 0.0]);
+    set(aov::LIGHT_Z, [1.0, 0.0]);
+    let s = samples(&a, 1.0, 3.0);
+    assert_eq!(s.len(), 1);
+    assert_eq!(
+        (s[0].entry, s[0].ppd, s[0].depth),
+        ([0.25, 0.0], [0.0, -0.5], 0.75)
+    );
+    assert_eq!(s[0].light, [0.0, 0.0, 1.0]);
+    assert!(samples(&a, 1.0, 0.0).is_empty(), "lod 0 is not below 0");
+    // A missing or short plane gives no view (and no samples), not a panic.
+    let mut short = a.clone();
+    short.channels[3].pop();
+    assert!(AovView::new(&short).is_none());
+    short.channels.truncate(5);
+    assert!(AovView::new(&short).is_none());
+    assert!(samples(&short, 1.0, 3.0).is_empty());
+}
