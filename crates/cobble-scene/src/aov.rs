@@ -256,9 +256,7 @@ mod tests {
     use std::time::{Duration, Instant};
 
     fn dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("cobble-aov-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        d
+        crate::file::tests::temp_dir(&format!("aov-{name}"))
     }
 
     /// A 3×2 AOV whose every value tells its channel and pixel.
@@ -372,13 +370,7 @@ mod tests {
     #[test]
     fn fifo_and_directory_are_refused_without_blocking() {
         let d = dir("fifo");
-        let fifo = d.join("aov.exr");
-        let _ = std::fs::remove_file(&fifo);
-        let made = std::process::Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .expect("mkfifo runs");
-        assert!(made.success(), "mkfifo failed");
+        let fifo = crate::file::tests::make_fifo(&d.join("aov.exr"));
         let start = Instant::now();
         let e = Aov::read_exr(&fifo).unwrap_err();
         assert!(start.elapsed() < Duration::from_secs(1));

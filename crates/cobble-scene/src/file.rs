@@ -24,3 +24,60 @@ pub(crate) fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
     check_regular(path)?;
     std::fs::read(path)
 }
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use std::path::{Path, PathBuf};
+
+    /// A fresh directory for one test, under the system's temporary one.
+    pub(crate) fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("cobble-scene-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// Makes a FIFO at `path` (replacing what is there) and returns it.
+    pub(crate) fn make_fifo(path: &Path) -> PathBuf {
+        let _ = std::fs::remove_file(path);
+        let made = std::process::Command::new("mkfifo")
+            .arg(path)
+            .status()
+            .expect("mkfifo runs");
+        assert!(made.success(), "mkfifo failed");
+        path.to_path_buf()
+    }
+
+    /// A FIFO or a directory where a file is expected is an error naming the
+    /// path, at once: nothing is opened that is not a regular file.
+    #[test]
+    fn non_regular_files_are_refused_without_blocking() {
+        let dir = temp_dir("scene");
+        let fifo = make_fifo(&dir.join("height.png"));
+        let scene = |mesh: &str, height: &str| {
+            format!(
+                "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                 [materials.m]\nheight = \"{height}\"\n\
+                 [[objects]]\nmesh = \"{mesh}\"\nmaterial = \"m\"\n"
+            )
+        };
+        let start = std::time::Instant::now();
+        for (text, culprit) in [
+            (scene("plane", "height.png"), fifo.clone()),
+            (scene("plane", "."), dir.clone()),
+            (scene("height.png", "builtin:cobblestone"), fifo.clone()),
+        ] {
+            let Err(err) = crate::parse_scene(&dir.join("s.toml"), &text) else {
+                panic!("{} accepted", culprit.display());
+            };
+            let err = err.to_string();
+            let name = culprit.display().to_string();
+            assert!(err.contains(name.trim_end_matches('/')), "{err}");
+            assert!(err.contains("not a regular file"), "{err}");
+        }
+        let Err(err) = crate::load_scene(&fifo) else {
+            panic!("a FIFO scene accepted");
+        };
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        assert!(start.elapsed() < std::time::Duration::from_secs(1));
+    }
+}
