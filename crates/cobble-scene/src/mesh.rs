@@ -39,7 +39,7 @@ pub enum Shape {
     Plane { size: f32 },
     /// UV sphere of radius 1 (UV seam at u = 0).
     Sphere,
-    /// Unit cube [-1,1]^3, each face with its own [0,1] UVs.
+    /// Unit cube `[-1,1]^3`, each face with its own `[0,1]` UVs.
     Cube,
     /// Torus with major radius 1 and minor radius `minor`.
     Torus { minor: f32 },
