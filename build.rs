@@ -15,33 +15,61 @@ use std::path::{Path, PathBuf};
 /// (stage file, output name, defines) of one compilation.
 type Job = (String, String, Vec<(String, String)>);
 
-/// Number of material methods (`METHOD` 0..METHODS, see material.frag).
-const METHODS: u32 = 7;
+/// One row of `src/method_table.rs`: (name, define, refinement, writes depth).
+type MethodRow = (&'static str, &'static str, &'static str, bool);
+
+macro_rules! method_table {
+    ($(
+        $(#[doc = $doc:literal])*
+        $variant:ident {
+            name: $name:literal,
+            define: $define:literal,
+            refine: $refine:ident($steps:literal),
+            samples: $samples:ident,
+            depth: $depth:literal $(,)?
+        }
+    ),* $(,)?) => {
+        /// The method table, in its order (the shader's `METHOD` values).
+        const METHODS: &[MethodRow] = &[$(($name, $define, stringify!($refine), $depth)),*];
+    };
+}
+
+include!("src/method_table.rs");
 
 /// Variants of `material.frag`: every method with and without the depth
-/// write and the AOV outputs (bump mapping never writes depth).
+/// write (only for methods that write depth) and the AOV outputs. Each
+/// variant gets every method's named define (`METHOD_POM = 1`, ...),
+/// `METHOD` set to its own, and its refinement as `REFINE_MODE`.
 fn material_variants() -> Vec<Job> {
     let mut v = Vec::new();
-    for m in 0..METHODS {
+    for (m, (name, _, refine, writes_depth)) in METHODS.iter().enumerate() {
         for depth in [false, true] {
-            if m == 0 && depth {
+            if depth && !writes_depth {
                 continue;
             }
             for aov in [false, true] {
-                let name = format!(
-                    "material_m{m}{}{}",
+                let file = format!(
+                    "material_{}{}{}",
+                    name.replace('-', "_"),
                     if depth { "_depth" } else { "" },
                     if aov { "_aov" } else { "" }
                 );
-                let defs = [
-                    ("METHOD", m.to_string()),
-                    ("PIXEL_DEPTH", (depth as u32).to_string()),
-                    ("AOV", (aov as u32).to_string()),
-                ]
-                .into_iter()
-                .map(|(k, v)| (k.to_string(), v))
-                .collect();
-                v.push(("material.frag".to_string(), name, defs));
+                let mut defs: Vec<(String, String)> = METHODS
+                    .iter()
+                    .enumerate()
+                    .map(|(i, row)| (row.1.to_string(), i.to_string()))
+                    .collect();
+                defs.extend(
+                    [
+                        ("METHOD", m.to_string()),
+                        ("REFINE_MODE", format!("REFINE_{}", refine.to_uppercase())),
+                        ("PIXEL_DEPTH", (depth as u32).to_string()),
+                        ("AOV", (aov as u32).to_string()),
+                    ]
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), v)),
+                );
+                v.push(("material.frag".to_string(), file, defs));
             }
         }
     }
@@ -54,6 +82,7 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed=glsl");
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=src/method_table.rs");
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut stages: Vec<String> = std::fs::read_dir(&glsl)
@@ -83,7 +112,7 @@ fn main() {
         let path = glsl.join(file);
         println!("cargo:rerun-if-changed={}", path.display());
         let source = std::fs::read_to_string(&path).expect("read shader");
-        match compile(&compiler, &glsl, file, &source, defs) {
+        match compile(&compiler, &glsl, file, &source, defs, true) {
             Ok(words) => {
                 let spv = out.join(format!("{name}.spv"));
                 let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
@@ -103,13 +132,24 @@ fn main() {
                     };
                     writeln!(
                         table,
-                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, spirv: {upper}, bindings: {upper}_BINDINGS }},",
+                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, spirv: {upper}, bindings: {upper}_BINDINGS, uniforms: {upper}_UNIFORMS }},",
                         get("METHOD"),
                         get("PIXEL_DEPTH") == "1",
                         get("AOV") == "1"
                     )
                     .unwrap();
                 }
+                let members: Vec<String> = reflect_uniform_block(&words)
+                    .iter()
+                    .map(|(n, o)| format!("({n:?}, {o})"))
+                    .collect();
+                writeln!(
+                    generated,
+                    "/// Members of the set-0 binding-0 uniform block of `{name}`: (name, std140 offset); names are empty after optimisation.\n\
+                     pub static {upper}_UNIFORMS: &[(&str, u32)] = &[{}];",
+                    members.join(", ")
+                )
+                .unwrap();
                 let bindings = reflect_bindings(&words);
                 let list: Vec<String> = bindings
                     .iter()
@@ -137,6 +177,28 @@ fn main() {
     }
     table.push_str("];\n");
     generated.push_str(&table);
+    // The optimiser strips member names: the block's names and offsets as
+    // written come from one unoptimised compile of the vertex stage.
+    let vert = std::fs::read_to_string(glsl.join("material.vert")).expect("read shader");
+    match compile(&compiler, &glsl, "material.vert", &vert, &[], false) {
+        Ok(words) => {
+            let members: Vec<String> = reflect_uniform_block(&words)
+                .iter()
+                .map(|(n, o)| format!("({n:?}, {o})"))
+                .collect();
+            writeln!(
+                generated,
+                "/// The uniform block as written (unoptimised `material.vert`): (member name, std140 offset).\n\
+                 pub static UNIFORM_BLOCK: &[(&str, u32)] = &[{}];",
+                members.join(", ")
+            )
+            .unwrap();
+        }
+        Err(msg) => {
+            eprintln!("{msg}");
+            std::process::exit(1);
+        }
+    }
     std::fs::write(out.join("shaders.rs"), generated).expect("write shaders.rs");
 }
 
@@ -146,6 +208,7 @@ fn compile(
     file: &str,
     source: &str,
     defs: &[(String, String)],
+    optimize: bool,
 ) -> Result<Vec<u32>, String> {
     let kind = match file.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
@@ -158,7 +221,11 @@ fn compile(
         shaderc::EnvVersion::Vulkan1_3 as u32,
     );
     opts.set_warnings_as_errors();
-    opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    opts.set_optimization_level(if optimize {
+        shaderc::OptimizationLevel::Performance
+    } else {
+        shaderc::OptimizationLevel::Zero
+    });
     for (k, v) in defs {
         opts.add_macro_definition(k, Some(v));
     }
@@ -183,6 +250,7 @@ fn compile(
         format!(
             " [{}]",
             defs.iter()
+                .filter(|(k, _)| !k.starts_with("METHOD_"))
                 .map(|(k, v)| format!("{k}={v}"))
                 .collect::<Vec<_>>()
                 .join(" ")
@@ -252,4 +320,72 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
         .collect();
     out.sort();
     out
+}
+
+/// A SPIR-V literal string starting at `w[0]` (nul-terminated, packed
+/// little-endian).
+fn spirv_string(w: &[u32]) -> String {
+    let bytes: Vec<u8> = w
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .take_while(|b| *b != 0)
+        .collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Minimal SPIR-V reflection: (member name, offset) of the uniform block at
+/// set 0, binding 0, in member order; empty when the module has none.
+fn reflect_uniform_block(words: &[u32]) -> Vec<(String, u32)> {
+    use std::collections::HashMap;
+    let mut names: HashMap<(u32, u32), String> = HashMap::new();
+    let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut deco: HashMap<(u32, u32), u32> = HashMap::new(); // (id, decoration) -> value
+    let mut pointer: HashMap<u32, u32> = HashMap::new();
+    let mut uniform_vars: Vec<(u32, u32)> = Vec::new(); // (id, ptr type)
+    let mut i = 5;
+    while i < words.len() {
+        let op = words[i] & 0xffff;
+        let len = (words[i] >> 16) as usize;
+        if len == 0 {
+            break;
+        }
+        let w = &words[i..(i + len).min(words.len())];
+        match op {
+            6 if w.len() >= 4 => {
+                names.insert((w[1], w[2]), spirv_string(&w[3..]));
+            }
+            71 if w.len() >= 4 => {
+                deco.insert((w[1], w[2]), w[3]);
+            }
+            72 if w.len() >= 5 && w[3] == 35 => {
+                offsets.insert((w[1], w[2]), w[4]);
+            }
+            32 if w.len() >= 4 => {
+                pointer.insert(w[1], w[3]);
+            }
+            59 if w.len() >= 4 && w[3] == 2 => uniform_vars.push((w[2], w[1])),
+            _ => {}
+        }
+        i += len;
+    }
+    let Some(block) = uniform_vars
+        .iter()
+        .find(|(id, _)| deco.get(&(*id, 34)) == Some(&0) && deco.get(&(*id, 33)) == Some(&0))
+        .and_then(|(_, ty)| pointer.get(ty))
+    else {
+        return Vec::new();
+    };
+    let mut members: Vec<(u32, String, u32)> = offsets
+        .iter()
+        .filter(|((s, _), _)| s == block)
+        .map(|((_, m), off)| {
+            (
+                *m,
+                names.get(&(*block, *m)).cloned().unwrap_or_default(),
+                *off,
+            )
+        })
+        .collect();
+    members.sort();
+    members.into_iter().map(|(_, n, o)| (n, o)).collect()
 }

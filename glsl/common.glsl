@@ -1,6 +1,7 @@
-// common.glsl: the uniform block and bindings shared by the material
-// stages. Layout is std140 and mirrors `MaterialUniforms` in src/gpu.rs
-// (checked by a unit test on its size and offsets).
+// common.glsl: the uniform block and specialization constants shared by
+// the material stages. The block is std140 and mirrors `MaterialUniforms`
+// in src/gpu.rs field by field (same names); a unit test checks every
+// member's offset, reflected from the SPIR-V, against the Rust struct.
 
 #ifndef COMMON_GLSL
 #define COMMON_GLSL
@@ -9,25 +10,29 @@ layout(set = 0, binding = 0, std140) uniform Uniforms {
     mat4 view_proj;
     mat4 model;
     mat4 normal_matrix;      // inverse-transpose of model (upper 3x3 used)
-    vec4 camera_pos;         // xyz world
-    vec4 light_dir;          // xyz world, toward the light; w intensity
-    vec4 light_color;        // rgb; a ambient
-    vec4 p0;                 // depth_scale, n_min, n_max, lod_threshold
-    vec4 p1;                 // lod_band, shadow_softening, height map width, height (texels)
-    vec4 p2;                 // uv domain min.xy, max.xy (for discard)
-    vec4 p3;                 // specular strength, specular power, model det sign, object index + 1
+    vec3 camera_pos;         // world
+    float _pad0;
+    vec3 light_dir;          // world, toward the light
+    float light_intensity;
+    vec3 light_color;        // linear rgb
+    float ambient;
+    float depth_scale;       // depth of d = 1 in UV units
+    float n_min;             // fewest ray-cast samples
+    float n_max;             // most ray-cast samples
+    float lod_threshold;     // mip level where the fade to bump starts
+    float lod_band;          // width of the fade in mip levels
+    float shadow_softening;  // light's angular radius (radians)
+    vec2 tex_size;           // height map size in texels
+    vec2 uv_min;             // UV domain (for discard)
+    vec2 uv_max;
+    float specular;          // specular strength
+    float specular_power;
+    float det_sign;          // sign of the model matrix's determinant
+    float object_id;         // object index + 1 (the `object` AOV)
 } u;
 
-#define DEPTH_SCALE     u.p0.x
-#define N_MIN           u.p0.y
-#define N_MAX           u.p0.z
-#define LOD_THRESHOLD   u.p0.w
-#define LOD_BAND        u.p1.x
-#define SHADOW_SOFTENING u.p1.y
-#define TEX_SIZE        u.p1.zw
-
-// Specialization constants: what a material uses (DESIGN: model only what
-// a scene needs). The driver removes the branches of disabled features.
+// Specialization constants: what a material uses (only what a scene needs
+// is compiled in; see docs/material.md). The driver removes the branches of disabled features.
 layout(constant_id = 0) const bool SHADOWS = true;
 layout(constant_id = 1) const bool HAS_ALBEDO = true;
 layout(constant_id = 2) const bool NORMAL_DX = false;

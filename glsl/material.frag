@@ -1,29 +1,18 @@
 #version 460
 // material.frag: the parallax material. One core (pom.glsl) for every
-// method; the method and output set are compile-time defines:
-//   METHOD      0 bump           normal mapping only
-//               1 pom            the paper: n by N.V, chord intersection
-//               2 parallax       offset limiting (one fetch)
-//               3 steep          linear search, no refinement
-//               4 relief         linear search + REFINE_STEPS bisections
-//               5 pom-dxsdk      the ATI/DX SDK sample's choices and flaws
-//               6 pom-secant     steps budgeted by the ray's texel length at
-//                                the LOD mip, then Illinois secant steps
+// method; the method and output set are compile-time defines set by
+// build.rs from the method table (src/method_table.rs):
+//   METHOD      the variant's method, compared only with the table's named
+//               defines (METHOD_BUMP, METHOD_POM, METHOD_PARALLAX,
+//               METHOD_STEEP, METHOD_RELIEF, METHOD_POM_DXSDK,
+//               METHOD_POM_SECANT)
+//   REFINE_MODE the method's refinement of the bracket (see pom.glsl)
 //   PIXEL_DEPTH 1 writes the displaced depth (conservative depth_greater)
 //   AOV         1 writes the per-pixel AOVs to attachments 1..4
 #extension GL_GOOGLE_include_directive : require
 
 #ifndef METHOD
-#define METHOD 1
-#endif
-#if METHOD == 3
-#define REFINE_MODE 1
-#elif METHOD == 4
-#define REFINE_MODE 2
-#elif METHOD == 6
-#define REFINE_MODE 3
-#else
-#define REFINE_MODE 0
+#error "METHOD is set by build.rs from src/method_table.rs"
 #endif
 #include "pom.glsl"
 
@@ -76,27 +65,27 @@ void main() {
     vec3 B = sgn * cross(N, T);
     mat3 to_ts = transpose(mat3(T, B, N));
 
-    vec3 to_eye = u.camera_pos.xyz - v_world;
+    vec3 to_eye = u.camera_pos - v_world;
     vec3 Vw = length(to_eye) > EPS ? normalize(to_eye) : N;
     vec3 V = safe_dir(to_ts * Vw, 1e-3);
-    vec3 Lw = u.light_dir.xyz;
+    vec3 Lw = u.light_dir;
     Lw = length(Lw) > EPS ? normalize(Lw) : N;
     vec3 Lraw = to_ts * Lw;
     vec3 L = safe_dir(Lraw, -1.0);
 
     float lod = lod_level(dx, dy);
-#if METHOD == 0
+#if METHOD == METHOD_BUMP
     float w = 0.0;
-#elif METHOD == 5
+#elif METHOD == METHOD_POM_DXSDK
     // The sample's LOD: a one-level blend just below the threshold, and
     // shadows that stop abruptly at it.
-    float w = 1.0 - clamp(lod - (LOD_THRESHOLD - 1.0), 0.0, 1.0);
+    float w = 1.0 - clamp(lod - (u.lod_threshold - 1.0), 0.0, 1.0);
 #else
     float w = lod_weight(lod);
 #endif
-    vec2 ppd = -DEPTH_SCALE * V.xy / V.z;
+    vec2 ppd = -u.depth_scale * V.xy / V.z;
 
-#if METHOD == 6
+#if METHOD == METHOD_POM_SECANT
     // Heights for the intersection come from the mip of the footprint's
     // minor axis: at grazing views the isotropic level (the major axis)
     // blurs the profile the ray is intersected with; the minor axis keeps
@@ -113,24 +102,24 @@ void main() {
     float steps = 0.0;
     float vis = 1.0;
     if (w > 0.0) {
-#if METHOD == 2
+#if METHOD == METHOD_PARALLAX
         // Offset limiting: one fetch, offset by the height along V.xy
         // without the 1/V.z (the hit is not on the view ray).
         d_hit = surface_depth(uv0, dx, dy);
-        off = -DEPTH_SCALE * V.xy * d_hit;
+        off = -u.depth_scale * V.xy * d_hit;
         steps = 1.0;
 #else
-#if METHOD == 6
+#if METHOD == METHOD_POM_SECANT
         // Budget: one sample per texel the ray crosses at the LOD mip.
-        float texels = length(ppd * TEX_SIZE) * exp2(-max(lod, 0.0));
-        float n = clamp(ceil(texels), N_MIN, N_MAX);
+        float texels = length(ppd * u.tex_size) * exp2(-max(lod, 0.0));
+        float n = clamp(ceil(texels), u.n_min, u.n_max);
 #else
         // The paper's sample count, n = mix(n_max, n_min, N.V).
-        float n = mix(N_MAX, N_MIN, clamp(V.z, 0.0, 1.0));
+        float n = mix(u.n_max, u.n_min, clamp(V.z, 0.0, 1.0));
 #endif
-#if METHOD != 5
+#if METHOD != METHOD_POM_DXSDK
         // Fewer samples toward the end of the LOD band.
-        n = mix(N_MIN, n, w);
+        n = mix(u.n_min, n, w);
 #endif
         RayHit hit = ray_cast(uv0, ppd, n, hdx, hdy);
         d_hit = hit.depth;
@@ -138,8 +127,8 @@ void main() {
         steps = hit.steps;
 #endif
         if (SHADOWS && L.z > 0.0) {
-#if METHOD == 5
-            vis = lod < LOD_THRESHOLD ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
+#if METHOD == METHOD_POM_DXSDK
+            vis = lod < u.lod_threshold ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
 #else
             vis = mix(1.0, soft_shadow(uv0 + off, L, lod, hdx, hdy, steps), w);
 #endif
@@ -149,7 +138,7 @@ void main() {
     float d_eff = d_hit * w;
     vec2 uv = uv0 + off * w;
 
-    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.p2.xy)) || any(greaterThan(uv, u.p2.zw)))) {
+    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.uv_min)) || any(greaterThan(uv, u.uv_max)))) {
         discard;
     }
 
@@ -160,9 +149,9 @@ void main() {
     float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
     float ndl = max(dot(n, L), 0.0) * horizon;
     vec3 H = safe_dir(L + V, -1.0);
-    float spec = u.p3.x * pow(max(dot(n, H), 0.0), max(u.p3.y, 1.0)) * horizon * step(0.0, ndl);
-    vec3 light = u.light_color.rgb * u.light_dir.w;
-    vec3 color = albedo * (u.light_color.a + light * ndl * vis) + light * spec * vis;
+    float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
+    vec3 light = u.light_color * u.light_intensity;
+    vec3 color = albedo * (u.ambient + light * ndl * vis) + light * spec * vis;
 
     if (DEBUG_VIEW == 1) {
         color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
@@ -179,7 +168,7 @@ void main() {
     float area_w = length(cross(dpx, dpy));
     float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
     float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
-    float t = DEPTH_SCALE * d_eff / V.z * scale;
+    float t = u.depth_scale * d_eff / V.z * scale;
     vec4 clip = u.view_proj * vec4(v_world - Vw * t, 1.0);
     float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
     gl_FragDepth = (z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
@@ -188,7 +177,7 @@ void main() {
     out_aov0 = vec4(uv0, ppd);
     out_aov1 = vec4(uv, d_eff, vis);
     // Coverage: a parallax material (depth_scale > 0) was shaded here.
-    out_aov2 = vec4(lod, steps, DEPTH_SCALE > 0.0 ? 1.0 : 0.0, u.p3.w);
+    out_aov2 = vec4(lod, steps, u.depth_scale > 0.0 ? 1.0 : 0.0, u.object_id);
     out_aov3 = vec4(L, 0.0);
 #endif
 }

@@ -21,6 +21,6 @@ void main() {
     v_normal = mat3(u.normal_matrix) * in_normal;
     // Tangents transform with the model matrix; a mirroring transform
     // (negative determinant) flips handedness, folded into the sign.
-    v_tangent = vec4(mat3(u.model) * in_tangent.xyz, in_tangent.w * u.p3.z);
+    v_tangent = vec4(mat3(u.model) * in_tangent.xyz, in_tangent.w * u.det_sign);
     gl_Position = u.view_proj * world;
 }

@@ -1,7 +1,7 @@
 // pom.glsl: the one parallax core every method shares.
 //
-// Conventions (DESIGN §3): h in [0,1], white = reference plane; depth
-// d = 1 - h. A view ray entering at uv0 with tangent-space direction V
+// Conventions (docs/material.md, "Conventions"): h in [0,1], white = the
+// reference plane; depth d = 1 - h. A view ray entering at uv0 with tangent-space direction V
 // (toward the eye, V.z > 0) moves p = -depth_scale * V.xy / V.z in UV per
 // unit of depth. The hit is the smallest d with d >= 1 - H(uv0 + p d).
 //
@@ -27,8 +27,8 @@ float surface_depth(vec2 uv, vec2 dx, vec2 dy) {
 
 // Mip level of the height map under this pixel's UV footprint, in levels.
 float lod_level(vec2 dx, vec2 dy) {
-    vec2 tx = dx * TEX_SIZE;
-    vec2 ty = dy * TEX_SIZE;
+    vec2 tx = dx * u.tex_size;
+    vec2 ty = dy * u.tex_size;
     float m = max(dot(tx, tx), dot(ty, ty));
     return 0.5 * log2(max(m, 1e-20));
 }
@@ -36,10 +36,10 @@ float lod_level(vec2 dx, vec2 dy) {
 // Weight of the full effect: 1 below the threshold, 0 beyond
 // threshold + band, smooth (C1) in between so nothing pops.
 float lod_weight(float lod) {
-    if (LOD_BAND <= 0.0) {
-        return lod < LOD_THRESHOLD ? 1.0 : 0.0;
+    if (u.lod_band <= 0.0) {
+        return lod < u.lod_threshold ? 1.0 : 0.0;
     }
-    return 1.0 - smoothstep(LOD_THRESHOLD, LOD_THRESHOLD + LOD_BAND, lod);
+    return 1.0 - smoothstep(u.lod_threshold, u.lod_threshold + u.lod_band, lod);
 }
 
 // Tangent-space direction made safe: unit length, z at least `min_z`.
@@ -146,7 +146,7 @@ RayHit ray_cast(vec2 uv0, vec2 p, float n, vec2 dx, vec2 dy) {
 // under-shadow), weights 1..12 growing toward the receiver, softening
 // 0.58, and the sample's final 0.6 v + 0.4 rescale.
 float dxsdk_shadow(vec2 uv_hit, vec3 L, vec2 dx, vec2 dy, inout float steps) {
-    vec2 ray = L.xy * DEPTH_SCALE;
+    vec2 ray = L.xy * u.depth_scale;
     float h0 = 1.0 - surface_depth(uv_hit, dx, dy);
     const float f[7] = float[7](0.88, 0.77, 0.66, 0.55, 0.44, 0.33, 0.22);
     const float k[7] = float[7](1.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0);
@@ -175,11 +175,11 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
     steps += 1.0;
     if (d0 <= 1e-4) return 1.0;
     float lz = max(L.z, 0.005);
-    float ray_len = DEPTH_SCALE * d0 / lz;          // tangent-space length to the top
+    float ray_len = u.depth_scale * d0 / lz;          // tangent-space length to the top
     vec2 travel = L.xy * ray_len;                    // UV travel to the top
-    float texels = length(travel * TEX_SIZE) * exp2(-max(lod, 0.0));
+    float texels = length(travel * u.tex_size) * exp2(-max(lod, 0.0));
     int taps = int(clamp(ceil(texels), 4.0, float(SHADOW_TAPS_MAX)));
-    float r = max(SHADOW_SOFTENING, 1e-3);
+    float r = max(u.shadow_softening, 1e-3);
     float excess = -r;
     for (int k = 1; k <= 64; ++k) {
         if (k > taps) break;
@@ -187,7 +187,7 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
         float ray_d = d0 * (1.0 - f);
         float s = surface_depth(uv_hit + travel * f, dx, dy);
         steps += 1.0;
-        float above = (ray_d - s) * DEPTH_SCALE;      // UV units, > 0 blocks
+        float above = (ray_d - s) * u.depth_scale;      // UV units, > 0 blocks
         excess = max(excess, above / (f * ray_len));
     }
     return 1.0 - smoothstep(-r, r, excess);

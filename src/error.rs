@@ -13,6 +13,10 @@ pub enum RenderError {
     },
     #[error("scene: {0}")]
     Scene(String),
+    #[error("no pipeline prepared for {0}; call Renderer::prepare_pipelines first")]
+    NotPrepared(String),
+    #[error("render targets: {0}")]
+    Targets(String),
     #[error("render option `{field}`: {message}")]
     Option {
         field: &'static str,

@@ -1,27 +1,59 @@
-//! The std140 uniform block of the material stages (mirrors
-//! `glsl/common.glsl`) and the vertex layout.
+//! The std140 uniform block of the material stages and the vertex layout.
+//!
+//! [`MaterialUniforms`] mirrors the block `Uniforms` of `glsl/common.glsl`
+//! field by field, with the same names; a unit test checks every member's
+//! offset, reflected from the compiled SPIR-V, against this struct, so the
+//! two cannot drift apart.
 
 use cobble_scene::Vertex;
 use cobble_vk::{vk, VertexAttribute};
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3};
 
-/// Uniform block `Uniforms` of `glsl/common.glsl`, std140.
+/// Uniform block `Uniforms` of `glsl/common.glsl`, std140 (a `vec3`
+/// followed by a `float` shares one 16-byte slot).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialUniforms {
     pub view_proj: [f32; 16],
     pub model: [f32; 16],
+    /// Inverse-transpose of `model` (upper 3×3 used).
     pub normal_matrix: [f32; 16],
-    pub camera_pos: [f32; 4],
-    pub light_dir: [f32; 4],
-    pub light_color: [f32; 4],
-    pub p0: [f32; 4],
-    pub p1: [f32; 4],
-    pub p2: [f32; 4],
-    pub p3: [f32; 4],
+    /// Camera position, world.
+    pub camera_pos: [f32; 3],
+    pub _pad0: f32,
+    /// World direction toward the light.
+    pub light_dir: [f32; 3],
+    pub light_intensity: f32,
+    /// Linear RGB.
+    pub light_color: [f32; 3],
+    pub ambient: f32,
+    /// Depth of d = 1 in UV units.
+    pub depth_scale: f32,
+    /// Fewest and most ray-cast samples.
+    pub n_min: f32,
+    pub n_max: f32,
+    /// Mip level where the fade to bump mapping starts, and its width.
+    pub lod_threshold: f32,
+    pub lod_band: f32,
+    /// Angular radius of the light (radians).
+    pub shadow_softening: f32,
+    /// Height map size in texels.
+    pub tex_size: [f32; 2],
+    /// UV domain the ray may not leave when the material discards.
+    pub uv_min: [f32; 2],
+    pub uv_max: [f32; 2],
+    pub specular: f32,
+    pub specular_power: f32,
+    /// Sign of the model matrix's determinant (mirroring flips handedness).
+    pub det_sign: f32,
+    /// Object index + 1 (written to the `object` AOV).
+    pub object_id: f32,
 }
 
 impl MaterialUniforms {
+    /// The matrices of an object: `normal_matrix` is the inverse-transpose
+    /// of `model` (identity when `model` is singular), `det_sign` the sign
+    /// of its determinant.
     pub fn mats(view_proj: Mat4, model: Mat4) -> Self {
         let normal = model.inverse().transpose();
         let normal = if normal.is_finite() {
@@ -29,18 +61,55 @@ impl MaterialUniforms {
         } else {
             Mat4::IDENTITY
         };
+        let det = glam::Mat3::from_mat4(model).determinant();
         MaterialUniforms {
             view_proj: view_proj.to_cols_array(),
             model: model.to_cols_array(),
             normal_matrix: normal.to_cols_array(),
+            det_sign: if det < 0.0 { -1.0 } else { 1.0 },
             ..Default::default()
         }
     }
+
+    /// Sets the camera position (world).
+    pub fn with_camera(mut self, position: Vec3) -> Self {
+        self.camera_pos = position.to_array();
+        self._pad0 = 1.0;
+        self
+    }
 }
 
-pub fn v4(v: Vec4) -> [f32; 4] {
-    v.to_array()
-}
+/// (name, byte offset) of every member of [`MaterialUniforms`], in order.
+pub const UNIFORM_FIELDS: &[(&str, usize)] = {
+    use std::mem::offset_of;
+    macro_rules! fields {
+        ($($f:ident),*) => { &[$((stringify!($f), offset_of!(MaterialUniforms, $f))),*] };
+    }
+    fields!(
+        view_proj,
+        model,
+        normal_matrix,
+        camera_pos,
+        _pad0,
+        light_dir,
+        light_intensity,
+        light_color,
+        ambient,
+        depth_scale,
+        n_min,
+        n_max,
+        lod_threshold,
+        lod_band,
+        shadow_softening,
+        tex_size,
+        uv_min,
+        uv_max,
+        specular,
+        specular_power,
+        det_sign,
+        object_id
+    )
+};
 
 /// Vertex attributes of [`Vertex`] at binding 0.
 pub const VERTEX_ATTRIBUTES: [VertexAttribute; 4] = [
@@ -71,13 +140,34 @@ pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shaders;
 
+    /// The GLSL block as written has exactly the Rust struct's members,
+    /// by name, in order, at the same std140 offsets; and every compiled
+    /// module (the vertex stage and every fragment variant) lays the block
+    /// out at those offsets.
     #[test]
     fn std140_layout_matches_glsl() {
-        // common.glsl: 3 mat4 (192 bytes) then 7 vec4.
+        let rust: Vec<(&str, u32)> = UNIFORM_FIELDS
+            .iter()
+            .map(|(n, o)| (*n, *o as u32))
+            .collect();
+        assert_eq!(
+            shaders::UNIFORM_BLOCK,
+            rust.as_slice(),
+            "glsl/common.glsl vs MaterialUniforms"
+        );
+        let offsets: Vec<u32> = rust.iter().map(|(_, o)| *o).collect();
+        let modules = std::iter::once(shaders::MATERIAL_VERT_UNIFORMS)
+            .chain(shaders::MATERIAL_VARIANTS.iter().map(|v| v.uniforms));
+        for members in modules {
+            let compiled: Vec<u32> = members.iter().map(|(_, o)| *o).collect();
+            assert_eq!(
+                compiled, offsets,
+                "a compiled module lays the block out differently"
+            );
+        }
         assert_eq!(std::mem::size_of::<MaterialUniforms>(), 192 + 7 * 16);
-        assert_eq!(std::mem::offset_of!(MaterialUniforms, camera_pos), 192);
-        assert_eq!(std::mem::offset_of!(MaterialUniforms, p3), 192 + 6 * 16);
         assert_eq!(VERTEX_STRIDE, 48);
     }
 }

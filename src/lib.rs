@@ -9,13 +9,20 @@
 
 pub mod error;
 pub mod gpu;
+pub mod offscreen;
 pub mod options;
+pub mod pipelines;
+pub mod prepared;
 pub mod renderer;
 pub mod shaders;
 pub mod texture;
 
 pub use cobble_scene as scene;
+pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;
 pub use error::RenderError;
+pub use offscreen::Frame;
 pub use options::{Method, Quality, RenderOptions};
-pub use renderer::{Aov, Frame, PreparedScene, Renderer, AOV_CHANNELS};
+pub use pipelines::TargetFormats;
+pub use prepared::{MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
+pub use renderer::{FrameInput, Renderer, Shading, Targets, View};

@@ -1,56 +1,101 @@
-//! Per-frame options: the method, the global quality preset, output size
-//! and AOVs.
+//! Per-frame options: the method (its table is `src/method_table.rs`), the
+//! global quality preset, output size, AOVs and depth readback.
 
 use crate::error::{RenderError, Result};
+use crate::renderer::Shading;
 
-/// The parallax method (one GLSL core; each method is a define).
+/// How the linear search's bracket is resolved (see `glsl/pom.glsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// Normal mapping only: no ray cast, no self-shadows.
-    Bump,
-    /// Parallax occlusion mapping as in the paper.
-    Pom,
-    /// Parallax mapping with offset limiting (one height fetch).
-    Parallax,
-    /// Steep parallax: linear search, the first sample below the surface.
-    Steep,
-    /// Relief mapping: linear search, then bisection.
-    Relief,
-    /// A replica of the ATI/DX SDK sample: 8/50 samples by N·V, 7-tap
-    /// shadows ignoring L.z, a one-level LOD blend with abrupt shadows.
-    PomDxsdk,
-    /// Steps budgeted by the ray's texel length at the LOD mip, heights
-    /// fetched at the footprint's minor-axis mip, then Illinois secant
-    /// refinement. The default: Pareto-best on every hard case
-    /// (docs/speed-vs-error.md).
-    PomSecant,
+pub enum Refine {
+    /// The chord of the two bracketing samples (the paper).
+    Chord,
+    /// The first sample below the surface.
+    None,
+    /// Bisections.
+    Binary,
+    /// The chord, then Illinois secant steps.
+    Illinois,
 }
 
-impl Method {
-    pub const ALL: [Method; 7] = [
-        Method::Bump,
-        Method::Pom,
-        Method::Parallax,
-        Method::Steep,
-        Method::Relief,
-        Method::PomDxsdk,
-        Method::PomSecant,
-    ];
+/// How a sample-count sweep maps onto a method's range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SampleRule {
+    /// The method takes no sample count (one fetch or none).
+    Fixed,
+    /// n by N·V; the sweep's n_min is n_max / 6.
+    View,
+    /// The DX SDK sample's ratio, 8 of 50.
+    Dxsdk,
+    /// A budget by the ray's texel length; n_min 2.
+    Texels,
+}
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Bump => "bump",
-            Method::Pom => "pom",
-            Method::Parallax => "parallax",
-            Method::Steep => "steep",
-            Method::Relief => "relief",
-            Method::PomDxsdk => "pom-dxsdk",
-            Method::PomSecant => "pom-secant",
+macro_rules! method_table {
+    ($(
+        $(#[doc = $doc:literal])*
+        $variant:ident {
+            name: $name:literal,
+            define: $define:literal,
+            refine: $refine:ident($steps:literal),
+            samples: $samples:ident,
+            depth: $depth:literal $(,)?
         }
-    }
+    ),* $(,)?) => {
+        /// The parallax method (one GLSL core; each method is a define).
+        /// Defined in `src/method_table.rs`, the one table `build.rs`
+        /// compiles the shader variants from.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Method {
+            $($(#[doc = $doc])* $variant,)*
+        }
 
+        impl Method {
+            /// Every method, in table order.
+            pub const ALL: &'static [Method] = &[$(Method::$variant),*];
+
+            /// The method's name (`--method`, bench files).
+            pub fn name(self) -> &'static str {
+                match self { $(Method::$variant => $name,)* }
+            }
+
+            /// The shader's named define of this method.
+            pub fn define(self) -> &'static str {
+                match self { $(Method::$variant => $define,)* }
+            }
+
+            /// How the linear search's bracket is resolved.
+            pub fn refine(self) -> Refine {
+                match self { $(Method::$variant => Refine::$refine,)* }
+            }
+
+            /// Refinement steps after the linear search (bisections or secants).
+            pub fn refine_steps(self) -> u32 {
+                match self { $(Method::$variant => $steps,)* }
+            }
+
+            /// How a sample-count sweep maps onto the method's range.
+            pub fn sample_rule(self) -> SampleRule {
+                match self { $(Method::$variant => SampleRule::$samples,)* }
+            }
+
+            /// Whether the method can write the displaced depth.
+            pub fn writes_depth(self) -> bool {
+                match self { $(Method::$variant => $depth,)* }
+            }
+
+            /// The table's description of the method (for help listings).
+            pub fn summary(self) -> &'static str {
+                match self { $(Method::$variant => concat!($($doc),*).trim(),)* }
+            }
+        }
+    };
+}
+
+include!("method_table.rs");
+
+impl Method {
     pub fn parse(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
+        Method::ALL.iter().copied().find(|m| m.name() == s)
     }
 
     /// The method `RenderOptions::default()` and the CLI use.
@@ -58,29 +103,19 @@ impl Method {
         Method::PomSecant
     }
 
-    /// The `METHOD` define of the shader variant.
+    /// The `METHOD` value of the shader variant (the table row).
     pub fn index(self) -> u32 {
-        Method::ALL.iter().position(|m| *m == self).unwrap_or(1) as u32
+        self as u32
     }
 
-    /// Refinement steps after the linear search (bisections or secants).
-    pub fn refine_steps(self) -> u32 {
-        match self {
-            Method::Relief => 6,
-            Method::PomSecant => 4,
-            _ => 0,
-        }
-    }
-
-    /// (n_min, n_max) this method uses for a quality `q` (its largest
-    /// sample count) when a sweep overrides the material's range.
+    /// (n_min, n_max) this method uses for a sample count `q` (its largest)
+    /// when a sweep overrides the material's range.
     pub fn samples_for(self, q: u32) -> (f32, f32) {
         let q = q.clamp(1, 256) as f32;
-        match self {
-            // The sample's ratio: 8 of 50.
-            Method::PomDxsdk => ((q * 8.0 / 50.0).max(1.0), q),
-            Method::PomSecant => (2.0f32.min(q), q),
-            _ => ((q / 6.0).max(1.0), q),
+        match self.sample_rule() {
+            SampleRule::Dxsdk => ((q * 8.0 / 50.0).max(1.0), q),
+            SampleRule::Texels => (2.0f32.min(q), q),
+            SampleRule::View | SampleRule::Fixed => ((q / 6.0).max(1.0), q),
         }
     }
 }
@@ -111,6 +146,16 @@ impl Quality {
         Quality::ALL.into_iter().find(|q| q.name() == s)
     }
 
+    /// A one-line description (for help listings).
+    pub fn summary(self) -> &'static str {
+        match self {
+            Quality::Low => "half the samples, LOD fade one level earlier",
+            Quality::Medium => "three quarters of the samples, fade half a level earlier",
+            Quality::High => "the materials' own settings",
+            Quality::Ultra => "twice the samples, fade one level later",
+        }
+    }
+
     /// (sample-count factor, LOD-threshold offset in mip levels).
     pub fn scaling(self) -> (f32, f32) {
         match self {
@@ -131,6 +176,8 @@ pub struct RenderOptions {
     pub quality: Quality,
     /// Also produce the AOVs.
     pub aov: bool,
+    /// Also read the depth buffer back.
+    pub read_depth: bool,
     /// 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
     pub debug_view: u32,
     /// Overrides every material's sample range with the method's range for
@@ -146,6 +193,7 @@ impl Default for RenderOptions {
             method: Method::default_method(),
             quality: Quality::High,
             aov: false,
+            read_depth: false,
             debug_view: 0,
             samples: None,
         }
@@ -153,6 +201,17 @@ impl Default for RenderOptions {
 }
 
 impl RenderOptions {
+    /// The shading part of the options (what [`crate::Renderer::record`]
+    /// needs besides the view and targets).
+    pub fn shading(&self) -> Shading {
+        Shading {
+            method: self.method,
+            quality: self.quality,
+            samples: self.samples,
+            debug_view: self.debug_view,
+        }
+    }
+
     /// Largest width or height accepted.
     pub const MAX_SIZE: u32 = 8192;
 

@@ -5,7 +5,8 @@ include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
 /// One compiled variant of `glsl/material.frag`.
 pub struct Variant {
-    /// The `METHOD` define (see [`crate::Method::index`]).
+    /// The `METHOD` value: the method's row in the method table
+    /// (see [`crate::Method::index`]).
     pub method: u32,
     pub pixel_depth: bool,
     pub aov: bool,
@@ -13,6 +14,8 @@ pub struct Variant {
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
     /// 1 storage image, 2 uniform buffer.
     pub bindings: &'static [(u32, u8)],
+    /// Reflected members of the uniform block: (name, std140 offset).
+    pub uniforms: &'static [(&'static str, u32)],
 }
 
 /// Decodes embedded SPIR-V bytes into aligned words.

@@ -3,8 +3,18 @@
 //! every mip chain with linear blits. Every prepared image ends in the
 //! `FragmentSampled` state.
 //!
+//! Images are cached by source within a scene ([`TextureCache`]): two
+//! materials with the same height (or normal, or albedo) data share one GPU
+//! image, found by the content of the source and, for derived normals, the
+//! parameters the derivation reads (depth scale, height convention,
+//! addressing). Shared images are `Arc`s; memory reports count each once.
+//!
 //! Memory: height is single-channel (R8 or R16, the source's precision);
 //! normals and albedo are RGBA8 with full mip chains.
+
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
 
 use cobble_scene::images::HeightData;
 use cobble_scene::{Addressing, HeightConvention, Material};
@@ -17,28 +27,55 @@ use cobble_vk::{
 use crate::error::Result;
 use crate::shaders;
 
-/// GPU images of one material.
+/// GPU images of one material (shared with other materials of the scene
+/// where their sources are the same).
 pub struct MaterialTextures {
-    pub height: Image,
-    pub normal: Image,
-    pub albedo: Option<Image>,
+    pub height: Arc<Image>,
+    pub normal: Arc<Image>,
+    pub albedo: Option<Arc<Image>>,
     pub sampler: Sampler,
 }
 
 impl MaterialTextures {
-    /// Bytes of GPU memory the material's images use (all levels).
-    pub fn bytes(&self) -> u64 {
-        let mut imgs = vec![&self.height, &self.normal];
-        imgs.extend(self.albedo.as_ref());
-        imgs.iter().map(|i| image_bytes(i)).sum()
+    /// The material's images.
+    pub fn images(&self) -> impl Iterator<Item = &Arc<Image>> {
+        [&self.height, &self.normal]
+            .into_iter()
+            .chain(self.albedo.as_ref())
     }
 }
 
-fn image_bytes(i: &Image) -> u64 {
-    let texel = cobble_vk::transfer::texel_bytes(i.format()).unwrap_or(4) as u64;
-    (0..i.mips())
-        .map(|l| ((i.width() >> l).max(1) as u64) * ((i.height() >> l).max(1) as u64) * texel)
-        .sum()
+/// What identifies a prepared image: its source's content and the
+/// parameters its preparation reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Source {
+    /// A height map: (width, height, 16-bit, content hash).
+    Height(u32, u32, bool, u64),
+    /// Normals given as an image: (width, height, content hash).
+    Normal(u32, u32, u64),
+    /// Normals derived from a height source with (depth scale bits,
+    /// height is depth, wrap).
+    Derived(u32, u32, bool, u64, u32, bool, bool),
+    /// An albedo image: (width, height, content hash).
+    Albedo(u32, u32, u64),
+}
+
+fn content_hash(bytes: &[u8]) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    h.finish()
+}
+
+/// Prepared images of one scene, by source.
+#[derive(Default)]
+pub struct TextureCache {
+    images: HashMap<Source, Arc<Image>>,
+}
+
+/// Bytes of GPU memory an image uses (all levels).
+/// (Every format this module creates has a known texel size.)
+pub fn image_bytes(i: &Image) -> u64 {
+    cobble_vk::conv::image_bytes(i.format(), i.width(), i.height(), i.mips()).unwrap_or(0)
 }
 
 /// Push constants of `glsl/normals.comp`.
@@ -80,29 +117,19 @@ pub const NORMALS_BINDINGS: [Binding; 2] = [
     },
 ];
 
-/// Builds mips 1.. of `image` whose level 0 is in state `level0`; leaves
-/// every level in state `last`.
-fn build_mips(cmd: &mut CommandBuffer, image: &Image, level0: Access, last: Access) {
+/// Builds mips 1.. of `image` from its level 0 (written by the commands
+/// before); leaves every level in state `last`.
+fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
     let mips = image.mips();
     if mips > 1 {
-        cmd.image_barrier(
-            image,
-            Access::Undefined,
-            Access::TransferWrite,
-            Some((1, mips - 1)),
-        );
+        cmd.barrier_levels(image, Access::TransferWrite, 1, mips - 1);
     }
-    cmd.image_barrier(image, level0, Access::TransferRead, Some((0, 1)));
+    cmd.barrier_levels(image, Access::TransferRead, 0, 1);
     for l in 1..mips {
         cmd.blit_down(image, l);
-        cmd.image_barrier(
-            image,
-            Access::TransferWrite,
-            Access::TransferRead,
-            Some((l, 1)),
-        );
+        cmd.barrier_levels(image, Access::TransferRead, l, 1);
     }
-    cmd.image_barrier(image, Access::TransferRead, last, None);
+    cmd.barrier(image, last);
 }
 
 /// An RGBA8 image with a full mip chain; `storage` for compute writes
@@ -138,32 +165,38 @@ fn color_image(
     )?)
 }
 
-/// Uploads and prepares one material's textures in one submission.
+/// Uploads and prepares one material's textures in one submission,
+/// reusing the images of `cache` whose source is the same.
 pub fn prepare(
     device: &Device,
     normals: &Pipeline,
     material: &Material,
+    cache: &mut TextureCache,
 ) -> Result<MaterialTextures> {
     let h = &material.height;
     let name = &material.name;
-    let format = match h.data {
-        HeightData::U8(_) => vk::Format::R8_UNORM,
-        HeightData::U16(_) => vk::Format::R16_UNORM,
-    };
-    let height = Image::new(
-        device,
-        &ImageDesc {
-            name: &format!("{name} height"),
-            width: h.width,
-            height: h.height,
-            mips: ImageDesc::full_mips(h.width, h.height),
-            format,
-            usage: vk::ImageUsageFlags::SAMPLED
-                | vk::ImageUsageFlags::TRANSFER_DST
-                | vk::ImageUsageFlags::TRANSFER_SRC,
-        },
-    )?;
     let p = &material.params;
+    let height_bytes = h.bytes();
+    let wide = matches!(h.data, HeightData::U16(_));
+    let height_hash = content_hash(&height_bytes);
+    let height_key = Source::Height(h.width, h.height, wide, height_hash);
+    let normal_key = match &material.normal {
+        Some(n) => Source::Normal(n.width, n.height, content_hash(&n.data)),
+        None => Source::Derived(
+            h.width,
+            h.height,
+            wide,
+            height_hash,
+            p.depth_scale.to_bits(),
+            p.height_convention == HeightConvention::Depth,
+            p.addressing == Addressing::Repeat,
+        ),
+    };
+    let albedo_key = material
+        .albedo
+        .as_ref()
+        .map(|a| Source::Albedo(a.width, a.height, content_hash(&a.data)));
+
     let address = match p.addressing {
         Addressing::Repeat => vk::SamplerAddressMode::REPEAT,
         Addressing::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
@@ -180,20 +213,41 @@ pub fn prepare(
     )?;
     let mut cmd = CommandBuffer::new(device, &format!("prepare {name}"))?;
     cmd.begin_label(&format!("prepare material {name}"));
-    let mut staging = vec![upload_level0(&mut cmd, device, &height, &h.bytes())?];
-    let derive = material.normal.is_none();
-    let height_state = if derive {
-        Access::ComputeRead
-    } else {
-        Access::FragmentSampled
-    };
-    build_mips(&mut cmd, &height, Access::TransferWrite, height_state);
-
     // Views and staging buffers used by this submission live until it is
     // submitted, so their deferred destruction waits for it.
+    let mut staging = Vec::new();
     let mut keep_view = None;
-    let normal = match &material.normal {
-        Some(n) => {
+
+    let height = match cache.images.get(&height_key) {
+        Some(img) => img.clone(),
+        None => {
+            let format = if wide {
+                vk::Format::R16_UNORM
+            } else {
+                vk::Format::R8_UNORM
+            };
+            let img = Image::new(
+                device,
+                &ImageDesc {
+                    name: &format!("{name} height"),
+                    width: h.width,
+                    height: h.height,
+                    mips: ImageDesc::full_mips(h.width, h.height),
+                    format,
+                    usage: vk::ImageUsageFlags::SAMPLED
+                        | vk::ImageUsageFlags::TRANSFER_DST
+                        | vk::ImageUsageFlags::TRANSFER_SRC,
+                },
+            )?;
+            staging.push(upload_level0(&mut cmd, device, &img, &height_bytes)?);
+            build_mips(&mut cmd, &img, Access::FragmentSampled);
+            Arc::new(img)
+        }
+    };
+
+    let normal = match (cache.images.get(&normal_key), &material.normal) {
+        (Some(img), _) => img.clone(),
+        (None, Some(n)) => {
             let img = color_image(
                 device,
                 &format!("{name} normal"),
@@ -203,15 +257,10 @@ pub fn prepare(
                 false,
             )?;
             staging.push(upload_level0(&mut cmd, device, &img, &n.data)?);
-            build_mips(
-                &mut cmd,
-                &img,
-                Access::TransferWrite,
-                Access::FragmentSampled,
-            );
-            img
+            build_mips(&mut cmd, &img, Access::FragmentSampled);
+            Arc::new(img)
         }
-        None => {
+        (None, None) => {
             let img = color_image(
                 device,
                 &format!("{name} normal (derived)"),
@@ -222,7 +271,8 @@ pub fn prepare(
             )?;
             let level0 = keep_view.insert(img.level_view(0)?);
             cmd.begin_label("normals from height");
-            cmd.image_barrier(&img, Access::Undefined, Access::ComputeWrite, Some((0, 1)));
+            cmd.barrier(&height, Access::ComputeRead);
+            cmd.barrier_levels(&img, Access::ComputeWrite, 0, 1);
             cmd.bind_pipeline(normals);
             cmd.push_descriptors(
                 normals,
@@ -247,18 +297,17 @@ pub fn prepare(
             cmd.push_constants(normals, bytemuck::bytes_of(&push));
             cmd.dispatch(h.width.div_ceil(8), h.height.div_ceil(8), 1);
             cmd.end_label();
-            cmd.image_barrier(&height, Access::ComputeRead, Access::FragmentSampled, None);
-            build_mips(
-                &mut cmd,
-                &img,
-                Access::ComputeWrite,
-                Access::FragmentSampled,
-            );
-            img
+            cmd.barrier(&height, Access::FragmentSampled);
+            build_mips(&mut cmd, &img, Access::FragmentSampled);
+            Arc::new(img)
         }
     };
-    let albedo = match &material.albedo {
-        Some(a) => {
+    let albedo = match (
+        albedo_key.and_then(|k| cache.images.get(&k)),
+        &material.albedo,
+    ) {
+        (Some(img), _) => Some(img.clone()),
+        (None, Some(a)) => {
             let img = color_image(
                 device,
                 &format!("{name} albedo"),
@@ -268,20 +317,20 @@ pub fn prepare(
                 false,
             )?;
             staging.push(upload_level0(&mut cmd, device, &img, &a.data)?);
-            build_mips(
-                &mut cmd,
-                &img,
-                Access::TransferWrite,
-                Access::FragmentSampled,
-            );
-            Some(img)
+            build_mips(&mut cmd, &img, Access::FragmentSampled);
+            Some(Arc::new(img))
         }
-        None => None,
+        (None, None) => None,
     };
     cmd.end_label();
     let done = cmd.submit(&[])?;
     drop((staging, keep_view));
     device.wait(done)?;
+    cache.images.insert(height_key, height.clone());
+    cache.images.insert(normal_key, normal.clone());
+    if let (Some(k), Some(img)) = (albedo_key, &albedo) {
+        cache.images.insert(k, img.clone());
+    }
     Ok(MaterialTextures {
         height,
         normal,

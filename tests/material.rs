@@ -18,10 +18,10 @@ fn data(p: &str) -> PathBuf {
 fn render_all(scene: &Scene, views: &[View], opts: &RenderOptions) -> Vec<Frame> {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
-    let prepared = r.prepare(scene).unwrap();
+    let mut prepared = r.prepare(scene, opts).unwrap();
     let frames = views
         .iter()
-        .map(|v| r.render(&prepared, v, opts).unwrap())
+        .map(|v| r.render(&mut prepared, v, opts).unwrap())
         .collect();
     drop(prepared);
     drop(r);
@@ -44,7 +44,7 @@ fn render_aov_with(scene: &Scene, w: u32, h: u32, method: Method) -> Frame {
     render_all(scene, &[View::of(scene)], &opts).remove(0)
 }
 
-/// Checks the height equation of DESIGN §3 for every covered pixel of
+/// Checks the height equation (docs/material.md, "Conventions") for every covered pixel of
 /// `object` shaded by `pom` (the paper's method, whose chord bracket the
 /// tolerance below is derived for) with the full effect (lod below the LOD threshold). The
 /// shader samples with explicit gradients, so the surface it intersects is
@@ -411,7 +411,7 @@ fn write_height(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> f32) {
     img.save(path).unwrap();
 }
 
-/// Hard cases of DESIGN §5 that threaten NaN/Inf: grazing views (89°),
+/// Hard cases (docs/material.md, "Hard cases") that threaten NaN/Inf: grazing views (89°),
 /// light at 1° and parallel to the surface, one-texel spikes, vertical
 /// steps, NPOT maps and degenerate UV triangles. Every AOV channel must be
 /// finite on every pixel, and validation stays clean.
@@ -478,7 +478,7 @@ fn hard_cases_produce_no_nan_or_inf() {
         let scene = parse_scene(&dir.join(format!("case{k}.toml")), &text).unwrap();
         let f = render_aov(&scene, 128, 128);
         let aov = f.aov.unwrap();
-        for (name, plane) in cobble::AOV_CHANNELS.iter().zip(&aov.channels) {
+        for (name, plane) in cobble::aov::CHANNELS.iter().zip(&aov.channels) {
             let bad = plane.iter().filter(|v| !v.is_finite()).count();
             assert_eq!(bad, 0, "case {k}: {bad} non-finite values in `{name}`");
         }

@@ -9,8 +9,8 @@ use cobble::{Method, Quality, RenderOptions, Renderer};
 fn render(scene: &Scene, opts: &RenderOptions) -> (cobble::Frame, cobble::vk::Device) {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
-    let prepared = r.prepare(scene).unwrap();
-    let frame = r.render(&prepared, &View::of(scene), opts).unwrap();
+    let mut prepared = r.prepare(scene, opts).unwrap();
+    let frame = r.render(&mut prepared, &View::of(scene), opts).unwrap();
     (frame, d)
 }
 
@@ -64,14 +64,14 @@ fn quality_presets_scale_the_sample_count() {
     let scene = Scene::sidewalk();
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
-    let prepared = r.prepare(&scene).unwrap();
+    let mut prepared = r.prepare(&scene, &RenderOptions::default()).unwrap();
     let mut mean_steps = |q: Quality| {
         let opts = RenderOptions {
             quality: q,
             aov: true,
             ..Default::default()
         };
-        let f = r.render(&prepared, &View::of(&scene), &opts).unwrap();
+        let f = r.render(&mut prepared, &View::of(&scene), &opts).unwrap();
         let a = f.aov.unwrap();
         let (steps, cov) = (a.channel("steps").unwrap(), a.channel("coverage").unwrap());
         let n = cov.iter().filter(|c| **c == 1.0).count() as f64;

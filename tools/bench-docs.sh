@@ -10,7 +10,7 @@ cobble=./target/debug/cobble
 $cobble bench --validation --out "$out/hardcases"
 for size in 256 512 1024; do
   $cobble bench --validation --scenes data/hardcases/grazing-60.toml \
-    --methods pom,pom-dxsdk,pom-secant --qualities 32 --size "$size" --out "$out/resolution-$size"
+    --methods pom,pom-dxsdk,pom-secant --samples 32 --size "$size" --out "$out/resolution-$size"
 done
 $cobble bench --validation --scenes data/scaling --methods pom,pom-dxsdk,pom-secant \
-  --qualities 32 --out "$out/scaling"
+  --samples 32 --out "$out/scaling"

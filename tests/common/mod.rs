@@ -84,5 +84,5 @@ pub fn check_golden(name: &str, w: u32, h: u32, rgba: &[u8], max_mean_flip: f32)
 
 /// Covered pixels of object 1 below the LOD threshold as metric samples.
 pub fn pixel_samples(aov: &cobble::Aov, lod_max: f32) -> Vec<cobble_truth::metrics::PixelSample> {
-    cobble_truth::metrics::samples_from_channels(|n| aov.channel(n), 1.0, lod_max)
+    cobble_truth::metrics::samples(aov, 1.0, lod_max)
 }

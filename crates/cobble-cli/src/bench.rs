@@ -1,4 +1,4 @@
-//! `cobble bench`: methods × quality settings × hard cases. Each
+//! `cobble bench`: methods × sample counts × hard cases. Each
 //! configuration is warmed up, timed by GPU timestamps (median of K
 //! frames), and its AOVs are compared with the exact reference
 //! (`cobble-truth`) and its colour with a reference render by FLIP.
@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
+use cobble::options::SampleRule;
 use cobble::renderer::View;
 use cobble::scene::load_scene;
 use cobble::{Frame, Method, RenderOptions, Renderer};
@@ -26,7 +27,8 @@ use cobble_truth::HeightField;
 pub struct BenchArgs {
     pub scenes: PathBuf,
     pub methods: Vec<Method>,
-    pub qualities: Vec<u32>,
+    /// Largest sample counts to sweep (`--samples`).
+    pub samples: Vec<u32>,
     pub size: u32,
     pub frames: usize,
     pub quick: bool,
@@ -38,7 +40,8 @@ pub struct BenchArgs {
 pub struct Row {
     pub scene: String,
     pub method: Method,
-    pub quality: u32,
+    /// The largest sample count (1 for methods that take none).
+    pub samples: u32,
     pub width: u32,
     pub height: u32,
     pub gpu_ms: f64,
@@ -48,7 +51,7 @@ pub struct Row {
     pub flip_mean: f64,
 }
 
-pub const CSV_HEADER: &str = "scene,method,quality,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean";
+pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean";
 
 impl Row {
     fn csv(&self) -> String {
@@ -57,7 +60,7 @@ impl Row {
             "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5}",
             self.scene,
             self.method.name(),
-            self.quality,
+            self.samples,
             self.width,
             self.height,
             self.gpu_ms,
@@ -82,11 +85,11 @@ fn channel<'a>(f: &'a Frame, name: &str) -> &'a [f32] {
 }
 
 fn aov_view(f: &Frame) -> anyhow::Result<AovView<'_>> {
-    AovView::new(|n| f.aov.as_ref().and_then(|a| a.channel(n))).context("frame has no AOVs")
+    AovView::new(f.aov.as_ref().context("frame has no AOVs")?).context("an AOV channel is missing")
 }
 
 /// Exact hits and hard visibility for the pixels in `mask`, on all cores.
-fn truths(field: &HeightField, ds: f64, reference: &AovView, mask: &[usize]) -> Vec<Exact> {
+fn truths(field: &HeightField, ds: f64, reference: &AovView, mask: &[usize]) -> Vec<Option<Exact>> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(2);
@@ -113,12 +116,12 @@ fn truths(field: &HeightField, ds: f64, reference: &AovView, mask: &[usize]) -> 
 fn errors(
     frame: &Frame,
     mask: &[usize],
-    truth: &[Exact],
+    truth: &[Option<Exact>],
     field: &HeightField,
 ) -> anyhow::Result<(Report, f64)> {
     let v = aov_view(frame)?;
     let pixels: Vec<_> = mask.iter().map(|&k| v.sample(k)).collect();
-    let steps = channel(frame, "steps");
+    let steps = channel(frame, cobble::aov::STEPS);
     let mean = mask.iter().map(|&k| steps[k] as f64).sum::<f64>() / mask.len().max(1) as f64;
     Ok((compare(field, &pixels, truth), mean))
 }
@@ -185,10 +188,10 @@ fn scene_files(dir: &Path, quick: bool) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Methods that take no sample count sweep a single setting.
-fn qualities_of(m: Method, qs: &[u32]) -> Vec<u32> {
-    match m {
-        Method::Bump | Method::Parallax => vec![1],
-        _ => qs.to_vec(),
+fn samples_of(m: Method, counts: &[u32]) -> Vec<u32> {
+    match m.sample_rule() {
+        SampleRule::Fixed => vec![1],
+        _ => counts.to_vec(),
     }
 }
 
@@ -202,7 +205,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
     let per_scene: usize = args
         .methods
         .iter()
-        .map(|m| qualities_of(*m, &args.qualities).len())
+        .map(|m| samples_of(*m, &args.samples).len())
         .sum();
     let bar = indicatif::ProgressBar::new((per_scene * scenes.len()) as u64);
     bar.set_style(
@@ -219,20 +222,20 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let scene = load_scene(path)?;
-        let prepared = renderer.prepare(&scene)?;
-        let view = View::of(&scene);
-        let object = &scene.objects[0];
-        let material = &scene.materials[object.material];
-        let field = HeightField::of_material(material);
-        let ds = material.params.depth_scale as f64;
         let base = RenderOptions {
             width: args.size,
             height: args.size,
             aov: true,
             ..Default::default()
         };
+        let mut prepared = renderer.prepare(&scene, &base)?;
+        let view = View::of(&scene);
+        let object = &scene.objects[0];
+        let material = &scene.materials[object.material];
+        let field = HeightField::of_material(material);
+        let ds = material.params.depth_scale as f64;
         let reference = renderer.render(
-            &prepared,
+            &mut prepared,
             &view,
             &RenderOptions {
                 method: Method::PomSecant,
@@ -247,7 +250,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             .collect();
         let truth = truths(&field, ds, &refv, &mask);
         for &method in &args.methods {
-            for q in qualities_of(method, &args.qualities) {
+            for q in samples_of(method, &args.samples) {
                 bar.set_message(format!("{name} {} {q}", method.name()));
                 let opts = RenderOptions {
                     method,
@@ -256,17 +259,17 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                     ..base.clone()
                 };
                 // Warm-up: the first draw pays the driver's shader compile.
-                renderer.render(&prepared, &view, &opts)?;
+                renderer.render(&mut prepared, &view, &opts)?;
                 let mut times = Vec::with_capacity(args.frames);
                 let mut last = None;
                 for _ in 0..args.frames.max(1) {
-                    let f = renderer.render(&prepared, &view, &opts)?;
+                    let f = renderer.render(&mut prepared, &view, &opts)?;
                     times.push(f.gpu_ms);
                     last = Some(f);
                 }
                 let colour = last.context("no frame")?;
                 let aov = renderer.render(
-                    &prepared,
+                    &mut prepared,
                     &view,
                     &RenderOptions {
                         aov: true,
@@ -278,7 +281,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                 rows.push(Row {
                     scene: name.clone(),
                     method,
-                    quality: q,
+                    samples: q,
                     width: args.size,
                     height: args.size,
                     gpu_ms,
@@ -339,7 +342,7 @@ fn print_fronts(rows: &[Row]) {
                 format!(
                     "{} {} ({:.2} ms, p99 {:.2} tx)",
                     r.method.name(),
-                    r.quality,
+                    r.samples,
                     r.gpu_ms,
                     r.report.texel.p99
                 )
@@ -373,14 +376,14 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
             .fold(f64::INFINITY, f64::min)
             .max(1e-9);
         md.push_str(&format!(
-            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | q | time (× fastest) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | samples | time (× fastest) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         ));
         for (i, r) in rs.iter().enumerate() {
             let e = &r.report;
             md.push_str(&format!(
                 "| {} | {} | {:.2} | {:.1} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2}% | {:.4} | {:.3} | {:.4} | {} |\n",
                 r.method.name(),
-                r.quality,
+                r.samples,
                 r.gpu_ms / fastest,
                 r.steps_mean,
                 e.texel.p50,
@@ -406,7 +409,7 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
 }
 
 /// A scatter of GPU time (x) against p99 texel error (y, log scale), one
-/// colour per method, points of a method joined in quality order, the
+/// colour per method, points of a method joined in sample-count order, the
 /// Pareto front dashed.
 fn svg(scene: &str, rows: &[&Row], front: &[usize]) -> String {
     let (w, h, l, r, t, b) = (640.0, 420.0, 70.0, 150.0, 40.0, 50.0);
@@ -486,7 +489,7 @@ fn svg(scene: &str, rows: &[&Row], front: &[usize]) -> String {
                 px(r.gpu_ms),
                 py(r.report.texel.p99),
                 m.name(),
-                r.quality
+                r.samples
             ));
         }
         let ly = t + 16.0 * mi as f64 + 10.0;

@@ -1,6 +1,6 @@
-//! The `cobble` command: `info` and `render`. It parses arguments, loads
-//! scenes through `cobble-scene`, drives `cobble`'s renderer and writes
-//! files; it holds no rendering logic.
+//! The `cobble` command: `info`, `render`, `bench` and `evaluate`. It
+//! parses arguments, loads scenes through `cobble-scene`, drives `cobble`'s
+//! renderer and writes files; it holds no rendering logic.
 //!
 //! Exit codes: 0 success; 1 validation messages (with `--validation`) or a
 //! failure while rendering; 2 usage errors, bad input and a missing Vulkan
@@ -43,18 +43,20 @@ enum Command {
         /// Scene file (TOML) to measure.
         scene: Option<PathBuf>,
     },
-    /// Sweep methods × quality settings × hard cases: GPU time against
+    /// Sweep methods × sample counts × hard cases: GPU time against
     /// error measured by the exact reference.
     Bench {
         /// A scene file or a directory of them.
         #[arg(long, default_value = "data/hardcases")]
         scenes: PathBuf,
         /// Comma-separated methods (default: all).
-        #[arg(long)]
-        methods: Option<String>,
-        /// Comma-separated largest sample counts to sweep.
-        #[arg(long, default_value = "8,16,32,64")]
-        qualities: String,
+        #[arg(long, value_delimiter = ',')]
+        methods: Vec<MethodArg>,
+        /// Comma-separated largest sample counts to sweep (each 2..=256;
+        /// the same meaning as `render --samples`).
+        #[arg(long, value_delimiter = ',', default_value = "8,16,32,64",
+              value_parser = clap::value_parser!(u32).range(2..=256))]
+        samples: Vec<u32>,
         /// Width and height of every render.
         #[arg(long, default_value_t = 512)]
         size: u32,
@@ -91,16 +93,16 @@ enum Command {
         width: u32,
         #[arg(long, default_value_t = 768)]
         height: u32,
-        /// Method: bump, pom, parallax, steep, relief, pom-dxsdk, pom-secant.
-        #[arg(long, default_value = "pom-secant")]
-        method: String,
+        /// The parallax method.
+        #[arg(long, default_value_t = MethodArg(Method::default_method()))]
+        method: MethodArg,
         /// Override every material's sample range with the method's range
         /// for this largest sample count (1..=256).
         #[arg(long)]
         samples: Option<u32>,
-        /// Quality preset: low, medium, high or ultra.
-        #[arg(long, default_value = "high")]
-        quality: String,
+        /// Quality preset.
+        #[arg(long, default_value_t = QualityArg(Quality::High))]
+        quality: QualityArg,
         /// Debug view: 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
         #[arg(long, default_value_t = 0)]
         debug_view: u32,
@@ -109,6 +111,38 @@ enum Command {
         aov: Option<PathBuf>,
     },
 }
+
+/// Implements clap's `ValueEnum` for a newtype over one of `cobble`'s
+/// enums (which stay free of clap): the values and their help come from
+/// the enum's own `ALL`, `name` and `summary`, so `--help` lists them and a
+/// typo is answered with the list.
+macro_rules! value_enum {
+    ($arg:ident, $inner:ty) => {
+        #[derive(Clone, Copy, Debug)]
+        struct $arg($inner);
+
+        impl clap::ValueEnum for $arg {
+            fn value_variants<'a>() -> &'a [Self] {
+                static ALL: std::sync::LazyLock<Vec<$arg>> =
+                    std::sync::LazyLock::new(|| <$inner>::ALL.iter().map(|v| $arg(*v)).collect());
+                &ALL
+            }
+
+            fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+                Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.summary()))
+            }
+        }
+
+        impl std::fmt::Display for $arg {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.0.name())
+            }
+        }
+    };
+}
+
+value_enum!(MethodArg, Method);
+value_enum!(QualityArg, Quality);
 
 /// An error that should exit with status 2 (bad input or environment).
 #[derive(Debug)]
@@ -196,49 +230,51 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 let scene = cobble::scene::load_scene(path)?;
                 let adapter = instance.choose_adapter()?;
                 let device = Device::with_adapter(instance, adapter)?;
-                let renderer = Renderer::new(device)?;
-                let prepared = renderer.prepare(&scene)?;
+                let mut renderer = Renderer::new(device)?;
+                let prepared = renderer.prepare(&scene, &RenderOptions::default())?;
+                let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
                 println!("scene {}", path.display());
-                for (name, bytes) in prepared.material_memory() {
+                for m in prepared.material_memory() {
+                    let shared = if m.shared_with.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            " ({:.2} MiB shared with {})",
+                            mib(m.shared_bytes),
+                            m.shared_with.join(", ")
+                        )
+                    };
                     println!(
-                        "  material {name}: {:.2} MiB GPU memory",
-                        bytes as f64 / (1024.0 * 1024.0)
+                        "  material {}: {:.2} MiB GPU memory{shared}",
+                        m.name,
+                        mib(m.bytes)
                     );
                 }
+                println!(
+                    "  textures in all: {:.2} MiB (shared images counted once)",
+                    mib(prepared.texture_bytes())
+                );
             }
             Ok(())
         }
         Command::Bench {
             scenes,
             methods,
-            qualities,
+            samples,
             size,
             frames,
             quick,
             out,
         } => {
-            let methods = match methods {
-                None => Method::ALL.to_vec(),
-                Some(list) => list
-                    .split(',')
-                    .map(|m| {
-                        Method::parse(m.trim())
-                            .ok_or_else(|| input(format!("--methods: unknown method `{m}`")))
-                    })
-                    .collect::<anyhow::Result<Vec<_>>>()?,
+            let methods = if methods.is_empty() {
+                Method::ALL.to_vec()
+            } else {
+                methods.iter().map(|m| m.0).collect()
             };
-            let mut qualities = qualities
-                .split(',')
-                .map(|q| match q.trim().parse::<u32>() {
-                    Ok(v) if (2..=256).contains(&v) => Ok(v),
-                    _ => Err(input(format!(
-                        "--qualities: `{q}` is not a sample count in 2..=256"
-                    ))),
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?;
+            let mut samples = samples.clone();
             let (mut size, mut frames) = (*size, *frames);
             if *quick {
-                qualities = vec![16];
+                samples = vec![16];
                 size = 64;
                 frames = 1;
             }
@@ -258,7 +294,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let args = bench::BenchArgs {
                 scenes: scenes.clone(),
                 methods,
-                qualities,
+                samples,
                 size,
                 frames,
                 quick: *quick,
@@ -268,27 +304,9 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
         }
         Command::Evaluate { scene, aov } => {
             let scene = cobble::scene::load_scene(scene)?;
-            let channels = cobble_truth::metrics::read_exr_channels(aov).map_err(input)?;
-            let get = |n: &str| {
-                channels
-                    .iter()
-                    .find(|(c, _)| c == n)
-                    .map(|(_, v)| v.as_slice())
-            };
-            for n in cobble::AOV_CHANNELS {
-                if get(n).is_none() {
-                    bail!(input(format!(
-                        "{}: missing AOV channel `{n}`",
-                        aov.display()
-                    )));
-                }
-            }
+            let aov = cobble::Aov::read_exr(aov).map_err(|e| input(e.to_string()))?;
             let material = &scene.materials[scene.objects[0].material];
-            let px = cobble_truth::metrics::samples_from_channels(
-                get,
-                1.0,
-                material.params.lod_threshold,
-            );
+            let px = cobble_truth::metrics::samples(&aov, 1.0, material.params.lod_threshold);
             let field = cobble_truth::HeightField::of_material(material);
             let r =
                 cobble_truth::metrics::evaluate(&field, material.params.depth_scale as f64, &px);
@@ -304,6 +322,9 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 );
             }
             println!("wrong layer {:.4}", r.wrong_layer);
+            if r.skipped > 0 {
+                println!("skipped {} (rays the exact walk cannot bound)", r.skipped);
+            }
             Ok(())
         }
         Command::Render {
@@ -321,20 +342,11 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let opts = RenderOptions {
                 width: *width,
                 height: *height,
-                method: Method::parse(method).ok_or_else(|| {
-                    let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
-                    input(format!(
-                        "--method: unknown method `{method}` (expected one of {})",
-                        names.join(", ")
-                    ))
-                })?,
+                method: method.0,
                 samples: *samples,
-                quality: Quality::parse(quality).ok_or_else(|| {
-                    input(format!(
-                        "--quality: unknown preset `{quality}` (expected low, medium, high or ultra)"
-                    ))
-                })?,
+                quality: quality.0,
                 aov: aov.is_some(),
+                read_depth: false,
                 debug_view: *debug_view,
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
@@ -358,9 +370,9 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let adapter = instance.choose_adapter()?;
             let device = Device::with_adapter(instance, adapter)?;
             let mut renderer = Renderer::new(device)?;
-            let prepared = renderer.prepare(&scene)?;
+            let mut prepared = renderer.prepare(&scene, &opts)?;
             let frame = renderer
-                .render(&prepared, &View::of(&scene), &opts)
+                .render(&mut prepared, &View::of(&scene), &opts)
                 .context("rendering")?;
             output::write_png(out, frame.width, frame.height, &frame.rgba8)?;
             if let (Some(path), Some(a)) = (aov, frame.aov.as_ref()) {

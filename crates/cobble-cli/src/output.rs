@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use cobble::{Aov, AOV_CHANNELS};
+use cobble::Aov;
 
 /// Checks that `path` ends in `.ext` (case-insensitive).
 pub fn check_extension(path: &Path, ext: &str) -> Result<(), String> {
@@ -42,24 +42,12 @@ pub fn write_png(path: &Path, w: u32, h: u32, rgba: &[u8]) -> anyhow::Result<()>
     commit(&tmp, path)
 }
 
-/// Writes the AOVs as a float EXR with one named channel each.
+/// Writes the AOVs as a float EXR with one named channel each (the
+/// format is `cobble_scene::aov`'s).
 pub fn write_aov_exr(path: &Path, aov: &Aov) -> anyhow::Result<()> {
-    use exr::prelude::*;
     let tmp = temp_path(path);
-    let channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = AOV_CHANNELS
-        .iter()
-        .zip(&aov.channels)
-        .map(|(name, plane)| AnyChannel::new(*name, FlatSamples::F32(plane.clone())))
-        .collect();
-    let layer = Layer::new(
-        (aov.width as usize, aov.height as usize),
-        LayerAttributes::named("aov"),
-        Encoding::FAST_LOSSLESS,
-        AnyChannels::sort(channels),
-    );
-    let r = Image::from_layer(layer)
-        .write()
-        .to_file(&tmp)
+    let r = aov
+        .write_exr(&tmp)
         .with_context(|| format!("{}: cannot write", path.display()));
     if r.is_err() {
         let _ = std::fs::remove_file(&tmp);

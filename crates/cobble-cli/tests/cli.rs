@@ -70,7 +70,7 @@ fn default_scene_renders_with_aov() {
         .iter()
         .map(|c| c.name.to_string())
         .collect();
-    for want in cobble::AOV_CHANNELS {
+    for want in cobble::aov::CHANNELS {
         assert!(
             names.iter().any(|n| n == want),
             "missing channel {want} in {names:?}"
@@ -171,7 +171,7 @@ fn bench_quick_writes_finite_results() {
     for col in [
         "scene",
         "method",
-        "quality",
+        "samples",
         "gpu_ms",
         "texel_p99",
         "wrong_layer",

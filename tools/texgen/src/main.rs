@@ -7,7 +7,7 @@
 //! - `../meshes/vase.obj` + `vase.mtl`: a lathed vase with UVs and
 //!   normals whose MTL points at the textures (`map_Kd`, `disp -bm`).
 //!
-//! - `../hardcases/`: the hard-case suite (DESIGN §5): height maps that
+//! - `../hardcases/`: the hard-case suite (docs/material.md, "Hard cases"): height maps that
 //!   stress the methods and one scene per case.
 //!
 //! - `../scaling/`: scenes for how cost grows with depth scale and with

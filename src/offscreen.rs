@@ -1,0 +1,232 @@
+//! The offscreen path for the CLI, tests and bench: a thin layer over
+//! [`Renderer::record`] that owns targets and readback buffers, records a
+//! frame, copies what was asked for into host-visible buffers in the same
+//! command buffer, submits, waits and reads.
+//!
+//! Invariants: targets and readback buffers are created once per size and
+//! output set and reused, so rendering the same view again allocates
+//! nothing; depth is copied back only when asked for. The path is
+//! synchronous (it waits for its frame), so one set of targets serves every
+//! frame slot.
+
+use cobble_scene::aov::{self, Aov};
+use cobble_vk::{vk, Access, Buffer, CommandBuffer, Image, ImageDesc, Memory};
+
+use crate::error::{RenderError, Result};
+use crate::options::RenderOptions;
+use crate::pipelines::TargetFormats;
+use crate::prepared::PreparedScene;
+use crate::renderer::{FrameInput, Renderer, Targets, View};
+
+/// RGBA32F targets holding the AOV channels (the contract is
+/// `cobble_scene::aov`).
+pub const AOV_TARGETS: usize = aov::TARGETS;
+
+/// Colour format of the offscreen frame (linear shading, sRGB encoding on
+/// store).
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// Depth format of the offscreen frame.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Format of the AOV attachments.
+pub const AOV_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// A rendered frame on the host.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// sRGB-encoded RGBA8, row 0 at the top.
+    pub rgba8: Vec<u8>,
+    /// Depth buffer (0 near .. 1 far), when asked for.
+    pub depth: Option<Vec<f32>>,
+    pub aov: Option<Aov>,
+    /// GPU time of the scene pass in milliseconds (0 without timestamps).
+    pub gpu_ms: f64,
+}
+
+/// An image and the host buffer it is copied into.
+struct Readback {
+    image: Image,
+    buffer: Option<Buffer>,
+}
+
+/// Offscreen targets of one size and output set.
+pub(crate) struct Offscreen {
+    width: u32,
+    height: u32,
+    aov: bool,
+    read_depth: bool,
+    color: Readback,
+    depth: Readback,
+    aovs: Vec<Readback>,
+}
+
+impl Offscreen {
+    /// Formats of the offscreen targets.
+    pub fn formats(aov: bool) -> TargetFormats {
+        TargetFormats {
+            color: COLOR_FORMAT,
+            depth: Some(DEPTH_FORMAT),
+            aov,
+        }
+    }
+
+    fn new(r: &Renderer, opts: &RenderOptions) -> Result<Offscreen> {
+        let (w, h) = (opts.width, opts.height);
+        let d = r.device();
+        let target = |name: &str, format, usage, read: bool| -> Result<Readback> {
+            let image = Image::new(
+                d,
+                &ImageDesc {
+                    name,
+                    width: w,
+                    height: h,
+                    mips: 1,
+                    format,
+                    usage: usage | vk::ImageUsageFlags::TRANSFER_SRC,
+                },
+            )?;
+            let buffer = if read {
+                let bytes = w as u64 * h as u64 * cobble_vk::conv::texel_bytes(format)? as u64;
+                Some(Buffer::new(
+                    d,
+                    &format!("{name} readback"),
+                    bytes,
+                    vk::BufferUsageFlags::TRANSFER_DST,
+                    Memory::Readback,
+                )?)
+            } else {
+                None
+            };
+            Ok(Readback { image, buffer })
+        };
+        let color_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        Ok(Offscreen {
+            width: w,
+            height: h,
+            aov: opts.aov,
+            read_depth: opts.read_depth,
+            color: target("frame colour", COLOR_FORMAT, color_usage, true)?,
+            depth: target(
+                "frame depth",
+                DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                opts.read_depth,
+            )?,
+            aovs: if opts.aov {
+                (0..AOV_TARGETS)
+                    .map(|i| target(&format!("aov {i}"), AOV_FORMAT, color_usage, true))
+                    .collect::<Result<Vec<_>>>()?
+            } else {
+                Vec::new()
+            },
+        })
+    }
+
+    fn fits(&self, opts: &RenderOptions) -> bool {
+        (self.width, self.height, self.aov, self.read_depth)
+            == (opts.width, opts.height, opts.aov, opts.read_depth)
+    }
+}
+
+impl Renderer {
+    /// Renders `scene` from `view` with `opts` offscreen and reads the
+    /// result back: prepares any pipeline `opts` needs that is missing,
+    /// reuses (or, for a new size or output set, creates) the targets,
+    /// records the frame, copies colour (and depth and AOVs when asked
+    /// for) into readback buffers, submits and waits.
+    pub fn render(
+        &mut self,
+        scene: &mut PreparedScene,
+        view: &View,
+        opts: &RenderOptions,
+    ) -> Result<Frame> {
+        opts.validate()?;
+        let shading = opts.shading();
+        self.prepare_pipelines(scene, &shading, Offscreen::formats(opts.aov))?;
+        if !self.offscreen.as_ref().is_some_and(|o| o.fits(opts)) {
+            self.offscreen = None;
+            self.offscreen = Some(Offscreen::new(self, opts)?);
+        }
+        let slot = scene.take_slot();
+        if let Some(done) = scene.frames[slot].submitted.take() {
+            self.device().wait(done)?;
+        }
+        let Some(off) = self.offscreen.as_ref() else {
+            unreachable!("offscreen targets were just made")
+        };
+        let aov_images: Vec<&Image> = off.aovs.iter().map(|a| &a.image).collect();
+        let targets = Targets {
+            color: &off.color.image,
+            depth: Some(&off.depth.image),
+            aov: &aov_images,
+        };
+        // One command buffer, reset and reused for every frame (the previous
+        // frame was waited for); a new one only if the last recording was
+        // abandoned before its submission.
+        let reused = self
+            .offscreen_cmd
+            .take()
+            .and_then(|mut c| c.restart().is_ok().then_some(c));
+        let mut cmd = match reused {
+            Some(c) => c,
+            None => CommandBuffer::new(self.device(), "offscreen frame")?,
+        };
+        let frame = FrameInput {
+            slot,
+            view,
+            shading: &shading,
+        };
+        self.record(&mut cmd, scene, &frame, &targets)?;
+        cmd.begin_label("readback");
+        for r in [&off.color, &off.depth].into_iter().chain(&off.aovs) {
+            if let Some(buffer) = &r.buffer {
+                cmd.barrier(&r.image, Access::TransferRead);
+                cmd.copy_image_to_buffer(&r.image, buffer);
+                cmd.buffer_barrier(buffer, Access::TransferWrite, Access::HostRead);
+            }
+        }
+        cmd.end_label();
+        let done = cmd.submit(&[])?;
+        scene.frames[slot].submitted = Some(done);
+        self.device().wait(done)?;
+        self.offscreen_cmd = Some(cmd);
+        let gpu_ms = scene.gpu_ms(slot)?.unwrap_or(0.0);
+
+        let read = |r: &Readback| -> Result<Vec<u8>> {
+            Ok(r.buffer
+                .as_ref()
+                .map(|b| b.read())
+                .transpose()?
+                .unwrap_or_default()
+                .to_vec())
+        };
+        let rgba8 = read(&off.color)?;
+        let depth = if opts.read_depth {
+            Some(bytemuck::pod_collect_to_vec::<u8, f32>(&read(&off.depth)?))
+        } else {
+            None
+        };
+        let aov = if opts.aov {
+            let planes = off
+                .aovs
+                .iter()
+                .map(|a| Ok(bytemuck::pod_collect_to_vec::<u8, f32>(&read(a)?)))
+                .collect::<Result<Vec<Vec<f32>>>>()?;
+            let planes: Vec<&[f32]> = planes.iter().map(|p| p.as_slice()).collect();
+            Some(
+                Aov::from_targets(opts.width, opts.height, &planes)
+                    .map_err(|e| RenderError::Targets(e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        Ok(Frame {
+            width: opts.width,
+            height: opts.height,
+            rgba8,
+            depth,
+            aov,
+            gpu_ms,
+        })
+    }
+}

@@ -1,0 +1,236 @@
+//! Material pipelines: the set-0 layout every variant shares, the key that
+//! selects a variant (method, material features, outputs, target formats)
+//! and the cache that creates each pipeline once.
+//!
+//! Invariant: a pipeline is created only by [`PipelineCache::ensure`],
+//! which the renderer calls when a scene is prepared (or when the
+//! offscreen path meets a new method); recording only looks pipelines up.
+
+use std::collections::HashMap;
+
+use cobble_scene::{HeightConvention, MaterialParams, NormalConvention};
+use cobble_vk::{vk, Binding, BindingKind, Device, GraphicsDesc, Pipeline};
+
+use crate::error::{RenderError, Result};
+use crate::gpu::{VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::options::Method;
+use crate::shaders;
+
+/// Set-0 layout of the material pipelines (checked against the shaders):
+/// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo.
+pub const MATERIAL_BINDINGS: [Binding; 4] = [
+    Binding {
+        binding: 0,
+        kind: BindingKind::UniformBuffer,
+        stages: vk::ShaderStageFlags::from_raw(
+            vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+        ),
+    },
+    Binding {
+        binding: 1,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 2,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 3,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+];
+
+/// Formats of the attachments a frame is recorded into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TargetFormats {
+    /// Colour attachment 0 (the shaded image).
+    pub color: vk::Format,
+    /// Depth attachment; without one there is no depth test and no
+    /// displaced depth.
+    pub depth: Option<vk::Format>,
+    /// Whether the AOV attachments (1..=4, RGBA32F) follow the colour.
+    pub aov: bool,
+}
+
+/// The material features that select specialization constants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    pub pixel_depth: bool,
+    pub shadows: bool,
+    pub albedo: bool,
+    pub normal_dx: bool,
+    pub height_is_depth: bool,
+    pub discard: bool,
+}
+
+impl Features {
+    /// The features of a material's parameters.
+    pub fn of(p: &MaterialParams, has_albedo: bool) -> Features {
+        Features {
+            pixel_depth: p.pixel_depth,
+            shadows: p.shadows,
+            albedo: has_albedo,
+            normal_dx: p.normal_convention == NormalConvention::Dx,
+            height_is_depth: p.height_convention == HeightConvention::Depth,
+            discard: p.discard_outside,
+        }
+    }
+}
+
+/// Everything that selects one material pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub method: Method,
+    pub features: Features,
+    pub debug_view: u32,
+    pub formats: TargetFormats,
+}
+
+impl PipelineKey {
+    /// The key for a material drawn with `method` into `formats`. The
+    /// displaced depth is written only where the material asks for it, the
+    /// method can (see the method table) and there is a depth attachment.
+    pub fn new(
+        method: Method,
+        features: Features,
+        debug_view: u32,
+        formats: TargetFormats,
+    ) -> Self {
+        let mut features = features;
+        features.pixel_depth &= method.writes_depth() && formats.depth.is_some();
+        PipelineKey {
+            method,
+            features,
+            debug_view,
+            formats,
+        }
+    }
+}
+
+/// Pipelines by key, created once.
+#[derive(Default)]
+pub struct PipelineCache {
+    pipelines: HashMap<PipelineKey, Pipeline>,
+}
+
+impl PipelineCache {
+    /// The pipeline of `key`, if it was created.
+    pub fn get(&self, key: &PipelineKey) -> Result<&Pipeline> {
+        self.pipelines
+            .get(key)
+            .ok_or_else(|| RenderError::NotPrepared(format!("{key:?}")))
+    }
+
+    /// Number of pipelines created so far.
+    pub fn len(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pipelines.is_empty()
+    }
+
+    /// Creates the pipeline of `key` unless it exists.
+    pub fn ensure(&mut self, device: &Device, key: PipelineKey) -> Result<()> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(());
+        }
+        let f = key.features;
+        let frag = shaders::MATERIAL_VARIANTS
+            .iter()
+            .find(|v| {
+                v.method == key.method.index()
+                    && v.pixel_depth == f.pixel_depth
+                    && v.aov == key.formats.aov
+            })
+            .map(|v| v.spirv)
+            .ok_or_else(|| {
+                RenderError::Scene(format!("no shader variant for {}", key.method.name()))
+            })?;
+        let vs = shaders::words(shaders::MATERIAL_VERT);
+        let fs = shaders::words(frag);
+        let spec = [
+            (0, f.shadows as u32),
+            (1, f.albedo as u32),
+            (2, f.normal_dx as u32),
+            (3, f.height_is_depth as u32),
+            (4, f.discard as u32),
+            (5, key.method.refine_steps()),
+            (6, 24),
+            (7, key.debug_view),
+        ];
+        let mut formats = vec![key.formats.color];
+        if key.formats.aov {
+            formats.extend([crate::offscreen::AOV_FORMAT; crate::offscreen::AOV_TARGETS]);
+        }
+        let name = format!("material {}", key.method.name());
+        let p = Pipeline::graphics(
+            device,
+            &GraphicsDesc {
+                name: &name,
+                vertex: &vs,
+                fragment: &fs,
+                specialization: &spec,
+                vertex_stride: VERTEX_STRIDE,
+                attributes: &VERTEX_ATTRIBUTES,
+                color_formats: &formats,
+                depth_format: key.formats.depth,
+                cull_back: true,
+                bindings: &MATERIAL_BINDINGS,
+                push_constant_bytes: 0,
+            },
+        )?;
+        self.pipelines.insert(key, p);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kind_code(k: BindingKind) -> u8 {
+        match k {
+            BindingKind::SampledImage => 0,
+            BindingKind::StorageImage => 1,
+            BindingKind::UniformBuffer => 2,
+        }
+    }
+
+    /// Every variant build.rs compiled uses only bindings of the Rust
+    /// layout, and there is one variant per (method, depth write where the
+    /// method can, AOV).
+    #[test]
+    fn material_layout_matches_shaders() {
+        let rust: Vec<(u32, u8)> = MATERIAL_BINDINGS
+            .iter()
+            .map(|b| (b.binding, kind_code(b.kind)))
+            .collect();
+        let expected: usize = Method::ALL
+            .iter()
+            .map(|m| if m.writes_depth() { 4 } else { 2 })
+            .sum();
+        assert_eq!(shaders::MATERIAL_VARIANTS.len(), expected);
+        for v in shaders::MATERIAL_VARIANTS {
+            let (method, depth, aov) = (v.method, v.pixel_depth, v.aov);
+            let mut used: Vec<(u32, u8)> = v.bindings.to_vec();
+            used.extend_from_slice(shaders::MATERIAL_VERT_BINDINGS);
+            used.sort();
+            used.dedup();
+            for b in &used {
+                assert!(
+                    rust.contains(b),
+                    "method {method} (depth {depth}, aov {aov}) uses binding {b:?} missing from MATERIAL_BINDINGS"
+                );
+            }
+        }
+        let normals: Vec<(u32, u8)> = crate::texture::NORMALS_BINDINGS
+            .iter()
+            .map(|b| (b.binding, kind_code(b.kind)))
+            .collect();
+        assert_eq!(normals, shaders::NORMALS_COMP_BINDINGS.to_vec());
+    }
+}

@@ -1,0 +1,235 @@
+//! A scene uploaded to the GPU: meshes, materials with their (shared)
+//! textures, and the per-frame state of each frame in flight.
+//!
+//! Invariants:
+//! - Everything a frame needs is created here, once: per frame slot, one
+//!   uniform buffer per object and a timestamp pool. Recording a frame
+//!   writes into the slot's buffers and allocates nothing.
+//! - A slot's buffers are written only when the GPU is done with that
+//!   slot's previous frame: the offscreen path waits for it; a caller
+//!   recording into its own command buffers guarantees it by its own frames
+//!   in flight (it passes the slot, and waits before reusing one).
+
+use std::sync::Arc;
+
+use cobble_scene::{MaterialParams, Scene, Vertex};
+use cobble_vk::transfer::upload_buffer;
+use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
+use glam::Mat4;
+
+use crate::error::{RenderError, Result};
+use crate::gpu::MaterialUniforms;
+use crate::pipelines::Features;
+use crate::texture::{self, image_bytes, MaterialTextures, TextureCache};
+
+/// Frames that may be in flight at once (slots of per-frame state).
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+pub(crate) struct GpuObject {
+    pub name: String,
+    pub vertices: Buffer,
+    pub indices: Buffer,
+    pub count: u32,
+    pub material: usize,
+    pub transform: Mat4,
+    pub uv_max: f32,
+    /// Index of the object in the scene + 1 (the `object` AOV).
+    pub id: f32,
+}
+
+pub(crate) struct GpuMaterial {
+    pub name: String,
+    pub textures: MaterialTextures,
+    pub params: MaterialParams,
+    pub features: Features,
+}
+
+/// Per-frame state of one frame in flight.
+pub(crate) struct FrameSlot {
+    /// One uniform buffer per object (same order).
+    pub uniforms: Vec<Buffer>,
+    /// Start and end of the scene pass, when the device has timestamps.
+    pub timer: Option<TimestampPool>,
+    /// The submission that last used this slot (offscreen path).
+    pub submitted: Option<SubmitIndex>,
+}
+
+/// GPU memory of one material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialMemory {
+    pub name: String,
+    /// Bytes of every image the material samples (all levels).
+    pub bytes: u64,
+    /// Of those, bytes of images an earlier material of the scene shares.
+    pub shared_bytes: u64,
+    /// The earlier materials it shares images with.
+    pub shared_with: Vec<String>,
+}
+
+/// A scene uploaded to the GPU, renderable from any view.
+pub struct PreparedScene {
+    pub(crate) objects: Vec<GpuObject>,
+    pub(crate) materials: Vec<GpuMaterial>,
+    pub(crate) frames: Vec<FrameSlot>,
+    pub(crate) next_slot: usize,
+}
+
+impl PreparedScene {
+    /// Uploads `scene`: materials (textures through `cache`), meshes and
+    /// the per-frame state of [`FRAMES_IN_FLIGHT`] slots.
+    pub(crate) fn new(
+        device: &Device,
+        normals: &cobble_vk::Pipeline,
+        scene: &Scene,
+    ) -> Result<PreparedScene> {
+        let mut cache = TextureCache::default();
+        let mut materials = Vec::new();
+        for m in &scene.materials {
+            m.params
+                .validate()
+                .map_err(|(field, message)| RenderError::Material {
+                    material: m.name.clone(),
+                    field,
+                    message,
+                })?;
+            materials.push(GpuMaterial {
+                name: m.name.clone(),
+                textures: texture::prepare(device, normals, m, &mut cache)?,
+                params: m.params.clone(),
+                features: Features::of(&m.params, m.albedo.is_some()),
+            });
+        }
+        let mut objects = Vec::new();
+        for (index, o) in scene.objects.iter().enumerate() {
+            if o.material >= materials.len() {
+                return Err(RenderError::Scene(format!(
+                    "object `{}` uses material {} of {}",
+                    o.name,
+                    o.material,
+                    materials.len()
+                )));
+            }
+            if o.mesh.indices.is_empty() {
+                continue;
+            }
+            let vertices = upload_buffer(
+                device,
+                &format!("{} vertices", o.name),
+                Vertex::as_bytes(&o.mesh.vertices),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+            )?;
+            let indices = upload_buffer(
+                device,
+                &format!("{} indices", o.name),
+                bytemuck::cast_slice(&o.mesh.indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?;
+            objects.push(GpuObject {
+                name: o.name.clone(),
+                vertices,
+                indices,
+                count: o.mesh.indices.len() as u32,
+                material: o.material,
+                transform: o.transform,
+                uv_max: o.uv_max,
+                id: (index + 1) as f32,
+            });
+        }
+        let timestamps = device.adapter().timestamps_on_graphics;
+        let frames = (0..FRAMES_IN_FLIGHT)
+            .map(|slot| {
+                let uniforms = objects
+                    .iter()
+                    .map(|o| {
+                        Buffer::new(
+                            device,
+                            &format!("{} uniforms (frame {slot})", o.name),
+                            std::mem::size_of::<MaterialUniforms>() as u64,
+                            vk::BufferUsageFlags::UNIFORM_BUFFER,
+                            Memory::Upload,
+                        )
+                    })
+                    .collect::<cobble_vk::Result<Vec<_>>>()?;
+                let timer = timestamps
+                    .then(|| TimestampPool::new(device, &format!("frame {slot} timer"), 2))
+                    .transpose()?;
+                Ok(FrameSlot {
+                    uniforms,
+                    timer,
+                    submitted: None,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(PreparedScene {
+            objects,
+            materials,
+            frames,
+            next_slot: 0,
+        })
+    }
+
+    /// GPU memory of each material; an image shared by several materials
+    /// is listed under each, and counted as shared after the first.
+    pub fn material_memory(&self) -> Vec<MaterialMemory> {
+        let mut seen: Vec<(*const Image, usize)> = Vec::new();
+        self.materials
+            .iter()
+            .enumerate()
+            .map(|(index, m)| {
+                let mut mem = MaterialMemory {
+                    name: m.name.clone(),
+                    bytes: 0,
+                    shared_bytes: 0,
+                    shared_with: Vec::new(),
+                };
+                for img in m.textures.images() {
+                    let bytes = image_bytes(img);
+                    mem.bytes += bytes;
+                    match seen.iter().find(|(p, _)| *p == Arc::as_ptr(img)) {
+                        Some(&(_, owner)) if owner != index => {
+                            mem.shared_bytes += bytes;
+                            let owner = &self.materials[owner].name;
+                            if !mem.shared_with.contains(owner) {
+                                mem.shared_with.push(owner.clone());
+                            }
+                        }
+                        Some(_) => {}
+                        None => seen.push((Arc::as_ptr(img), index)),
+                    }
+                }
+                mem
+            })
+            .collect()
+    }
+
+    /// GPU bytes of every image of the scene, each counted once.
+    pub fn texture_bytes(&self) -> u64 {
+        let mut seen: Vec<*const Image> = Vec::new();
+        let mut total = 0;
+        for img in self.materials.iter().flat_map(|m| m.textures.images()) {
+            if !seen.contains(&Arc::as_ptr(img)) {
+                seen.push(Arc::as_ptr(img));
+                total += image_bytes(img);
+            }
+        }
+        total
+    }
+
+    /// The slot the next offscreen frame uses (round robin).
+    pub(crate) fn take_slot(&mut self) -> usize {
+        let slot = self.next_slot;
+        self.next_slot = (self.next_slot + 1) % FRAMES_IN_FLIGHT;
+        slot
+    }
+
+    /// GPU time of the scene pass last recorded in `slot`, in
+    /// milliseconds; call once that frame's submission has completed.
+    /// `None` when the device has no timestamps.
+    pub fn gpu_ms(&self, slot: usize) -> Result<Option<f64>> {
+        let Some(timer) = self.frames.get(slot).and_then(|f| f.timer.as_ref()) else {
+            return Ok(None);
+        };
+        let ts = timer.read_ns()?;
+        Ok(Some((ts[1] - ts[0]) / 1e6))
+    }
+}
