@@ -18,23 +18,16 @@ type Job = (String, String, Vec<(String, String)>);
 /// One row of `src/method_table.rs`: (name, define, refinement, writes depth).
 type MethodRow = (&'static str, &'static str, &'static str, bool);
 
-macro_rules! method_table {
-    ($(
-        $(#[doc = $doc:literal])*
-        $variant:ident {
-            name: $name:literal,
-            define: $define:literal,
-            refine: $refine:ident($steps:literal),
-            samples: $samples:ident,
-            depth: $depth:literal $(,)?
-        }
-    ),* $(,)?) => {
-        /// The method table, in its order (the shader's `METHOD` values).
+/// Expands the method table into [`METHODS`], in its order (the shader's
+/// `METHOD` values).
+macro_rules! methods {
+    ($(($v:ident, $name:literal, $define:literal, $refine:ident, $steps:literal, $samples:ident, $depth:literal, $doc:expr))*) => {
         const METHODS: &[MethodRow] = &[$(($name, $define, stringify!($refine), $depth)),*];
     };
 }
 
 include!("src/method_table.rs");
+method_table!(methods);
 
 /// Variants of `material.frag`: every method with and without the depth
 /// write (only for methods that write depth) and the AOV outputs. Each
@@ -139,17 +132,11 @@ fn main() {
                     )
                     .unwrap();
                 }
-                let members: Vec<String> = reflect_uniform_block(&words)
-                    .iter()
-                    .map(|(n, o)| format!("({n:?}, {o})"))
-                    .collect();
-                writeln!(
-                    generated,
-                    "/// Members of the set-0 binding-0 uniform block of `{name}`: (name, std140 offset); names are empty after optimisation.\n\
-                     pub static {upper}_UNIFORMS: &[(&str, u32)] = &[{}];",
-                    members.join(", ")
-                )
-                .unwrap();
+                generated.push_str(&uniform_block_static(
+                    &format!("{upper}_UNIFORMS"),
+                    &format!("of `{name}` (names are empty after optimisation)"),
+                    &words,
+                ));
                 let bindings = reflect_bindings(&words);
                 let list: Vec<String> = bindings
                     .iter()
@@ -181,19 +168,11 @@ fn main() {
     // written come from one unoptimised compile of the vertex stage.
     let vert = std::fs::read_to_string(glsl.join("material.vert")).expect("read shader");
     match compile(&compiler, &glsl, "material.vert", &vert, &[], false) {
-        Ok(words) => {
-            let members: Vec<String> = reflect_uniform_block(&words)
-                .iter()
-                .map(|(n, o)| format!("({n:?}, {o})"))
-                .collect();
-            writeln!(
-                generated,
-                "/// The uniform block as written (unoptimised `material.vert`): (member name, std140 offset).\n\
-                 pub static UNIFORM_BLOCK: &[(&str, u32)] = &[{}];",
-                members.join(", ")
-            )
-            .unwrap();
-        }
+        Ok(words) => generated.push_str(&uniform_block_static(
+            "UNIFORM_BLOCK",
+            "as written (unoptimised `material.vert`)",
+            &words,
+        )),
         Err(msg) => {
             eprintln!("{msg}");
             std::process::exit(1);
@@ -268,6 +247,22 @@ fn compile(
     Ok(art.as_binary().to_vec())
 }
 
+/// The instructions of a SPIR-V module after its 5-word header: (opcode,
+/// the instruction's words including the first).
+fn instructions(words: &[u32]) -> impl Iterator<Item = (u32, &[u32])> {
+    let mut i = 5;
+    std::iter::from_fn(move || {
+        let first = *words.get(i)?;
+        let len = (first >> 16) as usize;
+        if len == 0 {
+            return None;
+        }
+        let w = &words[i..(i + len).min(words.len())];
+        i += len;
+        Some((first & 0xffff, w))
+    })
+}
+
 /// Minimal SPIR-V reflection: (binding, kind) of every set-0 resource.
 fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
     use std::collections::HashMap;
@@ -276,14 +271,7 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
     let mut pointer: HashMap<u32, u32> = HashMap::new(); // ptr type -> pointee
     let mut kind: HashMap<u32, u8> = HashMap::new(); // type id -> kind
     let mut vars: Vec<(u32, u32, u32)> = Vec::new(); // (id, ptr type, storage class)
-    let mut i = 5;
-    while i < words.len() {
-        let op = words[i] & 0xffff;
-        let len = (words[i] >> 16) as usize;
-        if len == 0 {
-            break;
-        }
-        let w = &words[i..(i + len).min(words.len())];
+    for (op, w) in instructions(words) {
         match op {
             71 if w.len() >= 4 && w[2] == 33 => {
                 binding.insert(w[1], w[3]);
@@ -306,7 +294,6 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
             59 if w.len() >= 4 => vars.push((w[2], w[1], w[3])),
             _ => {}
         }
-        i += len;
     }
     let mut out: Vec<(u32, u8)> = vars
         .iter()
@@ -320,6 +307,20 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
         .collect();
     out.sort();
     out
+}
+
+/// A `static` listing the uniform block's (member name, std140 offset) of
+/// the module `words`, documented as the block `what`.
+fn uniform_block_static(ident: &str, what: &str, words: &[u32]) -> String {
+    let members: Vec<String> = reflect_uniform_block(words)
+        .iter()
+        .map(|(n, o)| format!("({n:?}, {o})"))
+        .collect();
+    format!(
+        "/// The set-0 binding-0 uniform block {what}: (member name, std140 offset).\n\
+         pub static {ident}: &[(&str, u32)] = &[{}];\n",
+        members.join(", ")
+    )
 }
 
 /// A SPIR-V literal string starting at `w[0]` (nul-terminated, packed
@@ -342,14 +343,7 @@ fn reflect_uniform_block(words: &[u32]) -> Vec<(String, u32)> {
     let mut deco: HashMap<(u32, u32), u32> = HashMap::new(); // (id, decoration) -> value
     let mut pointer: HashMap<u32, u32> = HashMap::new();
     let mut uniform_vars: Vec<(u32, u32)> = Vec::new(); // (id, ptr type)
-    let mut i = 5;
-    while i < words.len() {
-        let op = words[i] & 0xffff;
-        let len = (words[i] >> 16) as usize;
-        if len == 0 {
-            break;
-        }
-        let w = &words[i..(i + len).min(words.len())];
+    for (op, w) in instructions(words) {
         match op {
             6 if w.len() >= 4 => {
                 names.insert((w[1], w[2]), spirv_string(&w[3..]));
@@ -366,7 +360,6 @@ fn reflect_uniform_block(words: &[u32]) -> Vec<(String, u32)> {
             59 if w.len() >= 4 && w[3] == 2 => uniform_vars.push((w[2], w[1])),
             _ => {}
         }
-        i += len;
     }
     let Some(block) = uniform_vars
         .iter()

@@ -1,4 +1,5 @@
-//! The std140 uniform block of the material stages and the vertex layout.
+//! The material stages' interface: the std140 uniform block, the set-0
+//! bindings beside it, and the vertex layout.
 //!
 //! [`MaterialUniforms`] mirrors the block `Uniforms` of `glsl/common.glsl`
 //! field by field, with the same names; a unit test checks every member's
@@ -6,7 +7,7 @@
 //! two cannot drift apart.
 
 use cobble_scene::Vertex;
-use cobble_vk::{vk, VertexAttribute};
+use cobble_vk::{vk, Binding, BindingKind, VertexAttribute};
 use glam::{Mat4, Vec3};
 
 /// Uniform block `Uniforms` of `glsl/common.glsl`, std140 (a `vec3`
@@ -110,6 +111,33 @@ pub const UNIFORM_FIELDS: &[(&str, usize)] = {
         object_id
     )
 };
+
+/// Set-0 layout of the material pipelines (checked against the shaders):
+/// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo.
+pub const MATERIAL_BINDINGS: [Binding; 4] = [
+    Binding {
+        binding: 0,
+        kind: BindingKind::UniformBuffer,
+        stages: vk::ShaderStageFlags::from_raw(
+            vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+        ),
+    },
+    Binding {
+        binding: 1,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 2,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 3,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+];
 
 /// Vertex attributes of [`Vertex`] at binding 0.
 pub const VERTEX_ATTRIBUTES: [VertexAttribute; 4] = [

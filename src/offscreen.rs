@@ -182,9 +182,9 @@ impl Renderer {
             if let Some(buffer) = &r.buffer {
                 cmd.barrier(&r.image, Access::TransferRead);
                 cmd.copy_image_to_buffer(&r.image, buffer);
-                cmd.buffer_barrier(buffer, Access::TransferWrite, Access::HostRead);
             }
         }
+        cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
         cmd.end_label();
         let done = cmd.submit(&[])?;
         scene.frames[slot].submitted = Some(done);

@@ -30,23 +30,15 @@ pub enum SampleRule {
     Texels,
 }
 
-macro_rules! method_table {
-    ($(
-        $(#[doc = $doc:literal])*
-        $variant:ident {
-            name: $name:literal,
-            define: $define:literal,
-            refine: $refine:ident($steps:literal),
-            samples: $samples:ident,
-            depth: $depth:literal $(,)?
-        }
-    ),* $(,)?) => {
+/// Expands the method table into the `Method` enum and its properties.
+macro_rules! methods {
+    ($(($variant:ident, $name:literal, $define:literal, $refine:ident, $steps:literal, $samples:ident, $depth:literal, $doc:expr))*) => {
         /// The parallax method (one GLSL core; each method is a define).
         /// Defined in `src/method_table.rs`, the one table `build.rs`
         /// compiles the shader variants from.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum Method {
-            $($(#[doc = $doc])* $variant,)*
+            $(#[doc = $doc] $variant,)*
         }
 
         impl Method {
@@ -85,13 +77,14 @@ macro_rules! method_table {
 
             /// The table's description of the method (for help listings).
             pub fn summary(self) -> &'static str {
-                match self { $(Method::$variant => concat!($($doc),*).trim(),)* }
+                match self { $(Method::$variant => $doc.trim(),)* }
             }
         }
     };
 }
 
 include!("method_table.rs");
+method_table!(methods);
 
 impl Method {
     pub fn parse(s: &str) -> Option<Method> {

@@ -1,5 +1,4 @@
-//! Material pipelines: the set-0 layout every variant shares, the key that
-//! selects a variant (method, material features, outputs, target formats)
+//! Material pipelines: the key that selects a variant (method, material features, outputs, target formats)
 //! and the cache that creates each pipeline once.
 //!
 //! Invariant: a pipeline is created only by [`PipelineCache::ensure`],
@@ -9,39 +8,12 @@
 use std::collections::HashMap;
 
 use cobble_scene::{HeightConvention, MaterialParams, NormalConvention};
-use cobble_vk::{vk, Binding, BindingKind, Device, GraphicsDesc, Pipeline};
+use cobble_vk::{vk, Device, GraphicsDesc, Pipeline};
 
 use crate::error::{RenderError, Result};
-use crate::gpu::{VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::gpu::{MATERIAL_BINDINGS, VERTEX_ATTRIBUTES, VERTEX_STRIDE};
 use crate::options::Method;
 use crate::shaders;
-
-/// Set-0 layout of the material pipelines (checked against the shaders):
-/// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo.
-pub const MATERIAL_BINDINGS: [Binding; 4] = [
-    Binding {
-        binding: 0,
-        kind: BindingKind::UniformBuffer,
-        stages: vk::ShaderStageFlags::from_raw(
-            vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-        ),
-    },
-    Binding {
-        binding: 1,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::FRAGMENT,
-    },
-    Binding {
-        binding: 2,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::FRAGMENT,
-    },
-    Binding {
-        binding: 3,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::FRAGMENT,
-    },
-];
 
 /// Formats of the attachments a frame is recorded into.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -191,6 +163,7 @@ impl PipelineCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cobble_vk::BindingKind;
 
     fn kind_code(k: BindingKind) -> u8 {
         match k {

@@ -112,15 +112,16 @@ impl PreparedScene {
             if o.mesh.indices.is_empty() {
                 continue;
             }
-            let vertices = upload_buffer(
-                device,
-                &format!("{} vertices", o.name),
+            let upload = |what: &str, bytes: &[u8], usage| {
+                upload_buffer(device, &format!("{} {what}", o.name), bytes, usage)
+            };
+            let vertices = upload(
+                "vertices",
                 Vertex::as_bytes(&o.mesh.vertices),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
             )?;
-            let indices = upload_buffer(
-                device,
-                &format!("{} indices", o.name),
+            let indices = upload(
+                "indices",
                 bytemuck::cast_slice(&o.mesh.indices),
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?;

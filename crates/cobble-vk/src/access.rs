@@ -31,42 +31,23 @@ pub enum Access {
     General,
 }
 
-/// (stages, access, layout) of a state.
+/// (stages, access, layout) of a state. One row per state, kept as a table.
+#[rustfmt::skip]
 pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout) {
     use vk::AccessFlags2 as A;
     use vk::ImageLayout as L;
     use vk::PipelineStageFlags2 as S;
     match a {
-        Access::Undefined => (S::NONE, A::NONE, L::UNDEFINED),
-        Access::TransferRead => (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
-        Access::TransferWrite => (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
-        Access::ColorAttachment => (
-            S::COLOR_ATTACHMENT_OUTPUT,
-            A::COLOR_ATTACHMENT_WRITE | A::COLOR_ATTACHMENT_READ,
-            L::COLOR_ATTACHMENT_OPTIMAL,
-        ),
-        Access::DepthAttachment => (
-            S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
-            A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            L::DEPTH_ATTACHMENT_OPTIMAL,
-        ),
-        Access::FragmentSampled => (
-            S::FRAGMENT_SHADER,
-            A::SHADER_SAMPLED_READ,
-            L::SHADER_READ_ONLY_OPTIMAL,
-        ),
-        Access::ComputeRead => (
-            S::COMPUTE_SHADER,
-            A::SHADER_SAMPLED_READ | A::SHADER_STORAGE_READ,
-            L::SHADER_READ_ONLY_OPTIMAL,
-        ),
-        Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
-        Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
-        Access::General => (
-            S::ALL_COMMANDS,
-            A::MEMORY_READ | A::MEMORY_WRITE,
-            L::GENERAL,
-        ),
+        Access::Undefined       => (S::NONE, A::NONE, L::UNDEFINED),
+        Access::TransferRead    => (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
+        Access::TransferWrite   => (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+        Access::ColorAttachment => (S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE | A::COLOR_ATTACHMENT_READ, L::COLOR_ATTACHMENT_OPTIMAL),
+        Access::DepthAttachment => (S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS, A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE, L::DEPTH_ATTACHMENT_OPTIMAL),
+        Access::FragmentSampled => (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
+        Access::ComputeRead     => (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ | A::SHADER_STORAGE_READ, L::SHADER_READ_ONLY_OPTIMAL),
+        Access::ComputeWrite    => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
+        Access::HostRead        => (S::HOST, A::HOST_READ, L::GENERAL),
+        Access::General         => (S::ALL_COMMANDS, A::MEMORY_READ | A::MEMORY_WRITE, L::GENERAL),
     }
 }
 

@@ -272,22 +272,19 @@ impl CommandBuffer {
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 
-    /// Makes `from` accesses of a buffer visible to `to` accesses.
-    pub fn buffer_barrier(&mut self, buffer: &Buffer, from: Access, to: Access) {
+    /// Makes `from` accesses visible to `to` accesses for every buffer: a
+    /// global memory barrier (on cobble's one queue a per-buffer barrier
+    /// orders nothing more).
+    pub fn memory_barrier(&mut self, from: Access, to: Access) {
         let (src_stage, src_access, _) = info(from);
         let (dst_stage, dst_access, _) = info(to);
-        let b = [vk::BufferMemoryBarrier2::default()
+        let b = [vk::MemoryBarrier2::default()
             .src_stage_mask(src_stage)
             .src_access_mask(src_access)
             .dst_stage_mask(dst_stage)
-            .dst_access_mask(dst_access)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .buffer(buffer.raw())
-            .offset(0)
-            .size(vk::WHOLE_SIZE)];
-        let dep = vk::DependencyInfo::default().buffer_memory_barriers(&b);
-        // SAFETY: recording state; the buffer is live.
+            .dst_access_mask(dst_access)];
+        let dep = vk::DependencyInfo::default().memory_barriers(&b);
+        // SAFETY: recording state.
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 

@@ -89,7 +89,7 @@ pub fn read_image(device: &Device, image: &Image) -> Result<Vec<u8>> {
     cmd.begin_label("readback");
     cmd.barrier_levels(image, Access::TransferRead, 0, 1);
     cmd.copy_image_to_buffer(image, &buffer);
-    cmd.buffer_barrier(&buffer, Access::TransferWrite, Access::HostRead);
+    cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
     cmd.end_label();
     let done = cmd.submit(&[])?;
     device.wait(done)?;

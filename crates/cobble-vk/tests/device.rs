@@ -331,7 +331,7 @@ fn restart_reuses_one_command_buffer() {
         cmd.clear_color(&img, [f32::from(frame) / 255.0, 0.0, 0.0, 1.0]);
         cmd.barrier(&img, Access::TransferRead);
         cmd.copy_image_to_buffer(&img, &buf);
-        cmd.buffer_barrier(&buf, Access::TransferWrite, Access::HostRead);
+        cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
         let done = cmd.submit(&[]).unwrap();
         d.wait(done).unwrap();
         assert_eq!(&buf.read().unwrap()[..4], [frame, 0, 0, 255]);
