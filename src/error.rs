@@ -11,6 +11,15 @@ pub enum RenderError {
         field: &'static str,
         message: String,
     },
+    /// A material image the device cannot hold (too large, unsupported);
+    /// `field` is the material's field the image comes from. The source's
+    /// text is part of the message (not a separate `source()`).
+    #[error("material `{material}`: `{field}`: {error}")]
+    Texture {
+        material: String,
+        field: &'static str,
+        error: cobble_vk::VkError,
+    },
     #[error("scene: {0}")]
     Scene(String),
     #[error("no pipeline prepared for {0}; call Renderer::prepare_pipelines first")]

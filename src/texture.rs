@@ -24,7 +24,7 @@ use cobble_vk::{
     ImageDesc, Pipeline, Sampler, SamplerDesc,
 };
 
-use crate::error::Result;
+use crate::error::{RenderError, Result};
 use crate::shaders;
 
 /// GPU images of one material (shared with other materials of the scene
@@ -132,37 +132,67 @@ fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
     cmd.barrier(image, last);
 }
 
-/// An RGBA8 image with a full mip chain; `storage` for compute writes
-/// (UNORM only: sRGB formats are not storage-capable).
-fn color_image(
+/// Records the upload of `data` into level 0 of `image` (its staging buffer
+/// kept in `staging` until the submission) and its mip chain; the image
+/// ends in `FragmentSampled`.
+fn upload(
+    cmd: &mut CommandBuffer,
     device: &Device,
-    name: &str,
-    w: u32,
-    h: u32,
-    srgb: bool,
-    storage: bool,
-) -> Result<Image> {
+    image: Image,
+    data: &[u8],
+    staging: &mut Vec<cobble_vk::Buffer>,
+) -> Result<Arc<Image>> {
+    staging.push(upload_level0(cmd, device, &image, data)?);
+    build_mips(cmd, &image, Access::FragmentSampled);
+    Ok(Arc::new(image))
+}
+
+/// What an RGBA8 material image holds.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ColorKind {
+    /// A normal map given as an image (UNORM).
+    Normal,
+    /// A normal map written by the compute pass (UNORM: sRGB formats are
+    /// not storage-capable).
+    Derived,
+    /// Albedo (sRGB).
+    Albedo,
+}
+
+/// An RGBA8 image of `kind` for material `material`, with a full mip chain.
+fn color_image(device: &Device, material: &str, w: u32, h: u32, kind: ColorKind) -> Result<Image> {
     let mut usage = vk::ImageUsageFlags::SAMPLED
         | vk::ImageUsageFlags::TRANSFER_DST
         | vk::ImageUsageFlags::TRANSFER_SRC;
-    if storage {
+    if kind == ColorKind::Derived {
         usage |= vk::ImageUsageFlags::STORAGE;
     }
-    Ok(Image::new(
+    let (label, field, format) = match kind {
+        ColorKind::Normal => ("normal", "normal", vk::Format::R8G8B8A8_UNORM),
+        ColorKind::Derived => ("normal (derived)", "height", vk::Format::R8G8B8A8_UNORM),
+        ColorKind::Albedo => ("albedo", "albedo", vk::Format::R8G8B8A8_SRGB),
+    };
+    Image::new(
         device,
         &ImageDesc {
-            name,
+            name: &format!("{material} {label}"),
             width: w,
             height: h,
             mips: ImageDesc::full_mips(w, h),
-            format: if srgb {
-                vk::Format::R8G8B8A8_SRGB
-            } else {
-                vk::Format::R8G8B8A8_UNORM
-            },
+            format,
             usage,
         },
-    )?)
+    )
+    .map_err(|e| texture_error(material, field, e))
+}
+
+/// A material image's creation error, naming the material and field.
+fn texture_error(material: &str, field: &'static str, error: cobble_vk::VkError) -> RenderError {
+    RenderError::Texture {
+        material: material.to_string(),
+        field,
+        error,
+    }
 }
 
 /// Uploads and prepares one material's textures in one submission,
@@ -238,37 +268,20 @@ pub fn prepare(
                         | vk::ImageUsageFlags::TRANSFER_DST
                         | vk::ImageUsageFlags::TRANSFER_SRC,
                 },
-            )?;
-            staging.push(upload_level0(&mut cmd, device, &img, &height_bytes)?);
-            build_mips(&mut cmd, &img, Access::FragmentSampled);
-            Arc::new(img)
+            )
+            .map_err(|e| texture_error(name, "height", e))?;
+            upload(&mut cmd, device, img, &height_bytes, &mut staging)?
         }
     };
 
     let normal = match (cache.images.get(&normal_key), &material.normal) {
         (Some(img), _) => img.clone(),
         (None, Some(n)) => {
-            let img = color_image(
-                device,
-                &format!("{name} normal"),
-                n.width,
-                n.height,
-                false,
-                false,
-            )?;
-            staging.push(upload_level0(&mut cmd, device, &img, &n.data)?);
-            build_mips(&mut cmd, &img, Access::FragmentSampled);
-            Arc::new(img)
+            let img = color_image(device, name, n.width, n.height, ColorKind::Normal)?;
+            upload(&mut cmd, device, img, &n.data, &mut staging)?
         }
         (None, None) => {
-            let img = color_image(
-                device,
-                &format!("{name} normal (derived)"),
-                h.width,
-                h.height,
-                false,
-                true,
-            )?;
+            let img = color_image(device, name, h.width, h.height, ColorKind::Derived)?;
             let level0 = keep_view.insert(img.level_view(0)?);
             cmd.begin_label("normals from height");
             cmd.barrier(&height, Access::ComputeRead);
@@ -308,17 +321,8 @@ pub fn prepare(
     ) {
         (Some(img), _) => Some(img.clone()),
         (None, Some(a)) => {
-            let img = color_image(
-                device,
-                &format!("{name} albedo"),
-                a.width,
-                a.height,
-                true,
-                false,
-            )?;
-            staging.push(upload_level0(&mut cmd, device, &img, &a.data)?);
-            build_mips(&mut cmd, &img, Access::FragmentSampled);
-            Some(Arc::new(img))
+            let img = color_image(device, name, a.width, a.height, ColorKind::Albedo)?;
+            Some(upload(&mut cmd, device, img, &a.data, &mut staging)?)
         }
         (None, None) => None,
     };

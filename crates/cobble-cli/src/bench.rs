@@ -228,7 +228,9 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             aov: true,
             ..Default::default()
         };
-        let mut prepared = renderer.prepare(&scene, &base)?;
+        let mut prepared = renderer
+            .prepare(&scene, &base)
+            .with_context(|| path.display().to_string())?;
         let view = View::of(&scene);
         let object = &scene.objects[0];
         let material = &scene.materials[object.material];

@@ -214,8 +214,19 @@ fn is_input_error(e: &anyhow::Error) -> bool {
                 )
             )
             || matches!(
+                c.downcast_ref::<VkError>(),
+                Some(VkError::ImageLimit { .. })
+            )
+            || matches!(
                 c.downcast_ref::<cobble::RenderError>(),
-                Some(cobble::RenderError::Material { .. } | cobble::RenderError::Option { .. })
+                Some(
+                    cobble::RenderError::Material { .. }
+                        | cobble::RenderError::Option { .. }
+                        | cobble::RenderError::Texture {
+                            error: VkError::ImageLimit { .. },
+                            ..
+                        }
+                )
             )
     })
 }
@@ -231,7 +242,9 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 let adapter = instance.choose_adapter()?;
                 let device = Device::with_adapter(instance, adapter)?;
                 let mut renderer = Renderer::new(device)?;
-                let prepared = renderer.prepare(&scene, &RenderOptions::default())?;
+                let prepared = renderer
+                    .prepare(&scene, &RenderOptions::default())
+                    .with_context(|| path.display().to_string())?;
                 let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
                 println!("scene {}", path.display());
                 for m in prepared.material_memory() {
@@ -370,7 +383,11 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let adapter = instance.choose_adapter()?;
             let device = Device::with_adapter(instance, adapter)?;
             let mut renderer = Renderer::new(device)?;
-            let mut prepared = renderer.prepare(&scene, &opts)?;
+            let mut prepared = renderer.prepare(&scene, &opts).with_context(|| {
+                scene_path
+                    .as_ref()
+                    .map_or("the built-in scene".into(), |p| p.display().to_string())
+            })?;
             let frame = renderer
                 .render(&mut prepared, &View::of(&scene), &opts)
                 .context("rendering")?;

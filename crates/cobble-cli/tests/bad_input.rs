@@ -264,3 +264,55 @@ fn scene_path_that_is_a_directory() {
     assert!(err.contains(dir().to_str().unwrap()), "{err}");
     let _ = Path::new("");
 }
+
+/// Images beyond what the device can hold (wider than its
+/// `maxImageDimension2D`, 16384 on lavapipe) are refused before any image
+/// is created, for every image field, with exit 2 naming the scene file,
+/// the field, the size and the limit: the driver never sees them.
+#[test]
+fn images_beyond_device_limits() {
+    let d = dir();
+    for w in [16385u32, 70000] {
+        image::GrayImage::from_pixel(w, 1, image::Luma([128]))
+            .save(d.join(format!("wide{w}.png")))
+            .unwrap();
+    }
+    image::RgbaImage::from_pixel(70000, 1, image::Rgba([128, 128, 255, 255]))
+        .save(d.join("wide-rgba.png"))
+        .unwrap();
+    let with_map = |key: &str| {
+        GOOD.replace(
+            "depth_scale = 0.05",
+            &format!("depth_scale = 0.05\n{key} = \"wide-rgba.png\""),
+        )
+    };
+    let cases = [
+        (
+            "limit_height_16385.toml",
+            GOOD.replace("builtin:cobblestone", "wide16385.png"),
+            "`height`",
+            "16385×1",
+        ),
+        (
+            "limit_height_70000.toml",
+            GOOD.replace("builtin:cobblestone", "wide70000.png"),
+            "`height`",
+            "70000×1",
+        ),
+        (
+            "limit_normal.toml",
+            with_map("normal"),
+            "`normal`",
+            "70000×1",
+        ),
+        (
+            "limit_albedo.toml",
+            with_map("albedo"),
+            "`albedo`",
+            "70000×1",
+        ),
+    ];
+    for (name, text, field, size) in cases {
+        expect_error(name, &text, &[field, size, "maxImageDimension2D"]);
+    }
+}

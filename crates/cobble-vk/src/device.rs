@@ -24,6 +24,7 @@ use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 
 use crate::error::{CallExt, Result, VkError};
 use crate::instance::{AdapterInfo, Instance, InstanceDesc, DEVICE_EXTENSIONS};
+use crate::resource::ImageDesc;
 use crate::sync::create_timeline;
 use crate::validation::ValidationLog;
 
@@ -232,6 +233,77 @@ impl Device {
     /// Destroys every queued handle whose submission has completed.
     pub fn collect_garbage(&self) -> Result<()> {
         self.shared.collect(self.shared.completed()?);
+        Ok(())
+    }
+
+    /// Checks that the device can create the image `desc` describes, before
+    /// anything is allocated: a non-zero size within `maxImageDimension2D`,
+    /// a format supported for its usage with this extent and level count,
+    /// and a size within the format's `maxResourceSize` and the largest
+    /// device-local heap. A driver handed an image beyond its limits may
+    /// crash; this is the one place every image is checked.
+    pub fn check_image(&self, desc: &ImageDesc) -> Result<()> {
+        let limit = |limit: String| VkError::ImageLimit {
+            name: desc.name.to_string(),
+            width: desc.width,
+            height: desc.height,
+            format: desc.format,
+            limit,
+        };
+        if desc.width == 0 || desc.height == 0 || desc.mips == 0 {
+            return Err(VkError::Invalid(format!(
+                "image `{}` has zero size ({}x{}, {} mips)",
+                desc.name, desc.width, desc.height, desc.mips
+            )));
+        }
+        let a = &self.shared.adapter;
+        let max = a.max_image_dimension_2d;
+        if desc.width > max || desc.height > max {
+            return Err(limit(format!("maxImageDimension2D ({max})")));
+        }
+        // SAFETY: the physical device belongs to this instance.
+        let props = unsafe {
+            self.shared
+                .instance
+                .raw
+                .get_physical_device_image_format_properties(
+                    a.raw,
+                    desc.format,
+                    vk::ImageType::TYPE_2D,
+                    vk::ImageTiling::OPTIMAL,
+                    desc.usage,
+                    vk::ImageCreateFlags::empty(),
+                )
+        }
+        .map_err(|_| limit("supported formats (not supported for this usage)".into()))?;
+        let e = props.max_extent;
+        if desc.width > e.width || desc.height > e.height {
+            return Err(limit(format!(
+                "largest {:?} extent ({}×{})",
+                desc.format, e.width, e.height
+            )));
+        }
+        if desc.mips > props.max_mip_levels {
+            return Err(limit(format!("maxMipLevels ({})", props.max_mip_levels)));
+        }
+        let bytes = crate::conv::image_bytes(desc.format, desc.width, desc.height, desc.mips);
+        if let Some(bytes) = bytes {
+            if bytes > props.max_resource_size {
+                return Err(limit(format!(
+                    "maxResourceSize ({} bytes)",
+                    props.max_resource_size
+                )));
+            }
+            let heap = a
+                .heaps
+                .iter()
+                .filter(|(_, local)| *local)
+                .map(|(s, _)| *s)
+                .max();
+            if let Some(heap) = heap.filter(|h| bytes > *h) {
+                return Err(limit(format!("largest device-local heap ({heap} bytes)")));
+            }
+        }
         Ok(())
     }
 

@@ -49,6 +49,16 @@ pub enum VkError {
         name: String,
         source: gpu_allocator::AllocationError,
     },
+    /// An image the device cannot create: its size, level count, format or
+    /// memory exceeds what the device supports (`limit` says which).
+    #[error("image `{name}` ({width}×{height}, {format:?}) exceeds the device's {limit}")]
+    ImageLimit {
+        name: String,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        limit: String,
+    },
     /// A caller passed something the layer cannot honour.
     #[error("invalid argument: {0}")]
     Invalid(String),

@@ -55,6 +55,8 @@ pub struct AdapterInfo {
     pub features: Vec<(&'static str, bool)>,
     /// (size in bytes, device-local) per memory heap.
     pub heaps: Vec<(u64, bool)>,
+    /// `maxImageDimension2D`: the largest width or height of a 2D image.
+    pub max_image_dimension_2d: u32,
     pub(crate) raw: vk::PhysicalDevice,
 }
 
@@ -326,6 +328,7 @@ impl Instance {
             timestamps_on_graphics,
             features,
             heaps,
+            max_image_dimension_2d: props.limits.max_image_dimension2_d,
             raw: pd,
         }
     }

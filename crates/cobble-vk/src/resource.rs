@@ -287,12 +287,7 @@ impl Image {
     /// of all its levels (`view()` is null for transfer-only images).
     pub fn new(device: &Device, desc: &ImageDesc) -> Result<Self> {
         let shared = &device.shared;
-        if desc.width == 0 || desc.height == 0 || desc.mips == 0 {
-            return Err(VkError::Invalid(format!(
-                "image `{}` has zero size ({}x{}, {} mips)",
-                desc.name, desc.width, desc.height, desc.mips
-            )));
-        }
+        device.check_image(desc)?;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)

@@ -405,3 +405,67 @@ fn borrowed_command_buffer_is_left_to_its_engine() {
     }
     assert_clean(&d);
 }
+
+/// Every image is checked against the device before it is created: beyond
+/// `maxImageDimension2D`, a format unsupported for the usage, or more
+/// levels than the format allows give `ImageLimit` naming the limit; the
+/// driver never sees the image and nothing is allocated.
+#[test]
+fn images_beyond_device_limits_are_refused() {
+    let d = device();
+    let max = d.adapter().max_image_dimension_2d;
+    assert!(max >= 4096, "Vulkan guarantees 4096, got {max}");
+    let before = d.allocations_made();
+    for (width, mips, format, usage, limit) in [
+        (
+            max + 1,
+            1,
+            vk::Format::R8_UNORM,
+            vk::ImageUsageFlags::SAMPLED,
+            "maxImageDimension2D",
+        ),
+        (
+            70_000,
+            1,
+            vk::Format::R8G8B8A8_UNORM,
+            vk::ImageUsageFlags::SAMPLED,
+            "maxImageDimension2D",
+        ),
+        // sRGB formats are not storage-capable.
+        (
+            64,
+            1,
+            vk::Format::R8G8B8A8_SRGB,
+            vk::ImageUsageFlags::STORAGE,
+            "supported formats",
+        ),
+        (
+            64,
+            40,
+            vk::Format::R8_UNORM,
+            vk::ImageUsageFlags::SAMPLED,
+            "maxMipLevels",
+        ),
+    ] {
+        let r = Image::new(
+            &d,
+            &ImageDesc {
+                name: "too much",
+                width,
+                height: 1,
+                mips,
+                format,
+                usage,
+            },
+        );
+        match r {
+            Err(VkError::ImageLimit { limit: l, .. }) => {
+                assert!(l.contains(limit), "{width} {format:?}: {l}")
+            }
+            Err(e) => panic!("{width} {format:?}: unexpected {e}"),
+            Ok(_) => panic!("{width} {format:?}: created"),
+        }
+    }
+    assert_eq!(d.allocations_made(), before, "nothing allocated");
+    assert_clean(&d);
+}
