@@ -275,6 +275,8 @@ impl Renderer {
                     },
                 ],
             );
+            // A mirroring transform reverses the winding of every triangle.
+            cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
             cmd.bind_mesh(&o.vertices, &o.indices);
             cmd.draw_indexed(o.count);
             cmd.end_label();

@@ -221,6 +221,75 @@ fn mirrored_uvs_render_as_the_mirror_image() {
     );
 }
 
+/// The world mirrored in the camera's symmetry plane x = 0 (every object's
+/// transform scaled by −1 in x, the light's x negated): the picture must be
+/// the mirror image of the unmirrored one, for the built-in plane, the
+/// sphere and an OBJ mesh. A mirroring transform reverses every triangle's
+/// winding; with a fixed front face the plane vanishes (back-face culled)
+/// and the sphere shows its inside, changing most covered pixels. Bounds:
+/// those of the mirrored-UV test above (rasterisation and filtering noise).
+#[test]
+fn mirrored_objects_render_as_the_mirror_image() {
+    let sphere = parse_scene(
+        &data("scenes/sphere.toml"),
+        r#"
+[camera]
+position = [0.0, 0.6, 2.4]
+target = [0.0, 0.0, 0.0]
+[[lights]]
+direction = [-0.6, 0.5, 0.4]
+[materials.m]
+height = "builtin:cobblestone"
+albedo = "builtin:cobblestone"
+depth_scale = 0.04
+[[objects]]
+mesh = "sphere"
+tiling = 2
+scale = 0.9
+translate = [0.3, 0.0, 0.0]
+material = "m"
+"#,
+    )
+    .unwrap();
+    let obj = load_scene(&data("scenes/obj-mesh.toml")).unwrap();
+    for (name, scene) in [("plane", Scene::plane()), ("sphere", sphere), ("obj", obj)] {
+        assert_eq!(
+            scene.camera.position.x, 0.0,
+            "{name}: camera off the mirror plane"
+        );
+        let mut mirrored = scene.clone();
+        let flip = glam::Mat4::from_scale(glam::Vec3::new(-1.0, 1.0, 1.0));
+        for o in &mut mirrored.objects {
+            o.transform = flip * o.transform;
+        }
+        for l in &mut mirrored.lights {
+            l.direction.x = -l.direction.x;
+        }
+        let opts = RenderOptions {
+            width: 128,
+            height: 128,
+            ..Default::default()
+        };
+        let a = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
+        let b = render_all(&mirrored, &[View::of(&mirrored)], &opts).remove(0);
+        let (w, h) = (a.width, a.height);
+        let mut diffs = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                diffs.push((luma(&a, x, y) - luma(&b, w - 1 - x, y)).abs());
+            }
+        }
+        diffs.sort_by(f32::total_cmp);
+        let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+        let p99 = diffs[diffs.len() * 99 / 100];
+        eprintln!("{name} mirrored: mean {mean:.4}, p99 {p99:.4}");
+        assert!(
+            mean < 0.01 && p99 < 0.08,
+            "{name}: mirrored picture differs: mean {mean:.4}, p99 {p99:.4}"
+        );
+    }
+}
+
 /// Close-up (one texel over ~50 pixels): hit depth along the middle
 /// scanline must be smooth. A stair-stepped surface (nearest sampling, or
 /// a step search without the linear intersection) jumps by ~1/n (> 0.02)

@@ -447,6 +447,19 @@ impl CommandBuffer {
         };
     }
 
+    /// Sets which winding is front-facing for the following draws:
+    /// counter-clockwise normally, clockwise for a mirroring transform (a
+    /// model matrix with a negative determinant reverses every triangle).
+    pub fn set_front_face(&mut self, clockwise: bool) {
+        let face = if clockwise {
+            vk::FrontFace::CLOCKWISE
+        } else {
+            vk::FrontFace::COUNTER_CLOCKWISE
+        };
+        // SAFETY: recording state; graphics pipelines make it dynamic.
+        unsafe { self.d().cmd_set_front_face(self.raw, face) };
+    }
+
     /// Binds a vertex buffer at binding 0 and an index buffer (u32).
     pub fn bind_mesh(&mut self, vertices: &Buffer, indices: &Buffer) {
         // SAFETY: live buffers with the right usage flags.

@@ -46,6 +46,8 @@ pub struct GraphicsDesc<'a> {
     pub attributes: &'a [VertexAttribute],
     pub color_formats: &'a [vk::Format],
     pub depth_format: Option<vk::Format>,
+    /// Cull back faces. Which winding is front is dynamic state (core
+    /// Vulkan 1.3): every draw sets it with `CommandBuffer::set_front_face`.
     pub cull_back: bool,
     pub bindings: &'a [Binding],
     pub push_constant_bytes: u32,
@@ -245,6 +247,7 @@ impl Pipeline {
             } else {
                 vk::CullModeFlags::NONE
             })
+            // Dynamic: set per draw with `CommandBuffer::set_front_face`.
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let ms = vk::PipelineMultisampleStateCreateInfo::default()
@@ -262,7 +265,11 @@ impl Pipeline {
             })
             .collect();
         let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
-        let dyn_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dyn_states = [
+            vk::DynamicState::VIEWPORT,
+            vk::DynamicState::SCISSOR,
+            vk::DynamicState::FRONT_FACE,
+        ];
         let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dyn_states);
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(desc.color_formats)
