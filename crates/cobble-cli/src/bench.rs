@@ -16,6 +16,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
+
+use crate::input;
+use crate::output::Staged;
 use cobble::options::SampleRule;
 use cobble::renderer::View;
 use cobble::scene::load_scene;
@@ -163,7 +166,12 @@ fn scene_files(dir: &Path, quick: bool) -> anyhow::Result<Vec<PathBuf>> {
         return Ok(vec![dir.to_path_buf()]);
     }
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read the scene directory", dir.display()))?
+        .map_err(|e| {
+            input(format!(
+                "--scenes: {}: cannot read the scene directory: {e}",
+                dir.display()
+            ))
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
@@ -182,7 +190,10 @@ fn scene_files(dir: &Path, quick: bool) -> anyhow::Result<Vec<PathBuf>> {
         }
     }
     if v.is_empty() {
-        bail!("{}: no scene files (*.toml)", dir.display());
+        bail!(input(format!(
+            "--scenes: {}: no scene files (*.toml)",
+            dir.display()
+        )));
     }
     Ok(v)
 }
@@ -201,7 +212,13 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("bench").join(today()));
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+    // Nothing is written before the end: check the output directory now,
+    // and load every scene before the first render.
+    crate::output::check_dir_creatable(&out, "--out").map_err(input)?;
+    let scenes = scenes
+        .into_iter()
+        .map(|p| load_scene(&p).map(|s| (p, s)))
+        .collect::<Result<Vec<_>, _>>()?;
     let per_scene: usize = args
         .methods
         .iter()
@@ -216,12 +233,11 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
     );
     let started = Instant::now();
     let mut rows = Vec::new();
-    for path in &scenes {
+    for (path, scene) in &scenes {
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let scene = load_scene(path)?;
         let base = RenderOptions {
             width: args.size,
             height: args.size,
@@ -229,9 +245,9 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             ..Default::default()
         };
         let mut prepared = renderer
-            .prepare(&scene, &base)
+            .prepare(scene, &base)
             .with_context(|| path.display().to_string())?;
-        let view = View::of(&scene);
+        let view = View::of(scene);
         let object = &scene.objects[0];
         let material = &scene.materials[object.material];
         let field = HeightField::of_material(material);
@@ -361,7 +377,9 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
         csv.push_str(&r.csv());
         csv.push('\n');
     }
-    std::fs::write(out.join("results.csv"), csv).context("writing results.csv")?;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut files = Staged::default();
+    files.text(&out.join("results.csv"), &csv)?;
     let mut md = format!(
         "# cobble bench\n\nDevice: {} · {}×{} · {:.0} s\n\n",
         renderer.device().adapter().name,
@@ -400,14 +418,13 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
             ));
         }
         md.push('\n');
-        std::fs::write(
-            out.join(format!("pareto-{scene}.svg")),
-            svg(&scene, &rs, &front),
-        )
-        .context("writing the Pareto plot")?;
+        files.text(
+            &out.join(format!("pareto-{scene}.svg")),
+            &svg(&scene, &rs, &front),
+        )?;
     }
-    std::fs::write(out.join("results.md"), md).context("writing results.md")?;
-    Ok(())
+    files.text(&out.join("results.md"), &md)?;
+    files.commit()
 }
 
 /// A scatter of GPU time (x) against p99 texel error (y, log scale), one

@@ -154,7 +154,7 @@ impl std::fmt::Display for InputError {
 }
 impl std::error::Error for InputError {}
 
-fn input(msg: impl Into<String>) -> anyhow::Error {
+pub(crate) fn input(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
 }
 
@@ -317,9 +317,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
         }
         Command::Evaluate { scene, aov } => {
             let scene = cobble::scene::load_scene(scene)?;
-            let aov = cobble::Aov::read_exr(aov).map_err(|e| input(e.to_string()))?;
+            let aov_path = aov;
+            let aov = cobble::Aov::read_exr(aov_path).map_err(|e| input(e.to_string()))?;
             let material = &scene.materials[scene.objects[0].material];
             let px = cobble_truth::metrics::samples(&aov, 1.0, material.params.lod_threshold);
+            check_aov_matches(&scene, &aov, &px)
+                .map_err(|m| input(format!("{}: {m}", aov_path.display())))?;
             let field = cobble_truth::HeightField::of_material(material);
             let r =
                 cobble_truth::metrics::evaluate(&field, material.params.depth_scale as f64, &px);
@@ -364,8 +367,13 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
             output::check_extension(out, "png").map_err(|m| input(format!("--out: {m}")))?;
+            output::check_writable(out, "--out").map_err(input)?;
             if let Some(a) = aov {
                 output::check_extension(a, "exr").map_err(|m| input(format!("--aov: {m}")))?;
+                output::check_writable(a, "--aov").map_err(input)?;
+                if a == out {
+                    bail!(input("--aov and --out name the same file"));
+                }
             }
             let scene = match (scene_path, builtin.as_str()) {
                 (Some(p), _) => cobble::scene::load_scene(p)?,
@@ -391,10 +399,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let frame = renderer
                 .render(&mut prepared, &View::of(&scene), &opts)
                 .context("rendering")?;
-            output::write_png(out, frame.width, frame.height, &frame.rgba8)?;
+            let mut files = output::Staged::default();
+            files.png(out, frame.width, frame.height, &frame.rgba8)?;
             if let (Some(path), Some(a)) = (aov, frame.aov.as_ref()) {
-                output::write_aov_exr(path, a)?;
+                files.aov_exr(path, a)?;
             }
+            files.commit()?;
             eprintln!(
                 "wrote {} ({}x{}, {} on {}, GPU {:.2} ms)",
                 out.display(),
@@ -407,6 +417,48 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             Ok(())
         }
     }
+}
+
+/// Whether an AOV file can have been rendered from `scene`: every object id
+/// it holds is one of the scene's, its first object covers pixels, and
+/// their entry UVs lie in the range of that object's mesh UVs.
+fn check_aov_matches(
+    scene: &Scene,
+    aov: &cobble::Aov,
+    first: &[cobble_truth::metrics::PixelSample],
+) -> Result<(), String> {
+    let ids = aov.channel(cobble::aov::OBJECT).unwrap_or(&[]);
+    let objects = scene.objects.len();
+    if let Some(bad) = ids
+        .iter()
+        .find(|&&id| !(id >= 0.0 && id <= objects as f32 && id.fract() == 0.0))
+    {
+        return Err(format!(
+            "holds object id {bad}, but the scene has {objects} object(s): rendered from another scene?"
+        ));
+    }
+    if first.is_empty() {
+        return Err("no pixel shows the scene's first object below its LOD threshold: rendered from another scene or view?".into());
+    }
+    // Entry UVs interpolate the mesh's vertex UVs: they lie in their box.
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for v in &scene.objects[0].mesh.vertices {
+        for k in 0..2 {
+            lo[k] = lo[k].min(v.uv[k] as f64);
+            hi[k] = hi[k].max(v.uv[k] as f64);
+        }
+    }
+    let slack = 1e-3 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1.0);
+    let outside = first
+        .iter()
+        .filter(|p| (0..2).any(|k| !(p.entry[k] >= lo[k] - slack && p.entry[k] <= hi[k] + slack)))
+        .count();
+    if outside > 0 {
+        return Err(format!(
+            "{outside} pixel(s) of the first object enter outside its mesh's UV range: rendered from another scene?"
+        ));
+    }
+    Ok(())
 }
 
 fn info(instance: &Instance) -> anyhow::Result<()> {
