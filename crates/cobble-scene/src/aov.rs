@@ -60,10 +60,12 @@ const _: () = assert!(CHANNELS.len() <= 4 * TARGETS && CHANNELS.len() > 4 * (TAR
 /// there is one) and what is wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum AovError {
-    #[error("{path}: cannot read: {source}")]
+    /// The OS error is printed in the message, not returned as a source
+    /// (so chain-walking formats print it once).
+    #[error("{path}: cannot read: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: {message}")]
     Exr { path: PathBuf, message: String },
@@ -186,9 +188,9 @@ impl Aov {
     /// [`CHANNELS`] (others are ignored), each a full-size plane. Only a
     /// regular file is opened, and the EXR size limits apply.
     pub fn read_exr(path: &Path) -> Result<Aov, AovError> {
-        let bytes = crate::file::read_regular(path).map_err(|source| AovError::Io {
+        let bytes = crate::file::read_regular(path).map_err(|error| AovError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let (w, h, mut list) =
             crate::images::exr_channels(&bytes).map_err(|message| AovError::Exr {

@@ -30,6 +30,37 @@ pub(crate) struct MaterialDef {
 }
 
 impl MaterialDef {
+    /// Whether this definition sets key `name` (a field name as written).
+    pub(crate) fn sets(&self, name: &str) -> bool {
+        macro_rules! sets {
+            ($($f:ident),*) => {
+                match name {
+                    $(stringify!($f) => self.$f.is_some(),)*
+                    _ => false,
+                }
+            };
+        }
+        sets!(
+            height,
+            normal,
+            albedo,
+            depth_scale,
+            n_min,
+            n_max,
+            lod_threshold,
+            lod_band,
+            shadows,
+            shadow_softening,
+            height_convention,
+            normal_convention,
+            addressing,
+            pixel_depth,
+            discard_outside,
+            specular,
+            specular_power
+        )
+    }
+
     /// This definition with every key `over` sets replacing ours.
     pub(crate) fn overridden_by(&self, over: &MaterialDef) -> MaterialDef {
         macro_rules! pick {

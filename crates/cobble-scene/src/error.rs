@@ -1,25 +1,67 @@
 //! Scene errors: each names the file and the field or line at fault.
+//!
+//! Invariant: every message is complete in its `Display`, and no variant
+//! returns a `source()`: the text of a wrapped error (an OS error, or the
+//! error of a file a scene field refers to) is printed exactly once, by
+//! `{}` and by chain-walking formats such as anyhow's `{:#}` alike.
 
 use std::path::PathBuf;
 
 /// Errors from loading or validating scene data.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("{path}: cannot read: {source}")]
+    /// A file could not be read (missing, not a regular file, no access).
+    #[error("{path}: cannot read: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        /// The OS error; printed in the message, not returned as a source.
+        error: std::io::Error,
     },
+    /// A scene file that is not valid TOML or not UTF-8 text; `message`
+    /// says where (line and column).
     #[error("{path}: {message}")]
     Parse { path: PathBuf, message: String },
+    /// A scene field with a wrong type or value. `message` starts with the
+    /// field's line where the scene text has it.
     #[error("{path}: `{field}`: {message}")]
     Field {
         path: PathBuf,
         field: String,
         message: String,
     },
+    /// An image file that does not decode or is unusable.
     #[error("{path}: image: {message}")]
     Image { path: PathBuf, message: String },
+    /// A mesh file whose content is unusable (no UVs, no triangles, ...).
     #[error("{path}: mesh: {message}")]
     Mesh { path: PathBuf, message: String },
+    /// An error at a line of a text file other than the scene (OBJ, MTL).
+    #[error("{path}:{line}: {message}")]
+    Syntax {
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        message: String,
+    },
+    /// The file a scene field refers to (an image, mesh or material
+    /// library) failed with `error`, which names that file.
+    #[error("{path}: `{field}`: {error}")]
+    Referenced {
+        /// The scene file.
+        path: PathBuf,
+        field: String,
+        error: Box<SceneError>,
+    },
+}
+
+impl SceneError {
+    /// The error of the file a scene field refers to, with its context:
+    /// the scene file `scene` and the `field` that names the file.
+    pub(crate) fn referenced(self, scene: &std::path::Path, field: impl Into<String>) -> Self {
+        SceneError::Referenced {
+            path: scene.to_path_buf(),
+            field: field.into(),
+            error: Box::new(self),
+        }
+    }
 }

@@ -53,6 +53,7 @@ pub(crate) mod tests {
     fn non_regular_files_are_refused_without_blocking() {
         let dir = temp_dir("scene");
         let fifo = make_fifo(&dir.join("height.png"));
+        let obj_fifo = make_fifo(&dir.join("mesh.obj"));
         let scene = |mesh: &str, height: &str| {
             format!(
                 "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
@@ -64,7 +65,7 @@ pub(crate) mod tests {
         for (text, culprit) in [
             (scene("plane", "height.png"), fifo.clone()),
             (scene("plane", "."), dir.clone()),
-            (scene("height.png", "builtin:cobblestone"), fifo.clone()),
+            (scene("mesh.obj", "builtin:cobblestone"), obj_fifo.clone()),
         ] {
             let Err(err) = crate::parse_scene(&dir.join("s.toml"), &text) else {
                 panic!("{} accepted", culprit.display());

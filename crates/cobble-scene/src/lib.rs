@@ -9,11 +9,14 @@ mod def;
 pub mod error;
 mod file;
 pub mod images;
+pub mod limits;
 pub mod load;
+mod locate;
 pub mod material;
 pub mod mesh;
 mod obj;
 pub mod scene;
+mod vector;
 
 pub use aov::Aov;
 pub use error::SceneError;

@@ -1,21 +1,40 @@
 //! The TOML scene format (see docs/material.md, "Scene files"). Parsing is
-//! strict: unknown keys, wrong types and out-of-range values are errors
-//! that name the file, the field and (for syntax errors) the line.
-//! Relative paths resolve against the scene file's directory.
+//! strict: unknown keys, wrong types, vectors of the wrong length and
+//! values outside the ranges of [`crate::limits`] are errors that name the
+//! file, the field and (where the text has it) the line. Relative paths
+//! resolve against the scene file's directory.
+//!
+//! Invariants: a [`Scene`] returned here satisfies the ranges of
+//! [`crate::limits`] (so the renderer's `f32` arithmetic stays finite);
+//! every error names the scene file and a field or line, and an error of a
+//! file a field refers to (image, mesh, material library) is wrapped in
+//! [`SceneError::Referenced`] naming that field.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::{EulerRot, Mat4, Quat, Vec3};
+use glam::{DMat4, DQuat, DVec3, EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 
 use crate::def::MaterialDef;
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
+use crate::limits::{
+    FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_RADIANCE, MAX_SIZE, MIN_NEAR, SCALE, TILING,
+};
+use crate::locate::Spans;
 use crate::material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
 use crate::mesh::{Mesh, Shape};
-use crate::obj;
+use crate::obj::{self, MtlMap, MtlMaterial};
 use crate::scene::{cobblestone_material, Camera, DirLight, Object, Scene};
+use crate::vector::{Scale, Vector};
+
+/// The built-in meshes, by the names a scene's `mesh` takes.
+pub const BUILTIN_MESHES: [&str; 4] = ["plane", "sphere", "cube", "torus"];
+
+/// The built-in images (`height` and `albedo`; there is no built-in
+/// normal map).
+pub const BUILTIN_IMAGES: [&str; 1] = ["builtin:cobblestone"];
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -23,6 +42,7 @@ struct SceneFile {
     camera: CameraDef,
     #[serde(default)]
     lights: Vec<LightDef>,
+    /// Ambient level, in [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_ambient")]
     ambient: f32,
     #[serde(default)]
@@ -38,20 +58,27 @@ fn default_ambient() -> f32 {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CameraDef {
-    position: [f32; 3],
-    target: [f32; 3],
+    /// |component| ≤ [`MAX_COORD`].
+    position: Vector<3>,
+    /// |component| ≤ [`MAX_COORD`]; not at `position`.
+    target: Vector<3>,
+    /// |component| ≤ [`MAX_COORD`]; non-zero and not parallel to the view.
     #[serde(default = "default_up")]
-    up: [f32; 3],
+    up: Vector<3>,
+    /// Degrees, in [`FOV_DEG`].
     #[serde(default = "default_fov")]
     fov: f32,
+    /// At least [`MIN_NEAR`].
     #[serde(default = "default_near")]
     near: f32,
+    /// Greater than `near`, at most [`MAX_FAR`] and
+    /// [`MAX_DEPTH_RATIO`] × `near`.
     #[serde(default = "default_far")]
     far: f32,
 }
 
-fn default_up() -> [f32; 3] {
-    [0.0, 1.0, 0.0]
+fn default_up() -> Vector<3> {
+    Vector([0.0, 1.0, 0.0])
 }
 fn default_fov() -> f32 {
     50.0
@@ -66,15 +93,18 @@ fn default_far() -> f32 {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LightDef {
-    direction: [f32; 3],
+    /// Toward the light; |component| ≤ [`MAX_COORD`], non-zero.
+    direction: Vector<3>,
+    /// Components in [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_color")]
-    color: [f32; 3],
+    color: Vector<3>,
+    /// In [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_intensity")]
     intensity: f32,
 }
 
-fn default_color() -> [f32; 3] {
-    [1.0, 1.0, 1.0]
+fn default_color() -> Vector<3> {
+    Vector([1.0, 1.0, 1.0])
 }
 fn default_intensity() -> f32 {
     1.0
@@ -85,22 +115,30 @@ fn default_intensity() -> f32 {
 struct ObjectDef {
     #[serde(default)]
     name: Option<String>,
+    /// A name of [`BUILTIN_MESHES`] or a path ending in `.obj`.
     mesh: String,
     #[serde(default)]
     material: Option<String>,
+    /// In [`TILING`].
     #[serde(default = "default_tiling")]
     tiling: f32,
+    /// Plane side, in (0, [`MAX_SIZE`]].
     #[serde(default)]
     size: Option<f32>,
+    /// Torus minor radius, in (0, 1).
     #[serde(default)]
     minor_radius: Option<f32>,
+    /// |component| ≤ [`MAX_COORD`].
+    #[serde(default = "zero")]
+    translate: Vector<3>,
+    /// Euler angles in degrees, applied X then Y then Z; |component| ≤
+    /// [`MAX_COORD`].
+    #[serde(default = "zero")]
+    rotate: Vector<3>,
+    /// Per axis |s| in [`SCALE`]. Every vertex after translate, rotate and
+    /// scale must stay within ±[`MAX_COORD`].
     #[serde(default)]
-    translate: [f32; 3],
-    /// Euler angles in degrees, applied X then Y then Z.
-    #[serde(default)]
-    rotate: [f32; 3],
-    #[serde(default)]
-    scale: Option<ScaleDef>,
+    scale: Option<Scale>,
     /// Mirror the U coordinate (u -> tiling - u): mirrored tangent frames.
     #[serde(default)]
     mirror_u: bool,
@@ -110,11 +148,8 @@ struct ObjectDef {
     overrides: Option<MaterialDef>,
 }
 
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum ScaleDef {
-    Uniform(f32),
-    Axes([f32; 3]),
+fn zero() -> Vector<3> {
+    Vector([0.0; 3])
 }
 
 fn default_tiling() -> f32 {
@@ -124,239 +159,170 @@ fn default_tiling() -> f32 {
 struct Ctx<'a> {
     path: &'a Path,
     dir: PathBuf,
+    spans: Spans,
 }
 
 impl Ctx<'_> {
+    /// A field error, with the field's line where the text has one.
     fn field(&self, field: impl Into<String>, message: impl Into<String>) -> SceneError {
+        let field = field.into();
+        let message = message.into();
+        let message = match self.spans.line_of(&field) {
+            Some(line) => format!("line {line}: {message}"),
+            None => message,
+        };
         SceneError::Field {
             path: self.path.to_path_buf(),
-            field: field.into(),
-            message: message.into(),
+            field,
+            message,
         }
     }
 
-    fn resolve(&self, p: &str) -> PathBuf {
+    /// A path written in field `field`, resolved against the scene's
+    /// directory; an empty one is an error.
+    fn resolve(&self, field: &str, p: &str) -> Result<PathBuf, SceneError> {
+        if p.trim().is_empty() {
+            return Err(self.field(field, "the path is empty"));
+        }
         let p = Path::new(p);
-        if p.is_absolute() {
+        Ok(if p.is_absolute() {
             p.to_path_buf()
         } else {
             self.dir.join(p)
+        })
+    }
+
+    /// A vector whose components all lie within ±`max`.
+    fn within(&self, field: &str, v: Vector<3>, max: f32) -> Result<Vec3, SceneError> {
+        if v.0.iter().all(|x| x.abs() <= max) {
+            Ok(Vec3::from(v.0))
+        } else {
+            Err(self.field(
+                field,
+                format!("components must be within ±{max:e}, got {:?}", v.0),
+            ))
         }
     }
 
-    fn finite(&self, field: &str, v: &[f32]) -> Result<(), SceneError> {
-        if v.iter().all(|x| x.is_finite()) {
-            Ok(())
+    /// A number in [lo, hi] (false for NaN).
+    fn range(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str) -> Result<f32, SceneError> {
+        if (lo..=hi).contains(&v) {
+            Ok(v)
         } else {
-            Err(self.field(field, format!("must be finite, got {v:?}")))
+            Err(self.field(field, format!("must be in [{lo}, {hi}]{unit}, got {v:?}")))
         }
     }
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, SceneError> {
-    crate::file::read_regular(path).map_err(|source| SceneError::Io {
+    crate::file::read_regular(path).map_err(|error| SceneError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
 /// Loads a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     let bytes = read(path)?;
-    let text = String::from_utf8(bytes).map_err(|_| SceneError::Parse {
-        path: path.to_path_buf(),
-        message: "not UTF-8 text".into(),
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+        SceneError::Parse {
+            path: path.to_path_buf(),
+            message: format!("line {line}: not UTF-8 text"),
+        }
     })?;
     parse_scene(path, &text)
 }
 
+/// A TOML error as a scene error: its line and column, and the field at
+/// that place when there is one.
+fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> SceneError {
+    let message = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    let Some(span) = e.span() else {
+        return SceneError::Parse {
+            path: path.to_path_buf(),
+            message,
+        };
+    };
+    let spans = Spans::new(text);
+    let (line, col) = spans.line_col(span.start.min(text.len()));
+    let message = format!("line {line}, column {col}: {message}");
+    match spans.field_at(span.start) {
+        Some(field) => SceneError::Field {
+            path: path.to_path_buf(),
+            field: field.to_string(),
+            message,
+        },
+        None => SceneError::Parse {
+            path: path.to_path_buf(),
+            message,
+        },
+    }
+}
+
 /// Parses scene text as if read from `path` (paths resolve beside it).
 pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
-    let def: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
+    let def: SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
     let ctx = Ctx {
         path,
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        spans: Spans::new(text),
     };
-    let c = &def.camera;
-    ctx.finite("camera.position", &c.position)?;
-    ctx.finite("camera.target", &c.target)?;
-    ctx.finite("camera.up", &c.up)?;
-    if !(c.fov > 0.0 && c.fov < 180.0) {
-        return Err(ctx.field(
-            "camera.fov",
-            format!("must be in (0, 180) degrees, got {}", c.fov),
-        ));
-    }
-    if !(c.near > 0.0 && c.far > c.near && c.far.is_finite()) {
-        return Err(ctx.field(
-            "camera.near",
-            format!("need 0 < near < far, got near {} far {}", c.near, c.far),
-        ));
-    }
-    let (pos, target, up) = (
-        Vec3::from(c.position),
-        Vec3::from(c.target),
-        Vec3::from(c.up),
-    );
-    if (target - pos).length() < 1e-6 {
-        return Err(ctx.field("camera.target", "must differ from camera.position"));
-    }
-    if (target - pos)
-        .normalize()
-        .cross(up.normalize_or_zero())
-        .length()
-        < 1e-6
-    {
-        return Err(ctx.field("camera.up", "must not be parallel to the view direction"));
-    }
-    let camera = Camera {
-        position: pos,
-        target,
-        up,
-        fov_y_deg: c.fov,
-        near: c.near,
-        far: c.far,
-    };
+    let camera = camera(&ctx, &def.camera)?;
     let mut lights = Vec::new();
     for (i, l) in def.lights.iter().enumerate() {
-        let f = format!("lights[{i}].direction");
-        ctx.finite(&f, &l.direction)?;
-        let d = Vec3::from(l.direction);
+        let f = |k: &str| format!("lights[{i}].{k}");
+        let d = ctx.within(&f("direction"), l.direction, MAX_COORD)?;
+        // In f64: the squared length of in-range f32 components is exact
+        // enough and cannot overflow.
+        let d = d.as_dvec3();
         if d.length() < 1e-6 {
-            return Err(ctx.field(f, "must not be zero"));
+            return Err(ctx.field(f("direction"), "must not be zero"));
         }
-        ctx.finite(&format!("lights[{i}].color"), &l.color)?;
-        if !(l.intensity.is_finite() && l.intensity >= 0.0) {
-            return Err(ctx.field(format!("lights[{i}].intensity"), "must be finite and >= 0"));
+        let color = l.color.0;
+        if !color.iter().all(|c| (0.0..=MAX_RADIANCE).contains(c)) {
+            return Err(ctx.field(
+                f("color"),
+                format!("components must be in [0, {MAX_RADIANCE}], got {color:?}"),
+            ));
         }
+        let intensity = ctx.range(&f("intensity"), l.intensity, 0.0, MAX_RADIANCE, "")?;
         lights.push(DirLight {
-            direction: d.normalize(),
-            color: Vec3::from(l.color),
-            intensity: l.intensity,
+            direction: d.normalize().as_vec3(),
+            color: Vec3::from(color),
+            intensity,
         });
     }
-    if !(def.ambient.is_finite() && def.ambient >= 0.0) {
-        return Err(ctx.field("ambient", "must be finite and >= 0"));
-    }
+    let ambient = ctx.range("ambient", def.ambient, 0.0, MAX_RADIANCE, "")?;
 
     let mut notes = Vec::new();
     let mut materials: Vec<Material> = Vec::new();
     let mut names: BTreeMap<String, usize> = BTreeMap::new();
     for (name, m) in &def.materials {
-        let mat = build_material(
-            &ctx,
-            &format!("materials.{name}"),
-            name,
-            m,
-            None,
-            &mut notes,
-        )?;
+        let prefix = format!("materials.{name}");
+        let mat = build_material(&ctx, name, &Source::Scene { prefix, def: m }, &mut notes)?;
         names.insert(name.clone(), materials.len());
         materials.push(mat);
     }
 
     let mut objects = Vec::new();
     for (i, o) in def.objects.iter().enumerate() {
-        let field = |k: &str| format!("objects[{i}].{k}");
-        ctx.finite(&field("translate"), &o.translate)?;
-        ctx.finite(&field("rotate"), &o.rotate)?;
-        if !(o.tiling.is_finite() && o.tiling > 0.0) {
-            return Err(ctx.field(field("tiling"), format!("must be > 0, got {}", o.tiling)));
-        }
-        let scale = match o.scale {
-            None => Vec3::ONE,
-            Some(ScaleDef::Uniform(s)) => Vec3::splat(s),
-            Some(ScaleDef::Axes(a)) => Vec3::from(a),
-        };
-        if !scale.is_finite() || scale.abs().min_element() < 1e-6 {
-            return Err(ctx.field(
-                field("scale"),
-                format!("must be finite and non-zero, got {scale:?}"),
-            ));
-        }
-        let (mesh, obj_material) = match o.mesh.as_str() {
-            "plane" => {
-                let size = o.size.unwrap_or(2.0);
-                if !(size.is_finite() && size > 0.0) {
-                    return Err(ctx.field(field("size"), "must be > 0"));
-                }
-                (Mesh::shape(Shape::Plane { size }, o.tiling), None)
-            }
-            "sphere" => (Mesh::shape(Shape::Sphere, o.tiling), None),
-            "cube" => (Mesh::shape(Shape::Cube, o.tiling), None),
-            "torus" => {
-                let minor = o.minor_radius.unwrap_or(0.4);
-                if !(minor > 0.0 && minor < 1.0) {
-                    return Err(ctx.field(field("minor_radius"), "must be in (0, 1)"));
-                }
-                (Mesh::shape(Shape::Torus { minor }, o.tiling), None)
-            }
-            path => {
-                let p = ctx.resolve(path);
-                let loaded = obj::load(&p, o.tiling)?;
-                (loaded.mesh, loaded.material)
-            }
-        };
-        let mut mesh = mesh;
-        if o.mirror_u {
-            for v in &mut mesh.vertices {
-                v.uv[0] = o.tiling - v.uv[0];
-            }
-            mesh.generate_tangents();
-        }
-        let material = match (&o.material, obj_material) {
-            (Some(name), _) => *names.get(name).ok_or_else(|| {
-                ctx.field(
-                    field("material"),
-                    format!(
-                        "no material `{name}` (defined: {})",
-                        names.keys().cloned().collect::<Vec<_>>().join(", ")
-                    ),
-                )
-            })?,
-            (None, Some((mtl_name, def))) => {
-                let def = match &o.overrides {
-                    Some(over) => def.overridden_by(over),
-                    None => def,
-                };
-                let mat = build_material(
-                    &ctx,
-                    &field("mesh"),
-                    &mtl_name,
-                    &def,
-                    Some(&o.mesh),
-                    &mut notes,
-                )?;
-                materials.push(mat);
+        let (object, material) = object(&ctx, i, o, &names, &mut notes)?;
+        let material = match material {
+            ObjectMaterial::Scene(index) => index,
+            ObjectMaterial::Mtl(mtl) => {
+                materials.push(mtl);
                 materials.len() - 1
             }
-            (None, None) => {
-                return Err(ctx.field(
-                    field("material"),
-                    "missing (and the mesh has no MTL material)",
-                ))
-            }
         };
-        let transform = Mat4::from_scale_rotation_translation(
-            scale,
-            Quat::from_euler(
-                EulerRot::ZYX,
-                o.rotate[2].to_radians(),
-                o.rotate[1].to_radians(),
-                o.rotate[0].to_radians(),
-            ),
-            Vec3::from(o.translate),
-        );
-        objects.push(Object {
-            name: o.name.clone().unwrap_or_else(|| format!("object{i}")),
-            mesh,
-            material,
-            transform,
-            uv_max: o.tiling,
-        });
+        objects.push(Object { material, ..object });
     }
     if objects.is_empty() {
         return Err(ctx.field("objects", "a scene needs at least one object"));
@@ -364,92 +330,488 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     Ok(Scene {
         camera,
         lights,
-        ambient: def.ambient,
+        ambient,
         objects,
         materials,
         notes,
     })
 }
 
-fn load_height(
-    ctx: &Ctx,
-    field: &str,
-    spec: &str,
-    notes: &mut Vec<String>,
-) -> Result<HeightMap, SceneError> {
-    if spec == "builtin:cobblestone" {
-        return Ok(cobblestone_material().height);
+fn camera(ctx: &Ctx, c: &CameraDef) -> Result<Camera, SceneError> {
+    let pos = ctx.within("camera.position", c.position, MAX_COORD)?;
+    let target = ctx.within("camera.target", c.target, MAX_COORD)?;
+    let up = ctx.within("camera.up", c.up, MAX_COORD)?;
+    ctx.range("camera.fov", c.fov, FOV_DEG[0], FOV_DEG[1], " degrees")?;
+    ctx.range("camera.near", c.near, MIN_NEAR, MAX_FAR, "")?;
+    if !(c.far > c.near && c.far <= MAX_FAR) {
+        return Err(ctx.field(
+            "camera.far",
+            format!(
+                "need near < far <= {MAX_FAR:e}, got near {} far {}",
+                c.near, c.far
+            ),
+        ));
     }
-    let p = ctx.resolve(spec);
-    let bytes = read(&p)?;
-    let (map, note) = HeightMap::decode(&p, &bytes).map_err(|e| match e {
-        SceneError::Image { path, message } => SceneError::Image {
-            path,
-            message: format!("{message} (from `{field}`)"),
-        },
-        other => other,
-    })?;
-    if let Some(n) = note {
-        notes.push(format!("{}: `{field}`: {n}", p.display()));
+    if c.far / c.near > MAX_DEPTH_RATIO {
+        return Err(ctx.field(
+            "camera.far",
+            format!(
+                "far / near must be at most {MAX_DEPTH_RATIO:e} (depth precision), got {:e}",
+                c.far / c.near
+            ),
+        ));
     }
-    Ok(map)
+    // In f64 and normalised first: no squared length can overflow.
+    let view = target.as_dvec3() - pos.as_dvec3();
+    if view.length() < 1e-6 {
+        return Err(ctx.field("camera.target", "must differ from camera.position"));
+    }
+    let up64 = up.as_dvec3();
+    if up64.length() < 1e-6 {
+        return Err(ctx.field("camera.up", "must not be zero"));
+    }
+    if view.normalize().cross(up64.normalize()).length() < 1e-6 {
+        return Err(ctx.field("camera.up", "must not be parallel to the view direction"));
+    }
+    Ok(Camera {
+        position: pos,
+        target,
+        up,
+        fov_y_deg: c.fov,
+        near: c.near,
+        far: c.far,
+    })
 }
 
-fn load_rgba(ctx: &Ctx, spec: &str) -> Result<Rgba8Image, SceneError> {
-    if spec == "builtin:cobblestone" {
-        return cobblestone_material()
-            .albedo
-            .ok_or_else(|| ctx.field("albedo", "no built-in albedo"));
+/// An object's material.
+enum ObjectMaterial {
+    /// The index of a `[materials.NAME]` material.
+    Scene(usize),
+    /// The material built from its OBJ's MTL, for the caller to append.
+    Mtl(Material),
+}
+
+/// One object, and its material.
+fn object(
+    ctx: &Ctx,
+    i: usize,
+    o: &ObjectDef,
+    names: &BTreeMap<String, usize>,
+    notes: &mut Vec<String>,
+) -> Result<(Object, ObjectMaterial), SceneError> {
+    let field = |k: &str| format!("objects[{i}].{k}");
+    let translate = ctx.within(&field("translate"), o.translate, MAX_COORD)?;
+    let rotate = ctx.within(&field("rotate"), o.rotate, MAX_COORD)?;
+    let tiling = ctx.range(&field("tiling"), o.tiling, TILING[0], TILING[1], "")?;
+    let scale = match o.scale {
+        None => Vec3::ONE,
+        Some(Scale::Uniform(s)) => Vec3::splat(s),
+        Some(Scale::Axes(a)) => Vec3::from(a),
+    };
+    if !scale
+        .to_array()
+        .iter()
+        .all(|s| (SCALE[0]..=SCALE[1]).contains(&s.abs()))
+    {
+        return Err(ctx.field(
+            field("scale"),
+            format!(
+                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
+                SCALE[0],
+                SCALE[1],
+                scale.to_array()
+            ),
+        ));
     }
-    let p = ctx.resolve(spec);
-    let bytes = read(&p)?;
-    Rgba8Image::decode(&p, &bytes)
+    if o.overrides.is_some() && o.material.is_some() {
+        return Err(ctx.field(
+            field("overrides"),
+            "overrides apply to the OBJ's MTL material, and this object names `material`",
+        ));
+    }
+    let (mut mesh, obj_material) = match o.mesh.as_str() {
+        "plane" => {
+            let size = o.size.unwrap_or(2.0);
+            if !(size > 0.0 && size <= MAX_SIZE) {
+                return Err(ctx.field(
+                    field("size"),
+                    format!("must be in (0, {MAX_SIZE:e}], got {size}"),
+                ));
+            }
+            (Mesh::shape(Shape::Plane { size }, tiling), None)
+        }
+        "sphere" => (Mesh::shape(Shape::Sphere, tiling), None),
+        "cube" => (Mesh::shape(Shape::Cube, tiling), None),
+        "torus" => {
+            let minor = o.minor_radius.unwrap_or(0.4);
+            if !(minor > 0.0 && minor < 1.0) {
+                return Err(ctx.field(
+                    field("minor_radius"),
+                    format!("must be in (0, 1), got {minor}"),
+                ));
+            }
+            (Mesh::shape(Shape::Torus { minor }, tiling), None)
+        }
+        spec => {
+            let p = ctx.resolve(&field("mesh"), spec)?;
+            let is_obj = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+            if !is_obj {
+                return Err(ctx.field(
+                    field("mesh"),
+                    format!(
+                        "`{spec}` is neither a built-in mesh ({}) nor an OBJ file (`.obj`)",
+                        BUILTIN_MESHES.join(", ")
+                    ),
+                ));
+            }
+            let loaded =
+                obj::load(&p, tiling).map_err(|e| e.referenced(ctx.path, field("mesh")))?;
+            (loaded.mesh, Some((p, loaded.material)))
+        }
+    };
+    if o.mirror_u {
+        for v in &mut mesh.vertices {
+            v.uv[0] = tiling - v.uv[0];
+        }
+        mesh.generate_tangents();
+    }
+    let euler = |r: Vec3| (r.z.to_radians(), r.y.to_radians(), r.x.to_radians());
+    let (z, y, x) = euler(rotate);
+    let transform = Mat4::from_scale_rotation_translation(
+        scale,
+        Quat::from_euler(EulerRot::ZYX, z, y, x),
+        translate,
+    );
+    // Every vertex where the renderer will put it, in f64 so that the
+    // check itself cannot overflow.
+    let exact = DMat4::from_scale_rotation_translation(
+        scale.as_dvec3(),
+        DQuat::from_euler(EulerRot::ZYX, z as f64, y as f64, x as f64),
+        translate.as_dvec3(),
+    );
+    for v in &mesh.vertices {
+        let p = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
+        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
+            return Err(ctx.field(
+                format!("objects[{i}]"),
+                format!(
+                    "translate, rotate and scale place the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
+                    v.position,
+                    p.to_array()
+                ),
+            ));
+        }
+    }
+    let material = match (&o.material, obj_material) {
+        (Some(name), _) => ObjectMaterial::Scene(*names.get(name).ok_or_else(|| {
+            ctx.field(
+                field("material"),
+                format!(
+                    "no material `{name}` (defined: {})",
+                    names.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })?),
+        (None, Some((obj_path, mtl))) => {
+            let mtl = mtl.map_err(|e| e.referenced(ctx.path, field("material")))?;
+            let Some(mtl) = mtl else {
+                return Err(ctx.field(
+                    field("material"),
+                    format!(
+                        "missing, and {} names no MTL material (`usemtl`)",
+                        obj_path.display()
+                    ),
+                ));
+            };
+            let source = Source::Mtl {
+                object: i,
+                mtl: &mtl,
+                overrides: o.overrides.as_ref(),
+            };
+            ObjectMaterial::Mtl(build_material(ctx, &mtl.name, &source, notes)?)
+        }
+        (None, None) => {
+            return Err(ctx.field(
+                field("material"),
+                "missing (a built-in mesh has no MTL material)",
+            ))
+        }
+    };
+    let object = Object {
+        name: o.name.clone().unwrap_or_else(|| format!("object{i}")),
+        mesh,
+        material: 0,
+        transform,
+        uv_max: tiling,
+    };
+    Ok((object, material))
+}
+
+/// Where a material's keys come from.
+enum Source<'a> {
+    /// A `[materials.NAME]` table.
+    Scene {
+        prefix: String,
+        def: &'a MaterialDef,
+    },
+    /// An OBJ's MTL material, with the object's `overrides`.
+    Mtl {
+        object: usize,
+        mtl: &'a MtlMaterial,
+        overrides: Option<&'a MaterialDef>,
+    },
+}
+
+/// An image a material names: written in a scene field, or in an MTL
+/// statement.
+enum MapRef<'a> {
+    Scene {
+        field: String,
+        spec: &'a str,
+    },
+    Mtl {
+        field: String,
+        map: &'a MtlMap,
+        library: &'a Path,
+    },
+}
+
+#[derive(Clone, Copy)]
+enum Slot {
+    Height,
+    Normal,
+    Albedo,
+}
+
+impl Slot {
+    fn key(self) -> &'static str {
+        match self {
+            Slot::Height => "height",
+            Slot::Normal => "normal",
+            Slot::Albedo => "albedo",
+        }
+    }
+}
+
+impl Source<'_> {
+    /// The image for `slot`, if any.
+    fn map(&self, slot: Slot) -> Option<MapRef<'_>> {
+        fn scene<'d>(slot: Slot, prefix: &str, def: &'d MaterialDef) -> Option<(String, &'d str)> {
+            let spec = match slot {
+                Slot::Height => def.height.as_deref(),
+                Slot::Normal => def.normal.as_deref(),
+                Slot::Albedo => def.albedo.as_deref(),
+            };
+            spec.map(|spec| (format!("{prefix}.{}", slot.key()), spec))
+        }
+        match self {
+            Source::Scene { prefix, def } => {
+                scene(slot, prefix, def).map(|(field, spec)| MapRef::Scene { field, spec })
+            }
+            Source::Mtl {
+                object,
+                mtl,
+                overrides,
+            } => {
+                if let Some((field, spec)) =
+                    overrides.and_then(|d| scene(slot, &format!("objects[{object}].overrides"), d))
+                {
+                    return Some(MapRef::Scene { field, spec });
+                }
+                let map = match slot {
+                    Slot::Height => mtl.height.as_ref(),
+                    Slot::Normal => mtl.normal.as_ref(),
+                    Slot::Albedo => mtl.albedo.as_ref(),
+                }?;
+                Some(MapRef::Mtl {
+                    field: format!("objects[{object}].material"),
+                    map,
+                    library: &mtl.library,
+                })
+            }
+        }
+    }
+
+    /// The keys as one definition (overrides applied; MTL paths are
+    /// carried by [`Source::map`], not here).
+    fn def(&self) -> MaterialDef {
+        match self {
+            Source::Scene { def, .. } => (*def).clone(),
+            Source::Mtl { mtl, overrides, .. } => {
+                let base = MaterialDef {
+                    depth_scale: mtl.depth_scale.map(|(v, _)| v),
+                    ..Default::default()
+                };
+                match overrides {
+                    Some(over) => base.overridden_by(over),
+                    None => base,
+                }
+            }
+        }
+    }
+
+    /// An error for parameter `key` of this material.
+    fn param_error(&self, ctx: &Ctx, key: &str, message: String) -> SceneError {
+        match self {
+            Source::Scene { prefix, .. } => ctx.field(format!("{prefix}.{key}"), message),
+            Source::Mtl {
+                object,
+                mtl,
+                overrides,
+            } => {
+                if overrides.is_some_and(|d| d.sets(key)) {
+                    return ctx.field(format!("objects[{object}].overrides.{key}"), message);
+                }
+                let error = match (key, mtl.depth_scale) {
+                    ("depth_scale", Some((bm, line))) => SceneError::Syntax {
+                        path: mtl.library.clone(),
+                        line,
+                        message: format!("`-bm {bm}`: depth_scale {message}"),
+                    },
+                    _ => SceneError::Syntax {
+                        path: mtl.library.clone(),
+                        line: 1,
+                        message: format!("material `{}`: {key} {message}", mtl.name),
+                    },
+                };
+                error.referenced(ctx.path, format!("objects[{object}].material"))
+            }
+        }
+    }
+}
+
+/// The image of `slot` for a material: a built-in, or a file read and
+/// decoded; errors name the field (and the MTL statement) and the file.
+fn load_map(
+    ctx: &Ctx,
+    slot: Slot,
+    r: &MapRef,
+    notes: &mut Vec<String>,
+) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
+    let (field, path) = match r {
+        MapRef::Scene { field, spec } => {
+            if let Some(name) = spec.strip_prefix("builtin:") {
+                return builtin(ctx, slot, field, name);
+            }
+            (field, ctx.resolve(field, spec)?)
+        }
+        MapRef::Mtl { field, map, .. } => (field, map.file.clone()),
+    };
+    let wrap = |e: SceneError| match r {
+        MapRef::Scene { field, .. } => e.referenced(ctx.path, field.as_str()),
+        MapRef::Mtl {
+            field,
+            map,
+            library,
+        } => SceneError::Syntax {
+            path: library.to_path_buf(),
+            line: map.line,
+            message: format!("`{}`: {e}", map.keyword),
+        }
+        .referenced(ctx.path, field.as_str()),
+    };
+    let bytes = read(&path).map_err(wrap)?;
+    match slot {
+        Slot::Height => {
+            let (map, note) = HeightMap::decode(&path, &bytes).map_err(wrap)?;
+            if let Some(n) = note {
+                notes.push(format!("{}: `{field}`: {n}", path.display()));
+            }
+            Ok((Some(map), None))
+        }
+        Slot::Normal | Slot::Albedo => {
+            let img = Rgba8Image::decode(&path, &bytes).map_err(wrap)?;
+            Ok((None, Some(img)))
+        }
+    }
+}
+
+/// A `builtin:NAME` image.
+fn builtin(
+    ctx: &Ctx,
+    slot: Slot,
+    field: &str,
+    name: &str,
+) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
+    match (slot, name) {
+        (Slot::Height, "cobblestone") => Ok((Some(cobblestone_material().height), None)),
+        (Slot::Albedo, "cobblestone") => Ok((None, cobblestone_material().albedo)),
+        (Slot::Normal, _) => Err(ctx.field(
+            field,
+            format!(
+                "`builtin:{name}` is not a known built-in normal map: there are none \
+                 (leave `normal` unset to derive normals from the height map)"
+            ),
+        )),
+        _ => Err(ctx.field(
+            field,
+            format!(
+                "`builtin:{name}` is not a known built-in (known: {})",
+                BUILTIN_IMAGES.join(", ")
+            ),
+        )),
+    }
 }
 
 fn build_material(
     ctx: &Ctx,
-    prefix: &str,
     name: &str,
-    m: &MaterialDef,
-    mesh: Option<&str>,
+    source: &Source,
     notes: &mut Vec<String>,
 ) -> Result<Material, SceneError> {
-    let f = |k: &str| format!("{prefix}.{k}");
-    let spec = m.height.as_deref().ok_or_else(|| {
-        ctx.field(
-            f("height"),
-            match mesh {
-                Some(mesh) => {
-                    format!("material `{name}` of {mesh} has no height map (MTL `disp` or `bump`)")
-                }
-                None => "missing: every parallax material needs a height map".to_string(),
-            },
-        )
-    })?;
-    let height = load_height(ctx, &f("height"), spec, notes)?;
-    let normal = m.normal.as_deref().map(|s| load_rgba(ctx, s)).transpose()?;
-    let albedo = m.albedo.as_deref().map(|s| load_rgba(ctx, s)).transpose()?;
+    let height = match source.map(Slot::Height) {
+        Some(r) => load_map(ctx, Slot::Height, &r, notes)?.0,
+        None => None,
+    };
+    let Some(height) = height else {
+        return Err(match source {
+            Source::Scene { prefix, .. } => ctx.field(
+                format!("{prefix}.height"),
+                "missing: every parallax material needs a height map",
+            ),
+            Source::Mtl { object, mtl, .. } => SceneError::Syntax {
+                path: mtl.library.clone(),
+                line: 1,
+                message: format!(
+                    "material `{}` has no height map (`disp` or `bump`)",
+                    mtl.name
+                ),
+            }
+            .referenced(ctx.path, format!("objects[{object}].material")),
+        });
+    };
+    let normal = match source.map(Slot::Normal) {
+        Some(r) => load_map(ctx, Slot::Normal, &r, notes)?.1,
+        None => None,
+    };
+    let albedo = match source.map(Slot::Albedo) {
+        Some(r) => load_map(ctx, Slot::Albedo, &r, notes)?.1,
+        None => None,
+    };
+    let m = source.def();
     let d = MaterialParams::default();
     let count = |k: &str, v: Option<i64>, dv: u32| -> Result<u32, SceneError> {
         match v {
             None => Ok(dv),
             Some(x) if (0..=u32::MAX as i64).contains(&x) => Ok(x as u32),
-            Some(x) => Err(ctx.field(f(k), format!("must be a non-negative integer, got {x}"))),
+            Some(x) => {
+                Err(source.param_error(ctx, k, format!("must be a non-negative integer, got {x}")))
+            }
         }
     };
-    let choice = |k: &str,
-                  v: &Option<String>,
-                  options: &[&str]|
-     -> Result<Option<usize>, SceneError> {
-        match v {
-            None => Ok(None),
-            Some(s) => options
-                .iter()
-                .position(|o| o == s)
-                .map(Some)
-                .ok_or_else(|| ctx.field(f(k), format!("must be one of {options:?}, got `{s}`"))),
-        }
-    };
+    let choice =
+        |k: &str, v: &Option<String>, options: &[&str]| -> Result<Option<usize>, SceneError> {
+            match v {
+                None => Ok(None),
+                Some(s) => options
+                    .iter()
+                    .position(|o| o == s)
+                    .map(Some)
+                    .ok_or_else(|| {
+                        source.param_error(ctx, k, format!("must be one of {options:?}, got `{s}`"))
+                    }),
+            }
+        };
     let params = MaterialParams {
         depth_scale: m.depth_scale.unwrap_or(d.depth_scale),
         n_min: count("n_min", m.n_min, d.n_min)?,
@@ -484,7 +846,7 @@ fn build_material(
     };
     params
         .validate()
-        .map_err(|(field, message)| ctx.field(f(field), message))?;
+        .map_err(|(field, message)| source.param_error(ctx, field, message))?;
     Ok(Material {
         name: name.to_string(),
         height,

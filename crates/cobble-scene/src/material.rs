@@ -1,4 +1,7 @@
 //! Material inputs and parameters, with their units and validation.
+//!
+//! Invariant: [`MaterialParams::validate`] accepts only finite values in
+//! the documented range of each field, and names the field at fault.
 
 use crate::images::{HeightMap, Rgba8Image};
 
@@ -27,22 +30,32 @@ pub enum Addressing {
     Clamp,
 }
 
-/// Every tunable of a parallax material (the artist's).
+/// Largest |`lod_threshold`| and `lod_band`, in mip levels.
+pub const MAX_LOD: f32 = 32.0;
+/// Largest `specular` factor.
+pub const MAX_SPECULAR: f32 = 1e3;
+/// Largest `specular_power` exponent.
+pub const MAX_SPECULAR_POWER: f32 = 1e4;
+
+/// Every tunable of a parallax material (the artist's). The ranges are
+/// those [`MaterialParams::validate`] accepts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialParams {
-    /// Depth of d = 1 in UV units of the tangent frame.
+    /// Depth of d = 1 in UV units of the tangent frame; in [0, 1].
     pub depth_scale: f32,
-    /// Fewest ray-cast samples (head-on views).
+    /// Fewest ray-cast samples (head-on views); at least 1, at most `n_max`.
     pub n_min: u32,
     /// Most ray-cast samples (grazing views). At most 256.
     pub n_max: u32,
-    /// Mip level (of the height map) where the fade to bump mapping starts.
+    /// Mip level (of the height map) where the fade to bump mapping starts;
+    /// |value| at most [`MAX_LOD`].
     pub lod_threshold: f32,
-    /// Width of the fade in mip levels; bump mapping beyond it.
+    /// Width of the fade in mip levels; bump mapping beyond it. From 0 to
+    /// [`MAX_LOD`].
     pub lod_band: f32,
     /// Soft self-shadows on/off.
     pub shadows: bool,
-    /// Angular radius of the light in radians (penumbra size).
+    /// Angular radius of the light in radians (penumbra size); in (0, 1].
     pub shadow_softening: f32,
     pub height_convention: HeightConvention,
     pub normal_convention: NormalConvention,
@@ -51,7 +64,9 @@ pub struct MaterialParams {
     pub pixel_depth: bool,
     /// Discard rays whose hit leaves the UV domain [0, tiling]² (silhouettes).
     pub discard_outside: bool,
+    /// Specular factor, from 0 to [`MAX_SPECULAR`].
     pub specular: f32,
+    /// Specular (Blinn-Phong) exponent, from 1 to [`MAX_SPECULAR_POWER`].
     pub specular_power: f32,
 }
 
@@ -110,8 +125,23 @@ impl MaterialParams {
                 format!("n_min ({}) > n_max ({})", self.n_min, self.n_max),
             ));
         }
-        if self.lod_band < 0.0 {
-            return Err(("lod_band", format!("must be >= 0, got {}", self.lod_band)));
+        if !(-MAX_LOD..=MAX_LOD).contains(&self.lod_threshold) {
+            return Err((
+                "lod_threshold",
+                format!(
+                    "must be in [-{MAX_LOD}, {MAX_LOD}] mip levels, got {}",
+                    self.lod_threshold
+                ),
+            ));
+        }
+        if !(0.0..=MAX_LOD).contains(&self.lod_band) {
+            return Err((
+                "lod_band",
+                format!(
+                    "must be in [0, {MAX_LOD}] mip levels, got {}",
+                    self.lod_band
+                ),
+            ));
         }
         if self.shadow_softening <= 0.0 || self.shadow_softening > 1.0 {
             return Err((
@@ -119,10 +149,19 @@ impl MaterialParams {
                 format!("must be in (0, 1] radians, got {}", self.shadow_softening),
             ));
         }
-        if self.specular < 0.0 || self.specular_power < 1.0 {
+        if !(0.0..=MAX_SPECULAR).contains(&self.specular) {
             return Err((
                 "specular",
-                "specular must be >= 0 and specular_power >= 1".into(),
+                format!("must be in [0, {MAX_SPECULAR}], got {}", self.specular),
+            ));
+        }
+        if !(1.0..=MAX_SPECULAR_POWER).contains(&self.specular_power) {
+            return Err((
+                "specular_power",
+                format!(
+                    "must be in [1, {MAX_SPECULAR_POWER}], got {}",
+                    self.specular_power
+                ),
             ));
         }
         Ok(())

@@ -1,42 +1,367 @@
-//! OBJ/MTL meshes through `tobj`. All models of a file merge into one mesh;
-//! the first model's MTL material becomes the object's material when the
-//! scene names none: `map_Kd` → albedo, `norm` → normal map, `disp` (or
+//! OBJ meshes (geometry through `tobj`) and their MTL materials (read
+//! here). All models of a file merge into one mesh. The material is the
+//! one `usemtl` names at the file's first face, looked up in its `mtllib`
+//! libraries in order: `map_Kd` → albedo, `norm` → normal map, `disp` (or
 //! `bump`/`map_bump`, with `-bm s` as the depth scale in UV units) →
-//! height. OBJ texture coordinates are bottom-up; they are flipped to
-//! cobble's top-down `v` at load.
+//! height. Map paths resolve against the MTL file's directory. OBJ texture
+//! coordinates are bottom-up; they are flipped to cobble's top-down `v`.
+//!
+//! Invariants: OBJ and MTL files are read only when they are regular files
+//! and must be UTF-8 text without NUL bytes; every error names the file
+//! and, for a statement at fault, its 1-based line. Every vertex position
+//! and texture coordinate is finite and within ±[`MAX_COORD`](crate::limits::MAX_COORD). A material
+//! library that cannot be used does not fail the mesh: it is reported in
+//! [`LoadedObj::material`], for the scene to raise when it needs the
+//! material.
 
-use std::path::Path;
+use std::io::{self, BufRead, Read};
+use std::path::{Path, PathBuf};
 
-use crate::def::MaterialDef;
 use crate::error::SceneError;
+use crate::limits::MAX_COORD;
 use crate::mesh::{Mesh, Vertex};
+
+/// A map statement of an MTL material.
+#[derive(Clone, Debug)]
+pub(crate) struct MtlMap {
+    /// The image, resolved against the MTL file's directory.
+    pub file: PathBuf,
+    /// 1-based line of the statement.
+    pub line: usize,
+    /// The statement's keyword (`disp`, `map_Kd`, ...).
+    pub keyword: String,
+}
+
+/// The maps of one MTL material.
+#[derive(Clone, Debug)]
+pub(crate) struct MtlMaterial {
+    pub name: String,
+    /// The MTL file that defines it.
+    pub library: PathBuf,
+    pub albedo: Option<MtlMap>,
+    pub normal: Option<MtlMap>,
+    pub height: Option<MtlMap>,
+    /// `-bm` of the height map statement, with that statement's line.
+    pub depth_scale: Option<(f32, usize)>,
+}
 
 pub(crate) struct LoadedObj {
     pub mesh: Mesh,
-    pub material: Option<(String, MaterialDef)>,
+    /// The first face's MTL material: `Ok(None)` when the OBJ names none,
+    /// an error (naming the OBJ line, the MTL and its line) when the one it
+    /// names cannot be found or read.
+    pub material: Result<Option<MtlMaterial>, SceneError>,
 }
 
-/// Splits MTL map options from the file name: returns (file, -bm value).
-fn map_spec(s: &str) -> (String, Option<f32>) {
+/// The text of a regular file, refused when binary (NUL bytes or not UTF-8).
+pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+    let bytes = crate::file::read_regular(path).map_err(|error| SceneError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let bad_at = match std::str::from_utf8(&bytes) {
+        Ok(s) => s.find('\0'),
+        Err(e) => Some(e.valid_up_to()),
+    };
+    if let Some(at) = bad_at {
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        return Err(SceneError::Syntax {
+            path: path.to_path_buf(),
+            line,
+            message: "not a text file (binary data)".into(),
+        });
+    }
+    // Checked above: valid UTF-8.
+    String::from_utf8(bytes).map_err(|_| SceneError::Syntax {
+        path: path.to_path_buf(),
+        line: 1,
+        message: "not UTF-8 text".into(),
+    })
+}
+
+/// Splits an MTL map statement's options from its file name; returns
+/// (file, `-bm` value) or what is wrong with it.
+fn map_spec(s: &str) -> Result<(String, Option<f32>), String> {
     let words: Vec<&str> = s.split_whitespace().collect();
     let mut bm = None;
     let mut i = 0;
-    let mut file = Vec::new();
-    while i < words.len() {
-        match words[i] {
-            "-bm" if i + 1 < words.len() => {
-                bm = words[i + 1].parse().ok();
-                i += 2;
+    while i < words.len() && words[i].starts_with('-') {
+        let opt = words[i];
+        // (fewest, most) values, and whether they are numbers.
+        let (min, max, numeric) = match opt {
+            "-bm" | "-boost" => (1, 1, true),
+            "-mm" => (2, 2, true),
+            "-o" | "-s" | "-t" => (1, 3, true),
+            "-blendu" | "-blendv" | "-cc" | "-clamp" | "-texres" | "-imfchan" | "-type" => {
+                (1, 1, false)
             }
-            "-o" | "-s" | "-t" if i + 3 < words.len() => i += 4,
-            w if w.starts_with('-') && i + 1 < words.len() => i += 2,
-            w => {
-                file.push(w);
-                i += 1;
+            _ => return Err(format!("unknown option `{opt}`")),
+        };
+        let mut values = Vec::new();
+        while values.len() < max {
+            let Some(w) = words.get(i + 1 + values.len()) else {
+                break;
+            };
+            if numeric {
+                match w.parse::<f32>() {
+                    Ok(v) if v.is_finite() => values.push(v),
+                    _ if values.len() >= min => break,
+                    _ => return Err(format!("option `{opt}` needs a number, got `{w}`")),
+                }
+            } else {
+                values.push(0.0);
+            }
+        }
+        if values.len() < min {
+            return Err(format!(
+                "option `{opt}` needs {min} value{}",
+                if min == 1 { "" } else { "s" }
+            ));
+        }
+        if opt == "-bm" {
+            bm = values.first().copied();
+        }
+        i += 1 + values.len();
+    }
+    let file = words[i..].join(" ");
+    if file.is_empty() {
+        return Err("no file name".into());
+    }
+    Ok((file, bm))
+}
+
+/// The materials of an MTL file.
+fn read_mtl(path: &Path) -> Result<Vec<MtlMaterial>, SceneError> {
+    let text = read_text(path)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let at = |line: usize, message: String| SceneError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut out: Vec<MtlMaterial> = Vec::new();
+    for (k, raw) in text.lines().enumerate() {
+        let line = k + 1;
+        let raw = raw.trim();
+        let (key, rest) = raw.split_once(char::is_whitespace).unwrap_or((raw, ""));
+        let rest = rest.trim();
+        if key.is_empty() || key.starts_with('#') {
+            continue;
+        }
+        if key == "newmtl" {
+            if rest.is_empty() {
+                return Err(at(line, "`newmtl` without a name".into()));
+            }
+            out.push(MtlMaterial {
+                name: rest.to_string(),
+                library: path.to_path_buf(),
+                albedo: None,
+                normal: None,
+                height: None,
+                depth_scale: None,
+            });
+            continue;
+        }
+        let lower = key.to_ascii_lowercase();
+        let slot = match lower.as_str() {
+            "map_kd" | "norm" | "disp" | "bump" | "map_bump" => lower.as_str(),
+            _ => continue,
+        };
+        let Some(m) = out.last_mut() else {
+            return Err(at(line, format!("`{key}` before any `newmtl`")));
+        };
+        let (file, bm) = map_spec(rest).map_err(|e| at(line, format!("`{key}`: {e}")))?;
+        let map = Some(MtlMap {
+            file: dir.join(file),
+            line,
+            keyword: key.to_string(),
+        });
+        match slot {
+            "map_kd" => m.albedo = map,
+            "norm" => m.normal = map,
+            // `disp` wins over `bump`, whichever comes first.
+            "disp" => {
+                m.height = map;
+                m.depth_scale = bm.map(|b| (b, line));
+            }
+            _ => {
+                if !matches!(&m.height, Some(h) if h.keyword.eq_ignore_ascii_case("disp")) {
+                    m.height = map;
+                    m.depth_scale = bm.map(|b| (b, line));
+                }
             }
         }
     }
-    (file.join(" "), bm)
+    Ok(out)
+}
+
+/// What the OBJ text itself says beyond its geometry: the `mtllib`
+/// libraries and the `usemtl` at the first face (with their lines).
+struct Scan {
+    libraries: Vec<(String, usize)>,
+    first_material: Option<(String, usize)>,
+}
+
+/// Scans the OBJ text: material statements, the range of every
+/// coordinate that parses as a number and every face index that parses as
+/// an integer (tobj reports what does not parse, with its line).
+fn scan(path: &Path, text: &str) -> Result<Scan, SceneError> {
+    let at = |line: usize, message: String| SceneError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let statements = || {
+        text.lines().enumerate().map(|(k, raw)| {
+            let raw = raw.trim();
+            let (key, rest) = raw.split_once(char::is_whitespace).unwrap_or((raw, ""));
+            (k + 1, key, rest.trim())
+        })
+    };
+    // Positive indices may refer to elements defined later in the file.
+    let mut total = [0usize; 3];
+    for (_, key, _) in statements() {
+        match key {
+            "v" => total[0] += 1,
+            "vt" => total[1] += 1,
+            "vn" => total[2] += 1,
+            _ => {}
+        }
+    }
+    let mut seen = [0usize; 3];
+    let mut libraries = Vec::new();
+    let mut current: Option<(String, usize)> = None;
+    let mut first_material = None;
+    let mut seen_face = false;
+    for (line, key, rest) in statements() {
+        match key {
+            "mtllib" if !rest.is_empty() => libraries.push((rest.to_string(), line)),
+            "usemtl" if !rest.is_empty() => current = Some((rest.to_string(), line)),
+            "f" | "l" => {
+                if key == "f" && !seen_face {
+                    seen_face = true;
+                    first_material = current.clone();
+                }
+                let corners: Vec<&str> = rest.split_whitespace().collect();
+                let fewest = if key == "f" { 3 } else { 2 };
+                if corners.len() < fewest {
+                    return Err(at(
+                        line,
+                        format!(
+                            "`{key}` needs at least {fewest} vertices, got {}",
+                            corners.len()
+                        ),
+                    ));
+                }
+                for c in corners {
+                    for (slot, part) in c.split('/').take(3).enumerate() {
+                        let Ok(i) = part.parse::<i64>() else { continue };
+                        let ok = match i {
+                            0 => false,
+                            i if i > 0 => i as u64 <= total[slot] as u64,
+                            i => i.unsigned_abs() <= seen[slot] as u64,
+                        };
+                        if !ok {
+                            let what = ["vertex", "texture coordinate", "normal"][slot];
+                            return Err(at(
+                                line,
+                                format!(
+                                    "`{key}`: {what} index {i} is out of range ({} defined)",
+                                    if i > 0 { total[slot] } else { seen[slot] }
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+            "v" | "vt" | "vn" => {
+                seen[["v", "vt", "vn"]
+                    .iter()
+                    .position(|k| *k == key)
+                    .unwrap_or(0)] += 1;
+                for w in rest.split_whitespace() {
+                    let Ok(x) = w.parse::<f32>() else { continue };
+                    if !x.is_finite() || x.abs() > MAX_COORD {
+                        return Err(at(
+                            line,
+                            format!(
+                                "`{key}`: coordinate {w} is not finite or outside ±{MAX_COORD:e}"
+                            ),
+                        ));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(Scan {
+        libraries,
+        first_material,
+    })
+}
+
+/// Counts the lines `tobj` has read, so its errors get a line number.
+struct LineCounter<R> {
+    inner: R,
+    lines: usize,
+    at_end: bool,
+}
+
+impl<R: BufRead> Read for LineCounter<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        self.inner.read(buf)
+    }
+}
+
+impl<R: BufRead> BufRead for LineCounter<R> {
+    fn fill_buf(&mut self) -> io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+    fn consume(&mut self, amt: usize) {
+        self.inner.consume(amt)
+    }
+    fn read_line(&mut self, buf: &mut String) -> io::Result<usize> {
+        let n = self.inner.read_line(buf)?;
+        if n == 0 {
+            self.at_end = true;
+        } else {
+            self.lines += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// The material `scan` found, looked up in the libraries.
+fn find_material(obj: &Path, scan: &Scan) -> Result<Option<MtlMaterial>, SceneError> {
+    let Some((name, use_line)) = &scan.first_material else {
+        return Ok(None);
+    };
+    let dir = obj.parent().unwrap_or(Path::new(""));
+    let mut searched = Vec::new();
+    for (lib, line) in &scan.libraries {
+        let p = dir.join(lib);
+        let mats = read_mtl(&p).map_err(|e| SceneError::Syntax {
+            path: obj.to_path_buf(),
+            line: *line,
+            message: format!("`mtllib {lib}`: {e}"),
+        })?;
+        if let Some(m) = mats.into_iter().find(|m| &m.name == name) {
+            return Ok(Some(m));
+        }
+        searched.push(p.display().to_string());
+    }
+    Err(SceneError::Syntax {
+        path: obj.to_path_buf(),
+        line: *use_line,
+        message: if searched.is_empty() {
+            format!("`usemtl {name}`: the file has no `mtllib` material library")
+        } else {
+            format!(
+                "`usemtl {name}`: no material `{name}` in {}",
+                searched.join(", ")
+            )
+        },
+    })
 }
 
 pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
@@ -44,21 +369,36 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
         path: path.to_path_buf(),
         message: m,
     };
-    // tobj opens the file itself: refuse what is not a regular file first.
-    crate::file::check_regular(path).map_err(|source| SceneError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_text(path)?;
+    let scan = scan(path, &text)?;
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, mtl) = tobj::load_obj(path, &opts).map_err(|e| err(format!("OBJ: {e}")))?;
+    let mut reader = LineCounter {
+        inner: io::Cursor::new(text.as_bytes()),
+        lines: 0,
+        at_end: false,
+    };
+    // Material libraries are read by `find_material`, with line numbers.
+    let (models, _) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Ok((Vec::new(), Default::default()))).map_err(
+            |e| {
+                if reader.at_end {
+                    err(format!("OBJ: {e} (at the end of the file)"))
+                } else {
+                    SceneError::Syntax {
+                        path: path.to_path_buf(),
+                        line: reader.lines.max(1),
+                        message: format!("OBJ: {e}"),
+                    }
+                }
+            },
+        )?;
     if models.is_empty() {
         return Err(err("no geometry".into()));
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
     let mut mesh = Mesh::default();
     for m in &models {
         let g = &m.mesh;
@@ -86,6 +426,17 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
         let base = mesh.vertices.len() as u32;
         let has_normals = g.normals.len() / 3 == n;
         for k in 0..n {
+            let uv = [
+                g.texcoords[2 * k] * tiling,
+                (1.0 - g.texcoords[2 * k + 1]) * tiling,
+            ];
+            if uv.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD) {
+                return Err(err(format!(
+                    "texture coordinate ({}, {}) times tiling {tiling} is outside ±{MAX_COORD:e}",
+                    g.texcoords[2 * k],
+                    g.texcoords[2 * k + 1]
+                )));
+            }
             mesh.vertices.push(Vertex {
                 position: [
                     g.positions[3 * k],
@@ -98,10 +449,7 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
                     [0.0; 3]
                 },
                 tangent: [0.0; 4],
-                uv: [
-                    g.texcoords[2 * k] * tiling,
-                    (1.0 - g.texcoords[2 * k + 1]) * tiling,
-                ],
+                uv,
             });
         }
         if g.indices.iter().any(|&i| i as usize >= n) {
@@ -119,45 +467,17 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
         return Err(err("no triangles".into()));
     }
     for v in &mut mesh.vertices {
-        let [x, y, z] = v.normal;
+        // In f64: the sum of squares of f32 components cannot overflow.
+        let [x, y, z] = v.normal.map(f64::from);
         let l = (x * x + y * y + z * z).sqrt();
-        v.normal = if l > 1e-12 {
-            [x / l, y / l, z / l]
+        v.normal = if l > 1e-12 && l.is_finite() {
+            [(x / l) as f32, (y / l) as f32, (z / l) as f32]
         } else {
             [0.0, 1.0, 0.0]
         };
     }
     mesh.generate_tangents();
-
-    let material = match (models[0].mesh.material_id, mtl) {
-        (Some(id), Ok(mats)) if id < mats.len() => {
-            let m = &mats[id];
-            // Absolute, so the scene's own directory is not prepended again.
-            let abs = |s: &str| {
-                let p = dir.join(s);
-                std::path::absolute(&p)
-                    .unwrap_or(p)
-                    .to_string_lossy()
-                    .into_owned()
-            };
-            let mut def = MaterialDef {
-                albedo: m.diffuse_texture.as_deref().map(|s| abs(&map_spec(s).0)),
-                normal: m.unknown_param.get("norm").map(|s| abs(&map_spec(s).0)),
-                ..Default::default()
-            };
-            let height = m
-                .unknown_param
-                .get("disp")
-                .map(|s| map_spec(s))
-                .or_else(|| m.normal_texture.as_deref().map(map_spec));
-            if let Some((file, bm)) = height {
-                def.height = Some(abs(&file));
-                def.depth_scale = bm;
-            }
-            Some((m.name.clone(), def))
-        }
-        _ => None,
-    };
+    let material = find_material(path, &scan);
     Ok(LoadedObj { mesh, material })
 }
 
@@ -195,12 +515,31 @@ mod tests {
     fn map_options_are_split_from_the_file() {
         assert_eq!(
             map_spec("-bm 0.04 stones.png"),
-            ("stones.png".into(), Some(0.04))
+            Ok(("stones.png".into(), Some(0.04)))
         );
-        assert_eq!(map_spec("albedo.png"), ("albedo.png".into(), None));
+        assert_eq!(map_spec("albedo.png"), Ok(("albedo.png".into(), None)));
         assert_eq!(
             map_spec("-o 1 1 1 -bm 2 a b.png"),
-            ("a b.png".into(), Some(2.0))
+            Ok(("a b.png".into(), Some(2.0)))
         );
+        assert_eq!(map_spec("-s 2 -clamp on x.png"), Ok(("x.png".into(), None)));
+    }
+
+    #[test]
+    fn map_options_without_values_are_errors() {
+        for (s, want) in [
+            ("-bm", "option `-bm` needs 1 value"),
+            (
+                "-bm stones.png",
+                "option `-bm` needs a number, got `stones.png`",
+            ),
+            ("-bm 0.03", "no file name"),
+            ("-mm 1", "option `-mm` needs 2 values"),
+            ("-clamp", "option `-clamp` needs 1 value"),
+            ("-zz 1 x.png", "unknown option `-zz`"),
+            ("", "no file name"),
+        ] {
+            assert_eq!(map_spec(s), Err(want.to_string()), "{s}");
+        }
     }
 }

@@ -7,15 +7,23 @@ use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
 
-/// A perspective camera.
+/// A perspective camera. The ranges given are those a scene file must
+/// satisfy ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
+    /// |component| at most [`MAX_COORD`](crate::limits::MAX_COORD).
     pub position: Vec3,
+    /// |component| at most [`MAX_COORD`](crate::limits::MAX_COORD); not at
+    /// `position`.
     pub target: Vec3,
+    /// Non-zero, not parallel to the view direction.
     pub up: Vec3,
-    /// Vertical field of view in degrees.
+    /// Vertical field of view in degrees, from 1 to 179.
     pub fov_y_deg: f32,
+    /// At least [`MIN_NEAR`](crate::limits::MIN_NEAR).
     pub near: f32,
+    /// Greater than `near`, at most [`MAX_FAR`](crate::limits::MAX_FAR)
+    /// and [`MAX_DEPTH_RATIO`](crate::limits::MAX_DEPTH_RATIO) × `near`.
     pub far: f32,
 }
 
@@ -35,7 +43,11 @@ impl Camera {
 pub struct DirLight {
     /// Unit vector from the surface toward the light.
     pub direction: Vec3,
+    /// Linear RGB, each component from 0 to
+    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene file.
     pub color: Vec3,
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
+    /// file.
     pub intensity: f32,
 }
 
@@ -46,8 +58,11 @@ pub struct Object {
     pub mesh: Mesh,
     /// Index into `Scene::materials`.
     pub material: usize,
+    /// Scale, rotation, translation. From a scene file, every vertex it
+    /// transforms lies within ±[`MAX_COORD`](crate::limits::MAX_COORD).
     pub transform: Mat4,
-    /// UV domain [0, tiling]² (for discarding rays that leave it).
+    /// UV domain [0, tiling]² (for discarding rays that leave it); tiling
+    /// within [`TILING`](crate::limits::TILING) in a scene file.
     pub uv_max: f32,
 }
 
@@ -56,6 +71,8 @@ pub struct Object {
 pub struct Scene {
     pub camera: Camera,
     pub lights: Vec<DirLight>,
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
+    /// file.
     pub ambient: f32,
     pub objects: Vec<Object>,
     pub materials: Vec<Material>,

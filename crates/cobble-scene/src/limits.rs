@@ -1,0 +1,38 @@
+//! The accepted ranges of scene-file values, chosen so that everything the
+//! loader accepts renders without overflow, infinities or a silently empty
+//! frame in the renderer's `f32` arithmetic. The scene parser (`load`)
+//! and the OBJ reader check them and name the field (or file and line) of a
+//! value outside them.
+//!
+//! Invariant: every range here is finite and non-empty, and the products
+//! the renderer forms from in-range values (positions × scale, UV ×
+//! tiling, far / near) stay far inside `f32`.
+
+/// Largest |component| of a position, target, `up`, light direction,
+/// translation or rotation (degrees), of an OBJ vertex position or
+/// texture coordinate (after tiling), and of any mesh vertex after its
+/// object's transform.
+pub const MAX_COORD: f32 = 1e6;
+
+/// Smallest camera `near` distance.
+pub const MIN_NEAR: f32 = 1e-4;
+/// Largest camera `far` distance.
+pub const MAX_FAR: f32 = 1e7;
+/// Largest `far / near` (depth-buffer precision).
+pub const MAX_DEPTH_RATIO: f32 = 1e7;
+
+/// Vertical field of view, degrees (inclusive).
+pub const FOV_DEG: [f32; 2] = [1.0, 179.0];
+
+/// UV tiling of an object (inclusive).
+pub const TILING: [f32; 2] = [1e-3, 1e4];
+
+/// Largest light colour component, light intensity and ambient level
+/// (all of them at least 0).
+pub const MAX_RADIANCE: f32 = 1e3;
+
+/// |scale| per axis (inclusive).
+pub const SCALE: [f32; 2] = [1e-6, 1e6];
+
+/// Largest plane `size` (it must be greater than 0).
+pub const MAX_SIZE: f32 = 1e6;
