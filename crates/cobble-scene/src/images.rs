@@ -3,6 +3,11 @@
 //! and content and names the file on failure. EXR files are read through
 //! one reader, [`exr_channels`] (height maps here, AOVs in `aov`), which
 //! bounds the decoded size before allocating.
+//!
+//! Invariant: no decode allocates for a size its file cannot hold: PNG and
+//! JPEG headers are checked against [`IMAGE_MAX_SIDE`] and the file's
+//! length ([`IMAGE_MAX_PIXELS_PER_BYTE`]) before decoding, EXR headers
+//! against the `EXR_MAX_*` limits.
 
 use std::path::Path;
 
@@ -53,7 +58,7 @@ impl HeightMap {
         if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
             return decode_exr(bytes).map_err(err);
         }
-        let img = image::load_from_memory(bytes).map_err(|e| err(e.to_string()))?;
+        let img = decode_image(bytes).map_err(err)?;
         let (w, h) = (img.width(), img.height());
         if w == 0 || h == 0 {
             return Err(err("image has zero size".into()));
@@ -98,6 +103,53 @@ impl HeightMap {
             note,
         ))
     }
+}
+
+/// Largest side of an image accepted, in pixels (PNG, JPEG and EXR).
+pub const IMAGE_MAX_SIDE: u32 = 16384;
+
+/// Most pixels a PNG or JPEG may claim per byte of its file (plus
+/// [`IMAGE_MIN_CLAIM`]): far above what their compression reaches (deflate
+/// stays below 1032:1, a JPEG block needs several bits), so only a header
+/// that lies about its size is refused, before any pixel is decoded.
+pub const IMAGE_MAX_PIXELS_PER_BYTE: u64 = 2048;
+
+/// Pixels any image may claim whatever its file's size.
+pub const IMAGE_MIN_CLAIM: u64 = 1 << 16;
+
+/// Decodes a PNG or JPEG (or any format `image` knows) after checking the
+/// size its header claims against [`IMAGE_MAX_SIDE`] and the file's
+/// length, with the decoder's allocations bounded as well.
+fn decode_image(bytes: &[u8]) -> Result<image::DynamicImage, String> {
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(|e| e.to_string())?;
+    let pixels = w as u64 * h as u64;
+    let plausible = (bytes.len() as u64)
+        .saturating_mul(IMAGE_MAX_PIXELS_PER_BYTE)
+        .saturating_add(IMAGE_MIN_CLAIM);
+    if w > IMAGE_MAX_SIDE || h > IMAGE_MAX_SIDE {
+        return Err(format!(
+            "image of {w}×{h} pixels is larger than accepted ({IMAGE_MAX_SIDE} per side)"
+        ));
+    }
+    if pixels > plausible {
+        return Err(format!(
+            "header claims {w}×{h} pixels, more than a {}-byte file can hold",
+            bytes.len()
+        ));
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(IMAGE_MAX_SIDE);
+    limits.max_image_height = Some(IMAGE_MAX_SIDE);
+    // RGBA with 32-bit float samples of the largest accepted image.
+    limits.max_alloc = Some(pixels.saturating_mul(16).max(1 << 20));
+    let mut r = reader()?;
+    r.limits(limits);
+    r.decode().map_err(|e| e.to_string())
 }
 
 /// Largest EXR side accepted, in pixels.
@@ -210,9 +262,9 @@ pub struct Rgba8Image {
 impl Rgba8Image {
     /// Decodes any supported image to RGBA8.
     pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self, SceneError> {
-        let img = image::load_from_memory(bytes).map_err(|e| SceneError::Image {
+        let img = decode_image(bytes).map_err(|message| SceneError::Image {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message,
         })?;
         if img.width() == 0 || img.height() == 0 {
             return Err(SceneError::Image {
