@@ -337,4 +337,51 @@ pub(crate) mod tests {
         let e = e.to_string();
         assert!(e.contains("h.exr") && e.contains("100000×100000"), "{e}");
     }
+
+    /// Small PNG and JPEG files whose headers claim huge sizes are refused
+    /// from the header, at once.
+    #[test]
+    fn png_and_jpeg_with_lying_headers_are_refused() {
+        let encode = |format| {
+            let mut out = std::io::Cursor::new(Vec::new());
+            image::RgbImage::from_fn(8, 8, |i, j| image::Rgb([i as u8 * 30, j as u8 * 30, 9]))
+                .write_to(&mut out, format)
+                .unwrap();
+            out.into_inner()
+        };
+        let mut png = encode(image::ImageFormat::Png);
+        png[16..20].copy_from_slice(&16000u32.to_be_bytes());
+        png[20..24].copy_from_slice(&16000u32.to_be_bytes());
+        // The IHDR chunk's CRC over its type and data, so only the size lies.
+        let crc = png[12..29].iter().fold(!0u32, |mut c, &b| {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            c
+        });
+        png[29..33].copy_from_slice(&(!crc).to_be_bytes());
+        let mut jpeg = encode(image::ImageFormat::Jpeg);
+        let sof = jpeg.windows(2).position(|m| m == [0xff, 0xc0]).unwrap();
+        jpeg[sof + 5..sof + 9].copy_from_slice(&[0xff, 0xff, 0xff, 0xff]);
+        for (name, bytes, want) in [
+            ("h.png", &png, "more than a"),
+            ("h.jpg", &jpeg, "65535×65535 pixels is larger than accepted"),
+        ] {
+            let start = std::time::Instant::now();
+            let e = HeightMap::decode(Path::new(name), bytes)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains(want), "{e}");
+            let e = Rgba8Image::decode(Path::new(name), bytes)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains(want), "{e}");
+            assert!(start.elapsed() < std::time::Duration::from_millis(500));
+        }
+    }
 }

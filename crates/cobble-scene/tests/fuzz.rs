@@ -454,6 +454,21 @@ fn claim(bytes: &mut [u8], w: u32, h: u32) {
     if bytes.starts_with(b"\x89PNG") && bytes.len() >= 24 {
         bytes[16..20].copy_from_slice(&w.to_be_bytes());
         bytes[20..24].copy_from_slice(&h.to_be_bytes());
+        // The IHDR CRC over its type and data, so that only the size lies.
+        if bytes.len() >= 33 {
+            let crc = bytes[12..29].iter().fold(!0u32, |mut c, &b| {
+                c ^= b as u32;
+                for _ in 0..8 {
+                    c = if c & 1 != 0 {
+                        0xedb8_8320 ^ (c >> 1)
+                    } else {
+                        c >> 1
+                    };
+                }
+                c
+            });
+            bytes[29..33].copy_from_slice(&(!crc).to_be_bytes());
+        }
     } else if bytes.starts_with(&[0xff, 0xd8]) {
         if let Some(at) = bytes.windows(2).position(|m| m == [0xff, 0xc0]) {
             if at + 9 <= bytes.len() {
