@@ -3,6 +3,11 @@
 //! and content and names the file on failure. EXR files are read through
 //! one reader, [`exr_channels`] (height maps here, AOVs in `aov`), which
 //! bounds the decoded size before allocating.
+//!
+//! Invariant: no decode allocates for a size its file cannot hold: PNG and
+//! JPEG headers are checked against [`IMAGE_MAX_SIDE`] and the file's
+//! length ([`IMAGE_MAX_PIXELS_PER_BYTE`]) before decoding, EXR headers
+//! against the `EXR_MAX_*` limits.
 
 use std::path::Path;
 
@@ -53,7 +58,7 @@ impl HeightMap {
         if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
             return decode_exr(bytes).map_err(err);
         }
-        let img = image::load_from_memory(bytes).map_err(|e| err(e.to_string()))?;
+        let img = decode_image(bytes).map_err(err)?;
         let (w, h) = (img.width(), img.height());
         if w == 0 || h == 0 {
             return Err(err("image has zero size".into()));
@@ -98,6 +103,53 @@ impl HeightMap {
             note,
         ))
     }
+}
+
+/// Largest side of an image accepted, in pixels (PNG, JPEG and EXR).
+pub const IMAGE_MAX_SIDE: u32 = 16384;
+
+/// Most pixels a PNG or JPEG may claim per byte of its file (plus
+/// [`IMAGE_MIN_CLAIM`]): far above what their compression reaches (deflate
+/// stays below 1032:1, a JPEG block needs several bits), so only a header
+/// that lies about its size is refused, before any pixel is decoded.
+pub const IMAGE_MAX_PIXELS_PER_BYTE: u64 = 2048;
+
+/// Pixels any image may claim whatever its file's size.
+pub const IMAGE_MIN_CLAIM: u64 = 1 << 16;
+
+/// Decodes a PNG or JPEG (or any format `image` knows) after checking the
+/// size its header claims against [`IMAGE_MAX_SIDE`] and the file's
+/// length, with the decoder's allocations bounded as well.
+fn decode_image(bytes: &[u8]) -> Result<image::DynamicImage, String> {
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(|e| e.to_string())?;
+    let pixels = w as u64 * h as u64;
+    let plausible = (bytes.len() as u64)
+        .saturating_mul(IMAGE_MAX_PIXELS_PER_BYTE)
+        .saturating_add(IMAGE_MIN_CLAIM);
+    if w > IMAGE_MAX_SIDE || h > IMAGE_MAX_SIDE {
+        return Err(format!(
+            "image of {w}×{h} pixels is larger than accepted ({IMAGE_MAX_SIDE} per side)"
+        ));
+    }
+    if pixels > plausible {
+        return Err(format!(
+            "header claims {w}×{h} pixels, more than a {}-byte file can hold",
+            bytes.len()
+        ));
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(IMAGE_MAX_SIDE);
+    limits.max_image_height = Some(IMAGE_MAX_SIDE);
+    // RGBA with 32-bit float samples of the largest accepted image.
+    limits.max_alloc = Some(pixels.saturating_mul(16).max(1 << 20));
+    let mut r = reader()?;
+    r.limits(limits);
+    r.decode().map_err(|e| e.to_string())
 }
 
 /// Largest EXR side accepted, in pixels.
@@ -210,9 +262,9 @@ pub struct Rgba8Image {
 impl Rgba8Image {
     /// Decodes any supported image to RGBA8.
     pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self, SceneError> {
-        let img = image::load_from_memory(bytes).map_err(|e| SceneError::Image {
+        let img = decode_image(bytes).map_err(|message| SceneError::Image {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message,
         })?;
         if img.width() == 0 || img.height() == 0 {
             return Err(SceneError::Image {
@@ -284,5 +336,52 @@ pub(crate) mod tests {
         assert!(start.elapsed() < std::time::Duration::from_secs(1));
         let e = e.to_string();
         assert!(e.contains("h.exr") && e.contains("100000×100000"), "{e}");
+    }
+
+    /// Small PNG and JPEG files whose headers claim huge sizes are refused
+    /// from the header, at once.
+    #[test]
+    fn png_and_jpeg_with_lying_headers_are_refused() {
+        let encode = |format| {
+            let mut out = std::io::Cursor::new(Vec::new());
+            image::RgbImage::from_fn(8, 8, |i, j| image::Rgb([i as u8 * 30, j as u8 * 30, 9]))
+                .write_to(&mut out, format)
+                .unwrap();
+            out.into_inner()
+        };
+        let mut png = encode(image::ImageFormat::Png);
+        png[16..20].copy_from_slice(&16000u32.to_be_bytes());
+        png[20..24].copy_from_slice(&16000u32.to_be_bytes());
+        // The IHDR chunk's CRC over its type and data, so only the size lies.
+        let crc = png[12..29].iter().fold(!0u32, |mut c, &b| {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            c
+        });
+        png[29..33].copy_from_slice(&(!crc).to_be_bytes());
+        let mut jpeg = encode(image::ImageFormat::Jpeg);
+        let sof = jpeg.windows(2).position(|m| m == [0xff, 0xc0]).unwrap();
+        jpeg[sof + 5..sof + 9].copy_from_slice(&[0xff, 0xff, 0xff, 0xff]);
+        for (name, bytes, want) in [
+            ("h.png", &png, "more than a"),
+            ("h.jpg", &jpeg, "65535×65535 pixels is larger than accepted"),
+        ] {
+            let start = std::time::Instant::now();
+            let e = HeightMap::decode(Path::new(name), bytes)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains(want), "{e}");
+            let e = Rgba8Image::decode(Path::new(name), bytes)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains(want), "{e}");
+            assert!(start.elapsed() < std::time::Duration::from_millis(500));
+        }
     }
 }
