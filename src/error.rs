@@ -11,14 +11,16 @@ pub enum RenderError {
         field: &'static str,
         message: String,
     },
-    /// A material image the device cannot hold (too large, unsupported);
-    /// `field` is the material's field the image comes from. The source's
-    /// text is part of the message (not a separate `source()`).
-    #[error("material `{material}`: `{field}`: {error}")]
+    /// A material image the device cannot hold (too large, unsupported).
+    /// `field` is the scene field the image comes from (or the material's
+    /// slot, `height`, for materials built in code) and `file` the file it
+    /// names. The error's text is part of the message (not a `source()`).
+    #[error("material `{material}`: `{field}`{}: {error}", file.as_ref().map(|f| format!(" ({f})")).unwrap_or_default())]
     Texture {
         material: String,
-        field: &'static str,
-        error: cobble_vk::VkError,
+        field: String,
+        file: Option<String>,
+        error: Box<cobble_vk::VkError>,
     },
     #[error("scene: {0}")]
     Scene(String),

@@ -159,23 +159,30 @@ enum ColorKind {
     Albedo,
 }
 
-/// An RGBA8 image of `kind` for material `material`, with a full mip chain.
-fn color_image(device: &Device, material: &str, w: u32, h: u32, kind: ColorKind) -> Result<Image> {
+/// An RGBA8 image of `kind` for `material`, with a full mip chain.
+fn color_image(
+    device: &Device,
+    material: &Material,
+    w: u32,
+    h: u32,
+    kind: ColorKind,
+) -> Result<Image> {
     let mut usage = vk::ImageUsageFlags::SAMPLED
         | vk::ImageUsageFlags::TRANSFER_DST
         | vk::ImageUsageFlags::TRANSFER_SRC;
     if kind == ColorKind::Derived {
         usage |= vk::ImageUsageFlags::STORAGE;
     }
-    let (label, field, format) = match kind {
-        ColorKind::Normal => ("normal", "normal", vk::Format::R8G8B8A8_UNORM),
-        ColorKind::Derived => ("normal (derived)", "height", vk::Format::R8G8B8A8_UNORM),
-        ColorKind::Albedo => ("albedo", "albedo", vk::Format::R8G8B8A8_SRGB),
+    // A derived normal map has the height map's size: its source is that.
+    let (label, slot, format) = match kind {
+        ColorKind::Normal => ("normal", Slot::Normal, vk::Format::R8G8B8A8_UNORM),
+        ColorKind::Derived => ("normal (derived)", Slot::Height, vk::Format::R8G8B8A8_UNORM),
+        ColorKind::Albedo => ("albedo", Slot::Albedo, vk::Format::R8G8B8A8_SRGB),
     };
     Image::new(
         device,
         &ImageDesc {
-            name: &format!("{material} {label}"),
+            name: &format!("{} {label}", material.name),
             width: w,
             height: h,
             mips: ImageDesc::full_mips(w, h),
@@ -183,15 +190,41 @@ fn color_image(device: &Device, material: &str, w: u32, h: u32, kind: ColorKind)
             usage,
         },
     )
-    .map_err(|e| texture_error(material, field, e))
+    .map_err(|e| texture_error(material, slot, e))
 }
 
-/// A material image's creation error, naming the material and field.
-fn texture_error(material: &str, field: &'static str, error: cobble_vk::VkError) -> RenderError {
+/// A material image's creation error, naming the material, the scene field
+/// and the file the image came from.
+fn texture_error(material: &Material, slot: Slot, error: cobble_vk::VkError) -> RenderError {
+    let s = &material.sources;
+    let source = match slot {
+        Slot::Height => s.height.as_ref(),
+        Slot::Normal => s.normal.as_ref(),
+        Slot::Albedo => s.albedo.as_ref(),
+    };
     RenderError::Texture {
-        material: material.to_string(),
-        field,
-        error,
+        material: material.name.clone(),
+        field: source.map_or_else(|| slot.name().to_string(), |s| s.field.clone()),
+        file: source.map(|s| s.file.clone()),
+        error: Box::new(error),
+    }
+}
+
+/// The material image an error is about.
+#[derive(Clone, Copy)]
+enum Slot {
+    Height,
+    Normal,
+    Albedo,
+}
+
+impl Slot {
+    fn name(self) -> &'static str {
+        match self {
+            Slot::Height => "height",
+            Slot::Normal => "normal",
+            Slot::Albedo => "albedo",
+        }
     }
 }
 
@@ -269,7 +302,7 @@ pub fn prepare(
                         | vk::ImageUsageFlags::TRANSFER_SRC,
                 },
             )
-            .map_err(|e| texture_error(name, "height", e))?;
+            .map_err(|e| texture_error(material, Slot::Height, e))?;
             upload(&mut cmd, device, img, &height_bytes, &mut staging)?
         }
     };
@@ -277,11 +310,11 @@ pub fn prepare(
     let normal = match (cache.images.get(&normal_key), &material.normal) {
         (Some(img), _) => img.clone(),
         (None, Some(n)) => {
-            let img = color_image(device, name, n.width, n.height, ColorKind::Normal)?;
+            let img = color_image(device, material, n.width, n.height, ColorKind::Normal)?;
             upload(&mut cmd, device, img, &n.data, &mut staging)?
         }
         (None, None) => {
-            let img = color_image(device, name, h.width, h.height, ColorKind::Derived)?;
+            let img = color_image(device, material, h.width, h.height, ColorKind::Derived)?;
             let level0 = keep_view.insert(img.level_view(0)?);
             cmd.begin_label("normals from height");
             cmd.barrier(&height, Access::ComputeRead);
@@ -321,7 +354,7 @@ pub fn prepare(
     ) {
         (Some(img), _) => Some(img.clone()),
         (None, Some(a)) => {
-            let img = color_image(device, name, a.width, a.height, ColorKind::Albedo)?;
+            let img = color_image(device, material, a.width, a.height, ColorKind::Albedo)?;
             Some(upload(&mut cmd, device, img, &a.data, &mut staging)?)
         }
         (None, None) => None,

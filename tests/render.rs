@@ -97,3 +97,41 @@ fn quality_presets_scale_the_sample_count() {
     drop(r);
     common::assert_clean(&d);
 }
+
+/// A material image larger than the device holds is refused by the
+/// renderer before any image is created (whatever the loader accepted),
+/// naming the material, the scene field and file it came from, its size
+/// and the device limit; nothing of the scene is left allocated.
+#[test]
+fn material_images_beyond_device_limits_are_refused() {
+    use cobble::scene::{images::HeightData, HeightMap, ImageSource};
+    let d = common::device();
+    let max = d.adapter().max_image_dimension_2d;
+    let mut scene = Scene::plane();
+    let m = &mut scene.materials[0];
+    m.height = HeightMap {
+        width: max + 1,
+        height: 1,
+        data: HeightData::U8(vec![128; max as usize + 1]),
+    };
+    m.normal = None;
+    m.sources.height = Some(ImageSource {
+        field: "materials.m.height".into(),
+        file: "wide.png".into(),
+    });
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let err = match r.prepare(&scene, &RenderOptions::default()) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("an image of {}×1 was prepared", max + 1),
+    };
+    for needle in [
+        "materials.m.height",
+        "wide.png",
+        &format!("{}×1", max + 1),
+        "maxImageDimension2D",
+    ] {
+        assert!(err.contains(needle), "missing `{needle}`: {err}");
+    }
+    drop(r);
+    common::assert_clean(&d);
+}

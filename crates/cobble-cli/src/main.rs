@@ -217,17 +217,15 @@ fn is_input_error(e: &anyhow::Error) -> bool {
                 c.downcast_ref::<VkError>(),
                 Some(VkError::ImageLimit { .. })
             )
-            || matches!(
-                c.downcast_ref::<cobble::RenderError>(),
-                Some(
-                    cobble::RenderError::Material { .. }
-                        | cobble::RenderError::Option { .. }
-                        | cobble::RenderError::Texture {
-                            error: VkError::ImageLimit { .. },
-                            ..
-                        }
-                )
-            )
+            || match c.downcast_ref::<cobble::RenderError>() {
+                Some(cobble::RenderError::Material { .. } | cobble::RenderError::Option { .. }) => {
+                    true
+                }
+                Some(cobble::RenderError::Texture { error, .. }) => {
+                    matches!(**error, VkError::ImageLimit { .. })
+                }
+                _ => false,
+            }
     })
 }
 

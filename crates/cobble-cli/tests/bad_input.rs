@@ -265,10 +265,12 @@ fn scene_path_that_is_a_directory() {
     let _ = Path::new("");
 }
 
-/// Images beyond what the device can hold (wider than its
-/// `maxImageDimension2D`, 16384 on lavapipe) are refused before any image
-/// is created, for every image field, with exit 2 naming the scene file,
-/// the field, the size and the limit: the driver never sees them.
+/// Images wider than any device this runs on holds (16384, lavapipe's
+/// `maxImageDimension2D` and the loader's own bound) are refused before any
+/// image is created, for every image field, with exit 2 naming the scene
+/// file, the field, the file, the size and the limit: the driver never sees
+/// them. (The renderer's own device check, for devices with smaller
+/// limits, is tested in `tests/render.rs` and `cobble-vk`'s tests.)
 #[test]
 fn images_beyond_device_limits() {
     let d = dir();
@@ -290,29 +292,29 @@ fn images_beyond_device_limits() {
         (
             "limit_height_16385.toml",
             GOOD.replace("builtin:cobblestone", "wide16385.png"),
-            "`height`",
+            "materials.m.height",
             "16385×1",
         ),
         (
             "limit_height_70000.toml",
             GOOD.replace("builtin:cobblestone", "wide70000.png"),
-            "`height`",
+            "materials.m.height",
             "70000×1",
         ),
         (
             "limit_normal.toml",
             with_map("normal"),
-            "`normal`",
+            "materials.m.normal",
             "70000×1",
         ),
         (
             "limit_albedo.toml",
             with_map("albedo"),
-            "`albedo`",
+            "materials.m.albedo",
             "70000×1",
         ),
     ];
     for (name, text, field, size) in cases {
-        expect_error(name, &text, &[field, size, "maxImageDimension2D"]);
+        expect_error(name, &text, &[field, size, "16384", ".png"]);
     }
 }

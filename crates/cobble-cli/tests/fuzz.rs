@@ -128,13 +128,13 @@ fn mutate_png(rng: &mut Rng) -> Vec<u8> {
     .unwrap();
     match rng.below(6) {
         0..=2 => {}
-        1 => {
+        3 => {
             for _ in 0..1 + rng.below(8) {
                 let k = rng.below(bytes.len());
                 bytes[k] ^= 1 << rng.below(8);
             }
         }
-        2 => bytes.truncate(rng.below(bytes.len())),
+        4 => bytes.truncate(rng.below(bytes.len())),
         _ => bytes[16..20].copy_from_slice(&100_000u32.to_be_bytes()),
     }
     bytes

@@ -29,6 +29,32 @@ pub(crate) struct MaterialDef {
     pub specular_power: Option<f32>,
 }
 
+/// Calls the macro `$m!` with every field of [`MaterialDef`], in order
+/// (one list for every per-field operation).
+macro_rules! every_field {
+    ($m:ident) => {
+        $m!(
+            height,
+            normal,
+            albedo,
+            depth_scale,
+            n_min,
+            n_max,
+            lod_threshold,
+            lod_band,
+            shadows,
+            shadow_softening,
+            height_convention,
+            normal_convention,
+            addressing,
+            pixel_depth,
+            discard_outside,
+            specular,
+            specular_power
+        )
+    };
+}
+
 impl MaterialDef {
     /// Whether this definition sets key `name` (a field name as written).
     pub(crate) fn sets(&self, name: &str) -> bool {
@@ -40,25 +66,7 @@ impl MaterialDef {
                 }
             };
         }
-        sets!(
-            height,
-            normal,
-            albedo,
-            depth_scale,
-            n_min,
-            n_max,
-            lod_threshold,
-            lod_band,
-            shadows,
-            shadow_softening,
-            height_convention,
-            normal_convention,
-            addressing,
-            pixel_depth,
-            discard_outside,
-            specular,
-            specular_power
-        )
+        every_field!(sets)
     }
 
     /// This definition with every key `over` sets replacing ours.
@@ -68,24 +76,6 @@ impl MaterialDef {
                 MaterialDef { $($f: over.$f.clone().or_else(|| self.$f.clone()),)* }
             };
         }
-        pick!(
-            height,
-            normal,
-            albedo,
-            depth_scale,
-            n_min,
-            n_max,
-            lod_threshold,
-            lod_band,
-            shadows,
-            shadow_softening,
-            height_convention,
-            normal_convention,
-            addressing,
-            pixel_depth,
-            discard_outside,
-            specular,
-            specular_power
-        )
+        every_field!(pick)
     }
 }

@@ -22,6 +22,9 @@ pub use aov::Aov;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
 pub use load::{load_scene, parse_scene};
-pub use material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
+pub use material::{
+    Addressing, HeightConvention, ImageSource, ImageSources, Material, MaterialParams,
+    NormalConvention,
+};
 pub use mesh::{Mesh, Shape, Vertex};
 pub use scene::{Camera, DirLight, Object, Scene};

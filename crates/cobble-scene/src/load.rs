@@ -23,7 +23,10 @@ use crate::limits::{
     FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_RADIANCE, MAX_SIZE, MIN_NEAR, SCALE, TILING,
 };
 use crate::locate::Spans;
-use crate::material::{Addressing, HeightConvention, Material, MaterialParams, NormalConvention};
+use crate::material::{
+    Addressing, HeightConvention, ImageSource, ImageSources, Material, MaterialParams,
+    NormalConvention,
+};
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
 use crate::scene::{cobblestone_material, Camera, DirLight, Object, Scene};
@@ -318,7 +321,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         let material = match material {
             ObjectMaterial::Scene(index) => index,
             ObjectMaterial::Mtl(mtl) => {
-                materials.push(mtl);
+                materials.push(*mtl);
                 materials.len() - 1
             }
         };
@@ -388,7 +391,7 @@ enum ObjectMaterial {
     /// The index of a `[materials.NAME]` material.
     Scene(usize),
     /// The material built from its OBJ's MTL, for the caller to append.
-    Mtl(Material),
+    Mtl(Box<Material>),
 }
 
 /// One object, and its material.
@@ -528,7 +531,7 @@ fn object(
                 mtl: &mtl,
                 overrides: o.overrides.as_ref(),
             };
-            ObjectMaterial::Mtl(build_material(ctx, &mtl.name, &source, notes)?)
+            ObjectMaterial::Mtl(Box::new(build_material(ctx, &mtl.name, &source, notes)?))
         }
         (None, None) => {
             return Err(ctx.field(
@@ -574,6 +577,22 @@ enum MapRef<'a> {
         map: &'a MtlMap,
         library: &'a Path,
     },
+}
+
+impl MapRef<'_> {
+    /// The field and file this map was named by.
+    fn origin(&self) -> ImageSource {
+        match self {
+            MapRef::Scene { field, spec } => ImageSource {
+                field: field.clone(),
+                file: spec.to_string(),
+            },
+            MapRef::Mtl { field, map, .. } => ImageSource {
+                field: field.clone(),
+                file: map.file.display().to_string(),
+            },
+        }
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -847,11 +866,17 @@ fn build_material(
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
+    let origin = |slot| source.map(slot).map(|r| r.origin());
     Ok(Material {
         name: name.to_string(),
         height,
         normal,
         albedo,
         params,
+        sources: ImageSources {
+            height: origin(Slot::Height),
+            normal: origin(Slot::Normal),
+            albedo: origin(Slot::Albedo),
+        },
     })
 }

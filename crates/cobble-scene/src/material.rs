@@ -94,23 +94,46 @@ impl Default for MaterialParams {
 impl MaterialParams {
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let finite = [
-            ("depth_scale", self.depth_scale),
-            ("lod_threshold", self.lod_threshold),
-            ("lod_band", self.lod_band),
-            ("shadow_softening", self.shadow_softening),
-            ("specular", self.specular),
-            ("specular_power", self.specular_power),
+        // (field, value, closed range, unit): finite and within the range;
+        // shadow_softening's lower end is open (checked below).
+        let ranges = [
+            ("depth_scale", self.depth_scale, 0.0, 1.0, " UV units"),
+            (
+                "lod_threshold",
+                self.lod_threshold,
+                -MAX_LOD,
+                MAX_LOD,
+                " mip levels",
+            ),
+            ("lod_band", self.lod_band, 0.0, MAX_LOD, " mip levels"),
+            (
+                "shadow_softening",
+                self.shadow_softening,
+                0.0,
+                1.0,
+                " radians",
+            ),
+            ("specular", self.specular, 0.0, MAX_SPECULAR, ""),
+            (
+                "specular_power",
+                self.specular_power,
+                1.0,
+                MAX_SPECULAR_POWER,
+                "",
+            ),
         ];
-        for (name, v) in finite {
+        for (name, v, lo, hi, unit) in ranges {
             if !v.is_finite() {
                 return Err((name, format!("must be finite, got {v}")));
             }
+            if !(lo..=hi).contains(&v) {
+                return Err((name, format!("must be in [{lo}, {hi}]{unit}, got {v}")));
+            }
         }
-        if self.depth_scale < 0.0 || self.depth_scale > 1.0 {
+        if self.shadow_softening <= 0.0 {
             return Err((
-                "depth_scale",
-                format!("must be in [0, 1] UV units, got {}", self.depth_scale),
+                "shadow_softening",
+                format!("must be in (0, 1] radians, got {}", self.shadow_softening),
             ));
         }
         if self.n_min < 1 {
@@ -123,45 +146,6 @@ impl MaterialParams {
             return Err((
                 "n_min",
                 format!("n_min ({}) > n_max ({})", self.n_min, self.n_max),
-            ));
-        }
-        if !(-MAX_LOD..=MAX_LOD).contains(&self.lod_threshold) {
-            return Err((
-                "lod_threshold",
-                format!(
-                    "must be in [-{MAX_LOD}, {MAX_LOD}] mip levels, got {}",
-                    self.lod_threshold
-                ),
-            ));
-        }
-        if !(0.0..=MAX_LOD).contains(&self.lod_band) {
-            return Err((
-                "lod_band",
-                format!(
-                    "must be in [0, {MAX_LOD}] mip levels, got {}",
-                    self.lod_band
-                ),
-            ));
-        }
-        if self.shadow_softening <= 0.0 || self.shadow_softening > 1.0 {
-            return Err((
-                "shadow_softening",
-                format!("must be in (0, 1] radians, got {}", self.shadow_softening),
-            ));
-        }
-        if !(0.0..=MAX_SPECULAR).contains(&self.specular) {
-            return Err((
-                "specular",
-                format!("must be in [0, {MAX_SPECULAR}], got {}", self.specular),
-            ));
-        }
-        if !(1.0..=MAX_SPECULAR_POWER).contains(&self.specular_power) {
-            return Err((
-                "specular_power",
-                format!(
-                    "must be in [1, {MAX_SPECULAR_POWER}], got {}",
-                    self.specular_power
-                ),
             ));
         }
         Ok(())
@@ -178,6 +162,26 @@ pub struct Material {
     /// Albedo in sRGB.
     pub albedo: Option<Rgba8Image>,
     pub params: MaterialParams,
+    /// Where the images came from (for messages about them later, e.g. an
+    /// image the GPU cannot hold); empty for materials built in code.
+    pub sources: ImageSources,
+}
+
+/// The scene field and file an image was loaded from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ImageSource {
+    /// The scene field, e.g. `materials.m.height` or `objects[0].material`.
+    pub field: String,
+    /// The file as written (or `builtin:name`).
+    pub file: String,
+}
+
+/// The sources of a material's images.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ImageSources {
+    pub height: Option<ImageSource>,
+    pub normal: Option<ImageSource>,
+    pub albedo: Option<ImageSource>,
 }
 
 impl Material {

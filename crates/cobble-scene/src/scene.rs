@@ -98,6 +98,7 @@ pub fn cobblestone_material() -> Material {
         normal: None,
         albedo: Some(albedo),
         params: MaterialParams::default(),
+        sources: Default::default(),
     }
 }
 
