@@ -337,7 +337,10 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             }
             println!("wrong layer {:.4}", r.wrong_layer);
             if r.skipped > 0 {
-                println!("skipped {} (rays the exact walk cannot bound)", r.skipped);
+                println!(
+                    "skipped {} (non-finite rays, or rays the exact walk cannot bound)",
+                    r.skipped
+                );
             }
             Ok(())
         }
@@ -419,7 +422,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
 
 /// Whether an AOV file can have been rendered from `scene`: every object id
 /// it holds is one of the scene's, its first object covers pixels, and
-/// their entry UVs lie in the range of that object's mesh UVs.
+/// their (finite) entry UVs lie in the range of that object's mesh UVs.
 fn check_aov_matches(
     scene: &Scene,
     aov: &cobble::Aov,
@@ -449,6 +452,8 @@ fn check_aov_matches(
     let slack = 1e-3 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1.0);
     let outside = first
         .iter()
+        // Non-finite rays are the exact walk's to skip and count.
+        .filter(|p| p.entry.iter().all(|t| t.is_finite()))
         .filter(|p| (0..2).any(|k| !(p.entry[k] >= lo[k] - slack && p.entry[k] <= hi[k] + slack)))
         .count();
     if outside > 0 {

@@ -183,3 +183,58 @@ fn evaluate_rejects_aovs_of_another_scene() {
         "{err}"
     );
 }
+
+/// Odd rays in an AOV file take a defined path through `cobble evaluate`:
+/// non-finite entries or offsets and absurd offsets (1e30, 1e12 UV per
+/// unit depth) are skipped and counted, quickly, never a panic or a spin.
+#[test]
+fn evaluate_skips_and_counts_odd_rays() {
+    let d = fresh("odd-rays");
+    let scene = data("hardcases/grazing-60.toml");
+    let good = d.join("good.exr");
+    let o = cobble(&[
+        "render",
+        &scene,
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--out",
+        d.join("good.png").to_str().unwrap(),
+        "--aov",
+        good.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let aov = cobble::Aov::read_exr(&good).unwrap();
+    let index = |name: &str| {
+        cobble::aov::CHANNELS
+            .iter()
+            .position(|c| *c == name)
+            .unwrap()
+    };
+    for (name, channel, value) in [
+        ("nan-entry", cobble::aov::ENTRY_U, f32::NAN),
+        ("nan-ppd", cobble::aov::PPD_V, f32::NAN),
+        ("ppd-1e30", cobble::aov::PPD_U, 1e30),
+        ("ppd-1e12", cobble::aov::PPD_U, 1e12),
+    ] {
+        let mut odd = cobble::Aov {
+            width: aov.width,
+            height: aov.height,
+            channels: aov.channels.clone(),
+        };
+        odd.channels[index(channel)].fill(value);
+        let path = d.join(format!("{name}.exr"));
+        odd.write_exr(&path).unwrap();
+        let start = std::time::Instant::now();
+        let o = cobble(&["evaluate", &scene, "--aov", path.to_str().unwrap()]);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert!(out.contains("skipped"), "{name}: nothing skipped: {out}");
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(20),
+            "{name}: took {:?}",
+            start.elapsed()
+        );
+    }
+}
