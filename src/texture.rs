@@ -17,7 +17,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use cobble_scene::images::HeightData;
-use cobble_scene::{Addressing, HeightConvention, Material};
+use cobble_scene::{Addressing, HeightConvention, ImageSlot as Slot, Material};
 use cobble_vk::transfer::upload_level0;
 use cobble_vk::{
     vk, Access, Binding, BindingKind, CommandBuffer, ComputeDesc, Descriptor, Device, Image,
@@ -196,35 +196,12 @@ fn color_image(
 /// A material image's creation error, naming the material, the scene field
 /// and the file the image came from.
 fn texture_error(material: &Material, slot: Slot, error: cobble_vk::VkError) -> RenderError {
-    let s = &material.sources;
-    let source = match slot {
-        Slot::Height => s.height.as_ref(),
-        Slot::Normal => s.normal.as_ref(),
-        Slot::Albedo => s.albedo.as_ref(),
-    };
+    let source = material.sources.get(slot);
     RenderError::Texture {
         material: material.name.clone(),
-        field: source.map_or_else(|| slot.name().to_string(), |s| s.field.clone()),
+        field: source.map_or_else(|| slot.key().to_string(), |s| s.field.clone()),
         file: source.map(|s| s.file.clone()),
         error: Box::new(error),
-    }
-}
-
-/// The material image an error is about.
-#[derive(Clone, Copy)]
-enum Slot {
-    Height,
-    Normal,
-    Albedo,
-}
-
-impl Slot {
-    fn name(self) -> &'static str {
-        match self {
-            Slot::Height => "height",
-            Slot::Normal => "normal",
-            Slot::Albedo => "albedo",
-        }
     }
 }
 

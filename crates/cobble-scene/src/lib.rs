@@ -23,7 +23,7 @@ pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
 pub use load::{load_scene, parse_scene};
 pub use material::{
-    Addressing, HeightConvention, ImageSource, ImageSources, Material, MaterialParams,
+    Addressing, HeightConvention, ImageSlot, ImageSource, ImageSources, Material, MaterialParams,
     NormalConvention,
 };
 pub use mesh::{Mesh, Shape, Vertex};

@@ -24,8 +24,8 @@ use crate::limits::{
 };
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, HeightConvention, ImageSource, ImageSources, Material, MaterialParams,
-    NormalConvention,
+    Addressing, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources, Material,
+    MaterialParams, NormalConvention,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -595,23 +595,6 @@ impl MapRef<'_> {
     }
 }
 
-#[derive(Clone, Copy)]
-enum Slot {
-    Height,
-    Normal,
-    Albedo,
-}
-
-impl Slot {
-    fn key(self) -> &'static str {
-        match self {
-            Slot::Height => "height",
-            Slot::Normal => "normal",
-            Slot::Albedo => "albedo",
-        }
-    }
-}
-
 impl Source<'_> {
     /// The image for `slot`, if any.
     fn map(&self, slot: Slot) -> Option<MapRef<'_>> {
@@ -866,7 +849,7 @@ fn build_material(
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
-    let origin = |slot| source.map(slot).map(|r| r.origin());
+    let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
     Ok(Material {
         name: name.to_string(),
         height,

@@ -176,12 +176,42 @@ pub struct ImageSource {
     pub file: String,
 }
 
+/// A material's image slots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageSlot {
+    Height,
+    Normal,
+    Albedo,
+}
+
+impl ImageSlot {
+    /// The slot's key in a scene's material table.
+    pub fn key(self) -> &'static str {
+        match self {
+            ImageSlot::Height => "height",
+            ImageSlot::Normal => "normal",
+            ImageSlot::Albedo => "albedo",
+        }
+    }
+}
+
 /// The sources of a material's images.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ImageSources {
     pub height: Option<ImageSource>,
     pub normal: Option<ImageSource>,
     pub albedo: Option<ImageSource>,
+}
+
+impl ImageSources {
+    /// The source of one slot's image.
+    pub fn get(&self, slot: ImageSlot) -> Option<&ImageSource> {
+        match slot {
+            ImageSlot::Height => self.height.as_ref(),
+            ImageSlot::Normal => self.normal.as_ref(),
+            ImageSlot::Albedo => self.albedo.as_ref(),
+        }
+    }
 }
 
 impl Material {
