@@ -39,6 +39,22 @@ pub const BUILTIN_MESHES: [&str; 4] = ["plane", "sphere", "cube", "torus"];
 /// normal map).
 pub const BUILTIN_IMAGES: [&str; 1] = ["builtin:cobblestone"];
 
+/// The serde defaults of optional scene keys, one line each.
+macro_rules! defaults {
+    ($($name:ident: $ty:ty = $value:expr;)*) => { $(fn $name() -> $ty { $value })* };
+}
+
+defaults! {
+    default_ambient: f32 = 0.1;
+    default_up: Vector<3> = Vector([0.0, 1.0, 0.0]);
+    default_fov: f32 = 50.0;
+    default_near: f32 = 0.05;
+    default_far: f32 = 100.0;
+    default_color: Vector<3> = Vector([1.0, 1.0, 1.0]);
+    default_intensity: f32 = 1.0;
+    default_tiling: f32 = 1.0;
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
@@ -52,10 +68,6 @@ struct SceneFile {
     materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
     objects: Vec<ObjectDef>,
-}
-
-fn default_ambient() -> f32 {
-    0.1
 }
 
 #[derive(Deserialize)]
@@ -80,19 +92,6 @@ struct CameraDef {
     far: f32,
 }
 
-fn default_up() -> Vector<3> {
-    Vector([0.0, 1.0, 0.0])
-}
-fn default_fov() -> f32 {
-    50.0
-}
-fn default_near() -> f32 {
-    0.05
-}
-fn default_far() -> f32 {
-    100.0
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LightDef {
@@ -104,13 +103,6 @@ struct LightDef {
     /// In [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_intensity")]
     intensity: f32,
-}
-
-fn default_color() -> Vector<3> {
-    Vector([1.0, 1.0, 1.0])
-}
-fn default_intensity() -> f32 {
-    1.0
 }
 
 #[derive(Deserialize)]
@@ -153,10 +145,6 @@ struct ObjectDef {
 
 fn zero() -> Vector<3> {
     Vector([0.0; 3])
-}
-
-fn default_tiling() -> f32 {
-    1.0
 }
 
 struct Ctx<'a> {
