@@ -143,17 +143,16 @@ impl Renderer {
         opts.validate()?;
         let shading = opts.shading();
         self.prepare_pipelines(scene, &shading, Offscreen::formats(opts.aov))?;
-        if !self.offscreen.as_ref().is_some_and(|o| o.fits(opts)) {
-            self.offscreen = None;
-            self.offscreen = Some(Offscreen::new(self, opts)?);
-        }
+        // The cached targets if they fit (put back once the frame is read),
+        // else new ones (the old are destroyed after their last use).
+        let off = match self.offscreen.take() {
+            Some(o) if o.fits(opts) => o,
+            _ => Offscreen::new(self, opts)?,
+        };
         let slot = scene.take_slot();
         if let Some(done) = scene.frames[slot].submitted.take() {
             self.device().wait(done)?;
         }
-        let Some(off) = self.offscreen.as_ref() else {
-            unreachable!("offscreen targets were just made")
-        };
         let aov_images: Vec<&Image> = off.aovs.iter().map(|a| &a.image).collect();
         let targets = Targets {
             color: &off.color.image,
@@ -220,6 +219,7 @@ impl Renderer {
         } else {
             None
         };
+        self.offscreen = Some(off);
         Ok(Frame {
             width: opts.width,
             height: opts.height,
