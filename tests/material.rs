@@ -194,6 +194,21 @@ fn luma(f: &Frame, x: u32, y: u32) -> f32 {
     (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0
 }
 
+/// (mean, p99) of |luma(a, x, y) − luma(b, w − 1 − x, y)| over the first
+/// `columns` columns: how far `b` is from the mirror image of `a`.
+fn mirror_error(a: &Frame, b: &Frame, columns: u32) -> (f32, f32) {
+    let w = a.width;
+    let mut diffs = Vec::new();
+    for y in 0..a.height {
+        for x in 0..columns {
+            diffs.push((luma(a, x, y) - luma(b, w - 1 - x, y)).abs());
+        }
+    }
+    diffs.sort_by(f32::total_cmp);
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    (mean, diffs[diffs.len() * 99 / 100])
+}
+
 /// Mirrored UVs (u = |x|, opposite bitangent signs on the two halves),
 /// seen from above with the light in the mirror plane: the left half must
 /// be the mirror image of the right. A wrong bitangent sign flips the
@@ -204,16 +219,7 @@ fn mirrored_uvs_render_as_the_mirror_image() {
     let scene = load_scene(&data("scenes/mirrored.toml")).unwrap();
     let opts = RenderOptions::default();
     let f = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
-    let (w, h) = (f.width, f.height);
-    let mut diffs = Vec::new();
-    for y in 0..h {
-        for x in 0..w / 2 {
-            diffs.push((luma(&f, x, y) - luma(&f, w - 1 - x, y)).abs());
-        }
-    }
-    diffs.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
-    let p99 = diffs[diffs.len() * 99 / 100];
+    let (mean, p99) = mirror_error(&f, &f, f.width / 2);
     eprintln!("mirror: mean {mean:.4}, p99 {p99:.4}");
     assert!(
         mean < 0.01 && p99 < 0.08,
@@ -272,16 +278,7 @@ material = "m"
         };
         let a = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
         let b = render_all(&mirrored, &[View::of(&mirrored)], &opts).remove(0);
-        let (w, h) = (a.width, a.height);
-        let mut diffs = Vec::new();
-        for y in 0..h {
-            for x in 0..w {
-                diffs.push((luma(&a, x, y) - luma(&b, w - 1 - x, y)).abs());
-            }
-        }
-        diffs.sort_by(f32::total_cmp);
-        let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
-        let p99 = diffs[diffs.len() * 99 / 100];
+        let (mean, p99) = mirror_error(&a, &b, a.width);
         eprintln!("{name} mirrored: mean {mean:.4}, p99 {p99:.4}");
         assert!(
             mean < 0.01 && p99 < 0.08,
