@@ -42,15 +42,21 @@ pub struct View {
 }
 
 impl View {
-    /// The scene's camera and its first light (cobble shades one
-    /// directional light per frame).
+    /// The scene's camera and its first light at time 0 (cobble shades
+    /// one directional light per frame).
     pub fn of(scene: &Scene) -> View {
+        View::at(scene, 0.0)
+    }
+
+    /// The scene's camera and its first light at time `t` (seconds).
+    pub fn at(scene: &Scene, t: f32) -> View {
         View {
-            camera: scene.camera.clone(),
-            light: scene.lights.first().cloned().unwrap_or(DirLight {
+            camera: scene.camera_at(t),
+            light: scene.lights_at(t).into_iter().next().unwrap_or(DirLight {
                 direction: Vec3::Y,
                 color: Vec3::ONE,
                 intensity: 0.0,
+                direction_track: None,
             }),
             ambient: scene.ambient,
         }

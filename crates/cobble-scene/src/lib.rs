@@ -4,6 +4,7 @@
 //! AOV contract ([`aov`]: channel names, GPU packing, EXR files). It never
 //! depends on `ash`.
 
+pub mod anim;
 pub mod aov;
 mod def;
 pub mod error;

@@ -289,6 +289,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
             direction: d.normalize().as_vec3(),
             color: Vec3::from(color),
             intensity,
+            direction_track: None,
         });
     }
     let ambient = ctx.range("ambient", def.ambient, 0.0, MAX_RADIANCE, "")?;
@@ -325,6 +326,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         objects,
         materials,
         notes,
+        camera_path: None,
     })
 }
 
@@ -534,6 +536,7 @@ fn object(
         material: 0,
         transform,
         uv_max: tiling,
+        motion: None,
     };
     Ok((object, material))
 }

@@ -3,6 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
+use crate::anim::{CameraPath, Motion, Track};
 use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
@@ -49,6 +50,9 @@ pub struct DirLight {
     /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
     /// file.
     pub intensity: f32,
+    /// Light motion: the direction over time (normalised when sampled);
+    /// `direction` is the value without it.
+    pub direction_track: Option<Track<Vec3>>,
 }
 
 /// A mesh drawn with a material.
@@ -64,6 +68,18 @@ pub struct Object {
     /// UV domain [0, tiling]² (for discarding rays that leave it); tiling
     /// within [`TILING`](crate::limits::TILING) in a scene file.
     pub uv_max: f32,
+    /// Keyframed motion; `transform` is the still pose without it (and
+    /// the pose at time 0 with it).
+    pub motion: Option<Motion>,
+}
+
+impl Object {
+    /// The object's model matrix at time `t` (seconds).
+    pub fn transform_at(&self, t: f32) -> Mat4 {
+        self.motion
+            .as_ref()
+            .map_or(self.transform, |m| m.transform_at(t))
+    }
 }
 
 /// Everything a frame needs.
@@ -78,6 +94,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Non-fatal remarks from loading (e.g. which image channel was used).
     pub notes: Vec<String>,
+    /// The camera's motion; `camera` is the still camera without it.
+    pub camera_path: Option<CameraPath>,
 }
 
 static COBBLE_HEIGHT: &[u8] = include_bytes!("../../../data/textures/cobble_height.png");
@@ -103,6 +121,57 @@ pub fn cobblestone_material() -> Material {
 }
 
 impl Scene {
+    /// The camera at time `t` (seconds).
+    pub fn camera_at(&self, t: f32) -> Camera {
+        let mut c = self.camera.clone();
+        if let Some(path) = &self.camera_path {
+            if let Some(k) = &path.position {
+                c.position = k.sample(t);
+            }
+            if let Some(k) = &path.target {
+                c.target = k.sample(t);
+            }
+        }
+        c
+    }
+
+    /// The lights at time `t` (seconds), their directions unit length.
+    pub fn lights_at(&self, t: f32) -> Vec<DirLight> {
+        self.lights
+            .iter()
+            .map(|l| DirLight {
+                direction: l
+                    .direction_track
+                    .as_ref()
+                    .map_or(l.direction, |k| k.sample(t).normalize_or(l.direction)),
+                direction_track: None,
+                ..l.clone()
+            })
+            .collect()
+    }
+
+    /// Whether anything in the scene moves.
+    pub fn is_animated(&self) -> bool {
+        self.camera_path.is_some()
+            || self.lights.iter().any(|l| l.direction_track.is_some())
+            || self.objects.iter().any(|o| o.motion.is_some())
+    }
+
+    /// The time of the last key of any track (0 for a still scene): one
+    /// pass through the animation.
+    pub fn duration(&self) -> f32 {
+        let objects = self
+            .objects
+            .iter()
+            .filter_map(|o| o.motion.as_ref().map(Motion::end));
+        let lights = self
+            .lights
+            .iter()
+            .filter_map(|l| l.direction_track.as_ref().map(Track::end));
+        let camera = self.camera_path.as_ref().map(CameraPath::end);
+        objects.chain(lights).chain(camera).fold(0.0, f32::max)
+    }
+
     /// The built-in plane: one normal-mapped cobblestone quad seen at 45°.
     pub fn plane() -> Scene {
         Scene {
@@ -118,6 +187,7 @@ impl Scene {
                 direction: Vec3::new(-0.6, 0.5, -0.3).normalize(),
                 color: Vec3::new(1.0, 0.95, 0.85),
                 intensity: 1.0,
+                direction_track: None,
             }],
             ambient: 0.12,
             objects: vec![Object {
@@ -126,9 +196,11 @@ impl Scene {
                 material: 0,
                 transform: Mat4::IDENTITY,
                 uv_max: 2.0,
+                motion: None,
             }],
             materials: vec![cobblestone_material()],
             notes: Vec::new(),
+            camera_path: None,
         }
     }
 
@@ -154,6 +226,7 @@ impl Scene {
                 direction: Vec3::new(-0.7, 0.35, -0.45).normalize(),
                 color: Vec3::new(1.0, 0.93, 0.8),
                 intensity: 1.1,
+                direction_track: None,
             }],
             ambient: 0.1,
             objects: vec![
@@ -163,6 +236,7 @@ impl Scene {
                     material: 0,
                     transform: Mat4::from_translation(Vec3::new(0.0, 0.0, -16.0)),
                     uv_max: 20.0,
+                    motion: None,
                 },
                 Object {
                     name: "sphere".into(),
@@ -174,10 +248,12 @@ impl Scene {
                         Vec3::new(0.9, 0.42, 0.6),
                     ),
                     uv_max: 2.0,
+                    motion: None,
                 },
             ],
             materials: vec![stone, ball],
             notes: Vec::new(),
+            camera_path: None,
         }
     }
 }
