@@ -40,6 +40,6 @@ layout(constant_id = 3) const bool HEIGHT_IS_DEPTH = false;
 layout(constant_id = 4) const bool DISCARD_OUTSIDE = false;
 layout(constant_id = 5) const int REFINE_STEPS = 0;
 layout(constant_id = 6) const int SHADOW_TAPS_MAX = 24;
-layout(constant_id = 7) const int DEBUG_VIEW = 0; // 0 shaded, 1 lod, 2 steps, 3 depth
+layout(constant_id = 7) const int DEBUG_VIEW = 0; // 0 shaded, 1 lod, 2 steps, 3 depth, 4 visibility
 
 #endif

@@ -156,9 +156,14 @@ void main() {
     if (DEBUG_VIEW == 1) {
         color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
     } else if (DEBUG_VIEW == 2) {
-        color = vec3(steps / 64.0);
+        // Heat map: black (0 steps), blue, green, yellow, red (64 or more).
+        float s = clamp(steps / 64.0, 0.0, 1.0);
+        color = clamp(vec3(s * 4.0 - 2.0, 2.0 - abs(s * 4.0 - 2.0), 1.5 - s * 4.0), 0.0, 1.0)
+              * min(steps, 1.0);
     } else if (DEBUG_VIEW == 3) {
         color = vec3(d_eff);
+    } else if (DEBUG_VIEW == 4) {
+        color = vec3(vis);
     }
     out_color = vec4(max(color, vec3(0.0)), 1.0);
 

@@ -22,7 +22,7 @@ pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;
 pub use error::RenderError;
 pub use offscreen::Frame;
-pub use options::{Method, Quality, RenderOptions};
+pub use options::{Method, Quality, RenderOptions, DEBUG_VIEWS};
 pub use pipelines::TargetFormats;
 pub use prepared::{MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
 pub use renderer::{FrameInput, Renderer, Shading, Targets, View};

@@ -160,6 +160,12 @@ impl Quality {
     }
 }
 
+/// The debug views, by the index `debug_view` takes: the shaded picture,
+/// the LOD weight (blue bump … red full effect, banded by mip), the ray's
+/// steps as a heat map (black 0, blue, green, yellow, red at 64+), the hit
+/// depth below the reference plane, and the self-shadow visibility.
+pub const DEBUG_VIEWS: [&str; 5] = ["shaded", "lod", "steps", "depth", "visibility"];
+
 /// What to render.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
@@ -171,7 +177,7 @@ pub struct RenderOptions {
     pub aov: bool,
     /// Also read the depth buffer back.
     pub read_depth: bool,
-    /// 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
+    /// An index into [`DEBUG_VIEWS`] (0 shaded).
     pub debug_view: u32,
     /// Overrides every material's sample range with the method's range for
     /// this quality (its largest sample count); `None` keeps the materials'.
@@ -225,10 +231,14 @@ impl RenderOptions {
                 });
             }
         }
-        if self.debug_view > 3 {
+        if self.debug_view as usize >= DEBUG_VIEWS.len() {
             return Err(RenderError::Option {
                 field: "debug_view",
-                message: format!("must be 0..=3, got {}", self.debug_view),
+                message: format!(
+                    "must be 0..={}, got {}",
+                    DEBUG_VIEWS.len() - 1,
+                    self.debug_view
+                ),
             });
         }
         Ok(())

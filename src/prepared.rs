@@ -35,6 +35,8 @@ pub(crate) struct GpuObject {
     pub uv_max: f32,
     /// Index of the object in the scene + 1 (the `object` AOV).
     pub id: f32,
+    /// Index of the object in the scene.
+    pub scene_index: usize,
 }
 
 pub(crate) struct GpuMaterial {
@@ -134,6 +136,7 @@ impl PreparedScene {
                 transform: o.transform,
                 uv_max: o.uv_max,
                 id: (index + 1) as f32,
+                scene_index: index,
             });
         }
         let timestamps = device.adapter().timestamps_on_graphics;
@@ -214,6 +217,52 @@ impl PreparedScene {
             }
         }
         total
+    }
+
+    /// Poses every object as it is at time `t` (seconds) of `scene`'s
+    /// animation ([`cobble_scene::Object::transform_at`]); `scene` must be
+    /// the scene this was prepared from. The next recorded frame uses the
+    /// new transforms.
+    pub fn pose(&mut self, scene: &Scene, t: f32) {
+        for o in &mut self.objects {
+            if let Some(so) = scene.objects.get(o.scene_index) {
+                o.transform = so.transform_at(t);
+            }
+        }
+    }
+
+    /// Sets the model matrix of the scene's object `object` (an engine
+    /// driving its own animation); objects without triangles are ignored.
+    pub fn set_transform(&mut self, object: usize, transform: Mat4) {
+        for o in self.objects.iter_mut().filter(|o| o.scene_index == object) {
+            o.transform = transform;
+        }
+    }
+
+    /// The materials' names and current parameters, in scene order.
+    pub fn materials(&self) -> impl Iterator<Item = (&str, &MaterialParams)> {
+        self.materials.iter().map(|m| (m.name.as_str(), &m.params))
+    }
+
+    /// Replaces material `material`'s parameters (live editing). They are
+    /// validated as at load time. A change of a feature parameter (shadows,
+    /// pixel depth, conventions, discard) selects other pipelines: call
+    /// [`crate::Renderer::prepare_pipelines`] before the next record.
+    pub fn set_params(&mut self, material: usize, params: MaterialParams) -> Result<()> {
+        let m = self
+            .materials
+            .get_mut(material)
+            .ok_or_else(|| RenderError::Scene(format!("no material {material}")))?;
+        params
+            .validate()
+            .map_err(|(field, message)| RenderError::Material {
+                material: m.name.clone(),
+                field,
+                message,
+            })?;
+        m.features = Features::of(&params, m.textures.albedo.is_some());
+        m.params = params;
+        Ok(())
     }
 
     /// The slot the next offscreen frame uses (round robin).

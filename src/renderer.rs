@@ -71,7 +71,7 @@ pub struct Shading {
     pub quality: Quality,
     /// Overrides every material's sample range (see [`RenderOptions`]).
     pub samples: Option<u32>,
-    /// 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
+    /// An index into [`crate::options::DEBUG_VIEWS`] (0 shaded).
     pub debug_view: u32,
 }
 

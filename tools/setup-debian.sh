@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Installs what cobble needs on Debian 12 that a fresh machine lacks:
 # the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver), the validation
-# layers and tools, and the toolchain shaderc's source build needs.
+# layers and tools, the toolchain shaderc's source build needs, and for
+# the viewer the X11 client libraries winit loads at run time plus Xvfb
+# (its tests open real windows on a private X server).
 # Idempotent: installs only missing packages. Needs root or sudo.
 set -euo pipefail
 packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
-          cmake ninja-build g++ python3 pkg-config)
+          cmake ninja-build g++ python3 pkg-config
+          xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

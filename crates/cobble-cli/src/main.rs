@@ -7,7 +7,9 @@
 //! driver.
 
 mod bench;
+mod frames;
 mod output;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,6 +81,51 @@ enum Command {
         #[arg(long)]
         aov: PathBuf,
     },
+    /// Open the desktop viewer (docs/viewer.md): orbit/fly camera, light
+    /// drag, a parameter panel, animation playback, GPU timings.
+    View {
+        /// Scene file (TOML, glTF). Without one, the embedded default.
+        scene: Option<PathBuf>,
+        /// Built-in scene when no file is given: `sidewalk` (default) or `plane`.
+        #[arg(long, default_value = "sidewalk")]
+        builtin: String,
+        /// Window width in pixels.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Window height in pixels.
+        #[arg(long, default_value_t = 800)]
+        height: u32,
+        /// The parallax method to start with.
+        #[arg(long, default_value_t = MethodArg(Method::default_method()))]
+        method: MethodArg,
+        /// Quality preset to start with.
+        #[arg(long, default_value_t = QualityArg(Quality::High))]
+        quality: QualityArg,
+        /// Presentation mode (an unsupported one is an error listing the
+        /// supported).
+        #[arg(long, value_enum, default_value_t = view::PresentArg::Fifo)]
+        present: view::PresentArg,
+        /// Draw N frames then exit (the animation clock then steps by
+        /// exactly 1/fps per frame).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Animation frames per second of the fixed clock of `--frames`.
+        #[arg(long, default_value_t = 60.0)]
+        fps: f64,
+        /// Write the last frame to this PNG (with `--frames`; F12 writes
+        /// one at any time).
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// A panel edit, applied before frame FRAME (default 0):
+        /// `[MATERIAL.]KEY=VALUE[@FRAME]`, e.g. `depth_scale=0.1@10`,
+        /// `method=pom`, `panel=off`. Repeatable.
+        #[arg(long = "set", value_parser = view::parse_set)]
+        set: Vec<(u64, String, String)>,
+        /// Resize (and minimise) the window through 20+ sizes, one per
+        /// frame: a swapchain recreation test.
+        #[arg(long)]
+        resize_storm: bool,
+    },
     /// Render a scene offscreen to a PNG.
     Render {
         /// Scene file (TOML). Without one, the embedded default is rendered.
@@ -103,12 +150,24 @@ enum Command {
         /// Quality preset.
         #[arg(long, default_value_t = QualityArg(Quality::High))]
         quality: QualityArg,
-        /// Debug view: 0 shaded, 1 LOD weight, 2 steps, 3 hit depth.
+        /// Debug view: 0 shaded, 1 LOD weight, 2 steps heat map, 3 hit
+        /// depth, 4 self-shadow visibility.
         #[arg(long, default_value_t = 0)]
         debug_view: u32,
         /// Also write the AOVs as a float EXR with named channels.
         #[arg(long)]
         aov: Option<PathBuf>,
+        /// Render the scene's animation at this time, in seconds.
+        #[arg(long, conflicts_with = "frames")]
+        time: Option<f32>,
+        /// Render frames A to B inclusive (frame k at time k / fps), to
+        /// `--out` (and `--aov`) with a run of `#` replaced by the frame
+        /// number, zero-padded: `--frames 0..47 --out shot_####.png`.
+        #[arg(long, value_parser = frames::parse_range)]
+        frames: Option<frames::FrameRange>,
+        /// Frames per second of `--frames`.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f64,
     },
 }
 
@@ -344,6 +403,61 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             }
             Ok(())
         }
+        Command::View {
+            scene: scene_path,
+            builtin,
+            width,
+            height,
+            method,
+            quality,
+            present,
+            frames,
+            fps,
+            screenshot,
+            set,
+            resize_storm,
+        } => {
+            if !(1..=16384).contains(width) || !(1..=16384).contains(height) {
+                bail!(input(format!(
+                    "--width/--height: must be in 1..=16384, got {width}x{height}"
+                )));
+            }
+            if !(fps.is_finite() && *fps > 0.0 && *fps <= 1000.0) {
+                bail!(input(format!("--fps: must be in (0, 1000], got {fps}")));
+            }
+            if frames == &Some(0) {
+                bail!(input("--frames: must be at least 1"));
+            }
+            if let Some(s) = screenshot {
+                output::check_extension(s, "png")
+                    .map_err(|m| input(format!("--screenshot: {m}")))?;
+                output::check_writable(s, "--screenshot").map_err(input)?;
+            }
+            let scene = load_or_builtin(scene_path.as_deref(), builtin)?;
+            for n in &scene.notes {
+                eprintln!("note: {n}");
+            }
+            let args = view::ViewArgs {
+                scene: scene_path.clone(),
+                builtin: builtin.clone(),
+                width: *width,
+                height: *height,
+                method: method.0,
+                quality: quality.0,
+                present: *present,
+                frames: *frames,
+                fps: *fps,
+                screenshot: screenshot.clone(),
+                script: set.clone(),
+                resize_storm: *resize_storm,
+            };
+            // Check the script against the scene before opening a window.
+            let mut probe = view::probe_params(&args, &scene);
+            for (_, k, v) in &args.script {
+                probe.set(k, v).map_err(input)?;
+            }
+            view::run(&args, &scene, desc, log)
+        }
         Command::Render {
             scene: scene_path,
             builtin,
@@ -355,6 +469,9 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             quality,
             debug_view,
             aov,
+            time,
+            frames,
+            fps,
         } => {
             let opts = RenderOptions {
                 width: *width,
@@ -367,23 +484,23 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 debug_view: *debug_view,
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
-            output::check_extension(out, "png").map_err(|m| input(format!("--out: {m}")))?;
-            output::check_writable(out, "--out").map_err(input)?;
-            if let Some(a) = aov {
-                output::check_extension(a, "exr").map_err(|m| input(format!("--aov: {m}")))?;
-                output::check_writable(a, "--aov").map_err(input)?;
-                if a == out {
-                    bail!(input("--aov and --out name the same file"));
+            let shots = frames::Shots::new(*time, *frames, *fps, out, aov.as_deref())
+                .map_err(input)?;
+            for shot in shots.iter().take(1) {
+                // Checking the first frame's paths checks the directories of all.
+                output::check_extension(&shot.out, "png")
+                    .map_err(|m| input(format!("--out: {m}")))?;
+                output::check_writable(&shot.out, "--out").map_err(input)?;
+                if let Some(a) = &shot.aov {
+                    output::check_extension(a, "exr")
+                        .map_err(|m| input(format!("--aov: {m}")))?;
+                    output::check_writable(a, "--aov").map_err(input)?;
+                    if *a == shot.out {
+                        bail!(input("--aov and --out name the same file"));
+                    }
                 }
             }
-            let scene = match (scene_path, builtin.as_str()) {
-                (Some(p), _) => cobble::scene::load_scene(p)?,
-                (None, "sidewalk") => Scene::sidewalk(),
-                (None, "plane") => Scene::plane(),
-                (None, other) => bail!(input(format!(
-                    "--builtin: unknown scene `{other}` (expected sidewalk or plane)"
-                ))),
-            };
+            let scene = load_or_builtin(scene_path.as_deref(), builtin)?;
             for n in &scene.notes {
                 eprintln!("note: {n}");
             }
@@ -397,27 +514,55 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                     .as_ref()
                     .map_or("the built-in scene".into(), |p| p.display().to_string())
             })?;
-            let frame = renderer
-                .render(&mut prepared, &View::of(&scene), &opts)
-                .context("rendering")?;
-            let mut files = output::Staged::default();
-            files.png(out, frame.width, frame.height, &frame.rgba8)?;
-            if let (Some(path), Some(a)) = (aov, frame.aov.as_ref()) {
-                files.aov_exr(path, a)?;
+            let progress = shots.progress();
+            for shot in shots.iter() {
+                prepared.pose(&scene, shot.time);
+                let frame = renderer
+                    .render(&mut prepared, &View::at(&scene, shot.time), &opts)
+                    .with_context(|| format!("rendering {}", shot.out.display()))?;
+                // Each frame's files appear together or not at all.
+                let mut files = output::Staged::default();
+                files.png(&shot.out, frame.width, frame.height, &frame.rgba8)?;
+                if let (Some(path), Some(a)) = (&shot.aov, frame.aov.as_ref()) {
+                    files.aov_exr(path, a)?;
+                }
+                files.commit()?;
+                let msg = format!(
+                    "wrote {} ({}x{}, t {:.4} s, {} on {}, GPU {:.2} ms)",
+                    shot.out.display(),
+                    frame.width,
+                    frame.height,
+                    shot.time,
+                    opts.method.name(),
+                    renderer.device().adapter().name,
+                    frame.gpu_ms
+                );
+                match &progress {
+                    Some(bar) => {
+                        bar.set_message(msg);
+                        bar.inc(1);
+                    }
+                    None => eprintln!("{msg}"),
+                }
             }
-            files.commit()?;
-            eprintln!(
-                "wrote {} ({}x{}, {} on {}, GPU {:.2} ms)",
-                out.display(),
-                frame.width,
-                frame.height,
-                opts.method.name(),
-                renderer.device().adapter().name,
-                frame.gpu_ms
-            );
+            if let Some(bar) = progress {
+                bar.finish();
+            }
             Ok(())
         }
     }
+}
+
+/// The scene file, or the built-in scene `builtin` without one.
+fn load_or_builtin(path: Option<&std::path::Path>, builtin: &str) -> anyhow::Result<Scene> {
+    Ok(match (path, builtin) {
+        (Some(p), _) => cobble::scene::load_scene(p)?,
+        (None, "sidewalk") => Scene::sidewalk(),
+        (None, "plane") => Scene::plane(),
+        (None, other) => bail!(input(format!(
+            "--builtin: unknown scene `{other}` (expected sidewalk or plane)"
+        ))),
+    })
 }
 
 /// Whether an AOV file can have been rendered from `scene`: every object id

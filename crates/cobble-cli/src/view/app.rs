@@ -1,0 +1,442 @@
+//! The viewer's event loop: window, input (camera, light, keys), the
+//! animation clock, the panel, and when to draw, pause and exit.
+//!
+//! Invariants: nothing is drawn while the window has a zero extent, and
+//! the loop then waits for events (no redraw requests, no spinning); any
+//! error ends the loop and is returned by [`run`] after the GPU state is
+//! dropped (idle first), so teardown is the same on every exit path.
+
+use std::collections::HashSet;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use cobble::renderer::{Shading, View};
+use cobble::scene::Scene;
+use cobble::vk::{Instance, InstanceDesc, Surface};
+use glam::Vec3;
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, ModifiersState, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+use super::camera::{CameraControl, LightControl};
+use super::gpu::{write_png, Gpu};
+use super::panel::{Params, Timings};
+use super::{instance_desc, LogSlot, ViewArgs};
+
+/// The sizes `--resize-storm` steps through after each frame; `None` is a
+/// minimise (the window reports a zero extent) for three frames.
+fn storm_sizes(w: u32, h: u32) -> Vec<Option<(u32, u32)>> {
+    let mut v = vec![
+        Some((1, 1)),
+        Some((w / 2, h / 3)),
+        Some((37, 913)),
+        None,
+        Some((w, h)),
+        Some((913, 37)),
+        Some((2, 2)),
+        Some((w + 64, h + 32)),
+        None,
+        Some((333, 222)),
+    ];
+    for i in 0..12u32 {
+        v.push(Some((64 + 41 * i, 300 - 17 * i)));
+    }
+    v.push(Some((w, h)));
+    v
+}
+
+struct App<'a> {
+    args: &'a ViewArgs,
+    desc: &'a InstanceDesc,
+    log: LogSlot<'a>,
+    scene: &'a Scene,
+    window: Option<Arc<Window>>,
+    gpu: Option<Gpu>,
+    egui_ctx: egui::Context,
+    egui_state: Option<egui_winit::State>,
+    params: Params,
+    camera: CameraControl,
+    light: LightControl,
+    light_user: bool,
+    timings: Timings,
+    keys: HashSet<KeyCode>,
+    modifiers: ModifiersState,
+    dragging: bool,
+    cursor: Option<(f64, f64)>,
+    last: Instant,
+    fps: f32,
+    drawn: u64,
+    screenshot_now: bool,
+    storm: Vec<Option<(u32, u32)>>,
+    storm_step: usize,
+    /// Frames left in a simulated minimise.
+    minimised_for: u32,
+    error: Option<anyhow::Error>,
+}
+
+impl App<'_> {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.error.get_or_insert(e);
+        event_loop.exit();
+    }
+
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let attrs = Window::default_attributes()
+            .with_title("cobble")
+            .with_inner_size(PhysicalSize::new(self.args.width, self.args.height));
+        let window = Arc::new(event_loop.create_window(attrs).context("creating the window")?);
+        let display = event_loop.display_handle()?.as_raw();
+        let desc = instance_desc(self.desc, display)?;
+        let instance = Arc::new(Instance::new(&desc)?);
+        *self.log = Some(instance.log().clone());
+        // SAFETY: the window outlives the surface: the surface is dropped
+        // with `gpu`, which is dropped before `window` (see `run`).
+        let surface = unsafe {
+            Surface::new(&instance, display, window.window_handle()?.as_raw())?
+        };
+        let size = window.inner_size();
+        let gpu = Gpu::new(
+            instance,
+            surface,
+            self.scene,
+            &self.params,
+            (size.width, size.height),
+            self.args.present,
+        )?;
+        let max_side = gpu.device().adapter().max_image_dimension_2d as usize;
+        self.egui_state = Some(egui_winit::State::new(
+            self.egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(max_side),
+        ));
+        self.gpu = Some(gpu);
+        self.window = Some(window);
+        Ok(())
+    }
+
+    fn size(&self) -> (u32, u32) {
+        if self.minimised_for > 0 {
+            return (0, 0);
+        }
+        let s = self.window.as_ref().map_or(PhysicalSize::new(0, 0), |w| w.inner_size());
+        (s.width, s.height)
+    }
+
+    /// The clock step: fixed with `--frames` (deterministic), wall time
+    /// otherwise.
+    fn advance_clock(&mut self) {
+        let now = Instant::now();
+        let wall = now.duration_since(self.last).as_secs_f32().min(0.25);
+        self.last = now;
+        if wall > 0.0 {
+            self.fps = 0.9 * self.fps + 0.1 / wall;
+        }
+        let dt = match self.args.frames {
+            Some(_) => (1.0 / self.args.fps) as f32,
+            None => wall,
+        };
+        self.fly(wall);
+        if !self.params.paused && self.drawn > 0 {
+            self.params.time += dt * self.params.speed;
+        }
+        let d = self.params.duration;
+        if d > 0.0 && (self.params.time > d || self.params.time < 0.0) {
+            self.params.time = self.params.time.rem_euclid(d);
+        }
+    }
+
+    fn fly(&mut self, dt: f32) {
+        if self.camera.mode != super::camera::Mode::Fly {
+            return;
+        }
+        let k = |c| self.keys.contains(&c) as i32 as f32;
+        let local = Vec3::new(
+            k(KeyCode::KeyD) - k(KeyCode::KeyA),
+            k(KeyCode::KeyE) - k(KeyCode::KeyQ),
+            k(KeyCode::KeyW) - k(KeyCode::KeyS),
+        );
+        let boost = if self.modifiers.shift_key() { 4.0 } else { 1.0 };
+        let speed = self.camera.fly_speed() * boost;
+        self.camera.fly(local, speed, dt);
+    }
+
+    fn key(&mut self, code: KeyCode, event_loop: &ActiveEventLoop) {
+        let p = &mut self.params;
+        match code {
+            KeyCode::Escape => event_loop.exit(),
+            KeyCode::F1 => p.show_panel = !p.show_panel,
+            KeyCode::F12 => self.screenshot_now = true,
+            KeyCode::Space => p.paused = !p.paused,
+            KeyCode::ArrowRight if p.paused => p.time += 1.0 / 60.0,
+            KeyCode::ArrowLeft if p.paused => p.time = (p.time - 1.0 / 60.0).max(0.0),
+            KeyCode::KeyM => p.next_method(self.modifiers.shift_key()),
+            KeyCode::KeyG => p.next_quality(),
+            KeyCode::KeyV => p.next_debug_view(),
+            KeyCode::KeyH => p.toggle_shadows(),
+            KeyCode::KeyR => {
+                self.camera.reset();
+                self.light_user = false;
+            }
+            KeyCode::Tab => self.camera.toggle_mode(),
+            _ => {}
+        }
+    }
+
+    fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let frame_no = self.drawn;
+        for (at, k, v) in &self.args.script {
+            if *at == frame_no {
+                self.params.set(k, v).map_err(crate::input)?;
+            }
+        }
+        self.advance_clock();
+        let t = self.params.time;
+        let (Some(window), Some(state)) = (self.window.clone(), self.egui_state.as_mut()) else {
+            return Ok(());
+        };
+        let raw = state.take_egui_input(&window);
+        let (timings, fps) = (&self.timings, self.fps);
+        let params = &mut self.params;
+        let out = self.egui_ctx.run_ui(raw, |ui| {
+            params.ui(ui, timings, fps);
+        });
+        state.handle_platform_output(&window, out.platform_output.clone());
+
+        let size = self.size();
+        let gpu = self.gpu.as_mut().expect("initialised with the window");
+        if self.params.take_dirty() {
+            for (i, (_, p)) in self.params.materials.iter().enumerate() {
+                gpu.prepared.set_params(i, p.clone())?;
+            }
+        }
+        gpu.prepared.pose(self.scene, t);
+        self.camera.follow(&self.scene.camera_at(t));
+        let mut view = View::at(self.scene, t);
+        view.camera = self.camera.camera();
+        if self.light_user {
+            view.light.direction = self.light.direction();
+        } else {
+            self.light = LightControl::from_direction(view.light.direction);
+        }
+        let shading = Shading {
+            method: self.params.method,
+            quality: self.params.quality,
+            samples: None,
+            debug_view: self.params.debug_view,
+        };
+        let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
+            && self.storm_step >= self.storm.len();
+        let want_shot = self.screenshot_now || (last_frame && self.args.screenshot.is_some());
+        let drawn = gpu.draw(size, &view, &shading, &out, &self.egui_ctx, want_shot)?;
+        let Some((timings, shot)) = drawn else {
+            // Nothing drawn: a simulated minimise counts down; a real one
+            // waits for the resize event.
+            if self.minimised_for > 0 {
+                self.minimised_for -= 1;
+                self.storm_next(&window);
+            }
+            return Ok(());
+        };
+        self.timings.push(timings.0, timings.1);
+        self.drawn += 1;
+        if let Some(shot) = shot {
+            self.screenshot_now = false;
+            let path = self
+                .args
+                .screenshot
+                .clone()
+                .unwrap_or_else(|| format!("cobble-view-{}.png", self.drawn).into());
+            write_png(&path, &shot)?;
+            eprintln!("wrote {}", path.display());
+        }
+        self.storm_next(&window);
+        if last_frame {
+            event_loop.exit();
+        }
+        Ok(())
+    }
+
+    fn storm_next(&mut self, window: &Window) {
+        if !self.args.resize_storm || self.minimised_for > 0 {
+            return;
+        }
+        let Some(step) = self.storm.get(self.storm_step).copied() else {
+            return;
+        };
+        self.storm_step += 1;
+        match step {
+            Some((w, h)) => {
+                let _ = window.request_inner_size(PhysicalSize::new(w.max(1), h.max(1)));
+                if let Some(g) = self.gpu.as_mut() {
+                    g.resized();
+                }
+            }
+            None => self.minimised_for = 3,
+        }
+    }
+}
+
+impl ApplicationHandler for App<'_> {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_none() {
+            if let Err(e) = self.init(event_loop) {
+                self.fail(event_loop, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        let Some(window) = self.window.clone() else {
+            return;
+        };
+        let consumed = self
+            .egui_state
+            .as_mut()
+            .is_some_and(|s| s.on_window_event(&window, &event).consumed);
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(_) => {
+                if let Some(g) = self.gpu.as_mut() {
+                    g.resized();
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.frame(event_loop) {
+                    self.fail(event_loop, e);
+                }
+            }
+            WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
+            WindowEvent::KeyboardInput { event, .. } if !consumed => {
+                if let PhysicalKey::Code(code) = event.physical_key {
+                    match event.state {
+                        ElementState::Pressed => {
+                            if !event.repeat {
+                                self.key(code, event_loop);
+                            }
+                            self.keys.insert(code);
+                        }
+                        ElementState::Released => {
+                            self.keys.remove(&code);
+                        }
+                    }
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let down = state == ElementState::Pressed;
+                if matches!(button, MouseButton::Left | MouseButton::Right) {
+                    self.dragging = down && !consumed;
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                let p = (position.x, position.y);
+                if let (true, Some(last)) = (self.dragging, self.cursor) {
+                    let (dx, dy) = ((p.0 - last.0) as f32, (p.1 - last.1) as f32);
+                    if self.modifiers.control_key() || self.modifiers.alt_key() {
+                        self.light.drag(dx, dy);
+                        self.light_user = true;
+                    } else {
+                        self.camera.drag(dx, dy);
+                    }
+                }
+                self.cursor = Some(p);
+            }
+            WindowEvent::MouseWheel { delta, .. } if !consumed => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                self.camera.zoom(steps);
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(window) = &self.window else {
+            return;
+        };
+        let (w, h) = self.size();
+        let real = window.inner_size();
+        if (w == 0 || h == 0) && self.minimised_for == 0 && (real.width == 0 || real.height == 0) {
+            // Minimised: wait for the next event instead of spinning.
+            event_loop.set_control_flow(ControlFlow::Wait);
+        } else {
+            event_loop.set_control_flow(ControlFlow::Poll);
+            window.request_redraw();
+        }
+    }
+}
+
+/// Opens the viewer on `scene` and runs until the window closes, Escape,
+/// or `--frames` frames were drawn.
+pub fn run(
+    args: &ViewArgs,
+    scene: &Scene,
+    desc: &InstanceDesc,
+    log: LogSlot,
+) -> anyhow::Result<()> {
+    let event_loop = EventLoop::new().map_err(|e| {
+        crate::input(format!(
+            "cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? \
+             Headless: run under xvfb-run (./tools/setup-debian.sh installs it)"
+        ))
+    })?;
+    let params = super::probe_params(args, scene);
+    let light = scene
+        .lights_at(0.0)
+        .first()
+        .map_or(Vec3::Y, |l| l.direction);
+    let mut app = App {
+        args,
+        desc,
+        log,
+        scene,
+        window: None,
+        gpu: None,
+        egui_ctx: egui::Context::default(),
+        egui_state: None,
+        params,
+        camera: CameraControl::new(&scene.camera_at(0.0)),
+        light: LightControl::from_direction(light),
+        light_user: false,
+        timings: Timings::default(),
+        keys: HashSet::new(),
+        modifiers: ModifiersState::empty(),
+        dragging: false,
+        cursor: None,
+        last: Instant::now(),
+        fps: 60.0,
+        drawn: 0,
+        screenshot_now: false,
+        storm: if args.resize_storm {
+            storm_sizes(args.width, args.height)
+        } else {
+            Vec::new()
+        },
+        storm_step: 0,
+        minimised_for: 0,
+        error: None,
+    };
+    let result = event_loop.run_app(&mut app);
+    // Teardown in order: GPU state (idle first), then the window.
+    let idle = app.gpu.as_ref().map(|g| g.idle());
+    app.egui_state = None;
+    app.gpu = None;
+    app.window = None;
+    if let Some(e) = app.error.take() {
+        return Err(e);
+    }
+    result.context("event loop")?;
+    if let Some(Err(e)) = idle {
+        return Err(e);
+    }
+    Ok(())
+}

@@ -1,0 +1,373 @@
+//! The viewer's GPU side: device and swapchain for the window, the
+//! prepared scene, the egui renderer, and one frame = scene pass (through
+//! `Renderer::record`) + UI pass + optional screenshot copy + present.
+//!
+//! Invariants: the frame counter picks the frame slot, the command buffer
+//! and the UI timestamp pool together, and the swapchain's acquire waits
+//! for the frame two back, so a slot is reused only once its GPU work is
+//! done. egui textures are changed only with the device idle (a font
+//! atlas update must not race a frame in flight that samples it); frees
+//! are deferred to the next frame's idle point. Drop order: egui's
+//! renderer, the swapchain and depth target, then the renderer's device,
+//! then the surface.
+
+use std::mem::ManuallyDrop;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use anyhow::{bail, Context};
+use cobble::offscreen::DEPTH_FORMAT;
+use cobble::renderer::{FrameInput, Shading, Targets, View};
+use cobble::scene::Scene;
+use cobble::vk::{
+    vk, Access, Buffer, ColorTarget, CommandBuffer, Device, Image, ImageDesc, Instance, Memory,
+    PresentMode, Surface, Swapchain, TimestampPool,
+};
+use cobble::{PreparedScene, Renderer, TargetFormats, FRAMES_IN_FLIGHT};
+
+use super::panel::Params;
+use super::PresentArg;
+
+/// A finished screenshot request: RGBA8 pixels.
+pub struct Shot {
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
+}
+
+pub struct Gpu {
+    egui: ManuallyDrop<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>>,
+    egui_pool: vk::CommandPool,
+    /// egui texture ids to free at the next idle point.
+    egui_free: Vec<egui::TextureId>,
+    swapchain: ManuallyDrop<Swapchain>,
+    depth: Option<Image>,
+    cmds: Vec<Option<CommandBuffer>>,
+    ui_timers: Vec<Option<TimestampPool>>,
+    pub prepared: PreparedScene,
+    pub renderer: Renderer,
+    surface: ManuallyDrop<Surface>,
+    frame: u64,
+    /// Set on resize, out-of-date or suboptimal: recreate before the next
+    /// acquire.
+    stale: bool,
+}
+
+fn present_mode(p: PresentArg) -> PresentMode {
+    match p {
+        PresentArg::Fifo => PresentMode::Fifo,
+        PresentArg::Mailbox => PresentMode::Mailbox,
+        PresentArg::Immediate => PresentMode::Immediate,
+    }
+}
+
+impl Gpu {
+    pub fn new(
+        instance: Arc<Instance>,
+        surface: Surface,
+        scene: &Scene,
+        params: &Params,
+        size: (u32, u32),
+        present: PresentArg,
+    ) -> anyhow::Result<Gpu> {
+        let adapter = instance.choose_adapter()?;
+        let device = Device::with_surface(instance.clone(), adapter, &surface)?;
+        let mut renderer = Renderer::new(device)?;
+        let opts = cobble::RenderOptions {
+            method: params.method,
+            quality: params.quality,
+            ..Default::default()
+        };
+        let prepared = renderer.prepare(&scene.clone(), &opts)?;
+        let device = renderer.device();
+        let swapchain = Swapchain::new(device, &surface, size.0, size.1, present_mode(present))?;
+
+        // SAFETY: the raw handles are the live device's; egui's renderer
+        // and allocator are dropped (after an idle wait) before it.
+        let (raw_device, allocator) = unsafe {
+            let raw = device.raw().clone();
+            let allocator =
+                gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
+                    instance: instance.raw().clone(),
+                    device: raw.clone(),
+                    physical_device: device.adapter().physical_device(),
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })?;
+            (raw, allocator)
+        };
+        let egui = egui_ash_renderer::Renderer::with_gpu_allocator(
+            Arc::new(Mutex::new(allocator)),
+            raw_device.clone(),
+            egui_ash_renderer::RenderMode::DynamicRendering(egui_ash_renderer::DynamicRendering {
+                color_attachment_format: swapchain.format(),
+                depth_attachment_format: None,
+                stencil_attachment_format: None,
+            }),
+            egui_ash_renderer::Options {
+                in_flight_frames: FRAMES_IN_FLIGHT,
+                srgb_framebuffer: is_srgb(swapchain.format()),
+                ..Default::default()
+            },
+        )
+        .context("creating the UI renderer")?;
+        let info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT)
+            .queue_family_index(device.queue_family());
+        // SAFETY: plain creation on the live device; destroyed in drop.
+        let egui_pool = unsafe { raw_device.create_command_pool(&info, None) }?;
+        let ui_timers = (0..FRAMES_IN_FLIGHT)
+            .map(|i| {
+                device
+                    .adapter()
+                    .timestamps_on_graphics
+                    .then(|| TimestampPool::new(device, &format!("ui timer {i}"), 2))
+                    .transpose()
+            })
+            .collect::<cobble::vk::Result<Vec<_>>>()?;
+        let mut gpu = Gpu {
+            egui: ManuallyDrop::new(egui),
+            egui_pool,
+            egui_free: Vec::new(),
+            swapchain: ManuallyDrop::new(swapchain),
+            depth: None,
+            cmds: (0..FRAMES_IN_FLIGHT).map(|_| None).collect(),
+            ui_timers,
+            prepared,
+            renderer,
+            surface: ManuallyDrop::new(surface),
+            frame: 0,
+            stale: false,
+        };
+        gpu.make_depth()?;
+        Ok(gpu)
+    }
+
+    pub fn device(&self) -> &Device {
+        self.renderer.device()
+    }
+
+    fn make_depth(&mut self) -> anyhow::Result<()> {
+        let (w, h) = self.swapchain.extent();
+        self.depth = None;
+        if w > 0 && h > 0 {
+            self.depth = Some(Image::new(
+                self.renderer.device(),
+                &ImageDesc {
+                    name: "viewer depth",
+                    width: w,
+                    height: h,
+                    mips: 1,
+                    format: DEPTH_FORMAT,
+                    usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                },
+            )?);
+        }
+        Ok(())
+    }
+
+    /// Marks the swapchain for recreation before the next frame.
+    pub fn resized(&mut self) {
+        self.stale = true;
+    }
+
+    pub fn formats(&self) -> TargetFormats {
+        TargetFormats {
+            color: self.swapchain.format(),
+            depth: Some(DEPTH_FORMAT),
+            aov: false,
+        }
+    }
+
+    /// GPU milliseconds of the scene and UI passes of the frame last
+    /// recorded in the slot the next frame will use (complete by then).
+    fn timings(&self, slot: usize) -> (f32, f32) {
+        let scene = self.prepared.gpu_ms(slot).ok().flatten().unwrap_or(0.0) as f32;
+        let ui = self.ui_timers[slot]
+            .as_ref()
+            .and_then(|t| t.read_ns().ok())
+            .map_or(0.0, |ts| ((ts[1] - ts[0]) / 1e6) as f32);
+        (scene, ui)
+    }
+
+    /// Draws one frame of size `size` (the window's). Returns `Ok(None)`
+    /// when nothing was drawn (zero size, or the swapchain was out of date
+    /// and is recreated next time), else the previous use of this slot's
+    /// timings and, when asked, the screenshot.
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw(
+        &mut self,
+        size: (u32, u32),
+        view: &View,
+        shading: &Shading,
+        ui: &egui::FullOutput,
+        egui_ctx: &egui::Context,
+        screenshot: bool,
+    ) -> anyhow::Result<Option<((f32, f32), Option<Shot>)>> {
+        if size.0 == 0 || size.1 == 0 {
+            return Ok(None);
+        }
+        if self.stale || self.swapchain.extent() != size {
+            self.swapchain.recreate(size.0, size.1)?;
+            self.make_depth()?;
+            self.stale = false;
+        }
+        let Some(acquired) = self.swapchain.acquire()? else {
+            self.stale = true;
+            return Ok(None);
+        };
+        if acquired.suboptimal {
+            self.stale = true;
+        }
+        let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
+        let timings = if self.frame >= FRAMES_IN_FLIGHT as u64 {
+            self.timings(slot)
+        } else {
+            (0.0, 0.0)
+        };
+        self.renderer
+            .prepare_pipelines(&self.prepared, shading, self.formats())?;
+
+        // egui textures: change only with nothing in flight.
+        if !ui.textures_delta.set.is_empty() || !self.egui_free.is_empty() {
+            self.device().wait_idle()?;
+            for id in std::mem::take(&mut self.egui_free) {
+                self.egui.free_texture(id)?;
+            }
+            let queue = self.device().queue();
+            for (id, deltas) in &ui.textures_delta.set {
+                for delta in deltas {
+                    self.egui.set_texture(queue, self.egui_pool, *id, delta)?;
+                }
+            }
+        }
+        self.egui_free.extend(ui.textures_delta.free.iter().copied());
+        let primitives = egui_ctx.tessellate(ui.shapes.clone(), ui.pixels_per_point);
+
+        let mut cmd = match self.cmds[slot].take() {
+            Some(mut c) => {
+                c.restart()?;
+                c
+            }
+            None => CommandBuffer::new(self.renderer.device(), &format!("view frame {slot}"))?,
+        };
+        let image = self.swapchain.image(&acquired);
+        let targets = Targets {
+            color: image,
+            depth: self.depth.as_ref(),
+            aov: &[],
+        };
+        let input = FrameInput {
+            slot,
+            view,
+            shading,
+        };
+        self.renderer
+            .record(&mut cmd, &mut self.prepared, &input, &targets)?;
+        if let Some(t) = &self.ui_timers[slot] {
+            cmd.reset_queries(t);
+            cmd.timestamp(t, 0);
+        }
+        cmd.begin_label("ui");
+        cmd.begin_rendering(&[ColorTarget { image, clear: None }], None);
+        let extent = vk::Extent2D {
+            width: image.width(),
+            height: image.height(),
+        };
+        // SAFETY: egui draws inside the rendering begun above and leaves
+        // the image in its colour-attachment layout, as tracked.
+        unsafe {
+            self.egui
+                .cmd_draw(cmd.raw(), extent, ui.pixels_per_point, &primitives)?
+        };
+        cmd.end_rendering();
+        cmd.end_label();
+        if let Some(t) = &self.ui_timers[slot] {
+            cmd.timestamp(t, 1);
+        }
+        let readback = if screenshot {
+            let (w, h) = (image.width(), image.height());
+            let buffer = Buffer::new(
+                self.renderer.device(),
+                "screenshot",
+                w as u64 * h as u64 * 4,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                Memory::Readback,
+            )?;
+            cmd.barrier(image, Access::TransferRead);
+            cmd.copy_image_to_buffer(image, &buffer);
+            cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
+            Some((buffer, w, h, image.format()))
+        } else {
+            None
+        };
+        let presented = self.swapchain.present(&mut cmd, acquired)?;
+        if presented.needs_recreate() {
+            self.stale = true;
+        }
+        self.cmds[slot] = Some(cmd);
+        self.frame += 1;
+        let shot = match readback {
+            Some((buffer, w, h, format)) => {
+                self.device().wait_idle()?;
+                let mut rgba8 = buffer.read()?.to_vec();
+                match format {
+                    vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM => {
+                        rgba8.chunks_exact_mut(4).for_each(|p| p.swap(0, 2))
+                    }
+                    vk::Format::R8G8B8A8_SRGB | vk::Format::R8G8B8A8_UNORM => {}
+                    f => bail!("screenshot of a {f:?} swapchain is not supported"),
+                }
+                Some(Shot {
+                    width: w,
+                    height: h,
+                    rgba8,
+                })
+            }
+            None => None,
+        };
+        Ok(Some((timings, shot)))
+    }
+
+    /// Waits for the GPU (before dropping, or before replacing the scene).
+    pub fn idle(&self) -> anyhow::Result<()> {
+        Ok(self.device().wait_idle()?)
+    }
+}
+
+fn is_srgb(f: vk::Format) -> bool {
+    matches!(f, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB)
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let _ = self.device().wait_idle();
+        // SAFETY: the device is idle; each field is dropped exactly once,
+        // egui's resources and the swapchain before the device (dropped
+        // with `renderer` after this body), the surface after it below.
+        unsafe {
+            for id in std::mem::take(&mut self.egui_free) {
+                let _ = self.egui.free_texture(id);
+            }
+            ManuallyDrop::drop(&mut self.egui);
+            self.device().raw().destroy_command_pool(self.egui_pool, None);
+            ManuallyDrop::drop(&mut self.swapchain);
+        }
+        self.depth = None;
+        for c in &mut self.cmds {
+            *c = None;
+        }
+        // The surface outlives the swapchain; it needs only the instance,
+        // which its Arc keeps alive past the device.
+        // SAFETY: dropped once; the swapchain using it is gone.
+        unsafe { ManuallyDrop::drop(&mut self.surface) };
+    }
+}
+
+/// Writes a screenshot as a PNG, all or nothing.
+pub fn write_png(path: &Path, shot: &Shot) -> anyhow::Result<()> {
+    let mut files = crate::output::Staged::default();
+    files.png(path, shot.width, shot.height, &shot.rgba8)?;
+    files.commit()
+}

@@ -1,0 +1,255 @@
+//! The desktop viewer in a real window: each test starts a private Xvfb
+//! server and runs `cobble view` on it with the validation layers on.
+//! Xvfb missing is a failure that says how to install it, never a pass.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A private X server, killed on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Xvfb {
+        // A display number no other test (or user) holds: the lock file
+        // is Xvfb's own claim, so a taken number just fails and we move on.
+        let base = 200 + (std::process::id() % 400) * 8;
+        for n in base..base + 64 {
+            if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+                continue;
+            }
+            let child = Command::new("Xvfb")
+                .args([
+                    &format!(":{n}"),
+                    "-screen",
+                    "0",
+                    "1600x1200x24",
+                    "-nolisten",
+                    "tcp",
+                ])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn();
+            let mut child = match child {
+                Ok(c) => c,
+                Err(e) => panic!(
+                    "cannot start Xvfb ({e}): the viewer tests need it; run ./tools/setup-debian.sh"
+                ),
+            };
+            let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+            let start = Instant::now();
+            while start.elapsed() < Duration::from_secs(20) {
+                if let Ok(Some(_)) = child.try_wait() {
+                    break; // display taken: try the next
+                }
+                if socket.exists() {
+                    return Xvfb {
+                        child,
+                        display: format!(":{n}"),
+                    };
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        panic!("no free X display found for Xvfb");
+    }
+
+    fn cobble(&self, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_cobble"))
+            .args(args)
+            .env("DISPLAY", &self.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .expect("run cobble")
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("view");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn clean(o: &Output) {
+    let err = stderr(o);
+    assert!(o.status.success(), "exit {:?}: {err}", o.status);
+    assert!(err.contains("validation: 0 errors, 0 warnings"), "{err}");
+}
+
+fn rgb(path: &Path) -> image::RgbImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8()
+}
+
+fn mean_flip(a: &image::RgbImage, b: &image::RgbImage) -> f32 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (w, h) = a.dimensions();
+    let fa = nv_flip::FlipImageRgb8::with_data(w, h, a.as_raw());
+    let fb = nv_flip::FlipImageRgb8::with_data(w, h, b.as_raw());
+    let err = nv_flip::flip(fa, fb, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let mut pool = nv_flip::FlipPool::from_image(&err);
+    pool.mean()
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// What the viewer shows (panel off) is the offscreen render of the same
+/// scene and size, and the golden the offscreen tests use.
+#[test]
+fn screenshot_after_30_frames_matches_the_golden() {
+    let x = Xvfb::start();
+    let shot = tmp("sidewalk-view.png");
+    let o = x.cobble(&[
+        "view",
+        "--validation",
+        "--frames",
+        "30",
+        "--width",
+        "256",
+        "--height",
+        "256",
+        "--set",
+        "panel=off",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]);
+    clean(&o);
+    let golden = rgb(&root().join("tests/goldens/sidewalk.png"));
+    let f = mean_flip(&rgb(&shot), &golden);
+    assert!(f < 0.005, "viewer vs golden: mean FLIP {f}");
+
+    let render = tmp("sidewalk-render.png");
+    let r = x.cobble(&[
+        "render",
+        "--width",
+        "256",
+        "--height",
+        "256",
+        "--out",
+        render.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let (a, b) = (rgb(&shot), rgb(&render));
+    let max = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(p, q)| p.abs_diff(*q))
+        .max()
+        .unwrap();
+    assert!(max <= 1, "viewer vs render: max channel difference {max}");
+}
+
+#[test]
+fn resize_storm_and_minimise_are_clean() {
+    let x = Xvfb::start();
+    let o = x.cobble(&[
+        "view",
+        "--validation",
+        "--frames",
+        "3",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--resize-storm",
+    ]);
+    clean(&o);
+}
+
+/// A scripted panel edit goes through the panel's model: the picture
+/// changes where the edit says, and the panel itself is drawn.
+#[test]
+fn scripted_panel_edits_change_the_picture() {
+    let x = Xvfb::start();
+    let run = |name: &str, sets: &[&str]| {
+        let shot = tmp(name);
+        let mut args = vec![
+            "view",
+            "--validation",
+            "--frames",
+            "4",
+            "--width",
+            "512",
+            "--height",
+            "256",
+            "--builtin",
+            "plane",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        clean(&x.cobble(&args));
+        rgb(&shot)
+    };
+    let base = run("base.png", &["panel=off"]);
+    let flat = run("flat.png", &["panel=off", "depth_scale=0@2"]);
+    let steps = run("steps.png", &["panel=off", "debug_view=steps@1"]);
+    let panel = run("panel.png", &[]);
+    let f = mean_flip(&base, &flat);
+    assert!(f > 0.02, "depth scale 0 barely changed the picture: FLIP {f}");
+    let f = mean_flip(&base, &steps);
+    assert!(f > 0.05, "the steps view barely changed the picture: FLIP {f}");
+    // The panel covers the left side; the right side is the scene.
+    let diff = |x0: u32, x1: u32| {
+        let mut n = 0u64;
+        for y in 0..256 {
+            for x in x0..x1 {
+                if base.get_pixel(x, y) != panel.get_pixel(x, y) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    assert!(diff(0, 64) > 1000, "no panel drawn on the left");
+    assert_eq!(diff(400, 512), 0, "the scene changed beside the panel");
+}
+
+#[test]
+fn bad_view_arguments_exit_2_before_a_window() {
+    let x = Xvfb::start();
+    for args in [
+        vec!["view", "--set", "nonsense=1", "--frames", "1"],
+        vec!["view", "--set", "depth_scale=nan", "--frames", "1"],
+        vec!["view", "--present", "sometimes"],
+        vec!["view", "--frames", "0"],
+        vec!["view", "--width", "0"],
+        vec!["view", "no/such/scene.toml"],
+    ] {
+        let o = x.cobble(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    // No display at all: a clear error, exit 2.
+    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args(["view", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("display"), "{}", stderr(&o));
+}
