@@ -95,14 +95,19 @@ fn a_frame_alone_equals_the_frame_in_a_sequence() {
     for k in [0u64, 3, 5] {
         let mut alone = r.prepare(&scene, &o).unwrap();
         alone.pose(&scene, time(k));
-        let f = r.render(&mut alone, &View::at(&scene, time(k)), &o).unwrap();
+        let f = r
+            .render(&mut alone, &View::at(&scene, time(k)), &o)
+            .unwrap();
         assert!(
             f.rgba8 == frames[k as usize].rgba8,
             "frame {k} alone differs from frame {k} of the sequence"
         );
     }
     // And the object does move.
-    assert!(frames[0].rgba8 != frames[5].rgba8, "the animation moved nothing");
+    assert!(
+        frames[0].rgba8 != frames[5].rgba8,
+        "the animation moved nothing"
+    );
     drop(seq);
     drop(r);
     common::assert_clean(&d);
@@ -128,6 +133,57 @@ fn a_rotating_squashed_object_keeps_its_hits_on_the_height_field() {
     }
     assert!(checked > 2000, "too few cube pixels checked ({checked})");
     drop(prepared);
+    drop(r);
+    common::assert_clean(&d);
+}
+
+/// The tangent frame a posed object gets on the GPU (tangents by the model
+/// matrix, normals by its inverse transpose) is the frame of the same
+/// geometry baked into world space with tangents generated there: posing
+/// and baking give the same picture, at several instants.
+#[test]
+fn posed_tangent_frames_match_tangents_generated_in_world_space() {
+    let scene = spinning_scene();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let o = opts(false);
+    let mut posed = r.prepare(&scene, &o).unwrap();
+    for t in [0.4f32, 1.3, 2.6] {
+        posed.pose(&scene, t);
+        let a = r.render(&mut posed, &View::at(&scene, t), &o).unwrap();
+
+        let m = scene.objects[1].transform_at(t);
+        let n = Mat4::from_mat3(glam::Mat3::from_mat4(m).inverse().transpose());
+        let mut baked = scene.clone();
+        let cube = &mut baked.objects[1];
+        for v in &mut cube.mesh.vertices {
+            v.position = m.transform_point3(Vec3::from(v.position)).to_array();
+            v.normal = n
+                .transform_vector3(Vec3::from(v.normal))
+                .normalize()
+                .to_array();
+        }
+        cube.mesh.generate_tangents();
+        cube.transform = Mat4::IDENTITY;
+        cube.motion = None;
+        let mut still = r.prepare(&baked, &o).unwrap();
+        let b = r.render(&mut still, &View::at(&baked, t), &o).unwrap();
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for (p, q) in a.rgba8.chunks(4).zip(b.rgba8.chunks(4)) {
+            let diff = (0..3).map(|k| p[k].abs_diff(q[k]) as f64).sum::<f64>();
+            if diff > 0.0 {
+                count += 1;
+            }
+            sum += diff / 3.0;
+        }
+        let mean = sum / (a.rgba8.len() / 4) as f64;
+        assert!(
+            mean < 0.5 && count < a.rgba8.len() / 4 / 50,
+            "t {t}: posed vs baked mean |diff| {mean:.3}/255, {count} pixels differ"
+        );
+        eprintln!("t {t}: posed vs baked mean |diff| {mean:.4}/255, {count} pixels differ");
+    }
+    drop(posed);
     drop(r);
     common::assert_clean(&d);
 }

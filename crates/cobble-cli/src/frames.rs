@@ -35,7 +35,9 @@ pub fn parse_range(s: &str) -> Result<FrameRange, String> {
         }
     };
     if last < first {
-        return Err(format!("the range {first}..{last} is empty (A must not exceed B)"));
+        return Err(format!(
+            "the range {first}..{last} is empty (A must not exceed B)"
+        ));
     }
     if last - first >= MAX_FRAMES {
         return Err(format!("at most {MAX_FRAMES} frames per command"));
@@ -176,7 +178,10 @@ mod tests {
     fn numbering() {
         let p = Path::new("out/shot_####.png");
         assert_eq!(numbered(p, Some(7)), PathBuf::from("out/shot_0007.png"));
-        assert_eq!(numbered(p, Some(123456)), PathBuf::from("out/shot_123456.png"));
+        assert_eq!(
+            numbered(p, Some(123456)),
+            PathBuf::from("out/shot_123456.png")
+        );
         assert_eq!(numbered(p, None), p.to_path_buf());
         assert_eq!(hash_run(Path::new("a#b##.png")), Some((3, 5)));
         let r = Some(FrameRange { first: 0, last: 1 });
@@ -199,7 +204,10 @@ mod tests {
         for (k, shot) in range.iter().enumerate() {
             let alone = Shots::new(
                 None,
-                Some(FrameRange { first: k as u64, last: k as u64 }),
+                Some(FrameRange {
+                    first: k as u64,
+                    last: k as u64,
+                }),
                 fps,
                 Path::new("f###.png"),
                 None,

@@ -484,16 +484,15 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 debug_view: *debug_view,
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
-            let shots = frames::Shots::new(*time, *frames, *fps, out, aov.as_deref())
-                .map_err(input)?;
+            let shots =
+                frames::Shots::new(*time, *frames, *fps, out, aov.as_deref()).map_err(input)?;
             for shot in shots.iter().take(1) {
                 // Checking the first frame's paths checks the directories of all.
                 output::check_extension(&shot.out, "png")
                     .map_err(|m| input(format!("--out: {m}")))?;
                 output::check_writable(&shot.out, "--out").map_err(input)?;
                 if let Some(a) = &shot.aov {
-                    output::check_extension(a, "exr")
-                        .map_err(|m| input(format!("--aov: {m}")))?;
+                    output::check_extension(a, "exr").map_err(|m| input(format!("--aov: {m}")))?;
                     output::check_writable(a, "--aov").map_err(input)?;
                     if *a == shot.out {
                         bail!(input("--aov and --out name the same file"));

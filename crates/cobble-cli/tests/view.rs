@@ -210,9 +210,15 @@ fn scripted_panel_edits_change_the_picture() {
     let steps = run("steps.png", &["panel=off", "debug_view=steps@1"]);
     let panel = run("panel.png", &[]);
     let f = mean_flip(&base, &flat);
-    assert!(f > 0.02, "depth scale 0 barely changed the picture: FLIP {f}");
+    assert!(
+        f > 0.02,
+        "depth scale 0 barely changed the picture: FLIP {f}"
+    );
     let f = mean_flip(&base, &steps);
-    assert!(f > 0.05, "the steps view barely changed the picture: FLIP {f}");
+    assert!(
+        f > 0.05,
+        "the steps view barely changed the picture: FLIP {f}"
+    );
     // The panel covers the left side; the right side is the scene.
     let diff = |x0: u32, x1: u32| {
         let mut n = 0u64;

@@ -89,16 +89,19 @@ impl App<'_> {
         let attrs = Window::default_attributes()
             .with_title("cobble")
             .with_inner_size(PhysicalSize::new(self.args.width, self.args.height));
-        let window = Arc::new(event_loop.create_window(attrs).context("creating the window")?);
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .context("creating the window")?,
+        );
         let display = event_loop.display_handle()?.as_raw();
         let desc = instance_desc(self.desc, display)?;
         let instance = Arc::new(Instance::new(&desc)?);
         *self.log = Some(instance.log().clone());
         // SAFETY: the window outlives the surface: the surface is dropped
         // with `gpu`, which is dropped before `window` (see `run`).
-        let surface = unsafe {
-            Surface::new(&instance, display, window.window_handle()?.as_raw())?
-        };
+        let surface =
+            unsafe { Surface::new(&instance, display, window.window_handle()?.as_raw())? };
         let size = window.inner_size();
         let gpu = Gpu::new(
             instance,
@@ -126,7 +129,10 @@ impl App<'_> {
         if self.minimised_for > 0 {
             return (0, 0);
         }
-        let s = self.window.as_ref().map_or(PhysicalSize::new(0, 0), |w| w.inner_size());
+        let s = self
+            .window
+            .as_ref()
+            .map_or(PhysicalSize::new(0, 0), |w| w.inner_size());
         (s.width, s.height)
     }
 

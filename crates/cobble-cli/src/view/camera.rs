@@ -235,7 +235,13 @@ mod tests {
         let f = c.forward();
         assert!(f.y.abs() < 0.9999, "{f}");
         let cam = c.camera();
-        assert!((cam.target - cam.position).normalize().cross(Vec3::Y).length() > 1e-3);
+        assert!(
+            (cam.target - cam.position)
+                .normalize()
+                .cross(Vec3::Y)
+                .length()
+                > 1e-3
+        );
     }
 
     #[test]

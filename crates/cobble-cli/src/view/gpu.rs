@@ -86,15 +86,16 @@ impl Gpu {
         // and allocator are dropped (after an idle wait) before it.
         let (raw_device, allocator) = unsafe {
             let raw = device.raw().clone();
-            let allocator =
-                gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
+            let allocator = gpu_allocator::vulkan::Allocator::new(
+                &gpu_allocator::vulkan::AllocatorCreateDesc {
                     instance: instance.raw().clone(),
                     device: raw.clone(),
                     physical_device: device.adapter().physical_device(),
                     debug_settings: Default::default(),
                     buffer_device_address: false,
                     allocation_sizes: Default::default(),
-                })?;
+                },
+            )?;
             (raw, allocator)
         };
         let egui = egui_ash_renderer::Renderer::with_gpu_allocator(
@@ -242,7 +243,8 @@ impl Gpu {
                 }
             }
         }
-        self.egui_free.extend(ui.textures_delta.free.iter().copied());
+        self.egui_free
+            .extend(ui.textures_delta.free.iter().copied());
         let primitives = egui_ctx.tessellate(ui.shapes.clone(), ui.pixels_per_point);
 
         let mut cmd = match self.cmds[slot].take() {
@@ -351,7 +353,9 @@ impl Drop for Gpu {
                 let _ = self.egui.free_texture(id);
             }
             ManuallyDrop::drop(&mut self.egui);
-            self.device().raw().destroy_command_pool(self.egui_pool, None);
+            self.device()
+                .raw()
+                .destroy_command_pool(self.egui_pool, None);
             ManuallyDrop::drop(&mut self.swapchain);
         }
         self.depth = None;

@@ -258,7 +258,11 @@ impl Params {
             }
             ui.add(egui::Slider::new(&mut self.speed, 0.0..=4.0).text("speed"));
         });
-        let end = if self.duration > 0.0 { self.duration } else { 10.0 };
+        let end = if self.duration > 0.0 {
+            self.duration
+        } else {
+            10.0
+        };
         ui.add(egui::Slider::new(&mut self.time, 0.0..=end).text("time (s)"));
     }
 }
