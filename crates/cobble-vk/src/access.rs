@@ -29,6 +29,17 @@ pub enum Access {
     HostRead,
     /// General layout, any shader/transfer use (test and debug paths).
     General,
+    /// A swapchain image just acquired: contents undefined, and its first
+    /// use must wait for the acquire semaphore. The swapchain waits on that
+    /// semaphore at exactly this state's stages, so the first barrier out
+    /// of it (whose source scope they are) chains after the wait; a
+    /// barrier from `Undefined` (source scope empty) would not. Never a
+    /// barrier's destination.
+    Acquired,
+    /// Handed to the presentation engine (`PRESENT_SRC_KHR`). As a
+    /// destination no stage or access follows: the render-finished
+    /// semaphore signal after the barrier is what orders the present.
+    Present,
 }
 
 /// (stages, access, layout) of a state. One row per state, kept as a table.
@@ -48,7 +59,15 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
         Access::ComputeWrite    => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
         Access::HostRead        => (S::HOST, A::HOST_READ, L::GENERAL),
         Access::General         => (S::ALL_COMMANDS, A::MEMORY_READ | A::MEMORY_WRITE, L::GENERAL),
+        Access::Acquired        => (S::COLOR_ATTACHMENT_OUTPUT | S::ALL_TRANSFER, A::NONE, L::UNDEFINED),
+        Access::Present         => (S::NONE, A::NONE, L::PRESENT_SRC_KHR),
     }
+}
+
+/// Whether a barrier may move a resource into `a`: not into `Undefined` or
+/// `Acquired`, which only describe where a resource starts.
+pub fn enterable(a: Access) -> bool {
+    !matches!(a, Access::Undefined | Access::Acquired)
 }
 
 /// Whether `a` writes (a write→anything or anything→write pair needs a barrier).

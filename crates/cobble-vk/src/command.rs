@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::access::{info, Access};
+use crate::access::{enterable, info, Access};
 use crate::conv::{aspect_of, descriptor_layout, descriptor_type};
 use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
 use crate::error::{CallExt, Result, VkError};
@@ -222,18 +222,19 @@ impl CommandBuffer {
     /// per run of consecutive levels that share an old state. Levels
     /// already in `to` are skipped unless `to` writes (write after write
     /// still needs a barrier); nothing is recorded when every level is
-    /// skipped. `to` must not be `Undefined`, and the range must lie within
+    /// skipped. `to` must not be `Undefined` or `Acquired` (see
+    /// [`enterable`]), and the range must lie within
     /// the image (both checked in debug builds; a range past the last
     /// level is cut there).
     pub fn barrier_levels(&mut self, image: &Image, to: Access, base: u32, count: u32) {
-        debug_assert_ne!(to, Access::Undefined, "no barrier can go to Undefined");
+        debug_assert!(enterable(to), "no barrier can go to {to:?}");
         debug_assert!(
             base.checked_add(count)
                 .is_some_and(|end| end <= image.mips()),
             "levels {base}..{base}+{count} of a {}-level image",
             image.mips()
         );
-        if to == Access::Undefined {
+        if !enterable(to) {
             return;
         }
         let base = base.min(image.mips());
@@ -620,28 +621,38 @@ impl CommandBuffer {
     /// the value has completed. Fails with [`VkError::Invalid`] when the
     /// buffer was already submitted since it last began, or is borrowed.
     pub fn submit(&mut self, waits: &[(&Semaphore, u64)]) -> Result<SubmitIndex> {
-        self.own_pool("submit")?;
+        self.submit_with(waits, &[], &[])
+    }
+
+    /// Fails with [`VkError::Invalid`] unless the buffer is cobble's own and
+    /// recording, i.e. unless it can take more commands and be submitted;
+    /// `what` names the operation in the error.
+    pub(crate) fn check_recording(&self, what: &str) -> Result<()> {
+        self.own_pool(what)?;
         if self.last_submit.is_some() {
-            return Err(VkError::Invalid(
-                "submit of a command buffer already submitted (restart it first)".into(),
-            ));
+            return Err(VkError::Invalid(format!(
+                "{what} of a command buffer already submitted (restart it first)"
+            )));
         }
+        Ok(())
+    }
+
+    /// [`CommandBuffer::submit`] with binary semaphores too (the swapchain's
+    /// acquire and render-finished semaphores): waits for each of
+    /// `binary_waits` at its stages and signals each of `binary_signals`
+    /// once every command has completed, besides the timeline.
+    pub(crate) fn submit_with(
+        &mut self,
+        waits: &[(&Semaphore, u64)],
+        binary_waits: &[(vk::Semaphore, vk::PipelineStageFlags2)],
+        binary_signals: &[vk::Semaphore],
+    ) -> Result<SubmitIndex> {
+        self.check_recording("submit")?;
         // From here on the buffer is no longer recording; until the queue
         // accepts it, nothing of it will run.
         self.last_submit = Some(0);
         // SAFETY: recording state.
         unsafe { self.d().end_command_buffer(self.raw) }.call("vkEndCommandBuffer")?;
-        let shared = self.shared.clone();
-        let _guard = shared
-            .submit_lock
-            .lock()
-            .map_err(|_| VkError::Invalid("submit lock poisoned".into()))?;
-        let value = shared.submitted.load(Ordering::SeqCst) + 1;
-        let cbi = [vk::CommandBufferSubmitInfo::default().command_buffer(self.raw)];
-        let signal = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(shared.timeline)
-            .value(value)
-            .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
         let wait: Vec<_> = waits
             .iter()
             .map(|(s, v)| {
@@ -650,22 +661,63 @@ impl CommandBuffer {
                     .value(*v)
                     .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
             })
+            .chain(binary_waits.iter().map(|(s, stages)| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(*s)
+                    .stage_mask(*stages)
+            }))
             .collect();
-        let submit = [vk::SubmitInfo2::default()
-            .command_buffer_infos(&cbi)
-            .wait_semaphore_infos(&wait)
-            .signal_semaphore_infos(&signal)];
-        // SAFETY: the queue is externally synchronised by `submit_lock`.
-        unsafe {
-            shared
-                .raw
-                .queue_submit2(shared.queue, &submit, vk::Fence::null())
-        }
-        .call("vkQueueSubmit2")?;
-        shared.submitted.store(value, Ordering::SeqCst);
+        let signal: Vec<_> = binary_signals
+            .iter()
+            .map(|s| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(*s)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            })
+            .collect();
+        let value = submit_batch(&self.shared, Some(self.raw), &wait, &signal)?;
         self.last_submit = Some(value);
         Ok(SubmitIndex(value))
     }
+}
+
+/// Submits one batch to the device's queue: `cmd` (or no commands) after
+/// `waits`, signalling `signals` and the device timeline's next value,
+/// which it returns. The one place cobble calls `vkQueueSubmit2`; the
+/// submit lock makes the queue access and the timeline's order one.
+pub(crate) fn submit_batch(
+    shared: &DeviceShared,
+    cmd: Option<vk::CommandBuffer>,
+    waits: &[vk::SemaphoreSubmitInfo],
+    signals: &[vk::SemaphoreSubmitInfo],
+) -> Result<u64> {
+    let _guard = shared.lock_queue()?;
+    let value = shared.submitted.load(Ordering::SeqCst) + 1;
+    let cbi: Vec<_> = cmd
+        .iter()
+        .map(|c| vk::CommandBufferSubmitInfo::default().command_buffer(*c))
+        .collect();
+    let mut signal = signals.to_vec();
+    signal.push(
+        vk::SemaphoreSubmitInfo::default()
+            .semaphore(shared.timeline)
+            .value(value)
+            .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS),
+    );
+    let submit = [vk::SubmitInfo2::default()
+        .command_buffer_infos(&cbi)
+        .wait_semaphore_infos(waits)
+        .signal_semaphore_infos(&signal)];
+    // SAFETY: the queue is externally synchronised by the submit lock; the
+    // caller passes live semaphores and an executable command buffer.
+    unsafe {
+        shared
+            .raw
+            .queue_submit2(shared.queue, &submit, vk::Fence::null())
+    }
+    .call("vkQueueSubmit2")?;
+    shared.submitted.store(value, Ordering::SeqCst);
+    Ok(value)
 }
 
 /// States a transfer may read an image level in.

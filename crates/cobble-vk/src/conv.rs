@@ -11,6 +11,7 @@ use crate::access::{info, Access};
 use crate::error::{Result, VkError};
 use crate::pipeline::BindingKind;
 use crate::resource::Memory;
+use crate::swapchain::PresentMode;
 use crate::validation::Severity;
 
 /// The aspects of an image of `format` (depth, depth+stencil or colour).
@@ -117,6 +118,33 @@ pub fn version_string(v: u32) -> String {
         vk::api_version_minor(v),
         vk::api_version_patch(v)
     )
+}
+
+/// The Vulkan present mode of a cobble one.
+pub fn present_mode(mode: PresentMode) -> vk::PresentModeKHR {
+    match mode {
+        PresentMode::Fifo => vk::PresentModeKHR::FIFO,
+        PresentMode::Mailbox => vk::PresentModeKHR::MAILBOX,
+        PresentMode::Immediate => vk::PresentModeKHR::IMMEDIATE,
+    }
+}
+
+/// The swapchain format cobble presents with, from what a surface offers:
+/// an 8-bit sRGB format (the renderer shades in linear and relies on the
+/// store's sRGB encode) in the sRGB non-linear colour space, `B8G8R8A8`
+/// first, then `R8G8B8A8`, then `A8B8G8R8`; `None` when none is offered.
+pub fn swapchain_format(offered: &[vk::SurfaceFormatKHR]) -> Option<vk::SurfaceFormatKHR> {
+    const PREFERRED: [vk::Format; 3] = [
+        vk::Format::B8G8R8A8_SRGB,
+        vk::Format::R8G8B8A8_SRGB,
+        vk::Format::A8B8G8R8_SRGB_PACK32,
+    ];
+    PREFERRED.iter().find_map(|&format| {
+        offered
+            .iter()
+            .find(|f| f.format == format && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+            .copied()
+    })
 }
 
 #[cfg(test)]

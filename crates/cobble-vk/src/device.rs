@@ -1,6 +1,7 @@
 //! The logical device: one graphics+compute queue, the memory allocator, a
 //! timeline semaphore that orders every submission, and the deferred
-//! destruction queue.
+//! destruction queue. A device made with [`Device::with_surface`] also
+//! enables `VK_KHR_swapchain`, on a queue family that can present.
 //!
 //! Invariants:
 //! - Every submission signals the device timeline with the next value; a
@@ -13,10 +14,12 @@
 //!   `Arc`).
 //! - Only this crate calls `ash::Device` functions; `raw()` is the escape
 //!   hatch for engine integration.
+//! - Every use of the queue (submission, presentation, waiting for idle)
+//!   holds the submit lock (`DeviceShared::lock_queue`).
 
 use std::ffi::CString;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
 use ash::vk::Handle;
@@ -25,6 +28,7 @@ use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 use crate::error::{CallExt, Result, VkError};
 use crate::instance::{AdapterInfo, Instance, InstanceDesc, DEVICE_EXTENSIONS};
 use crate::resource::ImageDesc;
+use crate::surface::Surface;
 use crate::sync::create_timeline;
 use crate::validation::ValidationLog;
 
@@ -54,8 +58,11 @@ pub(crate) struct DeviceShared {
     pub(crate) allocations: AtomicU64,
     pub(crate) debug_utils: ash::ext::debug_utils::Device,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
+    /// `VK_KHR_swapchain`, for devices made with [`Device::with_surface`].
+    pub(crate) swapchain: Option<ash::khr::swapchain::Device>,
     pub(crate) timeline: vk::Semaphore,
-    /// Serialises queue submission and the timeline's next value.
+    /// Serialises every use of the queue (submission, presentation, waits
+    /// for idle) and the timeline's next value.
     pub(crate) submit_lock: Mutex<()>,
     pub(crate) submitted: AtomicU64,
     pub(crate) garbage: Mutex<Vec<(u64, Garbage)>>,
@@ -81,6 +88,28 @@ impl Device {
 
     /// Creates a device on a specific adapter of `instance`.
     pub fn with_adapter(instance: Arc<Instance>, adapter: AdapterInfo) -> Result<Self> {
+        Self::create(instance, adapter, None)
+    }
+
+    /// Creates a device on `adapter` that can present to `surface` (and to
+    /// other surfaces its queue family supports): `VK_KHR_swapchain` is
+    /// enabled besides cobble's other extensions, and the queue is the
+    /// first graphics+compute family that can present to `surface`. Fails
+    /// naming what is missing: the extension, or such a queue family.
+    /// `surface` must come from `instance`.
+    pub fn with_surface(
+        instance: Arc<Instance>,
+        adapter: AdapterInfo,
+        surface: &Surface,
+    ) -> Result<Self> {
+        Self::create(instance, adapter, Some(surface))
+    }
+
+    fn create(
+        instance: Arc<Instance>,
+        adapter: AdapterInfo,
+        surface: Option<&Surface>,
+    ) -> Result<Self> {
         if let Some(name) = adapter.missing() {
             return Err(VkError::MissingFeature {
                 device: adapter.name.clone(),
@@ -91,15 +120,60 @@ impl Device {
         let pd = adapter.raw;
         // SAFETY: `pd` belongs to `instance`.
         let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
-        let queue_family = families
-            .iter()
-            .position(|q| {
+        let graphics: Vec<u32> = (0u32..)
+            .zip(&families)
+            .filter(|(_, q)| {
                 q.queue_flags
                     .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
             })
-            .ok_or_else(|| {
-                VkError::NoSuitableDevice(format!("{} has no graphics+compute queue", adapter.name))
-            })? as u32;
+            .map(|(i, _)| i)
+            .collect();
+        if graphics.is_empty() {
+            return Err(VkError::NoSuitableDevice(format!(
+                "{} has no graphics+compute queue",
+                adapter.name
+            )));
+        }
+        let mut exts: Vec<_> = DEVICE_EXTENSIONS.iter().map(|e| e.as_ptr()).collect();
+        let queue_family = match surface {
+            None => graphics[0],
+            Some(surface) => {
+                if !Arc::ptr_eq(surface.instance(), &instance) {
+                    return Err(VkError::Invalid(
+                        "the surface belongs to another instance than the device".into(),
+                    ));
+                }
+                // SAFETY: `pd` belongs to `instance`.
+                let available = unsafe { instance.raw.enumerate_device_extension_properties(pd) }
+                    .call("vkEnumerateDeviceExtensionProperties")?;
+                let swapchain = ash::khr::swapchain::NAME;
+                if !available
+                    .iter()
+                    .any(|e| e.extension_name_as_c_str().ok() == Some(swapchain))
+                {
+                    return Err(VkError::MissingFeature {
+                        device: adapter.name.clone(),
+                        what: "extension",
+                        name: "VK_KHR_swapchain",
+                    });
+                }
+                exts.push(swapchain.as_ptr());
+                let mut presenting = None;
+                for &family in &graphics {
+                    if surface.supports(pd, family)? {
+                        presenting = Some(family);
+                        break;
+                    }
+                }
+                presenting.ok_or_else(|| {
+                    VkError::NoSuitableDevice(format!(
+                        "{}: no graphics+compute queue family (of {graphics:?}) can present \
+                         to the surface (vkGetPhysicalDeviceSurfaceSupportKHR)",
+                        adapter.name
+                    ))
+                })?
+            }
+        };
         let priorities = [1.0f32];
         let queue_infos = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -110,7 +184,6 @@ impl Device {
             .synchronization2(true)
             .shader_demote_to_helper_invocation(true);
         let base = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(true);
-        let exts: Vec<_> = DEVICE_EXTENSIONS.iter().map(|e| e.as_ptr()).collect();
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&exts)
@@ -148,6 +221,7 @@ impl Device {
         };
         let debug_utils = ash::ext::debug_utils::Device::new(&instance.raw, &raw);
         let push_descriptor = ash::khr::push_descriptor::Device::new(&instance.raw, &raw);
+        let swapchain = surface.map(|_| ash::khr::swapchain::Device::new(&instance.raw, &raw));
         let device = Device {
             shared: Arc::new(DeviceShared {
                 instance,
@@ -159,6 +233,7 @@ impl Device {
                 allocations: AtomicU64::new(0),
                 debug_utils,
                 push_descriptor,
+                swapchain,
                 timeline,
                 submit_lock: Mutex::new(()),
                 submitted: AtomicU64::new(0),
@@ -332,6 +407,26 @@ impl DeviceShared {
             .object_name(&name);
         // SAFETY: the handle belongs to this device; naming has no other effect.
         let _ = unsafe { self.debug_utils.set_debug_utils_object_name(&info) };
+    }
+
+    /// Takes the submit lock: the queue's external synchronisation, held
+    /// for every submission, presentation and wait for idle.
+    pub(crate) fn lock_queue(&self) -> Result<MutexGuard<'_, ()>> {
+        self.submit_lock
+            .lock()
+            .map_err(|_| VkError::Invalid("submit lock poisoned".into()))
+    }
+
+    /// Waits until the queue is idle, presentations included (which the
+    /// timeline does not cover), then destroys every queued handle.
+    pub(crate) fn queue_idle(&self) -> Result<()> {
+        {
+            let _queue = self.lock_queue()?;
+            // SAFETY: the queue is externally synchronised by the lock.
+            unsafe { self.raw.queue_wait_idle(self.queue) }.call("vkQueueWaitIdle")?;
+        }
+        self.collect(self.completed()?);
+        Ok(())
     }
 
     /// The timeline's completed value.

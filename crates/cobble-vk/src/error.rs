@@ -3,6 +3,8 @@
 
 use ash::vk;
 
+use crate::swapchain::PresentMode;
+
 /// Errors from `cobble-vk`.
 #[derive(Debug, thiserror::Error)]
 pub enum VkError {
@@ -58,6 +60,12 @@ pub enum VkError {
         height: u32,
         format: vk::Format,
         limit: String,
+    },
+    /// A present mode the surface does not support was asked for.
+    #[error("present mode {mode:?} is not supported by the surface (supported: {supported:?})")]
+    UnsupportedPresentMode {
+        mode: PresentMode,
+        supported: Vec<PresentMode>,
     },
     /// A caller passed something the layer cannot honour.
     #[error("invalid argument: {0}")]

@@ -102,6 +102,8 @@ pub struct Instance {
     messenger: vk::DebugUtilsMessengerEXT,
     log: Arc<ValidationLog>,
     validation: bool,
+    /// The extensions of `InstanceDesc::extensions` (debug utils aside).
+    extensions: Vec<&'static CStr>,
 }
 
 unsafe extern "system" fn messenger_callback(
@@ -224,12 +226,18 @@ impl Instance {
             messenger,
             log,
             validation: desc.validation,
+            extensions: desc.extensions.clone(),
         })
     }
 
     /// The log the messenger writes into.
     pub fn log(&self) -> &Arc<ValidationLog> {
         &self.log
+    }
+
+    /// Whether `name` was among the extensions the instance was created with.
+    pub fn has_extension(&self, name: &CStr) -> bool {
+        self.extensions.contains(&name)
     }
 
     /// Whether the validation layer is enabled.

@@ -5,8 +5,9 @@
 //! allocations made), RAII buffers, images and samplers with deferred
 //! destruction keyed to a timeline semaphore, the tracked state of every
 //! image level, reusable command buffers, sync2 barriers from one access
-//! table, timestamp queries, host transfers, and the format and enum
-//! conversions (`conv`). It knows nothing about materials or scenes.
+//! table, timestamp queries, host transfers, the format and enum
+//! conversions (`conv`), and presenting to a window (`surface`,
+//! `swapchain`). It knows nothing about materials or scenes.
 //!
 //! Invariant: image states are tracked in recording order, which is
 //! submission order because everything goes through one queue; see
@@ -21,6 +22,8 @@ pub mod instance;
 pub mod pipeline;
 pub mod query;
 pub mod resource;
+pub mod surface;
+pub mod swapchain;
 pub mod sync;
 pub mod transfer;
 pub mod validation;
@@ -34,5 +37,9 @@ pub use instance::{AdapterInfo, Instance, InstanceDesc};
 pub use pipeline::{Binding, BindingKind, ComputeDesc, GraphicsDesc, Pipeline, VertexAttribute};
 pub use query::TimestampPool;
 pub use resource::{Buffer, Image, ImageDesc, ImageView, Memory, Sampler, SamplerDesc};
+pub use surface::Surface;
+pub use swapchain::{
+    Frame, PresentMode, PresentResult, PresentStatus, Swapchain, FRAMES_IN_FLIGHT,
+};
 pub use sync::Semaphore;
 pub use validation::{Message, Severity, ValidationLog};

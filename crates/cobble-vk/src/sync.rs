@@ -1,5 +1,6 @@
-//! Extra timeline semaphores (the device's own timeline lives in `device`).
-//! Used to gate submissions on host or external events.
+//! Extra timeline semaphores (the device's own timeline lives in `device`),
+//! used to gate submissions on host or external events, and the creation
+//! of the binary semaphores a swapchain owns (`swapchain`).
 
 use std::sync::Arc;
 
@@ -17,6 +18,16 @@ pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
     let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
     // SAFETY: `device` is live; the chain outlives the call.
     unsafe { device.create_semaphore(&info, None) }.call("vkCreateSemaphore")
+}
+
+/// Creates a binary semaphore named `name`; its owner destroys it.
+pub(crate) fn create_binary(device: &Device, name: &str) -> Result<vk::Semaphore> {
+    let info = vk::SemaphoreCreateInfo::default();
+    // SAFETY: the device is live.
+    let raw =
+        unsafe { device.shared.raw.create_semaphore(&info, None) }.call("vkCreateSemaphore")?;
+    device.shared.set_name(raw, name);
+    Ok(raw)
 }
 
 /// A timeline semaphore owned by cobble.
