@@ -22,8 +22,9 @@ use crate::gpu::MaterialUniforms;
 use crate::pipelines::Features;
 use crate::texture::{self, image_bytes, MaterialTextures, TextureCache};
 
-/// Frames that may be in flight at once (slots of per-frame state).
-pub const FRAMES_IN_FLIGHT: usize = 2;
+/// Frames that may be in flight at once (slots of per-frame state): the
+/// swapchain's, so a swapchain frame's slot indexes this state directly.
+pub const FRAMES_IN_FLIGHT: usize = cobble_vk::FRAMES_IN_FLIGHT;
 
 pub(crate) struct GpuObject {
     pub name: String,

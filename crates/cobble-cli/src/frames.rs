@@ -75,7 +75,7 @@ impl Shots {
         let shots = match (time, frames) {
             (Some(_), Some(_)) => return Err("--time and --frames exclude each other".into()),
             (Some(t), None) => {
-                if !t.is_finite() || t < 0.0 || t > 1e6 {
+                if !(0.0..=1e6).contains(&t) {
                     return Err(format!(
                         "--time: must be a finite number of seconds in [0, 1e6], got {t}"
                     ));

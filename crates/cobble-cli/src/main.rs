@@ -438,8 +438,10 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 eprintln!("note: {n}");
             }
             let args = view::ViewArgs {
-                scene: scene_path.clone(),
-                builtin: builtin.clone(),
+                title: match scene_path {
+                    Some(p) => format!("cobble — {}", p.display()),
+                    None => format!("cobble — {builtin}"),
+                },
                 width: *width,
                 height: *height,
                 method: method.0,

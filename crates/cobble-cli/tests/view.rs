@@ -71,6 +71,17 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
+        // SIGTERM lets Xvfb remove its lock file and socket; SIGKILL only
+        // if it does not go.
+        let pid = self.child.id().to_string();
+        let _ = Command::new("kill").args(["-TERM", &pid]).status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
@@ -106,7 +117,7 @@ fn mean_flip(a: &image::RgbImage, b: &image::RgbImage) -> f32 {
     let fa = nv_flip::FlipImageRgb8::with_data(w, h, a.as_raw());
     let fb = nv_flip::FlipImageRgb8::with_data(w, h, b.as_raw());
     let err = nv_flip::flip(fa, fb, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let pool = nv_flip::FlipPool::from_image(&err);
     pool.mean()
 }
 

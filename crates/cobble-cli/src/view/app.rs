@@ -87,7 +87,7 @@ impl App<'_> {
 
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
         let attrs = Window::default_attributes()
-            .with_title("cobble")
+            .with_title(self.args.title.clone())
             .with_inner_size(PhysicalSize::new(self.args.width, self.args.height));
         let window = Arc::new(
             event_loop
@@ -211,13 +211,14 @@ impl App<'_> {
         let raw = state.take_egui_input(&window);
         let (timings, fps) = (&self.timings, self.fps);
         let params = &mut self.params;
-        let out = self.egui_ctx.run_ui(raw, |ui| {
+        let mut out = self.egui_ctx.run_ui(raw, |ui| {
             params.ui(ui, timings, fps);
         });
-        state.handle_platform_output(&window, out.platform_output.clone());
+        state.handle_platform_output(&window, std::mem::take(&mut out.platform_output));
 
         let size = self.size();
         let gpu = self.gpu.as_mut().expect("initialised with the window");
+        gpu.queue_ui_textures(&mut out);
         if self.params.take_dirty() {
             for (i, (_, p)) in self.params.materials.iter().enumerate() {
                 gpu.prepared.set_params(i, p.clone())?;
@@ -241,8 +242,13 @@ impl App<'_> {
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
         let want_shot = self.screenshot_now || (last_frame && self.args.screenshot.is_some());
-        let drawn = gpu.draw(size, &view, &shading, &out, &self.egui_ctx, want_shot)?;
-        let Some((timings, shot)) = drawn else {
+        let drawn = gpu.draw(size, &view, &shading, out, &self.egui_ctx, want_shot)?;
+        let Some(super::gpu::Drawn {
+            scene_ms,
+            ui_ms,
+            shot,
+        }) = drawn
+        else {
             // Nothing drawn: a simulated minimise counts down; a real one
             // waits for the resize event.
             if self.minimised_for > 0 {
@@ -251,7 +257,7 @@ impl App<'_> {
             }
             return Ok(());
         };
-        self.timings.push(timings.0, timings.1);
+        self.timings.push(scene_ms, ui_ms);
         self.drawn += 1;
         if let Some(shot) = shot {
             self.screenshot_now = false;

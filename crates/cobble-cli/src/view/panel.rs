@@ -204,19 +204,21 @@ impl Params {
             .default_size(250.0)
             .show(root, |ui| {
                 ui.heading("cobble");
+                timings_ui(ui, timings, fps);
+                ui.separator();
                 self.shading_ui(ui);
                 ui.separator();
                 self.animation_ui(ui);
                 ui.separator();
                 let mut dirty = false;
-                for (name, p) in &mut self.materials {
-                    egui::CollapsingHeader::new(format!("material {name}"))
-                        .default_open(true)
-                        .show(ui, |ui| dirty |= material_ui(ui, p));
-                }
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    for (name, p) in &mut self.materials {
+                        egui::CollapsingHeader::new(format!("material {name}"))
+                            .default_open(true)
+                            .show(ui, |ui| dirty |= material_ui(ui, p));
+                    }
+                });
                 self.materials_dirty |= dirty;
-                ui.separator();
-                timings_ui(ui, timings, fps);
             });
         format!("{self:?}") != before
     }
