@@ -8,7 +8,7 @@
 set -euo pipefail
 packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
           cmake ninja-build g++ python3 pkg-config
-          xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0)
+          xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxi6 libxcb1 libxkbcommon0 libxkbcommon-x11-0)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
