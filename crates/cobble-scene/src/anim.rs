@@ -22,7 +22,7 @@
 //! period. The period defaults to the last key's time and may be set
 //! (a glTF animation's channels share the animation's duration).
 
-use glam::{Mat4, Quat, Vec3, Vec4};
+use glam::{DVec3, Mat4, Quat, Vec3, Vec4};
 
 /// How values between two keys are formed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,6 +86,8 @@ pub enum TrackError {
     },
     #[error("key {index}: a value or tangent is not finite")]
     NotFinite { index: usize },
+    #[error("key {index}: the cubic tangent is not finite (keys {} and {} are too close in time for the change in value between them)", .index - 1, .index + 1)]
+    TangentOverflow { index: usize },
     #[error("period {0} must be finite and positive")]
     BadPeriod(f32),
 }
@@ -203,6 +205,10 @@ impl<T: Keyable> Track<T> {
         } else {
             Vec::new()
         };
+        let bad = |(_, (a, b)): &(usize, &(T, T))| !(a.is_finite() && b.is_finite());
+        if let Some((index, _)) = tangents.iter().enumerate().find(bad) {
+            return Err(TrackError::TangentOverflow { index });
+        }
         let period = *times.last().expect("checked non-empty");
         Ok(Track {
             times,
@@ -297,7 +303,8 @@ impl<T: Keyable> Track<T> {
     }
 
     /// The value at scene time `t` (seconds). Total: any `t`, including
-    /// NaN (treated as 0), gives a finite value.
+    /// NaN (treated as 0), gives a finite value. At a key's time it is
+    /// that key's (stored) value, exactly.
     pub fn sample(&self, t: f32) -> T {
         let t = self.local_time(t);
         let n = self.times.len();
@@ -310,9 +317,12 @@ impl<T: Keyable> Track<T> {
         // The key interval [k, k+1] holding t.
         let k = self.times.partition_point(|&x| x <= t) - 1;
         let (t0, t1) = (self.times[k], self.times[k + 1]);
+        let (a, b) = (self.values[k], self.values[k + 1]);
+        if t == t0 {
+            return a;
+        }
         let dt = t1 - t0;
         let s = ((t - t0) / dt).clamp(0.0, 1.0);
-        let (a, b) = (self.values[k], self.values[k + 1]);
         match self.interpolation {
             Interpolation::Step => a,
             Interpolation::Linear => T::blend(a, b, s),
@@ -328,6 +338,42 @@ impl<T: Keyable> Track<T> {
                 T::from_vec4(p0 * h00 + m0 * h10 + p1 * h01 + m1 * h11)
             }
         }
+    }
+}
+
+impl Track<Vec3> {
+    /// A box (per component, in `f64`) holding every value the track
+    /// samples to between keys `k` and `k + 1` (`k + 1` must be a key),
+    /// up to `f32` rounding: the two keys' box for `Step` and `Linear`.
+    /// For `Cubic`, `p(s) = h00 p0 + h01 p1 + h10 m0 + h11 m1` with `h00`
+    /// and `h01` blending the keys convexly, `0 <= h10 <= 4/27` and
+    /// `-4/27 <= h11 <= 0` on [0, 1] (`m` the tangents scaled to the
+    /// interval): the keys' box widened by 4/27 of each tangent, on the
+    /// side its sign pushes toward.
+    pub fn segment_bounds(&self, k: usize) -> (DVec3, DVec3) {
+        let (a, b) = (self.values[k].as_dvec3(), self.values[k + 1].as_dvec3());
+        let (lo, hi) = (a.min(b), a.max(b));
+        if self.interpolation != Interpolation::Cubic {
+            return (lo, hi);
+        }
+        // Scaled exactly as `sample` scales them.
+        let dt = self.times[k + 1] - self.times[k];
+        let m0 = (self.tangents[k].1 * dt).as_dvec3() * (4.0 / 27.0);
+        let m1 = (self.tangents[k + 1].0 * dt).as_dvec3() * (4.0 / 27.0);
+        let (zero, m1) = (DVec3::ZERO, -m1);
+        (
+            lo + m0.min(zero) + m1.min(zero),
+            hi + m0.max(zero) + m1.max(zero),
+        )
+    }
+
+    /// A box holding every value the track samples to at any time (the
+    /// union of [`Track::segment_bounds`] and the keys).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let first = self.values[0].as_dvec3();
+        (0..self.values.len() - 1)
+            .map(|k| self.segment_bounds(k))
+            .fold((first, first), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)))
     }
 }
 
@@ -461,5 +507,330 @@ impl CameraPath {
             self.target.as_ref().map(Track::end),
         ];
         ends.into_iter().flatten().fold(0.0, f32::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALL: [Interpolation; 3] = [
+        Interpolation::Step,
+        Interpolation::Linear,
+        Interpolation::Cubic,
+    ];
+
+    /// Non-uniformly spaced keys.
+    fn vec_track(interpolation: Interpolation, looping: Looping) -> Track<Vec3> {
+        Track::new(
+            vec![0.0, 0.4, 1.5, 2.0, 3.25],
+            vec![
+                Vec3::new(0.0, 1.0, -2.0),
+                Vec3::new(1.0, 3.0, 0.5),
+                Vec3::new(-0.5, 2.0, 4.0),
+                Vec3::new(2.0, -1.0, 1.0),
+                Vec3::new(0.3, 0.0, 0.0),
+            ],
+            interpolation,
+            looping,
+        )
+        .unwrap()
+    }
+
+    fn quat_track(interpolation: Interpolation) -> Track<Quat> {
+        Track::new(
+            vec![0.0, 1.0, 1.5, 3.0],
+            vec![
+                Quat::IDENTITY,
+                Quat::from_rotation_y(1.2),
+                Quat::from_axis_angle(Vec3::new(1.0, 1.0, 0.0).normalize(), 2.0),
+                // Given on the far hemisphere: stored flipped.
+                -Quat::from_rotation_z(-0.5),
+            ],
+            interpolation,
+            Looping::Clamp,
+        )
+        .unwrap()
+    }
+
+    /// The rotation angle between two unit quaternions (from the
+    /// relative rotation's vector part: accurate for small angles too).
+    fn angle(a: Quat, b: Quat) -> f32 {
+        let r = a.inverse() * b;
+        2.0 * r.xyz().length().atan2(r.w.abs())
+    }
+
+    #[test]
+    fn keys_are_hit_exactly_at_key_times() {
+        for i in ALL {
+            let k = vec_track(i, Looping::Clamp);
+            for (t, v) in k.times().iter().zip(k.values()) {
+                assert_eq!(k.sample(*t).to_array(), v.to_array(), "{i:?} at {t}");
+            }
+            let q = quat_track(i);
+            for (t, v) in q.times().iter().zip(q.values()) {
+                assert_eq!(q.sample(*t), *v, "{i:?} at {t}");
+            }
+        }
+        // The flipped key is the same rotation as the one given.
+        let q = quat_track(Interpolation::Linear);
+        assert!(angle(q.sample(3.0), Quat::from_rotation_z(-0.5)) < 1e-6);
+        assert!(q.values()[3].dot(q.values()[2]) >= 0.0);
+    }
+
+    #[test]
+    fn step_holds_and_linear_blends() {
+        let s = vec_track(Interpolation::Step, Looping::Clamp);
+        assert_eq!(s.sample(1.4999), s.values()[1]);
+        let l = vec_track(Interpolation::Linear, Looping::Clamp);
+        let mid = l.sample(0.2);
+        assert!((mid - (l.values()[0] + l.values()[1]) / 2.0).length() < 1e-6);
+    }
+
+    /// One-sided finite-difference slopes (second order) just before and
+    /// just after `t`, from samples on one side only.
+    fn slopes(k: &Track<Vec3>, t: f32, h: f32) -> (Vec3, Vec3) {
+        let f = |d: f32| k.sample(t + d);
+        (
+            (3.0 * f(0.0) - 4.0 * f(-h) + f(-2.0 * h)) / (2.0 * h),
+            (-3.0 * f(0.0) + 4.0 * f(h) - f(2.0 * h)) / (2.0 * h),
+        )
+    }
+
+    #[test]
+    fn cubic_is_c1_across_keys() {
+        let h = 3e-3;
+        let c = vec_track(Interpolation::Cubic, Looping::Clamp);
+        let l = vec_track(Interpolation::Linear, Looping::Clamp);
+        for k in 1..c.times().len() - 1 {
+            let t = c.times()[k];
+            let (before, after) = slopes(&c, t, h);
+            assert!(
+                (before - after).length() < 0.01,
+                "cubic slope jumps at key {k}: {before} vs {after}"
+            );
+            // The slope there is the Catmull-Rom tangent.
+            let (v, ts) = (c.values(), c.times());
+            let tangent = (v[k + 1] - v[k - 1]) / (ts[k + 1] - ts[k - 1]);
+            assert!((before - tangent).length() < 0.01, "{before} vs {tangent}");
+            // The same probe sees the linear track's kink.
+            let (lb, la) = slopes(&l, t, h);
+            assert!((lb - la).length() > 0.5, "linear at key {k}: {lb} vs {la}");
+        }
+        // Zero slope at the end keys.
+        let (_, first) = slopes(&c, 0.0, h);
+        assert!(first.length() < 0.01, "{first}");
+        // Rotations too: the angular speed is continuous at a key.
+        let q = quat_track(Interpolation::Cubic);
+        let t = q.times()[1];
+        let h = 1e-3;
+        let before = angle(q.sample(t - h), q.sample(t)) / h;
+        let after = angle(q.sample(t), q.sample(t + h)) / h;
+        assert!((before - after).abs() < 0.05, "{before} vs {after}");
+    }
+
+    #[test]
+    fn slerp_takes_the_short_arc() {
+        // 270° about z is the same rotation as -90°: halfway is -45°.
+        let k = Track::new(
+            vec![0.0, 1.0],
+            vec![Quat::IDENTITY, Quat::from_rotation_z(270f32.to_radians())],
+            Interpolation::Linear,
+            Looping::Clamp,
+        )
+        .unwrap();
+        let mid = k.sample(0.5);
+        assert!(angle(mid, Quat::from_rotation_z(-45f32.to_radians())) < 1e-5);
+        assert!(angle(mid, Quat::IDENTITY) < 46f32.to_radians());
+        // q and -q are one rotation: nothing turns between them.
+        let q = Quat::from_rotation_x(1.0);
+        for i in [Interpolation::Linear, Interpolation::Cubic] {
+            let k = Track::new(vec![0.0, 1.0, 2.0], vec![q, -q, q], i, Looping::Clamp).unwrap();
+            for t in [0.25, 0.5, 1.3, 1.9] {
+                assert!(angle(k.sample(t), q) < 1e-5, "{i:?} at {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn repeat_and_pingpong_periods() {
+        let r = vec_track(Interpolation::Linear, Looping::Repeat);
+        let p = vec_track(Interpolation::Linear, Looping::PingPong);
+        let c = vec_track(Interpolation::Linear, Looping::Clamp);
+        let end = r.end();
+        assert_eq!(end, 3.25);
+        for x in [0.1f32, 0.7, 1.6, 2.9] {
+            let near = |a: Vec3, b: Vec3| (a - b).length() < 1e-4;
+            assert!(near(r.sample(x + end), r.sample(x)), "repeat at {x}");
+            assert!(
+                near(r.sample(x + 3.0 * end), r.sample(x)),
+                "repeat x3 at {x}"
+            );
+            assert!(
+                near(p.sample(end + x), p.sample(end - x)),
+                "pingpong back at {x}"
+            );
+            assert!(
+                near(p.sample(2.0 * end + x), p.sample(x)),
+                "pingpong period at {x}"
+            );
+            assert_eq!(c.sample(end + x), c.values()[4], "clamp holds the last key");
+        }
+        // Before the first key every track holds it.
+        for k in [&r, &p, &c] {
+            assert_eq!(k.sample(-1.0), k.values()[0]);
+        }
+        let q = r.clone().with_period(4.0).unwrap();
+        assert!((q.sample(4.0 + 0.4) - r.values()[1]).length() < 1e-5);
+        assert_eq!(
+            q.sample(3.6),
+            r.values()[4],
+            "holds the last key up to the period"
+        );
+        assert!(r.clone().with_period(0.0).is_err());
+        assert!(r.with_period(f32::NAN).is_err());
+    }
+
+    #[test]
+    fn any_time_samples_to_a_finite_value() {
+        let times = [
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -1e30,
+            -0.0,
+            1e-40,
+            1e30,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+        ];
+        for i in ALL {
+            for l in [Looping::Clamp, Looping::Repeat, Looping::PingPong] {
+                let k = vec_track(i, l);
+                for t in times {
+                    assert!(k.sample(t).is_finite(), "{i:?} {l:?} at {t}");
+                }
+                assert_eq!(k.sample(f32::NAN), k.sample(0.0), "NaN is time 0");
+            }
+            let q = quat_track(i);
+            for t in times {
+                let s = q.sample(t);
+                assert!(
+                    s.is_finite() && (s.length() - 1.0).abs() < 1e-5,
+                    "{i:?} at {t}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bad_keys_are_refused() {
+        let v = |n: usize| vec![Vec3::ONE; n];
+        let new = |t: Vec<f32>, v: Vec<Vec3>| {
+            Track::new(t, v, Interpolation::Cubic, Looping::Clamp).unwrap_err()
+        };
+        assert_eq!(new(vec![], v(0)), TrackError::Empty);
+        assert_eq!(
+            new(vec![0.0, 1.0], v(3)),
+            TrackError::LengthMismatch {
+                times: 2,
+                values: 3
+            }
+        );
+        assert!(matches!(
+            new(vec![0.0, f32::NAN], v(2)),
+            TrackError::BadTime { index: 1, .. }
+        ));
+        assert!(matches!(
+            new(vec![-0.5, 1.0], v(2)),
+            TrackError::BadTime { index: 0, .. }
+        ));
+        assert!(matches!(
+            new(vec![0.0, 2.0, 2.0], v(3)),
+            TrackError::NonMonotonic { index: 2, .. }
+        ));
+        assert_eq!(
+            new(vec![0.0, 1.0], vec![Vec3::ONE, Vec3::NAN]),
+            TrackError::NotFinite { index: 1 }
+        );
+        // Keys 1e-44 s apart with values 1e6 apart: the tangent would be inf.
+        let e = new(
+            vec![0.0, 1e-44, 2e-44],
+            vec![Vec3::ZERO, Vec3::ONE, Vec3::splat(1e6)],
+        );
+        assert_eq!(e, TrackError::TangentOverflow { index: 1 });
+        assert!(e.to_string().contains("keys 0 and 2"), "{e}");
+    }
+
+    #[test]
+    fn samples_stay_in_the_bounds() {
+        // A small deterministic generator: keys with uneven spacing and
+        // large jumps, where Catmull-Rom overshoots most.
+        let mut x = 0x2545_f491_u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for _ in 0..50 {
+            let n = 2 + (next() * 6.0) as usize;
+            let mut t = 0.0;
+            let mut times = Vec::new();
+            let mut values = Vec::new();
+            for _ in 0..n {
+                times.push(t);
+                t += 0.01 + next() * next() * 3.0;
+                values.push(Vec3::new(next(), next(), next()) * 20.0 - 10.0);
+            }
+            for i in ALL {
+                let k = Track::new(times.clone(), values.clone(), i, Looping::Clamp).unwrap();
+                let (lo, hi) = k.bounds();
+                for j in 0..=2000 {
+                    let s = k.sample(t * j as f32 / 2000.0).as_dvec3();
+                    let slack = 1e-5;
+                    assert!(
+                        s.cmpge(lo - slack).all() && s.cmple(hi + slack).all(),
+                        "{i:?}: {s} outside {lo}..{hi}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn motion_is_the_product_of_its_nodes() {
+        let spin = Track::new(
+            vec![0.0, 1.0],
+            vec![Quat::IDENTITY, Quat::from_rotation_y(1.0)],
+            Interpolation::Linear,
+            Looping::Clamp,
+        )
+        .unwrap();
+        let parent = NodeMotion {
+            rest: Trs {
+                translation: Vec3::new(1.0, 0.0, 0.0),
+                ..Trs::default()
+            },
+            rotation: Some(spin),
+            ..NodeMotion::default()
+        };
+        let child = NodeMotion {
+            rest: Trs {
+                scale: Vec3::splat(2.0),
+                ..Trs::default()
+            },
+            ..NodeMotion::default()
+        };
+        let m = Motion {
+            nodes: vec![parent.clone(), child.clone()],
+            local: Mat4::from_translation(Vec3::Z),
+        };
+        let t = 0.5;
+        let want = parent.at(t).matrix() * child.at(t).matrix() * Mat4::from_translation(Vec3::Z);
+        assert_eq!(m.transform_at(t), want);
+        assert_eq!(m.end(), 1.0);
+        assert_eq!(child.end(), 0.0);
     }
 }

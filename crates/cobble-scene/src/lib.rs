@@ -17,6 +17,7 @@ pub mod material;
 pub mod mesh;
 mod obj;
 pub mod scene;
+mod tracks;
 mod vector;
 
 pub use aov::Aov;

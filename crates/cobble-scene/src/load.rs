@@ -1,4 +1,5 @@
-//! The TOML scene format (see docs/material.md, "Scene files"). Parsing is
+//! The TOML scene format (see docs/material.md, "Scene files", and
+//! docs/animation.md for the tracks, which `tracks.rs` parses). Parsing is
 //! strict: unknown keys, wrong types, vectors of the wrong length and
 //! values outside the ranges of [`crate::limits`] are errors that name the
 //! file, the field and (where the text has it) the line. Relative paths
@@ -13,9 +14,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::{DMat4, DQuat, DVec3, EulerRot, Mat4, Quat, Vec3};
+use glam::{DMat4, DQuat, DVec3, Vec3};
 use serde::Deserialize;
 
+use crate::anim::Trs;
 use crate::def::MaterialDef;
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
@@ -29,7 +31,8 @@ use crate::material::{
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
-use crate::scene::{cobblestone_material, Camera, DirLight, Object, Scene};
+use crate::scene::{cobblestone_material, view_fault, Camera, DirLight, Object, Scene, ViewFault};
+use crate::tracks::{self, AnimationDef, CameraPathDef, FieldError, LightMotionDef, EULER};
 use crate::vector::{Scale, Vector};
 
 /// The built-in meshes, by the names a scene's `mesh` takes.
@@ -90,6 +93,9 @@ struct CameraDef {
     /// [`MAX_DEPTH_RATIO`] × `near`.
     #[serde(default = "default_far")]
     far: f32,
+    /// Position and target tracks (docs/animation.md).
+    #[serde(default)]
+    path: Option<CameraPathDef>,
 }
 
 #[derive(Deserialize)]
@@ -103,6 +109,9 @@ struct LightDef {
     /// In [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_intensity")]
     intensity: f32,
+    /// A direction track (docs/animation.md).
+    #[serde(default)]
+    motion: Option<LightMotionDef>,
 }
 
 #[derive(Deserialize)]
@@ -126,8 +135,8 @@ struct ObjectDef {
     /// |component| ≤ [`MAX_COORD`].
     #[serde(default = "zero")]
     translate: Vector<3>,
-    /// Euler angles in degrees, applied X then Y then Z; |component| ≤
-    /// [`MAX_COORD`].
+    /// Euler angles in degrees, applied X then Y then Z about the fixed
+    /// axes ([`EULER`]); |component| ≤ [`MAX_COORD`].
     #[serde(default = "zero")]
     rotate: Vector<3>,
     /// Per axis |s| in [`SCALE`]. Every vertex after translate, rotate and
@@ -141,6 +150,11 @@ struct ObjectDef {
     /// depth scale or LOD settings).
     #[serde(default)]
     overrides: Option<MaterialDef>,
+    /// Tracks overriding `translate`, `rotate` and `scale`
+    /// (docs/animation.md); the mesh stays within ±[`MAX_COORD`] at
+    /// every time.
+    #[serde(default)]
+    animation: Option<AnimationDef>,
 }
 
 fn zero() -> Vector<3> {
@@ -193,6 +207,11 @@ impl Ctx<'_> {
                 format!("components must be within ±{max:e}, got {:?}", v.0),
             ))
         }
+    }
+
+    /// The scene error of a track module's `(field, message)`.
+    fn track(&self, (field, message): FieldError) -> SceneError {
+        self.field(field, message)
     }
 
     /// A number in [lo, hi] (false for NaN).
@@ -267,6 +286,10 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         spans: Spans::new(text),
     };
     let camera = camera(&ctx, &def.camera)?;
+    let camera_path = match &def.camera.path {
+        Some(p) => tracks::camera_path(p, &camera).map_err(|e| ctx.track(e))?,
+        None => None,
+    };
     let mut lights = Vec::new();
     for (i, l) in def.lights.iter().enumerate() {
         let f = |k: &str| format!("lights[{i}].{k}");
@@ -285,11 +308,17 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
             ));
         }
         let intensity = ctx.range(&f("intensity"), l.intensity, 0.0, MAX_RADIANCE, "")?;
+        let direction_track = l
+            .motion
+            .as_ref()
+            .map(|m| tracks::light_motion(&f("motion"), m))
+            .transpose()
+            .map_err(|e| ctx.track(e))?;
         lights.push(DirLight {
             direction: d.normalize().as_vec3(),
             color: Vec3::from(color),
             intensity,
-            direction_track: None,
+            direction_track,
         });
     }
     let ambient = ctx.range("ambient", def.ambient, 0.0, MAX_RADIANCE, "")?;
@@ -326,7 +355,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         objects,
         materials,
         notes,
-        camera_path: None,
+        camera_path,
     })
 }
 
@@ -354,17 +383,15 @@ fn camera(ctx: &Ctx, c: &CameraDef) -> Result<Camera, SceneError> {
             ),
         ));
     }
-    // In f64 and normalised first: no squared length can overflow.
-    let view = target.as_dvec3() - pos.as_dvec3();
-    if view.length() < 1e-6 {
-        return Err(ctx.field("camera.target", "must differ from camera.position"));
-    }
-    let up64 = up.as_dvec3();
-    if up64.length() < 1e-6 {
-        return Err(ctx.field("camera.up", "must not be zero"));
-    }
-    if view.normalize().cross(up64.normalize()).length() < 1e-6 {
-        return Err(ctx.field("camera.up", "must not be parallel to the view direction"));
+    match view_fault(pos, target, up) {
+        None => {}
+        Some(ViewFault::TargetAtPosition) => {
+            return Err(ctx.field("camera.target", "must differ from camera.position"))
+        }
+        Some(ViewFault::UpZero) => return Err(ctx.field("camera.up", "must not be zero")),
+        Some(ViewFault::UpParallel) => {
+            return Err(ctx.field("camera.up", "must not be parallel to the view direction"))
+        }
     }
     Ok(Camera {
         position: pos,
@@ -468,21 +495,35 @@ fn object(
         }
         mesh.generate_tangents();
     }
-    let euler = |r: Vec3| (r.z.to_radians(), r.y.to_radians(), r.x.to_radians());
-    let (z, y, x) = euler(rotate);
-    let transform = Mat4::from_scale_rotation_translation(
+    let rest = Trs {
+        translation: translate,
+        rotation: tracks::euler_quat(rotate),
         scale,
-        Quat::from_euler(EulerRot::ZYX, z, y, x),
-        translate,
-    );
-    // Every vertex where the renderer will put it, in f64 so that the
-    // check itself cannot overflow.
+    };
+    let motion = match &o.animation {
+        Some(a) => tracks::object_motion(&format!("objects[{i}]"), a, rest, &mesh)
+            .map_err(|e| ctx.track(e))?,
+        None => None,
+    };
+    // The still pose, or the pose at time 0.
+    let transform = motion
+        .as_ref()
+        .map_or(rest.matrix(), |m| m.transform_at(0.0));
+    // Every vertex of a still object where the renderer will put it, in
+    // f64 so that the check itself cannot overflow. (`object_motion` has
+    // checked a moving object's bound over all times.)
+    let (z, y, x) = tracks::euler_radians(rotate);
     let exact = DMat4::from_scale_rotation_translation(
         scale.as_dvec3(),
-        DQuat::from_euler(EulerRot::ZYX, z as f64, y as f64, x as f64),
+        DQuat::from_euler(EULER, z as f64, y as f64, x as f64),
         translate.as_dvec3(),
     );
-    for v in &mesh.vertices {
+    let still = if motion.is_none() {
+        &mesh.vertices[..]
+    } else {
+        &[]
+    };
+    for v in still {
         let p = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
         if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
             return Err(ctx.field(
@@ -536,7 +577,7 @@ fn object(
         material: 0,
         transform,
         uv_max: tiling,
-        motion: None,
+        motion,
     };
     Ok((object, material))
 }

@@ -39,6 +39,36 @@ impl Camera {
     }
 }
 
+/// Why a view is undefined: the rule every camera of a scene file (and
+/// every camera-path key) satisfies. Computed in `f64`, the view
+/// direction and `up` normalised first, so that no squared length can
+/// overflow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ViewFault {
+    /// The target is (within 1e-6) at the position.
+    TargetAtPosition,
+    /// `up` is (within 1e-6) zero.
+    UpZero,
+    /// `up` is parallel to the view direction.
+    UpParallel,
+}
+
+/// The fault of a view from `position` toward `target` with `up`, if any.
+pub(crate) fn view_fault(position: Vec3, target: Vec3, up: Vec3) -> Option<ViewFault> {
+    let view = target.as_dvec3() - position.as_dvec3();
+    if view.length() < 1e-6 {
+        return Some(ViewFault::TargetAtPosition);
+    }
+    let up = up.as_dvec3();
+    if up.length() < 1e-6 {
+        return Some(ViewFault::UpZero);
+    }
+    if view.normalize().cross(up.normalize()).length() < 1e-6 {
+        return Some(ViewFault::UpParallel);
+    }
+    None
+}
+
 /// A directional light.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DirLight {
@@ -121,7 +151,10 @@ pub fn cobblestone_material() -> Material {
 }
 
 impl Scene {
-    /// The camera at time `t` (seconds).
+    /// The camera at time `t` (seconds). A scene file's camera path is
+    /// checked at its keys; where, between them, it would bring the
+    /// target onto the position or the view direction onto `up` (an
+    /// undefined view), this is the still camera `camera`.
     pub fn camera_at(&self, t: f32) -> Camera {
         let mut c = self.camera.clone();
         if let Some(path) = &self.camera_path {
@@ -130,6 +163,9 @@ impl Scene {
             }
             if let Some(k) = &path.target {
                 c.target = k.sample(t);
+            }
+            if view_fault(c.position, c.target, c.up).is_some() {
+                return self.camera.clone();
             }
         }
         c
