@@ -539,11 +539,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                     frame.gpu_ms
                 );
                 match &progress {
-                    Some(bar) => {
+                    // A bar on a terminal; one line per frame otherwise.
+                    Some(bar) if !bar.is_hidden() => {
                         bar.set_message(msg);
                         bar.inc(1);
                     }
-                    None => eprintln!("{msg}"),
+                    _ => eprintln!("{msg}"),
                 }
             }
             if let Some(bar) = progress {

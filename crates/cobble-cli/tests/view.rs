@@ -270,3 +270,64 @@ fn bad_view_arguments_exit_2_before_a_window() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("display"), "{}", stderr(&o));
 }
+
+/// The viewer's fixed clock: frame k of `--frames` is the instant k / fps,
+/// the one `render --time` draws, so the animated scene's last frame in
+/// the window is the offscreen frame at that time.
+#[test]
+fn animated_viewer_frame_is_the_render_at_that_time() {
+    let x = Xvfb::start();
+    let scene = root().join("data/scenes/animated-sidewalk.toml");
+    let scene = scene.to_str().unwrap();
+    let shot = tmp("animated-view.png");
+    clean(&x.cobble(&[
+        "view",
+        scene,
+        "--validation",
+        "--frames",
+        "13",
+        "--fps",
+        "24",
+        "--width",
+        "192",
+        "--height",
+        "128",
+        "--set",
+        "panel=off",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]));
+    let at = |t: &str, name: &str| {
+        let out = tmp(name);
+        let o = x.cobble(&[
+            "render",
+            scene,
+            "--time",
+            t,
+            "--width",
+            "192",
+            "--height",
+            "128",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        rgb(&out)
+    };
+    let view = rgb(&shot);
+    let max = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(p, q)| p.abs_diff(*q))
+            .max()
+            .unwrap()
+    };
+    let same = at("0.5", "animated-0.5.png");
+    assert!(max(&view, &same) <= 1, "frame 12 at 24 fps is not t = 0.5");
+    let other = at("0.25", "animated-0.25.png");
+    assert!(
+        max(&view, &other) > 16,
+        "the scene did not move between 0.25 and 0.5 s"
+    );
+}

@@ -76,6 +76,16 @@ struct App<'a> {
     storm_step: usize,
     /// Frames left in a simulated minimise.
     minimised_for: u32,
+    /// The window is hidden (minimised on X11): draw nothing.
+    occluded: bool,
+    /// The animation clock: `time = base + elapsed × speed` since the
+    /// last edit of the time or speed (steps with `--frames`, wall time
+    /// otherwise); `clock_last` is the time it last set.
+    clock_base: f32,
+    clock_steps: u64,
+    clock_wall: f64,
+    clock_speed: f32,
+    clock_last: f32,
     error: Option<anyhow::Error>,
 }
 
@@ -126,7 +136,7 @@ impl App<'_> {
     }
 
     fn size(&self) -> (u32, u32) {
-        if self.minimised_for > 0 {
+        if self.minimised_for > 0 || self.occluded {
             return (0, 0);
         }
         let s = self
@@ -145,18 +155,35 @@ impl App<'_> {
         if wall > 0.0 {
             self.fps = 0.9 * self.fps + 0.1 / wall;
         }
-        let dt = match self.args.frames {
-            Some(_) => (1.0 / self.args.fps) as f32,
-            None => wall,
-        };
         self.fly(wall);
+        // An edit of the time (panel, script) restarts the clock there.
+        if self.params.time != self.clock_last || self.params.speed != self.clock_speed {
+            self.clock_base = self.params.time;
+            self.clock_steps = 0;
+            self.clock_wall = 0.0;
+            self.clock_speed = self.params.speed;
+        }
         if !self.params.paused && self.drawn > 0 {
-            self.params.time += dt * self.params.speed;
+            self.clock_steps += 1;
+            self.clock_wall += wall as f64;
         }
+        // Fixed steps with `--frames`: frame k of a run is at exactly
+        // base + k · speed / fps (no accumulated rounding), the instant
+        // `render --time` gives for the same k.
+        let elapsed = match self.args.frames {
+            Some(_) => self.clock_steps as f64 / self.args.fps,
+            None => self.clock_wall,
+        };
+        let mut t = (self.clock_base as f64 + elapsed * self.params.speed as f64) as f32;
         let d = self.params.duration;
-        if d > 0.0 && (self.params.time > d || self.params.time < 0.0) {
-            self.params.time = self.params.time.rem_euclid(d);
+        if d > 0.0 && !(0.0..=d).contains(&t) {
+            t = t.rem_euclid(d);
+            self.clock_base = t;
+            self.clock_steps = 0;
+            self.clock_wall = 0.0;
         }
+        self.params.time = t;
+        self.clock_last = t;
     }
 
     fn fly(&mut self, dt: f32) {
@@ -326,6 +353,9 @@ impl ApplicationHandler for App<'_> {
                 }
             }
             WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
+            // X11 keeps a minimised window's size: its occlusion is the
+            // signal to stop drawing.
+            WindowEvent::Occluded(o) => self.occluded = o,
             WindowEvent::KeyboardInput { event, .. } if !consumed => {
                 if let PhysicalKey::Code(code) = event.physical_key {
                     match event.state {
@@ -376,8 +406,7 @@ impl ApplicationHandler for App<'_> {
             return;
         };
         let (w, h) = self.size();
-        let real = window.inner_size();
-        if (w == 0 || h == 0) && self.minimised_for == 0 && (real.width == 0 || real.height == 0) {
+        if (w == 0 || h == 0) && self.minimised_for == 0 {
             // Minimised: wait for the next event instead of spinning.
             event_loop.set_control_flow(ControlFlow::Wait);
         } else {
@@ -435,6 +464,12 @@ pub fn run(
         },
         storm_step: 0,
         minimised_for: 0,
+        occluded: false,
+        clock_base: 0.0,
+        clock_steps: 0,
+        clock_wall: 0.0,
+        clock_speed: 1.0,
+        clock_last: 0.0,
         error: None,
     };
     let result = event_loop.run_app(&mut app);
