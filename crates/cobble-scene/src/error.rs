@@ -43,6 +43,17 @@ pub enum SceneError {
         line: usize,
         message: String,
     },
+    /// A glTF file (or a buffer or image it refers to) that is malformed
+    /// or unusable. `item` is the JSON path of the object at fault
+    /// (`meshes[0].primitives[1].indices`) or the part of the file
+    /// (`JSON`, `GLB header`).
+    #[error("{path}: {item}: {message}")]
+    Gltf {
+        /// The glTF or GLB file.
+        path: PathBuf,
+        item: String,
+        message: String,
+    },
     /// The file a scene field refers to (an image, mesh or material
     /// library) failed with `error`, which names that file.
     #[error("{path}: `{field}`: {error}")]

@@ -1,7 +1,9 @@
 //! Reading input files. Only regular files are opened: opening a FIFO for
 //! reading blocks until a writer appears, and a device or directory is
 //! never an image, scene or AOV file. The check is made on the path's
-//! metadata before any open.
+//! metadata before any open. Files whose size has a limit (glTF files,
+//! their buffers and images) are refused by their metadata before they are
+//! read, and never read past the limit.
 
 use std::io;
 use std::path::Path;
@@ -23,6 +25,32 @@ pub(crate) fn check_regular(path: &Path) -> io::Result<()> {
 pub(crate) fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
     check_regular(path)?;
     std::fs::read(path)
+}
+
+/// The bytes of the regular file at `path` when it holds at most `max`
+/// bytes: the size is checked on its metadata before it is opened, and the
+/// read stops after `max + 1` bytes (a file growing meanwhile).
+pub(crate) fn read_regular_max(path: &Path, max: u64) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    check_regular(path)?;
+    let too_big = |len: u64| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{len} bytes, more than the {max} accepted"),
+        )
+    };
+    let len = std::fs::metadata(path)?.len();
+    if len > max {
+        return Err(too_big(len));
+    }
+    let mut out = Vec::with_capacity(len as usize);
+    std::fs::File::open(path)?
+        .take(max.saturating_add(1))
+        .read_to_end(&mut out)?;
+    if out.len() as u64 > max {
+        return Err(too_big(out.len() as u64));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -46,6 +46,18 @@ impl HeightMap {
         }
     }
 
+    /// A 1×1 map at the reference plane (white = top): a material
+    /// without relief. With `depth_scale` 0 it is a bump/normal-mapped
+    /// surface; at any depth scale the ray hits at depth 0, so the UVs do
+    /// not shift (a constant mid-grey would shift them with the view).
+    pub fn flat() -> Self {
+        HeightMap {
+            width: 1,
+            height: 1,
+            data: HeightData::U8(vec![255]),
+        }
+    }
+
     /// Decodes an image file's bytes. Colour images use the red channel
     /// (said in `note`); 16-bit sources keep 16 bits; float (EXR) sources
     /// are checked for NaN/Inf and quantised to 16 bits after clamping to
@@ -55,20 +67,25 @@ impl HeightMap {
             path: path.to_path_buf(),
             message: m,
         };
-        if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        if bytes.starts_with(EXR_MAGIC) {
             return decode_exr(bytes).map_err(err);
         }
         let img = decode_image(bytes).map_err(err)?;
+        Self::from_image(&img).map_err(err)
+    }
+
+    /// A decoded (non-zero-sized or not) image as heights: see [`decode`](Self::decode).
+    fn from_image(img: &image::DynamicImage) -> Result<(Self, Option<String>), String> {
         let (w, h) = (img.width(), img.height());
         if w == 0 || h == 0 {
-            return Err(err("image has zero size".into()));
+            return Err("image has zero size".into());
         }
         use image::DynamicImage as D;
         let channels = img.color().channel_count();
         let note = (channels > 2).then(|| {
             format!("{channels}-channel image used as a height map: the red channel is used")
         });
-        let data = match &img {
+        let data = match img {
             D::ImageLuma8(_) | D::ImageLumaA8(_) => HeightData::U8(img.to_luma8().into_raw()),
             D::ImageRgb8(_) | D::ImageRgba8(_) => {
                 HeightData::U8(img.to_rgba8().pixels().map(|p| p.0[0]).collect())
@@ -83,11 +100,11 @@ impl HeightMap {
                 for (k, p) in f.pixels().enumerate() {
                     let v = p.0[0];
                     if !v.is_finite() {
-                        return Err(err(format!(
+                        return Err(format!(
                             "height is not finite ({v}) at pixel ({}, {})",
                             k as u32 % w,
                             k as u32 / w
-                        )));
+                        ));
                     }
                     out.push((v.clamp(0.0, 1.0) * 65535.0).round() as u16);
                 }
@@ -103,6 +120,80 @@ impl HeightMap {
             note,
         ))
     }
+}
+
+const EXR_MAGIC: &[u8] = &[0x76, 0x2f, 0x31, 0x01];
+
+/// What an MTL `bump` map turned out to be.
+#[derive(Debug)]
+pub enum Bump {
+    /// A height map (with the note of [`HeightMap::decode`]).
+    Height(HeightMap, Option<String>),
+    /// A tangent-space normal map ([`looks_like_normal_map`]).
+    Normal(Rgba8Image),
+}
+
+/// Decodes an MTL `bump`/`map_Bump` image: a normal map when it has at
+/// least 3 channels and [`looks_like_normal_map`], else a height map as
+/// [`HeightMap::decode`] makes it. EXR files are always heights.
+pub fn decode_bump(path: &Path, bytes: &[u8]) -> Result<Bump, SceneError> {
+    if bytes.starts_with(EXR_MAGIC) {
+        let (map, note) = HeightMap::decode(path, bytes)?;
+        return Ok(Bump::Height(map, note));
+    }
+    let err = |m: String| SceneError::Image {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let img = decode_image(bytes).map_err(err)?;
+    if img.color().channel_count() >= 3 && img.width() > 0 && img.height() > 0 {
+        let rgba = img.to_rgba8();
+        let rgba = Rgba8Image {
+            width: rgba.width(),
+            height: rgba.height(),
+            data: rgba.into_raw(),
+        };
+        if looks_like_normal_map(&rgba) {
+            return Ok(Bump::Normal(rgba));
+        }
+    }
+    let (map, note) = HeightMap::from_image(&img).map_err(err)?;
+    Ok(Bump::Height(map, note))
+}
+
+/// Largest distance of the mean red and green of a normal map from 0.5
+/// (in [0, 1] units) for [`looks_like_normal_map`].
+pub const NORMAL_MAP_RG_TOLERANCE: f32 = 0.1;
+/// Smallest mean blue of a normal map (1.0 is a flat one).
+pub const NORMAL_MAP_MIN_MEAN_BLUE: f32 = 0.75;
+/// Smallest share of pixels whose blue is at least 0.5 (normals facing
+/// out of the surface).
+pub const NORMAL_MAP_MIN_BLUE_SHARE: f32 = 0.95;
+
+/// Whether an RGBA8 image's statistics are those of a tangent-space
+/// normal map: mean red and green within [`NORMAL_MAP_RG_TOLERANCE`] of
+/// 0.5, mean blue at least [`NORMAL_MAP_MIN_MEAN_BLUE`], and at least
+/// [`NORMAL_MAP_MIN_BLUE_SHARE`] of the pixels with blue ≥ 0.5 (128).
+/// A grey height map fails the blue test, a colour photograph the red
+/// and green one. Alpha is ignored.
+pub fn looks_like_normal_map(img: &Rgba8Image) -> bool {
+    let n = img.data.len() / 4;
+    if n == 0 {
+        return false;
+    }
+    let mut sum = [0u64; 3];
+    let mut blue_up = 0usize;
+    for p in img.data.chunks_exact(4) {
+        for c in 0..3 {
+            sum[c] += p[c] as u64;
+        }
+        blue_up += usize::from(p[2] >= 128);
+    }
+    let mean = sum.map(|s| s as f32 / (n as f32 * 255.0));
+    (mean[0] - 0.5).abs() <= NORMAL_MAP_RG_TOLERANCE
+        && (mean[1] - 0.5).abs() <= NORMAL_MAP_RG_TOLERANCE
+        && mean[2] >= NORMAL_MAP_MIN_MEAN_BLUE
+        && blue_up as f32 >= NORMAL_MAP_MIN_BLUE_SHARE * n as f32
 }
 
 /// Largest side of an image accepted, in pixels (PNG, JPEG and EXR).

@@ -1,6 +1,7 @@
 //! `cobble-scene`: plain CPU data for what cobble renders (cameras,
 //! directional lights, meshes with MikkTSpace tangents, height/normal/albedo
-//! images and material parameters), the loaders that produce it, and the
+//! images and material parameters), the loaders that produce it (TOML
+//! scenes, OBJ/MTL, glTF 2.0), and the
 //! AOV contract ([`aov`]: channel names, GPU packing, EXR files). It never
 //! depends on `ash`.
 
@@ -9,6 +10,7 @@ pub mod aov;
 mod def;
 pub mod error;
 mod file;
+pub mod gltf;
 pub mod images;
 pub mod limits;
 pub mod load;
@@ -19,6 +21,7 @@ mod obj;
 pub mod scene;
 mod vector;
 
+pub use self::gltf::load_gltf_scene;
 pub use aov::Aov;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};

@@ -36,3 +36,18 @@ pub const SCALE: [f32; 2] = [1e-6, 1e6];
 
 /// Largest plane `size` (it must be greater than 0).
 pub const MAX_SIZE: f32 = 1e6;
+
+/// Largest glTF or GLB file, and most bytes of all the buffers and images
+/// one glTF file refers to together (1 GiB).
+pub const MAX_GLTF_BYTES: u64 = 1 << 30;
+
+/// Most vertices of one glTF primitive, and of all the objects one glTF
+/// file gives (a mesh instanced by several nodes counts each time).
+pub const MAX_VERTICES: usize = 1 << 22;
+
+/// Most triangle indices (three per triangle) likewise; also the most
+/// elements any one glTF accessor may have.
+pub const MAX_INDICES: usize = 3 << 22;
+
+/// Deepest glTF node hierarchy (nodes from a root to a leaf).
+pub const MAX_NODE_DEPTH: usize = 256;

@@ -16,9 +16,10 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DQuat, DVec3, EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 
-use crate::def::MaterialDef;
+use crate::anim::Trs;
+use crate::def::{MaterialDef, Overrides};
 use crate::error::SceneError;
-use crate::images::{HeightMap, Rgba8Image};
+use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::{
     FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_RADIANCE, MAX_SIZE, MIN_NEAR, SCALE, TILING,
 };
@@ -110,8 +111,14 @@ struct LightDef {
 struct ObjectDef {
     #[serde(default)]
     name: Option<String>,
-    /// A name of [`BUILTIN_MESHES`] or a path ending in `.obj`.
-    mesh: String,
+    /// A name of [`BUILTIN_MESHES`] or a path ending in `.obj`; absent
+    /// for a `gltf` object.
+    #[serde(default)]
+    mesh: Option<String>,
+    /// A glTF file (`.gltf`, `.glb`) whose scene this object includes
+    /// (docs/gltf.md); excludes `mesh`.
+    #[serde(default)]
+    gltf: Option<String>,
     #[serde(default)]
     material: Option<String>,
     /// In [`TILING`].
@@ -138,9 +145,10 @@ struct ObjectDef {
     #[serde(default)]
     mirror_u: bool,
     /// Material keys that override the OBJ's MTL material (e.g. its
-    /// depth scale or LOD settings).
+    /// depth scale or LOD settings); for a `gltf` object, a table of keys
+    /// per glTF material name.
     #[serde(default)]
-    overrides: Option<MaterialDef>,
+    overrides: Option<Overrides>,
 }
 
 fn zero() -> Vector<3> {
@@ -212,8 +220,11 @@ fn read(path: &Path) -> Result<Vec<u8>, SceneError> {
     })
 }
 
-/// Loads a scene file.
+/// Loads a scene file, or a glTF file (`.gltf`, `.glb`) as a whole scene.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    if crate::gltf::is_gltf(path) {
+        return crate::gltf::load_gltf_scene(path);
+    }
     let bytes = read(path)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
@@ -299,13 +310,18 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     let mut names: BTreeMap<String, usize> = BTreeMap::new();
     for (name, m) in &def.materials {
         let prefix = format!("materials.{name}");
-        let mat = build_material(&ctx, name, &Source::Scene { prefix, def: m }, &mut notes)?;
+        let source = Source::Scene { prefix, def: m };
+        let mat = build_material(&ctx, name, &source, None, &mut notes)?;
         names.insert(name.clone(), materials.len());
         materials.push(mat);
     }
 
     let mut objects = Vec::new();
     for (i, o) in def.objects.iter().enumerate() {
+        if let Some(spec) = &o.gltf {
+            gltf_objects(&ctx, i, o, spec, &mut materials, &mut objects, &mut notes)?;
+            continue;
+        }
         let (object, material) = object(&ctx, i, o, &names, &mut notes)?;
         let material = match material {
             ObjectMaterial::Scene(index) => index,
@@ -396,33 +412,34 @@ fn object(
     let translate = ctx.within(&field("translate"), o.translate, MAX_COORD)?;
     let rotate = ctx.within(&field("rotate"), o.rotate, MAX_COORD)?;
     let tiling = ctx.range(&field("tiling"), o.tiling, TILING[0], TILING[1], "")?;
-    let scale = match o.scale {
-        None => Vec3::ONE,
-        Some(Scale::Uniform(s)) => Vec3::splat(s),
-        Some(Scale::Axes(a)) => Vec3::from(a),
-    };
-    if !scale
-        .to_array()
-        .iter()
-        .all(|s| (SCALE[0]..=SCALE[1]).contains(&s.abs()))
-    {
-        return Err(ctx.field(
-            field("scale"),
-            format!(
-                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
-                SCALE[0],
-                SCALE[1],
-                scale.to_array()
-            ),
-        ));
-    }
+    let scale = object_scale(ctx, &field("scale"), o.scale)?;
     if o.overrides.is_some() && o.material.is_some() {
         return Err(ctx.field(
             field("overrides"),
             "overrides apply to the OBJ's MTL material, and this object names `material`",
         ));
     }
-    let (mut mesh, obj_material) = match o.mesh.as_str() {
+    let overrides = match &o.overrides {
+        Some(Overrides::Named(tables)) => {
+            let name = tables.keys().next().cloned().unwrap_or_default();
+            return Err(ctx.field(
+                field(&format!("overrides.{name}")),
+                format!(
+                    "`{name}` is not a material key (tables per material name are for \
+                     `gltf` objects)"
+                ),
+            ));
+        }
+        Some(Overrides::Keys(keys)) => Some(&**keys),
+        None => None,
+    };
+    let Some(mesh_spec) = o.mesh.as_deref() else {
+        return Err(ctx.field(
+            field("mesh"),
+            "missing: a built-in mesh, an OBJ file, or `gltf = \"FILE\"` instead",
+        ));
+    };
+    let (mut mesh, obj_material) = match mesh_spec {
         "plane" => {
             let size = o.size.unwrap_or(2.0);
             if !(size > 0.0 && size <= MAX_SIZE) {
@@ -519,9 +536,10 @@ fn object(
             let source = Source::Mtl {
                 object: i,
                 mtl: &mtl,
-                overrides: o.overrides.as_ref(),
+                overrides,
             };
-            ObjectMaterial::Mtl(Box::new(build_material(ctx, &mtl.name, &source, notes)?))
+            let material = build_material(ctx, &mtl.name, &source, None, notes)?;
+            ObjectMaterial::Mtl(Box::new(material))
         }
         (None, None) => {
             return Err(ctx.field(
@@ -643,6 +661,14 @@ impl Source<'_> {
         }
     }
 
+    /// The depth scale a scene key sets (not an MTL `-bm`).
+    fn scene_depth_scale(&self) -> Option<f32> {
+        match self {
+            Source::Scene { def, .. } => def.depth_scale,
+            Source::Mtl { overrides, .. } => overrides.and_then(|d| d.depth_scale),
+        }
+    }
+
     /// An error for parameter `key` of this material.
     fn param_error(&self, ctx: &Ctx, key: &str, message: String) -> SceneError {
         match self {
@@ -675,6 +701,9 @@ impl Source<'_> {
 
 /// The image of `slot` for a material: a built-in, or a file read and
 /// decoded; errors name the field (and the MTL statement) and the file.
+/// An MTL `bump`/`map_Bump` image that looks like a normal map
+/// ([`crate::images::looks_like_normal_map`]) comes back as the normal
+/// map (the second part) with no height, and a note.
 fn load_map(
     ctx: &Ctx,
     slot: Slot,
@@ -706,6 +735,24 @@ fn load_map(
     let bytes = read(&path).map_err(wrap)?;
     match slot {
         Slot::Height => {
+            if let MapRef::Mtl { map, library, .. } = r {
+                if !map.keyword.eq_ignore_ascii_case("disp") {
+                    if let Bump::Normal(img) =
+                        crate::images::decode_bump(&path, &bytes).map_err(wrap)?
+                    {
+                        notes.push(format!(
+                            "{}:{}: `{}` {} looks like a tangent-space normal map: `{field}` \
+                             uses it as its normal map, with a flat height (depth_scale 0, \
+                             `-bm` not used); a scene `overrides.height` is taken as heights",
+                            library.display(),
+                            map.line,
+                            map.keyword,
+                            path.display()
+                        ));
+                        return Ok((None, Some(img)));
+                    }
+                }
+            }
             let (map, note) = HeightMap::decode(&path, &bytes).map_err(wrap)?;
             if let Some(n) = note {
                 notes.push(format!("{}: `{field}`: {n}", path.display()));
@@ -746,15 +793,26 @@ fn builtin(
     }
 }
 
+/// A material from `source`. With a `base` (a glTF material), the images
+/// `source` does not name are base's. A material without a height map of
+/// its own (an MTL bump that is a normal map, a base without one in
+/// `source`) has a flat height and depth scale 0 unless `source` sets one.
 fn build_material(
     ctx: &Ctx,
     name: &str,
     source: &Source,
+    base: Option<Material>,
     notes: &mut Vec<String>,
 ) -> Result<Material, SceneError> {
-    let height = match source.map(Slot::Height) {
-        Some(r) => load_map(ctx, Slot::Height, &r, notes)?.0,
-        None => None,
+    let (height, bump_normal) = match source.map(Slot::Height) {
+        Some(r) => load_map(ctx, Slot::Height, &r, notes)?,
+        None => (None, None),
+    };
+    let flat = height.is_none();
+    let height = match (height, &base) {
+        (Some(h), _) => Some(h),
+        (None, _) if bump_normal.is_some() => Some(HeightMap::flat()),
+        (None, base) => base.as_ref().map(|b| b.height.clone()),
     };
     let Some(height) = height else {
         return Err(match source {
@@ -773,15 +831,37 @@ fn build_material(
             .referenced(ctx.path, format!("objects[{object}].material")),
         });
     };
-    let normal = match source.map(Slot::Normal) {
-        Some(r) => load_map(ctx, Slot::Normal, &r, notes)?.1,
-        None => None,
+    let base = base.unwrap_or_else(|| Material {
+        name: String::new(),
+        height: HeightMap::flat(),
+        normal: None,
+        albedo: None,
+        params: MaterialParams::default(),
+        sources: ImageSources::default(),
+    });
+    let (normal, normal_origin) = match (source.map(Slot::Normal), bump_normal) {
+        (Some(r), bump) => {
+            if bump.is_some() {
+                notes.push(format!(
+                    "{}: `{}` names the normal map, so the bump image that looks like one is \
+                     not used",
+                    ctx.path.display(),
+                    r.origin().field
+                ));
+            }
+            (load_map(ctx, Slot::Normal, &r, notes)?.1, Some(r.origin()))
+        }
+        (None, Some(bump)) => (Some(bump), source.map(Slot::Height).map(|r| r.origin())),
+        (None, None) => (base.normal, base.sources.normal),
     };
     let albedo = match source.map(Slot::Albedo) {
         Some(r) => load_map(ctx, Slot::Albedo, &r, notes)?.1,
-        None => None,
+        None => base.albedo,
     };
-    let m = source.def();
+    let mut m = source.def();
+    if flat {
+        m.depth_scale = Some(source.scene_depth_scale().unwrap_or(0.0));
+    }
     let d = MaterialParams::default();
     let count = |k: &str, v: Option<i64>, dv: u32| -> Result<u32, SceneError> {
         match v {
@@ -848,9 +928,121 @@ fn build_material(
         albedo,
         params,
         sources: ImageSources {
-            height: origin(Slot::Height),
-            normal: origin(Slot::Normal),
-            albedo: origin(Slot::Albedo),
+            height: if flat {
+                base.sources.height
+            } else {
+                origin(Slot::Height)
+            },
+            normal: normal_origin,
+            albedo: origin(Slot::Albedo).or(base.sources.albedo),
         },
     })
+}
+
+/// An object's `scale` as three factors, each |s| in [`SCALE`].
+fn object_scale(ctx: &Ctx, field: &str, scale: Option<Scale>) -> Result<Vec3, SceneError> {
+    let scale = match scale {
+        None => Vec3::ONE,
+        Some(Scale::Uniform(s)) => Vec3::splat(s),
+        Some(Scale::Axes(a)) => Vec3::from(a),
+    };
+    if !scale
+        .to_array()
+        .iter()
+        .all(|s| (SCALE[0]..=SCALE[1]).contains(&s.abs()))
+    {
+        return Err(ctx.field(
+            field,
+            format!(
+                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
+                SCALE[0],
+                SCALE[1],
+                scale.to_array()
+            ),
+        ));
+    }
+    Ok(scale)
+}
+
+/// A `gltf = "FILE"` object (docs/gltf.md): the file's objects placed by
+/// `translate`, `rotate` and `scale`, with UVs × `tiling`, and its
+/// materials, each with the `overrides` table of its name over it.
+fn gltf_objects(
+    ctx: &Ctx,
+    i: usize,
+    o: &ObjectDef,
+    spec: &str,
+    materials: &mut Vec<Material>,
+    objects: &mut Vec<Object>,
+    notes: &mut Vec<String>,
+) -> Result<(), SceneError> {
+    let field = |k: &str| format!("objects[{i}].{k}");
+    let not_here = [
+        ("mesh", o.mesh.is_some()),
+        ("material", o.material.is_some()),
+        ("size", o.size.is_some()),
+        ("minor_radius", o.minor_radius.is_some()),
+        ("mirror_u", o.mirror_u),
+    ];
+    if let Some((key, _)) = not_here.iter().find(|(_, set)| *set) {
+        return Err(ctx.field(
+            field(key),
+            "not for a `gltf` object: its meshes and materials come from the file \
+             (`overrides.NAME` changes a glTF material)",
+        ));
+    }
+    let tiling = ctx.range(&field("tiling"), o.tiling, TILING[0], TILING[1], "")?;
+    let translation = ctx.within(&field("translate"), o.translate, MAX_COORD)?;
+    let r = ctx.within(&field("rotate"), o.rotate, MAX_COORD)?;
+    let scale = object_scale(ctx, &field("scale"), o.scale)?;
+    let (z, y, x) = (r.z.to_radians(), r.y.to_radians(), r.x.to_radians());
+    let placement = Trs {
+        translation,
+        rotation: Quat::from_euler(EulerRot::ZYX, z, y, x),
+        scale,
+    };
+    let path = ctx.resolve(&field("gltf"), spec)?;
+    let included = crate::gltf::include(&path, tiling, placement)
+        .map_err(|e| e.referenced(ctx.path, field("gltf")))?;
+    notes.extend(included.notes);
+    let tables = match &o.overrides {
+        None => Default::default(),
+        Some(Overrides::Named(tables)) => tables.clone(),
+        Some(Overrides::Keys(_)) => {
+            return Err(ctx.field(
+                field("overrides"),
+                "a `gltf` object's overrides are tables per glTF material name, \
+                 e.g. `[objects.overrides.Stone]` with `height = \"stone.png\"`",
+            ))
+        }
+    };
+    let names: Vec<&str> = included.materials.iter().map(|m| m.name.as_str()).collect();
+    if let Some(name) = tables.keys().find(|k| !names.contains(&k.as_str())) {
+        return Err(ctx.field(
+            field(&format!("overrides.{name}")),
+            format!(
+                "{} has no material `{name}` (its materials: {})",
+                path.display(),
+                names.join(", ")
+            ),
+        ));
+    }
+    let first = materials.len();
+    for base in included.materials {
+        let material = match tables.get(&base.name) {
+            Some(def) => {
+                let name = base.name.clone();
+                let prefix = field(&format!("overrides.{name}"));
+                let source = Source::Scene { prefix, def };
+                build_material(ctx, &name, &source, Some(base), notes)?
+            }
+            None => base,
+        };
+        materials.push(material);
+    }
+    objects.extend(included.objects.into_iter().map(|o| Object {
+        material: first + o.material,
+        ..o
+    }));
+    Ok(())
 }

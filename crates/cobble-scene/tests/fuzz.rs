@@ -1,11 +1,13 @@
 //! Property tests over bad input: mutated scene TOML (values, types,
 //! vector arity, keys, nesting, truncation), mutated image bytes (PNG,
-//! 16-bit PNG, JPEG and EXR: truncations, byte flips, sizes that lie) and
-//! mutated OBJ/MTL text, through `parse_scene` and the image decoders.
+//! 16-bit PNG, JPEG and EXR: truncations, byte flips, sizes that lie),
+//! mutated OBJ/MTL text and mutated glTF (JSON values, keys and array
+//! elements; `.bin` and `.glb` bytes), through `parse_scene`,
+//! `load_scene` and the image decoders.
 //!
 //! Every case must finish without a panic, within [`CASE_LIMIT`], and an
 //! error must name the scene file and a field or line (scene errors) or
-//! the file at fault (image decoders, OBJ and MTL files).
+//! the file at fault (image decoders, OBJ, MTL and glTF files).
 //!
 //! The default case count keeps the whole file near 30 s in a debug build
 //! on two cores. To run it longer locally:
@@ -17,7 +19,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use cobble_scene::{parse_scene, HeightMap, Rgba8Image, SceneError};
+use cobble_scene::{load_scene, parse_scene, HeightMap, Rgba8Image, SceneError};
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, TestRunner};
@@ -662,5 +664,203 @@ fn mutated_obj_and_mtl() {
             }
             Ok(())
         })
+        .unwrap();
+}
+
+/// One structural edit of a JSON document.
+#[derive(Clone, Debug)]
+enum JsonEdit {
+    /// Replace the value at a leaf (or any node) with another.
+    Set(Index, String),
+    /// Remove a key of an object or an element of an array.
+    Remove(Index),
+    /// Copy one node's value over another's.
+    Copy(Index, Index),
+}
+
+fn json_value() -> impl Strategy<Value = String> {
+    prop::sample::select(vec![
+        "0",
+        "1",
+        "-1",
+        "2",
+        "3",
+        "4",
+        "5",
+        "12",
+        "255",
+        "65535",
+        "4294967295",
+        "4294967296",
+        "18446744073709551615",
+        "1e6",
+        "1e30",
+        "-1e6",
+        "0.5",
+        "1e-9",
+        "5120",
+        "5121",
+        "5122",
+        "5123",
+        "5125",
+        "5126",
+        "null",
+        "true",
+        "\"\"",
+        "\"x\"",
+        "\"VEC3\"",
+        "\"VEC4\"",
+        "\"SCALAR\"",
+        "\"MAT4\"",
+        "\"STEP\"",
+        "\"CUBICSPLINE\"",
+        "\"rotation\"",
+        "\"weights\"",
+        "\"slab.bin\"",
+        "\"../slab.bin\"",
+        "\"/\"",
+        "\"data:application/octet-stream;base64,AAAA\"",
+        "\"data:,\"",
+        "\"http://x\"",
+        "[]",
+        "{}",
+        "[0, 0, 0, 0]",
+        "[1e30, 0, 0]",
+        "[0, 1, 2]",
+        "[1]",
+        "{\"index\": 7}",
+        "{\"node\": 0, \"path\": \"scale\"}",
+    ])
+    .prop_map(String::from)
+}
+
+fn json_edit() -> impl Strategy<Value = JsonEdit> {
+    prop_oneof![
+        6 => (any::<Index>(), json_value()).prop_map(|(i, v)| JsonEdit::Set(i, v)),
+        2 => any::<Index>().prop_map(JsonEdit::Remove),
+        1 => (any::<Index>(), any::<Index>()).prop_map(|(a, b)| JsonEdit::Copy(a, b)),
+    ]
+}
+
+/// JSON pointers of every node below the root.
+fn pointers(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let p = format!("{at}/{}", k.replace('~', "~0").replace('/', "~1"));
+                out.push(p.clone());
+                pointers(x, p, out);
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                let p = format!("{at}/{i}");
+                out.push(p.clone());
+                pointers(x, p, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn apply_json(doc: &mut serde_json::Value, edits: &[JsonEdit]) {
+    for e in edits {
+        let mut all = Vec::new();
+        pointers(doc, String::new(), &mut all);
+        if all.is_empty() {
+            return;
+        }
+        match e {
+            JsonEdit::Set(i, v) => {
+                if let Some(x) = doc.pointer_mut(&all[i.index(all.len())]) {
+                    *x = serde_json::from_str(v).unwrap();
+                }
+            }
+            JsonEdit::Remove(i) => {
+                let p = &all[i.index(all.len())];
+                let (parent, last) = p.rsplit_once('/').unwrap();
+                match doc.pointer_mut(parent) {
+                    Some(serde_json::Value::Object(m)) => {
+                        m.remove(&last.replace("~1", "/").replace("~0", "~"));
+                    }
+                    Some(serde_json::Value::Array(a)) => {
+                        if let Ok(k) = last.parse::<usize>() {
+                            if k < a.len() {
+                                a.remove(k);
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            JsonEdit::Copy(a, b) => {
+                let from = doc.pointer(&all[a.index(all.len())]).cloned();
+                if let (Some(v), Some(x)) = (from, doc.pointer_mut(&all[b.index(all.len())])) {
+                    *x = v;
+                }
+            }
+        }
+    }
+}
+
+/// Mutated glTF through `load_scene` and a scene's `gltf` object: the
+/// JSON of `slab.gltf` edited structurally, the bytes of `slab.bin` and of
+/// `slab.glb` mutated. Every error names the glTF file.
+#[test]
+fn mutated_gltf() {
+    let d = dir("gltf");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/gltf");
+    for f in ["slab_albedo.png", "slab_normal.png"] {
+        std::fs::copy(src.join(f), d.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(src.join("slab.gltf")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let bin = std::fs::read(src.join("slab.bin")).unwrap();
+    let glb = std::fs::read(src.join("slab.glb")).unwrap();
+    let scene = d.join("s.toml");
+    let strategy = (
+        prop::sample::select(vec![0usize, 0, 1, 2]),
+        prop::collection::vec(json_edit(), 1..4),
+        prop::collection::vec(byte_edit(), 1..3),
+        any::<bool>(),
+    );
+    runner(1_500)
+        .run(
+            &strategy,
+            |(kind, json_edits, byte_edits, through_scene)| {
+                let mut doc = json.clone();
+                let mut b = bin.clone();
+                let file = if kind == 2 { "slab.glb" } else { "slab.gltf" };
+                match kind {
+                    0 => apply_json(&mut doc, &json_edits),
+                    1 => b = mutate(b, &byte_edits),
+                    _ => {}
+                }
+                std::fs::write(d.join("slab.gltf"), doc.to_string()).unwrap();
+                std::fs::write(d.join("slab.bin"), &b).unwrap();
+                std::fs::write(d.join("slab.glb"), mutate(glb.clone(), &byte_edits)).unwrap();
+                let path = d.join(file);
+                let start = Instant::now();
+                let result = if through_scene {
+                    let text = format!(
+                        "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                     [[objects]]\ngltf = \"{file}\"\n"
+                    );
+                    parse_scene(&scene, &text)
+                } else {
+                    load_scene(&path)
+                };
+                let took = start.elapsed();
+                prop_assert!(took < CASE_LIMIT, "{file} took {took:?}");
+                if let Err(e) = result {
+                    let msg = e.to_string();
+                    prop_assert!(msg.contains(&path.display().to_string()), "{msg}");
+                    if through_scene {
+                        prop_assert!(msg.contains("`objects[0].gltf`"), "{msg}");
+                    }
+                }
+                Ok(())
+            },
+        )
         .unwrap();
 }

@@ -492,6 +492,11 @@ fn os_errors_print_once() {
             line: 3,
             message: "m".into(),
         },
+        SceneError::Gltf {
+            path: p.clone(),
+            item: "nodes[0]".into(),
+            message: "m".into(),
+        },
         SceneError::Referenced {
             path: p.clone(),
             field: "x".into(),
@@ -510,6 +515,7 @@ fn os_errors_print_once() {
             | SceneError::Image { .. }
             | SceneError::Mesh { .. }
             | SceneError::Syntax { .. }
+            | SceneError::Gltf { .. }
             | SceneError::Referenced { .. } => {}
         }
         assert!(e.source().is_none(), "{e}");

@@ -1,0 +1,440 @@
+//! Malformed glTF: broken variants of the committed asset
+//! (`data/gltf/slab.gltf`, `.bin`, `.glb`), each an error that names the
+//! glTF file and the item at fault, never a panic; loaded directly and
+//! through a scene file's `gltf` object.
+
+use std::path::{Path, PathBuf};
+
+use cobble_scene::{load_scene, parse_scene};
+use serde_json::{json, Value};
+
+fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/gltf")
+        .join(rel)
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("gltf-errors")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The asset's JSON, and a directory holding its buffer and images.
+fn asset(name: &str) -> (PathBuf, Value) {
+    let d = dir(name);
+    for f in ["slab.bin", "slab_albedo.png", "slab_normal.png"] {
+        std::fs::copy(data(f), d.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(data("slab.gltf")).unwrap();
+    (d, serde_json::from_str(&text).unwrap())
+}
+
+/// Loads `doc` written into `d` and returns the error's text, checking it
+/// names the file and each of `want`.
+fn fails(d: &Path, doc: &Value, want: &[&str]) -> String {
+    let path = d.join("bad.gltf");
+    std::fs::write(&path, serde_json::to_string_pretty(doc).unwrap()).unwrap();
+    fails_at(&path, want)
+}
+
+fn fails_at(path: &Path, want: &[&str]) -> String {
+    let e = load_scene(path)
+        .err()
+        .unwrap_or_else(|| panic!("{} loaded", path.display()))
+        .to_string();
+    assert!(
+        e.contains(&path.display().to_string()),
+        "file not named: {e}"
+    );
+    for w in want {
+        assert!(e.contains(w), "`{w}` not in: {e}");
+    }
+    // The same through a scene file: wrapped with the field.
+    let scene = path.with_file_name("s.toml");
+    let name = path.file_name().unwrap().to_string_lossy();
+    let text = format!(
+        "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[objects]]\ngltf = \"{name}\"\n"
+    );
+    let e2 = parse_scene(&scene, &text)
+        .expect_err("scene fails too")
+        .to_string();
+    assert!(
+        e2.starts_with(&format!("{}: `objects[0].gltf`: ", scene.display())),
+        "{e2}"
+    );
+    assert!(e2.ends_with(&e), "{e2}");
+    e
+}
+
+#[test]
+fn broken_buffers() {
+    let (d, mut doc) = asset("buffers");
+    doc["buffers"][0]["uri"] = json!("missing.bin");
+    fails(&d, &doc, &["buffers[0].uri", "missing.bin", "cannot read"]);
+
+    let (d, doc) = asset("truncated");
+    let bin = std::fs::read(d.join("slab.bin")).unwrap();
+    std::fs::write(d.join("slab.bin"), &bin[..100]).unwrap();
+    fails(
+        &d,
+        &doc,
+        &["buffers[0]", "byteLength is 1396", "only 100 bytes"],
+    );
+
+    let (d, mut doc) = asset("scheme");
+    doc["buffers"][0]["uri"] = json!("https://example.invalid/slab.bin");
+    fails(&d, &doc, &["buffers[0].uri", "scheme `https:`"]);
+
+    let (d, mut doc) = asset("base64");
+    doc["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,AA*A");
+    fails(&d, &doc, &["buffers[0].uri", "not base64"]);
+
+    let (d, mut doc) = asset("view");
+    doc["bufferViews"][2]["byteOffset"] = json!(1300);
+    fails(&d, &doc, &["bufferViews[2]", "past the end of buffers[0]"]);
+
+    let (d, mut doc) = asset("image");
+    doc["images"][0]["uri"] = json!("gone.png");
+    fails(&d, &doc, &["images[0].uri", "gone.png"]);
+
+    let (d, doc) = asset("image-bytes");
+    std::fs::write(d.join("slab_normal.png"), b"not a png").unwrap();
+    fails(&d, &doc, &["images[1]", "slab_normal.png"]);
+}
+
+#[test]
+fn broken_accessors() {
+    let (d, mut doc) = asset("offset");
+    doc["accessors"][5]["byteOffset"] = json!(100_000);
+    fails(
+        &d,
+        &doc,
+        &[
+            "accessors[5]",
+            "byteOffset 100000",
+            "past the end of bufferViews[2]",
+        ],
+    );
+
+    let (d, mut doc) = asset("count");
+    doc["accessors"][6]["count"] = json!(1_000_000_000_000u64);
+    fails(&d, &doc, &["accessors[6]", "count 1000000000000"]);
+
+    let (d, mut doc) = asset("stride");
+    doc["bufferViews"][0]["byteStride"] = json!(8);
+    fails(
+        &d,
+        &doc,
+        &[
+            "bufferViews[0].byteStride",
+            "8 is less than the 12-byte elements",
+        ],
+    );
+
+    let (d, mut doc) = asset("component");
+    doc["accessors"][0]["componentType"] = json!(5123);
+    fails(
+        &d,
+        &doc,
+        &[
+            "meshes[0].primitives[0].attributes.POSITION (accessors[0])",
+            "needs FLOAT components, got UNSIGNED_SHORT",
+        ],
+    );
+
+    let (d, mut doc) = asset("type");
+    doc["accessors"][1]["type"] = json!("VEC2");
+    fails(
+        &d,
+        &doc,
+        &[
+            "attributes.NORMAL (accessors[1])",
+            "needs VEC3 elements, got VEC2",
+        ],
+    );
+
+    let (d, mut doc) = asset("index-type");
+    doc["accessors"][4]["componentType"] = json!(5126);
+    fails(&d, &doc, &["meshes[0].primitives[0].indices", "got FLOAT"]);
+
+    let (d, mut doc) = asset("no-accessor");
+    doc["meshes"][0]["primitives"][1]["attributes"]["POSITION"] = json!(99);
+    fails(
+        &d,
+        &doc,
+        &[
+            "meshes[0].primitives[1].attributes.POSITION",
+            "accessor 99 does not exist",
+        ],
+    );
+
+    let (d, mut doc) = asset("uv-count");
+    doc["accessors"][3]["count"] = json!(3);
+    fails(
+        &d,
+        &doc,
+        &["attributes.TEXCOORD_0", "3 elements, but POSITION has 4"],
+    );
+}
+
+#[test]
+fn broken_meshes() {
+    let (d, doc) = asset("index");
+    let mut bin = std::fs::read(d.join("slab.bin")).unwrap();
+    // The top face's first index (bufferViews[1] starts at byte 192).
+    bin[192..194].copy_from_slice(&12u16.to_le_bytes());
+    std::fs::write(d.join("slab.bin"), &bin).unwrap();
+    fails(
+        &d,
+        &doc,
+        &[
+            "meshes[0].primitives[0].indices",
+            "index 12 (element 0) out of range for 4 vertices",
+        ],
+    );
+
+    let (d, mut doc) = asset("uvs");
+    doc["meshes"][0]["primitives"][1]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("TEXCOORD_0");
+    fails(
+        &d,
+        &doc,
+        &[
+            "meshes[0].primitives[1].attributes",
+            "mesh `Slab` has no TEXCOORD_0",
+        ],
+    );
+
+    let (d, mut doc) = asset("triangles");
+    doc["accessors"][4]["count"] = json!(5);
+    fails(
+        &d,
+        &doc,
+        &["meshes[0].primitives[0].indices", "not a multiple of 3"],
+    );
+
+    let (d, mut doc) = asset("nan");
+    let mut bin = std::fs::read(d.join("slab.bin")).unwrap();
+    bin[204..208].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(d.join("slab.bin"), &bin).unwrap();
+    doc["accessors"][5]["min"] = json!([-1, -1, -1]);
+    fails(
+        &d,
+        &doc,
+        &[
+            "attributes.POSITION (accessors[5])",
+            "element 0 is not finite",
+        ],
+    );
+
+    let (d, mut doc) = asset("far");
+    // (Without the animation, whose keys would place the root.)
+    doc.as_object_mut().unwrap().remove("animations");
+    doc["nodes"][0]["translation"] = json!([1e6, 0, 0]);
+    fails(&d, &doc, &["nodes[1]", "outside ±1e6"]);
+    doc["nodes"][0]["scale"] = json!([3e6, 1, 1]);
+    fails(&d, &doc, &["nodes[0]", "larger than 1e6"]);
+
+    // Other modes are skipped with a note; nothing left to draw is an error.
+    let (d, mut doc) = asset("lines");
+    doc["meshes"][0]["primitives"][0]["mode"] = json!(1);
+    let path = d.join("lines.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    assert_eq!(s.objects.len(), 1);
+    assert!(s
+        .notes
+        .iter()
+        .any(|n| n.contains("primitives[0]: skipped: mode Lines")));
+    doc["meshes"][0]["primitives"][1]["mode"] = json!(0);
+    fails(&d, &doc, &["scenes", "no triangle primitive"]);
+}
+
+#[test]
+fn broken_nodes() {
+    let (d, mut doc) = asset("cycle");
+    doc["nodes"][1]["children"] = json!([0]);
+    fails(&d, &doc, &["nodes[", "is its own ancestor"]);
+
+    let (d, mut doc) = asset("self");
+    doc["nodes"][2]["children"] = json!([2]);
+    fails(
+        &d,
+        &doc,
+        &["nodes[2].children", "node 2 is its own ancestor"],
+    );
+
+    let (d, mut doc) = asset("child-range");
+    doc["nodes"][1]["children"] = json!([42]);
+    fails(&d, &doc, &["nodes[1].children[0]", "does not exist"]);
+
+    let (d, mut doc) = asset("two-parents");
+    doc["nodes"][2]["children"] = json!([1]);
+    fails(
+        &d,
+        &doc,
+        &["nodes[2].children[0]", "already a child of nodes[0]"],
+    );
+
+    let (d, mut doc) = asset("scene-root");
+    doc["scenes"][0]["nodes"] = json!([1]);
+    fails(&d, &doc, &["scenes[0].nodes[0]", "not a root"]);
+
+    let (d, mut doc) = asset("matrix");
+    doc["nodes"][1]["matrix"] = json!([1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]);
+    fails(&d, &doc, &["nodes[1].matrix", "shear"]);
+
+    let (d, mut doc) = asset("rotation");
+    doc["nodes"][0]["rotation"] = json!([0, 0, 0, 0]);
+    fails(&d, &doc, &["nodes[0]", "is not a rotation"]);
+
+    let (d, mut doc) = asset("deep");
+    let mut nodes = doc["nodes"].as_array().unwrap().clone();
+    let start = nodes.len();
+    for k in 0..300 {
+        nodes.push(json!({ "children": [start + k + 1] }));
+    }
+    nodes.push(json!({ "mesh": 0 }));
+    doc["nodes"] = Value::Array(nodes);
+    doc["scenes"][0]["nodes"] = json!([start]);
+    fails(&d, &doc, &["deeper than 256 nodes"]);
+}
+
+#[test]
+fn broken_animations() {
+    let (d, mut doc) = asset("input-type");
+    doc["animations"][0]["samplers"][0]["input"] = json!(9);
+    fails(
+        &d,
+        &doc,
+        &[
+            "animations[0].samplers[0].input (accessors[9])",
+            "needs SCALAR elements, got VEC3",
+        ],
+    );
+
+    let (d, mut doc) = asset("outputs");
+    doc["animations"][0]["samplers"][2]["interpolation"] = json!("LINEAR");
+    fails(
+        &d,
+        &doc,
+        &[
+            "animations[0].samplers[2].output",
+            "6 outputs for 2 input times",
+        ],
+    );
+
+    let (d, mut doc) = asset("target");
+    doc["animations"][0]["channels"][0]["target"]["node"] = json!(42);
+    fails(
+        &d,
+        &doc,
+        &[
+            "animations[0].channels[0].target.node",
+            "node 42 does not exist",
+        ],
+    );
+
+    let (d, mut doc) = asset("twice");
+    doc["animations"][0]["channels"][3]["target"]["path"] = json!("translation");
+    fails(&d, &doc, &["animations[0].channels[3]", "a second channel"]);
+
+    let (d, doc) = asset("times");
+    let mut bin = std::fs::read(d.join("slab.bin")).unwrap();
+    // The second key time of accessors[7] (bufferViews[4] at 1164): 0.
+    bin[1168..1172].copy_from_slice(&0f32.to_le_bytes());
+    std::fs::write(d.join("slab.bin"), &bin).unwrap();
+    fails(
+        &d,
+        &doc,
+        &["animations[0].samplers[0].input", "times must increase"],
+    );
+}
+
+#[test]
+fn broken_documents() {
+    let (d, _) = asset("json");
+    let path = d.join("bad.gltf");
+    let text = std::fs::read_to_string(data("slab.gltf")).unwrap();
+    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    fails_at(&path, &["JSON", "not a glTF document"]);
+    std::fs::write(&path, "[1, 2]").unwrap();
+    fails_at(&path, &["JSON"]);
+
+    let (d, mut doc) = asset("required");
+    doc["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    doc["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    fails(&d, &doc, &["extensionsRequired[0]", "required extension"]);
+
+    let (d, mut doc) = asset("version");
+    doc["asset"]["version"] = json!("1.0");
+    fails(&d, &doc, &["asset.version", "only glTF 2.x"]);
+
+    let glb = std::fs::read(data("slab.glb")).unwrap();
+    let d = dir("glb");
+    for (k, (cut, want)) in [
+        (8, "GLB header"),
+        (100, "GLB header"),
+        (glb.len() - 1, "GLB header"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let p = d.join(format!("cut{k}.glb"));
+        std::fs::write(&p, &glb[..cut]).unwrap();
+        fails_at(&p, &[want]);
+    }
+    let mut chunk = glb.clone();
+    chunk[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+    let p = d.join("chunk.glb");
+    std::fs::write(&p, &chunk).unwrap();
+    fails_at(&p, &["GLB chunk 0", "runs past the end"]);
+    let mut version = glb.clone();
+    version[4] = 1;
+    let p = d.join("version.glb");
+    std::fs::write(&p, &version).unwrap();
+    fails_at(&p, &["GLB header", "version 1"]);
+}
+
+/// What is not drawn is said in a note, and the file still loads.
+#[test]
+fn ignored_features_are_notes() {
+    let (d, mut doc) = asset("notes");
+    doc["animations"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "channels": [], "samplers": [] }));
+    doc["materials"][0]["alphaMode"] = json!("BLEND");
+    doc["materials"][0]["normalTexture"]["scale"] = json!(0.5);
+    doc["samplers"][0]["wrapS"] = json!(33071);
+    doc["cameras"][0] = json!({ "type": "orthographic",
+        "orthographic": { "xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10 } });
+    let path = d.join("notes.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    let notes = s.notes.join("\n");
+    for want in [
+        "only the first animation is played (1 ignored)",
+        "materials[0]: ignored: alphaMode",
+        "normalTexture: scale 0.5 ignored",
+        "orthographic camera ignored",
+        "no perspective camera: one framing the scene is used",
+    ] {
+        assert!(notes.contains(want), "`{want}` not in:\n{notes}");
+    }
+    assert_eq!(
+        s.materials[0].params.addressing,
+        cobble_scene::Addressing::Clamp
+    );
+    // The framing camera sees the slab.
+    let c = &s.camera;
+    assert!((c.target - glam::Vec3::new(0.0, 0.1, 0.0)).length() < 0.2);
+    assert!(c.position.z > 0.5 && c.near > 0.0 && c.far > c.near);
+}

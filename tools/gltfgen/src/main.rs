@@ -1,0 +1,617 @@
+//! `gltfgen`: writes cobble's small glTF test asset (original work,
+//! deterministic) into `data/gltf/`:
+//! - `slab.gltf` + `slab.bin`: a bevelled stone slab, its images beside it;
+//! - `slab.glb`: the same scene in one file, images in the BIN chunk;
+//! - `slab_albedo.png`, `slab_normal.png`: 128² albedo and tangent-space
+//!   normal map (OpenGL convention) made from the cobblestone textures of
+//!   `tools/texgen`, the normals at depth scale [`DEPTH_SCALE`] as cobble
+//!   derives them, so a scene can add the matching height map.
+//!
+//! The scene: node `Root` (translation animated, LINEAR, two keys) with
+//! child `Slab` (rotation and translation CUBICSPLINE, scale STEP), whose
+//! mesh has a top face with normals and tangents (interleaved, indexed) and
+//! a rim without normals or tangents (not indexed); materials `Stone`
+//! (albedo × base colour factor, normal map) and `Rim` (factor only); a
+//! perspective camera; a directional sun and a point lamp.
+//!
+//! Run: `cargo run -p gltfgen -- data/gltf` (the default directory).
+//! `crates/cobble-scene/tests/gltf.rs` checks what the files hold, and this
+//! crate's test that a fresh run writes them byte for byte.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use glam::{Quat, Vec3};
+
+/// Depth scale (UV units) the normal map is derived with.
+const DEPTH_SCALE: f32 = 0.04;
+/// Side of the images written.
+const SIZE: u32 = 128;
+
+static COBBLE_HEIGHT: &[u8] = include_bytes!("../../../data/textures/cobble_height.png");
+static COBBLE_ALBEDO: &[u8] = include_bytes!("../../../data/textures/cobble_albedo.png");
+
+/// A JSON value, written with a fixed layout.
+enum J {
+    /// A number or literal, as written.
+    Raw(String),
+    Str(String),
+    Arr(Vec<J>),
+    Obj(Vec<(&'static str, J)>),
+}
+
+fn n(x: f32) -> J {
+    J::Raw(format!("{x}"))
+}
+
+fn u(x: usize) -> J {
+    J::Raw(x.to_string())
+}
+
+fn s(x: &str) -> J {
+    J::Str(x.to_string())
+}
+
+fn nums(xs: &[f32]) -> J {
+    J::Arr(xs.iter().map(|&x| n(x)).collect())
+}
+
+fn obj(fields: Vec<(&'static str, J)>) -> J {
+    J::Obj(fields)
+}
+
+impl J {
+    /// Writes the value; arrays of plain values stay on one line.
+    fn write(&self, out: &mut String, indent: usize) {
+        let pad = |out: &mut String, k: usize| out.push_str(&"  ".repeat(k));
+        match self {
+            J::Raw(r) => out.push_str(r),
+            J::Str(t) => {
+                let _ = write!(out, "\"{}\"", t.replace('\\', "\\\\").replace('"', "\\\""));
+            }
+            J::Arr(items) if items.iter().all(|i| matches!(i, J::Raw(_) | J::Str(_))) => {
+                out.push('[');
+                for (k, i) in items.iter().enumerate() {
+                    if k > 0 {
+                        out.push_str(", ");
+                    }
+                    i.write(out, indent);
+                }
+                out.push(']');
+            }
+            J::Arr(items) => {
+                out.push_str("[\n");
+                for (k, i) in items.iter().enumerate() {
+                    pad(out, indent + 1);
+                    i.write(out, indent + 1);
+                    out.push_str(if k + 1 < items.len() { ",\n" } else { "\n" });
+                }
+                pad(out, indent);
+                out.push(']');
+            }
+            J::Obj(fields) => {
+                out.push_str("{\n");
+                for (k, (key, v)) in fields.iter().enumerate() {
+                    pad(out, indent + 1);
+                    let _ = write!(out, "\"{key}\": ");
+                    v.write(out, indent + 1);
+                    out.push_str(if k + 1 < fields.len() { ",\n" } else { "\n" });
+                }
+                pad(out, indent);
+                out.push('}');
+            }
+        }
+    }
+}
+
+/// The binary buffer, built view by view (each view 4-byte aligned).
+#[derive(Default)]
+struct Bin {
+    bytes: Vec<u8>,
+    views: Vec<J>,
+}
+
+impl Bin {
+    /// Appends a view of `data` (with `stride` and `target` when given);
+    /// returns its index.
+    fn view(&mut self, data: &[u8], stride: Option<usize>, target: Option<u32>) -> usize {
+        self.bytes.resize(self.bytes.len().next_multiple_of(4), 0);
+        let mut f = vec![
+            ("buffer", u(0)),
+            ("byteOffset", u(self.bytes.len())),
+            ("byteLength", u(data.len())),
+        ];
+        if let Some(st) = stride {
+            f.push(("byteStride", u(st)));
+        }
+        if let Some(t) = target {
+            f.push(("target", u(t as usize)));
+        }
+        self.bytes.extend_from_slice(data);
+        self.views.push(obj(f));
+        self.views.len() - 1
+    }
+}
+
+fn floats(xs: &[f32]) -> Vec<u8> {
+    xs.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const FLOAT: usize = 5126;
+const UNSIGNED_SHORT: usize = 5123;
+
+/// An accessor (with `min`/`max` for positions and times).
+fn accessor(
+    view: usize,
+    offset: usize,
+    ty: &str,
+    component: usize,
+    count: usize,
+    bounds: Option<(Vec<f32>, Vec<f32>)>,
+) -> J {
+    let mut f = vec![
+        ("bufferView", u(view)),
+        ("byteOffset", u(offset)),
+        ("componentType", u(component)),
+        ("count", u(count)),
+        ("type", s(ty)),
+    ];
+    if let Some((lo, hi)) = bounds {
+        f.push(("min", nums(&lo)));
+        f.push(("max", nums(&hi)));
+    }
+    obj(f)
+}
+
+fn min_max(points: &[[f32; 3]]) -> (Vec<f32>, Vec<f32>) {
+    let mut lo = [f32::MAX; 3];
+    let mut hi = [f32::MIN; 3];
+    for p in points {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    (lo.to_vec(), hi.to_vec())
+}
+
+/// The rim: for each side (outward `d`), a bevel quad from the top face's
+/// edge down to the outer edge and a side quad down to the bottom; two
+/// triangles per quad, counter-clockwise seen from outside, `u` along the
+/// edge and `v` down.
+fn rim() -> (Vec<[f32; 3]>, Vec<[f32; 2]>) {
+    let (mut p, mut t) = (Vec::new(), Vec::new());
+    let up = Vec3::Y;
+    for d in [Vec3::Z, Vec3::X, -Vec3::Z, -Vec3::X] {
+        let a = up.cross(d);
+        let rows = [(0.45, 0.1, 0.0), (0.5, 0.05, 0.07), (0.5, -0.1, 0.22)];
+        for k in 0..2 {
+            let (r0, y0, v0) = rows[k];
+            let (r1, y1, v1) = rows[k + 1];
+            let corner = |r: f32, y: f32, side: f32| (d * r + a * (r * side) + up * y).to_array();
+            let p00 = (corner(r0, y0, -1.0), [0.0, v0]);
+            let p10 = (corner(r0, y0, 1.0), [1.0, v0]);
+            let p01 = (corner(r1, y1, -1.0), [0.0, v1]);
+            let p11 = (corner(r1, y1, 1.0), [1.0, v1]);
+            for (q, uv) in [p00, p01, p10, p10, p01, p11] {
+                p.push(q);
+                t.push(uv);
+            }
+        }
+    }
+    (p, t)
+}
+
+/// The albedo and normal map, 128² from the 512² cobblestone textures.
+fn images() -> anyhow::Result<(Vec<u8>, Vec<u8>)> {
+    let height = image::load_from_memory(COBBLE_HEIGHT)?.to_luma16();
+    let albedo = image::load_from_memory(COBBLE_ALBEDO)?.to_rgb8();
+    let k = height.width() / SIZE;
+    anyhow::ensure!(k >= 1 && height.width() == SIZE * k && albedo.width() == SIZE * k);
+    // Box-filtered heights in [0, 1].
+    let h: Vec<f32> = (0..SIZE * SIZE)
+        .map(|p| {
+            let (i, j) = (p % SIZE, p / SIZE);
+            let mut sum = 0u64;
+            for y in 0..k {
+                for x in 0..k {
+                    sum += height.get_pixel(i * k + x, j * k + y).0[0] as u64;
+                }
+            }
+            sum as f32 / (k * k) as f32 / 65535.0
+        })
+        .collect();
+    let at = |i: i64, j: i64| {
+        let w = SIZE as i64;
+        h[(j.rem_euclid(w) * w + i.rem_euclid(w)) as usize]
+    };
+    let normal = image::RgbImage::from_fn(SIZE, SIZE, |i, j| {
+        let (i, j) = (i as i64, j as i64);
+        let dhdu = 0.5 * (at(i + 1, j) - at(i - 1, j)) * SIZE as f32;
+        let dhdv = 0.5 * (at(i, j + 1) - at(i, j - 1)) * SIZE as f32;
+        let n = Vec3::new(-DEPTH_SCALE * dhdu, DEPTH_SCALE * dhdv, 1.0).normalize();
+        let c = |x: f32| ((x * 0.5 + 0.5) * 255.0).round() as u8;
+        image::Rgb([c(n.x), c(n.y), c(n.z)])
+    });
+    let albedo = image::RgbImage::from_fn(SIZE, SIZE, |i, j| {
+        let mut sum = [0u32; 3];
+        for y in 0..k {
+            for x in 0..k {
+                let p = albedo.get_pixel(i * k + x, j * k + y).0;
+                for c in 0..3 {
+                    sum[c] += p[c] as u32;
+                }
+            }
+        }
+        let kk = k * k;
+        image::Rgb(sum.map(|v| ((v + kk / 2) / kk) as u8))
+    });
+    let png = |img: &image::RgbImage| -> anyhow::Result<Vec<u8>> {
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png)?;
+        Ok(out.into_inner())
+    };
+    Ok((png(&albedo)?, png(&normal)?))
+}
+
+/// A unit quaternion as glTF writes it (x, y, z, w), rounded so that the
+/// file does not depend on the last bit of the platform's sin and cos.
+fn quat(q: Quat) -> [f32; 4] {
+    q.to_array().map(|x| (x * 1e7).round() / 1e7)
+}
+
+/// The JSON of the scene (`glb`: buffer and images in the BIN chunk) and
+/// the buffer's bytes.
+fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
+    let mut bin = Bin::default();
+    // Top face: interleaved position, normal, tangent, uv (48 bytes).
+    let top: [[f32; 3]; 4] = [
+        [-0.45, 0.1, -0.45],
+        [0.45, 0.1, -0.45],
+        [-0.45, 0.1, 0.45],
+        [0.45, 0.1, 0.45],
+    ];
+    let mut inter = Vec::new();
+    for p in &top {
+        let uv = [(p[0] + 0.45) / 0.9, (p[2] + 0.45) / 0.9];
+        // T = dP/du = +x; B = cross(N, T) * w = dP/dv = +z needs w = -1.
+        inter.extend(floats(p));
+        inter.extend(floats(&[0.0, 1.0, 0.0]));
+        inter.extend(floats(&[1.0, 0.0, 0.0, -1.0]));
+        inter.extend(floats(&uv));
+    }
+    let v_top = bin.view(&inter, Some(48), Some(ARRAY_BUFFER));
+    let idx: Vec<u8> = [0u16, 2, 1, 1, 2, 3]
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let v_idx = bin.view(&idx, None, Some(ELEMENT_ARRAY_BUFFER));
+    let (rim_p, rim_t) = rim();
+    let v_rim_p = bin.view(&floats(rim_p.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_rim_t = bin.view(&floats(rim_t.as_flattened()), None, Some(ARRAY_BUFFER));
+    // Animation: key times, then the outputs of each sampler.
+    let v_times = bin.view(&floats(&[0.0, 2.0, 0.0, 1.0]), None, None);
+    let v_root_t = bin.view(&floats(&[0.0, 0.1, 0.0, 0.0, 0.3, 0.0]), None, None);
+    let quarter = quat(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2));
+    let zero4 = [0.0f32; 4];
+    let rot: Vec<f32> = [zero4, [0.0, 0.0, 0.0, 1.0], zero4, zero4, quarter, zero4].concat();
+    let v_rot = bin.view(&floats(&rot), None, None);
+    // (in-tangent, value, out-tangent) per key, tangents in units per second.
+    let slide: [f32; 18] = [
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, //
+        0.5, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let v_slide = bin.view(&floats(&slide), None, None);
+    let v_scale = bin.view(&floats(&[1.0, 1.0, 1.0, 1.2, 1.0, 1.2]), None, None);
+    let images = if glb {
+        let a = bin.view(albedo_png, None, None);
+        let m = bin.view(normal_png, None, None);
+        let img = |v: usize, name: &str| {
+            obj(vec![
+                ("name", s(name)),
+                ("bufferView", u(v)),
+                ("mimeType", s("image/png")),
+            ])
+        };
+        J::Arr(vec![img(a, "albedo"), img(m, "normal")])
+    } else {
+        let img = |uri: &str, name: &str| obj(vec![("name", s(name)), ("uri", s(uri))]);
+        J::Arr(vec![
+            img("slab_albedo.png", "albedo"),
+            img("slab_normal.png", "normal"),
+        ])
+    };
+    bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
+    let mut buffer = vec![("byteLength", u(bin.bytes.len()))];
+    if !glb {
+        buffer.insert(0, ("uri", s("slab.bin")));
+    }
+    let accessors = vec![
+        accessor(v_top, 0, "VEC3", FLOAT, 4, Some(min_max(&top))),
+        accessor(v_top, 12, "VEC3", FLOAT, 4, None),
+        accessor(v_top, 24, "VEC4", FLOAT, 4, None),
+        accessor(v_top, 40, "VEC2", FLOAT, 4, None),
+        accessor(v_idx, 0, "SCALAR", UNSIGNED_SHORT, 6, None),
+        accessor(
+            v_rim_p,
+            0,
+            "VEC3",
+            FLOAT,
+            rim_p.len(),
+            Some(min_max(&rim_p)),
+        ),
+        accessor(v_rim_t, 0, "VEC2", FLOAT, rim_t.len(), None),
+        accessor(v_times, 0, "SCALAR", FLOAT, 2, Some((vec![0.0], vec![2.0]))),
+        accessor(v_times, 8, "SCALAR", FLOAT, 2, Some((vec![0.0], vec![1.0]))),
+        accessor(v_root_t, 0, "VEC3", FLOAT, 2, None),
+        accessor(v_rot, 0, "VEC4", FLOAT, 6, None),
+        accessor(v_slide, 0, "VEC3", FLOAT, 6, None),
+        accessor(v_scale, 0, "VEC3", FLOAT, 2, None),
+    ];
+    let sampler = |input: usize, output: usize, interpolation: &str| {
+        obj(vec![
+            ("input", u(input)),
+            ("output", u(output)),
+            ("interpolation", s(interpolation)),
+        ])
+    };
+    let channel = |sampler: usize, node: usize, path: &str| {
+        obj(vec![
+            ("sampler", u(sampler)),
+            ("target", obj(vec![("node", u(node)), ("path", s(path))])),
+        ])
+    };
+    // The camera at (0, 1.2, 2.4) looks at the origin: a turn about x.
+    let camera_turn = quat(Quat::from_rotation_x(-(1.2f32 / 2.4).atan()));
+    // The sun's +z (toward the light) points to (-0.5, 0.8, 0.6).
+    let sun = quat(Quat::from_rotation_arc(
+        Vec3::Z,
+        Vec3::new(-0.5, 0.8, 0.6).normalize(),
+    ));
+    let texture_info = |index: usize| obj(vec![("index", u(index))]);
+    let root = obj(vec![
+        (
+            "asset",
+            obj(vec![
+                ("version", s("2.0")),
+                ("generator", s("cobble tools/gltfgen")),
+            ]),
+        ),
+        ("extensionsUsed", J::Arr(vec![s("KHR_lights_punctual")])),
+        (
+            "extensions",
+            obj(vec![(
+                "KHR_lights_punctual",
+                obj(vec![(
+                    "lights",
+                    J::Arr(vec![
+                        obj(vec![
+                            ("name", s("Sun")),
+                            ("type", s("directional")),
+                            ("color", nums(&[1.0, 0.95, 0.85])),
+                            ("intensity", n(1.1)),
+                        ]),
+                        obj(vec![
+                            ("name", s("Lamp")),
+                            ("type", s("point")),
+                            ("intensity", n(5.0)),
+                        ]),
+                    ]),
+                )]),
+            )]),
+        ),
+        ("scene", u(0)),
+        (
+            "scenes",
+            J::Arr(vec![obj(vec![
+                ("name", s("Slab")),
+                ("nodes", J::Arr(vec![u(0), u(2), u(3), u(4)])),
+            ])]),
+        ),
+        (
+            "nodes",
+            J::Arr(vec![
+                obj(vec![
+                    ("name", s("Root")),
+                    ("translation", nums(&[0.0, 0.1, 0.0])),
+                    ("children", J::Arr(vec![u(1)])),
+                ]),
+                obj(vec![("name", s("Slab")), ("mesh", u(0))]),
+                obj(vec![
+                    ("name", s("Camera")),
+                    ("camera", u(0)),
+                    ("translation", nums(&[0.0, 1.2, 2.4])),
+                    ("rotation", nums(&camera_turn)),
+                ]),
+                obj(vec![
+                    ("name", s("Sun")),
+                    ("rotation", nums(&sun)),
+                    (
+                        "extensions",
+                        obj(vec![("KHR_lights_punctual", obj(vec![("light", u(0))]))]),
+                    ),
+                ]),
+                obj(vec![
+                    ("name", s("Lamp")),
+                    ("translation", nums(&[1.0, 1.0, 1.0])),
+                    (
+                        "extensions",
+                        obj(vec![("KHR_lights_punctual", obj(vec![("light", u(1))]))]),
+                    ),
+                ]),
+            ]),
+        ),
+        (
+            "cameras",
+            J::Arr(vec![obj(vec![
+                ("name", s("View")),
+                ("type", s("perspective")),
+                (
+                    "perspective",
+                    obj(vec![
+                        ("aspectRatio", n(1.0)),
+                        ("yfov", n(0.7)),
+                        ("znear", n(0.05)),
+                        ("zfar", n(50.0)),
+                    ]),
+                ),
+            ])]),
+        ),
+        (
+            "meshes",
+            J::Arr(vec![obj(vec![
+                ("name", s("Slab")),
+                (
+                    "primitives",
+                    J::Arr(vec![
+                        obj(vec![
+                            (
+                                "attributes",
+                                obj(vec![
+                                    ("POSITION", u(0)),
+                                    ("NORMAL", u(1)),
+                                    ("TANGENT", u(2)),
+                                    ("TEXCOORD_0", u(3)),
+                                ]),
+                            ),
+                            ("indices", u(4)),
+                            ("material", u(0)),
+                        ]),
+                        obj(vec![
+                            (
+                                "attributes",
+                                obj(vec![("POSITION", u(5)), ("TEXCOORD_0", u(6))]),
+                            ),
+                            ("material", u(1)),
+                        ]),
+                    ]),
+                ),
+            ])]),
+        ),
+        (
+            "materials",
+            J::Arr(vec![
+                obj(vec![
+                    ("name", s("Stone")),
+                    (
+                        "pbrMetallicRoughness",
+                        obj(vec![
+                            ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
+                            ("baseColorTexture", texture_info(0)),
+                            ("metallicFactor", n(0.0)),
+                        ]),
+                    ),
+                    ("normalTexture", texture_info(1)),
+                ]),
+                obj(vec![
+                    ("name", s("Rim")),
+                    (
+                        "pbrMetallicRoughness",
+                        obj(vec![
+                            ("baseColorFactor", nums(&[0.35, 0.33, 0.3, 1.0])),
+                            ("metallicFactor", n(0.0)),
+                        ]),
+                    ),
+                ]),
+            ]),
+        ),
+        (
+            "textures",
+            J::Arr(vec![
+                obj(vec![("sampler", u(0)), ("source", u(0))]),
+                obj(vec![("sampler", u(0)), ("source", u(1))]),
+            ]),
+        ),
+        (
+            "samplers",
+            J::Arr(vec![obj(vec![
+                ("magFilter", u(9729)),
+                ("minFilter", u(9987)),
+                ("wrapS", u(10497)),
+                ("wrapT", u(10497)),
+            ])]),
+        ),
+        ("images", images),
+        (
+            "animations",
+            J::Arr(vec![obj(vec![
+                ("name", s("Move")),
+                (
+                    "samplers",
+                    J::Arr(vec![
+                        sampler(7, 9, "LINEAR"),
+                        sampler(7, 10, "CUBICSPLINE"),
+                        sampler(7, 11, "CUBICSPLINE"),
+                        sampler(8, 12, "STEP"),
+                    ]),
+                ),
+                (
+                    "channels",
+                    J::Arr(vec![
+                        channel(0, 0, "translation"),
+                        channel(1, 1, "rotation"),
+                        channel(2, 1, "translation"),
+                        channel(3, 1, "scale"),
+                    ]),
+                ),
+            ])]),
+        ),
+        ("accessors", J::Arr(accessors)),
+        ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
+        ("buffers", J::Arr(vec![obj(buffer)])),
+    ]);
+    let mut text = String::new();
+    root.write(&mut text, 0);
+    text.push('\n');
+    (text, bin.bytes)
+}
+
+/// A GLB file: header, JSON chunk (padded with spaces), BIN chunk.
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    j.resize(j.len().next_multiple_of(4), b' ');
+    let mut b = bin.to_vec();
+    b.resize(b.len().next_multiple_of(4), 0);
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(0x4E4F_534Au32.to_le_bytes());
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(0x004E_4942u32.to_le_bytes());
+    out.extend(b);
+    out
+}
+
+fn main() -> anyhow::Result<()> {
+    let dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "data/gltf".into()),
+    );
+    std::fs::create_dir_all(&dir)?;
+    let (albedo, normal) = images()?;
+    let (text, bin) = scene(false, &albedo, &normal);
+    let (glb_text, glb_bin) = scene(true, &albedo, &normal);
+    let files: [(&str, Vec<u8>); 5] = [
+        ("slab.gltf", text.into_bytes()),
+        ("slab.bin", bin),
+        ("slab.glb", glb(&glb_text, &glb_bin)),
+        ("slab_albedo.png", albedo),
+        ("slab_normal.png", normal),
+    ];
+    for (name, bytes) in &files {
+        std::fs::write(dir.join(name), bytes)?;
+    }
+    println!(
+        "wrote {} into {}",
+        files.map(|f| f.0).join(", "),
+        dir.display()
+    );
+    Ok(())
+}
