@@ -78,6 +78,10 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             direction_track: None,
         });
     }
+    let names: Vec<&str> = l.materials.iter().map(|m| m.name.as_str()).collect();
+    if let Some(n) = flat_note(path, &names) {
+        l.notes.push(n);
+    }
     Ok(Scene {
         camera,
         lights: l.lights,
@@ -86,6 +90,19 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
         materials: l.materials,
         notes: l.notes,
         camera_path: None,
+    })
+}
+
+/// The note for glTF materials left without a height map (the format has
+/// none): flat, normal mapping only.
+pub(crate) fn flat_note(path: &Path, names: &[&str]) -> Option<String> {
+    (!names.is_empty()).then(|| {
+        format!(
+            "{}: materials {}: no height map (glTF has none): a flat surface with normal \
+             mapping only; a scene file's `overrides.NAME.height` adds one",
+            path.display(),
+            names.join(", ")
+        )
     })
 }
 

@@ -2,7 +2,9 @@
 //! precision kept) and RGBA8 colour/normal maps. Decoding validates size
 //! and content and names the file on failure. EXR files are read through
 //! one reader, [`exr_channels`] (height maps here, AOVs in `aov`), which
-//! bounds the decoded size before allocating.
+//! bounds the decoded size before allocating. MTL `bump` images are told
+//! apart as height or normal maps by their statistics
+//! ([`looks_like_normal_map`]).
 //!
 //! Invariant: no decode allocates for a size its file cannot hold: PNG and
 //! JPEG headers are checked against [`IMAGE_MAX_SIDE`] and the file's

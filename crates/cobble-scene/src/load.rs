@@ -1021,12 +1021,18 @@ fn gltf_objects(
         return Err(ctx.field(
             field(&format!("overrides.{name}")),
             format!(
-                "{} has no material `{name}` (its materials: {})",
+                "no material `{name}` is used by the scene of {} (its materials: {})",
                 path.display(),
                 names.join(", ")
             ),
         ));
     }
+    let flat: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| tables.get(*n).and_then(|d| d.height.as_ref()).is_none())
+        .collect();
+    notes.extend(crate::gltf::flat_note(&path, &flat));
     let first = materials.len();
     for base in included.materials {
         let material = match tables.get(&base.name) {

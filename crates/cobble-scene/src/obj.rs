@@ -3,7 +3,9 @@
 //! one `usemtl` names at the file's first face, looked up in its `mtllib`
 //! libraries in order: `map_Kd` → albedo, `norm` → normal map, `disp` (or
 //! `bump`/`map_bump`, with `-bm s` as the depth scale in UV units) →
-//! height. Map paths resolve against the MTL file's directory. OBJ texture
+//! height (the scene loader turns a `bump` image that looks like a normal
+//! map into the normal map: docs/material.md). Map paths resolve against
+//! the MTL file's directory. OBJ texture
 //! coordinates are bottom-up; they are flipped to cobble's top-down `v`.
 //!
 //! Invariants: OBJ and MTL files are read only when they are regular files

@@ -230,6 +230,10 @@ fn the_asset_loads_as_a_whole_scene() {
     let notes = scene.notes.join("\n");
     assert!(notes.contains("Point light ignored"), "{notes}");
     assert!(notes.contains("slab.gltf"), "{notes}");
+    assert!(
+        notes.contains("materials Stone, Rim: no height map"),
+        "{notes}"
+    );
 }
 
 /// The three ways to hold the same bytes give the same scene.
@@ -321,6 +325,14 @@ fn a_scene_file_includes_the_asset_with_a_height_override() {
     assert_eq!(scene.camera.position, Vec3::new(0.0, 1.1, 2.0));
     assert_eq!(scene.lights.len(), 1);
     assert!(scene.notes.iter().any(|n| n.contains("not used")));
+    assert!(
+        scene
+            .notes
+            .iter()
+            .any(|n| n.contains("materials Rim: no height map")),
+        "{:?}",
+        scene.notes
+    );
 }
 
 /// `translate`, `rotate`, `scale` and `tiling` place the whole glTF scene.
@@ -361,7 +373,7 @@ fn include_errors_name_the_field() {
     for (object, want) in [
         (
             "gltf = \"../gltf/slab.glb\"\n[objects.overrides.Nope]\nheight = \"builtin:cobblestone\"\n",
-            &["`objects[0].overrides.Nope`", "no material `Nope`", "Stone, Rim"][..],
+            &["`objects[0].overrides.Nope`", "no material `Nope` is used", "Stone, Rim"][..],
         ),
         (
             "gltf = \"../gltf/slab.glb\"\noverrides = { depth_scale = 0.1 }\n",

@@ -416,11 +416,17 @@ fn ignored_features_are_notes() {
     doc["samplers"][0]["wrapS"] = json!(33071);
     doc["cameras"][0] = json!({ "type": "orthographic",
         "orthographic": { "xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10 } });
+    // A custom attribute and an extension used but not required load.
+    doc["meshes"][0]["primitives"][0]["attributes"]["_TEMPERATURE"] = json!(1);
+    doc["materials"][0]["extensions"] =
+        json!({ "KHR_materials_emissive_strength": { "emissiveStrength": 2 } });
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_materials_emissive_strength"]);
     let path = d.join("notes.gltf");
     std::fs::write(&path, doc.to_string()).unwrap();
     let s = load_scene(&path).unwrap();
     let notes = s.notes.join("\n");
     for want in [
+        "extensionsUsed: ignored: KHR_materials_emissive_strength",
         "only the first animation is played (1 ignored)",
         "materials[0]: ignored: alphaMode",
         "normalTexture: scale 0.5 ignored",
