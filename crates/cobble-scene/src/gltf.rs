@@ -263,7 +263,9 @@ fn load(path: &Path, tiling: f32, placement: Option<Trs>) -> Result<Loaded, Scen
             doc.note(&item, "skin ignored: the mesh is drawn unskinned");
         }
         if let Some(m) = mesh {
-            let count = doc.root.meshes.get(m).map_or(0, |x| x.primitives.len());
+            let Some(count) = doc.root.meshes.get(m).map(|x| x.primitives.len()) else {
+                return Err(doc.err(format!("{item}.mesh"), format!("mesh {m} does not exist")));
+            };
             for p in 0..count {
                 let Some((mesh, material)) = doc.primitive(m, p)? else {
                     continue;

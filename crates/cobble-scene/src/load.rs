@@ -965,8 +965,9 @@ fn object_scale(ctx: &Ctx, field: &str, scale: Option<Scale>) -> Result<Vec3, Sc
 }
 
 /// A `gltf = "FILE"` object (docs/gltf.md): the file's objects placed by
-/// `translate`, `rotate` and `scale`, with UVs × `tiling`, and its
-/// materials, each with the `overrides` table of its name over it.
+/// `translate`, `rotate` and `scale`, with UVs × `tiling` (named
+/// `NAME/NODE` when the object has a `name`), and its materials, each
+/// with the `overrides` table of its name over it.
 fn gltf_objects(
     ctx: &Ctx,
     i: usize,
@@ -1046,9 +1047,13 @@ fn gltf_objects(
         };
         materials.push(material);
     }
-    objects.extend(included.objects.into_iter().map(|o| Object {
-        material: first + o.material,
-        ..o
+    objects.extend(included.objects.into_iter().map(|object| Object {
+        name: match &o.name {
+            Some(n) => format!("{n}/{}", object.name),
+            None => object.name,
+        },
+        material: first + object.material,
+        ..object
     }));
     Ok(())
 }

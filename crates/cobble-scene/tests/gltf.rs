@@ -42,7 +42,7 @@ fn slab(scene: &Scene) -> (&cobble_scene::Object, &cobble_scene::Object) {
         scene
             .objects
             .iter()
-            .find(|o| o.name == name)
+            .find(|o| o.name == name || o.name.ends_with(&format!("/{name}")))
             .unwrap_or_else(|| panic!("no object {name}"))
     };
     (find("Slab/0"), find("Slab/1"))
@@ -294,7 +294,8 @@ fn gltf_glb_and_data_uris_agree() {
 #[test]
 fn a_scene_file_includes_the_asset_with_a_height_override() {
     let scene = load_scene(&data("scenes/gltf-slab.toml")).unwrap();
-    assert_eq!(scene.objects.len(), 3);
+    let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["ground", "slab/Slab/0", "slab/Slab/1"]);
     let (top, rim) = slab(&scene);
     let stone = &scene.materials[top.material];
     assert_eq!(stone.name, "Stone");
