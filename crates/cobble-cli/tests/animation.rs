@@ -137,3 +137,58 @@ fn bad_ranges_exit_2_before_rendering() {
         "files were written"
     );
 }
+
+/// The glTF written by tools/gltfgen renders, its node animation moves it,
+/// and as an include with a height override it renders too.
+#[test]
+fn gltf_scenes_render_and_animate() {
+    let d = dir("gltf");
+    let shot = |scene: &str, t: &str, name: &str| {
+        let out = d.join(name);
+        let o = cobble(&[
+            "render",
+            scene,
+            "--validation",
+            "--time",
+            t,
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        ok(&o);
+        pixels(&out)
+    };
+    let a = shot("data/gltf/slab.glb", "0", "a.png");
+    let b = shot("data/gltf/slab.glb", "0.5", "b.png");
+    assert!(a != b, "the glTF animation moved nothing");
+    assert!(
+        a == shot("data/gltf/slab.gltf", "0", "c.png"),
+        ".gltf and .glb differ"
+    );
+    shot("data/scenes/gltf-slab.toml", "0", "include.png");
+}
+
+#[test]
+fn malformed_gltf_exits_2_naming_the_file() {
+    let d = dir("badgltf");
+    let text = std::fs::read_to_string(root().join("data/gltf/slab.gltf")).unwrap();
+    let bad = d.join("bad.gltf");
+    std::fs::write(&bad, text.replace("slab.bin", "missing.bin")).unwrap();
+    let out = d.join("x.png");
+    let o = cobble(&[
+        "render",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.gltf") && err.contains("missing.bin"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
