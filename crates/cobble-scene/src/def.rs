@@ -27,6 +27,8 @@ pub(crate) struct MaterialDef {
     pub discard_outside: Option<bool>,
     pub specular: Option<f32>,
     pub specular_power: Option<f32>,
+    /// The `dynamic` table, parsed and checked by `crate::dynamic`.
+    pub dynamic: Option<toml::Value>,
 }
 
 /// Calls the macro `$m!` with every field of [`MaterialDef`], in order
@@ -50,7 +52,8 @@ macro_rules! every_field {
             pixel_depth,
             discard_outside,
             specular,
-            specular_power
+            specular_power,
+            dynamic
         )
     };
 }

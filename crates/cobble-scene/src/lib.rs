@@ -7,6 +7,7 @@
 pub mod anim;
 pub mod aov;
 mod def;
+pub mod dynamic;
 pub mod error;
 mod file;
 pub mod images;
@@ -20,6 +21,7 @@ pub mod scene;
 mod vector;
 
 pub use aov::Aov;
+pub use dynamic::DynamicHeight;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
 pub use load::{load_scene, parse_scene};

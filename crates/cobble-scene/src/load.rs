@@ -756,6 +756,11 @@ fn build_material(
         Some(r) => load_map(ctx, Slot::Height, &r, notes)?.0,
         None => None,
     };
+    let dynamic_def = source.def().dynamic;
+    // A dynamic field without a `height` image rests on its constant
+    // `base` (crate::dynamic); the material's map is then a placeholder.
+    let rest = height.clone();
+    let height = height.or_else(|| dynamic_def.as_ref().map(|_| crate::dynamic::placeholder()));
     let Some(height) = height else {
         return Err(match source {
             Source::Scene { prefix, .. } => ctx.field(
@@ -840,6 +845,17 @@ fn build_material(
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
+    let dynamic = match &dynamic_def {
+        Some(v) => Some(dynamic_material(
+            ctx,
+            source,
+            v,
+            rest,
+            &params,
+            normal.is_some(),
+        )?),
+        None => None,
+    };
     let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
     Ok(Material {
         name: name.to_string(),
@@ -847,10 +863,66 @@ fn build_material(
         normal,
         albedo,
         params,
+        dynamic,
         sources: ImageSources {
             height: origin(Slot::Height),
             normal: origin(Slot::Normal),
             albedo: origin(Slot::Albedo),
         },
     })
+}
+
+/// The scene side of `crate::dynamic`: field errors with their lines, and
+/// footprint images resolved beside the scene file.
+struct DynamicLoader<'a, 'c> {
+    ctx: &'a Ctx<'c>,
+}
+
+impl crate::dynamic::Loader for DynamicLoader<'_, '_> {
+    fn error(&self, field: &str, message: String) -> SceneError {
+        self.ctx.field(field, message)
+    }
+
+    fn image(&self, field: &str, spec: &str) -> Result<(HeightMap, Option<String>), SceneError> {
+        let path = self.ctx.resolve(field, spec)?;
+        let wrap = |e: SceneError| e.referenced(self.ctx.path, field);
+        let bytes = read(&path).map_err(wrap)?;
+        HeightMap::decode(&path, &bytes).map_err(wrap)
+    }
+}
+
+/// A material's `dynamic` table (written in a scene material or an
+/// object's `overrides`), checked against the rest of the material.
+fn dynamic_material(
+    ctx: &Ctx,
+    source: &Source,
+    v: &toml::Value,
+    rest: Option<HeightMap>,
+    params: &MaterialParams,
+    has_normal: bool,
+) -> Result<crate::dynamic::DynamicHeight, SceneError> {
+    let prefix = match source {
+        Source::Scene { prefix, .. } => prefix.clone(),
+        Source::Mtl { object, .. } => format!("objects[{object}].overrides"),
+    };
+    if has_normal {
+        return Err(ctx.field(
+            format!("{prefix}.normal"),
+            "a dynamic material derives its normals from its changing height: remove `normal`",
+        ));
+    }
+    if params.height_convention == HeightConvention::Depth {
+        return Err(ctx.field(
+            format!("{prefix}.height_convention"),
+            "a dynamic height field is stored as height (white = top): use a height image",
+        ));
+    }
+    let wrap = params.addressing == Addressing::Repeat;
+    crate::dynamic::parse(
+        &DynamicLoader { ctx },
+        &format!("{prefix}.dynamic"),
+        v,
+        rest,
+        wrap,
+    )
 }

@@ -162,6 +162,10 @@ pub struct Material {
     /// Albedo in sRGB.
     pub albedo: Option<Rgba8Image>,
     pub params: MaterialParams,
+    /// The height field that changes over time (docs/dynamic.md); `None`
+    /// for a static material. When set, `height` is its rest field (or a
+    /// 1×1 placeholder of its constant `base`).
+    pub dynamic: Option<crate::dynamic::DynamicHeight>,
     /// Where the images came from (for messages about them later, e.g. an
     /// image the GPU cannot hold); empty for materials built in code.
     pub sources: ImageSources,

@@ -116,6 +116,7 @@ pub fn cobblestone_material() -> Material {
         normal: None,
         albedo: Some(albedo),
         params: MaterialParams::default(),
+        dynamic: None,
         sources: Default::default(),
     }
 }
