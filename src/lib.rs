@@ -7,6 +7,7 @@
 //! files (that is `cobble-scene`) and never calls `ash::Device` directly
 //! (that is `cobble-vk`).
 
+pub mod dynamic;
 pub mod error;
 pub mod gpu;
 pub mod offscreen;

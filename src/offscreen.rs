@@ -41,6 +41,9 @@ pub struct Frame {
     pub aov: Option<Aov>,
     /// GPU time of the scene pass in milliseconds (0 without timestamps).
     pub gpu_ms: f64,
+    /// GPU time of the dynamic height updates before the pass, in
+    /// milliseconds (0 for a static scene or without timestamps).
+    pub update_ms: f64,
 }
 
 /// An image and the host buffer it is copied into.
@@ -129,8 +132,8 @@ impl Offscreen {
 }
 
 impl Renderer {
-    /// Renders `scene` from `view` with `opts` offscreen and reads the
-    /// result back: prepares any pipeline `opts` needs that is missing,
+    /// Renders `scene` from `view` (at `view.time`, which dynamic height
+    /// fields follow) with `opts` offscreen and reads the result back: prepares any pipeline `opts` needs that is missing,
     /// reuses (or, for a new size or output set, creates) the targets,
     /// records the frame, copies colour (and depth and AOVs when asked
     /// for) into readback buffers, submits and waits.
@@ -190,6 +193,7 @@ impl Renderer {
         self.device().wait(done)?;
         self.offscreen_cmd = Some(cmd);
         let gpu_ms = scene.gpu_ms(slot)?.unwrap_or(0.0);
+        let update_ms = scene.update_ms(slot)?.unwrap_or(0.0);
 
         let read = |r: &Readback| -> Result<Vec<u8>> {
             Ok(r.buffer
@@ -227,6 +231,7 @@ impl Renderer {
             depth,
             aov,
             gpu_ms,
+            update_ms,
         })
     }
 }

@@ -41,6 +41,8 @@ pub(crate) struct GpuObject {
 
 pub(crate) struct GpuMaterial {
     pub name: String,
+    /// The per-frame update of a dynamic height field (`None`: static).
+    pub dynamic: Option<crate::dynamic::DynamicGpu>,
     pub textures: MaterialTextures,
     pub params: MaterialParams,
     pub features: Features,
@@ -52,6 +54,9 @@ pub(crate) struct FrameSlot {
     pub uniforms: Vec<Buffer>,
     /// Start and end of the scene pass, when the device has timestamps.
     pub timer: Option<TimestampPool>,
+    /// Start and end of the dynamic height updates, when the scene has a
+    /// dynamic material and the device has timestamps.
+    pub update_timer: Option<TimestampPool>,
     /// The submission that last used this slot (offscreen path).
     pub submitted: Option<SubmitIndex>,
 }
@@ -94,9 +99,15 @@ impl PreparedScene {
                     field,
                     message,
                 })?;
+            let mut textures = texture::prepare(device, normals, m, &mut cache)?;
+            let dynamic = match &m.dynamic {
+                Some(def) => Some(crate::dynamic::prepare(device, m, def, &mut textures)?),
+                None => None,
+            };
             materials.push(GpuMaterial {
                 name: m.name.clone(),
-                textures: texture::prepare(device, normals, m, &mut cache)?,
+                dynamic,
+                textures,
                 params: m.params.clone(),
                 features: Features::of(&m.params, m.albedo.is_some()),
             });
@@ -140,6 +151,7 @@ impl PreparedScene {
             });
         }
         let timestamps = device.adapter().timestamps_on_graphics;
+        let any_dynamic = materials.iter().any(|m| m.dynamic.is_some());
         let frames = (0..FRAMES_IN_FLIGHT)
             .map(|slot| {
                 let uniforms = objects
@@ -157,9 +169,13 @@ impl PreparedScene {
                 let timer = timestamps
                     .then(|| TimestampPool::new(device, &format!("frame {slot} timer"), 2))
                     .transpose()?;
+                let update_timer = (timestamps && any_dynamic)
+                    .then(|| TimestampPool::new(device, &format!("frame {slot} update timer"), 2))
+                    .transpose()?;
                 Ok(FrameSlot {
                     uniforms,
                     timer,
+                    update_timer,
                     submitted: None,
                 })
             })
@@ -270,6 +286,42 @@ impl PreparedScene {
         let slot = self.next_slot;
         self.next_slot = (self.next_slot + 1) % FRAMES_IN_FLIGHT;
         slot
+    }
+
+    /// Whether any material has a dynamic height field (updated by every
+    /// recorded frame).
+    pub fn is_dynamic(&self) -> bool {
+        self.materials.iter().any(|m| m.dynamic.is_some())
+    }
+
+    /// GPU time of the dynamic height updates (compute, normals and mips of
+    /// every dynamic material) last recorded in `slot`, in milliseconds;
+    /// call once that frame's submission has completed. `None` for a
+    /// static scene or a device without timestamps.
+    pub fn update_ms(&self, slot: usize) -> Result<Option<f64>> {
+        let Some(timer) = self.frames.get(slot).and_then(|f| f.update_timer.as_ref()) else {
+            return Ok(None);
+        };
+        let ts = timer.read_ns()?;
+        Ok(Some((ts[1] - ts[0]) / 1e6))
+    }
+
+    /// The stamp state image of material `material` (tests and debugging:
+    /// read it back with `cobble_vk::transfer::read_image`), `None` for a
+    /// static material.
+    pub fn stamp_state(&self, material: usize) -> Option<&Image> {
+        self.materials
+            .get(material)?
+            .dynamic
+            .as_ref()
+            .map(|d| &d.state)
+    }
+
+    /// The height texture material `material` samples (the dynamic one
+    /// for a dynamic material): mip 0 holds the field of the last recorded
+    /// frame once it has completed.
+    pub fn height_image(&self, material: usize) -> Option<&Image> {
+        self.materials.get(material).map(|m| &*m.textures.height)
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in

@@ -33,12 +33,15 @@ use crate::texture;
 /// Background colour (linear), cleared into colour attachment 0.
 pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
 
-/// What a frame is seen from and lit by.
+/// What a frame is seen from and lit by, and when.
 #[derive(Clone, Debug)]
 pub struct View {
     pub camera: Camera,
     pub light: DirLight,
     pub ambient: f32,
+    /// The frame's time in seconds: dynamic height fields are updated to
+    /// it (docs/dynamic.md). [`View::at`] sets it; [`View::of`] is time 0.
+    pub time: f32,
 }
 
 impl View {
@@ -59,6 +62,7 @@ impl View {
                 direction_track: None,
             }),
             ambient: scene.ambient,
+            time: t,
         }
     }
 }
@@ -119,7 +123,8 @@ impl Targets<'_> {
     }
 }
 
-/// One frame to record: its slot of per-frame state, view and shading.
+/// One frame to record: its slot of per-frame state, view (with the
+/// frame's time, [`View::time`]) and shading.
 pub struct FrameInput<'a> {
     /// Frame-in-flight slot, `0..FRAMES_IN_FLIGHT`. The GPU must be done
     /// with the previous frame recorded in this slot.
@@ -132,6 +137,8 @@ pub struct FrameInput<'a> {
 pub struct Renderer {
     device: Device,
     normals: Pipeline,
+    /// The per-frame update of dynamic height fields.
+    dynamic: Pipeline,
     pipelines: PipelineCache,
     /// 1×1 white sRGB texture bound where a material has no albedo.
     white: Image,
@@ -143,10 +150,12 @@ pub struct Renderer {
 impl Renderer {
     pub fn new(device: Device) -> Result<Self> {
         let normals = texture::normals_pipeline(&device)?;
+        let dynamic = crate::dynamic::pipeline(&device)?;
         let white = white_texture(&device)?;
         Ok(Renderer {
             device,
             normals,
+            dynamic,
             pipelines: PipelineCache::default(),
             white,
             offscreen: None,
@@ -189,7 +198,11 @@ impl Renderer {
     }
 
     /// Records one frame of `scene` into `cmd` and `targets`: writes the
-    /// slot's uniforms, resets and writes the slot's two timestamps (when
+    /// slot's uniforms; for a scene with dynamic height fields, records
+    /// their update to `frame.view.time` first (compute, normals, mips;
+    /// outside rendering, timed by the slot's update timestamps, see
+    /// [`PreparedScene::update_ms`]; a static scene records nothing
+    /// there); resets and writes the slot's two timestamps (when
     /// the device has them) around the scene pass, transitions the targets
     /// (see [`Targets`]), then one dynamic-rendering pass drawing every
     /// object. It creates no Vulkan object and fails with
@@ -228,8 +241,31 @@ impl Renderer {
             draws.push(pipeline);
         }
 
-        let slot = &scene.frames[frame.slot];
         cmd.begin_label("frame");
+        if scene.is_dynamic() {
+            let timer = scene.frames[frame.slot].update_timer.as_ref();
+            if let Some(timer) = timer {
+                cmd.reset_queries(timer);
+                cmd.timestamp(timer, 0);
+            }
+            for m in scene.materials.iter_mut() {
+                if let Some(d) = m.dynamic.as_mut() {
+                    cmd.begin_label(&format!("update {}", m.name));
+                    d.record(
+                        cmd,
+                        (&self.dynamic, &self.normals),
+                        &m.textures,
+                        &m.params,
+                        frame.view.time,
+                    );
+                    cmd.end_label();
+                }
+            }
+            if let Some(timer) = timer {
+                cmd.timestamp(timer, 1);
+            }
+        }
+        let slot = &scene.frames[frame.slot];
         if let Some(timer) = &slot.timer {
             cmd.reset_queries(timer);
         }

@@ -117,9 +117,52 @@ pub const NORMALS_BINDINGS: [Binding; 2] = [
     },
 ];
 
+/// Records the derivation of `out`'s level 0 (`level0`, a view of it) from
+/// mip 0 of `height` with `p`'s depth scale, convention and addressing
+/// (`glsl/normals.comp`): moves every level of `height` to `ComputeRead`
+/// and level 0 of `out` to `ComputeWrite`. Used at prepare for static
+/// materials and every frame for dynamic ones.
+pub(crate) fn record_normals(
+    cmd: &mut CommandBuffer,
+    normals: &Pipeline,
+    height: &Image,
+    sampler: &Sampler,
+    out: &Image,
+    level0: &cobble_vk::ImageView,
+    p: &cobble_scene::MaterialParams,
+) {
+    cmd.begin_label("normals from height");
+    cmd.barrier(height, Access::ComputeRead);
+    cmd.barrier_levels(out, Access::ComputeWrite, 0, 1);
+    cmd.bind_pipeline(normals);
+    cmd.push_descriptors(
+        normals,
+        &[
+            Descriptor::Sampled {
+                binding: 0,
+                view: height.view(),
+                sampler: sampler.raw(),
+            },
+            Descriptor::Storage {
+                binding: 1,
+                view: level0.raw(),
+            },
+        ],
+    );
+    let push = NormalsPush {
+        depth_scale: p.depth_scale,
+        height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
+        wrap: (p.addressing == Addressing::Repeat) as i32,
+        pad: 0,
+    };
+    cmd.push_constants(normals, bytemuck::bytes_of(&push));
+    cmd.dispatch(out.width().div_ceil(8), out.height().div_ceil(8), 1);
+    cmd.end_label();
+}
+
 /// Builds mips 1.. of `image` from its level 0 (written by the commands
 /// before); leaves every level in state `last`.
-fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
+pub(crate) fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
     let mips = image.mips();
     if mips > 1 {
         cmd.barrier_levels(image, Access::TransferWrite, 1, mips - 1);
@@ -293,33 +336,7 @@ pub fn prepare(
         (None, None) => {
             let img = color_image(device, material, h.width, h.height, ColorKind::Derived)?;
             let level0 = keep_view.insert(img.level_view(0)?);
-            cmd.begin_label("normals from height");
-            cmd.barrier(&height, Access::ComputeRead);
-            cmd.barrier_levels(&img, Access::ComputeWrite, 0, 1);
-            cmd.bind_pipeline(normals);
-            cmd.push_descriptors(
-                normals,
-                &[
-                    Descriptor::Sampled {
-                        binding: 0,
-                        view: height.view(),
-                        sampler: sampler.raw(),
-                    },
-                    Descriptor::Storage {
-                        binding: 1,
-                        view: level0.raw(),
-                    },
-                ],
-            );
-            let push = NormalsPush {
-                depth_scale: p.depth_scale,
-                height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
-                wrap: (p.addressing == Addressing::Repeat) as i32,
-                pad: 0,
-            };
-            cmd.push_constants(normals, bytemuck::bytes_of(&push));
-            cmd.dispatch(h.width.div_ceil(8), h.height.div_ceil(8), 1);
-            cmd.end_label();
+            record_normals(&mut cmd, normals, &height, &sampler, &img, level0, p);
             cmd.barrier(&height, Access::FragmentSampled);
             build_mips(&mut cmd, &img, Access::FragmentSampled);
             Arc::new(img)

@@ -110,9 +110,21 @@ pub fn pixel_samples(aov: &cobble::Aov, lod_max: f32) -> Vec<cobble_truth::metri
 /// bounded here by 1/256, plus 1e-4 for f32 arithmetic.
 pub fn check_height_equation(scene: &Scene, aov: &Aov, object: usize) -> usize {
     let material = scene.objects[object].material;
-    let chain = cobble_truth::MipChain::new(cobble_truth::HeightField::of_material(
-        &scene.materials[material],
-    ));
+    let field = cobble_truth::HeightField::of_material(&scene.materials[material]);
+    check_height_equation_field(scene, aov, object, field)
+}
+
+/// [`check_height_equation`] against a given mip-0 `field` (e.g. a
+/// dynamic height texture read back from the GPU) instead of the
+/// material's map; the mip chain is built from it as the GPU blits build it.
+pub fn check_height_equation_field(
+    scene: &Scene,
+    aov: &Aov,
+    object: usize,
+    field: cobble_truth::HeightField,
+) -> usize {
+    let material = scene.objects[object].material;
+    let chain = cobble_truth::MipChain::new(field);
     let p = &scene.materials[material].params;
     let ch = |n: &str| aov.channel(n).unwrap();
     let (eu, ev, pu, pv) = (ch("entry.u"), ch("entry.v"), ch("ppd.u"), ch("ppd.v"));

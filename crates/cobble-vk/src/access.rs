@@ -25,6 +25,9 @@ pub enum Access {
     ComputeRead,
     /// Written as a storage image/buffer by compute shaders.
     ComputeWrite,
+    /// Read and written in place as a storage image by compute shaders
+    /// (state that a pass updates from its previous value).
+    ComputeReadWrite,
     /// Read by the host after the GPU wrote it.
     HostRead,
     /// General layout, any shader/transfer use (test and debug paths).
@@ -46,6 +49,7 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
         Access::FragmentSampled => (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
         Access::ComputeRead     => (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ | A::SHADER_STORAGE_READ, L::SHADER_READ_ONLY_OPTIMAL),
         Access::ComputeWrite    => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
+        Access::ComputeReadWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE, L::GENERAL),
         Access::HostRead        => (S::HOST, A::HOST_READ, L::GENERAL),
         Access::General         => (S::ALL_COMMANDS, A::MEMORY_READ | A::MEMORY_WRITE, L::GENERAL),
     }
@@ -59,6 +63,7 @@ pub fn writes(a: Access) -> bool {
             | Access::ColorAttachment
             | Access::DepthAttachment
             | Access::ComputeWrite
+            | Access::ComputeReadWrite
             | Access::General
     )
 }

@@ -307,6 +307,19 @@ impl Device {
         Ok(())
     }
 
+    /// The features of `format` for optimally tiled images on this device
+    /// (storage, linear filtering, blits, ...).
+    pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
+        // SAFETY: the physical device belongs to this instance.
+        unsafe {
+            self.shared
+                .instance
+                .raw
+                .get_physical_device_format_properties(self.shared.adapter.raw, format)
+        }
+        .optimal_tiling_features
+    }
+
     /// Number of handles waiting for the GPU before destruction.
     pub fn pending_destruction(&self) -> usize {
         self.shared.garbage.lock().map(|g| g.len()).unwrap_or(0)
