@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use cobble::renderer::View;
 use cobble::scene::{load_scene, parse_scene, Scene};
-use cobble::{Aov, Frame, Method, RenderOptions, Renderer};
+use cobble::{Frame, Method, RenderOptions, Renderer};
 
 fn data(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(p)
