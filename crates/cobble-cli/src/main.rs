@@ -438,8 +438,10 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 eprintln!("note: {n}");
             }
             let args = view::ViewArgs {
-                scene: scene_path.clone(),
-                builtin: builtin.clone(),
+                title: match scene_path {
+                    Some(p) => format!("cobble — {}", p.display()),
+                    None => format!("cobble — {builtin}"),
+                },
                 width: *width,
                 height: *height,
                 method: method.0,
@@ -537,11 +539,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                     frame.gpu_ms
                 );
                 match &progress {
-                    Some(bar) => {
+                    // A bar on a terminal; one line per frame otherwise.
+                    Some(bar) if !bar.is_hidden() => {
                         bar.set_message(msg);
                         bar.inc(1);
                     }
-                    None => eprintln!("{msg}"),
+                    _ => eprintln!("{msg}"),
                 }
             }
             if let Some(bar) = progress {

@@ -61,6 +61,11 @@ pub struct AdapterInfo {
 }
 
 impl AdapterInfo {
+    /// The raw physical device handle (for libraries that take it).
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.raw
+    }
+
     /// True when every required feature is present and the API is ≥ 1.3.
     pub fn suitable(&self) -> bool {
         self.api_version >= vk::API_VERSION_1_3 && self.features.iter().all(|(_, ok)| *ok)
@@ -102,6 +107,8 @@ pub struct Instance {
     messenger: vk::DebugUtilsMessengerEXT,
     log: Arc<ValidationLog>,
     validation: bool,
+    /// The extensions of `InstanceDesc::extensions` (debug utils aside).
+    extensions: Vec<&'static CStr>,
 }
 
 unsafe extern "system" fn messenger_callback(
@@ -224,12 +231,27 @@ impl Instance {
             messenger,
             log,
             validation: desc.validation,
+            extensions: desc.extensions.clone(),
         })
+    }
+
+    /// Escape hatch for libraries that take raw handles (a UI renderer's
+    /// allocator).
+    ///
+    /// # Safety
+    /// The caller must not destroy the instance or objects cobble owns.
+    pub unsafe fn raw(&self) -> &ash::Instance {
+        &self.raw
     }
 
     /// The log the messenger writes into.
     pub fn log(&self) -> &Arc<ValidationLog> {
         &self.log
+    }
+
+    /// Whether `name` was among the extensions the instance was created with.
+    pub fn has_extension(&self, name: &CStr) -> bool {
+        self.extensions.contains(&name)
     }
 
     /// Whether the validation layer is enabled.

@@ -144,8 +144,12 @@ impl CameraControl {
         };
     }
 
-    /// The camera to render with (the home camera's lens).
+    /// The camera to render with (the home camera's lens): the scene's
+    /// camera itself, bit for bit, until the user moves.
     pub fn camera(&self) -> Camera {
+        if !self.user_moved {
+            return self.home.clone();
+        }
         Camera {
             position: self.eye,
             target: self.target(),

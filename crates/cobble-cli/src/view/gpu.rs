@@ -28,6 +28,14 @@ use cobble::{PreparedScene, Renderer, TargetFormats, FRAMES_IN_FLIGHT};
 use super::panel::Params;
 use super::PresentArg;
 
+/// What a drawn frame reports: the GPU milliseconds of the scene and UI
+/// passes of the slot's previous frame, and the screenshot if asked.
+pub struct Drawn {
+    pub scene_ms: f32,
+    pub ui_ms: f32,
+    pub shot: Option<Shot>,
+}
+
 /// A finished screenshot request: RGBA8 pixels.
 pub struct Shot {
     pub width: u32,
@@ -38,6 +46,9 @@ pub struct Shot {
 pub struct Gpu {
     egui: ManuallyDrop<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>>,
     egui_pool: vk::CommandPool,
+    /// egui texture changes not yet applied (kept across frames that draw
+    /// nothing, so a minimised window loses no upload).
+    egui_pending: egui::TexturesDelta,
     /// egui texture ids to free at the next idle point.
     egui_free: Vec<egui::TextureId>,
     swapchain: ManuallyDrop<Swapchain>,
@@ -130,6 +141,7 @@ impl Gpu {
         let mut gpu = Gpu {
             egui: ManuallyDrop::new(egui),
             egui_pool,
+            egui_pending: egui::TexturesDelta::default(),
             egui_free: Vec::new(),
             swapchain: ManuallyDrop::new(swapchain),
             depth: None,
@@ -150,7 +162,10 @@ impl Gpu {
     }
 
     fn make_depth(&mut self) -> anyhow::Result<()> {
-        let (w, h) = self.swapchain.extent();
+        let vk::Extent2D {
+            width: w,
+            height: h,
+        } = self.swapchain.extent();
         self.depth = None;
         if w > 0 && h > 0 {
             self.depth = Some(Image::new(
@@ -166,6 +181,13 @@ impl Gpu {
             )?);
         }
         Ok(())
+    }
+
+    /// Takes egui's texture changes into the pending set (applied by the
+    /// next frame that draws; dropped with `self` otherwise).
+    pub fn queue_ui_textures(&mut self, ui: &mut egui::FullOutput) {
+        self.egui_pending
+            .append(std::mem::take(&mut ui.textures_delta));
     }
 
     /// Marks the swapchain for recreation before the next frame.
@@ -202,14 +224,17 @@ impl Gpu {
         size: (u32, u32),
         view: &View,
         shading: &Shading,
-        ui: &egui::FullOutput,
+        ui: egui::FullOutput,
         egui_ctx: &egui::Context,
         screenshot: bool,
-    ) -> anyhow::Result<Option<((f32, f32), Option<Shot>)>> {
+    ) -> anyhow::Result<Option<Drawn>> {
+        let mut ui = ui;
+        self.queue_ui_textures(&mut ui);
         if size.0 == 0 || size.1 == 0 {
             return Ok(None);
         }
-        if self.stale || self.swapchain.extent() != size {
+        let extent = self.swapchain.extent();
+        if self.stale || (extent.width, extent.height) != size {
             self.swapchain.recreate(size.0, size.1)?;
             self.make_depth()?;
             self.stale = false;
@@ -218,10 +243,11 @@ impl Gpu {
             self.stale = true;
             return Ok(None);
         };
-        if acquired.suboptimal {
+        if acquired.suboptimal() {
             self.stale = true;
         }
-        let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
+        // The swapchain's slot: its previous frame has completed.
+        let slot = acquired.slot();
         let timings = if self.frame >= FRAMES_IN_FLIGHT as u64 {
             self.timings(slot)
         } else {
@@ -231,17 +257,24 @@ impl Gpu {
             .prepare_pipelines(&self.prepared, shading, self.formats())?;
 
         // egui textures: change only with nothing in flight.
-        if !ui.textures_delta.set.is_empty() || !self.egui_free.is_empty() {
+        if !self.egui_pending.set.is_empty() || !self.egui_free.is_empty() {
             self.device().wait_idle()?;
             for id in std::mem::take(&mut self.egui_free) {
                 self.egui.free_texture(id)?;
             }
-            let queue = self.device().queue();
-            for (id, deltas) in &ui.textures_delta.set {
-                for delta in deltas {
-                    self.egui.set_texture(queue, self.egui_pool, *id, delta)?;
-                }
-            }
+            let (egui, pool, pending) = (&mut self.egui, self.egui_pool, &self.egui_pending);
+            // SAFETY: egui's upload waits for its queue to idle before it
+            // returns, and its images are its own.
+            unsafe {
+                self.renderer.device().with_queue(|queue| {
+                    for (id, deltas) in &pending.set {
+                        for delta in deltas {
+                            egui.set_texture(queue, pool, *id, delta)?;
+                        }
+                    }
+                    Ok::<_, egui_ash_renderer::RendererError>(())
+                })??
+            };
         }
         self.egui_free
             .extend(ui.textures_delta.free.iter().copied());
@@ -329,7 +362,11 @@ impl Gpu {
             }
             None => None,
         };
-        Ok(Some((timings, shot)))
+        Ok(Some(Drawn {
+            scene_ms: timings.0,
+            ui_ms: timings.1,
+            shot,
+        }))
     }
 
     /// Waits for the GPU (before dropping, or before replacing the scene).
@@ -345,6 +382,7 @@ fn is_srgb(f: vk::Format) -> bool {
 impl Drop for Gpu {
     fn drop(&mut self) {
         let _ = self.device().wait_idle();
+        self.egui_pending.clear();
         // SAFETY: the device is idle; each field is dropped exactly once,
         // egui's resources and the swapchain before the device (dropped
         // with `renderer` after this body), the surface after it below.

@@ -37,8 +37,8 @@ pub enum PresentArg {
 
 /// What `cobble view` was asked for.
 pub struct ViewArgs {
-    pub scene: Option<PathBuf>,
-    pub builtin: String,
+    /// The window title (the scene's name).
+    pub title: String,
     pub width: u32,
     pub height: u32,
     pub method: Method,
