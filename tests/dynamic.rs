@@ -277,3 +277,48 @@ fn static_scenes_record_no_update() {
     drop((p, r));
     common::assert_clean(&d);
 }
+
+/// The per-frame cost of the update against the scene pass for the puddle
+/// scene at 512² and 2048² fields (256² frames, median of 10 frames); run
+/// with `--ignored --nocapture` (docs/dynamic.md quotes it).
+#[test]
+#[ignore]
+fn update_cost_against_the_scene_pass() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/puddle-ripples.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let o = RenderOptions {
+        width: 256,
+        height: 256,
+        ..Default::default()
+    };
+    for size in [512, 2048] {
+        let s = parse_scene(
+            &path,
+            &text.replace("size = 512", &format!("size = {size}")),
+        )
+        .unwrap();
+        let mut p = r.prepare(&s, &o).unwrap();
+        let (mut up, mut pass) = (Vec::new(), Vec::new());
+        for k in 0..11 {
+            let f = r
+                .render(&mut p, &at(&s, 1.0 + k as f32 / 60.0), &o)
+                .unwrap();
+            if k > 0 {
+                up.push(f.update_ms);
+                pass.push(f.gpu_ms);
+            }
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (u, g) = (median(&mut up), median(&mut pass));
+        eprintln!(
+            "field {size}²: update {u:.2} ms, scene pass {g:.2} ms, ratio {:.2}",
+            u / g
+        );
+    }
+    common::assert_clean(&d);
+}

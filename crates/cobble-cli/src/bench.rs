@@ -48,19 +48,22 @@ pub struct Row {
     pub width: u32,
     pub height: u32,
     pub gpu_ms: f64,
+    /// GPU time of the dynamic height update before the pass (median, ms;
+    /// 0 for a static scene).
+    pub update_ms: f64,
     pub ns_per_pixel: f64,
     pub steps_mean: f64,
     pub report: Report,
     pub flip_mean: f64,
 }
 
-pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean";
+pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean,update_ms";
 
 impl Row {
     fn csv(&self) -> String {
         let r = &self.report;
         format!(
-            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5}",
+            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5},{:.4}",
             self.scene,
             self.method.name(),
             self.samples,
@@ -78,7 +81,8 @@ impl Row {
             r.depth.p99,
             r.visibility.mean,
             r.visibility.p99,
-            self.flip_mean
+            self.flip_mean,
+            self.update_ms
         )
     }
 }
@@ -250,7 +254,17 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
         let view = View::of(scene);
         let object = &scene.objects[0];
         let material = &scene.materials[object.material];
-        let field = HeightField::of_material(material);
+        // A dynamic material is checked against its field at the view's
+        // time (the CPU model equals the GPU's texels to f32 rounding).
+        let field = match &material.dynamic {
+            Some(d) => HeightField {
+                width: d.size as usize,
+                height: d.size as usize,
+                data: d.field(view.time).iter().map(|h| *h as f64).collect(),
+                wrap: material.params.addressing == cobble::scene::Addressing::Repeat,
+            },
+            None => HeightField::of_material(material),
+        };
         let ds = material.params.depth_scale as f64;
         let reference = renderer.render(
             &mut prepared,
@@ -279,10 +293,12 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                 // Warm-up: the first draw pays the driver's shader compile.
                 renderer.render(&mut prepared, &view, &opts)?;
                 let mut times = Vec::with_capacity(args.frames);
+                let mut updates = Vec::with_capacity(args.frames);
                 let mut last = None;
                 for _ in 0..args.frames.max(1) {
                     let f = renderer.render(&mut prepared, &view, &opts)?;
                     times.push(f.gpu_ms);
+                    updates.push(f.update_ms);
                     last = Some(f);
                 }
                 let colour = last.context("no frame")?;
@@ -303,6 +319,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                     width: args.size,
                     height: args.size,
                     gpu_ms,
+                    update_ms: median(updates),
                     ns_per_pixel: gpu_ms * 1e6 / (args.size as f64 * args.size as f64),
                     steps_mean,
                     report,
@@ -396,15 +413,21 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
             .fold(f64::INFINITY, f64::min)
             .max(1e-9);
         md.push_str(&format!(
-            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | samples | time (× fastest) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | samples | time (× fastest) | update (ms) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         ));
         for (i, r) in rs.iter().enumerate() {
             let e = &r.report;
             md.push_str(&format!(
-                "| {} | {} | {:.2} | {:.1} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2}% | {:.4} | {:.3} | {:.4} | {} |\n",
+                "| {} | {} | {:.2} | {} | {:.1} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2}% | {:.4} | {:.3} | {:.4} | {} |\n",
                 r.method.name(),
                 r.samples,
                 r.gpu_ms / fastest,
+                // Empty for a static scene (no update recorded).
+                if r.update_ms > 0.0 {
+                    format!("{:.3}", r.update_ms)
+                } else {
+                    String::new()
+                },
                 r.steps_mean,
                 e.texel.p50,
                 e.texel.p95,
