@@ -1450,6 +1450,7 @@ impl<'a> Doc<'a> {
                 normal: None,
                 albedo: None,
                 params: flat,
+                dynamic: None,
                 sources: ImageSources::default(),
             });
         };
@@ -1532,6 +1533,7 @@ impl<'a> Doc<'a> {
             normal,
             albedo,
             params,
+            dynamic: None,
             sources,
         })
     }

@@ -8,6 +8,7 @@
 pub mod anim;
 pub mod aov;
 mod def;
+pub mod dynamic;
 pub mod error;
 mod file;
 pub mod gltf;
@@ -24,6 +25,7 @@ mod vector;
 
 pub use self::gltf::load_gltf_scene;
 pub use aov::Aov;
+pub use dynamic::DynamicHeight;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
 pub use load::{load_scene, parse_scene};

@@ -146,6 +146,7 @@ pub fn cobblestone_material() -> Material {
         normal: None,
         albedo: Some(albedo),
         params: MaterialParams::default(),
+        dynamic: None,
         sources: Default::default(),
     }
 }
