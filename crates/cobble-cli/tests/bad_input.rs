@@ -318,3 +318,38 @@ fn images_beyond_device_limits() {
         expect_error(name, &text, &[field, size, "16384", ".png"]);
     }
 }
+
+#[test]
+fn bad_dynamic_height_sources() {
+    let with = |table: &str| {
+        GOOD.replace(
+            "depth_scale = 0.05\n",
+            &format!("depth_scale = 0.05\n{table}\n"),
+        )
+    };
+    let cases = [
+        (
+            "dyn_kind.toml",
+            "[materials.m.dynamic]\nvortex = []",
+            "materials.m.dynamic",
+        ),
+        (
+            "dyn_wavelength.toml",
+            "[materials.m.dynamic]\nwaves = [{ direction = [1.0, 0.0], wavelength = -0.5, amplitude = 0.1, speed = 0.1 }]",
+            "wavelength",
+        ),
+        (
+            "dyn_nan.toml",
+            "[materials.m.dynamic]\nwaves = [{ direction = [1.0, 0.0], wavelength = 0.5, amplitude = nan, speed = 0.1 }]",
+            "amplitude",
+        ),
+        (
+            "dyn_brush.toml",
+            "[materials.m.dynamic.stamp]\nfootprint = \"no_such_foot.png\"\nsize = [0.1, 0.1]\ninterval = 0.5\npath = { times = [0.0, 1.0], values = [[0.1, 0.1], [0.9, 0.9]] }",
+            "no_such_foot.png",
+        ),
+    ];
+    for (name, table, needle) in cases {
+        expect_error(name, &with(table), &[needle]);
+    }
+}

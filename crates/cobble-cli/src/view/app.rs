@@ -273,6 +273,7 @@ impl App<'_> {
         let Some(super::gpu::Drawn {
             scene_ms,
             ui_ms,
+            update_ms,
             shot,
         }) = drawn
         else {
@@ -284,7 +285,7 @@ impl App<'_> {
             }
             return Ok(());
         };
-        self.timings.push(scene_ms, ui_ms);
+        self.timings.push(scene_ms, ui_ms, update_ms);
         self.drawn += 1;
         if let Some(shot) = shot {
             self.screenshot_now = false;

@@ -33,6 +33,9 @@ use super::PresentArg;
 pub struct Drawn {
     pub scene_ms: f32,
     pub ui_ms: f32,
+    /// Dynamic height updates (compute, normals, mips); `None` for a
+    /// static scene.
+    pub update_ms: Option<f32>,
     pub shot: Option<Shot>,
 }
 
@@ -205,13 +208,19 @@ impl Gpu {
 
     /// GPU milliseconds of the scene and UI passes of the frame last
     /// recorded in the slot the next frame will use (complete by then).
-    fn timings(&self, slot: usize) -> (f32, f32) {
+    fn timings(&self, slot: usize) -> (f32, f32, Option<f32>) {
         let scene = self.prepared.gpu_ms(slot).ok().flatten().unwrap_or(0.0) as f32;
+        let update = self
+            .prepared
+            .update_ms(slot)
+            .ok()
+            .flatten()
+            .map(|v| v as f32);
         let ui = self.ui_timers[slot]
             .as_ref()
             .and_then(|t| t.read_ns().ok())
             .map_or(0.0, |ts| ((ts[1] - ts[0]) / 1e6) as f32);
-        (scene, ui)
+        (scene, ui, update)
     }
 
     /// Draws one frame of size `size` (the window's). Returns `Ok(None)`
@@ -251,7 +260,7 @@ impl Gpu {
         let timings = if self.frame >= FRAMES_IN_FLIGHT as u64 {
             self.timings(slot)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, None)
         };
         self.renderer
             .prepare_pipelines(&self.prepared, shading, self.formats())?;
@@ -365,6 +374,7 @@ impl Gpu {
         Ok(Some(Drawn {
             scene_ms: timings.0,
             ui_ms: timings.1,
+            update_ms: timings.2,
             shot,
         }))
     }

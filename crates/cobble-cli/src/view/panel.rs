@@ -40,10 +40,18 @@ pub struct Params {
 pub struct Timings {
     pub scene: VecDeque<f32>,
     pub ui: VecDeque<f32>,
+    /// Dynamic height updates (empty for a static scene).
+    pub update: VecDeque<f32>,
 }
 
 impl Timings {
-    pub fn push(&mut self, scene: f32, ui: f32) {
+    pub fn push(&mut self, scene: f32, ui: f32, update: Option<f32>) {
+        if let Some(u) = update {
+            if self.update.len() == HISTORY {
+                self.update.pop_front();
+            }
+            self.update.push_back(u);
+        }
         for (q, v) in [(&mut self.scene, scene), (&mut self.ui, ui)] {
             if q.len() == HISTORY {
                 q.pop_front();
@@ -292,18 +300,24 @@ fn material_ui(ui: &mut egui::Ui, p: &mut MaterialParams) -> bool {
 /// GPU time per pass with a small history plot.
 fn timings_ui(ui: &mut egui::Ui, t: &Timings, fps: f32) {
     let last = |q: &VecDeque<f32>| q.back().copied().unwrap_or(0.0);
+    let update = match t.update.back() {
+        Some(u) => format!(" · height update {u:.2} ms"),
+        None => String::new(),
+    };
     ui.label(format!(
-        "GPU scene {:.2} ms · UI {:.2} ms · {fps:.0} fps",
+        "GPU scene {:.2} ms · UI {:.2} ms{update} · {fps:.0} fps",
         last(&t.scene),
         last(&t.ui)
     ));
     let (rect, _) = ui.allocate_exact_size(egui::vec2(230.0, 60.0), egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(24));
-    let max = t.scene.iter().chain(&t.ui).fold(1e-3f32, |a, &b| a.max(b));
+    let all = t.scene.iter().chain(&t.ui).chain(&t.update);
+    let max = all.fold(1e-3f32, |a, &b| a.max(b));
     for (q, color) in [
         (&t.scene, egui::Color32::from_rgb(240, 160, 60)),
         (&t.ui, egui::Color32::from_rgb(90, 170, 250)),
+        (&t.update, egui::Color32::from_rgb(120, 220, 120)),
     ] {
         let points: Vec<egui::Pos2> = q
             .iter()
@@ -317,7 +331,9 @@ fn timings_ui(ui: &mut egui::Ui, t: &Timings, fps: f32) {
             .collect();
         painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, color)));
     }
-    ui.label(format!("plot: last {HISTORY} frames, top = {max:.2} ms"));
+    ui.label(format!(
+        "plot: last {HISTORY} frames (orange scene, blue UI, green height update), top = {max:.2} ms"
+    ));
 }
 
 #[cfg(test)]
