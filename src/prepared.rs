@@ -93,13 +93,7 @@ impl PreparedScene {
         let mut cache = TextureCache::default();
         let mut materials = Vec::new();
         for m in &scene.materials {
-            m.params
-                .validate()
-                .map_err(|(field, message)| RenderError::Material {
-                    material: m.name.clone(),
-                    field,
-                    message,
-                })?;
+            validate(&m.name, &m.params)?;
             let mut textures = texture::prepare(device, normals, m, &mut cache)?;
             let dynamic = match &m.dynamic {
                 Some(def) => Some(crate::dynamic::prepare(device, m, def, &mut textures)?),
@@ -270,13 +264,7 @@ impl PreparedScene {
             .materials
             .get_mut(material)
             .ok_or_else(|| RenderError::Scene(format!("no material {material}")))?;
-        params
-            .validate()
-            .map_err(|(field, message)| RenderError::Material {
-                material: m.name.clone(),
-                field,
-                message,
-            })?;
+        validate(&m.name, &params)?;
         m.features = Features::of(&params, m.textures.albedo.is_some());
         m.params = params;
         Ok(())
@@ -335,4 +323,15 @@ impl PreparedScene {
         let ts = timer.read_ns()?;
         Ok(Some((ts[1] - ts[0]) / 1e6))
     }
+}
+
+/// A material's parameters checked as at load time, the error naming it.
+fn validate(material: &str, params: &MaterialParams) -> Result<()> {
+    params
+        .validate()
+        .map_err(|(field, message)| RenderError::Material {
+            material: material.to_string(),
+            field,
+            message,
+        })
 }

@@ -200,14 +200,7 @@ mod tests {
     use super::*;
 
     fn cam() -> Camera {
-        Camera {
-            position: Vec3::new(0.0, 1.6, 1.6),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 45.0,
-            near: 0.05,
-            far: 50.0,
-        }
+        cobble::scene::Scene::plane().camera
     }
 
     #[test]
