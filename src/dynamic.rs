@@ -14,7 +14,10 @@
 //!    everywhere a wave runs; a partial update is not implemented).
 //!
 //! Every barrier comes from the access table; the images end in
-//! `FragmentSampled`. A static material records nothing per frame.
+//! `FragmentSampled`. A static material records nothing per frame, and a
+//! dynamic one nothing in a frame whose field equals the one last written
+//! (the same time; or no waves, no ripple started yet and no new press —
+//! a stamp-only field between presses).
 //!
 //! Format: the height is `R32_SFLOAT` (exact f32 heights, so the CPU model
 //! of `cobble_scene::dynamic` can be compared texel by texel), which
@@ -124,6 +127,11 @@ pub(crate) struct DynamicGpu {
     normal_level0: ImageView,
     /// Presses applied to `state`; `None` until its first clear.
     applied: Option<usize>,
+    /// The time the height was last written for.
+    written_at: Option<f32>,
+    /// Updates recorded so far (frames whose field was unchanged record
+    /// none).
+    pub(crate) writes: u64,
 }
 
 /// A creation error of one of the material's images.
@@ -256,6 +264,8 @@ pub(crate) fn prepare(
         height_level0: height.level_view(0)?,
         normal_level0: normal.level_view(0)?,
         applied: None,
+        written_at: None,
+        writes: 0,
     };
     textures.height = height;
     textures.normal = normal;
@@ -263,6 +273,14 @@ pub(crate) fn prepare(
 }
 
 impl DynamicGpu {
+    /// Whether the analytic part is the same at `a` and `b`: no waves,
+    /// and no ripple started by either time (a started ripple changes
+    /// every frame). The stamps are compared by their press count.
+    fn unchanged_between(&self, a: f32, b: f32) -> bool {
+        let d = &self.def;
+        a == b || (d.waves.is_empty() && d.ripples.iter().all(|r| a < r.time && b < r.time))
+    }
+
     /// Records the update of the field to time `t` (module doc): the
     /// height's mip 0, the normals from it, and both mip chains, leaving
     /// both images in `FragmentSampled`.
@@ -277,6 +295,14 @@ impl DynamicGpu {
         let (update, normals) = pipelines;
         let (height, normal) = (&textures.height, &textures.normal);
         let target = self.def.presses_at(t);
+        if let Some(last) = self.written_at {
+            if self.applied == Some(target) && self.unchanged_between(last, t) {
+                // The field is the one already written: nothing to do.
+                return;
+            }
+        }
+        self.written_at = Some(t);
+        self.writes += 1;
         let begin = match self.applied {
             Some(a) if a <= target => a,
             _ => {

@@ -283,6 +283,16 @@ impl PreparedScene {
         self.materials.iter().any(|m| m.dynamic.is_some())
     }
 
+    /// Dynamic height updates recorded so far, over all materials: a frame
+    /// whose field equals the one last written records none (docs/dynamic.md).
+    pub fn dynamic_writes(&self) -> u64 {
+        self.materials
+            .iter()
+            .filter_map(|m| m.dynamic.as_ref())
+            .map(|d| d.writes)
+            .sum()
+    }
+
     /// GPU time of the dynamic height updates (compute, normals and mips of
     /// every dynamic material) last recorded in `slot`, in milliseconds;
     /// call once that frame's submission has completed. `None` for a

@@ -322,3 +322,34 @@ fn update_cost_against_the_scene_pass() {
     }
     common::assert_clean(&d);
 }
+
+/// Only what changes is updated: a stamp-only field between presses, and
+/// the same time again, record no update; a new press does, and the
+/// picture follows it.
+#[test]
+fn unchanged_fields_record_no_update() {
+    let stamps_only = STAMPS.replace(
+        "waves = [{ direction = [1, 1], wavelength = 0.7071, amplitude = 0.02, speed = 0.05 }]\n",
+        "",
+    );
+    let s = scene(&stamps_only);
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut p = r.prepare(&s, &opts(false)).unwrap();
+    let a = r.render(&mut p, &at(&s, 0.3), &opts(false)).unwrap();
+    assert_eq!(p.dynamic_writes(), 1);
+    // 0.3 s and 0.45 s lie between the presses at 0.25 and 0.5 s.
+    let b = r.render(&mut p, &at(&s, 0.45), &opts(false)).unwrap();
+    let c = r.render(&mut p, &at(&s, 0.45), &opts(false)).unwrap();
+    assert_eq!(p.dynamic_writes(), 1, "an unchanged field was rewritten");
+    assert!(a.rgba8 == b.rgba8 && b.rgba8 == c.rgba8);
+    let e = r.render(&mut p, &at(&s, 0.55), &opts(false)).unwrap();
+    assert_eq!(p.dynamic_writes(), 2, "a new press recorded no update");
+    assert!(e.rgba8 != b.rgba8, "the press at 0.5 s changed nothing");
+    // And the skipped frames equal a fresh render of their time.
+    let mut fresh = r.prepare(&s, &opts(false)).unwrap();
+    let f = r.render(&mut fresh, &at(&s, 0.45), &opts(false)).unwrap();
+    assert!(f.rgba8 == c.rgba8);
+    drop((p, fresh, r));
+    common::assert_clean(&d);
+}
