@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 /// A private X server, killed on drop.
@@ -14,11 +15,15 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Xvfb {
-        // A display number no other test (or user) holds: the lock file
-        // is Xvfb's own claim, so a taken number just fails and we move on.
-        let base = 200 + (std::process::id() % 400) * 8;
-        for n in base..base + 64 {
-            if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+        // Display numbers: a range per test process, one number per try
+        // (tests in this process run in parallel and must not race for
+        // one); the server is ours once its lock file holds its pid.
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let base = 200 + (std::process::id() % 400) * 16;
+        for _ in 0..64 {
+            let n = base + NEXT.fetch_add(1, Ordering::SeqCst);
+            let lock = PathBuf::from(format!("/tmp/.X{n}-lock"));
+            if lock.exists() {
                 continue;
             }
             let child = Command::new("Xvfb")
@@ -40,18 +45,25 @@ impl Xvfb {
                 ),
             };
             let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+            let pid = child.id().to_string();
+            let ours = |lock: &Path| std::fs::read_to_string(lock).is_ok_and(|t| t.trim() == pid);
             let start = Instant::now();
+            let mut ready = false;
             while start.elapsed() < Duration::from_secs(20) {
                 if let Ok(Some(_)) = child.try_wait() {
                     break; // display taken: try the next
                 }
-                if socket.exists() {
-                    return Xvfb {
-                        child,
-                        display: format!(":{n}"),
-                    };
+                if socket.exists() && ours(&lock) {
+                    ready = true;
+                    break;
                 }
                 std::thread::sleep(Duration::from_millis(50));
+            }
+            if ready {
+                return Xvfb {
+                    child,
+                    display: format!(":{n}"),
+                };
             }
             let _ = child.kill();
             let _ = child.wait();
@@ -148,6 +160,7 @@ fn screenshot_after_30_frames_matches_the_golden() {
     clean(&o);
     let golden = rgb(&root().join("tests/goldens/sidewalk.png"));
     let f = mean_flip(&rgb(&shot), &golden);
+    eprintln!("viewer vs golden: mean FLIP {f:.5}");
     assert!(f < 0.005, "viewer vs golden: mean FLIP {f}");
 
     let render = tmp("sidewalk-render.png");
@@ -169,6 +182,7 @@ fn screenshot_after_30_frames_matches_the_golden() {
         .map(|(p, q)| p.abs_diff(*q))
         .max()
         .unwrap();
+    eprintln!("viewer vs render: max channel difference {max}");
     assert!(max <= 1, "viewer vs render: max channel difference {max}");
 }
 

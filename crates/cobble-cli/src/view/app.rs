@@ -164,7 +164,6 @@ impl App<'_> {
             self.clock_speed = self.params.speed;
         }
         if !self.params.paused && self.drawn > 0 {
-            self.clock_steps += 1;
             self.clock_wall += wall as f64;
         }
         // Fixed steps with `--frames`: frame k of a run is at exactly
@@ -287,6 +286,11 @@ impl App<'_> {
         };
         self.timings.push(scene_ms, ui_ms, update_ms);
         self.drawn += 1;
+        // The fixed clock counts frames drawn, not frames tried: a frame
+        // the swapchain could not take does not move the animation.
+        if !self.params.paused {
+            self.clock_steps += 1;
+        }
         if let Some(shot) = shot {
             self.screenshot_now = false;
             let path = self
