@@ -201,7 +201,7 @@ impl<T: Keyable> Track<T> {
         }
         same_hemisphere(&mut values, None);
         let tangents = if interpolation == Interpolation::Cubic {
-            catmull_rom(&times, &values)
+            catmull_rom(&times, &values, looping == Looping::Repeat)
         } else {
             Vec::new()
         };
@@ -394,14 +394,24 @@ fn same_hemisphere<T: Keyable>(values: &mut [T], mut tangents: Option<&mut [(T, 
 }
 
 /// Catmull-Rom tangents over non-uniform keys (zero at the ends); the
-/// keys are already on one hemisphere ([`same_hemisphere`]).
-fn catmull_rom<T: Keyable>(times: &[f32], values: &[T]) -> Vec<(T, T)> {
+/// keys are already on one hemisphere ([`same_hemisphere`]). A closed
+/// repeating loop — `repeat`, the first key at 0, at least three keys and
+/// the last value equal to the first — takes its end tangents across the
+/// seam (the neighbours either side of it), so the loop wraps with C1
+/// continuity instead of easing to a stop.
+fn catmull_rom<T: Keyable>(times: &[f32], values: &[T], repeat: bool) -> Vec<(T, T)> {
     let n = values.len();
     let v: Vec<Vec4> = values.iter().map(|x| x.to_vec4()).collect();
+    let closed = repeat && n >= 3 && times[0] == 0.0 && v[0] == v[n - 1];
+    let seam = || (v[1] - v[n - 2]) / ((times[1] - times[0]) + (times[n - 1] - times[n - 2]));
     (0..n)
         .map(|i| {
             let m = if i == 0 || i + 1 == n {
-                Vec4::ZERO
+                if closed {
+                    seam()
+                } else {
+                    Vec4::ZERO
+                }
             } else {
                 (v[i + 1] - v[i - 1]) / (times[i + 1] - times[i - 1])
             };
@@ -832,5 +842,41 @@ mod tests {
         assert_eq!(m.transform_at(t), want);
         assert_eq!(m.end(), 1.0);
         assert_eq!(child.end(), 0.0);
+    }
+}
+
+#[cfg(test)]
+mod seam_tests {
+    use super::*;
+
+    /// A closed cubic loop with `repeat` has the same velocity on both
+    /// sides of its seam; an open one (or `clamp`) eases to zero there.
+    #[test]
+    fn closed_repeat_loops_wrap_smoothly() {
+        let times = vec![0.0, 1.0, 2.0, 3.0];
+        let values = vec![
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::ZERO,
+        ];
+        let k = Track::new(
+            times.clone(),
+            values.clone(),
+            Interpolation::Cubic,
+            Looping::Repeat,
+        )
+        .unwrap();
+        let h = 1e-3;
+        let before = (k.sample(3.0 - h) - k.sample(3.0 - 2.0 * h)) / h;
+        let after = (k.sample(3.0 + 2.0 * h) - k.sample(3.0 + h)) / h;
+        assert!(
+            before.length() > 0.1,
+            "the loop stops at its seam: {before}"
+        );
+        assert!((before - after).length() < 0.02, "{before} vs {after}");
+        let clamped = Track::new(times, values, Interpolation::Cubic, Looping::Clamp).unwrap();
+        let v = (clamped.sample(3.0 - h) - clamped.sample(3.0 - 2.0 * h)) / h;
+        assert!(v.length() < 0.05, "{v}");
     }
 }
