@@ -31,7 +31,7 @@ use cobble_scene::{ImageSlot, Material};
 use cobble_vk::transfer::upload_level0;
 use cobble_vk::{
     vk, Access, Binding, BindingKind, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device,
-    Image, ImageDesc, ImageView, Memory, Pipeline,
+    Image, ImageDesc, ImageView, Memory, Pipeline, SubmitIndex,
 };
 
 use crate::error::{RenderError, Result};
@@ -142,13 +142,15 @@ fn image_error(material: &Material, e: cobble_vk::VkError) -> RenderError {
 
 /// Creates the dynamic images of `material` (whose static textures are
 /// `textures`: its rest height stays the compute pass's input) and makes
-/// the material sample the dynamic height and normals.
+/// the material sample the dynamic height and normals. Waits for its one
+/// submission only if `wait`, and returns its index.
 pub(crate) fn prepare(
     device: &Device,
     material: &Material,
     def: &DynamicHeight,
     textures: &mut MaterialTextures,
-) -> Result<DynamicGpu> {
+    wait: bool,
+) -> Result<(DynamicGpu, SubmitIndex)> {
     let features = device.format_features(HEIGHT_FORMAT);
     if !features.contains(NEEDED) {
         return Err(RenderError::Scene(format!(
@@ -243,7 +245,9 @@ pub(crate) fn prepare(
     cmd.barrier(&footprint, Access::ComputeRead);
     let done = cmd.submit(&[])?;
     drop(staging);
-    device.wait(done)?;
+    if wait {
+        device.wait(done)?;
+    }
 
     let height = Arc::new(height);
     let normal = Arc::new(normal);
@@ -259,7 +263,7 @@ pub(crate) fn prepare(
     };
     textures.height = height;
     textures.normal = normal;
-    Ok(gpu)
+    Ok((gpu, done))
 }
 
 impl DynamicGpu {

@@ -26,4 +26,4 @@ pub use offscreen::Frame;
 pub use options::{Method, Quality, RenderOptions, DEBUG_VIEWS};
 pub use pipelines::TargetFormats;
 pub use prepared::{MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
-pub use renderer::{FrameInput, Renderer, Shading, Targets, View};
+pub use renderer::{Contents, FrameInput, Renderer, Shading, Targets, View};

@@ -13,7 +13,7 @@
 use std::sync::Arc;
 
 use cobble_scene::{MaterialParams, Scene, Vertex};
-use cobble_vk::transfer::upload_buffer;
+use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
 use glam::Mat4;
 
@@ -84,12 +84,18 @@ pub struct PreparedScene {
 
 impl PreparedScene {
     /// Uploads `scene`: materials (textures through `cache`), meshes and
-    /// the per-frame state of [`FRAMES_IN_FLIGHT`] slots.
+    /// the per-frame state of [`FRAMES_IN_FLIGHT`] slots. With `wait`
+    /// every upload is waited for; without, the uploads are left in
+    /// flight and the returned index is the last of them (timeline values
+    /// complete in order, so it covers them all). Either way each upload
+    /// ends with a barrier to the reads that follow on the queue.
     pub(crate) fn new(
         device: &Device,
         normals: &cobble_vk::Pipeline,
         scene: &Scene,
-    ) -> Result<PreparedScene> {
+        wait: bool,
+    ) -> Result<(PreparedScene, SubmitIndex)> {
+        let mut last = device.last_submitted();
         let mut cache = TextureCache::default();
         let mut materials = Vec::new();
         for m in &scene.materials {
@@ -100,9 +106,15 @@ impl PreparedScene {
                     field,
                     message,
                 })?;
-            let mut textures = texture::prepare(device, normals, m, &mut cache)?;
+            let (mut textures, done) =
+                texture::prepare_upload(device, normals, m, &mut cache, wait)?;
+            last = last.max(done);
             let dynamic = match &m.dynamic {
-                Some(def) => Some(crate::dynamic::prepare(device, m, def, &mut textures)?),
+                Some(def) => {
+                    let (d, done) = crate::dynamic::prepare(device, m, def, &mut textures, wait)?;
+                    last = last.max(done);
+                    Some(d)
+                }
                 None => None,
             };
             materials.push(GpuMaterial {
@@ -126,8 +138,14 @@ impl PreparedScene {
             if o.mesh.indices.is_empty() {
                 continue;
             }
-            let upload = |what: &str, bytes: &[u8], usage| {
-                upload_buffer(device, &format!("{} {what}", o.name), bytes, usage)
+            let mut upload = |what: &str, bytes: &[u8], usage| {
+                let (buffer, done) =
+                    upload_buffer_async(device, &format!("{} {what}", o.name), bytes, usage)?;
+                if wait {
+                    device.wait(done)?;
+                }
+                last = last.max(done);
+                Ok::<_, RenderError>(buffer)
             };
             let vertices = upload(
                 "vertices",
@@ -181,12 +199,15 @@ impl PreparedScene {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(PreparedScene {
-            objects,
-            materials,
-            frames,
-            next_slot: 0,
-        })
+        Ok((
+            PreparedScene {
+                objects,
+                materials,
+                frames,
+                next_slot: 0,
+            },
+            last,
+        ))
     }
 
     /// GPU memory of each material; an image shared by several materials

@@ -14,11 +14,20 @@
 //!    buffers, submit, wait, read.
 //!
 //! The recording contract (what `record` expects and leaves) is on
-//! [`Targets`] and [`Renderer::record`].
+//! [`Targets`] and [`Renderer::record`]; [`Renderer::record_with`] with
+//! [`Contents::Load`] draws over what an engine already drew
+//! (docs/engine-integration.md).
+//!
+//! Two modes: *owned* (the tools and tests: `Renderer::new(Device::new(..))`
+//! and [`Renderer::render`], which returns pixels and AOVs), and
+//! *borrowed* (an engine: a `Device::borrowed` on its own device,
+//! [`Renderer::prepare_async`], then `record_with` into its command buffer
+//! and attachments, which it submits).
 
 use cobble_scene::{Camera, DirLight, Scene};
 use cobble_vk::{
     vk, Access, ColorTarget, CommandBuffer, Descriptor, Device, Image, ImageDesc, Pipeline,
+    SubmitIndex,
 };
 use glam::Vec3;
 
@@ -82,13 +91,30 @@ pub struct Shading {
 /// The attachments one frame is recorded into.
 ///
 /// Contract: every image has the same size; `aov` is empty or holds
-/// [`AOV_TARGETS`] RGBA32F images. Their current state may be anything
-/// (their contents are cleared); [`Renderer::record`] transitions them,
-/// clears colour to [`SKY`], depth to 1 and the AOVs to 0, and leaves the
-/// colour and AOV images in `ColorAttachment` and depth in
-/// `DepthAttachment` state (layouts `COLOR_ATTACHMENT_OPTIMAL`,
-/// `DEPTH_ATTACHMENT_OPTIMAL`), their writes complete at the
-/// colour-attachment-output and late-fragment-test stages.
+/// [`AOV_TARGETS`] RGBA32F images; the pipelines for [`Targets::formats`]
+/// were prepared ([`Renderer::prepare_pipelines`]). Images cobble does not
+/// own ([`Image::borrowed`]) are told their state first
+/// ([`Image::assume_state`]: the layout and last access the engine left
+/// them in).
+///
+/// | | before | after |
+/// |---|---|---|
+/// | colour | any state; with [`Contents::Load`] not `Undefined`/`Acquired` | `ColorAttachment` (`COLOR_ATTACHMENT_OPTIMAL`) |
+/// | depth | any state; with [`Contents::Load`] not `Undefined`/`Acquired` | `DepthAttachment` (`DEPTH_ATTACHMENT_OPTIMAL`) |
+/// | AOVs | any state (always cleared to 0) | `ColorAttachment` |
+///
+/// With [`Contents::Clear`] (what [`Renderer::record`] does) colour is
+/// cleared to [`SKY`] and depth to 1; with [`Contents::Load`] both keep
+/// what is there, and cobble's surfaces depth-test (`LESS`, 0 near, 1
+/// far) against the loaded depth and write theirs, displaced where the
+/// material writes pixel depth. Each image gets one barrier from its
+/// tracked state (source: that state's stages and accesses) to the
+/// attachment state: destination stages `COLOR_ATTACHMENT_OUTPUT`
+/// (accesses colour-attachment read and write) and
+/// `EARLY_FRAGMENT_TESTS | LATE_FRAGMENT_TESTS` (depth read and write).
+/// Afterwards their writes are complete at those stages: a following
+/// use needs a barrier from those stages and accesses, which cobble's own
+/// `cmd.barrier` records from the tracked state.
 pub struct Targets<'a> {
     pub color: &'a Image,
     pub depth: Option<&'a Image>,
@@ -123,11 +149,30 @@ impl Targets<'_> {
     }
 }
 
+/// What [`Renderer::record_with`] does with the colour and depth
+/// attachments' existing contents (see [`Targets`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Contents {
+    /// Clear colour to [`SKY`] and depth to 1 (`VK_ATTACHMENT_LOAD_OP_CLEAR`).
+    #[default]
+    Clear,
+    /// Keep them (`VK_ATTACHMENT_LOAD_OP_LOAD`): an engine's geometry drawn
+    /// earlier in the frame stays, and cobble's surfaces depth-test
+    /// against it. Both images must be in a defined state (their tracked
+    /// state not `Undefined` or `Acquired`), else `record_with` fails with
+    /// [`RenderError::Targets`].
+    Load,
+}
+
 /// One frame to record: its slot of per-frame state, view (with the
 /// frame's time, [`View::time`]) and shading.
 pub struct FrameInput<'a> {
-    /// Frame-in-flight slot, `0..FRAMES_IN_FLIGHT`. The GPU must be done
-    /// with the previous frame recorded in this slot.
+    /// Frame-in-flight slot, `0..FRAMES_IN_FLIGHT`. `record` writes the
+    /// slot's uniform buffers from the host and resets its timestamp
+    /// pools, so the submission that last used slot k must have completed
+    /// before slot k is recorded again (an engine with N frames in flight
+    /// uses slot `frame % FRAMES_IN_FLIGHT` and waits, as it does for its
+    /// own per-frame resources, for frame `frame - FRAMES_IN_FLIGHT`).
     pub slot: usize,
     pub view: &'a View,
     pub shading: &'a Shading,
@@ -170,10 +215,35 @@ impl Renderer {
     /// Validates and uploads a scene (meshes, textures shared by source,
     /// derived normals, mips, per-frame state) and creates the pipelines
     /// it needs to be rendered offscreen with `opts`.
+    /// Every upload is waited for before it returns.
     pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
-        let prepared = PreparedScene::new(&self.device, &self.normals, scene)?;
+        let (prepared, _) = PreparedScene::new(&self.device, &self.normals, scene, true)?;
         self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts.aov))?;
         Ok(prepared)
+    }
+
+    /// [`Renderer::prepare`] for an engine: uploads `scene` and creates the
+    /// pipelines to draw it with `shading` into targets of `formats`, but
+    /// does not wait for the uploads. They are submitted to the device's
+    /// queue (cobble's submit path, signalling the device timeline); the
+    /// returned [`SubmitIndex`] is the last of them and covers them all.
+    ///
+    /// Frames recorded into command buffers submitted later *to the same
+    /// queue* need nothing more: each upload ends with barriers (images to
+    /// `FragmentSampled`, buffers to vertex/index reads) whose scope
+    /// reaches later submissions. Work on another queue waits for the index
+    /// on [`Device::timeline_semaphore`] in its submission; the host uses
+    /// [`Device::wait`]. Staging memory is freed once the timeline passes
+    /// the index and [`Device::collect_garbage`] (or any wait) runs.
+    pub fn prepare_async(
+        &mut self,
+        scene: &Scene,
+        shading: &Shading,
+        formats: TargetFormats,
+    ) -> Result<(PreparedScene, SubmitIndex)> {
+        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, false)?;
+        self.prepare_pipelines(&prepared, shading, formats)?;
+        Ok((prepared, done))
     }
 
     /// Creates the pipelines `scene` needs to be drawn with `shading` into
@@ -209,6 +279,9 @@ impl Renderer {
     /// [`RenderError::NotPrepared`] if a pipeline is missing (see
     /// [`Renderer::prepare_pipelines`]). Nothing is submitted; the caller
     /// submits `cmd` and keeps the slot's resources unused until it is done.
+    ///
+    /// The targets are cleared ([`Contents::Clear`]); see
+    /// [`Renderer::record_with`] to draw over an engine's frame.
     pub fn record(
         &self,
         cmd: &mut CommandBuffer,
@@ -216,7 +289,40 @@ impl Renderer {
         frame: &FrameInput,
         targets: &Targets,
     ) -> Result<()> {
+        self.record_with(cmd, scene, frame, targets, Contents::Clear)
+    }
+
+    /// [`Renderer::record`], with the colour and depth attachments cleared
+    /// or loaded as `contents` says.
+    ///
+    /// Contract for a caller's command buffer ([`CommandBuffer::borrowed`]
+    /// in an engine): it is recording and *outside* any rendering —
+    /// cobble records barriers, query resets, compute dispatches (dynamic
+    /// height fields) and its own `vkCmdBeginRendering` …
+    /// `vkCmdEndRendering` over the full target area, and sets viewport,
+    /// scissor, front face, pipeline and push descriptors, which the
+    /// caller must set again for its own later draws. States before and
+    /// after, stages and accesses: see [`Targets`]. Sampled textures are
+    /// cobble's own, in `FragmentSampled`.
+    pub fn record_with(
+        &self,
+        cmd: &mut CommandBuffer,
+        scene: &mut PreparedScene,
+        frame: &FrameInput,
+        targets: &Targets,
+        contents: Contents,
+    ) -> Result<()> {
         targets.check()?;
+        if contents == Contents::Load {
+            let undefined = |i: &Image| matches!(i.state(0), Access::Undefined | Access::Acquired);
+            if undefined(targets.color) || targets.depth.is_some_and(undefined) {
+                return Err(RenderError::Targets(
+                    "loading an attachment whose state is Undefined (declare the engine's \
+                     state with Image::assume_state, or clear)"
+                        .into(),
+                ));
+            }
+        }
         if frame.slot >= FRAMES_IN_FLIGHT {
             return Err(RenderError::Targets(format!(
                 "frame slot {} of {FRAMES_IN_FLIGHT}",
@@ -279,15 +385,16 @@ impl Renderer {
         if let Some(timer) = &slot.timer {
             cmd.timestamp(timer, 0);
         }
+        let load = contents == Contents::Load;
         let mut colors = vec![ColorTarget {
             image: targets.color,
-            clear: Some(SKY),
+            clear: (!load).then_some(SKY),
         }];
         colors.extend(targets.aov.iter().map(|a| ColorTarget {
             image: a,
             clear: Some([0.0; 4]),
         }));
-        cmd.begin_rendering(&colors, targets.depth.map(|d| (d, 1.0)));
+        cmd.begin_rendering(&colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
         for ((o, pipe), ub) in scene.objects.iter().zip(draws).zip(&slot.uniforms) {
             let t = &scene.materials[o.material].textures;
             let albedo = t.albedo.as_deref().unwrap_or(&self.white);

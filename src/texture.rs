@@ -21,7 +21,7 @@ use cobble_scene::{Addressing, HeightConvention, ImageSlot as Slot, Material};
 use cobble_vk::transfer::upload_level0;
 use cobble_vk::{
     vk, Access, Binding, BindingKind, CommandBuffer, ComputeDesc, Descriptor, Device, Image,
-    ImageDesc, Pipeline, Sampler, SamplerDesc,
+    ImageDesc, Pipeline, Sampler, SamplerDesc, SubmitIndex,
 };
 
 use crate::error::{RenderError, Result};
@@ -249,13 +249,28 @@ fn texture_error(material: &Material, slot: Slot, error: cobble_vk::VkError) -> 
 }
 
 /// Uploads and prepares one material's textures in one submission,
-/// reusing the images of `cache` whose source is the same.
+/// reusing the images of `cache` whose source is the same, and waits for
+/// it.
 pub fn prepare(
     device: &Device,
     normals: &Pipeline,
     material: &Material,
     cache: &mut TextureCache,
 ) -> Result<MaterialTextures> {
+    prepare_upload(device, normals, material, cache, true).map(|(t, _)| t)
+}
+
+/// [`prepare`], waiting for the submission only if `wait`; returns the
+/// submission's index either way. Every image ends in `FragmentSampled`
+/// by a barrier in that submission, so later submissions on the queue
+/// need no further synchronisation to sample them.
+pub(crate) fn prepare_upload(
+    device: &Device,
+    normals: &Pipeline,
+    material: &Material,
+    cache: &mut TextureCache,
+    wait: bool,
+) -> Result<(MaterialTextures, SubmitIndex)> {
     let h = &material.height;
     let name = &material.name;
     let p = &material.params;
@@ -356,16 +371,21 @@ pub fn prepare(
     cmd.end_label();
     let done = cmd.submit(&[])?;
     drop((staging, keep_view));
-    device.wait(done)?;
+    if wait {
+        device.wait(done)?;
+    }
     cache.images.insert(height_key, height.clone());
     cache.images.insert(normal_key, normal.clone());
     if let (Some(k), Some(img)) = (albedo_key, &albedo) {
         cache.images.insert(k, img.clone());
     }
-    Ok(MaterialTextures {
-        height,
-        normal,
-        albedo,
-        sampler,
-    })
+    Ok((
+        MaterialTextures {
+            height,
+            normal,
+            albedo,
+            sampler,
+        },
+        done,
+    ))
 }

@@ -21,6 +21,8 @@ pub enum Access {
     DepthAttachment,
     /// Sampled by fragment shaders.
     FragmentSampled,
+    /// Read as vertex attributes or indices (buffers only).
+    VertexInput,
     /// Sampled or read by compute shaders.
     ComputeRead,
     /// Written as a storage image/buffer by compute shaders.
@@ -58,6 +60,7 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
         Access::ColorAttachment => (S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE | A::COLOR_ATTACHMENT_READ, L::COLOR_ATTACHMENT_OPTIMAL),
         Access::DepthAttachment => (S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS, A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE, L::DEPTH_ATTACHMENT_OPTIMAL),
         Access::FragmentSampled => (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
+        Access::VertexInput     => (S::VERTEX_ATTRIBUTE_INPUT | S::INDEX_INPUT, A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ, L::UNDEFINED),
         Access::ComputeRead     => (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ | A::SHADER_STORAGE_READ, L::SHADER_READ_ONLY_OPTIMAL),
         Access::ComputeWrite    => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
         Access::ComputeReadWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE, L::GENERAL),
@@ -68,10 +71,11 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
     }
 }
 
-/// Whether a barrier may move a resource into `a`: not into `Undefined` or
-/// `Acquired`, which only describe where a resource starts.
+/// Whether a barrier may move an image into `a`: not into `Undefined` or
+/// `Acquired`, which only describe where a resource starts, nor into the
+/// buffer-only `VertexInput`.
 pub fn enterable(a: Access) -> bool {
-    !matches!(a, Access::Undefined | Access::Acquired)
+    !matches!(a, Access::Undefined | Access::Acquired | Access::VertexInput)
 }
 
 /// Whether `a` writes (a write→anything or anything→write pair needs a barrier).

@@ -192,22 +192,25 @@ impl CommandBuffer {
         &self.shared.raw
     }
 
-    /// Opens a named region (debug utils label).
+    /// Opens a named region (a debug utils label; nothing when the
+    /// instance has no debug utils).
     pub fn begin_label(&mut self, name: &str) {
         let Ok(name) = CString::new(name) else { return };
+        let Some(utils) = &self.shared.debug_utils else {
+            return;
+        };
         let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
         // SAFETY: recording state.
-        unsafe {
-            self.shared
-                .debug_utils
-                .cmd_begin_debug_utils_label(self.raw, &label)
-        };
+        unsafe { utils.cmd_begin_debug_utils_label(self.raw, &label) };
     }
 
-    /// Closes the innermost region.
+    /// Closes the innermost region (nothing without debug utils).
     pub fn end_label(&mut self) {
+        let Some(utils) = &self.shared.debug_utils else {
+            return;
+        };
         // SAFETY: paired with `begin_label`.
-        unsafe { self.shared.debug_utils.cmd_end_debug_utils_label(self.raw) };
+        unsafe { utils.cmd_end_debug_utils_label(self.raw) };
     }
 
     /// Moves every level of `image` to state `to` (see [`barrier_levels`]).
@@ -290,10 +293,15 @@ impl CommandBuffer {
     }
 
     /// Begins dynamic rendering into `colors` (in state `ColorAttachment`)
-    /// and optional `depth` (in state `DepthAttachment`, cleared to the
-    /// value); `General` is accepted for either.
+    /// and optional `depth` (in state `DepthAttachment`; `Some(value)`
+    /// clears to the value, `None` loads); `General` is accepted for
+    /// either. Every attachment is stored.
     /// Sets a full-target viewport (y down, depth 0..1) and scissor.
-    pub fn begin_rendering(&mut self, colors: &[ColorTarget], depth: Option<(&Image, f32)>) {
+    pub fn begin_rendering(
+        &mut self,
+        colors: &[ColorTarget],
+        depth: Option<(&Image, Option<f32>)>,
+    ) {
         let (w, h) = colors
             .first()
             .map(|c| (c.image.width(), c.image.height()))
@@ -332,11 +340,15 @@ impl CommandBuffer {
                     &[Access::DepthAttachment, Access::General],
                     "depth attachment",
                 ))
-                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .load_op(if clear.is_some() {
+                    vk::AttachmentLoadOp::CLEAR
+                } else {
+                    vk::AttachmentLoadOp::LOAD
+                })
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(vk::ClearValue {
                     depth_stencil: vk::ClearDepthStencilValue {
-                        depth: clear,
+                        depth: clear.unwrap_or(1.0),
                         stencil: 0,
                     },
                 })

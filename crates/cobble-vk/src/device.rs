@@ -3,6 +3,12 @@
 //! destruction queue. A device made with [`Device::with_surface`] also
 //! enables `VK_KHR_swapchain`, on a queue family that can present.
 //!
+//! A device is cobble's own ([`Device::new`], [`Device::with_adapter`],
+//! [`Device::with_surface`]) or an engine's, borrowed
+//! ([`Device::borrowed`]): then cobble creates its allocator, timeline
+//! semaphore and pools on the engine's `VkDevice` and, on drop, destroys
+//! those and nothing else (docs/engine-integration.md).
+//!
 //! Invariants:
 //! - Every submission signals the device timeline with the next value; a
 //!   resource dropped by its owner is queued with the last *submitted*
@@ -11,7 +17,7 @@
 //!   teardown destroys immediately, after `vkDeviceWaitIdle`.
 //! - All allocations are freed and the allocator dropped before
 //!   `vkDestroyDevice`; the instance outlives the device (it is held by
-//!   `Arc`).
+//!   `Arc`). `vkDestroyDevice` is called only when `owned`.
 //! - Only this crate calls `ash::Device` functions; `raw()` is the escape
 //!   hatch for engine integration.
 //! - Every use of the queue (submission, presentation, waiting for idle)
@@ -56,7 +62,9 @@ pub(crate) struct DeviceShared {
     pub(crate) allocator: Mutex<Option<Allocator>>,
     /// Allocations made through `allocator` so far (never decreases).
     pub(crate) allocations: AtomicU64,
-    pub(crate) debug_utils: ash::ext::debug_utils::Device,
+    /// `None` when the instance has no debug utils (names and labels are
+    /// then skipped).
+    pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
     /// `VK_KHR_swapchain`, for devices made with [`Device::with_surface`].
     pub(crate) swapchain: Option<ash::khr::swapchain::Device>,
@@ -66,6 +74,8 @@ pub(crate) struct DeviceShared {
     pub(crate) submit_lock: Mutex<()>,
     pub(crate) submitted: AtomicU64,
     pub(crate) garbage: Mutex<Vec<(u64, Garbage)>>,
+    /// Whether cobble created the `VkDevice` (and destroys it).
+    pub(crate) owned: bool,
 }
 
 /// A position on the device timeline: the value one submission signals.
@@ -105,18 +115,77 @@ impl Device {
         Self::create(instance, adapter, Some(surface))
     }
 
+    /// Wraps an engine's device so cobble can work on it.
+    ///
+    /// Checked here, with an error naming what is missing: the physical
+    /// device belongs to `instance`, its API version is at least 1.3, it
+    /// supports every feature and extension cobble needs
+    /// ([`AdapterInfo::check`]), and `queue_family` exists and supports
+    /// graphics and compute. Whether the features and extensions were
+    /// *enabled* on `device` cannot be queried: that is the caller's part
+    /// of the contract below.
+    ///
+    /// cobble creates its allocator (`gpu-allocator`), its timeline
+    /// semaphore ([`Device::timeline_semaphore`]), and later its command
+    /// pools, resources and pipelines on `device`. Dropping the last clone
+    /// waits for cobble's timeline, destroys all of those, and never calls
+    /// `vkDestroyDevice` or `vkDeviceWaitIdle`.
+    ///
+    /// # Safety
+    /// - `device` was created from `physical_device` of `instance`'s
+    ///   `VkInstance` with API 1.3 and these enabled: the Vulkan 1.3
+    ///   features `dynamicRendering`, `synchronization2` and
+    ///   `shaderDemoteToHelperInvocation`, the Vulkan 1.2 feature
+    ///   `timelineSemaphore`, the core feature `samplerAnisotropy`, and
+    ///   the extension `VK_KHR_push_descriptor`.
+    /// - `queue` is a queue of `queue_family` on `device`. cobble submits
+    ///   to it (uploads, [`crate::CommandBuffer::submit`]) holding only its
+    ///   own lock: the engine must not use the queue from another thread
+    ///   while a cobble call that submits or waits is running.
+    /// - `device` outlives every cobble object made from this `Device`;
+    ///   before dropping a cobble object the engine's submissions that use
+    ///   it must have completed (cobble's deferred destruction follows
+    ///   only its own timeline, not the engine's submissions).
+    pub unsafe fn borrowed(
+        instance: Arc<Instance>,
+        physical_device: vk::PhysicalDevice,
+        device: ash::Device,
+        queue_family: u32,
+        queue: vk::Queue,
+    ) -> Result<Self> {
+        let adapter = instance.adapter_of(physical_device)?;
+        adapter.check()?;
+        // SAFETY: `physical_device` belongs to `instance` (checked above).
+        let families = unsafe {
+            instance
+                .raw
+                .get_physical_device_queue_family_properties(physical_device)
+        };
+        let flags = families
+            .get(queue_family as usize)
+            .map(|f| f.queue_flags)
+            .ok_or_else(|| {
+                VkError::Invalid(format!(
+                    "queue family {queue_family} of {} (it has {})",
+                    adapter.name,
+                    families.len()
+                ))
+            })?;
+        if !flags.contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE) {
+            return Err(VkError::NoSuitableDevice(format!(
+                "{}: queue family {queue_family} lacks graphics+compute ({flags:?})",
+                adapter.name
+            )));
+        }
+        Self::finish(instance, adapter, device, queue, queue_family, None, false)
+    }
+
     fn create(
         instance: Arc<Instance>,
         adapter: AdapterInfo,
         surface: Option<&Surface>,
     ) -> Result<Self> {
-        if let Some(name) = adapter.missing() {
-            return Err(VkError::MissingFeature {
-                device: adapter.name.clone(),
-                what: "feature",
-                name,
-            });
-        }
+        adapter.check()?;
         let pd = adapter.raw;
         // SAFETY: `pd` belongs to `instance`.
         let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
@@ -194,9 +263,27 @@ impl Device {
         let raw = unsafe { instance.raw.create_device(pd, &info, None) }.call("vkCreateDevice")?;
         // SAFETY: queue 0 of a family we created.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
-        let timeline = create_timeline(&raw)
-            // SAFETY: nothing else was created on this device.
-            .inspect_err(|_| unsafe { raw.destroy_device(None) })?;
+        Self::finish(instance, adapter, raw, queue, queue_family, surface, true)
+    }
+
+    /// Creates cobble's timeline and allocator on `raw` and the device
+    /// wrapper; on failure destroys what it created (and `raw` if `owned`).
+    fn finish(
+        instance: Arc<Instance>,
+        adapter: AdapterInfo,
+        raw: ash::Device,
+        queue: vk::Queue,
+        queue_family: u32,
+        surface: Option<&Surface>,
+        owned: bool,
+    ) -> Result<Self> {
+        let pd = adapter.raw;
+        let timeline = create_timeline(&raw).inspect_err(|_| {
+            if owned {
+                // SAFETY: nothing else was created on this device.
+                unsafe { raw.destroy_device(None) }
+            }
+        })?;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.raw.clone(),
             device: raw.clone(),
@@ -211,7 +298,9 @@ impl Device {
                 // SAFETY: only the semaphore was created.
                 unsafe {
                     raw.destroy_semaphore(timeline, None);
-                    raw.destroy_device(None);
+                    if owned {
+                        raw.destroy_device(None);
+                    }
                 }
                 return Err(VkError::Alloc {
                     name: "allocator".into(),
@@ -219,7 +308,10 @@ impl Device {
                 });
             }
         };
-        let debug_utils = ash::ext::debug_utils::Device::new(&instance.raw, &raw);
+        let debug_utils = instance
+            .debug_utils
+            .is_some()
+            .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
         let push_descriptor = ash::khr::push_descriptor::Device::new(&instance.raw, &raw);
         let swapchain = surface.map(|_| ash::khr::swapchain::Device::new(&instance.raw, &raw));
         let device = Device {
@@ -238,11 +330,25 @@ impl Device {
                 submit_lock: Mutex::new(()),
                 submitted: AtomicU64::new(0),
                 garbage: Mutex::new(Vec::new()),
+                owned,
             }),
         };
         device.set_name(device.shared.timeline, "device timeline");
         device.set_name(device.shared.queue, "main queue");
         Ok(device)
+    }
+
+    /// Whether cobble created the `VkDevice` (and will destroy it).
+    pub fn owned(&self) -> bool {
+        self.shared.owned
+    }
+
+    /// The device timeline semaphore: every cobble submission signals its
+    /// next value (the [`SubmitIndex`] it returns). An engine may wait on
+    /// it in its own submissions (e.g. at `ALL_COMMANDS` for the value of
+    /// an upload) or on the host; it must never signal it or destroy it.
+    pub fn timeline_semaphore(&self) -> vk::Semaphore {
+        self.shared.timeline
     }
 
     /// The adapter this device runs on.
@@ -439,11 +545,14 @@ impl DeviceShared {
             return;
         }
         let Ok(name) = CString::new(name) else { return };
+        let Some(utils) = &self.debug_utils else {
+            return;
+        };
         let info = vk::DebugUtilsObjectNameInfoEXT::default()
             .object_handle(handle)
             .object_name(&name);
         // SAFETY: the handle belongs to this device; naming has no other effect.
-        let _ = unsafe { self.debug_utils.set_debug_utils_object_name(&info) };
+        let _ = unsafe { utils.set_debug_utils_object_name(&info) };
     }
 
     /// Takes the submit lock: the queue's external synchronisation, held
@@ -530,18 +639,34 @@ impl DeviceShared {
 
 impl Drop for DeviceShared {
     fn drop(&mut self) {
-        // SAFETY: last owner; after idle nothing is in flight.
-        unsafe {
-            let _ = self.raw.device_wait_idle();
+        if self.owned {
+            // SAFETY: last owner; after idle nothing is in flight.
+            unsafe {
+                let _ = self.raw.device_wait_idle();
+            }
+        } else {
+            // The engine's queue is not ours to wait on: wait for cobble's
+            // own submissions (the engine's that used cobble objects have
+            // completed, by `Device::borrowed`'s contract).
+            let sems = [self.timeline];
+            let values = [self.submitted.load(Ordering::SeqCst)];
+            let info = vk::SemaphoreWaitInfo::default()
+                .semaphores(&sems)
+                .values(&values);
+            // SAFETY: live semaphore.
+            let _ = unsafe { self.raw.wait_semaphores(&info, 60_000_000_000) };
         }
         self.collect(u64::MAX);
         if let Ok(mut a) = self.allocator.lock() {
             a.take();
         }
-        // SAFETY: all children are destroyed and the allocator is dropped.
+        // SAFETY: all children are destroyed and the allocator is dropped;
+        // a borrowed device is its engine's to destroy.
         unsafe {
             self.raw.destroy_semaphore(self.timeline, None);
-            self.raw.destroy_device(None);
+            if self.owned {
+                self.raw.destroy_device(None);
+            }
         }
     }
 }

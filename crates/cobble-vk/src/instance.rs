@@ -3,9 +3,16 @@
 //! validation, and physical-device enumeration for `cobble info` and
 //! adapter choice.
 //!
-//! Invariant: the messenger's user-data pointer is the `Arc<ValidationLog>`
+//! An [`Instance`] is either cobble's own ([`Instance::new`]: it enables
+//! `VK_EXT_debug_utils` and creates the messenger) or an engine's,
+//! borrowed ([`Instance::borrowed`]): cobble then never destroys the
+//! `VkInstance`, and uses debug utils (object names, labels, a messenger
+//! of its own) only when the engine says it enabled the extension.
+//!
+//! Invariants: the messenger's user-data pointer is the `Arc<ValidationLog>`
 //! held by the same `Instance`, and the messenger is destroyed before the
-//! instance and before that `Arc` is released.
+//! instance and before that `Arc` is released; the `VkInstance` is
+//! destroyed only when `owned`.
 
 use std::ffi::{c_void, CStr};
 use std::sync::Arc;
@@ -79,6 +86,29 @@ impl AdapterInfo {
         self.features.iter().find(|(_, ok)| !*ok).map(|(n, _)| *n)
     }
 
+    /// Every requirement cobble checks on a physical device: API ≥ 1.3,
+    /// the features `dynamicRendering`, `synchronization2`,
+    /// `timelineSemaphore`, `shaderDemoteToHelperInvocation`,
+    /// `samplerAnisotropy`, and the extension `VK_KHR_push_descriptor`.
+    /// Fails with [`VkError::MissingFeature`] naming the first one missing
+    /// (`what` is "API version", "extension" or "feature").
+    pub fn check(&self) -> Result<()> {
+        match self.missing() {
+            None => Ok(()),
+            Some(name) => Err(VkError::MissingFeature {
+                device: self.name.clone(),
+                what: if name == "Vulkan 1.3" {
+                    "API version"
+                } else if name.starts_with("VK_") {
+                    "extension"
+                } else {
+                    "feature"
+                },
+                name,
+            }),
+        }
+    }
+
     /// "major.minor.patch" of the API version.
     pub fn api_string(&self) -> String {
         conv::version_string(self.api_version)
@@ -103,12 +133,18 @@ pub(crate) const DEVICE_EXTENSIONS: &[&CStr] = &[ash::khr::push_descriptor::NAME
 pub struct Instance {
     pub(crate) entry: ash::Entry,
     pub(crate) raw: ash::Instance,
-    pub(crate) debug_utils: ash::ext::debug_utils::Instance,
+    /// `None` when debug utils are not enabled (a borrowed instance
+    /// without them): then nothing is named or labelled and no messenger
+    /// exists.
+    pub(crate) debug_utils: Option<ash::ext::debug_utils::Instance>,
+    /// Null when there is no messenger.
     messenger: vk::DebugUtilsMessengerEXT,
     log: Arc<ValidationLog>,
     validation: bool,
     /// The extensions of `InstanceDesc::extensions` (debug utils aside).
     extensions: Vec<&'static CStr>,
+    /// Whether cobble created the `VkInstance` (and destroys it).
+    owned: bool,
 }
 
 unsafe extern "system" fn messenger_callback(
@@ -138,6 +174,23 @@ unsafe extern "system" fn messenger_callback(
         text: cstr(data.p_message),
     });
     vk::FALSE
+}
+
+/// The messenger cobble creates: errors and warnings of every type, into
+/// `log` (which must outlive the messenger).
+fn messenger_info(log: &Arc<ValidationLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(messenger_callback))
+        .user_data(Arc::as_ptr(log) as *mut c_void)
 }
 
 /// Loads the Vulkan library, turning failure into an install hint.
@@ -174,18 +227,7 @@ impl Instance {
         }
 
         let log = Arc::new(ValidationLog::default());
-        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-                    | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-            )
-            .message_type(
-                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-            )
-            .pfn_user_callback(Some(messenger_callback))
-            .user_data(Arc::as_ptr(&log) as *mut c_void);
+        let mut messenger_info = messenger_info(&log);
 
         let app = vk::ApplicationInfo::default()
             .application_name(c"cobble")
@@ -227,12 +269,102 @@ impl Instance {
         Ok(Instance {
             entry,
             raw,
-            debug_utils,
+            debug_utils: Some(debug_utils),
             messenger,
             log,
             validation: desc.validation,
             extensions: desc.extensions.clone(),
+            owned: true,
         })
+    }
+
+    /// Wraps an engine's instance. cobble never destroys it: dropping the
+    /// wrapper destroys only what cobble created (its messenger).
+    ///
+    /// `debug_utils` says whether the engine enabled `VK_EXT_debug_utils`
+    /// on `instance`. With it, cobble names its objects, labels its
+    /// command regions and creates a messenger of its own (errors and
+    /// warnings) writing into [`Instance::log`], so a validation layer the
+    /// engine enabled is counted there; without it, cobble uses no debug
+    /// utils function at all and the log stays empty.
+    ///
+    /// Checked here: the loader's instance version is at least 1.3.
+    ///
+    /// # Safety
+    /// `instance` must have been created from `entry` with
+    /// `apiVersion` ≥ 1.3, with `VK_EXT_debug_utils` enabled if
+    /// `debug_utils` is true, and must outlive this wrapper and every
+    /// `Device` made from it (destroy it only after dropping every cobble
+    /// object). [`Instance::validation`] reports false: whether a layer is
+    /// enabled is the engine's business.
+    pub unsafe fn borrowed(
+        entry: ash::Entry,
+        instance: ash::Instance,
+        debug_utils: bool,
+    ) -> Result<Self> {
+        // SAFETY: plain query on a loaded entry.
+        let version = unsafe { entry.try_enumerate_instance_version() }
+            .call("vkEnumerateInstanceVersion")?
+            .unwrap_or(vk::API_VERSION_1_0);
+        if version < vk::API_VERSION_1_3 {
+            return Err(VkError::NoSuitableDevice(format!(
+                "the Vulkan loader is {}.{}, cobble needs 1.3",
+                vk::api_version_major(version),
+                vk::api_version_minor(version)
+            )));
+        }
+        let log = Arc::new(ValidationLog::default());
+        let (utils, messenger) = if debug_utils {
+            let utils = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let info = messenger_info(&log);
+            // SAFETY: the extension is enabled (caller's contract); the
+            // user data points at `log`, which this Instance keeps alive
+            // until after the messenger is destroyed.
+            let messenger = unsafe { utils.create_debug_utils_messenger(&info, None) }
+                .call("vkCreateDebugUtilsMessengerEXT")?;
+            (Some(utils), messenger)
+        } else {
+            (None, vk::DebugUtilsMessengerEXT::null())
+        };
+        Ok(Instance {
+            entry,
+            raw: instance,
+            debug_utils: utils,
+            messenger,
+            log,
+            validation: false,
+            extensions: Vec::new(),
+            owned: false,
+        })
+    }
+
+    /// Whether cobble created the `VkInstance` (and will destroy it).
+    pub fn owned(&self) -> bool {
+        self.owned
+    }
+
+    /// Whether debug utils are in use (always for an owned instance).
+    pub fn debug_utils(&self) -> bool {
+        self.debug_utils.is_some()
+    }
+
+    /// What cobble needs to know about `physical_device` (which must
+    /// belong to this instance), with the requirements checked by
+    /// [`AdapterInfo::check`]. Fails when the device is not among this
+    /// instance's.
+    pub fn adapter_of(&self, physical_device: vk::PhysicalDevice) -> Result<AdapterInfo> {
+        // SAFETY: plain query on a live instance.
+        let devices =
+            unsafe { self.raw.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
+        let index = devices
+            .iter()
+            .position(|pd| *pd == physical_device)
+            .ok_or_else(|| {
+                VkError::Invalid(format!(
+                    "physical device {physical_device:?} is not one of this instance's"
+                ))
+            })?;
+        Ok(self.adapter_info(index, physical_device))
     }
 
     /// Escape hatch for libraries that take raw handles (a UI renderer's
@@ -373,13 +505,7 @@ impl Instance {
                     .find(|a| a.name.to_lowercase().contains(&want.to_lowercase())),
             };
             let a = found.ok_or_else(|| VkError::DeviceNotFound(want.clone(), names))?;
-            if let Some(name) = a.missing() {
-                return Err(VkError::MissingFeature {
-                    device: a.name.clone(),
-                    what: "feature",
-                    name,
-                });
-            }
+            a.check()?;
             return Ok(a.clone());
         }
         let mut suitable: Vec<&AdapterInfo> = adapters.iter().filter(|a| a.suitable()).collect();
@@ -388,11 +514,8 @@ impl Instance {
             Some(a) => Ok((*a).clone()),
             None => {
                 let a = &adapters[0];
-                Err(VkError::MissingFeature {
-                    device: a.name.clone(),
-                    what: "feature",
-                    name: a.missing().unwrap_or("unknown"),
-                })
+                a.check()?;
+                Err(VkError::NoSuitableDevice(a.name.clone()))
             }
         }
     }
@@ -401,11 +524,17 @@ impl Instance {
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: devices created from this instance hold an Arc to it and
-        // are therefore already gone; the messenger goes before the instance.
+        // are therefore already gone; the messenger goes before the
+        // instance, which is destroyed only if cobble created it.
         unsafe {
-            self.debug_utils
-                .destroy_debug_utils_messenger(self.messenger, None);
-            self.raw.destroy_instance(None);
+            if let Some(utils) = &self.debug_utils {
+                if self.messenger != vk::DebugUtilsMessengerEXT::null() {
+                    utils.destroy_debug_utils_messenger(self.messenger, None);
+                }
+            }
+            if self.owned {
+                self.raw.destroy_instance(None);
+            }
         }
     }
 }

@@ -29,6 +29,7 @@ pub mod transfer;
 pub mod validation;
 
 pub use access::Access;
+pub use ash;
 pub use ash::vk;
 pub use command::{ColorTarget, CommandBuffer, Descriptor};
 pub use device::{Device, SubmitIndex};

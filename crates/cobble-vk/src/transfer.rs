@@ -6,17 +6,36 @@ use ash::vk;
 use crate::access::Access;
 use crate::command::CommandBuffer;
 use crate::conv::texel_bytes;
-use crate::device::Device;
+use crate::device::{Device, SubmitIndex};
 use crate::error::{Result, VkError};
 use crate::resource::{Buffer, Image, Memory};
 
-/// Creates a device-local buffer holding `data`.
+/// Creates a device-local buffer holding `data` (one submission, waited
+/// on).
 pub fn upload_buffer(
     device: &Device,
     name: &str,
     data: &[u8],
     usage: vk::BufferUsageFlags,
 ) -> Result<Buffer> {
+    let (buffer, done) = upload_buffer_async(device, name, data, usage)?;
+    device.wait(done)?;
+    Ok(buffer)
+}
+
+/// [`upload_buffer`] without the wait: returns the buffer and the
+/// submission that fills it. The copy is followed, in that submission, by
+/// a barrier to every later vertex and index read on the queue (and, for a
+/// uniform buffer, shader reads), so later submissions on the same queue
+/// may use the buffer at once; work elsewhere waits on the returned value
+/// of [`Device::timeline_semaphore`], and the host on [`Device::wait`].
+/// The staging buffer's destruction is deferred past the submission.
+pub fn upload_buffer_async(
+    device: &Device,
+    name: &str,
+    data: &[u8],
+    usage: vk::BufferUsageFlags,
+) -> Result<(Buffer, SubmitIndex)> {
     let mut staging = Buffer::new(
         device,
         &format!("{name} staging"),
@@ -34,9 +53,12 @@ pub fn upload_buffer(
     )?;
     let mut cmd = CommandBuffer::new(device, &format!("upload {name}"))?;
     cmd.copy_buffer(&staging, &buffer);
+    cmd.memory_barrier(Access::TransferWrite, Access::VertexInput);
+    if usage.contains(vk::BufferUsageFlags::UNIFORM_BUFFER) {
+        cmd.memory_barrier(Access::TransferWrite, Access::General);
+    }
     let done = cmd.submit(&[])?;
-    device.wait(done)?;
-    Ok(buffer)
+    Ok((buffer, done))
 }
 
 /// Records a write of `data` (tightly packed mip 0) into `image`: moves

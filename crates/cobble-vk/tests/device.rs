@@ -469,3 +469,41 @@ fn images_beyond_device_limits_are_refused() {
     assert_eq!(d.allocations_made(), before, "nothing allocated");
     assert_clean(&d);
 }
+
+/// The requirement check that `Device::borrowed` (and adapter choice) runs
+/// names what is missing: a real adapter's description with one feature,
+/// the push-descriptor extension, or the API version taken away.
+#[test]
+fn a_missing_requirement_is_named() {
+    let instance = cobble_vk::Instance::new(&InstanceDesc::default()).unwrap();
+    let real = instance.choose_adapter().unwrap();
+    assert!(real.check().is_ok(), "{:?}", real.missing());
+    let without = |name: &str| {
+        let mut a = real.clone();
+        let f = a.features.iter_mut().find(|(n, _)| *n == name).unwrap();
+        f.1 = false;
+        a.check().unwrap_err()
+    };
+    for (name, what) in [
+        ("dynamicRendering", "feature"),
+        ("synchronization2", "feature"),
+        ("timelineSemaphore", "feature"),
+        ("VK_KHR_push_descriptor", "extension"),
+    ] {
+        let e = without(name);
+        assert!(
+            matches!(&e, VkError::MissingFeature { name: n, what: w, .. } if *n == name && *w == what),
+            "{e:?}"
+        );
+        let text = e.to_string();
+        assert!(text.contains(name) && text.contains(&real.name), "{text}");
+    }
+    let mut old = real.clone();
+    old.api_version = vk::make_api_version(0, 1, 2, 0);
+    let e = old.check().unwrap_err();
+    assert!(e.to_string().contains("Vulkan 1.3"), "{e}");
+    // The physical device must be one of the instance's.
+    assert!(instance.adapter_of(vk::PhysicalDevice::null()).is_err());
+    let same = instance.adapter_of(real.physical_device()).unwrap();
+    assert_eq!(same.name, real.name);
+}
