@@ -179,6 +179,40 @@ fn main() {
         }
     }
     std::fs::write(out.join("shaders.rs"), generated).expect("write shaders.rs");
+    compile_example_shaders(&compiler, &root, &out);
+}
+
+/// The engine-integration example's own shaders (`examples/shaders/*`,
+/// the host engine's box), compiled to `OUT_DIR/<stage>_<kind>.spv` for
+/// the example to `include_bytes!`; they are not part of the library.
+fn compile_example_shaders(compiler: &shaderc::Compiler, root: &Path, out: &Path) {
+    let dir = root.join("examples/shaders");
+    println!("cargo:rerun-if-changed={}", dir.display());
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    let mut files: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".vert") || n.ends_with(".frag"))
+        .collect();
+    files.sort();
+    for file in files {
+        let path = dir.join(&file);
+        println!("cargo:rerun-if-changed={}", path.display());
+        let source = std::fs::read_to_string(&path).expect("read example shader");
+        match compile(compiler, &dir, &file, &source, &[], true) {
+            Ok(words) => {
+                let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+                let name = format!("{}.spv", file.replace('.', "_"));
+                std::fs::write(out.join(name), bytes).expect("write spv");
+            }
+            Err(msg) => {
+                eprintln!("examples/shaders: {msg}");
+                std::process::exit(1);
+            }
+        }
+    }
 }
 
 fn compile(
