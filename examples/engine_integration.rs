@@ -117,11 +117,12 @@ impl Cobble {
         };
         // SAFETY: the engine's images, of these sizes and formats, outlive
         // the wrappers.
+        let s = host.size;
         let (color, depth) = unsafe {
             (
-                Image::borrowed(&device, host.color_image(), SIZE, SIZE, 1, COLOR_FORMAT)
+                Image::borrowed(&device, host.color_image(), s, s, 1, COLOR_FORMAT)
                     .map_err(err)?,
-                Image::borrowed(&device, host.depth_image(), SIZE, SIZE, 1, DEPTH_FORMAT)
+                Image::borrowed(&device, host.depth_image(), s, s, 1, DEPTH_FORMAT)
                     .map_err(err)?,
             )
         };
