@@ -120,10 +120,8 @@ impl Cobble {
         let s = host.size;
         let (color, depth) = unsafe {
             (
-                Image::borrowed(&device, host.color_image(), s, s, 1, COLOR_FORMAT)
-                    .map_err(err)?,
-                Image::borrowed(&device, host.depth_image(), s, s, 1, DEPTH_FORMAT)
-                    .map_err(err)?,
+                Image::borrowed(&device, host.color_image(), s, s, 1, COLOR_FORMAT).map_err(err)?,
+                Image::borrowed(&device, host.depth_image(), s, s, 1, DEPTH_FORMAT).map_err(err)?,
             )
         };
         let mut renderer = Renderer::new(device).map_err(|e| e.to_string())?;
@@ -194,12 +192,9 @@ pub fn frame(host: &Host, cobble: Option<&mut Cobble>, draw_box: bool) -> Result
         Some(c) => c.view_proj(),
         None => View::of(&floor(true)).camera.view_proj(1.0).to_cols_array(),
     };
-    let wait = cobble.as_ref().map(|c| {
-        (
-            c.renderer.device().timeline_semaphore(),
-            c.uploaded.0,
-        )
-    });
+    let wait = cobble
+        .as_ref()
+        .map(|c| (c.renderer.device().timeline_semaphore(), c.uploaded.0));
     let mut recorded = Ok(());
     let out = host.frame(view_proj, model, wait, |cmd| {
         if let Some(c) = cobble {

@@ -28,7 +28,12 @@ fn offscreen() -> RenderOptions {
 
 fn assert_host_clean(host: &Host) {
     let (e, w) = host.log.counts();
-    assert_eq!((e, w), (0, 0), "validation messages:\n{}", host.log.report());
+    assert_eq!(
+        (e, w),
+        (0, 0),
+        "validation messages:\n{}",
+        host.log.report()
+    );
 }
 
 /// The example's frame matches its golden, and the box is cut by the
@@ -94,7 +99,10 @@ fn relief_cuts_the_engines_box() {
          {shown} shown where the relief dips below, {hidden} hidden by stones; \
          {wrong_depth} wrong depths, {wrong_colour} wrong colours"
     );
-    assert!(behind > 1000, "only {behind} box pixels behind the flat plane");
+    assert!(
+        behind > 1000,
+        "only {behind} box pixels behind the flat plane"
+    );
     assert!(
         shown * 10 > behind && hidden * 10 > behind,
         "the relief should both show and hide the sunk box ({shown} shown, {hidden} hidden of {behind})"
@@ -107,7 +115,11 @@ fn relief_cuts_the_engines_box() {
     for k in (0..(SIZE * SIZE) as usize).filter(|&k| boxed.depth[k] >= 1.0) {
         if d_relief[k] < 1.0 {
             floor += 1;
-            assert_eq!(px(&composed.rgba, k), px(&relief.rgba8, k), "floor pixel {k}");
+            assert_eq!(
+                px(&composed.rgba, k),
+                px(&relief.rgba8, k),
+                "floor pixel {k}"
+            );
         } else {
             sky += 1;
             assert_eq!(px(&composed.rgba, k), px(&boxed.rgba, k), "sky pixel {k}");

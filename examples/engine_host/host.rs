@@ -166,7 +166,10 @@ impl Host {
                 .push_next(&mut features);
         }
         // SAFETY: pointers in `info` outlive the call.
-        let instance = check(unsafe { entry.create_instance(&info, None) }, "vkCreateInstance")?;
+        let instance = check(
+            unsafe { entry.create_instance(&info, None) },
+            "vkCreateInstance",
+        )?;
         let log = Arc::new(HostLog::default());
         let utils = if validation {
             let utils = ash::ext::debug_utils::Instance::new(&entry, &instance);
@@ -201,8 +204,7 @@ impl Host {
             .iter()
             .find_map(|&pd| {
                 // SAFETY: `pd` is from this instance.
-                let families =
-                    unsafe { instance.get_physical_device_queue_family_properties(pd) };
+                let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
                 families
                     .iter()
                     .position(|f| {
@@ -273,13 +275,19 @@ impl Host {
                         vk::MemoryPropertyFlags::DEVICE_LOCAL,
                     )?);
                 let memory = check(device.allocate_memory(&alloc, None), "vkAllocateMemory")?;
-                check(device.bind_image_memory(image, memory, 0), "vkBindImageMemory")?;
+                check(
+                    device.bind_image_memory(image, memory, 0),
+                    "vkBindImageMemory",
+                )?;
                 let view_info = vk::ImageViewCreateInfo::default()
                     .image(image)
                     .view_type(vk::ImageViewType::TYPE_2D)
                     .format(format)
                     .subresource_range(range(aspect));
-                let view = check(device.create_image_view(&view_info, None), "vkCreateImageView")?;
+                let view = check(
+                    device.create_image_view(&view_info, None),
+                    "vkCreateImageView",
+                )?;
                 Ok(Attachment {
                     image,
                     memory,
@@ -312,16 +320,25 @@ impl Host {
                     vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
                 )?);
             let memory = check(device.allocate_memory(&alloc, None), "vkAllocateMemory")?;
-            check(device.bind_buffer_memory(buffer, memory, 0), "vkBindBufferMemory")?;
+            check(
+                device.bind_buffer_memory(buffer, memory, 0),
+                "vkBindBufferMemory",
+            )?;
             let pool_info = vk::CommandPoolCreateInfo::default()
                 .queue_family_index(queue_family)
                 .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-            let pool = check(device.create_command_pool(&pool_info, None), "vkCreateCommandPool")?;
+            let pool = check(
+                device.create_command_pool(&pool_info, None),
+                "vkCreateCommandPool",
+            )?;
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
-            let cmd = check(device.allocate_command_buffers(&alloc), "vkAllocateCommandBuffers")?[0];
+            let cmd = check(
+                device.allocate_command_buffers(&alloc),
+                "vkAllocateCommandBuffers",
+            )?[0];
             let fence = check(
                 device.create_fence(&vk::FenceCreateInfo::default(), None),
                 "vkCreateFence",
@@ -397,7 +414,10 @@ impl Host {
                 image_barrier(
                     self.color.image,
                     vk::ImageAspectFlags::COLOR,
-                    (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::NONE),
+                    (
+                        vk::PipelineStageFlags2::ALL_TRANSFER,
+                        vk::AccessFlags2::NONE,
+                    ),
                     (
                         vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
                         vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
@@ -408,7 +428,10 @@ impl Host {
                 image_barrier(
                     self.depth.image,
                     vk::ImageAspectFlags::DEPTH,
-                    (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::NONE),
+                    (
+                        vk::PipelineStageFlags2::ALL_TRANSFER,
+                        vk::AccessFlags2::NONE,
+                    ),
                     (
                         vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
                             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
@@ -476,13 +499,7 @@ impl Host {
                 for (k, v) in view_proj.iter().chain(model.iter()).enumerate() {
                     push[k * 4..k * 4 + 4].copy_from_slice(&v.to_le_bytes());
                 }
-                d.cmd_push_constants(
-                    cmd,
-                    self.layout,
-                    vk::ShaderStageFlags::VERTEX,
-                    0,
-                    &push,
-                );
+                d.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::VERTEX, 0, &push);
                 d.cmd_draw(cmd, 36, 1, 0, 0);
             }
             d.cmd_end_rendering(cmd);

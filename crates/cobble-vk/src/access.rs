@@ -75,7 +75,10 @@ pub fn info(a: Access) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageL
 /// `Acquired`, which only describe where a resource starts, nor into the
 /// buffer-only `VertexInput`.
 pub fn enterable(a: Access) -> bool {
-    !matches!(a, Access::Undefined | Access::Acquired | Access::VertexInput)
+    !matches!(
+        a,
+        Access::Undefined | Access::Acquired | Access::VertexInput
+    )
 }
 
 /// Whether `a` writes (a write→anything or anything→write pair needs a barrier).
