@@ -41,5 +41,6 @@ layout(constant_id = 4) const bool DISCARD_OUTSIDE = false;
 layout(constant_id = 5) const int REFINE_STEPS = 0;
 layout(constant_id = 6) const int SHADOW_TAPS_MAX = 24;
 layout(constant_id = 7) const int DEBUG_VIEW = 0; // 0 shaded, 1 lod, 2 steps, 3 depth, 4 visibility
+layout(constant_id = 8) const bool WRAP = true;   // addressing: repeat (true) or clamp
 
 #endif

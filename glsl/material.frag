@@ -5,7 +5,7 @@
 //   METHOD      the variant's method, compared only with the table's named
 //               defines (METHOD_BUMP, METHOD_POM, METHOD_PARALLAX,
 //               METHOD_STEEP, METHOD_RELIEF, METHOD_POM_DXSDK,
-//               METHOD_POM_SECANT)
+//               METHOD_POM_SECANT, METHOD_EXACT, METHOD_EXACT_SOFT)
 //   REFINE_MODE the method's refinement of the bracket (see pom.glsl)
 //   PIXEL_DEPTH 1 writes the displaced depth (conservative depth_greater)
 //   AOV         1 writes the per-pixel AOVs to attachments 1..4
@@ -108,6 +108,13 @@ void main() {
         d_hit = surface_depth(uv0, dx, dy);
         off = -u.depth_scale * V.xy * d_hit;
         steps = 1.0;
+#elif defined(EXACT_TIER)
+        // The exact tier: max-pyramid traversal and exact patch solve on
+        // the mip-0 field, whatever the LOD below the band's end.
+        ExactHit hit = exact_cast(uv0, ppd);
+        d_hit = hit.depth;
+        off = ppd * d_hit;
+        steps = hit.steps;
 #else
 #if METHOD == METHOD_POM_SECANT
         // Budget: one sample per texel the ray crosses at the LOD mip.
@@ -129,6 +136,11 @@ void main() {
         if (SHADOWS && L.z > 0.0) {
 #if METHOD == METHOD_POM_DXSDK
             vis = lod < u.lod_threshold ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
+#elif METHOD == METHOD_EXACT
+            vis = mix(1.0, exact_shadow(uv0 + off, d_hit, L, steps), w);
+#elif METHOD == METHOD_EXACT_SOFT
+            // The soft heuristic on mip 0 (zero derivatives) from the exact hit.
+            vis = mix(1.0, soft_shadow(uv0 + off, L, 0.0, vec2(0.0), vec2(0.0), steps), w);
 #else
             vis = mix(1.0, soft_shadow(uv0 + off, L, lod, hdx, hdy, steps), w);
 #endif

@@ -193,4 +193,248 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
     return 1.0 - smoothstep(-r, r, excess);
 }
 
+// ---------------------------------------------------------------------------
+// The exact tier (METHOD_EXACT, METHOD_EXACT_SOFT): the first hit on the
+// bilinear mip-0 field, found by a traversal of the max-height pyramid
+// (glsl/maxmip.comp) in lattice space X = u W - 1/2 (texel centres at
+// integers; cell (i, j) is the square [i, i+1] x [j, j+1]) and, per leaf
+// cell, the exact ray-bilinear-patch solve. See docs/material.md,
+// "The exact tier".
+#if METHOD == METHOD_EXACT || METHOD == METHOD_EXACT_SOFT
+#define EXACT_TIER 1
+layout(set = 0, binding = 4) uniform sampler2D maxmip_tex;
+
+// Traversal iterations (node visits) one ray may take; reaching it is a
+// defined fallback (see exact_cast), counted in `steps`.
+const int EXACT_MAX_ITERS = 1024;
+
+// p wrapped (repeat) or clamped to [0, size).
+ivec2 address(ivec2 p, ivec2 size) {
+    return WRAP ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+}
+
+// Height (white = top) of texel p of mip 0 under the material's addressing.
+float texel_height(ivec2 p, ivec2 size) {
+    float t = texelFetch(height_tex, address(p, size), 0).r;
+    return HEIGHT_IS_DEPTH ? 1.0 - t : t;
+}
+
+// floor(c / 2^l) for negative c too (no reliance on >> sign-extending).
+ivec2 floor_shift(ivec2 c, int l) {
+    return ivec2(c.x >= 0 ? c.x >> l : ~((~c.x) >> l), c.y >= 0 ? c.y >> l : ~((~c.y) >> l));
+}
+
+// The cell the ray at lattice point P enters, moving along D: on a cell
+// boundary it is the one ahead (floor for D >= 0, ceil - 1 for D < 0); and
+// never behind `cell` (the cell stays monotonic along D, so the traversal
+// cannot step back), clamped into the node [lo, lo + span).
+ivec2 cell_ahead(vec2 P, vec2 D, ivec2 cell, ivec2 lo, int span) {
+    ivec2 c = ivec2(D.x >= 0.0 ? floor(P.x) : ceil(P.x) - 1.0,
+                    D.y >= 0.0 ? floor(P.y) : ceil(P.y) - 1.0);
+    c = ivec2(D.x >= 0.0 ? max(c.x, cell.x) : min(c.x, cell.x),
+              D.y >= 0.0 ? max(c.y, cell.y) : min(c.y, cell.y));
+    return clamp(c, lo, lo + span - 1);
+}
+
+// Max height over the cells of node `node` at pyramid level `level`.
+// Repeat wraps the node index (level sizes divide the map's exactly);
+// clamp clamps it to the edge node, which holds the edge texels every
+// cell beyond the domain takes its corners from (conservative).
+float node_max(ivec2 node, int level) {
+    // Level sizes halve exactly (the pyramid stops where they would not).
+    // (Derived from level 0: lavapipe's textureSize with a non-constant
+    // lod answered level 0's size.)
+    ivec2 n = max(textureSize(maxmip_tex, 0) >> level, ivec2(1));
+    return texelFetch(maxmip_tex, address(node, n), level).r;
+}
+
+// The bilinear patch of cell `cell` along the ray P(t) = P0 + D t, from
+// t = ta: height a + b s + c s^2 with s = t - ta.
+vec3 patch_along(ivec2 cell, ivec2 size, vec2 P0, vec2 D, float ta) {
+    float h00 = texel_height(cell, size);
+    float h10 = texel_height(cell + ivec2(1, 0), size);
+    float h01 = texel_height(cell + ivec2(0, 1), size);
+    float h11 = texel_height(cell + ivec2(1, 1), size);
+    float bx = h10 - h00, by = h01 - h00, bxy = h00 - h10 - h01 + h11;
+    vec2 xa = clamp(P0 + D * ta - vec2(cell), 0.0, 1.0);
+    float a = h00 + bx * xa.x + by * xa.y + bxy * xa.x * xa.y;
+    float b = bx * D.x + by * D.y + bxy * (xa.x * D.y + xa.y * D.x);
+    float c = bxy * D.x * D.y;
+    return vec3(a, b, c);
+}
+
+// Smallest root in [0, smax] of A s^2 + B s + C with C < 0, solved without
+// cancellation (q = -(B + sign(B) sqrt(disc)) / 2; roots q/A and C/q);
+// -1 when there is none.
+float first_root(float A, float B, float C, float smax) {
+    float tol = 1e-6 * (1.0 + smax);
+    float lo, hi;
+    if (abs(A) <= 1e-30) {
+        if (B <= 0.0) return -1.0;
+        lo = hi = -C / B;
+    } else {
+        float disc = B * B - 4.0 * A * C;
+        if (disc < 0.0) return -1.0;
+        float q = -0.5 * (B + (B >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+        float r1 = q / A;
+        float r2 = q != 0.0 ? C / q : r1;
+        lo = min(r1, r2);
+        hi = max(r1, r2);
+    }
+    if (lo >= -tol && lo <= smax + tol) return clamp(lo, 0.0, smax);
+    if (hi >= -tol && hi <= smax + tol) return clamp(hi, 0.0, smax);
+    return -1.0;
+}
+
+struct ExactHit {
+    float depth;  // d at the hit
+    float steps;  // traversal iterations (node visits)
+};
+
+// The exact first hit of the view ray entering at uv0 with offset p (UV
+// per unit depth): the smallest d in [0, 1] with d >= 1 - H(uv0 + p d), H
+// the bilinear mip-0 field. A node of max height m can hold a hit only
+// where the ray is at least 1 - m deep: if the ray leaves it before that,
+// it is skipped (advance to its exit, ascend one level); else the ray
+// advances to depth 1 - m and descends. Leaving a node steps the level-0
+// cell by an exact integer on the exit axis (the other axis clamped into
+// the node), so every exit makes progress. Past EXACT_MAX_ITERS the
+// answer is the depth reached (a lower bound: the ray is proved above the
+// surface up to it) and `steps` equals the cap.
+ExactHit exact_cast(vec2 uv0, vec2 p) {
+    ivec2 size = textureSize(height_tex, 0);
+    vec2 fs = vec2(size);
+    vec2 P0 = uv0 * fs - 0.5;
+    vec2 D = p * fs;
+    int top = textureQueryLevels(maxmip_tex) - 1;
+    ExactHit r;
+    r.steps = 0.0;
+    r.depth = 0.0;
+    float k = max(max(abs(D.x), abs(D.y)), 1.0);   // s scale: sigma = s k
+    ivec2 cell = ivec2(floor(P0));
+    int level = top;
+    float t = 0.0;
+    for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
+        r.steps += 1.0;
+        ivec2 node = floor_shift(cell, level);
+        int span = 1 << level;
+        ivec2 lo = node * span;
+        float m = node_max(node, level);
+        vec2 bound = vec2(D.x >= 0.0 ? lo.x + span : lo.x, D.y >= 0.0 ? lo.y + span : lo.y);
+        float tex = D.x != 0.0 ? (bound.x - P0.x) / D.x : 1e30;
+        float tey = D.y != 0.0 ? (bound.y - P0.y) / D.y : 1e30;
+        float t_exit = max(min(tex, tey), t);
+        float t_need = 1.0 - m;              // the ray reaches the node's top
+        if (t_need <= t_exit + 1e-6 * (1.0 + t_exit)) {
+            if (level > 0) {
+                // Advance to the node's top (the cell kept if t does not move).
+                if (t_need > t) {
+                    t = min(t_need, t_exit);
+                    cell = cell_ahead(P0 + D * t, D, cell, lo, span);
+                }
+                level -= 1;
+                continue;
+            }
+            float t_end = min(t_exit, 1.0);
+            vec3 q = patch_along(cell, size, P0, D, t);
+            float f0 = q.x + t - 1.0;        // f(t) = t - 1 + H: >= 0 at or below
+            if (f0 >= 0.0) {
+                r.depth = t;
+                return r;
+            }
+            float sm = (t_end - t) * k;
+            float s = first_root(q.z / (k * k), (q.y + 1.0) / k, f0, sm);
+            if (s >= 0.0) {
+                r.depth = t + s / k;
+                return r;
+            }
+            // A crossing lost to rounding at the segment's end.
+            float se = t_end - t;
+            if (t_end >= 1.0 || q.x + (q.y + q.z * se) * se + t_end - 1.0 >= 0.0) {
+                r.depth = t_end;
+                return r;
+            }
+        }
+        if (t_exit >= 1.0) {
+            // f(1) >= 0 always (H >= 0): the hit is at most 1.
+            r.depth = 1.0;
+            return r;
+        }
+        t = t_exit;
+        ivec2 c = cell_ahead(P0 + D * t, D, cell, lo, span);
+        if (tex <= tey) {
+            cell = ivec2(D.x >= 0.0 ? lo.x + span : lo.x - 1, c.y);
+        } else {
+            cell = ivec2(c.x, D.y >= 0.0 ? lo.y + span : lo.y - 1);
+        }
+        level = min(level + 1, top);
+    }
+    r.depth = t;
+    return r;
+}
+
+// Exact hard visibility of the light from the surface point at uv_hit and
+// depth d0, by the same traversal along the light ray (it rises by L.z:
+// depth d0 - tau after tau units of depth, at lattice P + Dl tau with
+// Dl = depth_scale L.xy / L.z per unit). The ray is lowest where it enters
+// a node, so a node whose max height is below the ray there is skipped;
+// a leaf blocks when the patch rises above the ray anywhere on the
+// segment (endpoints and the interior extremum of the quadratic). The
+// receiver itself is excluded by a tolerance of 2e-5 in height. At the
+// iteration cap the light counts as visible (and `steps` holds the cap).
+float exact_shadow(vec2 uv_hit, float d0, vec3 L, inout float steps) {
+    if (d0 <= 1e-6) return 1.0;
+    if (L.z <= 0.0) return 0.0;
+    ivec2 size = textureSize(height_tex, 0);
+    vec2 fs = vec2(size);
+    vec2 P0 = uv_hit * fs - 0.5;
+    vec2 D = u.depth_scale * L.xy / max(L.z, 1e-4) * fs;
+    int top = textureQueryLevels(maxmip_tex) - 1;
+    const float tol = 2e-5;
+    ivec2 cell = ivec2(floor(P0));
+    int level = top;
+    float t = 0.0;
+    for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
+        steps += 1.0;
+        ivec2 node = floor_shift(cell, level);
+        int span = 1 << level;
+        ivec2 lo = node * span;
+        float m = node_max(node, level);
+        vec2 bound = vec2(D.x >= 0.0 ? lo.x + span : lo.x, D.y >= 0.0 ? lo.y + span : lo.y);
+        float tex = D.x != 0.0 ? (bound.x - P0.x) / D.x : 1e30;
+        float tey = D.y != 0.0 ? (bound.y - P0.y) / D.y : 1e30;
+        float t_exit = min(max(min(tex, tey), t), d0);
+        float ray_h = 1.0 - d0 + t;          // the ray's height at the entry
+        if (m > ray_h + tol) {
+            if (level > 0) {
+                level -= 1;
+                continue;
+            }
+            // g(s) = H(s) - (1 - d0 + t + s) on s in [0, len].
+            vec3 q = patch_along(cell, size, P0, D, t);
+            float len = t_exit - t;
+            float g0 = q.x - ray_h;
+            float g1 = q.x + (q.y + q.z * len) * len - ray_h - len;
+            float g = max(g0, g1);
+            if (q.z != 0.0) {
+                float s = -(q.y - 1.0) / (2.0 * q.z);
+                if (s > 0.0 && s < len) g = max(g, q.x + (q.y + q.z * s) * s - ray_h - s);
+            }
+            // The receiver's own point (g0 = 0 up to rounding) stays below tol.
+            if (g > tol) return 0.0;
+        }
+        if (t_exit >= d0) return 1.0;        // left the relief
+        t = t_exit;
+        ivec2 c = cell_ahead(P0 + D * t, D, cell, lo, span);
+        if (tex <= tey) {
+            cell = ivec2(D.x >= 0.0 ? lo.x + span : lo.x - 1, c.y);
+        } else {
+            cell = ivec2(c.x, D.y >= 0.0 ? lo.y + span : lo.y - 1);
+        }
+        level = min(level + 1, top);
+    }
+    return 1.0;
+}
+#endif
+
 #endif

@@ -12,6 +12,8 @@
 //!    derives mip 0 of the normal map from it.
 //! 3. Linear blits rebuild **every** mip level of both (the height changes
 //!    everywhere a wave runs; a partial update is not implemented).
+//! 4. `glsl/maxmip.comp` rebuilds the max-height pyramid of the new mip 0
+//!    (the exact method's traversal reads it), one dispatch per level.
 //!
 //! Every barrier comes from the access table; the images end in
 //! `FragmentSampled`. A static material records nothing per frame, and a
@@ -39,7 +41,7 @@ use cobble_vk::{
 
 use crate::error::{RenderError, Result};
 use crate::shaders;
-use crate::texture::{self, MaterialTextures};
+use crate::texture::{self, MaterialTextures, MaxMip};
 
 /// Format of a dynamic height texture and of the stamp state.
 pub const HEIGHT_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -125,6 +127,8 @@ pub(crate) struct DynamicGpu {
     sources: Buffer,
     height_level0: ImageView,
     normal_level0: ImageView,
+    /// The pipeline rebuilding the max pyramid (`glsl/maxmip.comp`).
+    maxmip: Arc<Pipeline>,
     /// Presses applied to `state`; `None` until its first clear.
     applied: Option<usize>,
     /// The time the height was last written for.
@@ -156,6 +160,7 @@ pub(crate) fn prepare(
     material: &Material,
     def: &DynamicHeight,
     textures: &mut MaterialTextures,
+    maxmip: Arc<Pipeline>,
 ) -> Result<DynamicGpu> {
     let features = device.format_features(HEIGHT_FORMAT);
     if !features.contains(NEEDED) {
@@ -253,6 +258,7 @@ pub(crate) fn prepare(
     drop(staging);
     device.wait(done)?;
 
+    let pyramid = MaxMip::new(device, name, n, n).map_err(|e| image_error(material, e))?;
     let height = Arc::new(height);
     let normal = Arc::new(normal);
     let gpu = DynamicGpu {
@@ -263,12 +269,14 @@ pub(crate) fn prepare(
         sources,
         height_level0: height.level_view(0)?,
         normal_level0: normal.level_view(0)?,
+        maxmip,
         applied: None,
         written_at: None,
         writes: 0,
     };
     textures.height = height;
     textures.normal = normal;
+    textures.maxmip = Arc::new(pyramid);
     Ok(gpu)
 }
 
@@ -282,8 +290,8 @@ impl DynamicGpu {
     }
 
     /// Records the update of the field to time `t` (module doc): the
-    /// height's mip 0, the normals from it, and both mip chains, leaving
-    /// both images in `FragmentSampled`.
+    /// height's mip 0, the normals from it, both mip chains and the max
+    /// pyramid, leaving every image in `FragmentSampled`.
     pub(crate) fn record(
         &mut self,
         cmd: &mut CommandBuffer,
@@ -378,6 +386,10 @@ impl DynamicGpu {
         texture::build_mips(cmd, height, Access::FragmentSampled);
         texture::build_mips(cmd, normal, Access::FragmentSampled);
         cmd.end_label();
+        textures
+            .maxmip
+            .record(cmd, &self.maxmip, height, &textures.sampler, params);
+        cmd.barrier(height, Access::FragmentSampled);
     }
 }
 

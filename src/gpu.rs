@@ -113,8 +113,9 @@ pub const UNIFORM_FIELDS: &[(&str, usize)] = {
 };
 
 /// Set-0 layout of the material pipelines (checked against the shaders):
-/// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo.
-pub const MATERIAL_BINDINGS: [Binding; 4] = [
+/// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo,
+/// 4 the max-height pyramid (`texelFetch` only; the exact methods).
+pub const MATERIAL_BINDINGS: [Binding; 5] = [
     Binding {
         binding: 0,
         kind: BindingKind::UniformBuffer,
@@ -134,6 +135,11 @@ pub const MATERIAL_BINDINGS: [Binding; 4] = [
     },
     Binding {
         binding: 3,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 4,
         kind: BindingKind::SampledImage,
         stages: vk::ShaderStageFlags::FRAGMENT,
     },

@@ -16,7 +16,9 @@
 //   refine   how the bracket of the linear search is resolved
 //            (`glsl/pom.glsl`): Chord (the paper), None (first sample
 //            below), Binary (bisections), Illinois (chord + secant steps),
-//            with the number of refinement steps
+//            Exact (no linear search: the max-pyramid traversal and the
+//            exact bilinear-patch solve), with the number of refinement
+//            steps
 //   samples  how a sample-count sweep maps onto the method's range
 //            (`Method::samples_for`): Fixed (the method takes no count),
 //            View (n by N·V, n_min = n_max / 6), Dxsdk (the sample's 8 of
@@ -85,6 +87,25 @@ macro_rules! method_table {
                 define: "METHOD_POM_SECANT",
                 refine: Illinois(4),
                 samples: Texels,
+                depth: true,
+            },
+            /// Exact against the bilinear mip-0 field: a max-height pyramid
+            /// traversal in texel space and the exact ray–bilinear-patch solve
+            /// per cell; exact hard self-shadows by the same traversal.
+            Exact {
+                name: "exact",
+                define: "METHOD_EXACT",
+                refine: Exact(0),
+                samples: Fixed,
+                depth: true,
+            },
+            /// `exact` for the view ray, the soft shadow heuristic (as `pom`'s,
+            /// on mip 0) instead of the exact hard one.
+            ExactSoft {
+                name: "exact-soft",
+                define: "METHOD_EXACT_SOFT",
+                refine: Exact(0),
+                samples: Fixed,
                 depth: true,
             },
         }

@@ -15,6 +15,9 @@ pub enum Refine {
     Binary,
     /// The chord, then Illinois secant steps.
     Illinois,
+    /// No linear search: the max-pyramid traversal and the exact
+    /// ray–bilinear-patch solve.
+    Exact,
 }
 
 /// How a sample-count sweep maps onto a method's range.

@@ -36,6 +36,8 @@ pub struct Features {
     pub normal_dx: bool,
     pub height_is_depth: bool,
     pub discard: bool,
+    /// Repeat addressing (the exact methods address texels themselves).
+    pub wrap: bool,
 }
 
 impl Features {
@@ -48,6 +50,7 @@ impl Features {
             normal_dx: p.normal_convention == NormalConvention::Dx,
             height_is_depth: p.height_convention == HeightConvention::Depth,
             discard: p.discard_outside,
+            wrap: p.addressing == cobble_scene::Addressing::Repeat,
         }
     }
 }
@@ -133,6 +136,7 @@ impl PipelineCache {
             (5, key.method.refine_steps()),
             (6, 24),
             (7, key.debug_view),
+            (8, f.wrap as u32),
         ];
         let mut formats = vec![key.formats.color];
         if key.formats.aov {

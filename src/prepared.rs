@@ -92,11 +92,19 @@ impl PreparedScene {
     ) -> Result<PreparedScene> {
         let mut cache = TextureCache::default();
         let mut materials = Vec::new();
+        // Builds the max pyramids here and, for dynamic materials, every frame.
+        let maxmip = Arc::new(texture::maxmip_pipeline(device)?);
         for m in &scene.materials {
             validate(&m.name, &m.params)?;
-            let mut textures = texture::prepare(device, normals, m, &mut cache)?;
+            let mut textures = texture::prepare(device, normals, &maxmip, m, &mut cache)?;
             let dynamic = match &m.dynamic {
-                Some(def) => Some(crate::dynamic::prepare(device, m, def, &mut textures)?),
+                Some(def) => Some(crate::dynamic::prepare(
+                    device,
+                    m,
+                    def,
+                    &mut textures,
+                    maxmip.clone(),
+                )?),
                 None => None,
             };
             materials.push(GpuMaterial {
@@ -321,6 +329,16 @@ impl PreparedScene {
     /// frame once it has completed.
     pub fn height_image(&self, material: usize) -> Option<&Image> {
         self.materials.get(material).map(|m| &*m.textures.height)
+    }
+
+    /// The max-height pyramid material `material` traverses with the exact
+    /// methods (docs/material.md, "The exact tier"): level 0 holds the max
+    /// of each bilinear cell's corners (read it back with
+    /// `cobble_vk::transfer::read_image`).
+    pub fn maxmip_image(&self, material: usize) -> Option<&Image> {
+        self.materials
+            .get(material)
+            .map(|m| &*m.textures.maxmip.image)
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in

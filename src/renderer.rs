@@ -315,6 +315,11 @@ impl Renderer {
                         view: albedo.view(),
                         sampler: t.sampler.raw(),
                     },
+                    Descriptor::Sampled {
+                        binding: 4,
+                        view: t.maxmip.image.view(),
+                        sampler: t.sampler.raw(),
+                    },
                 ],
             );
             // A mirroring transform reverses the winding of every triangle.

@@ -9,8 +9,12 @@
 //! parameters the derivation reads (depth scale, height convention,
 //! addressing). Shared images are `Arc`s; memory reports count each once.
 //!
+//! Every material also gets a max-height pyramid ([`MaxMip`],
+//! `glsl/maxmip.comp`), read by the exact method's hierarchical traversal.
+//!
 //! Memory: height is single-channel (R8 or R16, the source's precision);
-//! normals and albedo are RGBA8 with full mip chains.
+//! normals and albedo are RGBA8 with full mip chains; the max pyramid is
+//! R32F over the levels that halve exactly.
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -33,15 +37,146 @@ pub struct MaterialTextures {
     pub height: Arc<Image>,
     pub normal: Arc<Image>,
     pub albedo: Option<Arc<Image>>,
+    /// The max-height pyramid of `height` (mip 0).
+    pub maxmip: Arc<MaxMip>,
     pub sampler: Sampler,
 }
 
 impl MaterialTextures {
     /// The material's images.
     pub fn images(&self) -> impl Iterator<Item = &Arc<Image>> {
-        [&self.height, &self.normal]
+        [&self.height, &self.normal, &self.maxmip.image]
             .into_iter()
             .chain(self.albedo.as_ref())
+    }
+}
+
+/// Format of the max-height pyramid: exact for 8-, 16-bit and float heights.
+pub const MAXMIP_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+
+/// The max-height pyramid of a height map (`glsl/maxmip.comp`): level 0
+/// is `width × height`, texel (i, j) the max of the four corner heights of
+/// bilinear cell (i, j) (the square between texel centres i..i+1 and
+/// j..j+1, with the material's addressing and height convention); level k
+/// the max of its four children. Levels stop where the size would not halve
+/// exactly (a 512² map has all 10; a 300² map 3), so every node covers
+/// exactly 2^k × 2^k cells and repeat addressing wraps node indices
+/// consistently.
+pub struct MaxMip {
+    pub image: Arc<Image>,
+    /// One view per level (storage writes, and the reads of the next level).
+    levels: Vec<cobble_vk::ImageView>,
+}
+
+/// Levels of the max pyramid of a `w × h` map: level k exists while
+/// 2^k divides both sides.
+pub fn maxmip_levels(w: u32, h: u32) -> u32 {
+    w.trailing_zeros().min(h.trailing_zeros()).min(31) + 1
+}
+
+/// Push constants of `glsl/maxmip.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct MaxMipPush {
+    from_height: i32,
+    height_is_depth: i32,
+    wrap: i32,
+    pad: i32,
+}
+
+/// Set-0 layout of `maxmip.comp`.
+pub const MAXMIP_BINDINGS: [Binding; 2] = NORMALS_BINDINGS;
+
+/// The compute pipeline building one level of a max pyramid.
+pub fn maxmip_pipeline(device: &Device) -> Result<Pipeline> {
+    let words = shaders::words(shaders::MAXMIP_COMP);
+    Ok(Pipeline::compute(
+        device,
+        &ComputeDesc {
+            name: "max-height pyramid",
+            shader: &words,
+            specialization: &[],
+            bindings: &MAXMIP_BINDINGS,
+            push_constant_bytes: std::mem::size_of::<MaxMipPush>() as u32,
+        },
+    )?)
+}
+
+impl MaxMip {
+    /// The (unwritten) pyramid of a `w × h` height map.
+    pub(crate) fn new(device: &Device, name: &str, w: u32, h: u32) -> cobble_vk::Result<MaxMip> {
+        let image = Image::new(
+            device,
+            &ImageDesc {
+                name: &format!("{name} max pyramid"),
+                width: w,
+                height: h,
+                mips: maxmip_levels(w, h),
+                format: MAXMIP_FORMAT,
+                usage: vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+            },
+        )?;
+        let levels = (0..image.mips())
+            .map(|l| image.level_view(l))
+            .collect::<cobble_vk::Result<Vec<_>>>()?;
+        Ok(MaxMip {
+            image: Arc::new(image),
+            levels,
+        })
+    }
+
+    /// Records the build of every level from mip 0 of `height` with `p`'s
+    /// addressing and convention: `height` ends in `ComputeRead` (every
+    /// level), the pyramid in `FragmentSampled`. One dispatch per level,
+    /// each level's writes made visible to the next one's reads.
+    pub(crate) fn record(
+        &self,
+        cmd: &mut CommandBuffer,
+        pipeline: &Pipeline,
+        height: &Image,
+        sampler: &Sampler,
+        p: &cobble_scene::MaterialParams,
+    ) {
+        let img = &*self.image;
+        cmd.begin_label("max-height pyramid");
+        cmd.barrier(height, Access::ComputeRead);
+        cmd.bind_pipeline(pipeline);
+        for l in 0..img.mips() {
+            cmd.barrier_levels(img, Access::ComputeWrite, l, 1);
+            let src = if l == 0 {
+                height.view()
+            } else {
+                cmd.barrier_levels(img, Access::ComputeRead, l - 1, 1);
+                self.levels[l as usize - 1].raw()
+            };
+            cmd.push_descriptors(
+                pipeline,
+                &[
+                    Descriptor::Sampled {
+                        binding: 0,
+                        view: src,
+                        sampler: sampler.raw(),
+                    },
+                    Descriptor::Storage {
+                        binding: 1,
+                        view: self.levels[l as usize].raw(),
+                    },
+                ],
+            );
+            let push = MaxMipPush {
+                from_height: (l == 0) as i32,
+                height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
+                wrap: (p.addressing == Addressing::Repeat) as i32,
+                pad: 0,
+            };
+            cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+            let (w, h) = ((img.width() >> l).max(1), (img.height() >> l).max(1));
+            cmd.dispatch(w.div_ceil(8), h.div_ceil(8), 1);
+        }
+        cmd.barrier(img, Access::FragmentSampled);
+        cmd.end_label();
     }
 }
 
@@ -60,6 +195,11 @@ enum Source {
     Albedo(u32, u32, u64),
 }
 
+/// What identifies a max pyramid: its height source, height is depth,
+/// wrap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PyramidSource(Source, bool, bool);
+
 fn content_hash(bytes: &[u8]) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     bytes.hash(&mut h);
@@ -70,6 +210,7 @@ fn content_hash(bytes: &[u8]) -> u64 {
 #[derive(Default)]
 pub struct TextureCache {
     images: HashMap<Source, Arc<Image>>,
+    pyramids: HashMap<PyramidSource, Arc<MaxMip>>,
 }
 
 /// Bytes of GPU memory an image uses (all levels).
@@ -253,6 +394,7 @@ fn texture_error(material: &Material, slot: Slot, error: cobble_vk::VkError) -> 
 pub fn prepare(
     device: &Device,
     normals: &Pipeline,
+    maxmip: &Pipeline,
     material: &Material,
     cache: &mut TextureCache,
 ) -> Result<MaterialTextures> {
@@ -353,6 +495,21 @@ pub fn prepare(
         }
         (None, None) => None,
     };
+    let pyramid_key = PyramidSource(
+        height_key,
+        p.height_convention == HeightConvention::Depth,
+        p.addressing == Addressing::Repeat,
+    );
+    let pyramid = match cache.pyramids.get(&pyramid_key) {
+        Some(m) => m.clone(),
+        None => {
+            let m = MaxMip::new(device, name, h.width, h.height)
+                .map_err(|e| texture_error(material, Slot::Height, e))?;
+            m.record(&mut cmd, maxmip, &height, &sampler, p);
+            cmd.barrier(&height, Access::FragmentSampled);
+            Arc::new(m)
+        }
+    };
     cmd.end_label();
     let done = cmd.submit(&[])?;
     drop((staging, keep_view));
@@ -362,10 +519,12 @@ pub fn prepare(
     if let (Some(k), Some(img)) = (albedo_key, &albedo) {
         cache.images.insert(k, img.clone());
     }
+    cache.pyramids.insert(pyramid_key, pyramid.clone());
     Ok(MaterialTextures {
         height,
         normal,
         albedo,
+        maxmip: pyramid,
         sampler,
     })
 }

@@ -1,0 +1,293 @@
+//! The exact tier (`--method exact`, docs/material.md "The exact tier")
+//! against `cobble-truth` on lavapipe, validation and synchronization
+//! validation on: on every hard case at 256² the hit is within 0.05 texel
+//! of the exact f64 hit at p99, no pixel is on another layer, the
+//! traversal never reaches its iteration cap (read from the `steps` AOV)
+//! and nothing is non-finite; and on a dynamic height field the same holds
+//! over 100 frames against the field read back at the frames checked.
+//!
+//! Rule tested: the exact methods intersect the bilinear **mip-0** field at
+//! every level of detail below the end of the LOD band (there is no
+//! prefiltered exact surface), so every pixel shaded at the full effect
+//! (LOD below `lod_threshold`, which the hard cases set to 10) is compared
+//! with the mip-0 reference, minified or not.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use cobble::renderer::View;
+use cobble::scene::{load_scene, parse_scene, Scene};
+use cobble::vk::transfer::read_image;
+use cobble::vk::{Access, CommandBuffer};
+use cobble::{Method, RenderOptions, Renderer};
+use cobble_truth::metrics::{self, PixelSample};
+
+/// `EXACT_MAX_ITERS` of `glsl/pom.glsl`.
+const CAP: f32 = 1024.0;
+
+fn hardcases() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hardcases");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+struct Checked {
+    p99: f64,
+    wrong: f64,
+    pixels: usize,
+    max_steps: f32,
+}
+
+/// Renders `scene` at `view` with `method` at `size`² and compares every
+/// full-effect pixel of object 1 with the exact hit on `field`.
+fn check(
+    r: &mut Renderer,
+    p: &mut cobble::PreparedScene,
+    scene: &Scene,
+    view: &View,
+    field: &cobble_truth::HeightField,
+    size: u32,
+    method: Method,
+    what: &str,
+) -> Checked {
+    let opts = RenderOptions {
+        width: size,
+        height: size,
+        method,
+        aov: true,
+        ..Default::default()
+    };
+    let f = r.render(p, view, &opts).unwrap();
+    let aov = f.aov.unwrap();
+    for (name, plane) in cobble::aov::CHANNELS.iter().zip(&aov.channels) {
+        let bad = plane.iter().filter(|v| !v.is_finite()).count();
+        assert_eq!(bad, 0, "{what}: {bad} non-finite `{name}`");
+    }
+    let steps = aov.channel(cobble::aov::STEPS).unwrap();
+    let max_steps = steps.iter().fold(0f32, |m, s| m.max(*s));
+    let lod_max = scene.materials[0].params.lod_threshold;
+    let px: Vec<PixelSample> = metrics::samples(&aov, 1.0, lod_max);
+    let ds = scene.materials[0].params.depth_scale as f64;
+    let rep = metrics::evaluate(field, ds, &px);
+    eprintln!(
+        "{what}: {} px, texel p50 {:.4} p99 {:.4} max {:.3}, wrong layer {:.4}%, vis err {:.3}, max steps {max_steps}",
+        rep.pixels,
+        rep.texel.p50,
+        rep.texel.p99,
+        rep.texel.max,
+        100.0 * rep.wrong_layer,
+        rep.visibility.mean
+    );
+    assert!(max_steps < CAP, "{what}: the iteration cap was reached");
+    Checked {
+        p99: rep.texel.p99,
+        wrong: rep.wrong_layer,
+        pixels: rep.pixels,
+        max_steps,
+    }
+}
+
+#[test]
+fn exact_agrees_with_the_reference_on_every_hard_case() {
+    let cases = hardcases();
+    assert!(cases.len() >= 20);
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut failures = Vec::new();
+    for case in &cases {
+        let scene = load_scene(case).unwrap();
+        let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
+        let mut p = r.prepare(&scene, &RenderOptions::default()).unwrap();
+        let name = case.file_stem().unwrap().to_string_lossy().into_owned();
+        let c = check(
+            &mut r,
+            &mut p,
+            &scene,
+            &View::of(&scene),
+            &field,
+            256,
+            Method::Exact,
+            &name,
+        );
+        assert!(c.pixels > 1000, "{name}: {} pixels", c.pixels);
+        if c.p99 > 0.05 || c.wrong > 0.0 {
+            failures.push(format!(
+                "{name}: p99 {:.4} texel, wrong layer {:.4}%, max steps {}",
+                c.p99,
+                100.0 * c.wrong,
+                c.max_steps
+            ));
+        }
+    }
+    drop(r);
+    common::assert_clean(&d);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The soft-shadow variant traces the same view ray: the same hits.
+#[test]
+fn exact_soft_has_the_same_hits() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hardcases/grazing-85.toml");
+    let scene = load_scene(&case).unwrap();
+    let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut p = r.prepare(&scene, &RenderOptions::default()).unwrap();
+    let c = check(
+        &mut r,
+        &mut p,
+        &scene,
+        &View::of(&scene),
+        &field,
+        128,
+        Method::ExactSoft,
+        "grazing-85 exact-soft",
+    );
+    assert!(c.p99 <= 0.05 && c.wrong == 0.0);
+    drop((p, r));
+    common::assert_clean(&d);
+}
+
+/// A dynamic field (waves, a ripple, footprints) over 100 frames at 60 Hz,
+/// the pyramid rebuilt each frame: validation stays clean and every 25th
+/// frame agrees with the exact reference on the field read back.
+#[test]
+fn exact_on_a_dynamic_field_over_100_frames() {
+    let text = r#"
+[camera]
+position = [0.0, 0.5, 1.5]
+target = [0.0, 0.0, 0.0]
+fov = 50
+[[lights]]
+direction = [-0.5, 0.3, -0.4]
+[materials.m]
+height = "builtin:cobblestone"
+depth_scale = 0.06
+lod_threshold = 10
+[materials.m.dynamic]
+size = 128
+waves = [{ direction = [1, 0], wavelength = 0.25, amplitude = 0.05, speed = 0.1 }]
+ripples = [{ center = [0.4, 0.6], time = 0.2, amplitude = 0.15, wavelength = 0.08, speed = 0.3, decay = 0.5 }]
+[materials.m.dynamic.stamp]
+footprint = "../textures/footprint.png"
+size = [0.12, 0.24]
+pressure = 0.5
+interval = 0.25
+path = { times = [0.0, 2.0], values = [[0.2, 0.3], [0.8, 0.7]] }
+[[objects]]
+mesh = "plane"
+size = 2
+tiling = 1
+material = "m"
+"#;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dynamic-test.toml");
+    let scene = parse_scene(&path, text).unwrap();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut p = r.prepare(&scene, &RenderOptions::default()).unwrap();
+    let n = scene.materials[0].dynamic.as_ref().unwrap().size as usize;
+    for frame in 0..100 {
+        let t = frame as f32 / 60.0;
+        let view = View {
+            time: t,
+            ..View::of(&scene)
+        };
+        if frame % 25 == 24 {
+            // The traversal reads the pyramid this frame's update rebuilt.
+            let opts = RenderOptions {
+                width: 16,
+                height: 16,
+                method: Method::Exact,
+                ..Default::default()
+            };
+            r.render(&mut p, &view, &opts).unwrap();
+            let img = p.height_image(0).unwrap();
+            let heights: Vec<f32> = bytemuck::pod_collect_to_vec(&read_image(&d, img).unwrap());
+            // The readback left mip 0 in a transfer state, and the next
+            // render of the same time records no update: back to sampling.
+            let mut cmd = CommandBuffer::new(&d, "back to sampled").unwrap();
+            cmd.barrier(img, Access::FragmentSampled);
+            d.wait(cmd.submit(&[]).unwrap()).unwrap();
+            let field = cobble_truth::HeightField {
+                width: n,
+                height: n,
+                data: heights.iter().map(|h| *h as f64).collect(),
+                wrap: true,
+            };
+            let c = check(
+                &mut r,
+                &mut p,
+                &scene,
+                &view,
+                &field,
+                128,
+                Method::Exact,
+                &format!("dynamic frame {frame}"),
+            );
+            assert!(c.pixels > 1000);
+            assert!(
+                c.p99 <= 0.05 && c.wrong == 0.0,
+                "frame {frame}: p99 {} wrong {}",
+                c.p99,
+                c.wrong
+            );
+        } else {
+            let opts = RenderOptions {
+                width: 64,
+                height: 64,
+                method: Method::Exact,
+                ..Default::default()
+            };
+            r.render(&mut p, &view, &opts).unwrap();
+        }
+    }
+    drop((p, r));
+    common::assert_clean(&d);
+}
+
+/// Level 0 of the pyramid read back is the max of each cell's four corner
+/// heights under the material's addressing (repeat and clamp).
+#[test]
+fn pyramid_level0_is_the_max_of_each_cells_corners() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    for case in ["binary", "outside-uv"] {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("data/hardcases/{case}.toml"));
+        let scene = load_scene(&path).unwrap();
+        let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
+        let p = r.prepare(&scene, &RenderOptions::default()).unwrap();
+        let gpu: Vec<f32> =
+            bytemuck::pod_collect_to_vec(&read_image(&d, p.maxmip_image(0).unwrap()).unwrap());
+        let (w, h) = (field.width as i64, field.height as i64);
+        let at = |i: i64, j: i64| {
+            let (i, j) = if field.wrap {
+                (i.rem_euclid(w), j.rem_euclid(h))
+            } else {
+                (i.clamp(0, w - 1), j.clamp(0, h - 1))
+            };
+            field.data[(j * w + i) as usize]
+        };
+        let mut worst = 0f64;
+        for j in 0..h {
+            for i in 0..w {
+                let m = at(i, j)
+                    .max(at(i + 1, j))
+                    .max(at(i, j + 1))
+                    .max(at(i + 1, j + 1));
+                worst = worst.max((gpu[(j * w + i) as usize] as f64 - m).abs());
+            }
+        }
+        eprintln!("{case}: max |pyramid - corner max| = {worst:.2e}");
+        assert!(worst < 1e-6, "{case}: {worst}");
+        drop(p);
+    }
+    drop(r);
+    common::assert_clean(&d);
+}
