@@ -80,6 +80,8 @@ pub struct PreparedScene {
     pub(crate) materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
     pub(crate) next_slot: usize,
+    /// Builds the max-height pyramids (`glsl/maxmip.comp`).
+    maxmip: Arc<cobble_vk::Pipeline>,
 }
 
 impl PreparedScene {
@@ -188,6 +190,7 @@ impl PreparedScene {
             materials,
             frames,
             next_slot: 0,
+            maxmip,
         })
     }
 
@@ -339,6 +342,25 @@ impl PreparedScene {
         self.materials
             .get(material)
             .map(|m| &*m.textures.maxmip.image)
+    }
+
+    /// Records a rebuild of every material's max-height pyramid from its
+    /// current mip 0 (what a dynamic material's per-frame update records
+    /// after its height; a static one builds it once at prepare). For
+    /// measuring its cost (`tests/exact.rs`); frames never need it.
+    /// Each distinct pyramid once (materials share them by source).
+    pub fn record_pyramid_rebuilds(&self, cmd: &mut cobble_vk::CommandBuffer) {
+        let mut done: Vec<*const texture::MaxMip> = Vec::new();
+        for m in &self.materials {
+            let t = &m.textures;
+            if done.contains(&Arc::as_ptr(&t.maxmip)) {
+                continue;
+            }
+            done.push(Arc::as_ptr(&t.maxmip));
+            t.maxmip
+                .record(cmd, &self.maxmip, &t.height, &t.sampler, &m.params);
+            cmd.barrier(&t.height, cobble_vk::Access::FragmentSampled);
+        }
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in

@@ -52,8 +52,7 @@ fn check(
     scene: &Scene,
     view: &View,
     field: &cobble_truth::HeightField,
-    size: u32,
-    method: Method,
+    (size, method): (u32, Method),
     what: &str,
 ) -> Checked {
     let opts = RenderOptions {
@@ -111,8 +110,7 @@ fn exact_agrees_with_the_reference_on_every_hard_case() {
             &scene,
             &View::of(&scene),
             &field,
-            256,
-            Method::Exact,
+            (256, Method::Exact),
             &name,
         );
         assert!(c.pixels > 1000, "{name}: {} pixels", c.pixels);
@@ -145,8 +143,7 @@ fn exact_soft_has_the_same_hits() {
         &scene,
         &View::of(&scene),
         &field,
-        128,
-        Method::ExactSoft,
+        (128, Method::ExactSoft),
         "grazing-85 exact-soft",
     );
     assert!(c.p99 <= 0.05 && c.wrong == 0.0);
@@ -226,8 +223,7 @@ material = "m"
                 &scene,
                 &view,
                 &field,
-                128,
-                Method::Exact,
+                (128, Method::Exact),
                 &format!("dynamic frame {frame}"),
             );
             assert!(c.pixels > 1000);
@@ -289,5 +285,55 @@ fn pyramid_level0_is_the_max_of_each_cells_corners() {
         drop(p);
     }
     drop(r);
+    common::assert_clean(&d);
+}
+
+/// The cost of a pyramid rebuild against the default scene's frame at
+/// 512² (docs/speed-vs-error.md quotes it): run with `--ignored
+/// --nocapture`. Median of 9 of each, GPU timestamps.
+#[test]
+#[ignore]
+fn pyramid_rebuild_cost_against_the_default_frame() {
+    use cobble::vk::TimestampPool;
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = Scene::sidewalk();
+    let opts = RenderOptions {
+        width: 512,
+        height: 512,
+        ..Default::default()
+    };
+    let mut p = r.prepare(&scene, &opts).unwrap();
+    let view = View::of(&scene);
+    r.render(&mut p, &view, &opts).unwrap();
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let frame = median(
+        (0..9)
+            .map(|_| r.render(&mut p, &view, &opts).unwrap().gpu_ms)
+            .collect(),
+    );
+    let pool = TimestampPool::new(&d, "pyramid timer", 2).unwrap();
+    let rebuild = median(
+        (0..9)
+            .map(|_| {
+                let mut cmd = CommandBuffer::new(&d, "pyramid rebuild").unwrap();
+                cmd.reset_queries(&pool);
+                cmd.timestamp(&pool, 0);
+                p.record_pyramid_rebuilds(&mut cmd);
+                cmd.timestamp(&pool, 1);
+                d.wait(cmd.submit(&[]).unwrap()).unwrap();
+                let ts = pool.read_ns().unwrap();
+                (ts[1] - ts[0]) / 1e6
+            })
+            .collect(),
+    );
+    eprintln!(
+        "default scene 512²: frame {frame:.3} ms, pyramid rebuild (the scene's one 512² pyramid, shared by both materials) {rebuild:.3} ms = {:.1}% of the frame",
+        100.0 * rebuild / frame
+    );
+    drop((p, r));
     common::assert_clean(&d);
 }
