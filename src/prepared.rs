@@ -80,6 +80,8 @@ pub struct PreparedScene {
     pub(crate) materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
     pub(crate) next_slot: usize,
+    /// Builds the max-height pyramids (`glsl/maxmip.comp`).
+    maxmip: Arc<cobble_vk::Pipeline>,
 }
 
 impl PreparedScene {
@@ -98,14 +100,23 @@ impl PreparedScene {
         let mut last = device.last_submitted();
         let mut cache = TextureCache::default();
         let mut materials = Vec::new();
+        // Builds the max pyramids here and, for dynamic materials, every frame.
+        let maxmip = Arc::new(texture::maxmip_pipeline(device)?);
         for m in &scene.materials {
             validate(&m.name, &m.params)?;
             let (mut textures, done) =
-                texture::prepare_upload(device, normals, m, &mut cache, wait)?;
+                texture::prepare_upload(device, normals, &maxmip, m, &mut cache, wait)?;
             last = last.max(done);
             let dynamic = match &m.dynamic {
                 Some(def) => {
-                    let (d, done) = crate::dynamic::prepare(device, m, def, &mut textures, wait)?;
+                    let (d, done) = crate::dynamic::prepare(
+                        device,
+                        m,
+                        def,
+                        &mut textures,
+                        maxmip.clone(),
+                        wait,
+                    )?;
                     last = last.max(done);
                     Some(d)
                 }
@@ -199,6 +210,7 @@ impl PreparedScene {
                 materials,
                 frames,
                 next_slot: 0,
+                maxmip,
             },
             last,
         ))
@@ -342,6 +354,35 @@ impl PreparedScene {
     /// frame once it has completed.
     pub fn height_image(&self, material: usize) -> Option<&Image> {
         self.materials.get(material).map(|m| &*m.textures.height)
+    }
+
+    /// The max-height pyramid material `material` traverses with the exact
+    /// methods (docs/material.md, "The exact tier"): level 0 holds the max
+    /// of each bilinear cell's corners (read it back with
+    /// `cobble_vk::transfer::read_image`).
+    pub fn maxmip_image(&self, material: usize) -> Option<&Image> {
+        self.materials
+            .get(material)
+            .map(|m| &*m.textures.maxmip.image)
+    }
+
+    /// Records a rebuild of every material's max-height pyramid from its
+    /// current mip 0 (what a dynamic material's per-frame update records
+    /// after its height; a static one builds it once at prepare). For
+    /// measuring its cost (`tests/exact.rs`); frames never need it.
+    /// Each distinct pyramid once (materials share them by source).
+    pub fn record_pyramid_rebuilds(&self, cmd: &mut cobble_vk::CommandBuffer) {
+        let mut done: Vec<*const texture::MaxMip> = Vec::new();
+        for m in &self.materials {
+            let t = &m.textures;
+            if done.contains(&Arc::as_ptr(&t.maxmip)) {
+                continue;
+            }
+            done.push(Arc::as_ptr(&t.maxmip));
+            t.maxmip
+                .record(cmd, &self.maxmip, &t.height, &t.sampler, &m.params);
+            cmd.barrier(&t.height, cobble_vk::Access::FragmentSampled);
+        }
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in
