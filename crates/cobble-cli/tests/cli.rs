@@ -181,8 +181,9 @@ fn bench_quick_writes_finite_results() {
         assert!(header.contains(&col), "missing column {col}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    // 3 scenes × (bump, parallax at one setting + 5 methods at q 16).
-    assert_eq!(rows.len(), 3 * 7, "{csv}");
+    // 3 scenes × (bump, parallax at one setting + 7 methods at q 16:
+    // steep, relief, pom, pom-dxsdk, pom-secant, exact, exact-soft).
+    assert_eq!(rows.len(), 3 * 9, "{csv}");
     for r in &rows {
         assert_eq!(r.len(), header.len());
         for (name, v) in header.iter().zip(r).skip(2) {
