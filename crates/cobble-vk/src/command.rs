@@ -34,14 +34,28 @@ use crate::sync::Semaphore;
 pub enum Descriptor<'a> {
     /// A combined image sampler.
     Sampled {
+        /// Binding number in set 0.
         binding: u32,
+        /// View of the sampled image, which must be in `SHADER_READ_ONLY_OPTIMAL` layout
+        /// (state `FragmentSampled` or `ComputeRead`) when the commands run.
         view: vk::ImageView,
+        /// Sampler paired with `view`.
         sampler: vk::Sampler,
     },
     /// A storage image in GENERAL layout.
-    Storage { binding: u32, view: vk::ImageView },
+    Storage {
+        /// Binding number in set 0.
+        binding: u32,
+        /// View of the storage image (often one level, from `Image::level_view`).
+        view: vk::ImageView,
+    },
     /// A whole uniform buffer.
-    Uniform { binding: u32, buffer: &'a Buffer },
+    Uniform {
+        /// Binding number in set 0.
+        binding: u32,
+        /// The buffer, bound from offset 0 to its end.
+        buffer: &'a Buffer,
+    },
 }
 
 impl Descriptor<'_> {
@@ -66,6 +80,8 @@ impl Descriptor<'_> {
 
 /// A colour attachment for [`CommandBuffer::begin_rendering`].
 pub struct ColorTarget<'a> {
+    /// The image rendered into through its view; level 0 must be in state `ColorAttachment` or
+    /// `General`.
     pub image: &'a Image,
     /// `Some` clears to this colour, `None` loads.
     pub clear: Option<[f32; 4]>,

@@ -29,8 +29,11 @@ pub enum VkError {
     /// A required feature or extension is missing on the chosen device.
     #[error("device `{device}` lacks required {what} `{name}`")]
     MissingFeature {
+        /// Name of the device lacking it.
         device: String,
+        /// Kind of requirement: "API version", "extension" or "feature".
         what: &'static str,
+        /// The missing requirement, e.g. `synchronization2` or `VK_KHR_push_descriptor`.
         name: &'static str,
     },
     /// The validation layer was requested but is not installed.
@@ -42,29 +45,40 @@ pub enum VkError {
     /// A Vulkan call failed.
     #[error("{call} failed: {result:?}")]
     Call {
+        /// Name of the Vulkan (or loader) function that failed, e.g. `vkCreateImage`.
         call: &'static str,
+        /// The `VkResult` it returned.
         result: vk::Result,
     },
     /// Memory allocation failed.
     #[error("allocating `{name}`: {source}")]
     Alloc {
+        /// Debug name of the buffer, image or allocator being allocated.
         name: String,
+        /// The allocator's error.
         source: gpu_allocator::AllocationError,
     },
     /// An image the device cannot create: its size, level count, format or
     /// memory exceeds what the device supports (`limit` says which).
     #[error("image `{name}` ({width}×{height}, {format:?}) exceeds the device's {limit}")]
     ImageLimit {
+        /// Debug name of the image.
         name: String,
+        /// Requested width in texels.
         width: u32,
+        /// Requested height in texels.
         height: u32,
+        /// Requested format.
         format: vk::Format,
+        /// The limit exceeded, with its value, e.g. `maxImageDimension2D (16384)`.
         limit: String,
     },
     /// A present mode the surface does not support was asked for.
     #[error("present mode {mode:?} is not supported by the surface (supported: {supported:?})")]
     UnsupportedPresentMode {
+        /// The mode asked for.
         mode: PresentMode,
+        /// The modes the surface does support, in `PresentMode::ALL` order.
         supported: Vec<PresentMode>,
     },
     /// A caller passed something the layer cannot honour.

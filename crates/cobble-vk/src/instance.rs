@@ -50,13 +50,23 @@ impl InstanceDesc {
 /// Everything `cobble info` prints about one physical device.
 #[derive(Clone, Debug)]
 pub struct AdapterInfo {
+    /// Position in `vkEnumeratePhysicalDevices` order (what `COBBLE_DEVICE` may name).
     pub index: usize,
+    /// `deviceName` from the device properties.
     pub name: String,
+    /// Discrete, integrated, virtual, CPU or other.
     pub device_type: vk::PhysicalDeviceType,
+    /// Highest supported Vulkan version, packed as `VK_MAKE_API_VERSION`.
     pub api_version: u32,
+    /// Driver version in the vendor's own packing.
     pub driver_version: u32,
+    /// `driverInfo` of `VkPhysicalDeviceDriverProperties` (e.g. the Mesa version); empty when
+    /// unreported.
     pub driver_name: String,
+    /// Nanoseconds per timestamp tick (`timestampPeriod`).
     pub timestamp_period_ns: f32,
+    /// Whether some graphics queue family has valid timestamp bits (needed by
+    /// [`crate::TimestampPool`]).
     pub timestamps_on_graphics: bool,
     /// (feature name, present) for every feature cobble requires.
     pub features: Vec<(&'static str, bool)>,

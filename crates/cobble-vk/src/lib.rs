@@ -13,6 +13,8 @@
 //! submission order because everything goes through one queue; see
 //! `resource` for what that rules out.
 
+#![warn(missing_docs)]
+
 pub mod access;
 pub mod command;
 pub mod conv;

@@ -14,51 +14,74 @@ use crate::error::{CallExt, Result};
 /// The kind of resource at a binding of set 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
+    /// Combined image sampler ([`crate::Descriptor::Sampled`]).
     SampledImage,
+    /// Storage image in `GENERAL` layout ([`crate::Descriptor::Storage`]).
     StorageImage,
+    /// Uniform buffer, bound whole ([`crate::Descriptor::Uniform`]).
     UniformBuffer,
 }
 
 /// One binding of set 0.
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
+    /// Binding number (as in the shader's `binding =`).
     pub binding: u32,
+    /// What kind of resource it holds.
     pub kind: BindingKind,
+    /// Shader stages that access it.
     pub stages: vk::ShaderStageFlags,
 }
 
 /// One vertex attribute at binding 0.
 #[derive(Clone, Copy, Debug)]
 pub struct VertexAttribute {
+    /// Shader input location.
     pub location: u32,
+    /// Attribute format, e.g. `R32G32B32_SFLOAT`.
     pub format: vk::Format,
+    /// Byte offset of the attribute within one vertex.
     pub offset: u32,
 }
 
 /// A graphics pipeline description.
 pub struct GraphicsDesc<'a> {
+    /// Debug name of the pipeline and its layouts.
     pub name: &'a str,
+    /// Vertex shader SPIR-V (entry point `main`).
     pub vertex: &'a [u32],
+    /// Fragment shader SPIR-V (entry point `main`).
     pub fragment: &'a [u32],
     /// Specialization constants (id, 32-bit value) for both stages.
     pub specialization: &'a [(u32, u32)],
+    /// Bytes between consecutive vertices in the binding-0 vertex buffer (per-vertex rate).
     pub vertex_stride: u32,
+    /// Vertex attributes read from binding 0.
     pub attributes: &'a [VertexAttribute],
+    /// Formats of the colour attachments, in attachment order.
     pub color_formats: &'a [vk::Format],
+    /// Depth attachment format; `Some` enables depth test and write with `LESS`.
     pub depth_format: Option<vk::Format>,
     /// Cull back faces. Which winding is front is dynamic state (core
     /// Vulkan 1.3): every draw sets it with `CommandBuffer::set_front_face`.
     pub cull_back: bool,
+    /// Set-0 bindings (push descriptors).
     pub bindings: &'a [Binding],
+    /// Size in bytes of the push-constant range at offset 0, visible to both stages; 0 for none.
     pub push_constant_bytes: u32,
 }
 
 /// A compute pipeline description.
 pub struct ComputeDesc<'a> {
+    /// Debug name of the pipeline and its layouts.
     pub name: &'a str,
+    /// Compute shader SPIR-V (entry point `main`).
     pub shader: &'a [u32],
+    /// Specialization constants (id, 32-bit value).
     pub specialization: &'a [(u32, u32)],
+    /// Set-0 bindings (push descriptors).
     pub bindings: &'a [Binding],
+    /// Size in bytes of the push-constant range at offset 0; 0 for none.
     pub push_constant_bytes: u32,
 }
 
@@ -364,15 +387,19 @@ impl Pipeline {
         }
     }
 
+    /// The raw pipeline handle.
     pub fn raw(&self) -> vk::Pipeline {
         self.raw
     }
+    /// The pipeline layout (push-descriptor set 0 and the push-constant range).
     pub fn layout(&self) -> vk::PipelineLayout {
         self.layout
     }
+    /// Graphics or compute.
     pub fn bind_point(&self) -> vk::PipelineBindPoint {
         self.bind_point
     }
+    /// Stages the push-constant range is visible to (vertex and fragment, or compute).
     pub fn push_stages(&self) -> vk::ShaderStageFlags {
         self.push_stages
     }

@@ -16,6 +16,8 @@ pub struct TimestampPool {
 }
 
 impl TimestampPool {
+    /// Creates a pool of `count` timestamp queries. Fails with [`VkError::Invalid`] when the
+    /// device's graphics queue has no timestamps.
     pub fn new(device: &Device, name: &str, count: u32) -> Result<Self> {
         if !device.adapter().timestamps_on_graphics {
             return Err(VkError::Invalid(format!(
@@ -38,9 +40,11 @@ impl TimestampPool {
         })
     }
 
+    /// The raw query pool handle.
     pub fn raw(&self) -> vk::QueryPool {
         self.raw
     }
+    /// Number of queries in the pool.
     pub fn count(&self) -> u32 {
         self.count
     }

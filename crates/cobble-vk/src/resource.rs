@@ -212,11 +212,18 @@ impl Drop for Buffer {
 /// Description of a 2D image.
 #[derive(Clone, Debug)]
 pub struct ImageDesc<'a> {
+    /// Debug name (also names the allocation and the view).
     pub name: &'a str,
+    /// Width of level 0 in texels; nonzero.
     pub width: u32,
+    /// Height of level 0 in texels; nonzero.
     pub height: u32,
+    /// Number of mip levels, at least 1 (see [`ImageDesc::full_mips`]).
     pub mips: u32,
+    /// Texel format.
     pub format: vk::Format,
+    /// Usage flags; a view is made only if they include a view usage (sampled, storage or
+    /// attachment).
     pub usage: vk::ImageUsageFlags,
 }
 
@@ -373,21 +380,27 @@ impl Image {
         })
     }
 
+    /// The raw image handle.
     pub fn raw(&self) -> vk::Image {
         self.raw
     }
+    /// View of all levels; null for a transfer-only image.
     pub fn view(&self) -> vk::ImageView {
         self.view
     }
+    /// Width of level 0 in texels.
     pub fn width(&self) -> u32 {
         self.width
     }
+    /// Height of level 0 in texels.
     pub fn height(&self) -> u32 {
         self.height
     }
+    /// Number of mip levels.
     pub fn mips(&self) -> u32 {
         self.mips
     }
+    /// Texel format.
     pub fn format(&self) -> vk::Format {
         self.format
     }
@@ -473,6 +486,7 @@ pub struct ImageView {
 }
 
 impl ImageView {
+    /// The raw view handle.
     pub fn raw(&self) -> vk::ImageView {
         self.raw
     }
@@ -487,8 +501,11 @@ impl Drop for ImageView {
 /// Sampler settings cobble uses.
 #[derive(Clone, Copy, Debug)]
 pub struct SamplerDesc {
+    /// Address mode for u, v and w.
     pub address: vk::SamplerAddressMode,
+    /// Linear filtering (and linear mip blending); `false` for nearest.
     pub linear: bool,
+    /// Sample the whole mip chain; `false` clamps to level 0.
     pub mipmaps: bool,
     /// 1.0 disables anisotropic filtering.
     pub anisotropy: f32,
@@ -501,6 +518,7 @@ pub struct Sampler {
 }
 
 impl Sampler {
+    /// Creates a sampler from `desc`.
     pub fn new(device: &Device, name: &str, desc: &SamplerDesc) -> Result<Self> {
         let (filter, mipmap_mode) = filter(desc.linear);
         let info = vk::SamplerCreateInfo::default()
@@ -528,6 +546,7 @@ impl Sampler {
         })
     }
 
+    /// The raw sampler handle.
     pub fn raw(&self) -> vk::Sampler {
         self.raw
     }

@@ -126,6 +126,7 @@ pub struct PresentResult {
     /// The submission of the frame's command buffer (wait on it before
     /// reading anything the frame copied out, or restarting the buffer).
     pub submit: SubmitIndex,
+    /// Whether the image was presented and whether the swapchain still matches the surface.
     pub status: PresentStatus,
 }
 

@@ -47,6 +47,7 @@ impl Semaphore {
         })
     }
 
+    /// The raw semaphore handle.
     pub fn raw(&self) -> vk::Semaphore {
         self.raw
     }

@@ -19,9 +19,11 @@ pub enum Severity {
 /// One message from the validation layer or the loader.
 #[derive(Clone, Debug)]
 pub struct Message {
+    /// Error, warning or info.
     pub severity: Severity,
     /// `pMessageIdName`, e.g. `SYNC-HAZARD-READ-AFTER-WRITE`.
     pub id_name: String,
+    /// `pMessage`: the message text.
     pub text: String,
 }
 
