@@ -22,7 +22,7 @@
 //! Format: the height is `R32_SFLOAT` (exact f32 heights, so the CPU model
 //! of `cobble_scene::dynamic` can be compared texel by texel), which
 //! lavapipe and desktop drivers support for storage, linear filtering and
-//! blits; [`prepare`] checks those features on the device and refuses the
+//! blits; `prepare` checks those features on the device and refuses the
 //! material with an error otherwise. The stamp state is `R32_SFLOAT` too
 //! (read and written in place).
 

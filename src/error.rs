@@ -3,12 +3,18 @@
 /// Errors from preparing or rendering a scene.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// A device-layer failure (a Vulkan call, allocation, image limit,
+    /// timeout), passed through unchanged.
     #[error(transparent)]
     Vulkan(#[from] cobble_vk::VkError),
+    /// A material's parameters fail the same checks as at load time.
     #[error("material `{material}`: `{field}`: {message}")]
     Material {
+        /// Name of the material.
         material: String,
+        /// The parameter that is out of range.
         field: &'static str,
+        /// What is wrong with it.
         message: String,
     },
     /// A material image the device cannot hold (too large, unsupported).
@@ -17,22 +23,37 @@ pub enum RenderError {
     /// names. The error's text is part of the message (not a `source()`).
     #[error("material `{material}`: `{field}`{}: {error}", file.as_ref().map(|f| format!(" ({f})")).unwrap_or_default())]
     Texture {
+        /// Name of the material.
         material: String,
+        /// Scene field (or slot) the image belongs to.
         field: String,
+        /// The file the field names; `None` for images built in code.
         file: Option<String>,
+        /// Why the device refused the image.
         error: Box<cobble_vk::VkError>,
     },
+    /// The scene is inconsistent or needs what the device or the shaders
+    /// lack (e.g. an object naming a missing material).
     #[error("scene: {0}")]
     Scene(String),
+    /// A draw needs a pipeline that was not created beforehand; the text
+    /// names the pipeline key.
     #[error("no pipeline prepared for {0}; call Renderer::prepare_pipelines first")]
     NotPrepared(String),
+    /// The render targets given are unusable: mismatched sizes, a wrong
+    /// AOV count, an undefined attachment to load, a bad frame slot, or AOV
+    /// readback that cannot be decoded.
     #[error("render targets: {0}")]
     Targets(String),
+    /// A render option is out of range.
     #[error("render option `{field}`: {message}")]
     Option {
+        /// The option's field name in `RenderOptions`.
         field: &'static str,
+        /// The allowed range and the value given.
         message: String,
     },
 }
 
+/// Result alias for the renderer.
 pub type Result<T> = std::result::Result<T, RenderError>;

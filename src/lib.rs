@@ -7,6 +7,8 @@
 //! files (that is `cobble-scene`) and never calls `ash::Device` directly
 //! (that is `cobble-vk`).
 
+#![warn(missing_docs)]
+
 pub mod dynamic;
 pub mod error;
 pub mod gpu;

@@ -32,12 +32,15 @@ pub const AOV_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// A rendered frame on the host.
 pub struct Frame {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// sRGB-encoded RGBA8, row 0 at the top.
     pub rgba8: Vec<u8>,
     /// Depth buffer (0 near .. 1 far), when asked for.
     pub depth: Option<Vec<f32>>,
+    /// The per-pixel AOVs, when the options asked for them.
     pub aov: Option<Aov>,
     /// GPU time of the scene pass in milliseconds (0 without timestamps).
     pub gpu_ms: f64,

@@ -65,6 +65,7 @@ pub(crate) struct FrameSlot {
 /// GPU memory of one material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialMemory {
+    /// The material's name in the scene.
     pub name: String,
     /// Bytes of every image the material samples (all levels).
     pub bytes: u64,

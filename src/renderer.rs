@@ -45,8 +45,13 @@ pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
 /// What a frame is seen from and lit by, and when.
 #[derive(Clone, Debug)]
 pub struct View {
+    /// The camera the frame is seen from (at the frame's time).
     pub camera: Camera,
+    /// The one directional light shading the frame (zero intensity when the
+    /// scene has none).
     pub light: DirLight,
+    /// Ambient radiance added to the light term before multiplying by albedo
+    /// (the scene's `ambient`).
     pub ambient: f32,
     /// The frame's time in seconds: dynamic height fields are updated to
     /// it (docs/dynamic.md). [`View::at`] sets it; [`View::of`] is time 0.
@@ -80,7 +85,9 @@ impl View {
 /// and sample counts (everything of [`RenderOptions`] but the outputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shading {
+    /// The parallax method every material is shaded with.
     pub method: Method,
+    /// The global quality preset scaling sample ranges and LOD distances.
     pub quality: Quality,
     /// Overrides every material's sample range (see [`RenderOptions`]).
     pub samples: Option<u32>,
@@ -116,8 +123,12 @@ pub struct Shading {
 /// use needs a barrier from those stages and accesses, which cobble's own
 /// `cmd.barrier` records from the tracked state.
 pub struct Targets<'a> {
+    /// Colour attachment 0, the shaded image; its size is the frame's size.
     pub color: &'a Image,
+    /// Depth attachment; `None` renders without a depth test.
     pub depth: Option<&'a Image>,
+    /// The AOV attachments: [`AOV_TARGETS`] RGBA32F images (colour
+    /// attachments 1 onwards), or empty for none.
     pub aov: &'a [&'a Image],
 }
 
@@ -174,7 +185,10 @@ pub struct FrameInput<'a> {
     /// uses slot `frame % FRAMES_IN_FLIGHT` and waits, as it does for its
     /// own per-frame resources, for frame `frame - FRAMES_IN_FLIGHT`).
     pub slot: usize,
+    /// What the frame is seen from and lit by, and its time.
     pub view: &'a View,
+    /// How it is shaded; its pipelines must be prepared for the targets'
+    /// formats.
     pub shading: &'a Shading,
 }
 
@@ -193,6 +207,9 @@ pub struct Renderer {
 }
 
 impl Renderer {
+    /// Creates a renderer on `device`: the compute pipelines for derived
+    /// normals and dynamic height fields and a 1×1 white fallback albedo.
+    /// Material pipelines are created by `prepare` and `prepare_pipelines`.
     pub fn new(device: Device) -> Result<Self> {
         let normals = texture::normals_pipeline(&device)?;
         let dynamic = crate::dynamic::pipeline(&device)?;
@@ -208,6 +225,7 @@ impl Renderer {
         })
     }
 
+    /// The device the renderer uploads and records on.
     pub fn device(&self) -> &Device {
         &self.device
     }

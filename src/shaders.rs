@@ -8,8 +8,11 @@ pub struct Variant {
     /// The `METHOD` value: the method's row in the method table
     /// (see [`crate::Method::index`]).
     pub method: u32,
+    /// Whether the variant writes the displaced depth (`PIXEL_DEPTH`).
     pub pixel_depth: bool,
+    /// Whether the variant writes the AOVs to colour attachments 1..4 (`AOV`).
     pub aov: bool,
+    /// The SPIR-V module as little-endian bytes (see [`words`]).
     pub spirv: &'static [u8],
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
     /// 1 storage image, 2 uniform buffer.

@@ -30,9 +30,17 @@ use crate::shaders;
 /// GPU images of one material (shared with other materials of the scene
 /// where their sources are the same).
 pub struct MaterialTextures {
+    /// Height map with a full mip chain: R8 or R16 UNORM from the source,
+    /// or the `R32_SFLOAT` texture of a dynamic height field.
     pub height: Arc<Image>,
+    /// RGBA8 UNORM normal map with a full mip chain, given or derived from
+    /// the height.
     pub normal: Arc<Image>,
+    /// RGBA8 sRGB albedo with a full mip chain; `None` samples the
+    /// renderer's white texture.
     pub albedo: Option<Arc<Image>>,
+    /// Trilinear sampler with the material's addressing (repeat or clamp
+    /// to edge), no anisotropy.
     pub sampler: Sampler,
 }
 
