@@ -113,7 +113,8 @@ fn main() {
                 let upper = name.to_uppercase();
                 writeln!(
                     generated,
-                    "pub static {upper}: &[u8] = include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{name}.spv\"));"
+                    "/// SPIR-V of `glsl/{file}` compiled as `{name}`.\n\
+                     pub static {upper}: &[u8] = include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{name}.spv\"));"
                 )
                 .unwrap();
                 if file == "material.frag" {

@@ -15,26 +15,33 @@ use glam::{Mat4, Vec3};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialUniforms {
+    /// World to clip (Vulkan clip space: y down, depth 0..1), column-major.
     pub view_proj: [f32; 16],
+    /// Object to world, column-major.
     pub model: [f32; 16],
     /// Inverse-transpose of `model` (upper 3×3 used).
     pub normal_matrix: [f32; 16],
     /// Camera position, world.
     pub camera_pos: [f32; 3],
+    /// Padding of the std140 slot after `camera_pos`.
     pub _pad0: f32,
     /// World direction toward the light.
     pub light_dir: [f32; 3],
+    /// Light intensity (linear scale of `light_color`).
     pub light_intensity: f32,
     /// Linear RGB.
     pub light_color: [f32; 3],
+    /// Ambient level added to the albedo.
     pub ambient: f32,
     /// Depth of d = 1 in UV units.
     pub depth_scale: f32,
     /// Fewest and most ray-cast samples.
     pub n_min: f32,
+    /// Most ray-cast samples (grazing views).
     pub n_max: f32,
     /// Mip level where the fade to bump mapping starts, and its width.
     pub lod_threshold: f32,
+    /// Width of the fade in mip levels.
     pub lod_band: f32,
     /// Angular radius of the light (radians).
     pub shadow_softening: f32,
@@ -42,8 +49,11 @@ pub struct MaterialUniforms {
     pub tex_size: [f32; 2],
     /// UV domain the ray may not leave when the material discards.
     pub uv_min: [f32; 2],
+    /// Upper corner of that UV domain.
     pub uv_max: [f32; 2],
+    /// Specular factor (Blinn-Phong).
     pub specular: f32,
+    /// Specular exponent.
     pub specular_power: f32,
     /// Sign of the model matrix's determinant (mirroring flips handedness).
     pub det_sign: f32,
@@ -169,6 +179,7 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 4] = [
     },
 ];
 
+/// Bytes per vertex of the mesh vertex buffers.
 pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 
 #[cfg(test)]

@@ -90,6 +90,7 @@ include!("method_table.rs");
 method_table!(methods);
 
 impl Method {
+    /// The method named `s` (its `--method` name), if any.
     pub fn parse(s: &str) -> Option<Method> {
         Method::ALL.iter().copied().find(|m| m.name() == s)
     }
@@ -120,15 +121,21 @@ impl Method {
 /// distance for weaker or stronger GPUs (see docs/material.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Quality {
+    /// Half the samples, the LOD fade one level earlier.
     Low,
+    /// Three quarters of the samples, the fade half a level earlier.
     Medium,
+    /// The materials' own settings.
     High,
+    /// Twice the samples, the fade one level later.
     Ultra,
 }
 
 impl Quality {
+    /// Every preset, weakest first.
     pub const ALL: [Quality; 4] = [Quality::Low, Quality::Medium, Quality::High, Quality::Ultra];
 
+    /// The name `--quality` takes.
     pub fn name(self) -> &'static str {
         match self {
             Quality::Low => "low",
@@ -138,6 +145,7 @@ impl Quality {
         }
     }
 
+    /// The preset named `s`, if any.
     pub fn parse(s: &str) -> Option<Quality> {
         Quality::ALL.into_iter().find(|q| q.name() == s)
     }
@@ -172,9 +180,13 @@ pub const DEBUG_VIEWS: [&str; 5] = ["shaded", "lod", "steps", "depth", "visibili
 /// What to render.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
+    /// Target width in pixels, 1..=[`RenderOptions::MAX_SIZE`].
     pub width: u32,
+    /// Target height in pixels, 1..=[`RenderOptions::MAX_SIZE`].
     pub height: u32,
+    /// The parallax method every parallax material is drawn with.
     pub method: Method,
+    /// The global quality preset.
     pub quality: Quality,
     /// Also produce the AOVs.
     pub aov: bool,
@@ -217,6 +229,8 @@ impl RenderOptions {
     /// Largest width or height accepted.
     pub const MAX_SIZE: u32 = 8192;
 
+    /// Checks sizes, sample counts and the debug view; the error names the
+    /// field ([`RenderError::Option`]).
     pub fn validate(&self) -> Result<()> {
         for (field, v) in [("width", self.width), ("height", self.height)] {
             if v == 0 || v > Self::MAX_SIZE {

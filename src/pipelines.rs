@@ -30,11 +30,17 @@ pub struct TargetFormats {
 /// The material features that select specialization constants.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Features {
+    /// Write the displaced depth.
     pub pixel_depth: bool,
+    /// Soft self-shadows along the light ray.
     pub shadows: bool,
+    /// The material has an albedo map (else a constant grey).
     pub albedo: bool,
+    /// The normal map is DirectX-style (green down).
     pub normal_dx: bool,
+    /// The height map stores depth (white = deepest).
     pub height_is_depth: bool,
+    /// Discard rays whose hit leaves the UV domain.
     pub discard: bool,
     /// Repeat addressing (the exact methods address texels themselves).
     pub wrap: bool,
@@ -58,9 +64,13 @@ impl Features {
 /// Everything that selects one material pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
+    /// The parallax method (the fragment shader variant).
     pub method: Method,
+    /// The material features (specialization constants).
     pub features: Features,
+    /// Index into [`crate::DEBUG_VIEWS`].
     pub debug_view: u32,
+    /// The attachment formats the pipeline renders into.
     pub formats: TargetFormats,
 }
 
@@ -104,6 +114,7 @@ impl PipelineCache {
         self.pipelines.len()
     }
 
+    /// Whether no pipeline was created yet.
     pub fn is_empty(&self) -> bool {
         self.pipelines.is_empty()
     }

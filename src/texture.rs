@@ -34,11 +34,19 @@ use crate::shaders;
 /// GPU images of one material (shared with other materials of the scene
 /// where their sources are the same).
 pub struct MaterialTextures {
+    /// Height map with a full mip chain: R8 or R16 UNORM from the source,
+    /// or the `R32_SFLOAT` texture of a dynamic height field.
     pub height: Arc<Image>,
+    /// RGBA8 UNORM normal map with a full mip chain, given or derived from
+    /// the height.
     pub normal: Arc<Image>,
+    /// RGBA8 sRGB albedo with a full mip chain; `None` samples the
+    /// renderer's white texture.
     pub albedo: Option<Arc<Image>>,
     /// The max-height pyramid of `height` (mip 0).
     pub maxmip: Arc<MaxMip>,
+    /// Trilinear sampler with the material's addressing (repeat or clamp
+    /// to edge), no anisotropy.
     pub sampler: Sampler,
 }
 
@@ -63,6 +71,7 @@ pub const MAXMIP_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 /// exactly 2^k × 2^k cells and repeat addressing wraps node indices
 /// consistently.
 pub struct MaxMip {
+    /// The pyramid: R32_SFLOAT heights, one level per halving.
     pub image: Arc<Image>,
     /// One view per level (storage writes, and the reads of the next level).
     levels: Vec<cobble_vk::ImageView>,
