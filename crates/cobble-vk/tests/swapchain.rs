@@ -369,18 +369,16 @@ fn presents_and_reads_back(harness: &mut Harness) {
 
 /// Resizes to many sizes (1×1 among them), presenting after each, then a
 /// zero size (what a minimised window reports), during which there is
+/// A FIFO swapchain at the window's size.
+fn fifo_swapchain(harness: &Harness, device: &Device, surface: &Surface) -> Swapchain {
+    let size = harness.window().inner_size();
+    Swapchain::new(device, surface, size.width, size.height, PresentMode::Fifo).expect("swapchain")
+}
+
 /// nothing to acquire, and back.
 fn survives_a_resize_storm(harness: &mut Harness) {
     let (device, surface, log) = gpu(harness.window());
-    let size = harness.window().inner_size();
-    let mut swapchain = Swapchain::new(
-        &device,
-        &surface,
-        size.width,
-        size.height,
-        PresentMode::Fifo,
-    )
-    .expect("swapchain");
+    let mut swapchain = fifo_swapchain(harness, &device, &surface);
     let mut cmd = CommandBuffer::new(&device, "resize frame").unwrap();
     let sizes = [
         (1, 1),
@@ -570,15 +568,7 @@ fn lists_present_modes(harness: &mut Harness) {
 /// barrier, so the image is presented in the wrong layout.
 fn log_catches_a_present_in_the_wrong_layout(harness: &mut Harness) {
     let (device, surface, log) = gpu(harness.window());
-    let size = harness.window().inner_size();
-    let mut swapchain = Swapchain::new(
-        &device,
-        &surface,
-        size.width,
-        size.height,
-        PresentMode::Fifo,
-    )
-    .unwrap();
+    let mut swapchain = fifo_swapchain(harness, &device, &surface);
     let mut cmd = CommandBuffer::new(&device, "wrong layout").unwrap();
     let frame = acquire(harness, &mut swapchain);
     let image = swapchain.image(&frame);
