@@ -43,6 +43,69 @@ vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     return safe_dir(n, 1e-3);
 }
 
+// Everything after the ray cast: colour, depth and AOVs of the hit `off`
+// (UV offset at the full effect) with depth `d_hit`, faded by `w`. The
+// bump variant and the beyond-band path of every other variant call it with
+// the same constant arguments (no offset, no depth, visibility 1, no steps),
+// so a parallax pipeline beyond the band computes bit for bit what the bump
+// pipeline computes: the draw-level LOD (docs/material.md) relies on it.
+void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 off, float d_hit, float w, float vis,
+            float steps, float lod, vec2 ppd, vec3 V, vec3 L, vec3 Lraw, vec3 Vw,
+            vec3 dpx, vec3 dpy) {
+    // Through the band the offset (and so the depth) fades to bump mapping.
+    float d_eff = d_hit * w;
+    vec2 uv = uv0 + off * w;
+
+    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.uv_min)) || any(greaterThan(uv, u.uv_max)))) {
+        discard;
+    }
+
+    vec3 n = decode_normal(uv, dx, dy);
+    vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
+    // Fade light that reaches below the geometric horizon instead of
+    // cutting it (bump normals can face a light the polygon does not).
+    float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
+    float ndl = max(dot(n, L), 0.0) * horizon;
+    vec3 H = safe_dir(L + V, -1.0);
+    float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
+    vec3 light = u.light_color * u.light_intensity;
+    vec3 color = albedo * (u.ambient + light * ndl * vis) + light * spec * vis;
+
+    if (DEBUG_VIEW == 1) {
+        color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
+    } else if (DEBUG_VIEW == 2) {
+        // Heat map: black (0 steps), blue, green, yellow, red (64 or more).
+        float s = clamp(steps / 64.0, 0.0, 1.0);
+        color = clamp(vec3(s * 4.0 - 2.0, 2.0 - abs(s * 4.0 - 2.0), 1.5 - s * 4.0), 0.0, 1.0)
+              * min(steps, 1.0);
+    } else if (DEBUG_VIEW == 3) {
+        color = vec3(d_eff);
+    } else if (DEBUG_VIEW == 4) {
+        color = vec3(vis);
+    }
+    out_color = vec4(max(color, vec3(0.0)), 1.0);
+
+#if PIXEL_DEPTH
+    // Displaced point on the view ray: tangent-space length d*s/V.z in UV
+    // units, converted to world with this triangle's world-per-UV scale.
+    float area_w = length(cross(dpx, dpy));
+    float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
+    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
+    float t = u.depth_scale * d_eff / V.z * scale;
+    vec4 clip = u.view_proj * vec4(v_world - Vw * t, 1.0);
+    float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
+    // Undisplaced (d_eff = 0): the rasterised depth, as the bump variant's.
+    gl_FragDepth = (d_eff > 0.0 && z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
+#endif
+#if AOV
+    out_aov0 = vec4(uv0, ppd);
+    out_aov1 = vec4(uv, d_eff, vis);
+    // Coverage: a parallax material (depth_scale > 0) was shaded here.
+    out_aov2 = vec4(lod, steps, u.depth_scale > 0.0 ? 1.0 : 0.0, u.object_id);
+    out_aov3 = vec4(L, 0.0);
+#endif
+}
+
 void main() {
     // Derivatives first, in uniform control flow.
     vec2 uv0 = v_uv;
@@ -51,6 +114,8 @@ void main() {
 #if PIXEL_DEPTH
     vec3 dpx = dFdx(v_world);
     vec3 dpy = dFdy(v_world);
+#else
+    vec3 dpx = vec3(0.0), dpy = vec3(0.0);
 #endif
 
     // Per-pixel orthonormal frame (Gram-Schmidt), robust to degenerate input.
@@ -146,55 +211,10 @@ void main() {
 #endif
         }
     }
-    // Through the band the offset (and so the depth) fades to bump mapping.
-    float d_eff = d_hit * w;
-    vec2 uv = uv0 + off * w;
-
-    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.uv_min)) || any(greaterThan(uv, u.uv_max)))) {
-        discard;
+    if (w > 0.0) {
+        finish(uv0, dx, dy, off, d_hit, w, vis, steps, lod, ppd, V, L, Lraw, Vw, dpx, dpy);
+    } else {
+        // Beyond the band: exactly the bump variant's call.
+        finish(uv0, dx, dy, vec2(0.0), 0.0, 0.0, 1.0, 0.0, lod, ppd, V, L, Lraw, Vw, dpx, dpy);
     }
-
-    vec3 n = decode_normal(uv, dx, dy);
-    vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
-    // Fade light that reaches below the geometric horizon instead of
-    // cutting it (bump normals can face a light the polygon does not).
-    float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
-    float ndl = max(dot(n, L), 0.0) * horizon;
-    vec3 H = safe_dir(L + V, -1.0);
-    float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
-    vec3 light = u.light_color * u.light_intensity;
-    vec3 color = albedo * (u.ambient + light * ndl * vis) + light * spec * vis;
-
-    if (DEBUG_VIEW == 1) {
-        color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
-    } else if (DEBUG_VIEW == 2) {
-        // Heat map: black (0 steps), blue, green, yellow, red (64 or more).
-        float s = clamp(steps / 64.0, 0.0, 1.0);
-        color = clamp(vec3(s * 4.0 - 2.0, 2.0 - abs(s * 4.0 - 2.0), 1.5 - s * 4.0), 0.0, 1.0)
-              * min(steps, 1.0);
-    } else if (DEBUG_VIEW == 3) {
-        color = vec3(d_eff);
-    } else if (DEBUG_VIEW == 4) {
-        color = vec3(vis);
-    }
-    out_color = vec4(max(color, vec3(0.0)), 1.0);
-
-#if PIXEL_DEPTH
-    // Displaced point on the view ray: tangent-space length d*s/V.z in UV
-    // units, converted to world with this triangle's world-per-UV scale.
-    float area_w = length(cross(dpx, dpy));
-    float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
-    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
-    float t = u.depth_scale * d_eff / V.z * scale;
-    vec4 clip = u.view_proj * vec4(v_world - Vw * t, 1.0);
-    float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
-    gl_FragDepth = (z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
-#endif
-#if AOV
-    out_aov0 = vec4(uv0, ppd);
-    out_aov1 = vec4(uv, d_eff, vis);
-    // Coverage: a parallax material (depth_scale > 0) was shaded here.
-    out_aov2 = vec4(lod, steps, u.depth_scale > 0.0 ? 1.0 : 0.0, u.object_id);
-    out_aov3 = vec4(L, 0.0);
-#endif
 }

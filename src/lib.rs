@@ -9,6 +9,7 @@
 
 #![warn(missing_docs)]
 
+mod chunks;
 pub mod dynamic;
 pub mod error;
 pub mod gpu;
@@ -27,5 +28,5 @@ pub use error::RenderError;
 pub use offscreen::Frame;
 pub use options::{Method, Quality, RenderOptions, DEBUG_VIEWS};
 pub use pipelines::TargetFormats;
-pub use prepared::{MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
+pub use prepared::{FrameStats, MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
 pub use renderer::{Contents, FrameInput, Renderer, Shading, Targets, View};

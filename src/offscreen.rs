@@ -148,6 +148,7 @@ impl Renderer {
     ) -> Result<Frame> {
         opts.validate()?;
         let shading = opts.shading();
+        scene.set_draw_lod(opts.draw_lod);
         self.prepare_pipelines(scene, &shading, Offscreen::formats(opts.aov))?;
         // The cached targets if they fit (put back once the frame is read),
         // else new ones (the old are destroyed after their last use).

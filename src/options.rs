@@ -197,6 +197,16 @@ pub struct RenderOptions {
     /// Overrides every material's sample range with the method's range for
     /// this quality (its largest sample count); `None` keeps the materials'.
     pub samples: Option<u32>,
+    /// The draw-level LOD (docs/material.md, "Draw-level LOD"): chunks
+    /// proved beyond the LOD band are drawn with the bump pipeline, which
+    /// computes the same picture. Applied by [`crate::Renderer::prepare`]
+    /// and [`crate::Renderer::render`] to the scene
+    /// ([`crate::PreparedScene::set_draw_lod`]). Default on.
+    pub draw_lod: bool,
+    /// Split large meshes into chunks at prepare (each drawn, and judged by
+    /// the draw-level LOD, on its own); read by [`crate::Renderer::prepare`].
+    /// Default on.
+    pub chunk_meshes: bool,
 }
 
 impl Default for RenderOptions {
@@ -210,6 +220,8 @@ impl Default for RenderOptions {
             read_depth: false,
             debug_view: 0,
             samples: None,
+            draw_lod: true,
+            chunk_meshes: true,
         }
     }
 }

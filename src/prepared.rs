@@ -30,7 +30,9 @@ pub(crate) struct GpuObject {
     pub name: String,
     pub vertices: Buffer,
     pub indices: Buffer,
-    pub count: u32,
+    /// Contiguous ranges of the (reordered) index buffer, for the
+    /// draw-level LOD; one covering everything for a small mesh.
+    pub chunks: Vec<crate::chunks::Chunk>,
     pub material: usize,
     pub transform: Mat4,
     pub uv_max: f32,
@@ -75,12 +77,30 @@ pub struct MaterialMemory {
     pub shared_with: Vec<String>,
 }
 
+/// What the last recorded frame drew ([`PreparedScene::last_frame_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Chunks drawn (every object's, see docs/material.md, "Draw-level LOD").
+    pub chunks: u32,
+    /// Of those, chunks drawn with the bump pipeline: all of them for the
+    /// `bump` method, else those the draw-level LOD proved beyond the band
+    /// or proved to cover no pixel.
+    pub bump_chunks: u32,
+    /// Of those, chunks the draw-level LOD proved to cover no pixel (outside
+    /// the view frustum); 0 with the switch off or the `bump` method.
+    pub outside_chunks: u32,
+}
+
 /// A scene uploaded to the GPU, renderable from any view.
 pub struct PreparedScene {
     pub(crate) objects: Vec<GpuObject>,
     pub(crate) materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
     pub(crate) next_slot: usize,
+    /// Whether the draw-level LOD is on (docs/material.md, "Draw-level LOD").
+    pub(crate) draw_lod: bool,
+    /// What the last recorded frame drew.
+    pub(crate) stats: FrameStats,
     /// Builds the max-height pyramids (`glsl/maxmip.comp`).
     maxmip: Arc<cobble_vk::Pipeline>,
 }
@@ -91,12 +111,14 @@ impl PreparedScene {
     /// every upload is waited for; without, the uploads are left in
     /// flight and the returned index is the last of them (timeline values
     /// complete in order, so it covers them all). Either way each upload
-    /// ends with a barrier to the reads that follow on the queue.
+    /// ends with a barrier to the reads that follow on the queue. With
+    /// `chunk` large meshes are split into chunks for the draw-level LOD.
     pub(crate) fn new(
         device: &Device,
         normals: &cobble_vk::Pipeline,
         scene: &Scene,
         wait: bool,
+        chunk: bool,
     ) -> Result<(PreparedScene, SubmitIndex)> {
         let mut last = device.last_submitted();
         let mut cache = TextureCache::default();
@@ -158,16 +180,19 @@ impl PreparedScene {
                 Vertex::as_bytes(&o.mesh.vertices),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
             )?;
+            let ht = &materials[o.material].textures.height;
+            let (chunks, reordered) =
+                crate::chunks::split(&o.mesh, [ht.width() as f32, ht.height() as f32], chunk);
             let indices = upload(
                 "indices",
-                bytemuck::cast_slice(&o.mesh.indices),
+                bytemuck::cast_slice(&reordered),
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?;
             objects.push(GpuObject {
                 name: o.name.clone(),
                 vertices,
                 indices,
-                count: o.mesh.indices.len() as u32,
+                chunks,
                 material: o.material,
                 transform: o.transform,
                 uv_max: o.uv_max,
@@ -211,6 +236,8 @@ impl PreparedScene {
                 materials,
                 frames,
                 next_slot: 0,
+                draw_lod: true,
+                stats: FrameStats::default(),
                 maxmip,
             },
             last,
@@ -282,6 +309,30 @@ impl PreparedScene {
         for o in self.objects.iter_mut().filter(|o| o.scene_index == object) {
             o.transform = transform;
         }
+    }
+
+    /// Turns the draw-level LOD on (the default) or off: with it on, a
+    /// chunk whose every pixel is proved beyond the LOD band is drawn with
+    /// the bump pipeline of its material, which computes the same picture
+    /// (docs/material.md, "Draw-level LOD").
+    pub fn set_draw_lod(&mut self, on: bool) {
+        self.draw_lod = on;
+    }
+
+    /// Whether the draw-level LOD is on.
+    pub fn draw_lod(&self) -> bool {
+        self.draw_lod
+    }
+
+    /// What the last recorded frame drew: chunks, and chunks drawn with
+    /// the bump pipeline.
+    pub fn last_frame_stats(&self) -> FrameStats {
+        self.stats
+    }
+
+    /// Chunks of every object's mesh (draws per frame).
+    pub fn chunk_count(&self) -> usize {
+        self.objects.iter().map(|o| o.chunks.len()).sum()
     }
 
     /// The materials' names and current parameters, in scene order.

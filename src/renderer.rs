@@ -31,12 +31,13 @@ use cobble_vk::{
 };
 use glam::Vec3;
 
+use crate::chunks::LodCamera;
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::offscreen::{Offscreen, AOV_TARGETS};
 use crate::options::{Method, Quality, RenderOptions};
 use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
-use crate::prepared::{PreparedScene, FRAMES_IN_FLIGHT};
+use crate::prepared::{FrameStats, PreparedScene, FRAMES_IN_FLIGHT};
 use crate::texture;
 
 /// Background colour (linear), cleared into colour attachment 0.
@@ -235,7 +236,9 @@ impl Renderer {
     /// it needs to be rendered offscreen with `opts`.
     /// Every upload is waited for before it returns.
     pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
-        let (prepared, _) = PreparedScene::new(&self.device, &self.normals, scene, true)?;
+        let (mut prepared, _) =
+            PreparedScene::new(&self.device, &self.normals, scene, true, opts.chunk_meshes)?;
+        prepared.set_draw_lod(opts.draw_lod);
         self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts.aov))?;
         Ok(prepared)
     }
@@ -259,13 +262,14 @@ impl Renderer {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, false)?;
+        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, false, true)?;
         self.prepare_pipelines(&prepared, shading, formats)?;
         Ok((prepared, done))
     }
 
     /// Creates the pipelines `scene` needs to be drawn with `shading` into
-    /// targets of `formats` (none if they exist).
+    /// targets of `formats` (none if they exist): each material's pipeline
+    /// of the method and, for the draw-level LOD, of `bump`.
     pub fn prepare_pipelines(
         &mut self,
         scene: &PreparedScene,
@@ -274,8 +278,10 @@ impl Renderer {
     ) -> Result<()> {
         for o in &scene.objects {
             let m = &scene.materials[o.material];
-            let key = PipelineKey::new(shading.method, m.features, shading.debug_view, formats);
-            self.pipelines.ensure(&self.device, key)?;
+            for method in [shading.method, Method::Bump] {
+                let key = PipelineKey::new(method, m.features, shading.debug_view, formats);
+                self.pipelines.ensure(&self.device, key)?;
+            }
         }
         Ok(())
     }
@@ -350,20 +356,54 @@ impl Renderer {
         let formats = targets.formats();
         let (w, h) = (targets.color.width(), targets.color.height());
         let view_proj = frame.view.camera.view_proj(w as f32 / h as f32);
+        let lod_camera = LodCamera::new(&frame.view.camera, view_proj, w, h);
+        let lod_on = scene.draw_lod && frame.shading.method != Method::Bump;
         let mut draws = Vec::with_capacity(scene.objects.len());
+        let mut stats = FrameStats::default();
         for (i, o) in scene.objects.iter().enumerate() {
             let m = &scene.materials[o.material];
-            let key = PipelineKey::new(
-                frame.shading.method,
-                m.features,
-                frame.shading.debug_view,
-                formats,
-            );
-            let pipeline = self.pipelines.get(&key)?;
+            let key =
+                |method| PipelineKey::new(method, m.features, frame.shading.debug_view, formats);
+            let pipeline = self.pipelines.get(&key(frame.shading.method))?;
             let u = uniforms(frame, view_proj, o, m);
             scene.frames[frame.slot].uniforms[i].write(bytemuck::bytes_of(&u))?;
-            draws.push(pipeline);
+            // Draw-level LOD: a chunk whose every pixel is proved at or
+            // beyond the band's end is drawn with the bump pipeline, which
+            // computes what the method computes there (docs/material.md).
+            let band_end = u.lod_threshold + u.lod_band;
+            let bump = if lod_on {
+                Some(self.pipelines.get(&key(Method::Bump))?)
+            } else {
+                None
+            };
+            let chunks: Vec<&Pipeline> = o
+                .chunks
+                .iter()
+                .map(|c| match bump {
+                    Some(b) => {
+                        let lod = lod_camera.lod_lower_bound(c, &o.transform);
+                        stats.outside_chunks += (lod == f32::INFINITY) as u32;
+                        if lod >= band_end {
+                            b
+                        } else {
+                            pipeline
+                        }
+                    }
+                    None => pipeline,
+                })
+                .collect();
+            stats.chunks += chunks.len() as u32;
+            stats.bump_chunks += if frame.shading.method == Method::Bump {
+                chunks.len() as u32
+            } else {
+                chunks
+                    .iter()
+                    .filter(|p| bump.is_some_and(|b| std::ptr::eq(**p, b)))
+                    .count() as u32
+            };
+            draws.push(chunks);
         }
+        scene.stats = stats;
 
         cmd.begin_label("frame");
         if scene.is_dynamic() {
@@ -413,44 +453,21 @@ impl Renderer {
             clear: Some([0.0; 4]),
         }));
         cmd.begin_rendering(&colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
-        for ((o, pipe), ub) in scene.objects.iter().zip(draws).zip(&slot.uniforms) {
+        for ((o, pipes), ub) in scene.objects.iter().zip(draws).zip(&slot.uniforms) {
             let t = &scene.materials[o.material].textures;
             let albedo = t.albedo.as_deref().unwrap_or(&self.white);
             cmd.begin_label(&format!("draw {}", o.name));
-            cmd.bind_pipeline(pipe);
-            cmd.push_descriptors(
-                pipe,
-                &[
-                    Descriptor::Uniform {
-                        binding: 0,
-                        buffer: ub,
-                    },
-                    Descriptor::Sampled {
-                        binding: 1,
-                        view: t.height.view(),
-                        sampler: t.sampler.raw(),
-                    },
-                    Descriptor::Sampled {
-                        binding: 2,
-                        view: t.normal.view(),
-                        sampler: t.sampler.raw(),
-                    },
-                    Descriptor::Sampled {
-                        binding: 3,
-                        view: albedo.view(),
-                        sampler: t.sampler.raw(),
-                    },
-                    Descriptor::Sampled {
-                        binding: 4,
-                        view: t.maxmip.image.view(),
-                        sampler: t.sampler.raw(),
-                    },
-                ],
-            );
-            // A mirroring transform reverses the winding of every triangle.
-            cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
-            cmd.bind_mesh(&o.vertices, &o.indices);
-            cmd.draw_indexed(o.count);
+            let mut bound: Option<&Pipeline> = None;
+            for (c, pipe) in o.chunks.iter().zip(pipes) {
+                if !bound.is_some_and(|b| std::ptr::eq(b, pipe)) {
+                    bind_material(cmd, pipe, ub, t, albedo);
+                    bound = Some(pipe);
+                    // A mirroring transform reverses the winding of every triangle.
+                    cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
+                    cmd.bind_mesh(&o.vertices, &o.indices);
+                }
+                cmd.draw_indexed_range(c.first, c.count);
+            }
             cmd.end_label();
         }
         cmd.end_rendering();
@@ -460,6 +477,47 @@ impl Renderer {
         cmd.end_label();
         Ok(())
     }
+}
+
+/// Binds `pipe` and pushes its descriptors: the object's uniforms and the
+/// material's textures.
+fn bind_material(
+    cmd: &mut CommandBuffer,
+    pipe: &Pipeline,
+    ub: &cobble_vk::Buffer,
+    t: &crate::texture::MaterialTextures,
+    albedo: &Image,
+) {
+    cmd.bind_pipeline(pipe);
+    cmd.push_descriptors(
+        pipe,
+        &[
+            Descriptor::Uniform {
+                binding: 0,
+                buffer: ub,
+            },
+            Descriptor::Sampled {
+                binding: 1,
+                view: t.height.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: 2,
+                view: t.normal.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: 3,
+                view: albedo.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: 4,
+                view: t.maxmip.image.view(),
+                sampler: t.sampler.raw(),
+            },
+        ],
+    );
 }
 
 /// The uniform block of object `o` for one frame.

@@ -36,6 +36,8 @@ pub struct BenchArgs {
     pub frames: usize,
     pub quick: bool,
     pub out: Option<PathBuf>,
+    /// The draw-level LOD (`--no-draw-lod` turns it off).
+    pub draw_lod: bool,
 }
 
 /// One configuration's figures.
@@ -246,6 +248,7 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             width: args.size,
             height: args.size,
             aov: true,
+            draw_lod: args.draw_lod,
             ..Default::default()
         };
         let mut prepared = renderer

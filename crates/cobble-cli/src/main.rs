@@ -71,6 +71,10 @@ enum Command {
         /// Output directory (default bench/<date>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Turn the draw-level LOD off (docs/material.md, "Draw-level
+        /// LOD"): every chunk is drawn with the method's pipeline.
+        #[arg(long)]
+        no_draw_lod: bool,
     },
     /// Error metrics of an AOV EXR (from `render --aov`) against the exact
     /// reference, for the scene's first object.
@@ -335,6 +339,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             frames,
             quick,
             out,
+            no_draw_lod,
         } => {
             let methods = if methods.is_empty() {
                 Method::ALL.to_vec()
@@ -369,6 +374,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 frames,
                 quick: *quick,
                 out: out.clone(),
+                draw_lod: !*no_draw_lod,
             };
             bench::run(&args, &mut renderer).map(|_| ())
         }
@@ -484,6 +490,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 aov: aov.is_some(),
                 read_depth: false,
                 debug_view: *debug_view,
+                ..Default::default()
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
             let shots =

@@ -506,6 +506,13 @@ impl CommandBuffer {
         unsafe { self.d().cmd_draw_indexed(self.raw, count, 1, 0, 0, 0) };
     }
 
+    /// Indexed draw of `count` indices starting at index `first` of the
+    /// bound index buffer.
+    pub fn draw_indexed_range(&mut self, first: u32, count: u32) {
+        // SAFETY: a graphics pipeline and mesh are bound.
+        unsafe { self.d().cmd_draw_indexed(self.raw, count, 1, first, 0, 0) };
+    }
+
     /// Compute dispatch.
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
         // SAFETY: a compute pipeline is bound.

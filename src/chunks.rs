@@ -1,0 +1,352 @@
+//! Chunks of a mesh for the draw-level LOD (docs/material.md, "Draw-level
+//! LOD"): at prepare a large mesh's triangles are grouped into a grid of
+//! cells by centroid, the index buffer is reordered so each chunk is one
+//! contiguous range, and each chunk keeps its local bounding box and the
+//! smallest texel density of its triangles' UVs.
+
+use std::collections::BTreeMap;
+
+use cobble_scene::Mesh;
+use glam::{DVec3, Mat4, Vec3, Vec4};
+
+/// Meshes with fewer triangles stay one chunk.
+const MIN_TRIANGLES: usize = 64;
+/// Triangles per chunk aimed at (at least).
+const TRIANGLES_PER_CHUNK: usize = 8;
+/// Most chunks per mesh.
+const MAX_CHUNKS: usize = 64;
+
+/// Mip levels subtracted from the bound: covers coarse derivatives taken
+/// between two helper lanes (on the triangle's extended plane, one pixel
+/// from a covered one) and the shader's f32 rounding (docs/material.md,
+/// "Draw-level LOD").
+pub(crate) const LOD_MARGIN: f32 = 0.25;
+
+/// One contiguous range of an object's reordered index buffer.
+#[derive(Clone, Debug)]
+pub(crate) struct Chunk {
+    /// First index.
+    pub first: u32,
+    /// Number of indices.
+    pub count: u32,
+    /// Local (mesh space) bounding box.
+    pub min: Vec3,
+    /// Local bounding box, upper corner.
+    pub max: Vec3,
+    /// Smallest texels per local unit over the chunk's triangles in any
+    /// direction of the triangle's plane (the smallest singular value of
+    /// the UV map scaled by the texture size); 0 if a triangle's UVs are
+    /// degenerate.
+    pub density: f32,
+}
+
+/// The smallest singular value of the map from triangle-plane coordinates
+/// (local units) to texels, or `None` for a triangle of no area.
+fn min_texel_density(p: [DVec3; 3], uv: [[f64; 2]; 3], tex: [f64; 2]) -> Option<f64> {
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let l1 = e1.length();
+    let n = e1.cross(e2);
+    if l1 <= 0.0 || n.length() <= 1e-12 * l1 * e2.length().max(1e-30) {
+        return None;
+    }
+    let a = e1 / l1;
+    let b = n.cross(a).normalize();
+    // Plane coordinates of the edges: (l1, 0) and (e2.a, e2.b).
+    let (a2, b2) = (e2.dot(a), e2.dot(b));
+    if b2.abs() <= 0.0 {
+        return None;
+    }
+    let t1 = [
+        (uv[1][0] - uv[0][0]) * tex[0],
+        (uv[1][1] - uv[0][1]) * tex[1],
+    ];
+    let t2 = [
+        (uv[2][0] - uv[0][0]) * tex[0],
+        (uv[2][1] - uv[0][1]) * tex[1],
+    ];
+    // J = [t1 t2] * inverse([[l1, a2], [0, b2]]).
+    let inv = [[1.0 / l1, -a2 / (l1 * b2)], [0.0, 1.0 / b2]];
+    let j = [
+        [
+            t1[0] * inv[0][0] + t2[0] * inv[1][0],
+            t1[0] * inv[0][1] + t2[0] * inv[1][1],
+        ],
+        [
+            t1[1] * inv[0][0] + t2[1] * inv[1][0],
+            t1[1] * inv[0][1] + t2[1] * inv[1][1],
+        ],
+    ];
+    let f2 = j[0][0].powi(2) + j[0][1].powi(2) + j[1][0].powi(2) + j[1][1].powi(2);
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let disc = (f2 * f2 - 4.0 * det * det).max(0.0).sqrt();
+    // σ_min² = (F² − √(F⁴ − 4 det²)) / 2, written without cancellation.
+    let smin2 = if f2 + disc > 0.0 {
+        2.0 * det * det / (f2 + disc)
+    } else {
+        0.0
+    };
+    Some(smin2.max(0.0).sqrt())
+}
+
+/// Splits `mesh` into chunks (one if `split` is false or the mesh is
+/// small) for a height texture of `tex` texels; returns the chunks and the
+/// reordered index buffer.
+pub(crate) fn split(mesh: &Mesh, tex: [f32; 2], split: bool) -> (Vec<Chunk>, Vec<u32>) {
+    let v = &mesh.vertices;
+    let tris: Vec<[u32; 3]> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
+    let pos = |i: u32| Vec3::from_array(v[i as usize].position);
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for t in &tris {
+        for &i in t {
+            lo = lo.min(pos(i));
+            hi = hi.max(pos(i));
+        }
+    }
+    let extent = (hi - lo).max(Vec3::ZERO);
+    let largest = extent.max_element();
+    let dims = extent
+        .to_array()
+        .iter()
+        .filter(|&&e| e > largest * 1e-3)
+        .count()
+        .max(1);
+    let target = (tris.len() / TRIANGLES_PER_CHUNK).min(MAX_CHUNKS);
+    let grid = if split && tris.len() >= MIN_TRIANGLES && largest > 0.0 {
+        ((target as f64).powf(1.0 / dims as f64).floor() as usize).max(1)
+    } else {
+        1
+    };
+    let mut cells: BTreeMap<[usize; 3], Vec<[u32; 3]>> = BTreeMap::new();
+    for t in &tris {
+        let c = (pos(t[0]) + pos(t[1]) + pos(t[2])) / 3.0;
+        let mut key = [0usize; 3];
+        for (k, key) in key.iter_mut().enumerate() {
+            if extent[k] > largest * 1e-3 {
+                let f = ((c[k] - lo[k]) / extent[k]).clamp(0.0, 1.0);
+                *key = ((f * grid as f32) as usize).min(grid - 1);
+            }
+        }
+        cells.entry(key).or_default().push(*t);
+    }
+    let texd = [tex[0] as f64, tex[1] as f64];
+    let mut chunks = Vec::with_capacity(cells.len());
+    let mut indices = Vec::with_capacity(mesh.indices.len());
+    for tris in cells.values() {
+        let first = indices.len() as u32;
+        let (mut cmin, mut cmax) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        let mut density = f64::INFINITY;
+        for t in tris {
+            indices.extend_from_slice(t);
+            let p = t.map(|i| pos(i).as_dvec3());
+            let uv = t.map(|i| {
+                let uv = v[i as usize].uv;
+                [uv[0] as f64, uv[1] as f64]
+            });
+            for &i in t {
+                cmin = cmin.min(pos(i));
+                cmax = cmax.max(pos(i));
+            }
+            if let Some(d) = min_texel_density(p, uv, texd) {
+                density = density.min(d);
+            }
+        }
+        chunks.push(Chunk {
+            first,
+            count: indices.len() as u32 - first,
+            min: cmin,
+            max: cmax,
+            // No triangle of area: it covers no pixel, any density does.
+            density: if density.is_finite() {
+                density as f32
+            } else {
+                0.0
+            },
+        });
+    }
+    (chunks, indices)
+}
+
+/// The camera of one frame as the draw-level LOD bound needs it.
+pub(crate) struct LodCamera {
+    /// World position.
+    position: Vec3,
+    /// Unit view direction.
+    forward: Vec3,
+    /// The clip planes a covered pixel lies inside (world space, inside
+    /// where `dot(plane, (p, 1)) >= 0`): near and the four sides, the sides
+    /// widened by two pixels.
+    planes: [Vec4; 5],
+    /// The near plane's corners, widened as the sides.
+    near_corners: [Vec3; 4],
+    /// View-slope step of one pixel, 2 tan(fov/2) / height.
+    pixel: f32,
+}
+
+impl LodCamera {
+    /// The bound's camera for `camera` drawn at `width` × `height` with
+    /// `view_proj` (its [`cobble_scene::Camera::view_proj`]).
+    pub fn new(camera: &cobble_scene::Camera, view_proj: Mat4, width: u32, height: u32) -> Self {
+        let t = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let aspect = width as f32 / height as f32;
+        let (kx, ky) = (1.0 + 4.0 / width as f32, 1.0 + 4.0 / height as f32);
+        let r = |i| view_proj.row(i);
+        let planes = [
+            r(2),
+            r(3) * kx + r(0),
+            r(3) * kx - r(0),
+            r(3) * ky + r(1),
+            r(3) * ky - r(1),
+        ];
+        let forward = (camera.target - camera.position).normalize_or(Vec3::NEG_Z);
+        let right = forward.cross(camera.up).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        let c = camera.position + forward * camera.near;
+        let (hx, hy) = (camera.near * t * aspect * kx, camera.near * t * ky);
+        let near_corners = [
+            c - right * hx - up * hy,
+            c + right * hx - up * hy,
+            c - right * hx + up * hy,
+            c + right * hx + up * hy,
+        ];
+        LodCamera {
+            position: camera.position,
+            forward,
+            planes,
+            near_corners,
+            pixel: 2.0 * t / height as f32,
+        }
+    }
+
+    /// A lower bound of the shader's mip level λ over every pixel of
+    /// `chunk` drawn with `transform`, in mip levels, the margin
+    /// subtracted; `-inf` when nothing can be proved, `+inf` when the
+    /// chunk covers no pixel.
+    pub fn lod_lower_bound(&self, chunk: &Chunk, transform: &Mat4) -> f32 {
+        let m3 = glam::Mat3::from_mat4(*transform);
+        let frob =
+            (m3.x_axis.length_squared() + m3.y_axis.length_squared() + m3.z_axis.length_squared())
+                .sqrt();
+        if chunk.density <= 0.0 || frob <= 0.0 || !frob.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        let corner = |k: usize| {
+            let c = Vec3::new(
+                if k & 1 == 0 { chunk.min.x } else { chunk.max.x },
+                if k & 2 == 0 { chunk.min.y } else { chunk.max.y },
+                if k & 4 == 0 { chunk.min.z } else { chunk.max.z },
+            );
+            transform.transform_point3(c)
+        };
+        let w: [Vec3; 8] = std::array::from_fn(corner);
+        // The box's faces (corner indices of quads), clipped to the planes:
+        // the vertices of (box ∩ frustum) are theirs, or near-plane corners.
+        const FACES: [[usize; 4]; 6] = [
+            [0, 1, 3, 2],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 3, 7, 5],
+        ];
+        let mut z_min = f32::INFINITY;
+        let mut ray_max = 0.0f32; // |ray| / view depth
+        let mut visit = |p: Vec3| {
+            let v = p - self.position;
+            let z = v.dot(self.forward);
+            z_min = z_min.min(z);
+            ray_max = ray_max.max(v.length() / z.max(1e-30));
+        };
+        for f in FACES {
+            let mut poly: Vec<Vec3> = f.iter().map(|&k| w[k]).collect();
+            for plane in &self.planes {
+                poly = clip(&poly, *plane);
+                if poly.is_empty() {
+                    break;
+                }
+            }
+            poly.into_iter().for_each(&mut visit);
+        }
+        let inv = transform.inverse();
+        if !inv.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        let eps = (chunk.max - chunk.min).max_element() * 1e-4 + 1e-6;
+        for c in self.near_corners {
+            let l = inv.transform_point3(c);
+            if l.cmpge(chunk.min - eps).all() && l.cmple(chunk.max + eps).all() {
+                visit(c);
+            }
+        }
+        if z_min == f32::INFINITY {
+            return f32::INFINITY;
+        }
+        if z_min.is_nan() || z_min <= 0.0 || !ray_max.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        // One pixel step moves the surface point at least
+        // z · pixel / |ray of the neighbour| (docs/material.md).
+        let footprint = self.pixel * z_min / (ray_max + self.pixel);
+        let texels = chunk.density / frob * footprint;
+        if texels.is_nan() || texels <= 0.0 || !texels.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        texels.log2() - LOD_MARGIN
+    }
+}
+
+/// `poly` clipped to the half-space `dot(plane, (p, 1)) >= 0`
+/// (Sutherland–Hodgman).
+fn clip(poly: &[Vec3], plane: Vec4) -> Vec<Vec3> {
+    let d = |p: Vec3| plane.truncate().dot(p) + plane.w;
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for (i, &a) in poly.iter().enumerate() {
+        let b = poly[(i + 1) % poly.len()];
+        let (da, db) = (d(a), d(b));
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            out.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit square mapped to 0..1 UV at 512² texels has 512 texels per
+    /// unit in every direction.
+    #[test]
+    fn density_of_a_square() {
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Z];
+        let d = min_texel_density(p, [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [512.0, 512.0]);
+        assert!((d.unwrap() - 512.0).abs() < 1e-9);
+        // Stretched: 2 UV units along x, 1 along z: the smallest is 512.
+        let d = min_texel_density(p, [[0.0, 0.0], [2.0, 0.0], [0.0, 1.0]], [512.0, 512.0]);
+        assert!((d.unwrap() - 512.0).abs() < 1e-9);
+        let d = min_texel_density(p, [[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]], [512.0, 512.0]);
+        assert_eq!(d, Some(0.0));
+    }
+
+    /// The built-in plane splits into an 8×8 grid covering every triangle.
+    #[test]
+    fn plane_splits_into_a_grid() {
+        let mesh = Mesh::shape(cobble_scene::mesh::Shape::Plane { size: 2.0 }, 2.0);
+        let (chunks, indices) = split(&mesh, [512.0, 512.0], true);
+        assert_eq!(chunks.len(), 64);
+        assert_eq!(indices.len(), mesh.indices.len());
+        assert_eq!(
+            chunks.iter().map(|c| c.count).sum::<u32>() as usize,
+            indices.len()
+        );
+        let (one, _) = split(&mesh, [512.0, 512.0], false);
+        assert_eq!(one.len(), 1);
+    }
+}

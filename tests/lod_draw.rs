@@ -1,0 +1,223 @@
+//! The draw-level LOD (docs/material.md, "Draw-level LOD") on the real
+//! driver, validation on: chunks proved beyond the LOD band are drawn with
+//! the bump pipeline, and the picture (colour, depth, AOVs) is bit for bit
+//! the picture of the per-pixel LOD alone.
+
+mod common;
+
+use std::path::Path;
+
+use cobble::renderer::View;
+use cobble::scene::Scene;
+use cobble::{Frame, Method, PreparedScene, RenderOptions, Renderer};
+use glam::Vec3;
+
+fn perf(name: &str) -> Scene {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("data/perf/{name}.toml"));
+    cobble::scene::load::load_scene(&p).unwrap()
+}
+
+fn opts(method: Method) -> RenderOptions {
+    RenderOptions {
+        width: 256,
+        height: 256,
+        method,
+        aov: true,
+        read_depth: true,
+        ..Default::default()
+    }
+}
+
+/// Bit-exact comparison of colour, depth and every AOV channel.
+fn assert_same(a: &Frame, b: &Frame, what: &str) {
+    assert!(a.rgba8 == b.rgba8, "{what}: colour differs");
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (da, db) = (a.depth.as_ref().unwrap(), b.depth.as_ref().unwrap());
+    let differing = da
+        .iter()
+        .zip(db)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count();
+    assert_eq!(differing, 0, "{what}: depth differs at {differing} pixels");
+    let (aa, ab) = (a.aov.as_ref().unwrap(), b.aov.as_ref().unwrap());
+    for (k, (ca, cb)) in aa.channels.iter().zip(&ab.channels).enumerate() {
+        assert!(
+            bits(ca) == bits(cb),
+            "{what}: AOV channel {} differs",
+            cobble::aov::CHANNELS[k]
+        );
+    }
+}
+
+/// Renders `view` with the draw-level LOD off and on; returns both frames
+/// and the stats of the frame with it on.
+fn off_and_on(
+    r: &mut Renderer,
+    p: &mut PreparedScene,
+    view: &View,
+    method: Method,
+) -> (Frame, Frame, cobble::FrameStats) {
+    let off = r
+        .render(
+            p,
+            view,
+            &RenderOptions {
+                draw_lod: false,
+                ..opts(method)
+            },
+        )
+        .unwrap();
+    assert_eq!(p.last_frame_stats().bump_chunks, 0, "the switch is off");
+    let on = r.render(p, view, &opts(method)).unwrap();
+    (off, on, p.last_frame_stats())
+}
+
+/// The switch never changes the picture: the default scene and the three
+/// bench planes, with the default method.
+#[test]
+fn draw_lod_keeps_the_picture() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    for (name, scene) in [
+        ("sidewalk", Scene::sidewalk()),
+        ("typical", perf("typical")),
+        ("grazing", perf("grazing")),
+        ("far", perf("far")),
+    ] {
+        let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+        let (off, on, stats) =
+            off_and_on(&mut r, &mut p, &View::of(&scene), Method::default_method());
+        assert_same(&off, &on, name);
+        eprintln!("{name}: {stats:?}");
+    }
+    common::assert_clean(&d);
+}
+
+/// Every method's beyond-band path computes what the bump variant
+/// computes: on the far plane (every chunk drawn with bump) the picture is
+/// that of the method's own pipeline, bit for bit.
+#[test]
+fn every_method_matches_bump_beyond_the_band() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = perf("far");
+    let mut p = r.prepare(&scene, &opts(Method::Bump)).unwrap();
+    let view = View::of(&scene);
+    for &method in Method::ALL.iter().filter(|&&m| m != Method::Bump) {
+        let (off, on, stats) = off_and_on(&mut r, &mut p, &view, method);
+        assert_same(&off, &on, method.name());
+        assert!(
+            stats.bump_chunks > stats.outside_chunks,
+            "{}: {stats:?}",
+            method.name()
+        );
+    }
+    common::assert_clean(&d);
+}
+
+/// A dolly along the far plane's view direction, from inside the band to
+/// far beyond it: the picture never changes, and the LOD goes from drawing
+/// no visible chunk with bump, through a mix, to bump for most visible
+/// chunks (fractions of the chunks not proved outside the view).
+#[test]
+fn dolly_through_the_band() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = perf("far");
+    let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+    let dir = scene.camera.position.normalize();
+    let mut fractions = Vec::new();
+    for dist in [0.12f32, 0.25, 0.4, 0.6, 0.9, 1.3, 1.6, 2.2, 3.0] {
+        let mut view = View::of(&scene);
+        view.camera.position = dir * dist;
+        view.camera.target = Vec3::ZERO;
+        let (off, on, stats) = off_and_on(&mut r, &mut p, &view, Method::default_method());
+        assert_same(&off, &on, &format!("distance {dist}"));
+        let seen = stats.chunks - stats.outside_chunks;
+        fractions.push((stats.bump_chunks - stats.outside_chunks) as f32 / seen as f32);
+    }
+    eprintln!("bump fractions {fractions:?}");
+    assert_eq!(fractions[0], 0.0, "inside the band: {fractions:?}");
+    assert!(
+        fractions.iter().any(|&f| f > 0.0 && f < 1.0),
+        "no mixed frame: {fractions:?}"
+    );
+    assert!(
+        fractions.last().unwrap() >= &0.75,
+        "far beyond the band: {fractions:?}"
+    );
+    common::assert_clean(&d);
+}
+
+/// Splitting meshes into chunks changes nothing: the default scene and
+/// the typical plane prepared with and without chunks render the same
+/// picture (the switch off, so both draw the method's pipeline).
+#[test]
+fn chunked_mesh_renders_as_unchunked() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    for (name, scene) in [
+        ("sidewalk", Scene::sidewalk()),
+        ("typical", perf("typical")),
+    ] {
+        let o = RenderOptions {
+            draw_lod: false,
+            ..opts(Method::default_method())
+        };
+        let mut chunked = r.prepare(&scene, &o).unwrap();
+        let mut whole = r
+            .prepare(
+                &scene,
+                &RenderOptions {
+                    chunk_meshes: false,
+                    ..o.clone()
+                },
+            )
+            .unwrap();
+        assert_eq!(whole.chunk_count(), scene.objects.len(), "{name}");
+        assert!(
+            chunked.chunk_count() > 4 * scene.objects.len(),
+            "{name}: {} chunks",
+            chunked.chunk_count()
+        );
+        let view = View::of(&scene);
+        let a = r.render(&mut chunked, &view, &o).unwrap();
+        let b = r.render(&mut whole, &view, &o).unwrap();
+        assert_same(&a, &b, name);
+    }
+    common::assert_clean(&d);
+}
+
+/// The LOD saves work where it should: on the far plane (every pixel beyond
+/// the band) nearly every chunk is drawn with bump; on the typical plane
+/// (within the band) none is; with the bump method every chunk counts.
+#[test]
+fn far_scene_selects_bump() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let far = perf("far");
+    let mut p = r.prepare(&far, &opts(Method::default_method())).unwrap();
+    r.render(&mut p, &View::of(&far), &opts(Method::default_method()))
+        .unwrap();
+    let s = p.last_frame_stats();
+    assert_eq!(s.chunks as usize, p.chunk_count());
+    assert!(
+        (s.bump_chunks - s.outside_chunks) as f32 >= 0.85 * (s.chunks - s.outside_chunks) as f32,
+        "far plane: {s:?}"
+    );
+    r.render(&mut p, &View::of(&far), &opts(Method::Bump))
+        .unwrap();
+    let s = p.last_frame_stats();
+    assert_eq!(s.bump_chunks, s.chunks, "bump method: {s:?}");
+
+    let typical = perf("typical");
+    let mut p = r
+        .prepare(&typical, &opts(Method::default_method()))
+        .unwrap();
+    r.render(&mut p, &View::of(&typical), &opts(Method::default_method()))
+        .unwrap();
+    let s = p.last_frame_stats();
+    assert_eq!(s.bump_chunks, s.outside_chunks, "typical plane: {s:?}");
+    assert!(s.outside_chunks < s.chunks, "typical plane: {s:?}");
+    common::assert_clean(&d);
+}
