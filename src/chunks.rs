@@ -16,11 +16,14 @@ const TRIANGLES_PER_CHUNK: usize = 8;
 /// Most chunks per mesh.
 const MAX_CHUNKS: usize = 64;
 
-/// Mip levels subtracted from the bound: covers coarse derivatives taken
-/// between two helper lanes (on the triangle's extended plane, one pixel
-/// from a covered one) and the shader's f32 rounding (docs/material.md,
-/// "Draw-level LOD").
-pub(crate) const LOD_MARGIN: f32 = 0.25;
+/// The most grazing incidence (from the normal, radians) at which the
+/// bound still covers coarse derivatives taken between two helper lanes
+/// (docs/material.md, "Draw-level LOD"): 89°.
+const GRAZING_MAX: f32 = 89.0 * std::f32::consts::PI / 180.0;
+
+/// Mip levels always subtracted from the bound for the shader's f32
+/// rounding (the derivatives, `log2`).
+const ROUNDING_MARGIN: f32 = 0.01;
 
 /// One contiguous range of an object's reordered index buffer.
 #[derive(Clone, Debug)]
@@ -227,11 +230,8 @@ impl LodCamera {
     /// subtracted; `-inf` when nothing can be proved, `+inf` when the
     /// chunk covers no pixel.
     pub fn lod_lower_bound(&self, chunk: &Chunk, transform: &Mat4) -> f32 {
-        let m3 = glam::Mat3::from_mat4(*transform);
-        let frob =
-            (m3.x_axis.length_squared() + m3.y_axis.length_squared() + m3.z_axis.length_squared())
-                .sqrt();
-        if chunk.density <= 0.0 || frob <= 0.0 || !frob.is_finite() {
+        let stretch = max_singular_value(glam::Mat3::from_mat4(*transform));
+        if chunk.density <= 0.0 || stretch <= 0.0 || !stretch.is_finite() {
             return f32::NEG_INFINITY;
         }
         let corner = |k: usize| {
@@ -291,12 +291,39 @@ impl LodCamera {
         // One pixel step moves the surface point at least
         // z · pixel / |ray of the neighbour| (docs/material.md).
         let footprint = self.pixel * z_min / (ray_max + self.pixel);
-        let texels = chunk.density / frob * footprint;
+        let texels = chunk.density / stretch * footprint;
         if texels.is_nan() || texels <= 0.0 || !texels.is_finite() {
             return f32::NEG_INFINITY;
         }
-        texels.log2() - LOD_MARGIN
+        // Coarse derivatives between helper lanes one pixel off a covered
+        // pixel: on a triangle seen at most GRAZING_MAX from its normal their
+        // depth is at least z / (1 + pixel / cos GRAZING_MAX).
+        let margin = (1.0 + self.pixel / GRAZING_MAX.cos()).log2() + ROUNDING_MARGIN;
+        texels.log2() - margin
     }
+}
+
+/// An upper bound of the largest singular value of `m` (how much it can
+/// stretch a length): the square root of the largest eigenvalue of `mᵀm`
+/// by the closed form for symmetric 3×3 matrices, in f64, raised by 10⁻⁶
+/// relative for its rounding.
+fn max_singular_value(m: glam::Mat3) -> f32 {
+    let m = m.as_dmat3();
+    let a = m.transpose() * m;
+    let (a00, a11, a22) = (a.x_axis.x, a.y_axis.y, a.z_axis.z);
+    let (a01, a02, a12) = (a.y_axis.x, a.z_axis.x, a.z_axis.y);
+    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
+    let top = if p1 == 0.0 {
+        a00.max(a11).max(a22)
+    } else {
+        let q = (a00 + a11 + a22) / 3.0;
+        let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
+        let p = (p2 / 6.0).sqrt();
+        let b = (a - glam::DMat3::from_diagonal(glam::DVec3::splat(q))) * (1.0 / p);
+        let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+        q + 2.0 * p * (r.acos() / 3.0).cos()
+    };
+    (top.max(0.0).sqrt() * (1.0 + 1e-6)) as f32
 }
 
 /// `poly` clipped to the half-space `dot(plane, (p, 1)) >= 0`
@@ -333,6 +360,20 @@ mod tests {
         assert!((d.unwrap() - 512.0).abs() < 1e-9);
         let d = min_texel_density(p, [[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]], [512.0, 512.0]);
         assert_eq!(d, Some(0.0));
+    }
+
+    /// The stretch bound is the largest singular value: 1 for a rotation,
+    /// the largest scale for a scaled rotation.
+    #[test]
+    fn stretch_of_transforms() {
+        let r = glam::Mat3::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0);
+        assert!((max_singular_value(r) - 1.0).abs() < 1e-5);
+        let s = r * glam::Mat3::from_diagonal(Vec3::new(0.5, 3.0, -2.0));
+        assert!((max_singular_value(s) - 3.0).abs() < 1e-5);
+        assert!((max_singular_value(glam::Mat3::IDENTITY) - 1.0).abs() < 1e-5);
+        // Shear: at least every column's length.
+        let sh = glam::Mat3::from_cols(Vec3::X, Vec3::new(2.0, 1.0, 0.0), Vec3::Z);
+        assert!(max_singular_value(sh) >= sh.y_axis.length());
     }
 
     /// The built-in plane splits into an 8×8 grid covering every triangle.

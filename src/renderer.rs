@@ -457,8 +457,13 @@ impl Renderer {
             let t = &scene.materials[o.material].textures;
             let albedo = t.albedo.as_deref().unwrap_or(&self.white);
             cmd.begin_label(&format!("draw {}", o.name));
+            // Chunks grouped by pipeline (bump first): each pipeline is
+            // bound once per object.
+            let mut order: Vec<usize> = (0..pipes.len()).collect();
+            order.sort_by_key(|&k| !std::ptr::eq(pipes[k], pipes[0]));
             let mut bound: Option<&Pipeline> = None;
-            for (c, pipe) in o.chunks.iter().zip(pipes) {
+            for k in order {
+                let (c, pipe) = (&o.chunks[k], pipes[k]);
                 if !bound.is_some_and(|b| std::ptr::eq(b, pipe)) {
                     bind_material(cmd, pipe, ub, t, albedo);
                     bound = Some(pipe);
