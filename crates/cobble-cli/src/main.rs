@@ -172,6 +172,11 @@ enum Command {
         /// Frames per second of `--frames`.
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
+        /// Print each frame's GPU time per pass (the scene pass and the
+        /// dynamic height update, from the frame's timestamps) and the
+        /// chunks drawn, one line per frame on stdout.
+        #[arg(long)]
+        timings: bool,
     },
 }
 
@@ -480,6 +485,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             time,
             frames,
             fps,
+            timings,
         } => {
             let opts = RenderOptions {
                 width: *width,
@@ -545,6 +551,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                     renderer.device().adapter().name,
                     frame.gpu_ms
                 );
+                if *timings {
+                    println!(
+                        "{}",
+                        timing_line(&shot.out, &frame, &prepared, renderer.device())
+                    );
+                }
                 match &progress {
                     // A bar on a terminal; one line per frame otherwise.
                     Some(bar) if !bar.is_hidden() => {
@@ -560,6 +572,37 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             Ok(())
         }
     }
+}
+
+/// `render --timings`: the GPU time of each pass of `frame` and the chunks
+/// the frame drew (how many with the bump pipeline, docs/material.md,
+/// "Draw-level LOD").
+fn timing_line(
+    out: &std::path::Path,
+    frame: &cobble::Frame,
+    prepared: &cobble::PreparedScene,
+    device: &Device,
+) -> String {
+    let stats = prepared.last_frame_stats();
+    let (scene, update) = if !device.adapter().timestamps_on_graphics {
+        ("unavailable".to_string(), "unavailable".to_string())
+    } else if prepared.is_dynamic() {
+        (
+            format!("{:.3} ms", frame.gpu_ms),
+            format!("{:.3} ms", frame.update_ms),
+        )
+    } else {
+        (
+            format!("{:.3} ms", frame.gpu_ms),
+            "none (static)".to_string(),
+        )
+    };
+    format!(
+        "timings {}: scene pass {scene}, dynamic update {update}, chunks {} ({} bump)",
+        out.display(),
+        stats.chunks,
+        stats.bump_chunks
+    )
 }
 
 /// The scene file, or the built-in scene `builtin` without one.
