@@ -71,6 +71,10 @@ enum Command {
         /// Output directory (default bench/<date>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Turn the draw-level LOD off (docs/material.md, "Draw-level
+        /// LOD"): every chunk is drawn with the method's pipeline.
+        #[arg(long)]
+        no_draw_lod: bool,
     },
     /// Error metrics of an AOV EXR (from `render --aov`) against the exact
     /// reference, for the scene's first object.
@@ -168,6 +172,11 @@ enum Command {
         /// Frames per second of `--frames`.
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
+        /// Print each frame's GPU time per pass (the scene pass and the
+        /// dynamic height update, from the frame's timestamps) and the
+        /// chunks drawn, one line per frame on stdout.
+        #[arg(long)]
+        timings: bool,
     },
 }
 
@@ -335,6 +344,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             frames,
             quick,
             out,
+            no_draw_lod,
         } => {
             let methods = if methods.is_empty() {
                 Method::ALL.to_vec()
@@ -369,6 +379,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 frames,
                 quick: *quick,
                 out: out.clone(),
+                draw_lod: !*no_draw_lod,
             };
             bench::run(&args, &mut renderer).map(|_| ())
         }
@@ -474,6 +485,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             time,
             frames,
             fps,
+            timings,
         } => {
             let opts = RenderOptions {
                 width: *width,
@@ -484,6 +496,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 aov: aov.is_some(),
                 read_depth: false,
                 debug_view: *debug_view,
+                ..Default::default()
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;
             let shots =
@@ -538,6 +551,12 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                     renderer.device().adapter().name,
                     frame.gpu_ms
                 );
+                if *timings {
+                    println!(
+                        "{}",
+                        timing_line(&shot.out, &frame, &prepared, renderer.device())
+                    );
+                }
                 match &progress {
                     // A bar on a terminal; one line per frame otherwise.
                     Some(bar) if !bar.is_hidden() => {
@@ -553,6 +572,37 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             Ok(())
         }
     }
+}
+
+/// `render --timings`: the GPU time of each pass of `frame` and the chunks
+/// the frame drew (how many with the bump pipeline, docs/material.md,
+/// "Draw-level LOD").
+fn timing_line(
+    out: &std::path::Path,
+    frame: &cobble::Frame,
+    prepared: &cobble::PreparedScene,
+    device: &Device,
+) -> String {
+    let stats = prepared.last_frame_stats();
+    let (scene, update) = if !device.adapter().timestamps_on_graphics {
+        ("unavailable".to_string(), "unavailable".to_string())
+    } else if prepared.is_dynamic() {
+        (
+            format!("{:.3} ms", frame.gpu_ms),
+            format!("{:.3} ms", frame.update_ms),
+        )
+    } else {
+        (
+            format!("{:.3} ms", frame.gpu_ms),
+            "none (static)".to_string(),
+        )
+    };
+    format!(
+        "timings {}: scene pass {scene}, dynamic update {update}, chunks {} ({} bump)",
+        out.display(),
+        stats.chunks,
+        stats.bump_chunks
+    )
 }
 
 /// The scene file, or the built-in scene `builtin` without one.
