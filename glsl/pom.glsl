@@ -236,6 +236,17 @@ ivec2 cell_ahead(vec2 P, vec2 D, ivec2 cell, ivec2 lo, int span) {
     return clamp(c, lo, lo + span - 1);
 }
 
+// The cell just past node [lo, lo + span) where the ray leaves it at P:
+// across the x face when `x_first` (it reaches that face first), else the
+// y face; the other coordinate is the cell ahead at P.
+ivec2 cell_beyond(vec2 P, vec2 D, ivec2 cell, ivec2 lo, int span, bool x_first) {
+    ivec2 c = cell_ahead(P, D, cell, lo, span);
+    if (x_first) {
+        return ivec2(D.x >= 0.0 ? lo.x + span : lo.x - 1, c.y);
+    }
+    return ivec2(c.x, D.y >= 0.0 ? lo.y + span : lo.y - 1);
+}
+
 // Max height over the cells of node `node` at pyramid level `level`.
 // Repeat wraps the node index (level sizes divide the map's exactly);
 // clamp clamps it to the edge node, which holds the edge texels every
@@ -361,12 +372,7 @@ ExactHit exact_cast(vec2 uv0, vec2 p) {
             return r;
         }
         t = t_exit;
-        ivec2 c = cell_ahead(P0 + D * t, D, cell, lo, span);
-        if (tex <= tey) {
-            cell = ivec2(D.x >= 0.0 ? lo.x + span : lo.x - 1, c.y);
-        } else {
-            cell = ivec2(c.x, D.y >= 0.0 ? lo.y + span : lo.y - 1);
-        }
+        cell = cell_beyond(P0 + D * t, D, cell, lo, span, tex <= tey);
         level = min(level + 1, top);
     }
     r.depth = t;
@@ -425,12 +431,7 @@ float exact_shadow(vec2 uv_hit, float d0, vec3 L, inout float steps) {
         }
         if (t_exit >= d0) return 1.0;        // left the relief
         t = t_exit;
-        ivec2 c = cell_ahead(P0 + D * t, D, cell, lo, span);
-        if (tex <= tey) {
-            cell = ivec2(D.x >= 0.0 ? lo.x + span : lo.x - 1, c.y);
-        } else {
-            cell = ivec2(c.x, D.y >= 0.0 ? lo.y + span : lo.y - 1);
-        }
+        cell = cell_beyond(P0 + D * t, D, cell, lo, span, tex <= tey);
         level = min(level + 1, top);
     }
     return 1.0;
