@@ -66,6 +66,34 @@ fn material_variants() -> Vec<Job> {
             }
         }
     }
+    // Shadow-map casters (docs/lighting.md): every depth-writing method
+    // with its displaced depth, and one flat caster (bump, no depth write).
+    for (m, (name, _, refine, writes_depth)) in METHODS.iter().enumerate() {
+        if !writes_depth && m != 0 {
+            continue;
+        }
+        let mut defs: Vec<(String, String)> = METHODS
+            .iter()
+            .enumerate()
+            .map(|(i, row)| (row.1.to_string(), i.to_string()))
+            .collect();
+        defs.extend(
+            [
+                ("METHOD", m.to_string()),
+                ("REFINE_MODE", format!("REFINE_{}", refine.to_uppercase())),
+                ("PIXEL_DEPTH", (*writes_depth as u32).to_string()),
+                ("AOV", "0".to_string()),
+                ("SHADOW_CASTER", "1".to_string()),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v)),
+        );
+        v.push((
+            "material.frag".to_string(),
+            format!("material_{}_caster", name.replace('-', "_")),
+            defs,
+        ));
+    }
     v
 }
 
@@ -126,10 +154,11 @@ fn main() {
                     };
                     writeln!(
                         table,
-                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, spirv: {upper}, bindings: {upper}_BINDINGS, uniforms: {upper}_UNIFORMS }},",
+                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, caster: {}, spirv: {upper}, bindings: {upper}_BINDINGS, uniforms: {upper}_UNIFORMS }},",
                         get("METHOD"),
                         get("PIXEL_DEPTH") == "1",
-                        get("AOV") == "1"
+                        get("AOV") == "1",
+                        get("SHADOW_CASTER") == "1"
                     )
                     .unwrap();
                 }

@@ -9,12 +9,19 @@
 //   REFINE_MODE the method's refinement of the bracket (see pom.glsl)
 //   PIXEL_DEPTH 1 writes the displaced depth (conservative depth_greater)
 //   AOV         1 writes the per-pixel AOVs to attachments 1..4
+//   SHADOW_CASTER 1: the shadow-map pass (docs/lighting.md): the ray cast
+//               from the light's side, only the (displaced) depth written
 #extension GL_GOOGLE_include_directive : require
 
 #ifndef METHOD
 #error "METHOD is set by build.rs from src/method_table.rs"
 #endif
 #include "pom.glsl"
+#include "lights.glsl"
+
+#ifndef SHADOW_CASTER
+#define SHADOW_CASTER 0
+#endif
 
 layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 layout(set = 0, binding = 3) uniform sampler2D albedo_tex;
@@ -24,7 +31,9 @@ layout(location = 1) in vec2 v_uv;
 layout(location = 2) in vec3 v_normal;
 layout(location = 3) in vec4 v_tangent;
 
+#if !SHADOW_CASTER
 layout(location = 0) out vec4 out_color;
+#endif
 #if AOV
 layout(location = 1) out vec4 out_aov0;   // entry.u, entry.v, ppd.u, ppd.v
 layout(location = 2) out vec4 out_aov1;   // hit.u, hit.v, hit.depth, visibility
@@ -35,6 +44,10 @@ layout(location = 4) out vec4 out_aov3;   // light.x, light.y, light.z (tangent 
 layout(depth_greater) out float gl_FragDepth;
 #endif
 
+// Test-only (docs/lighting.md): look shadow maps up at the flat polygon
+// instead of the displaced point.
+layout(constant_id = 15) const bool FLAT_RECEIVER = false;
+
 vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     vec3 n = textureGrad(normal_tex, uv, dx, dy).xyz * 2.0 - 1.0;
     // Internal tangent space: +Y along +v (image down). OpenGL maps store
@@ -43,15 +56,53 @@ vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     return safe_dir(n, 1e-3);
 }
 
-// Everything after the ray cast: colour, depth and AOVs of the hit `off`
-// (UV offset at the full effect) with depth `d_hit`, faded by `w`. The
-// bump variant and the beyond-band path of every other variant call it with
-// the same constant arguments (no offset, no depth, visibility 1, no steps),
-// so a parallax pipeline beyond the band computes bit for bit what the bump
-// pipeline computes: the draw-level LOD (docs/material.md) relies on it.
-void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 off, float d_hit, float w, float vis,
-            float steps, float lod, vec2 ppd, vec3 V, vec3 L, vec3 Lraw, vec3 Vw,
-            vec3 dpx, vec3 dpy) {
+// The displaced point on the view ray for depth d_eff: tangent-space length
+// d*s/V.z in UV units, converted to world with this triangle's world-per-UV
+// scale. d_eff = 0 gives v_world itself.
+vec3 displaced_point(float d_eff, vec3 V, vec3 Vw, vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
+    if (!(d_eff > 0.0)) return v_world;
+    float area_w = length(cross(dpx, dpy));
+    float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
+    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
+    float t = u.depth_scale * d_eff / V.z * scale;
+    return v_world - Vw * t;
+}
+
+// Depth of world point P in this pass (the rasterised depth for v_world).
+float pass_depth(vec3 P, float d_eff) {
+    vec4 clip = pc.view_proj * vec4(P, 1.0);
+    float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
+    // Undisplaced (d_eff = 0): the rasterised depth, as the bump variant's.
+    return (d_eff > 0.0 && z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
+}
+
+// The method's self-shadow ray toward tangent-space L from the hit, faded
+// by w (the LOD weight).
+float self_shadow(vec2 uv_hit, float d_hit, vec3 L, float lod, vec2 dx, vec2 dy, vec2 hdx,
+                  vec2 hdy, float w, inout float steps) {
+#if METHOD == METHOD_POM_DXSDK
+    return lod < u.lod_threshold ? dxsdk_shadow(uv_hit, L, dx, dy, steps) : 1.0;
+#elif METHOD == METHOD_EXACT
+    return mix(1.0, exact_shadow(uv_hit, d_hit, L, steps), w);
+#elif METHOD == METHOD_EXACT_SOFT
+    // The soft heuristic on mip 0 (zero derivatives) from the exact hit.
+    return mix(1.0, soft_shadow(uv_hit, L, 0.0, vec2(0.0), vec2(0.0), steps), w);
+#else
+    return mix(1.0, soft_shadow(uv_hit, L, lod, hdx, hdy, steps), w);
+#endif
+}
+
+#if !SHADOW_CASTER
+// Everything after the ray cast: every light's shading (with its shadow ray
+// and shadow map), colour, depth and AOVs of the hit `off` (UV offset at
+// the full effect) with depth `d_hit`, faded by `w`. The bump variant and
+// the beyond-band path of every other variant call it with the same
+// constant arguments (no offset, no depth, no steps, w = 0: no shadow
+// rays), so a parallax pipeline beyond the band computes bit for bit what
+// the bump pipeline computes: the draw-level LOD (docs/material.md) relies
+// on it.
+void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hit, float w,
+            float steps, float lod, vec2 ppd, vec3 V, vec3 Vw, mat3 to_ts, vec3 dpx, vec3 dpy) {
     // Through the band the offset (and so the depth) fades to bump mapping.
     float d_eff = d_hit * w;
     vec2 uv = uv0 + off * w;
@@ -60,16 +111,50 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 off, float d_hit, float w, float vi
         discard;
     }
 
+    vec3 P = displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy);
     vec3 n = decode_normal(uv, dx, dy);
+    vec3 nw = normalize(transpose(to_ts) * n);
     vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
-    // Fade light that reaches below the geometric horizon instead of
-    // cutting it (bump normals can face a light the polygon does not).
-    float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
-    float ndl = max(dot(n, L), 0.0) * horizon;
-    vec3 H = safe_dir(L + V, -1.0);
-    float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
-    vec3 light = u.light_color * u.light_intensity;
-    vec3 color = albedo * (u.ambient + light * ndl * vis) + light * spec * vis;
+    vec3 diffuse = vec3(u.ambient);
+    vec3 specular = vec3(0.0);
+    float vis0 = 1.0;          // light 0's self-shadow (the visibility AOV)
+    float map0 = 1.0;          // light 0's combined visibility (the debug view)
+    vec3 L0 = vec3(0.0, 0.0, 1.0);
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        vec3 radiance;
+        vec3 Lw = light_toward(i, P, radiance);
+        if (Lw == vec3(0.0)) Lw = transpose(to_ts)[2];
+        vec3 Lraw = to_ts * Lw;
+        vec3 L = safe_dir(Lraw, -1.0);
+        // Fade light that reaches below the geometric horizon instead of
+        // cutting it (bump normals can face a light the polygon does not).
+        float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
+        float ndl = max(dot(n, L), 0.0) * horizon;
+        // Skipped where the light brings nothing (out of range, outside
+        // the cone, behind the polygon).
+        bool lit = any(greaterThan(radiance, vec3(0.0)));
+        float vis = 1.0;
+        if (SHADOWS && light_bit(SHADOW_MASK, i) && w > 0.0 && L.z > 0.0 && lit) {
+            vis = self_shadow(uv0 + off, d_hit, L, lod, dx, dy, hdx, hdy, w, steps);
+        }
+        float map = 1.0;
+        if (light_bit(MAP_MASK, i) && lit && ndl > 0.0) {
+            map = map_visibility(i, FLAT_RECEIVER ? v_world : P, nw, Lw);
+        }
+        // Where the tangent-space ray and the map see the same relief the
+        // darker wins (no double darkening).
+        float v = min(vis, map);
+        vec3 H = safe_dir(L + V, -1.0);
+        float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
+        diffuse += radiance * (ndl * v);
+        specular += radiance * (spec * v);
+        if (i == 0) {
+            vis0 = vis;
+            map0 = v;
+            L0 = L;
+        }
+    }
+    vec3 color = tone_map(albedo * diffuse + specular);
 
     if (DEBUG_VIEW == 1) {
         color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));
@@ -81,42 +166,30 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 off, float d_hit, float w, float vi
     } else if (DEBUG_VIEW == 3) {
         color = vec3(d_eff);
     } else if (DEBUG_VIEW == 4) {
-        color = vec3(vis);
+        color = vec3(map0);
     }
     out_color = vec4(max(color, vec3(0.0)), 1.0);
 
 #if PIXEL_DEPTH
-    // Displaced point on the view ray: tangent-space length d*s/V.z in UV
-    // units, converted to world with this triangle's world-per-UV scale.
-    float area_w = length(cross(dpx, dpy));
-    float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
-    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
-    float t = u.depth_scale * d_eff / V.z * scale;
-    vec4 clip = u.view_proj * vec4(v_world - Vw * t, 1.0);
-    float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
-    // Undisplaced (d_eff = 0): the rasterised depth, as the bump variant's.
-    gl_FragDepth = (d_eff > 0.0 && z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
+    gl_FragDepth = pass_depth(P, d_eff);
 #endif
 #if AOV
     out_aov0 = vec4(uv0, ppd);
-    out_aov1 = vec4(uv, d_eff, vis);
+    out_aov1 = vec4(uv, d_eff, vis0);
     // Coverage: a parallax material (depth_scale > 0) was shaded here.
     out_aov2 = vec4(lod, steps, u.depth_scale > 0.0 ? 1.0 : 0.0, u.object_id);
-    out_aov3 = vec4(L, 0.0);
+    out_aov3 = vec4(L0, 0.0);
 #endif
 }
+#endif
 
 void main() {
     // Derivatives first, in uniform control flow.
     vec2 uv0 = v_uv;
     vec2 dx = dFdx(uv0);
     vec2 dy = dFdy(uv0);
-#if PIXEL_DEPTH
     vec3 dpx = dFdx(v_world);
     vec3 dpy = dFdy(v_world);
-#else
-    vec3 dpx = vec3(0.0), dpy = vec3(0.0);
-#endif
 
     // Per-pixel orthonormal frame (Gram-Schmidt), robust to degenerate input.
     vec3 N = v_normal;
@@ -130,13 +203,11 @@ void main() {
     vec3 B = sgn * cross(N, T);
     mat3 to_ts = transpose(mat3(T, B, N));
 
-    vec3 to_eye = u.camera_pos - v_world;
+    // Toward the eye of this pass: the camera, or the light of a shadow map
+    // (a direction for an orthographic one).
+    vec3 to_eye = pc.eye.w > 0.5 ? pc.eye.xyz - v_world : pc.eye.xyz;
     vec3 Vw = length(to_eye) > EPS ? normalize(to_eye) : N;
     vec3 V = safe_dir(to_ts * Vw, 1e-3);
-    vec3 Lw = u.light_dir;
-    Lw = length(Lw) > EPS ? normalize(Lw) : N;
-    vec3 Lraw = to_ts * Lw;
-    vec3 L = safe_dir(Lraw, -1.0);
 
     float lod = lod_level(dx, dy);
 #if METHOD == METHOD_BUMP
@@ -165,7 +236,6 @@ void main() {
     float d_hit = 0.0;
     vec2 off = vec2(0.0);   // UV offset of the hit at the full effect
     float steps = 0.0;
-    float vis = 1.0;
     if (w > 0.0) {
 #if METHOD == METHOD_PARALLAX
         // Offset limiting: one fetch, offset by the height along V.xy
@@ -198,23 +268,24 @@ void main() {
         off = ppd * d_hit;
         steps = hit.steps;
 #endif
-        if (SHADOWS && L.z > 0.0) {
-#if METHOD == METHOD_POM_DXSDK
-            vis = lod < u.lod_threshold ? dxsdk_shadow(uv0 + off, L, dx, dy, steps) : 1.0;
-#elif METHOD == METHOD_EXACT
-            vis = mix(1.0, exact_shadow(uv0 + off, d_hit, L, steps), w);
-#elif METHOD == METHOD_EXACT_SOFT
-            // The soft heuristic on mip 0 (zero derivatives) from the exact hit.
-            vis = mix(1.0, soft_shadow(uv0 + off, L, 0.0, vec2(0.0), vec2(0.0), steps), w);
-#else
-            vis = mix(1.0, soft_shadow(uv0 + off, L, lod, hdx, hdy, steps), w);
-#endif
-        }
     }
+#if SHADOW_CASTER
+    // The shadow map holds the relief as the light sees it: the displaced
+    // point of the ray cast from the light's side.
+    float d_eff = d_hit * w;
+    vec2 uv = uv0 + off * w;
+    if (DISCARD_OUTSIDE && (any(lessThan(uv, u.uv_min)) || any(greaterThan(uv, u.uv_max)))) {
+        discard;
+    }
+#if PIXEL_DEPTH
+    gl_FragDepth = pass_depth(displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy), d_eff);
+#endif
+#else
     if (w > 0.0) {
-        finish(uv0, dx, dy, off, d_hit, w, vis, steps, lod, ppd, V, L, Lraw, Vw, dpx, dpy);
+        finish(uv0, dx, dy, hdx, hdy, off, d_hit, w, steps, lod, ppd, V, Vw, to_ts, dpx, dpy);
     } else {
         // Beyond the band: exactly the bump variant's call.
-        finish(uv0, dx, dy, vec2(0.0), 0.0, 0.0, 1.0, 0.0, lod, ppd, V, L, Lraw, Vw, dpx, dpy);
+        finish(uv0, dx, dy, hdx, hdy, vec2(0.0), 0.0, 0.0, 0.0, lod, ppd, V, Vw, to_ts, dpx, dpy);
     }
+#endif
 }

@@ -22,5 +22,5 @@ void main() {
     // Tangents transform with the model matrix; a mirroring transform
     // (negative determinant) flips handedness, folded into the sign.
     v_tangent = vec4(mat3(u.model) * in_tangent.xyz, in_tangent.w * u.det_sign);
-    gl_Position = u.view_proj * world;
+    gl_Position = pc.view_proj * world;
 }

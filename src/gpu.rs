@@ -15,36 +15,26 @@ use glam::{Mat4, Vec3};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialUniforms {
-    /// World to clip (Vulkan clip space: y down, depth 0..1), column-major.
-    pub view_proj: [f32; 16],
     /// Object to world, column-major.
     pub model: [f32; 16],
     /// Inverse-transpose of `model` (upper 3×3 used).
     pub normal_matrix: [f32; 16],
-    /// Camera position, world.
-    pub camera_pos: [f32; 3],
-    /// Padding of the std140 slot after `camera_pos`.
-    pub _pad0: f32,
-    /// World direction toward the light.
-    pub light_dir: [f32; 3],
-    /// Light intensity (linear scale of `light_color`).
-    pub light_intensity: f32,
-    /// Linear RGB.
-    pub light_color: [f32; 3],
-    /// Ambient level added to the albedo.
+    /// Ambient level added to the lights' term.
     pub ambient: f32,
     /// Depth of d = 1 in UV units.
     pub depth_scale: f32,
-    /// Fewest and most ray-cast samples.
+    /// Fewest ray-cast samples.
     pub n_min: f32,
     /// Most ray-cast samples (grazing views).
     pub n_max: f32,
-    /// Mip level where the fade to bump mapping starts, and its width.
+    /// Mip level where the fade to bump mapping starts.
     pub lod_threshold: f32,
     /// Width of the fade in mip levels.
     pub lod_band: f32,
-    /// Angular radius of the light (radians).
+    /// Angular radius of the lights (radians).
     pub shadow_softening: f32,
+    /// Padding before the `vec2` members.
+    pub _pad0: f32,
     /// Height map size in texels.
     pub tex_size: [f32; 2],
     /// UV domain the ray may not leave when the material discards.
@@ -65,7 +55,7 @@ impl MaterialUniforms {
     /// The matrices of an object: `normal_matrix` is the inverse-transpose
     /// of `model` (identity when `model` is singular), `det_sign` the sign
     /// of its determinant.
-    pub fn mats(view_proj: Mat4, model: Mat4) -> Self {
+    pub fn mats(model: Mat4) -> Self {
         let normal = model.inverse().transpose();
         let normal = if normal.is_finite() {
             normal
@@ -74,21 +64,45 @@ impl MaterialUniforms {
         };
         let det = glam::Mat3::from_mat4(model).determinant();
         MaterialUniforms {
-            view_proj: view_proj.to_cols_array(),
             model: model.to_cols_array(),
             normal_matrix: normal.to_cols_array(),
             det_sign: if det < 0.0 { -1.0 } else { 1.0 },
             ..Default::default()
         }
     }
+}
 
-    /// Sets the camera position (world).
-    pub fn with_camera(mut self, position: Vec3) -> Self {
-        self.camera_pos = position.to_array();
-        self._pad0 = 1.0;
-        self
+/// Push constants `Pass` of `glsl/common.glsl`: what one pass draws from.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PassConstants {
+    /// World to clip of the pass (Vulkan clip space: y down, depth 0..1).
+    pub view_proj: [f32; 16],
+    /// The eye position with w = 1, or for an orthographic view the unit
+    /// direction toward it with w = 0.
+    pub eye: [f32; 4],
+}
+
+impl PassConstants {
+    /// A perspective pass seen from `eye`.
+    pub fn perspective(view_proj: Mat4, eye: Vec3) -> Self {
+        PassConstants {
+            view_proj: view_proj.to_cols_array(),
+            eye: eye.extend(1.0).to_array(),
+        }
+    }
+
+    /// An orthographic pass looking along `-toward`.
+    pub fn orthographic(view_proj: Mat4, toward: Vec3) -> Self {
+        PassConstants {
+            view_proj: view_proj.to_cols_array(),
+            eye: toward.extend(0.0).to_array(),
+        }
     }
 }
+
+/// Bytes of [`PassConstants`].
+pub const PASS_CONSTANT_BYTES: u32 = std::mem::size_of::<PassConstants>() as u32;
 
 /// (name, byte offset) of every member of [`MaterialUniforms`], in order.
 pub const UNIFORM_FIELDS: &[(&str, usize)] = {
@@ -97,14 +111,8 @@ pub const UNIFORM_FIELDS: &[(&str, usize)] = {
         ($($f:ident),*) => { &[$((stringify!($f), offset_of!(MaterialUniforms, $f))),*] };
     }
     fields!(
-        view_proj,
         model,
         normal_matrix,
-        camera_pos,
-        _pad0,
-        light_dir,
-        light_intensity,
-        light_color,
         ambient,
         depth_scale,
         n_min,
@@ -112,6 +120,7 @@ pub const UNIFORM_FIELDS: &[(&str, usize)] = {
         lod_threshold,
         lod_band,
         shadow_softening,
+        _pad0,
         tex_size,
         uv_min,
         uv_max,
@@ -124,8 +133,10 @@ pub const UNIFORM_FIELDS: &[(&str, usize)] = {
 
 /// Set-0 layout of the material pipelines (checked against the shaders):
 /// 0 the uniform block (`glsl/common.glsl`), 1 height, 2 normal, 3 albedo,
-/// 4 the max-height pyramid (`texelFetch` only; the exact methods).
-pub const MATERIAL_BINDINGS: [Binding; 5] = [
+/// 4 the max-height pyramid (`texelFetch` only; the exact methods), 5 the
+/// frame's lights (`glsl/lights.glsl`), 6 the shadow-map atlas (a
+/// comparison sampler).
+pub const MATERIAL_BINDINGS: [Binding; 7] = [
     Binding {
         binding: 0,
         kind: BindingKind::UniformBuffer,
@@ -150,6 +161,16 @@ pub const MATERIAL_BINDINGS: [Binding; 5] = [
     },
     Binding {
         binding: 4,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 5,
+        kind: BindingKind::UniformBuffer,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    Binding {
+        binding: 6,
         kind: BindingKind::SampledImage,
         stages: vk::ShaderStageFlags::FRAGMENT,
     },
@@ -212,7 +233,8 @@ mod tests {
                 "a compiled module lays the block out differently"
             );
         }
-        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 192 + 7 * 16);
+        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 200);
+        assert_eq!(PASS_CONSTANT_BYTES, 80);
         assert_eq!(VERTEX_STRIDE, 48);
     }
 }

@@ -13,12 +13,14 @@ mod chunks;
 pub mod dynamic;
 pub mod error;
 pub mod gpu;
+pub mod lights;
 pub mod offscreen;
 pub mod options;
 pub mod pipelines;
 pub mod prepared;
 pub mod renderer;
 pub mod shaders;
+pub mod shadows;
 pub mod texture;
 
 pub use cobble_scene as scene;

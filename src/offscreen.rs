@@ -25,6 +25,8 @@ pub const AOV_TARGETS: usize = aov::TARGETS;
 /// Colour format of the offscreen frame (linear shading, sRGB encoding on
 /// store).
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// Colour format of an HDR offscreen frame (exposed linear radiance).
+pub const HDR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format of the offscreen frame.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 /// Format of the AOV attachments.
@@ -36,8 +38,12 @@ pub struct Frame {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// sRGB-encoded RGBA8, row 0 at the top.
+    /// sRGB-encoded RGBA8, row 0 at the top (for an HDR frame, its
+    /// radiance clamped to [0, 1] and encoded).
     pub rgba8: Vec<u8>,
+    /// With [`RenderOptions::hdr`]: the exposed linear radiance, RGBA32F,
+    /// row 0 at the top (no tone map).
+    pub hdr: Option<Vec<f32>>,
     /// Depth buffer (0 near .. 1 far), when asked for.
     pub depth: Option<Vec<f32>>,
     /// The per-pixel AOVs, when the options asked for them.
@@ -47,6 +53,9 @@ pub struct Frame {
     /// GPU time of the dynamic height updates before the pass, in
     /// milliseconds (0 for a static scene or without timestamps).
     pub update_ms: f64,
+    /// GPU time of the shadow-map pass, in milliseconds (0 without shadow
+    /// maps or timestamps).
+    pub shadow_ms: f64,
 }
 
 /// An image and the host buffer it is copied into.
@@ -61,6 +70,7 @@ pub(crate) struct Offscreen {
     height: u32,
     aov: bool,
     read_depth: bool,
+    hdr: bool,
     color: Readback,
     depth: Readback,
     aovs: Vec<Readback>,
@@ -68,11 +78,11 @@ pub(crate) struct Offscreen {
 
 impl Offscreen {
     /// Formats of the offscreen targets.
-    pub fn formats(aov: bool) -> TargetFormats {
+    pub fn formats(opts: &RenderOptions) -> TargetFormats {
         TargetFormats {
-            color: COLOR_FORMAT,
+            color: if opts.hdr { HDR_FORMAT } else { COLOR_FORMAT },
             depth: Some(DEPTH_FORMAT),
-            aov,
+            aov: opts.aov,
         }
     }
 
@@ -111,7 +121,13 @@ impl Offscreen {
             height: h,
             aov: opts.aov,
             read_depth: opts.read_depth,
-            color: target("frame colour", COLOR_FORMAT, color_usage, true)?,
+            hdr: opts.hdr,
+            color: target(
+                "frame colour",
+                Offscreen::formats(opts).color,
+                color_usage,
+                true,
+            )?,
             depth: target(
                 "frame depth",
                 DEPTH_FORMAT,
@@ -129,8 +145,8 @@ impl Offscreen {
     }
 
     fn fits(&self, opts: &RenderOptions) -> bool {
-        (self.width, self.height, self.aov, self.read_depth)
-            == (opts.width, opts.height, opts.aov, opts.read_depth)
+        (self.width, self.height, self.aov, self.read_depth, self.hdr)
+            == (opts.width, opts.height, opts.aov, opts.read_depth, opts.hdr)
     }
 }
 
@@ -149,7 +165,7 @@ impl Renderer {
         opts.validate()?;
         let shading = opts.shading();
         scene.set_draw_lod(opts.draw_lod);
-        self.prepare_pipelines(scene, &shading, Offscreen::formats(opts.aov))?;
+        self.prepare_pipelines(scene, &shading, Offscreen::formats(opts))?;
         // The cached targets if they fit (put back once the frame is read),
         // else new ones (the old are destroyed after their last use).
         let off = match self.offscreen.take() {
@@ -198,6 +214,7 @@ impl Renderer {
         self.offscreen_cmd = Some(cmd);
         let gpu_ms = scene.gpu_ms(slot)?.unwrap_or(0.0);
         let update_ms = scene.update_ms(slot)?.unwrap_or(0.0);
+        let shadow_ms = scene.shadow_ms(slot)?.unwrap_or(0.0);
 
         let read = |r: &Readback| -> Result<Vec<u8>> {
             Ok(r.buffer
@@ -207,7 +224,19 @@ impl Renderer {
                 .unwrap_or_default()
                 .to_vec())
         };
-        let rgba8 = read(&off.color)?;
+        let (rgba8, hdr) = if opts.hdr {
+            let hdr = bytemuck::pod_collect_to_vec::<u8, f32>(&read(&off.color)?);
+            let rgba8 = hdr
+                .chunks_exact(4)
+                .flat_map(|p| {
+                    let e = |c: f32| (srgb_encode(c.clamp(0.0, 1.0)) * 255.0).round() as u8;
+                    [e(p[0]), e(p[1]), e(p[2]), 255]
+                })
+                .collect();
+            (rgba8, Some(hdr))
+        } else {
+            (read(&off.color)?, None)
+        };
         let depth = if opts.read_depth {
             Some(bytemuck::pod_collect_to_vec::<u8, f32>(&read(&off.depth)?))
         } else {
@@ -232,10 +261,21 @@ impl Renderer {
             width: opts.width,
             height: opts.height,
             rgba8,
+            hdr,
             depth,
             aov,
             gpu_ms,
             update_ms,
+            shadow_ms,
         })
+    }
+}
+
+/// The sRGB transfer function (linear 0..1 to encoded 0..1).
+fn srgb_encode(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
     }
 }

@@ -160,6 +160,17 @@ impl Quality {
         }
     }
 
+    /// Texels per side of a shadow-map tile when the scene's `[shadows]`
+    /// table gives no size (docs/lighting.md).
+    pub fn shadow_map_size(self) -> u32 {
+        match self {
+            Quality::Low => 512,
+            Quality::Medium => 768,
+            Quality::High => 1024,
+            Quality::Ultra => 2048,
+        }
+    }
+
     /// (sample-count factor, LOD-threshold offset in mip levels).
     pub fn scaling(self) -> (f32, f32) {
         match self {
@@ -174,7 +185,8 @@ impl Quality {
 /// The debug views, by the index `debug_view` takes: the shaded picture,
 /// the LOD weight (blue bump … red full effect, banded by mip), the ray's
 /// steps as a heat map (black 0, blue, green, yellow, red at 64+), the hit
-/// depth below the reference plane, and the self-shadow visibility.
+/// depth below the reference plane, and the first light's visibility (its
+/// self-shadow ray and shadow map together).
 pub const DEBUG_VIEWS: [&str; 5] = ["shaded", "lod", "steps", "depth", "visibility"];
 
 /// What to render.
@@ -207,6 +219,14 @@ pub struct RenderOptions {
     /// the draw-level LOD, on its own); read by [`crate::Renderer::prepare`].
     /// Default on.
     pub chunk_meshes: bool,
+    /// Render into an RGBA32F colour target holding exposed linear
+    /// radiance (no tone map), returned in [`crate::Frame::hdr`]
+    /// (docs/lighting.md). Default off: sRGB8 after the tone map.
+    pub hdr: bool,
+    /// Test-only: shadow maps looked up at the flat polygon instead of the
+    /// displaced point (proves the displaced lookup matters).
+    #[doc(hidden)]
+    pub flat_shadow_receiver: bool,
 }
 
 impl Default for RenderOptions {
@@ -222,6 +242,8 @@ impl Default for RenderOptions {
             samples: None,
             draw_lod: true,
             chunk_meshes: true,
+            hdr: false,
+            flat_shadow_receiver: false,
         }
     }
 }
@@ -235,6 +257,7 @@ impl RenderOptions {
             quality: self.quality,
             samples: self.samples,
             debug_view: self.debug_view,
+            flat_shadow_receiver: self.flat_shadow_receiver,
         }
     }
 

@@ -11,7 +11,8 @@ use cobble_scene::{HeightConvention, MaterialParams, NormalConvention};
 use cobble_vk::{vk, Device, GraphicsDesc, Pipeline};
 
 use crate::error::{RenderError, Result};
-use crate::gpu::{MATERIAL_BINDINGS, VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::gpu::{MATERIAL_BINDINGS, PASS_CONSTANT_BYTES, VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::lights::LightLayout;
 use crate::options::Method;
 use crate::shaders;
 
@@ -72,6 +73,12 @@ pub struct PipelineKey {
     pub debug_view: u32,
     /// The attachment formats the pipeline renders into.
     pub formats: TargetFormats,
+    /// The frame's lights (specialised: count, kinds, shadows).
+    pub lights: LightLayout,
+    /// A shadow-map caster (depth only, docs/lighting.md).
+    pub caster: bool,
+    /// Test-only: shadow maps looked up at the flat polygon.
+    pub flat_receiver: bool,
 }
 
 impl PipelineKey {
@@ -83,6 +90,7 @@ impl PipelineKey {
         features: Features,
         debug_view: u32,
         formats: TargetFormats,
+        lights: LightLayout,
     ) -> Self {
         let mut features = features;
         features.pixel_depth &= method.writes_depth() && formats.depth.is_some();
@@ -91,7 +99,43 @@ impl PipelineKey {
             features,
             debug_view,
             formats,
+            lights,
+            caster: false,
+            flat_receiver: false,
         }
+    }
+
+    /// The shadow-map caster of a material drawn with `method`: the
+    /// method's ray cast from the light's side where the material writes
+    /// its displaced depth, else the flat polygon (bump). Features the
+    /// depth does not depend on are cleared so materials share casters.
+    pub fn caster(method: Method, features: Features) -> Self {
+        let displaced = method.writes_depth() && features.pixel_depth;
+        PipelineKey {
+            method: if displaced { method } else { Method::Bump },
+            features: Features {
+                pixel_depth: displaced,
+                shadows: false,
+                albedo: false,
+                normal_dx: false,
+                ..features
+            },
+            debug_view: 0,
+            formats: TargetFormats {
+                color: vk::Format::UNDEFINED,
+                depth: Some(crate::shadows::ATLAS_FORMAT),
+                aov: false,
+            },
+            lights: LightLayout::default(),
+            caster: true,
+            flat_receiver: false,
+        }
+    }
+
+    /// Whether the colour target stores linear radiance (a float format):
+    /// no tone map in the shader (docs/lighting.md).
+    pub fn linear_output(&self) -> bool {
+        is_float(self.formats.color)
     }
 }
 
@@ -130,7 +174,8 @@ impl PipelineCache {
             .find(|v| {
                 v.method == key.method.index()
                     && v.pixel_depth == f.pixel_depth
-                    && v.aov == key.formats.aov
+                    && v.aov == (key.formats.aov && !key.caster)
+                    && v.caster == key.caster
             })
             .map(|v| v.spirv)
             .ok_or_else(|| {
@@ -138,7 +183,7 @@ impl PipelineCache {
             })?;
         let vs = shaders::words(shaders::MATERIAL_VERT);
         let fs = shaders::words(frag);
-        let spec = [
+        let mut spec = vec![
             (0, f.shadows as u32),
             (1, f.albedo as u32),
             (2, f.normal_dx as u32),
@@ -148,12 +193,23 @@ impl PipelineCache {
             (6, 24),
             (7, key.debug_view),
             (8, f.wrap as u32),
+            (14, key.linear_output() as u32),
+            (15, key.flat_receiver as u32),
         ];
-        let mut formats = vec![key.formats.color];
-        if key.formats.aov {
+        spec.extend(key.lights.constants());
+        let mut formats = if key.caster {
+            Vec::new()
+        } else {
+            vec![key.formats.color]
+        };
+        if key.formats.aov && !key.caster {
             formats.extend([crate::offscreen::AOV_FORMAT; crate::offscreen::AOV_TARGETS]);
         }
-        let name = format!("material {}", key.method.name());
+        let name = format!(
+            "material {}{}",
+            key.method.name(),
+            if key.caster { " caster" } else { "" }
+        );
         let p = Pipeline::graphics(
             device,
             &GraphicsDesc {
@@ -167,12 +223,24 @@ impl PipelineCache {
                 depth_format: key.formats.depth,
                 cull_back: true,
                 bindings: &MATERIAL_BINDINGS,
-                push_constant_bytes: 0,
+                push_constant_bytes: PASS_CONSTANT_BYTES,
             },
         )?;
         self.pipelines.insert(key, p);
         Ok(())
     }
+}
+
+/// Whether `f` is a floating-point colour format.
+pub fn is_float(f: vk::Format) -> bool {
+    matches!(
+        f,
+        vk::Format::R16G16B16A16_SFLOAT
+            | vk::Format::R32G32B32A32_SFLOAT
+            | vk::Format::B10G11R11_UFLOAT_PACK32
+            | vk::Format::R16G16B16_SFLOAT
+            | vk::Format::R32G32B32_SFLOAT
+    )
 }
 
 #[cfg(test)]
@@ -197,10 +265,14 @@ mod tests {
             .iter()
             .map(|b| (b.binding, kind_code(b.kind)))
             .collect();
+        // Per method: colour with and without AOVs, with and without the
+        // depth write where it can; a caster per depth-writing method and
+        // the flat one.
         let expected: usize = Method::ALL
             .iter()
-            .map(|m| if m.writes_depth() { 4 } else { 2 })
-            .sum();
+            .map(|m| if m.writes_depth() { 5 } else { 2 })
+            .sum::<usize>()
+            + 1;
         assert_eq!(shaders::MATERIAL_VARIANTS.len(), expected);
         for v in shaders::MATERIAL_VARIANTS {
             let (method, depth, aov) = (v.method, v.pixel_depth, v.aov);

@@ -12,14 +12,16 @@
 
 use std::sync::Arc;
 
-use cobble_scene::{MaterialParams, Scene, Vertex};
+use cobble_scene::{MaterialParams, Scene, ShadowSettings, Vertex};
 use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
 use glam::Mat4;
 
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
+use crate::lights::{LightLayout, LIGHT_UNIFORM_BYTES};
 use crate::pipelines::Features;
+use crate::shadows::ShadowAtlas;
 use crate::texture::{self, image_bytes, MaterialTextures, TextureCache};
 
 /// Frames that may be in flight at once (slots of per-frame state): the
@@ -55,6 +57,11 @@ pub(crate) struct GpuMaterial {
 pub(crate) struct FrameSlot {
     /// One uniform buffer per object (same order).
     pub uniforms: Vec<Buffer>,
+    /// The frame's lights (`glsl/lights.glsl`).
+    pub lights: Buffer,
+    /// Start and end of the shadow-map pass, when the scene has shadow
+    /// maps and the device has timestamps.
+    pub shadow_timer: Option<TimestampPool>,
     /// Start and end of the scene pass, when the device has timestamps.
     pub timer: Option<TimestampPool>,
     /// Start and end of the dynamic height updates, when the scene has a
@@ -103,6 +110,12 @@ pub struct PreparedScene {
     pub(crate) stats: FrameStats,
     /// Builds the max-height pyramids (`glsl/maxmip.comp`).
     maxmip: Arc<cobble_vk::Pipeline>,
+    /// The scene's lights as the pipelines are specialised for them.
+    pub(crate) light_layout: LightLayout,
+    /// The shadow-map atlas (1×1 when no light has a map).
+    pub(crate) atlas: ShadowAtlas,
+    /// The scene's shadow-map settings.
+    pub(crate) shadow_settings: ShadowSettings,
 }
 
 impl PreparedScene {
@@ -113,13 +126,19 @@ impl PreparedScene {
     /// complete in order, so it covers them all). Either way each upload
     /// ends with a barrier to the reads that follow on the queue. With
     /// `chunk` large meshes are split into chunks for the draw-level LOD.
+    /// Shadow-map tiles have `shadow_tile` texels a side unless the scene
+    /// says otherwise.
     pub(crate) fn new(
         device: &Device,
         normals: &cobble_vk::Pipeline,
         scene: &Scene,
         wait: bool,
         chunk: bool,
+        shadow_tile: u32,
     ) -> Result<(PreparedScene, SubmitIndex)> {
+        let light_layout = LightLayout::of(&scene.lights, true)?;
+        let tile = scene.shadows.size.unwrap_or(shadow_tile);
+        let atlas = ShadowAtlas::new(device, &scene.lights, &light_layout, &scene.shadows, tile)?;
         let mut last = device.last_submitted();
         let mut cache = TextureCache::default();
         let mut materials = Vec::new();
@@ -219,11 +238,23 @@ impl PreparedScene {
                 let timer = timestamps
                     .then(|| TimestampPool::new(device, &format!("frame {slot} timer"), 2))
                     .transpose()?;
+                let shadow_timer = (timestamps && atlas.tiles > 0)
+                    .then(|| TimestampPool::new(device, &format!("frame {slot} shadow timer"), 2))
+                    .transpose()?;
+                let lights = Buffer::new(
+                    device,
+                    &format!("lights (frame {slot})"),
+                    LIGHT_UNIFORM_BYTES,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    Memory::Upload,
+                )?;
                 let update_timer = (timestamps && any_dynamic)
                     .then(|| TimestampPool::new(device, &format!("frame {slot} update timer"), 2))
                     .transpose()?;
                 Ok(FrameSlot {
                     uniforms,
+                    lights,
+                    shadow_timer,
                     timer,
                     update_timer,
                     submitted: None,
@@ -239,6 +270,9 @@ impl PreparedScene {
                 draw_lod: true,
                 stats: FrameStats::default(),
                 maxmip,
+                light_layout,
+                atlas,
+                shadow_settings: scene.shadows,
             },
             last,
         ))
@@ -435,6 +469,60 @@ impl PreparedScene {
                 .record(cmd, &self.maxmip, &t.height, &t.sampler, &m.params);
             cmd.barrier(&t.height, cobble_vk::Access::FragmentSampled);
         }
+    }
+
+    /// GPU time of the shadow-map pass last recorded in `slot`, in
+    /// milliseconds; call once that frame's submission has completed.
+    /// `None` without shadow maps or timestamps.
+    pub fn shadow_ms(&self, slot: usize) -> Result<Option<f64>> {
+        let Some(timer) = self.frames.get(slot).and_then(|f| f.shadow_timer.as_ref()) else {
+            return Ok(None);
+        };
+        let ts = timer.read_ns()?;
+        Ok(Some((ts[1] - ts[0]) / 1e6))
+    }
+
+    /// The scene's lights as the pipelines are specialised for them.
+    pub fn light_layout(&self) -> LightLayout {
+        self.light_layout
+    }
+
+    /// Shadow-map tiles in use and the texels of one tile's side.
+    pub fn shadow_tiles(&self) -> (u32, u32) {
+        (self.atlas.tiles, self.atlas.tile)
+    }
+
+    /// The shadow-map atlas (tests and debugging: read it back with
+    /// `cobble_vk::transfer::read_image` once a frame has completed).
+    pub fn shadow_atlas(&self) -> &Image {
+        &self.atlas.image
+    }
+
+    /// World bounds of every object as posed now.
+    pub(crate) fn bounds(&self) -> crate::shadows::Bounds {
+        let mut min = glam::Vec3::splat(f32::INFINITY);
+        let mut max = glam::Vec3::splat(f32::NEG_INFINITY);
+        for o in &self.objects {
+            for c in &o.chunks {
+                for i in 0..8 {
+                    let p = glam::Vec3::new(
+                        if i & 1 == 0 { c.min.x } else { c.max.x },
+                        if i & 2 == 0 { c.min.y } else { c.max.y },
+                        if i & 4 == 0 { c.min.z } else { c.max.z },
+                    );
+                    let w = o.transform.transform_point3(p);
+                    min = min.min(w);
+                    max = max.max(w);
+                }
+            }
+        }
+        if !min.is_finite() || !max.is_finite() {
+            return crate::shadows::Bounds {
+                min: glam::Vec3::ZERO,
+                max: glam::Vec3::ZERO,
+            };
+        }
+        crate::shadows::Bounds { min, max }
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in

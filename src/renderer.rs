@@ -24,7 +24,7 @@
 //! [`Renderer::prepare_async`], then `record_with` into its command buffer
 //! and attachments, which it submits).
 
-use cobble_scene::{Camera, DirLight, Scene};
+use cobble_scene::{Camera, Light, Scene};
 use cobble_vk::{
     vk, Access, ColorTarget, CommandBuffer, Descriptor, Device, Image, ImageDesc, Pipeline,
     SubmitIndex,
@@ -33,7 +33,8 @@ use glam::Vec3;
 
 use crate::chunks::LodCamera;
 use crate::error::{RenderError, Result};
-use crate::gpu::MaterialUniforms;
+use crate::gpu::{MaterialUniforms, PassConstants};
+use crate::lights::{light_data, LightUniforms};
 use crate::offscreen::{Offscreen, AOV_TARGETS};
 use crate::options::{Method, Quality, RenderOptions};
 use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
@@ -48,35 +49,34 @@ pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
 pub struct View {
     /// The camera the frame is seen from (at the frame's time).
     pub camera: Camera,
-    /// The one directional light shading the frame (zero intensity when the
-    /// scene has none).
-    pub light: DirLight,
+    /// Every light shading the frame, in scene order: the count and kinds
+    /// the scene was prepared with ([`crate::lights::LightLayout`]), their
+    /// directions, positions, colours and intensities free.
+    pub lights: Vec<Light>,
     /// Ambient radiance added to the light term before multiplying by albedo
     /// (the scene's `ambient`).
     pub ambient: f32,
+    /// Scale of the linear radiance before the tone map (the scene's
+    /// `exposure`, docs/lighting.md).
+    pub exposure: f32,
     /// The frame's time in seconds: dynamic height fields are updated to
     /// it (docs/dynamic.md). [`View::at`] sets it; [`View::of`] is time 0.
     pub time: f32,
 }
 
 impl View {
-    /// The scene's camera and its first light at time 0 (cobble shades
-    /// one directional light per frame).
+    /// The scene's camera and lights at time 0.
     pub fn of(scene: &Scene) -> View {
         View::at(scene, 0.0)
     }
 
-    /// The scene's camera and its first light at time `t` (seconds).
+    /// The scene's camera and lights at time `t` (seconds).
     pub fn at(scene: &Scene, t: f32) -> View {
         View {
             camera: scene.camera_at(t),
-            light: scene.lights_at(t).into_iter().next().unwrap_or(DirLight {
-                direction: Vec3::Y,
-                color: Vec3::ONE,
-                intensity: 0.0,
-                direction_track: None,
-            }),
+            lights: scene.lights_at(t),
             ambient: scene.ambient,
+            exposure: scene.exposure,
             time: t,
         }
     }
@@ -94,6 +94,9 @@ pub struct Shading {
     pub samples: Option<u32>,
     /// An index into [`crate::options::DEBUG_VIEWS`] (0 shaded).
     pub debug_view: u32,
+    /// Test-only: shadow maps looked up at the flat polygon.
+    #[doc(hidden)]
+    pub flat_shadow_receiver: bool,
 }
 
 /// The attachments one frame is recorded into.
@@ -236,10 +239,16 @@ impl Renderer {
     /// it needs to be rendered offscreen with `opts`.
     /// Every upload is waited for before it returns.
     pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
-        let (mut prepared, _) =
-            PreparedScene::new(&self.device, &self.normals, scene, true, opts.chunk_meshes)?;
+        let (mut prepared, _) = PreparedScene::new(
+            &self.device,
+            &self.normals,
+            scene,
+            true,
+            opts.chunk_meshes,
+            opts.quality.shadow_map_size(),
+        )?;
         prepared.set_draw_lod(opts.draw_lod);
-        self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts.aov))?;
+        self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts))?;
         Ok(prepared)
     }
 
@@ -262,14 +271,23 @@ impl Renderer {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, false, true)?;
+        let (prepared, done) = PreparedScene::new(
+            &self.device,
+            &self.normals,
+            scene,
+            false,
+            true,
+            shading.quality.shadow_map_size(),
+        )?;
         self.prepare_pipelines(&prepared, shading, formats)?;
         Ok((prepared, done))
     }
 
     /// Creates the pipelines `scene` needs to be drawn with `shading` into
     /// targets of `formats` (none if they exist): each material's pipeline
-    /// of the method and, for the draw-level LOD, of `bump`.
+    /// of the method and, for the draw-level LOD, of `bump`, specialised
+    /// for the scene's lights; and its shadow-map caster when a light has
+    /// a map.
     pub fn prepare_pipelines(
         &mut self,
         scene: &PreparedScene,
@@ -279,7 +297,11 @@ impl Renderer {
         for o in &scene.objects {
             let m = &scene.materials[o.material];
             for method in [shading.method, Method::Bump] {
-                let key = PipelineKey::new(method, m.features, shading.debug_view, formats);
+                let key = color_key(method, m, shading, formats, scene.light_layout);
+                self.pipelines.ensure(&self.device, key)?;
+            }
+            if scene.atlas.tiles > 0 {
+                let key = PipelineKey::caster(shading.method, m.features);
                 self.pipelines.ensure(&self.device, key)?;
             }
         }
@@ -353,19 +375,38 @@ impl Renderer {
                 frame.slot
             )));
         }
+        scene.light_layout.check(&frame.view.lights)?;
         let formats = targets.formats();
         let (w, h) = (targets.color.width(), targets.color.height());
-        let view_proj = frame.view.camera.view_proj(w as f32 / h as f32);
+        let aspect = w as f32 / h as f32;
+        let view_proj = frame.view.camera.view_proj(aspect);
+        let (light_block, tiles) = light_block(scene, frame.view, aspect);
+        scene.frames[frame.slot]
+            .lights
+            .write(bytemuck::bytes_of(&light_block))?;
+        let casters = if tiles.is_empty() {
+            Vec::new()
+        } else {
+            scene
+                .objects
+                .iter()
+                .map(|o| {
+                    let m = &scene.materials[o.material];
+                    self.pipelines
+                        .get(&PipelineKey::caster(frame.shading.method, m.features))
+                })
+                .collect::<Result<Vec<_>>>()?
+        };
         let lod_camera = LodCamera::new(&frame.view.camera, view_proj, w, h);
         let lod_on = scene.draw_lod && frame.shading.method != Method::Bump;
         let mut draws = Vec::with_capacity(scene.objects.len());
         let mut stats = FrameStats::default();
         for (i, o) in scene.objects.iter().enumerate() {
             let m = &scene.materials[o.material];
-            let key =
-                |method| PipelineKey::new(method, m.features, frame.shading.debug_view, formats);
+            let layout = scene.light_layout;
+            let key = |method| color_key(method, m, frame.shading, formats, layout);
             let pipeline = self.pipelines.get(&key(frame.shading.method))?;
-            let u = uniforms(frame, view_proj, o, m);
+            let u = uniforms(frame, o, m);
             scene.frames[frame.slot].uniforms[i].write(bytemuck::bytes_of(&u))?;
             // Draw-level LOD: a chunk whose every pixel is proved at or
             // beyond the band's end is drawn with the bump pipeline, which
@@ -430,6 +471,7 @@ impl Renderer {
             }
         }
         let slot = &scene.frames[frame.slot];
+        self.record_shadows(cmd, scene, slot, &tiles, &casters);
         if let Some(timer) = &slot.timer {
             cmd.reset_queries(timer);
         }
@@ -453,9 +495,11 @@ impl Renderer {
             clear: Some([0.0; 4]),
         }));
         cmd.begin_rendering(&colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
+        let camera_pass = PassConstants::perspective(view_proj, frame.view.camera.position);
         for ((o, pipes), ub) in scene.objects.iter().zip(draws).zip(&slot.uniforms) {
             let t = &scene.materials[o.material].textures;
             let albedo = t.albedo.as_deref().unwrap_or(&self.white);
+            let shadow = Some((&slot.lights, &scene.atlas));
             cmd.begin_label(&format!("draw {}", o.name));
             // Chunks grouped by pipeline (bump first): each pipeline is
             // bound once per object.
@@ -465,7 +509,8 @@ impl Renderer {
             for k in order {
                 let (c, pipe) = (&o.chunks[k], pipes[k]);
                 if !bound.is_some_and(|b| std::ptr::eq(b, pipe)) {
-                    bind_material(cmd, pipe, ub, t, albedo);
+                    bind_material(cmd, pipe, ub, t, albedo, shadow);
+                    cmd.push_constants(pipe, bytemuck::bytes_of(&camera_pass));
                     bound = Some(pipe);
                     // A mirroring transform reverses the winding of every triangle.
                     cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
@@ -485,50 +530,60 @@ impl Renderer {
 }
 
 /// Binds `pipe` and pushes its descriptors: the object's uniforms and the
-/// material's textures.
+/// material's textures, and for a colour pass the frame's lights and the
+/// shadow atlas (a caster pass renders into the atlas and binds neither).
 fn bind_material(
     cmd: &mut CommandBuffer,
     pipe: &Pipeline,
     ub: &cobble_vk::Buffer,
     t: &crate::texture::MaterialTextures,
     albedo: &Image,
+    shadow: Option<(&cobble_vk::Buffer, &crate::shadows::ShadowAtlas)>,
 ) {
     cmd.bind_pipeline(pipe);
-    cmd.push_descriptors(
-        pipe,
-        &[
-            Descriptor::Uniform {
-                binding: 0,
-                buffer: ub,
-            },
-            Descriptor::Sampled {
-                binding: 1,
-                view: t.height.view(),
-                sampler: t.sampler.raw(),
-            },
-            Descriptor::Sampled {
-                binding: 2,
-                view: t.normal.view(),
-                sampler: t.sampler.raw(),
-            },
-            Descriptor::Sampled {
-                binding: 3,
-                view: albedo.view(),
-                sampler: t.sampler.raw(),
-            },
-            Descriptor::Sampled {
-                binding: 4,
-                view: t.maxmip.image.view(),
-                sampler: t.sampler.raw(),
-            },
-        ],
-    );
+    let mut d = vec![
+        Descriptor::Uniform {
+            binding: 0,
+            buffer: ub,
+        },
+        Descriptor::Sampled {
+            binding: 1,
+            view: t.height.view(),
+            sampler: t.sampler.raw(),
+        },
+        Descriptor::Sampled {
+            binding: 2,
+            view: t.normal.view(),
+            sampler: t.sampler.raw(),
+        },
+        Descriptor::Sampled {
+            binding: 3,
+            view: albedo.view(),
+            sampler: t.sampler.raw(),
+        },
+        Descriptor::Sampled {
+            binding: 4,
+            view: t.maxmip.image.view(),
+            sampler: t.sampler.raw(),
+        },
+    ];
+    if let Some((lights, atlas)) = shadow {
+        d.push(Descriptor::Uniform {
+            binding: 5,
+            buffer: lights,
+        });
+        d.push(Descriptor::Sampled {
+            binding: 6,
+            view: atlas.image.view(),
+            sampler: atlas.sampler.raw(),
+        });
+    }
+    cmd.push_descriptors(pipe, &d);
 }
 
 /// The uniform block of object `o` for one frame.
 fn uniforms(
     frame: &FrameInput,
-    view_proj: glam::Mat4,
     o: &crate::prepared::GpuObject,
     m: &crate::prepared::GpuMaterial,
 ) -> MaterialUniforms {
@@ -545,9 +600,6 @@ fn uniforms(
     };
     let ht = &m.textures.height;
     MaterialUniforms {
-        light_dir: view.light.direction.normalize_or(Vec3::Y).to_array(),
-        light_intensity: view.light.intensity,
-        light_color: view.light.color.to_array(),
         ambient: view.ambient,
         depth_scale: p.depth_scale,
         n_min,
@@ -561,7 +613,105 @@ fn uniforms(
         specular: p.specular,
         specular_power: p.specular_power,
         object_id: o.id,
-        ..MaterialUniforms::mats(view_proj, o.transform).with_camera(view.camera.position)
+        ..MaterialUniforms::mats(o.transform)
+    }
+}
+
+/// The colour-pass pipeline key of material `m` drawn with `method`.
+fn color_key(
+    method: Method,
+    m: &crate::prepared::GpuMaterial,
+    shading: &Shading,
+    formats: TargetFormats,
+    lights: crate::lights::LightLayout,
+) -> PipelineKey {
+    let mut key = PipelineKey::new(method, m.features, shading.debug_view, formats, lights);
+    key.flat_receiver = shading.flat_shadow_receiver;
+    key
+}
+
+/// The frame's light block and its shadow-map tiles' views.
+fn light_block(
+    scene: &PreparedScene,
+    view: &View,
+    aspect: f32,
+) -> (LightUniforms, Vec<crate::shadows::TileView>) {
+    let mut block = LightUniforms::default();
+    for (i, l) in view.lights.iter().enumerate() {
+        block.light[i] = light_data(l);
+    }
+    let cam = &view.camera;
+    let forward = (cam.target - cam.position).normalize_or(Vec3::NEG_Z);
+    block.camera = cam.position.extend(view.exposure).to_array();
+    block.forward = forward.extend(0.0).to_array();
+    let tiles = if scene.atlas.tiles > 0 {
+        crate::shadows::plan(
+            &scene.atlas,
+            &view.lights,
+            cam,
+            aspect,
+            &scene.shadow_settings,
+            &scene.bounds(),
+            &mut block,
+        )
+    } else {
+        Vec::new()
+    };
+    (block, tiles)
+}
+
+impl Renderer {
+    /// The shadow-map pass: every tile of the atlas cleared and drawn with
+    /// every object's caster from the tile's light view, then the atlas
+    /// made readable by the colour pass. Without tiles only the first
+    /// frame clears the (1×1) atlas, so it has a defined state to bind.
+    fn record_shadows(
+        &self,
+        cmd: &mut CommandBuffer,
+        scene: &PreparedScene,
+        slot: &crate::prepared::FrameSlot,
+        tiles: &[crate::shadows::TileView],
+        casters: &[&Pipeline],
+    ) {
+        let atlas = &scene.atlas;
+        if tiles.is_empty() && atlas.image.state(0) != Access::Undefined {
+            return;
+        }
+        cmd.begin_label("shadow maps");
+        if let Some(timer) = &slot.shadow_timer {
+            cmd.reset_queries(timer);
+        }
+        cmd.barrier(&atlas.image, Access::DepthAttachment);
+        if let Some(timer) = &slot.shadow_timer {
+            cmd.timestamp(timer, 0);
+        }
+        cmd.begin_rendering(&[], Some((&atlas.image, Some(1.0))));
+        for (t, tv) in tiles.iter().enumerate() {
+            let (x, y, size) = atlas.tile_rect(t as u32);
+            cmd.set_viewport(x, y, size, size);
+            let pass = if tv.perspective {
+                PassConstants::perspective(tv.view_proj, tv.eye)
+            } else {
+                PassConstants::orthographic(tv.view_proj, tv.eye)
+            };
+            for ((o, pipe), ub) in scene.objects.iter().zip(casters).zip(&slot.uniforms) {
+                let tex = &scene.materials[o.material].textures;
+                let albedo = tex.albedo.as_deref().unwrap_or(&self.white);
+                bind_material(cmd, pipe, ub, tex, albedo, None);
+                cmd.push_constants(pipe, bytemuck::bytes_of(&pass));
+                cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
+                cmd.bind_mesh(&o.vertices, &o.indices);
+                for c in &o.chunks {
+                    cmd.draw_indexed_range(c.first, c.count);
+                }
+            }
+        }
+        cmd.end_rendering();
+        if let Some(timer) = &slot.shadow_timer {
+            cmd.timestamp(timer, 1);
+        }
+        cmd.barrier(&atlas.image, Access::FragmentSampled);
+        cmd.end_label();
     }
 }
 

@@ -12,6 +12,9 @@ pub struct Variant {
     pub pixel_depth: bool,
     /// Whether the variant writes the AOVs to colour attachments 1..4 (`AOV`).
     pub aov: bool,
+    /// Whether the variant is a shadow-map caster (`SHADOW_CASTER`: depth
+    /// only, no colour output; docs/lighting.md).
+    pub caster: bool,
     /// The SPIR-V module as little-endian bytes (see [`words`]).
     pub spirv: &'static [u8],
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,

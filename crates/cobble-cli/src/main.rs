@@ -597,8 +597,16 @@ fn timing_line(
             "none (static)".to_string(),
         )
     };
+    let (tiles, size) = prepared.shadow_tiles();
+    let shadows = if tiles == 0 {
+        "none".to_string()
+    } else if !device.adapter().timestamps_on_graphics {
+        "unavailable".to_string()
+    } else {
+        format!("{:.3} ms ({tiles} tiles of {size}²)", frame.shadow_ms)
+    };
     format!(
-        "timings {}: scene pass {scene}, dynamic update {update}, chunks {} ({} bump)",
+        "timings {}: scene pass {scene}, shadow maps {shadows}, dynamic update {update}, chunks {} ({} bump)",
         out.display(),
         stats.chunks,
         stats.bump_chunks

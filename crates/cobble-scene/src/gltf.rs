@@ -42,7 +42,7 @@ use crate::limits::{
 };
 use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams};
 use crate::mesh::{Mesh, Vertex};
-use crate::scene::{Camera, DirLight, Object, Scene};
+use crate::scene::{Camera, Light, LightKind, Object, Scene};
 
 /// Whether `path` names a glTF file by its extension (`.gltf`, `.glb`).
 pub fn is_gltf(path: &Path) -> bool {
@@ -71,7 +71,13 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             "KHR_lights_punctual",
             "no directional light: a default sun is used",
         );
-        l.lights.push(DirLight {
+        l.lights.push(Light {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
+            inner_deg: 0.0,
+            outer_deg: 0.0,
+            shadows: true,
             direction: Vec3::new(-0.5, 0.8, 0.6).normalize(),
             color: Vec3::new(1.0, 0.95, 0.85),
             intensity: 1.0,
@@ -85,6 +91,8 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     Ok(Scene {
         camera,
         lights: l.lights,
+        exposure: 1.0,
+        shadows: crate::ShadowSettings::default(),
         ambient: 0.1,
         objects: l.objects,
         materials: l.materials,
@@ -142,7 +150,7 @@ struct Loaded {
     objects: Vec<Object>,
     materials: Vec<Material>,
     camera: Option<Camera>,
-    lights: Vec<DirLight>,
+    lights: Vec<Light>,
     /// World bounds of the objects at t = 0.
     bounds: (DVec3, DVec3),
     notes: Vec<String>,
@@ -1685,7 +1693,7 @@ impl<'a> Doc<'a> {
         l: usize,
         world: Mat4,
         animated: bool,
-    ) -> Result<Option<DirLight>, SceneError> {
+    ) -> Result<Option<Light>, SceneError> {
         use json::extensions::scene::khr_lights_punctual::Type as L;
         let litem = format!("KHR_lights_punctual.lights[{l}]");
         let light = self
@@ -1739,7 +1747,13 @@ impl<'a> Doc<'a> {
             );
             intensity = MAX_RADIANCE;
         }
-        Ok(Some(DirLight {
+        Ok(Some(Light {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
+            inner_deg: 0.0,
+            outer_deg: 0.0,
+            shadows: true,
             direction,
             color: Vec3::from(light.color).min(Vec3::splat(MAX_RADIANCE)),
             intensity,

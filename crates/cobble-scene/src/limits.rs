@@ -51,3 +51,6 @@ pub const MAX_INDICES: usize = 3 << 22;
 
 /// Deepest glTF node hierarchy (nodes from a root to a leaf).
 pub const MAX_NODE_DEPTH: usize = 256;
+
+/// Most lights of one scene.
+pub const MAX_LIGHTS: usize = 16;

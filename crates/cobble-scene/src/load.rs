@@ -31,7 +31,9 @@ use crate::material::{
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
-use crate::scene::{cobblestone_material, view_fault, Camera, DirLight, Object, Scene, ViewFault};
+use crate::scene::{
+    cobblestone_material, view_fault, Camera, Light, LightKind, Object, Scene, ViewFault,
+};
 use crate::tracks::{self, AnimationDef, CameraPathDef, FieldError, LightMotionDef, EULER};
 use crate::vector::{Scale, Vector};
 
@@ -324,7 +326,13 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
             .map(|m| tracks::light_motion(&f("motion"), m))
             .transpose()
             .map_err(|e| ctx.track(e))?;
-        lights.push(DirLight {
+        lights.push(Light {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
+            inner_deg: 0.0,
+            outer_deg: 0.0,
+            shadows: true,
             direction: d.normalize().as_vec3(),
             color: Vec3::from(color),
             intensity,
@@ -366,6 +374,8 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     Ok(Scene {
         camera,
         lights,
+        exposure: 1.0,
+        shadows: crate::ShadowSettings::default(),
         ambient,
         objects,
         materials,

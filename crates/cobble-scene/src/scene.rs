@@ -69,20 +69,46 @@ pub(crate) fn view_fault(position: Vec3, target: Vec3, up: Vec3) -> Option<ViewF
     None
 }
 
-/// A directional light.
+/// The kind of a light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightKind {
+    Directional,
+    Point,
+    Spot,
+}
+
+/// A light of the scene.
 #[derive(Clone, Debug, PartialEq)]
-pub struct DirLight {
-    /// Unit vector from the surface toward the light.
+pub struct Light {
+    pub kind: LightKind,
+    /// Directional: unit vector toward the light; spot: unit axis of the cone.
     pub direction: Vec3,
-    /// Linear RGB, each component from 0 to
-    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene file.
+    pub position: Vec3,
+    pub range: f32,
+    pub inner_deg: f32,
+    pub outer_deg: f32,
     pub color: Vec3,
-    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
-    /// file.
     pub intensity: f32,
-    /// Light motion: the direction over time (normalised when sampled);
-    /// `direction` is the value without it.
+    pub shadows: bool,
     pub direction_track: Option<Track<Vec3>>,
+}
+
+/// Shadow-map settings of a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    pub size: Option<u32>,
+    pub cascades: u32,
+    pub distance: Option<f32>,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            size: None,
+            cascades: 3,
+            distance: None,
+        }
+    }
 }
 
 /// A mesh drawn with a material.
@@ -116,7 +142,9 @@ impl Object {
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub camera: Camera,
-    pub lights: Vec<DirLight>,
+    pub lights: Vec<Light>,
+    pub exposure: f32,
+    pub shadows: ShadowSettings,
     /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
     /// file.
     pub ambient: f32,
@@ -173,10 +201,10 @@ impl Scene {
     }
 
     /// The lights at time `t` (seconds), their directions unit length.
-    pub fn lights_at(&self, t: f32) -> Vec<DirLight> {
+    pub fn lights_at(&self, t: f32) -> Vec<Light> {
         self.lights
             .iter()
-            .map(|l| DirLight {
+            .map(|l| Light {
                 direction: l
                     .direction_track
                     .as_ref()
@@ -220,12 +248,20 @@ impl Scene {
                 near: 0.05,
                 far: 50.0,
             },
-            lights: vec![DirLight {
+            lights: vec![Light {
                 direction: Vec3::new(-0.6, 0.5, -0.3).normalize(),
                 color: Vec3::new(1.0, 0.95, 0.85),
                 intensity: 1.0,
+                position: Vec3::ZERO,
+                range: f32::INFINITY,
+                inner_deg: 0.0,
+                outer_deg: 0.0,
+                shadows: true,
+                kind: LightKind::Directional,
                 direction_track: None,
             }],
+            exposure: 1.0,
+            shadows: ShadowSettings::default(),
             ambient: 0.12,
             objects: vec![Object {
                 name: "plane".into(),
@@ -259,12 +295,20 @@ impl Scene {
                 near: 0.05,
                 far: 100.0,
             },
-            lights: vec![DirLight {
+            lights: vec![Light {
                 direction: Vec3::new(-0.7, 0.35, -0.45).normalize(),
                 color: Vec3::new(1.0, 0.93, 0.8),
                 intensity: 1.1,
+                position: Vec3::ZERO,
+                range: f32::INFINITY,
+                inner_deg: 0.0,
+                outer_deg: 0.0,
+                shadows: true,
+                kind: LightKind::Directional,
                 direction_track: None,
             }],
+            exposure: 1.0,
+            shadows: ShadowSettings::default(),
             ambient: 0.1,
             objects: vec![
                 Object {

@@ -399,6 +399,35 @@ impl CommandBuffer {
         }
     }
 
+    /// Restricts the following draws to the rectangle at (`x`, `y`) of
+    /// `w` × `h` pixels of the current rendering area (viewport and
+    /// scissor), e.g. one tile of an atlas.
+    pub fn set_viewport(&mut self, x: u32, y: u32, w: u32, h: u32) {
+        let viewport = [vk::Viewport {
+            x: x as f32,
+            y: y as f32,
+            width: w as f32,
+            height: h as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let rect = vk::Rect2D {
+            offset: vk::Offset2D {
+                x: x as i32,
+                y: y as i32,
+            },
+            extent: vk::Extent2D {
+                width: w,
+                height: h,
+            },
+        };
+        // SAFETY: recording state; viewport and scissor are dynamic.
+        unsafe {
+            self.d().cmd_set_viewport(self.raw, 0, &viewport);
+            self.d().cmd_set_scissor(self.raw, 0, &[rect]);
+        }
+    }
+
     /// Ends dynamic rendering.
     pub fn end_rendering(&mut self) {
         // SAFETY: paired with `begin_rendering`.

@@ -546,6 +546,32 @@ impl Sampler {
         })
     }
 
+    /// A depth-comparison sampler for shadow maps (`sampler2DShadow`):
+    /// bilinear filtering of the comparison results (`LESS_OR_EQUAL`: 1
+    /// where the reference is at or in front of the stored depth), clamped
+    /// to the edge, level 0 only.
+    pub fn shadow(device: &Device, name: &str) -> Result<Self> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .compare_enable(true)
+            .compare_op(vk::CompareOp::LESS_OR_EQUAL)
+            .min_lod(0.0)
+            .max_lod(0.0);
+        // SAFETY: valid create info.
+        let raw =
+            unsafe { device.shared.raw.create_sampler(&info, None) }.call("vkCreateSampler")?;
+        device.shared.set_name(raw, name);
+        Ok(Sampler {
+            shared: device.shared.clone(),
+            raw,
+        })
+    }
+
     /// The raw sampler handle.
     pub fn raw(&self) -> vk::Sampler {
         self.raw

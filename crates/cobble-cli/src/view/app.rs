@@ -254,16 +254,24 @@ impl App<'_> {
         self.camera.follow(&self.scene.camera_at(t));
         let mut view = View::at(self.scene, t);
         view.camera = self.camera.camera();
-        if self.light_user {
-            view.light.direction = self.light.direction();
-        } else {
-            self.light = LightControl::from_direction(view.light.direction);
+        // The drag steers the first directional light.
+        let sun = view
+            .lights
+            .iter_mut()
+            .find(|l| l.kind == cobble::scene::LightKind::Directional);
+        if let Some(sun) = sun {
+            if self.light_user {
+                sun.direction = self.light.direction();
+            } else {
+                self.light = LightControl::from_direction(sun.direction);
+            }
         }
         let shading = Shading {
             method: self.params.method,
             quality: self.params.quality,
             samples: None,
             debug_view: self.params.debug_view,
+            flat_shadow_receiver: false,
         };
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
@@ -438,7 +446,8 @@ pub fn run(
     let params = super::probe_params(args, scene);
     let light = scene
         .lights_at(0.0)
-        .first()
+        .iter()
+        .find(|l| l.kind == cobble::scene::LightKind::Directional)
         .map_or(Vec3::Y, |l| l.direction);
     let mut app = App {
         args,
