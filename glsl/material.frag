@@ -277,6 +277,11 @@ void main() {
     if (DISCARD_OUTSIDE && (any(lessThan(uv, u.uv_min)) || any(greaterThan(uv, u.uv_max)))) {
         discard;
     }
+    // A fragment of non-finite attributes casts nothing (this also keeps
+    // every input of the interface in use for the flat caster).
+    if (any(isnan(v_world)) || any(isnan(v_normal)) || any(isnan(v_tangent))) {
+        discard;
+    }
 #if PIXEL_DEPTH
     gl_FragDepth = pass_depth(displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy), d_eff);
 #endif

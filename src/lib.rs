@@ -30,5 +30,5 @@ pub use error::RenderError;
 pub use offscreen::Frame;
 pub use options::{Method, Quality, RenderOptions, DEBUG_VIEWS};
 pub use pipelines::TargetFormats;
-pub use prepared::{FrameStats, MaterialMemory, PreparedScene, FRAMES_IN_FLIGHT};
+pub use prepared::{FrameStats, MaterialMemory, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
 pub use renderer::{Contents, FrameInput, Renderer, Shading, Targets, View};

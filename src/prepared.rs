@@ -116,6 +116,19 @@ pub struct PreparedScene {
     pub(crate) atlas: ShadowAtlas,
     /// The scene's shadow-map settings.
     pub(crate) shadow_settings: ShadowSettings,
+    /// The tiles' views of the last recorded frame.
+    pub(crate) last_tiles: Vec<ShadowTile>,
+}
+
+/// One shadow-map tile as the last recorded frame drew it
+/// ([`PreparedScene::shadow_tile_views`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowTile {
+    /// World to clip of the tile's light view (x, y in −1..1 across the
+    /// tile, y down; depth 0..1).
+    pub view_proj: Mat4,
+    /// The tile's pixel rectangle in the atlas: x, y, side.
+    pub rect: (u32, u32, u32),
 }
 
 impl PreparedScene {
@@ -273,6 +286,7 @@ impl PreparedScene {
                 light_layout,
                 atlas,
                 shadow_settings: scene.shadows,
+                last_tiles: Vec::new(),
             },
             last,
         ))
@@ -480,6 +494,12 @@ impl PreparedScene {
         };
         let ts = timer.read_ns()?;
         Ok(Some((ts[1] - ts[0]) / 1e6))
+    }
+
+    /// The shadow-map tiles of the last recorded frame, in atlas order
+    /// (tests: compare the atlas with a CPU reference).
+    pub fn shadow_tile_views(&self) -> &[ShadowTile] {
+        &self.last_tiles
     }
 
     /// The scene's lights as the pipelines are specialised for them.

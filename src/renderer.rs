@@ -381,6 +381,14 @@ impl Renderer {
         let aspect = w as f32 / h as f32;
         let view_proj = frame.view.camera.view_proj(aspect);
         let (light_block, tiles) = light_block(scene, frame.view, aspect);
+        scene.last_tiles = tiles
+            .iter()
+            .enumerate()
+            .map(|(t, v)| crate::prepared::ShadowTile {
+                view_proj: v.view_proj,
+                rect: scene.atlas.tile_rect(t as u32),
+            })
+            .collect();
         scene.frames[frame.slot]
             .lights
             .write(bytemuck::bytes_of(&light_block))?;
