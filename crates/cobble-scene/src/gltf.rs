@@ -37,12 +37,12 @@ use crate::anim::{Interpolation, Keyable, Looping, Motion, NodeMotion, Track, Tr
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
 use crate::limits::{
-    MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_GLTF_BYTES, MAX_INDICES, MAX_NODE_DEPTH, MAX_RADIANCE,
-    MAX_VERTICES, MIN_NEAR, SCALE,
+    MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_GLTF_BYTES, MAX_INDICES, MAX_LIGHTS, MAX_NODE_DEPTH,
+    MAX_RADIANCE, MAX_SPOT_DEG, MAX_VERTICES, MIN_NEAR, SCALE,
 };
 use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams};
 use crate::mesh::{Mesh, Vertex};
-use crate::scene::{Camera, DirLight, Object, Scene};
+use crate::scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};
 
 /// Whether `path` names a glTF file by its extension (`.gltf`, `.glb`).
 pub fn is_gltf(path: &Path) -> bool {
@@ -52,8 +52,9 @@ pub fn is_gltf(path: &Path) -> bool {
 }
 
 /// A glTF file as a whole scene: its objects and materials, its first
-/// perspective camera (or one framing the objects) and its directional
-/// lights (or a default sun), ambient 0.1.
+/// perspective camera (or one framing the objects) and its lights (or a
+/// default sun; at most [`MAX_LIGHTS`]), ambient 0.1, exposure 1 and the
+/// default shadow settings.
 pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     let mut l = load(path, 1.0, None)?;
     let camera = match l.camera.take() {
@@ -66,17 +67,23 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             framing(l.bounds)
         }
     };
-    if l.lights.is_empty() {
-        l.note(
-            "KHR_lights_punctual",
-            "no directional light: a default sun is used",
-        );
-        l.lights.push(DirLight {
-            direction: Vec3::new(-0.5, 0.8, 0.6).normalize(),
-            color: Vec3::new(1.0, 0.95, 0.85),
-            intensity: 1.0,
-            direction_track: None,
+    if l.lights.len() > MAX_LIGHTS {
+        return Err(SceneError::Gltf {
+            path: l.path.clone(),
+            item: "KHR_lights_punctual".into(),
+            message: format!(
+                "at most {MAX_LIGHTS} lights, got {} (one per node that places a light)",
+                l.lights.len()
+            ),
         });
+    }
+    if l.lights.is_empty() {
+        l.note("KHR_lights_punctual", "no light: a default sun is used");
+        l.lights.push(Light::directional(
+            Vec3::new(-0.5, 0.8, 0.6).normalize(),
+            Vec3::new(1.0, 0.95, 0.85),
+            1.0,
+        ));
     }
     let names: Vec<&str> = l.materials.iter().map(|m| m.name.as_str()).collect();
     if let Some(n) = flat_note(path, &names) {
@@ -86,6 +93,8 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
         camera,
         lights: l.lights,
         ambient: 0.1,
+        exposure: 1.0,
+        shadows: ShadowSettings::default(),
         objects: l.objects,
         materials: l.materials,
         notes: l.notes,
@@ -142,7 +151,7 @@ struct Loaded {
     objects: Vec<Object>,
     materials: Vec<Material>,
     camera: Option<Camera>,
-    lights: Vec<DirLight>,
+    lights: Vec<Light>,
     /// World bounds of the objects at t = 0.
     bounds: (DVec3, DVec3),
     notes: Vec<String>,
@@ -1678,14 +1687,17 @@ impl<'a> Doc<'a> {
         }))
     }
 
-    /// Light `l` on node `item`: a directional light (others are noted).
+    /// Light `l` on node `item` with world matrix `world` at t = 0: a
+    /// directional light toward the node's +z, or a point or spot light at
+    /// its origin (a spot's cone along its -z). A light its node gives no
+    /// direction or a position outside ±[`MAX_COORD`] is ignored (a note).
     fn light(
         &mut self,
         item: &str,
         l: usize,
         world: Mat4,
         animated: bool,
-    ) -> Result<Option<DirLight>, SceneError> {
+    ) -> Result<Option<Light>, SceneError> {
         use json::extensions::scene::khr_lights_punctual::Type as L;
         let litem = format!("KHR_lights_punctual.lights[{l}]");
         let light = self
@@ -1701,25 +1713,12 @@ impl<'a> Doc<'a> {
                 format!("light {l} does not exist"),
             ));
         };
-        match light.type_ {
-            Checked::Valid(L::Directional) => {}
-            Checked::Valid(t) => {
-                self.note(
-                    &litem,
-                    format!("{t:?} light ignored: only directional lights are drawn"),
-                );
-                return Ok(None);
-            }
+        let kind = match light.type_ {
+            Checked::Valid(L::Directional) => LightKind::Directional,
+            Checked::Valid(L::Point) => LightKind::Point,
+            Checked::Valid(L::Spot) => LightKind::Spot,
             Checked::Invalid => return Err(self.err(format!("{litem}.type"), "unknown type")),
-        }
-        let direction = world.z_axis.truncate().normalize_or_zero();
-        if !direction.is_finite() || direction == Vec3::ZERO {
-            self.note(
-                &litem,
-                format!("ignored: its node {item} gives it no direction"),
-            );
-            return Ok(None);
-        }
+        };
         if light
             .color
             .iter()
@@ -1727,6 +1726,28 @@ impl<'a> Doc<'a> {
             .any(|x| !x.is_finite() || *x < 0.0)
         {
             return Err(self.err(litem, "color and intensity must be finite and non-negative"));
+        }
+        // +z toward a directional light; a spot's cone along -z.
+        let z = world.z_axis.truncate().normalize_or_zero();
+        let position = world.w_axis.truncate();
+        if kind != LightKind::Point && (!z.is_finite() || z == Vec3::ZERO) {
+            self.note(
+                &litem,
+                format!("ignored: its node {item} gives it no direction"),
+            );
+            return Ok(None);
+        }
+        if kind != LightKind::Directional
+            && !(position.is_finite() && position.abs().max_element() <= MAX_COORD)
+        {
+            self.note(
+                &litem,
+                format!(
+                    "ignored: its node {item} places it at {:?}, outside ±{MAX_COORD:e}",
+                    position.to_array()
+                ),
+            );
+            return Ok(None);
         }
         if animated {
             self.note(&litem, "its node's animation is not applied to the light");
@@ -1739,11 +1760,82 @@ impl<'a> Doc<'a> {
             );
             intensity = MAX_RADIANCE;
         }
-        Ok(Some(DirLight {
-            direction,
-            color: Vec3::from(light.color).min(Vec3::splat(MAX_RADIANCE)),
-            intensity,
-            direction_track: None,
+        let color = Vec3::from(light.color).min(Vec3::splat(MAX_RADIANCE));
+        if kind == LightKind::Directional {
+            return Ok(Some(Light::directional(z, color, intensity)));
+        }
+        let range = match light.range {
+            Some(r) if !(r.is_finite() && r > 0.0) => {
+                return Err(self.err(
+                    format!("{litem}.range"),
+                    format!("must be finite and greater than 0, got {r}"),
+                ))
+            }
+            Some(r) if r > MAX_COORD => {
+                self.note(&litem, format!("range {r} lowered to {MAX_COORD:e}"));
+                MAX_COORD
+            }
+            Some(r) => r,
+            None => {
+                let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
+                self.note(
+                    &litem,
+                    format!(
+                        "no range (infinite): {r} is used, where intensity / distance² falls \
+                         to 0.005"
+                    ),
+                );
+                r
+            }
+        };
+        let point = Light::point(position, range, color, intensity);
+        if kind == LightKind::Point {
+            return Ok(Some(point));
+        }
+        let (inner, outer) = light
+            .spot
+            .as_ref()
+            .map_or((0.0, std::f32::consts::FRAC_PI_4), |s| {
+                (s.inner_cone_angle, s.outer_cone_angle)
+            });
+        if !(inner.is_finite() && inner >= 0.0) {
+            return Err(self.err(
+                format!("{litem}.spot.innerConeAngle"),
+                format!("must be finite and at least 0, got {inner}"),
+            ));
+        }
+        if !(outer.is_finite() && outer > 0.0) {
+            return Err(self.err(
+                format!("{litem}.spot.outerConeAngle"),
+                format!("must be finite and greater than 0, got {outer}"),
+            ));
+        }
+        let mut outer_deg = outer.to_degrees();
+        if outer_deg > MAX_SPOT_DEG {
+            self.note(
+                &litem,
+                format!("outerConeAngle {outer_deg}° lowered to {MAX_SPOT_DEG}°"),
+            );
+            outer_deg = MAX_SPOT_DEG;
+        }
+        let mut inner_deg = inner.to_degrees();
+        if inner_deg >= outer_deg {
+            let was = inner_deg;
+            inner_deg = 0.9 * outer_deg;
+            self.note(
+                &litem,
+                format!(
+                    "innerConeAngle {was}° not below the outer angle {outer_deg}°: \
+                     {inner_deg}° is used"
+                ),
+            );
+        }
+        Ok(Some(Light {
+            kind,
+            direction: -z,
+            inner_deg,
+            outer_deg,
+            ..point
         }))
     }
 

@@ -1,5 +1,5 @@
 //! `cobble-scene`: plain CPU data for what cobble renders (cameras,
-//! directional lights, meshes with MikkTSpace tangents, height/normal/albedo
+//! lights (directional, point, spot), shadow settings, meshes with MikkTSpace tangents, height/normal/albedo
 //! images and material parameters), the loaders that produce it (TOML
 //! scenes, OBJ/MTL, glTF 2.0), and the
 //! AOV contract ([`aov`]: channel names, GPU packing, EXR files). It never
@@ -34,4 +34,5 @@ pub use material::{
     NormalConvention,
 };
 pub use mesh::{Mesh, Shape, Vertex};
-pub use scene::{Camera, DirLight, Object, Scene};
+pub use limits::MAX_LIGHTS;
+pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

@@ -9,7 +9,7 @@
 //! tiling, far / near) stay far inside `f32`.
 
 /// Largest |component| of a position, target, `up`, light direction,
-/// translation or rotation (degrees), of an OBJ vertex position or
+/// translation or rotation (degrees), light position or spot target, of an OBJ vertex position or
 /// texture coordinate (after tiling), and of any mesh vertex after its
 /// object's transform.
 pub const MAX_COORD: f32 = 1e6;
@@ -33,6 +33,21 @@ pub const MAX_RADIANCE: f32 = 1e3;
 
 /// |scale| per axis (inclusive).
 pub const SCALE: [f32; 2] = [1e-6, 1e6];
+
+/// Most lights of a scene (scene file or glTF).
+pub const MAX_LIGHTS: usize = 16;
+
+/// Largest spot-light cone half-angle (`outer_angle`), degrees.
+pub const MAX_SPOT_DEG: f32 = 89.0;
+
+/// Largest scene `exposure` (it must be greater than 0).
+pub const MAX_EXPOSURE: f32 = 64.0;
+
+/// Shadow-map `size` per side (inclusive; a power of two).
+pub const SHADOW_MAP_SIZE: [u32; 2] = [256, 8192];
+
+/// Cascades of a directional light's shadow map (inclusive).
+pub const SHADOW_CASCADES: [u32; 2] = [2, 4];
 
 /// Largest plane `size` (it must be greater than 0).
 pub const MAX_SIZE: f32 = 1e6;

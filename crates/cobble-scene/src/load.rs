@@ -22,7 +22,8 @@ use crate::def::{MaterialDef, Overrides};
 use crate::error::SceneError;
 use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::{
-    FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MAX_RADIANCE, MAX_SIZE, MIN_NEAR, SCALE, TILING,
+    FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_EXPOSURE, MAX_FAR, MAX_LIGHTS, MAX_RADIANCE, MAX_SIZE,
+    MAX_SPOT_DEG, MIN_NEAR, SCALE, SHADOW_CASCADES, SHADOW_MAP_SIZE, TILING,
 };
 use crate::locate::Spans;
 use crate::material::{
@@ -31,7 +32,10 @@ use crate::material::{
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
-use crate::scene::{cobblestone_material, view_fault, Camera, DirLight, Object, Scene, ViewFault};
+use crate::scene::{
+    cobblestone_material, view_fault, Camera, Light, LightKind, Object, Scene, ShadowSettings,
+    ViewFault,
+};
 use crate::tracks::{self, AnimationDef, CameraPathDef, FieldError, LightMotionDef, EULER};
 use crate::vector::{Scale, Vector};
 
@@ -56,6 +60,10 @@ defaults! {
     default_color: Vector<3> = Vector([1.0, 1.0, 1.0]);
     default_intensity: f32 = 1.0;
     default_tiling: f32 = 1.0;
+    default_exposure: f32 = 1.0;
+    default_true: bool = true;
+    default_inner_angle: f32 = 0.0;
+    default_outer_angle: f32 = 30.0;
 }
 
 #[derive(Deserialize)]
@@ -67,6 +75,12 @@ struct SceneFile {
     /// Ambient level, in [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_ambient")]
     ambient: f32,
+    /// Exposure multiplier, in (0, [`MAX_EXPOSURE`]].
+    #[serde(default = "default_exposure")]
+    exposure: f32,
+    /// Shadow-map settings.
+    #[serde(default)]
+    shadows: Option<ShadowsDef>,
     #[serde(default)]
     materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
@@ -98,21 +112,79 @@ struct CameraDef {
     path: Option<CameraPathDef>,
 }
 
+/// The `[shadows]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShadowsDef {
+    /// Texels per side, a power of two in [`SHADOW_MAP_SIZE`].
+    #[serde(default)]
+    size: Option<i64>,
+    /// In [`SHADOW_CASCADES`]; default 3.
+    #[serde(default)]
+    cascades: Option<i64>,
+    /// In (0, [`MAX_COORD`]].
+    #[serde(default)]
+    distance: Option<f32>,
+}
+
+/// One `[[lights]]` entry. Which keys a light takes depends on its kind
+/// ([`LIGHT_KEYS`]); the others are errors naming them.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LightDef {
-    /// Toward the light; |component| ≤ [`MAX_COORD`], non-zero.
-    direction: Vector<3>,
+    /// One of [`LightKind::NAMES`]; default `directional`.
+    #[serde(default)]
+    kind: Option<String>,
+    /// Directional: toward the light; |component| ≤ [`MAX_COORD`],
+    /// non-zero.
+    #[serde(default)]
+    direction: Option<Vector<3>>,
+    /// Point and spot: |component| ≤ [`MAX_COORD`].
+    #[serde(default)]
+    position: Option<Vector<3>>,
+    /// Spot: the point the cone aims at; |component| ≤ [`MAX_COORD`],
+    /// not at `position`.
+    #[serde(default)]
+    target: Option<Vector<3>>,
+    /// Point and spot: in (0, [`MAX_COORD`]].
+    #[serde(default)]
+    range: Option<f32>,
+    /// Spot: degrees, in [0, `outer_angle`).
+    #[serde(default)]
+    inner_angle: Option<f32>,
+    /// Spot: degrees, in (0, [`MAX_SPOT_DEG`]].
+    #[serde(default)]
+    outer_angle: Option<f32>,
     /// Components in [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_color")]
     color: Vector<3>,
     /// In [0, [`MAX_RADIANCE`]].
     #[serde(default = "default_intensity")]
     intensity: f32,
-    /// A direction track (docs/animation.md).
+    /// Whether the light casts shadows.
+    #[serde(default = "default_true")]
+    shadows: bool,
+    /// Directional: a direction track (docs/animation.md).
     #[serde(default)]
     motion: Option<LightMotionDef>,
 }
+
+/// The keys each kind of light takes (besides `kind`), in the order of
+/// [`LightKind::NAMES`].
+const LIGHT_KEYS: [&[&str]; 3] = [
+    &["direction", "color", "intensity", "shadows", "motion"],
+    &["position", "range", "color", "intensity", "shadows"],
+    &[
+        "position",
+        "range",
+        "target",
+        "inner_angle",
+        "outer_angle",
+        "color",
+        "intensity",
+        "shadows",
+    ],
+];
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -300,38 +372,24 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         Some(p) => tracks::camera_path(p, &camera).map_err(|e| ctx.track(e))?,
         None => None,
     };
-    let mut lights = Vec::new();
-    for (i, l) in def.lights.iter().enumerate() {
-        let f = |k: &str| format!("lights[{i}].{k}");
-        let d = ctx.within(&f("direction"), l.direction, MAX_COORD)?;
-        // In f64: the squared length of in-range f32 components is exact
-        // enough and cannot overflow.
-        let d = d.as_dvec3();
-        if d.length() < 1e-6 {
-            return Err(ctx.field(f("direction"), "must not be zero"));
-        }
-        let color = l.color.0;
-        if !color.iter().all(|c| (0.0..=MAX_RADIANCE).contains(c)) {
-            return Err(ctx.field(
-                f("color"),
-                format!("components must be in [0, {MAX_RADIANCE}], got {color:?}"),
-            ));
-        }
-        let intensity = ctx.range(&f("intensity"), l.intensity, 0.0, MAX_RADIANCE, "")?;
-        let direction_track = l
-            .motion
-            .as_ref()
-            .map(|m| tracks::light_motion(&f("motion"), m))
-            .transpose()
-            .map_err(|e| ctx.track(e))?;
-        lights.push(DirLight {
-            direction: d.normalize().as_vec3(),
-            color: Vec3::from(color),
-            intensity,
-            direction_track,
-        });
+    if def.lights.len() > MAX_LIGHTS {
+        return Err(ctx.field(
+            "lights",
+            format!("at most {MAX_LIGHTS} lights, got {}", def.lights.len()),
+        ));
     }
+    let lights = def
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| light(&ctx, i, l))
+        .collect::<Result<Vec<_>, _>>()?;
     let ambient = ctx.range("ambient", def.ambient, 0.0, MAX_RADIANCE, "")?;
+    let exposure = positive(&ctx, "exposure", def.exposure, MAX_EXPOSURE, "")?;
+    let shadows = match &def.shadows {
+        Some(d) => shadow_settings(&ctx, d)?,
+        None => ShadowSettings::default(),
+    };
 
     let mut notes = Vec::new();
     let mut materials: Vec<Material> = Vec::new();
@@ -367,11 +425,176 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         camera,
         lights,
         ambient,
+        exposure,
+        shadows,
         objects,
         materials,
         notes,
         camera_path,
     })
+}
+
+/// A number in (0, `hi`] (false for NaN).
+fn positive(ctx: &Ctx, field: &str, v: f32, hi: f32, unit: &str) -> Result<f32, SceneError> {
+    if v > 0.0 && v <= hi {
+        Ok(v)
+    } else {
+        Err(ctx.field(field, format!("must be in (0, {hi}]{unit}, got {v:?}")))
+    }
+}
+
+/// The `[shadows]` table.
+fn shadow_settings(ctx: &Ctx, d: &ShadowsDef) -> Result<ShadowSettings, SceneError> {
+    let [lo, hi] = SHADOW_MAP_SIZE;
+    let size = match d.size {
+        None => None,
+        Some(s) if (lo as i64..=hi as i64).contains(&s) && (s as u32).is_power_of_two() => {
+            Some(s as u32)
+        }
+        Some(s) => {
+            return Err(ctx.field(
+                "shadows.size",
+                format!("must be a power of two from {lo} to {hi}, got {s}"),
+            ))
+        }
+    };
+    let [lo, hi] = SHADOW_CASCADES;
+    let cascades = match d.cascades {
+        None => ShadowSettings::default().cascades,
+        Some(c) if (lo as i64..=hi as i64).contains(&c) => c as u32,
+        Some(c) => {
+            return Err(ctx.field(
+                "shadows.cascades",
+                format!("must be an integer from {lo} to {hi}, got {c}"),
+            ))
+        }
+    };
+    let distance = d
+        .distance
+        .map(|v| positive(ctx, "shadows.distance", v, MAX_COORD, ""))
+        .transpose()?;
+    Ok(ShadowSettings {
+        size,
+        cascades,
+        distance,
+    })
+}
+
+/// Light `i`: its kind, the keys that kind takes and their ranges.
+fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
+    let f = |k: &str| format!("lights[{i}].{k}");
+    let kind = match &l.kind {
+        None => LightKind::Directional,
+        Some(name) => LightKind::from_name(name).ok_or_else(|| {
+            let names: Vec<String> = LightKind::NAMES.iter().map(|n| format!("\"{n}\"")).collect();
+            ctx.field(
+                f("kind"),
+                format!("must be one of {}, got `{name}`", names.join(", ")),
+            )
+        })?,
+    };
+    let keys = LIGHT_KEYS[kind as usize];
+    let set = [
+        ("direction", l.direction.is_some()),
+        ("position", l.position.is_some()),
+        ("target", l.target.is_some()),
+        ("range", l.range.is_some()),
+        ("inner_angle", l.inner_angle.is_some()),
+        ("outer_angle", l.outer_angle.is_some()),
+        ("motion", l.motion.is_some()),
+    ];
+    if let Some((key, _)) = set.iter().find(|(k, s)| *s && !keys.contains(k)) {
+        return Err(ctx.field(
+            f(key),
+            format!(
+                "not for a {} light (its keys: kind, {})",
+                kind.name(),
+                keys.join(", ")
+            ),
+        ));
+    }
+    let color = l.color.0;
+    if !color.iter().all(|c| (0.0..=MAX_RADIANCE).contains(c)) {
+        return Err(ctx.field(
+            f("color"),
+            format!("components must be in [0, {MAX_RADIANCE}], got {color:?}"),
+        ));
+    }
+    let color = Vec3::from(color);
+    let intensity = ctx.range(&f("intensity"), l.intensity, 0.0, MAX_RADIANCE, "")?;
+    let missing = |key: &str, what: &str| {
+        ctx.field(
+            f(key),
+            format!("missing: a {} light needs `{key}` ({what})", kind.name()),
+        )
+    };
+    if kind == LightKind::Directional {
+        let d = l
+            .direction
+            .ok_or_else(|| missing("direction", "toward the light"))?;
+        let d = ctx.within(&f("direction"), d, MAX_COORD)?;
+        // In f64: the squared length of in-range f32 components is exact
+        // enough and cannot overflow.
+        let d = d.as_dvec3();
+        if d.length() < 1e-6 {
+            return Err(ctx.field(f("direction"), "must not be zero"));
+        }
+        let direction_track = l
+            .motion
+            .as_ref()
+            .map(|m| tracks::light_motion(&f("motion"), m))
+            .transpose()
+            .map_err(|e| ctx.track(e))?;
+        return Ok(Light {
+            shadows: l.shadows,
+            direction_track,
+            ..Light::directional(d.normalize().as_vec3(), color, intensity)
+        });
+    }
+    let position = l
+        .position
+        .ok_or_else(|| missing("position", "where the light is"))?;
+    let position = ctx.within(&f("position"), position, MAX_COORD)?;
+    let range = l.range.ok_or_else(|| {
+        missing(
+            "range",
+            "the distance at which its light fades to zero",
+        )
+    })?;
+    let range = positive(ctx, &f("range"), range, MAX_COORD, "")?;
+    let mut light = Light {
+        shadows: l.shadows,
+        ..Light::point(position, range, color, intensity)
+    };
+    if kind == LightKind::Spot {
+        let target = l
+            .target
+            .ok_or_else(|| missing("target", "the point the cone aims at"))?;
+        let target = ctx.within(&f("target"), target, MAX_COORD)?;
+        let axis = target.as_dvec3() - position.as_dvec3();
+        if axis.length() < 1e-6 {
+            return Err(ctx.field(f("target"), "must differ from the light's position"));
+        }
+        let outer = l.outer_angle.unwrap_or_else(default_outer_angle);
+        let outer = positive(ctx, &f("outer_angle"), outer, MAX_SPOT_DEG, " degrees")?;
+        let inner = l.inner_angle.unwrap_or_else(default_inner_angle);
+        if !(inner >= 0.0 && inner < outer) {
+            return Err(ctx.field(
+                f("inner_angle"),
+                format!(
+                    "must be at least 0 and less than outer_angle ({outer}) degrees, got {inner:?}"
+                ),
+            ));
+        }
+        light = Light {
+            kind,
+            direction: axis.normalize().as_vec3(),
+            inner_deg: inner,
+            outer_deg: outer,
+            ..light
+        };
+    }
+    Ok(light)
 }
 
 fn camera(ctx: &Ctx, c: &CameraDef) -> Result<Camera, SceneError> {

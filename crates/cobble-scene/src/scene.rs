@@ -1,4 +1,4 @@
-//! Scenes: a camera, directional lights and objects (mesh + material +
+//! Scenes: a camera, lights (directional, point, spot) and objects (mesh + material +
 //! transform), and the embedded default scene.
 
 use glam::{Mat4, Vec3};
@@ -69,20 +69,136 @@ pub(crate) fn view_fault(position: Vec3, target: Vec3, up: Vec3) -> Option<ViewF
     None
 }
 
-/// A directional light.
+/// The kind of a light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightKind {
+    /// Parallel rays from a direction (a sun).
+    Directional,
+    /// Rays from a position in every direction, fading to zero at `range`.
+    Point,
+    /// A point light whose rays are limited to a cone.
+    Spot,
+}
+
+impl LightKind {
+    /// The names a scene file's `kind` takes, in the order of the kinds.
+    pub const NAMES: [&'static str; 3] = ["directional", "point", "spot"];
+
+    /// The kind named `name` (one of [`LightKind::NAMES`]).
+    pub fn from_name(name: &str) -> Option<LightKind> {
+        match name {
+            "directional" => Some(LightKind::Directional),
+            "point" => Some(LightKind::Point),
+            "spot" => Some(LightKind::Spot),
+            _ => None,
+        }
+    }
+
+    /// The name of the kind in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightKind::Directional => "directional",
+            LightKind::Point => "point",
+            LightKind::Spot => "spot",
+        }
+    }
+}
+
+/// A light of the scene. The ranges given are those a scene file must
+/// satisfy ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct DirLight {
-    /// Unit vector from the surface toward the light.
+pub struct Light {
+    pub kind: LightKind,
+    /// Directional: unit vector from the surface toward the light.
+    /// Spot: unit axis the cone points along (from the light into the
+    /// scene). Point: `Vec3::NEG_Y` (unused).
     pub direction: Vec3,
+    /// Point and spot: world position, |component| at most
+    /// [`MAX_COORD`](crate::limits::MAX_COORD) (`Vec3::ZERO` for a
+    /// directional light).
+    pub position: Vec3,
+    /// Point and spot: distance at which the light's contribution reaches
+    /// zero, in (0, [`MAX_COORD`](crate::limits::MAX_COORD)];
+    /// `f32::INFINITY` for a directional light.
+    pub range: f32,
+    /// Spot: half-angles of the cone in degrees, 0 <= inner < outer <=
+    /// [`MAX_SPOT_DEG`](crate::limits::MAX_SPOT_DEG) (full intensity
+    /// inside `inner_deg`, smooth falloff to zero at `outer_deg`); 0, 0
+    /// otherwise.
+    pub inner_deg: f32,
+    pub outer_deg: f32,
     /// Linear RGB, each component from 0 to
     /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene file.
     pub color: Vec3,
     /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
     /// file.
     pub intensity: f32,
-    /// Light motion: the direction over time (normalised when sampled);
-    /// `direction` is the value without it.
+    /// Whether the light casts shadows (self-shadow rays and shadow
+    /// maps); default true.
+    pub shadows: bool,
+    /// Directional only: the direction over time (normalised when
+    /// sampled); `direction` is the value without it.
     pub direction_track: Option<Track<Vec3>>,
+}
+
+impl Light {
+    /// A directional light toward unit `direction`, casting shadows.
+    pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
+        Light {
+            kind: LightKind::Directional,
+            direction,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
+            inner_deg: 0.0,
+            outer_deg: 0.0,
+            color,
+            intensity,
+            shadows: true,
+            direction_track: None,
+        }
+    }
+
+    /// A point light at `position` reaching `range`, casting shadows.
+    pub fn point(position: Vec3, range: f32, color: Vec3, intensity: f32) -> Light {
+        Light {
+            kind: LightKind::Point,
+            direction: Vec3::NEG_Y,
+            position,
+            range,
+            inner_deg: 0.0,
+            outer_deg: 0.0,
+            color,
+            intensity,
+            shadows: true,
+            direction_track: None,
+        }
+    }
+}
+
+/// Shadow-map settings of a scene (the `[shadows]` table).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// Texels per side of each shadow map, a power of two in
+    /// [`SHADOW_MAP_SIZE`](crate::limits::SHADOW_MAP_SIZE); `None`: the
+    /// quality preset picks.
+    pub size: Option<u32>,
+    /// Cascades of a directional light's shadow map, in
+    /// [`SHADOW_CASCADES`](crate::limits::SHADOW_CASCADES); default 3.
+    pub cascades: u32,
+    /// View distance covered by the cascades (world units), in (0,
+    /// [`MAX_COORD`](crate::limits::MAX_COORD)]; `None`: the camera's far
+    /// plane.
+    pub distance: Option<f32>,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            size: None,
+            cascades: 3,
+            distance: None,
+        }
+    }
 }
 
 /// A mesh drawn with a material.
@@ -116,10 +232,15 @@ impl Object {
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub camera: Camera,
-    pub lights: Vec<DirLight>,
+    /// At most [`MAX_LIGHTS`](crate::limits::MAX_LIGHTS).
+    pub lights: Vec<Light>,
     /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
     /// file.
     pub ambient: f32,
+    /// Exposure multiplier of the lit colour, in (0,
+    /// [`MAX_EXPOSURE`](crate::limits::MAX_EXPOSURE)]; default 1.
+    pub exposure: f32,
+    pub shadows: ShadowSettings,
     pub objects: Vec<Object>,
     pub materials: Vec<Material>,
     /// Non-fatal remarks from loading (e.g. which image channel was used).
@@ -172,11 +293,12 @@ impl Scene {
         c
     }
 
-    /// The lights at time `t` (seconds), their directions unit length.
-    pub fn lights_at(&self, t: f32) -> Vec<DirLight> {
+    /// The lights at time `t` (seconds), their directions unit length
+    /// and their tracks dropped.
+    pub fn lights_at(&self, t: f32) -> Vec<Light> {
         self.lights
             .iter()
-            .map(|l| DirLight {
+            .map(|l| Light {
                 direction: l
                     .direction_track
                     .as_ref()
@@ -220,13 +342,14 @@ impl Scene {
                 near: 0.05,
                 far: 50.0,
             },
-            lights: vec![DirLight {
-                direction: Vec3::new(-0.6, 0.5, -0.3).normalize(),
-                color: Vec3::new(1.0, 0.95, 0.85),
-                intensity: 1.0,
-                direction_track: None,
-            }],
+            lights: vec![Light::directional(
+                Vec3::new(-0.6, 0.5, -0.3).normalize(),
+                Vec3::new(1.0, 0.95, 0.85),
+                1.0,
+            )],
             ambient: 0.12,
+            exposure: 1.0,
+            shadows: ShadowSettings::default(),
             objects: vec![Object {
                 name: "plane".into(),
                 mesh: Mesh::shape(Shape::Plane { size: 2.0 }, 2.0),
@@ -243,7 +366,8 @@ impl Scene {
 
     /// The default scene: a cobblestone sidewalk running to the horizon
     /// under a low sun (deep relief, long soft shadows, the LOD band in
-    /// view), with a cobbled sphere resting on it.
+    /// view), with a cobbled sphere resting on it and a warm lamp beside
+    /// it.
     pub fn sidewalk() -> Scene {
         let mut stone = cobblestone_material();
         stone.params.depth_scale = 0.06;
@@ -259,13 +383,23 @@ impl Scene {
                 near: 0.05,
                 far: 100.0,
             },
-            lights: vec![DirLight {
-                direction: Vec3::new(-0.7, 0.35, -0.45).normalize(),
-                color: Vec3::new(1.0, 0.93, 0.8),
-                intensity: 1.1,
-                direction_track: None,
-            }],
+            lights: vec![
+                Light::directional(
+                    Vec3::new(-0.7, 0.35, -0.45).normalize(),
+                    Vec3::new(1.0, 0.93, 0.8),
+                    1.1,
+                ),
+                // A warm lamp beside the sphere.
+                Light::point(
+                    Vec3::new(-0.6, 0.55, 1.3),
+                    3.0,
+                    Vec3::new(1.0, 0.62, 0.32),
+                    0.9,
+                ),
+            ],
             ambient: 0.1,
+            exposure: 1.0,
+            shadows: ShadowSettings::default(),
             objects: vec![
                 Object {
                     name: "sidewalk".into(),

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use cobble_scene::anim::Interpolation;
-use cobble_scene::{load_scene, parse_scene, Mesh, Scene};
+use cobble_scene::{load_scene, parse_scene, LightKind, Mesh, Scene};
 use glam::{Mat4, Quat, Vec3};
 
 fn data(rel: &str) -> PathBuf {
@@ -219,16 +219,25 @@ fn the_asset_loads_as_a_whole_scene() {
     close(c.fov_y_deg, 0.7f32.to_degrees(), "fov");
     assert_eq!((c.near, c.far), (0.05, 50.0));
 
-    // The sun is the one light; the point lamp is a note.
-    assert_eq!(scene.lights.len(), 1);
+    // The sun, and the point lamp at its node's (1, 1, 1); the lamp has
+    // no range, so one is derived from its intensity (a note).
+    assert_eq!(scene.lights.len(), 2);
     let sun = &scene.lights[0];
+    assert_eq!(sun.kind, LightKind::Directional);
     assert!(sun.direction.dot(Vec3::new(-0.5, 0.8, 0.6).normalize()) > 1.0 - 1e-5);
     assert_eq!(
-        (sun.color, sun.intensity),
-        (Vec3::new(1.0, 0.95, 0.85), 1.1)
+        (sun.color, sun.intensity, sun.range, sun.shadows),
+        (Vec3::new(1.0, 0.95, 0.85), 1.1, f32::INFINITY, true)
     );
+    let lamp = &scene.lights[1];
+    assert_eq!(lamp.kind, LightKind::Point);
+    assert_eq!(
+        (lamp.position, lamp.color, lamp.intensity),
+        (Vec3::ONE, Vec3::ONE, 5.0)
+    );
+    close(lamp.range, (5.0f32 / 0.005).sqrt(), "lamp range");
     let notes = scene.notes.join("\n");
-    assert!(notes.contains("Point light ignored"), "{notes}");
+    assert!(notes.contains("no range (infinite)"), "{notes}");
     assert!(notes.contains("slab.gltf"), "{notes}");
     assert!(
         notes.contains("materials Stone, Rim: no height map"),
