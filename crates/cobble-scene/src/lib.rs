@@ -28,11 +28,11 @@ pub use aov::Aov;
 pub use dynamic::DynamicHeight;
 pub use error::SceneError;
 pub use images::{HeightMap, Rgba8Image};
+pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
     Addressing, HeightConvention, ImageSlot, ImageSource, ImageSources, Material, MaterialParams,
     NormalConvention,
 };
 pub use mesh::{Mesh, Shape, Vertex};
-pub use limits::MAX_LIGHTS;
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

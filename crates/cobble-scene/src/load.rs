@@ -486,7 +486,10 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
     let kind = match &l.kind {
         None => LightKind::Directional,
         Some(name) => LightKind::from_name(name).ok_or_else(|| {
-            let names: Vec<String> = LightKind::NAMES.iter().map(|n| format!("\"{n}\"")).collect();
+            let names: Vec<String> = LightKind::NAMES
+                .iter()
+                .map(|n| format!("\"{n}\""))
+                .collect();
             ctx.field(
                 f("kind"),
                 format!("must be one of {}, got `{name}`", names.join(", ")),
@@ -555,12 +558,9 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         .position
         .ok_or_else(|| missing("position", "where the light is"))?;
     let position = ctx.within(&f("position"), position, MAX_COORD)?;
-    let range = l.range.ok_or_else(|| {
-        missing(
-            "range",
-            "the distance at which its light fades to zero",
-        )
-    })?;
+    let range = l
+        .range
+        .ok_or_else(|| missing("range", "the distance at which its light fades to zero"))?;
     let range = positive(ctx, &f("range"), range, MAX_COORD, "")?;
     let mut light = Light {
         shadows: l.shadows,
