@@ -57,7 +57,7 @@ const MTL: &str = "# stone\nnewmtl stone\nKd 0.8 0.8 0.8\nmap_Kd -s 1 1 1 a.png\
 disp -bm 0.04 h.png\nnorm n.png\n";
 
 /// Valid scenes the TOML mutations start from.
-const SEEDS: [&str; 3] = [
+const SEEDS: [&str; 4] = [
     r#"ambient = 0.1
 [camera]
 position = [0.0, 1.0, 1.0]
@@ -105,6 +105,38 @@ overrides = { depth_scale = 0.07, shadows = false }
 mesh = "torus"
 minor_radius = 0.3
 scale = 0.5
+material = "m"
+"#,
+    r#"exposure = 1.5
+[shadows]
+size = 1024
+cascades = 3
+distance = 40
+[camera]
+position = [0.0, 1.0, 2.0]
+target = [0.0, 0.0, 0.0]
+[[lights]]
+kind = "directional"
+direction = [0.5, 1.0, 0.0]
+shadows = false
+[[lights]]
+kind = "point"
+position = [-0.6, 0.55, 1.3]
+range = 3.0
+color = [1.0, 0.62, 0.32]
+intensity = 0.9
+shadows = true
+[[lights]]
+kind = "spot"
+position = [0.0, 2.0, 0.0]
+target = [0.0, 0.0, 0.5]
+range = 5
+inner_angle = 20
+outer_angle = 30
+[materials.m]
+height = "builtin:cobblestone"
+[[objects]]
+mesh = "plane"
 material = "m"
 "#,
     r#"[camera]
@@ -208,6 +240,13 @@ fn value() -> impl Strategy<Value = String> {
             "4294967296",
             "256",
             "257",
+            "89",
+            "89.0001",
+            "90",
+            "64",
+            "65",
+            "8192",
+            "16384",
         ])
         .prop_map(String::from),
         (-1e4f64..1e4).prop_map(|x| format!("{x}")),
@@ -219,6 +258,7 @@ fn value() -> impl Strategy<Value = String> {
             "\"\"", "\"builtin:cobblestone\"", "\"builtin:cobble\"", "\"builtin:\"", "\"plane\"",
             "\"sphere\"", "\"cone\"", "\"m.obj\"", "\"h.png\"", "\"h.exr\"", "\"n.png\"",
             "\"missing.png\"", "\".\"", "\"/\"", "\"m.mtl\"", "\"depth\"", "\"dx\"", "\"m\"",
+            "\"directional\"", "\"point\"", "\"spot\"", "\"area\"",
             "true", "false", "1979-05-27T07:32:00Z", "'lit'", "\"\\u0000\"",
         ])
         .prop_map(String::from),
@@ -278,6 +318,15 @@ fn edit(lines: impl Strategy<Value = String> + 'static) -> impl Strategy<Value =
         "translate",
         "rotate",
         "overrides",
+        "kind",
+        "range",
+        "inner_angle",
+        "outer_angle",
+        "shadows",
+        "motion",
+        "exposure",
+        "cascades",
+        "distance",
         "colour",
         "x",
     ])
@@ -402,6 +451,39 @@ fn check_scene_error(scene: &Path, e: &SceneError, text: &str) -> Result<(), Tes
     Ok(())
 }
 
+/// An inserted scene line: a key of any kind of light, the `[shadows]`
+/// table, a top-level key or a table header, with any value.
+fn line() -> impl Strategy<Value = String> {
+    let key = prop::sample::select(vec![
+        "x",
+        "kind",
+        "position",
+        "target",
+        "direction",
+        "range",
+        "inner_angle",
+        "outer_angle",
+        "shadows",
+        "exposure",
+        "size",
+        "cascades",
+        "distance",
+        "motion",
+    ]);
+    prop_oneof![
+        4 => (key, value()).prop_map(|(k, v)| format!("{k} = {v}")),
+        1 => prop::sample::select(vec![
+            "[[lights]]",
+            "[shadows]",
+            "[lights.motion.direction]",
+            "kind = \"point\"",
+            "kind = \"spot\"",
+            "kind = \"directional\"",
+        ])
+        .prop_map(String::from),
+    ]
+}
+
 /// Mutated scene TOML through `parse_scene`.
 #[test]
 fn mutated_scenes() {
@@ -410,7 +492,7 @@ fn mutated_scenes() {
     let scene = d.join("s.toml");
     let strategy = (
         prop::sample::select(SEEDS.to_vec()),
-        prop::collection::vec(edit(value().prop_map(|v| format!("x = {v}"))), 1..6),
+        prop::collection::vec(edit(line()), 1..6),
     );
     runner(6_000)
         .run(&strategy, |(seed, edits)| {
@@ -730,6 +812,15 @@ fn json_value() -> impl Strategy<Value = String> {
         "[1]",
         "{\"index\": 7}",
         "{\"node\": 0, \"path\": \"scale\"}",
+        "\"point\"",
+        "\"spot\"",
+        "\"directional\"",
+        "1.5708",
+        "3.2",
+        "1e39",
+        "{\"innerConeAngle\": 0.5, \"outerConeAngle\": 0.5}",
+        "{\"outerConeAngle\": 2}",
+        "{\"light\": 3}",
     ])
     .prop_map(String::from)
 }
@@ -814,9 +905,31 @@ fn mutated_gltf() {
         std::fs::copy(src.join(f), d.join(f)).unwrap();
     }
     let text = std::fs::read_to_string(src.join("slab.gltf")).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // A spot and a ranged point light besides the asset's sun and lamp.
+    let lights = json["extensions"]["KHR_lights_punctual"]["lights"]
+        .as_array_mut()
+        .unwrap();
+    lights.push(
+        serde_json::json!({"type": "spot", "intensity": 2.0, "range": 4.0,
+        "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.6}}),
+    );
+    lights.push(serde_json::json!({"type": "point", "range": 2.0}));
+    let nodes = json["nodes"].as_array_mut().unwrap();
+    let first = nodes.len();
+    nodes.push(serde_json::json!({"translation": [0.0, 2.0, 0.0],
+        "rotation": [-0.7071068, 0.0, 0.0, 0.7071068],
+        "extensions": {"KHR_lights_punctual": {"light": 2}}}));
+    nodes.push(serde_json::json!({"translation": [1.0, 0.5, 0.0],
+        "extensions": {"KHR_lights_punctual": {"light": 3}}}));
+    let roots = json["scenes"][0]["nodes"].as_array_mut().unwrap();
+    roots.extend([serde_json::json!(first), serde_json::json!(first + 1)]);
     let bin = std::fs::read(src.join("slab.bin")).unwrap();
     let glb = std::fs::read(src.join("slab.glb")).unwrap();
+    // The seed loads, with its four lights.
+    std::fs::write(d.join("slab.gltf"), json.to_string()).unwrap();
+    std::fs::write(d.join("slab.bin"), &bin).unwrap();
+    assert_eq!(load_scene(&d.join("slab.gltf")).unwrap().lights.len(), 4);
     let scene = d.join("s.toml");
     let strategy = (
         prop::sample::select(vec![0usize, 0, 1, 2]),
