@@ -131,4 +131,21 @@ mod tests {
         assert_eq!(s.line_of("camera.fov"), None);
         assert_eq!(s.line_col(at("position")), (2, 1));
     }
+
+    #[test]
+    fn light_and_shadow_fields_are_found() {
+        let text = "exposure = 2\n[shadows]\ncascades = 4\n[[lights]]\nkind = \"point\"\n\
+                    range = 3\n[[lights]]\nkind = \"spot\"\ntarget = [0, 0, 1]\n";
+        let s = Spans::new(text);
+        let at = |needle: &str| text.find(needle).unwrap();
+        assert_eq!(s.field_at(at("2\n")), Some("exposure"));
+        assert_eq!(s.field_at(at("4\n")), Some("shadows.cascades"));
+        assert_eq!(s.field_at(at("3\n")), Some("lights[0].range"));
+        assert_eq!(s.field_at(at("1]")), Some("lights[1].target[2]"));
+        assert_eq!(s.line_of("exposure"), Some(1));
+        assert_eq!(s.line_of("shadows.cascades"), Some(3));
+        assert_eq!(s.line_of("lights"), Some(4));
+        assert_eq!(s.line_of("lights[1].kind"), Some(8));
+        assert_eq!(s.line_of("lights[1].target"), Some(9));
+    }
 }
