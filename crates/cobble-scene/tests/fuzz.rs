@@ -917,8 +917,9 @@ fn mutated_gltf() {
     lights.push(serde_json::json!({"type": "point", "range": 2.0}));
     let nodes = json["nodes"].as_array_mut().unwrap();
     let first = nodes.len();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
     nodes.push(serde_json::json!({"translation": [0.0, 2.0, 0.0],
-        "rotation": [-0.7071068, 0.0, 0.0, 0.7071068],
+        "rotation": [-h, 0.0, 0.0, h],
         "extensions": {"KHR_lights_punctual": {"light": 2}}}));
     nodes.push(serde_json::json!({"translation": [1.0, 0.5, 0.0],
         "extensions": {"KHR_lights_punctual": {"light": 3}}}));
