@@ -59,12 +59,16 @@ vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
 // The displaced point on the view ray for depth d_eff: tangent-space length
 // d*s/V.z in UV units, converted to world with this triangle's world-per-UV
 // scale. d_eff = 0 gives v_world itself.
-vec3 displaced_point(float d_eff, vec3 V, vec3 Vw, vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
-    if (!(d_eff > 0.0)) return v_world;
+// World units per UV unit on this triangle (from the derivatives).
+float world_per_uv(vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
     float area_w = length(cross(dpx, dpy));
     float area_uv = abs(dx.x * dy.y - dx.y * dy.x);
-    float scale = area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
-    float t = u.depth_scale * d_eff / V.z * scale;
+    return area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
+}
+
+vec3 displaced_point(float d_eff, vec3 V, vec3 Vw, vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
+    if (!(d_eff > 0.0)) return v_world;
+    float t = u.depth_scale * d_eff / V.z * world_per_uv(dx, dy, dpx, dpy);
     return v_world - Vw * t;
 }
 
@@ -138,12 +142,22 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             vis = self_shadow(uv0 + off, d_hit, L, lod, dx, dy, hdx, hdy, w, steps);
         }
         float map = 1.0;
-        if (light_bit(MAP_MASK, i) && lit && ndl > 0.0) {
-            map = map_visibility(i, FLAT_RECEIVER ? v_world : P, nw, Lw);
+        // (The visibility view reads it where the light is behind the relief
+        // normal too, so it shows the map's shadow everywhere.)
+        if (light_bit(MAP_MASK, i) && lit && (ndl > 0.0 || DEBUG_VIEW == 4)) {
+            // The light ray from the hit splits in two: inside the relief
+            // layer (up to where it rises above the reference plane) it is
+            // the self-shadow ray's; beyond, the map's. So the map is read
+            // where the ray leaves the relief: each occluder is counted by
+            // one of them, never both (docs/lighting.md).
+            vec3 R = FLAT_RECEIVER ? v_world : P;
+            if (!FLAT_RECEIVER && d_eff > 0.0) {
+                float rise = u.depth_scale * d_eff / max(L.z, 0.1);
+                R += Lw * (rise * world_per_uv(dx, dy, dpx, dpy));
+            }
+            map = map_visibility(i, R, nw, Lw);
         }
-        // Where the tangent-space ray and the map see the same relief the
-        // darker wins (no double darkening).
-        float v = min(vis, map);
+        float v = vis * map;
         vec3 H = safe_dir(L + V, -1.0);
         float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
         diffuse += radiance * (ndl * v);

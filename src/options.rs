@@ -223,6 +223,10 @@ pub struct RenderOptions {
     /// radiance (no tone map), returned in [`crate::Frame::hdr`]
     /// (docs/lighting.md). Default off: sRGB8 after the tone map.
     pub hdr: bool,
+    /// Shadow maps for the lights that cast shadows (docs/lighting.md);
+    /// off, lights keep their self-shadow rays only. Read by
+    /// [`crate::Renderer::prepare`]. Default on.
+    pub shadow_maps: bool,
     /// Test-only: shadow maps looked up at the flat polygon instead of the
     /// displaced point (proves the displaced lookup matters).
     #[doc(hidden)]
@@ -243,6 +247,7 @@ impl Default for RenderOptions {
             draw_lod: true,
             chunk_meshes: true,
             hdr: false,
+            shadow_maps: true,
             flat_shadow_receiver: false,
         }
     }

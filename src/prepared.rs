@@ -140,7 +140,7 @@ impl PreparedScene {
     /// ends with a barrier to the reads that follow on the queue. With
     /// `chunk` large meshes are split into chunks for the draw-level LOD.
     /// Shadow-map tiles have `shadow_tile` texels a side unless the scene
-    /// says otherwise.
+    /// says otherwise; without `shadow_maps` no light gets a map.
     pub(crate) fn new(
         device: &Device,
         normals: &cobble_vk::Pipeline,
@@ -148,8 +148,9 @@ impl PreparedScene {
         wait: bool,
         chunk: bool,
         shadow_tile: u32,
+        shadow_maps: bool,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let light_layout = LightLayout::of(&scene.lights, true)?;
+        let light_layout = LightLayout::of(&scene.lights, shadow_maps)?;
         let tile = scene.shadows.size.unwrap_or(shadow_tile);
         let atlas = ShadowAtlas::new(device, &scene.lights, &light_layout, &scene.shadows, tile)?;
         let mut last = device.last_submitted();

@@ -246,6 +246,7 @@ impl Renderer {
             true,
             opts.chunk_meshes,
             opts.quality.shadow_map_size(),
+            opts.shadow_maps,
         )?;
         prepared.set_draw_lod(opts.draw_lod);
         self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts))?;
@@ -278,6 +279,7 @@ impl Renderer {
             false,
             true,
             shading.quality.shadow_map_size(),
+            true,
         )?;
         self.prepare_pipelines(&prepared, shading, formats)?;
         Ok((prepared, done))

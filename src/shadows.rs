@@ -116,7 +116,10 @@ impl ShadowAtlas {
                 height: h,
                 mips: 1,
                 format: ATLAS_FORMAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                // Transfer source: tests read the atlas back.
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
             },
         )?;
         let sampler = Sampler::shadow(device, "shadow atlas")?;

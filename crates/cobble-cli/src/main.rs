@@ -155,9 +155,14 @@ enum Command {
         #[arg(long, default_value_t = QualityArg(Quality::High))]
         quality: QualityArg,
         /// Debug view: 0 shaded, 1 LOD weight, 2 steps heat map, 3 hit
-        /// depth, 4 self-shadow visibility.
+        /// depth, 4 the first light's visibility (self-shadow ray and shadow
+        /// map).
         #[arg(long, default_value_t = 0)]
         debug_view: u32,
+        /// No shadow maps: lights keep their self-shadow rays only
+        /// (docs/lighting.md).
+        #[arg(long)]
+        no_shadow_maps: bool,
         /// Also write the AOVs as a float EXR with named channels.
         #[arg(long)]
         aov: Option<PathBuf>,
@@ -481,6 +486,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             samples,
             quality,
             debug_view,
+            no_shadow_maps,
             aov,
             time,
             frames,
@@ -496,6 +502,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 aov: aov.is_some(),
                 read_depth: false,
                 debug_view: *debug_view,
+                shadow_maps: !*no_shadow_maps,
                 ..Default::default()
             };
             opts.validate().map_err(|e| input(format!("{e}")))?;

@@ -391,7 +391,7 @@ impl Scene {
                 ),
                 // A warm lamp beside the sphere.
                 Light::point(
-                    Vec3::new(-0.6, 0.55, 1.3),
+                    Vec3::new(0.7, 0.5, 1.4),
                     3.0,
                     Vec3::new(1.0, 0.62, 0.32),
                     0.9,
@@ -416,7 +416,7 @@ impl Scene {
                     transform: Mat4::from_scale_rotation_translation(
                         Vec3::splat(0.55),
                         glam::Quat::IDENTITY,
-                        Vec3::new(0.9, 0.42, 0.6),
+                        Vec3::new(-0.9, 0.42, 0.6),
                     ),
                     uv_max: 2.0,
                     motion: None,
