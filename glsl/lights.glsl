@@ -27,7 +27,8 @@ layout(set = 0, binding = 5, std140) uniform Lights {
     vec4 cascade_far;             // view depth where cascade k of a directional light ends
     vec4 camera;                  // xyz: camera position; w: exposure
     vec4 forward;                 // xyz: camera forward (unit); w: atlas texel (UV)
-    vec4 bias;                    // x: normal offset, y: offset toward the light (texels); z: PCF radius (texels)
+    vec4 bias;                    // x: normal offset, y: offset toward the light, w: its slope
+                                  // factor (tile texels); z: PCF tap spacing (atlas texels)
 } lights;
 
 layout(set = 0, binding = 6) uniform sampler2DShadow shadow_atlas;
@@ -63,12 +64,14 @@ vec3 light_toward(int i, vec3 P, out vec3 radiance) {
     return Lw;
 }
 
-// Visibility of light `i` from the shadow map at world point `P` with
-// world shading normal `n` and direction `Lw` toward the light: the tile
-// (a directional light's cascade by view depth, a spot's only tile), the
-// point offset along the normal and toward the light by texel multiples
-// (docs/lighting.md, "Bias"), then a PCF kernel of 3 x 3 bilinear
-// comparisons one texel apart (a 4 x 4 texel tent). Outside every tile: 1.
+// Visibility of light `i` from the shadow map at world point `P` on a
+// surface of world normal `n`, with direction `Lw` toward the light: the
+// tile (a directional light's cascade by view depth, a spot's only tile),
+// the point offset along the normal (scaled by sin of the light's angle to
+// it) and toward the light (a constant plus a slope term, tan of that
+// angle, clamped), by texel multiples (docs/lighting.md, "Bias"), then a
+// PCF kernel of 3 x 3 bilinear comparisons one texel apart (a 4 x 4 texel
+// tent). Outside every tile: 1.
 float map_visibility(int i, vec3 P, vec3 n, vec3 Lw) {
     LightData l = lights.light[i];
     int tile = int(l.radiance.w);
@@ -89,7 +92,9 @@ float map_visibility(int i, vec3 P, vec3 n, vec3 Lw) {
     }
     float ndl = clamp(dot(n, Lw), 0.0, 1.0);
     float sin_nl = sqrt(max(1.0 - ndl * ndl, 0.0));
-    vec3 Q = P + n * (lights.bias.x * texel * sin_nl) + Lw * (lights.bias.y * texel);
+    float tan_nl = min(sin_nl / max(ndl, 1e-3), 10.0);
+    vec3 Q = P + n * (lights.bias.x * texel * sin_nl)
+           + Lw * ((lights.bias.y + lights.bias.w * tan_nl) * texel);
     vec4 c = lights.tile_matrix[tile] * vec4(Q, 1.0);
     if (!(c.w > 1e-6)) return 1.0;
     vec3 s = c.xyz / c.w;

@@ -117,7 +117,6 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
 
     vec3 P = displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy);
     vec3 n = decode_normal(uv, dx, dy);
-    vec3 nw = normalize(transpose(to_ts) * n);
     vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
     vec3 diffuse = vec3(u.ambient);
     vec3 specular = vec3(0.0);
@@ -155,7 +154,9 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
                 float rise = u.depth_scale * d_eff / max(L.z, 0.1);
                 R += Lw * (rise * world_per_uv(dx, dy, dpx, dpy));
             }
-            map = map_visibility(i, R, nw, Lw);
+            // Biased along the polygon's normal: the reference plane, the
+            // relief's top, is the surface around the point read.
+            map = map_visibility(i, R, transpose(to_ts)[2], Lw);
         }
         float v = vis * map;
         vec3 H = safe_dir(L + V, -1.0);

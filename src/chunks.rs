@@ -303,6 +303,23 @@ impl LodCamera {
     }
 }
 
+/// A lower bound of the shader's mip level λ over every pixel of `chunk`
+/// drawn with `transform` by an orthographic view whose pixels are
+/// `pixel` world units wide (a directional light's shadow-map tile): one
+/// pixel step moves at least `pixel` along the surface (a projection only
+/// shortens lengths), so the footprint holds at least `pixel × density /
+/// stretch` texels; UV is affine in screen space on each triangle of an
+/// orthographic view, so derivatives are exact and only the rounding
+/// margin is subtracted. `-inf` when nothing can be proved.
+pub(crate) fn ortho_lod_lower_bound(chunk: &Chunk, transform: &Mat4, pixel: f32) -> f32 {
+    let stretch = max_singular_value(glam::Mat3::from_mat4(*transform));
+    let texels = chunk.density / stretch * pixel;
+    if texels.is_nan() || texels <= 0.0 || !texels.is_finite() {
+        return f32::NEG_INFINITY;
+    }
+    texels.log2() - ROUNDING_MARGIN
+}
+
 /// An upper bound of the largest singular value of `m` (how much it can
 /// stretch a length): the square root of the largest eigenvalue of `mᵀm`
 /// by the closed form for symmetric 3×3 matrices, in f64, raised by 10⁻⁶

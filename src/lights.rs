@@ -54,8 +54,8 @@ pub struct LightUniforms {
     pub camera: [f32; 4],
     /// xyz: camera forward (unit); w: atlas texel in UV.
     pub forward: [f32; 4],
-    /// x: normal offset, y: offset toward the light (tile texels), z: PCF
-    /// tap spacing (atlas texels).
+    /// x: normal offset, y: offset toward the light, w: its slope factor
+    /// (tile texels); z: PCF tap spacing (atlas texels).
     pub bias: [f32; 4],
 }
 

@@ -164,10 +164,10 @@ impl Quality {
     /// table gives no size (docs/lighting.md).
     pub fn shadow_map_size(self) -> u32 {
         match self {
-            Quality::Low => 512,
-            Quality::Medium => 768,
-            Quality::High => 1024,
-            Quality::Ultra => 2048,
+            Quality::Low => 256,
+            Quality::Medium => 384,
+            Quality::High => 512,
+            Quality::Ultra => 1024,
         }
     }
 

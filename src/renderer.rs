@@ -303,8 +303,10 @@ impl Renderer {
                 self.pipelines.ensure(&self.device, key)?;
             }
             if scene.atlas.tiles > 0 {
-                let key = PipelineKey::caster(shading.method, m.features);
-                self.pipelines.ensure(&self.device, key)?;
+                for method in [shading.method, Method::Bump] {
+                    let key = PipelineKey::caster(method, m.features);
+                    self.pipelines.ensure(&self.device, key)?;
+                }
             }
         }
         Ok(())
@@ -394,6 +396,7 @@ impl Renderer {
         scene.frames[frame.slot]
             .lights
             .write(bytemuck::bytes_of(&light_block))?;
+        // Per object: its caster, its flat caster, and the LOD band's end.
         let casters = if tiles.is_empty() {
             Vec::new()
         } else {
@@ -402,8 +405,10 @@ impl Renderer {
                 .iter()
                 .map(|o| {
                     let m = &scene.materials[o.material];
-                    self.pipelines
-                        .get(&PipelineKey::caster(frame.shading.method, m.features))
+                    let get = |method| self.pipelines.get(&PipelineKey::caster(method, m.features));
+                    let (_, qoff) = frame.shading.quality.scaling();
+                    let band_end = m.params.lod_threshold + qoff + m.params.lod_band;
+                    Ok((get(frame.shading.method)?, get(Method::Bump)?, band_end))
                 })
                 .collect::<Result<Vec<_>>>()?
         };
@@ -681,7 +686,7 @@ impl Renderer {
         scene: &PreparedScene,
         slot: &crate::prepared::FrameSlot,
         tiles: &[crate::shadows::TileView],
-        casters: &[&Pipeline],
+        casters: &[(&Pipeline, &Pipeline, f32)],
     ) {
         let atlas = &scene.atlas;
         if tiles.is_empty() && atlas.image.state(0) != Access::Undefined {
@@ -704,15 +709,33 @@ impl Renderer {
             } else {
                 PassConstants::orthographic(tv.view_proj, tv.eye)
             };
-            for ((o, pipe), ub) in scene.objects.iter().zip(casters).zip(&slot.uniforms) {
+            for ((o, &(pipe, flat, band_end)), ub) in
+                scene.objects.iter().zip(casters).zip(&slot.uniforms)
+            {
                 let tex = &scene.materials[o.material].textures;
                 let albedo = tex.albedo.as_deref().unwrap_or(&self.white);
-                bind_material(cmd, pipe, ub, tex, albedo, None);
-                cmd.push_constants(pipe, bytemuck::bytes_of(&pass));
-                cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
-                cmd.bind_mesh(&o.vertices, &o.indices);
-                for c in &o.chunks {
-                    cmd.draw_indexed_range(c.first, c.count);
+                // The draw-level LOD of the caster pass: in an orthographic
+                // tile a chunk proved beyond the band casts its flat
+                // polygon, which is what the ray cast writes there.
+                let beyond = |c: &crate::chunks::Chunk| {
+                    !tv.perspective
+                        && crate::chunks::ortho_lod_lower_bound(c, &o.transform, tv.texel)
+                            >= band_end
+                };
+                for (p, flat_pass) in [(flat, true), (pipe, false)] {
+                    let mut bound = false;
+                    for c in o.chunks.iter().filter(|c| beyond(c) == flat_pass) {
+                        if !bound {
+                            bind_material(cmd, p, ub, tex, albedo, None);
+                            cmd.push_constants(p, bytemuck::bytes_of(&pass));
+                            cmd.set_front_face(
+                                glam::Mat3::from_mat4(o.transform).determinant() < 0.0,
+                            );
+                            cmd.bind_mesh(&o.vertices, &o.indices);
+                            bound = true;
+                        }
+                        cmd.draw_indexed_range(c.first, c.count);
+                    }
                 }
             }
         }

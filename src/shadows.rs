@@ -27,7 +27,7 @@ use crate::lights::{LightLayout, LightUniforms, MAX_TILES};
 pub const ATLAS_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// Blend of logarithmic and uniform split distances (1 = logarithmic).
-const SPLIT_LAMBDA: f32 = 0.75;
+const SPLIT_LAMBDA: f32 = 0.92;
 
 /// Receiver offsets in tile texels (docs/lighting.md, "Bias"): along the
 /// shading normal (scaled by sin of the light's angle to it) and toward
@@ -35,6 +35,9 @@ const SPLIT_LAMBDA: f32 = 0.75;
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 /// Offset toward the light, in tile texels.
 pub const LIGHT_OFFSET_TEXELS: f32 = 1.0;
+/// Slope factor of the offset toward the light: times tan of the light's
+/// angle to the normal (clamped to 10), in tile texels.
+pub const SLOPE_OFFSET_TEXELS: f32 = 1.5;
 /// Spacing of the 3 × 3 PCF taps, in atlas texels.
 pub const PCF_SPACING_TEXELS: f32 = 1.0;
 
@@ -302,7 +305,7 @@ pub(crate) fn plan(
         NORMAL_OFFSET_TEXELS,
         LIGHT_OFFSET_TEXELS,
         PCF_SPACING_TEXELS,
-        0.0,
+        SLOPE_OFFSET_TEXELS,
     ];
     let mut views = Vec::new();
     for (i, l) in lights.iter().enumerate() {

@@ -81,12 +81,9 @@ fn radiance(f: &Frame, k: usize) -> [f32; 3] {
 
 /// Two directional lights (each with its self-shadow rays, and with and
 /// without shadow maps) give, in linear HDR, the sum of the two
-/// single-light frames. Tolerance per channel: 1e-4 + 1e-3 relative (float
-/// rounding). Without maps every pixel holds it; with maps the tiles sit
-/// elsewhere in a larger atlas, which moves the comparison's texel
-/// positions by rounding, so a depth comparison at a shadow edge can flip:
-/// at least 99.5% of the pixels hold it and the mean error stays below
-/// 1e-3 of the mean radiance.
+/// single-light frames: every pixel within 1e-4 + 1e-3 relative per
+/// channel (float rounding; with maps the tiles also sit elsewhere in a
+/// larger atlas). Measured: mean error 3.6e-8 of the mean radiance.
 #[test]
 fn two_lights_add_up() {
     let d = common::device();
@@ -129,12 +126,7 @@ fn two_lights_add_up() {
             abs_err / total
         );
         assert!(surface > 1000, "plane in view: {surface} px");
-        if maps {
-            assert!(outside * 200 <= surface, "{outside} of {surface} px differ");
-            assert!(abs_err / total < 1e-3, "mean error {}", abs_err / total);
-        } else {
-            assert_eq!(outside, 0, "sum differs: worst error / tolerance {worst}");
-        }
+        assert_eq!(outside, 0, "sum differs: worst error / tolerance {worst}");
         // The pair is brighter than either light alone (both contribute).
         let sum = |f: &Frame| f.hdr.as_ref().unwrap().iter().sum::<f32>();
         assert!(sum(&fab) > sum(&fa) * 1.1 && sum(&fab) > sum(&fb) * 1.1);
@@ -564,7 +556,7 @@ fn shadow_map_holds_the_relief_profile() {
     common::assert_clean(&d);
 }
 
-/// The default scene's shadow maps: three cascades of 1024², their pass
+/// The default scene's shadow maps: three cascades of 512², their pass
 /// timed on its own; off, none are drawn and the picture changes where the
 /// sphere's shadow was.
 #[test]
@@ -578,7 +570,7 @@ fn shadow_pass_is_timed_and_can_be_turned_off() {
         ..Default::default()
     };
     let (on, p) = render_with(&mut r, &scene, &opts);
-    assert_eq!(p.shadow_tiles(), (3, 1024));
+    assert_eq!(p.shadow_tiles(), (3, 512));
     if d.adapter().timestamps_on_graphics {
         assert!(on.shadow_ms > 0.0, "shadow pass {} ms", on.shadow_ms);
     }
