@@ -7,6 +7,7 @@
 //! driver.
 
 mod bench;
+mod bench_lights;
 mod frames;
 mod output;
 mod view;
@@ -75,6 +76,11 @@ enum Command {
         /// LOD"): every chunk is drawn with the method's pipeline.
         #[arg(long)]
         no_draw_lod: bool,
+        /// The cost of lights instead (docs/lighting.md): the default scene
+        /// (or the `--scenes` file) with 1, 2, 4 and 8 lights, shadow maps
+        /// on and off, as ratios to 1 light without maps.
+        #[arg(long)]
+        lights: bool,
     },
     /// Error metrics of an AOV EXR (from `render --aov`) against the exact
     /// reference, for the scene's first object.
@@ -350,6 +356,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             quick,
             out,
             no_draw_lod,
+            lights,
         } => {
             let methods = if methods.is_empty() {
                 Method::ALL.to_vec()
@@ -376,6 +383,23 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             let adapter = instance.choose_adapter()?;
             let device = Device::with_adapter(instance, adapter)?;
             let mut renderer = Renderer::new(device)?;
+            if *lights {
+                let (scene, name) = if scenes.is_file() {
+                    let name = scenes.file_stem().unwrap_or_default().to_string_lossy();
+                    (cobble::scene::load_scene(scenes)?, name.into_owned())
+                } else {
+                    (Scene::sidewalk(), "sidewalk".to_string())
+                };
+                return bench_lights::run(
+                    &mut renderer,
+                    &scene,
+                    &name,
+                    size,
+                    frames,
+                    out.as_deref(),
+                )
+                .map(|_| ());
+            }
             let args = bench::BenchArgs {
                 scenes: scenes.clone(),
                 methods,

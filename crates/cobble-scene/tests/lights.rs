@@ -624,7 +624,7 @@ fn the_sidewalk_file_is_the_builtin() {
         ),
         (
             LightKind::Point,
-            Vec3::new(-0.6, 0.55, 1.3),
+            Vec3::new(0.7, 0.5, 1.4),
             3.0,
             Vec3::new(1.0, 0.62, 0.32),
             0.9,

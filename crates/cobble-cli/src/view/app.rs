@@ -281,6 +281,7 @@ impl App<'_> {
             scene_ms,
             ui_ms,
             update_ms,
+            shadow_ms,
             shot,
         }) = drawn
         else {
@@ -292,7 +293,7 @@ impl App<'_> {
             }
             return Ok(());
         };
-        self.timings.push(scene_ms, ui_ms, update_ms);
+        self.timings.push(scene_ms, ui_ms, update_ms, shadow_ms);
         self.drawn += 1;
         // The fixed clock counts frames drawn, not frames tried: a frame
         // the swapchain could not take does not move the animation.

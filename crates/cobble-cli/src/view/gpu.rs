@@ -36,6 +36,8 @@ pub struct Drawn {
     /// Dynamic height updates (compute, normals, mips); `None` for a
     /// static scene.
     pub update_ms: Option<f32>,
+    /// GPU time of the shadow-map pass, without shadow maps `None`.
+    pub shadow_ms: Option<f32>,
     pub shot: Option<Shot>,
 }
 
@@ -208,7 +210,7 @@ impl Gpu {
 
     /// GPU milliseconds of the scene and UI passes of the frame last
     /// recorded in the slot the next frame will use (complete by then).
-    fn timings(&self, slot: usize) -> (f32, f32, Option<f32>) {
+    fn timings(&self, slot: usize) -> (f32, f32, Option<f32>, Option<f32>) {
         let scene = self.prepared.gpu_ms(slot).ok().flatten().unwrap_or(0.0) as f32;
         let update = self
             .prepared
@@ -220,7 +222,13 @@ impl Gpu {
             .as_ref()
             .and_then(|t| t.read_ns().ok())
             .map_or(0.0, |ts| ((ts[1] - ts[0]) / 1e6) as f32);
-        (scene, ui, update)
+        let shadow = self
+            .prepared
+            .shadow_ms(slot)
+            .ok()
+            .flatten()
+            .map(|v| v as f32);
+        (scene, ui, update, shadow)
     }
 
     /// Draws one frame of size `size` (the window's). Returns `Ok(None)`
@@ -260,7 +268,7 @@ impl Gpu {
         let timings = if self.frame >= FRAMES_IN_FLIGHT as u64 {
             self.timings(slot)
         } else {
-            (0.0, 0.0, None)
+            (0.0, 0.0, None, None)
         };
         self.renderer
             .prepare_pipelines(&self.prepared, shading, self.formats())?;
@@ -375,6 +383,7 @@ impl Gpu {
             scene_ms: timings.0,
             ui_ms: timings.1,
             update_ms: timings.2,
+            shadow_ms: timings.3,
             shot,
         }))
     }

@@ -42,15 +42,19 @@ pub struct Timings {
     pub ui: VecDeque<f32>,
     /// Dynamic height updates (empty for a static scene).
     pub update: VecDeque<f32>,
+    /// Shadow-map passes (empty without shadow maps).
+    pub shadow: VecDeque<f32>,
 }
 
 impl Timings {
-    pub fn push(&mut self, scene: f32, ui: f32, update: Option<f32>) {
-        if let Some(u) = update {
-            if self.update.len() == HISTORY {
-                self.update.pop_front();
+    pub fn push(&mut self, scene: f32, ui: f32, update: Option<f32>, shadow: Option<f32>) {
+        for (q, v) in [(&mut self.update, update), (&mut self.shadow, shadow)] {
+            if let Some(v) = v {
+                if q.len() == HISTORY {
+                    q.pop_front();
+                }
+                q.push_back(v);
             }
-            self.update.push_back(u);
         }
         for (q, v) in [(&mut self.scene, scene), (&mut self.ui, ui)] {
             if q.len() == HISTORY {
@@ -304,20 +308,30 @@ fn timings_ui(ui: &mut egui::Ui, t: &Timings, fps: f32) {
         Some(u) => format!(" · height update {u:.2} ms"),
         None => String::new(),
     };
+    let shadow = match t.shadow.back() {
+        Some(s) => format!(" · shadow maps {s:.2} ms"),
+        None => String::new(),
+    };
     ui.label(format!(
-        "GPU scene {:.2} ms · UI {:.2} ms{update} · {fps:.0} fps",
+        "GPU scene {:.2} ms · UI {:.2} ms{update}{shadow} · {fps:.0} fps",
         last(&t.scene),
         last(&t.ui)
     ));
     let (rect, _) = ui.allocate_exact_size(egui::vec2(230.0, 60.0), egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(24));
-    let all = t.scene.iter().chain(&t.ui).chain(&t.update);
+    let all = t
+        .scene
+        .iter()
+        .chain(&t.ui)
+        .chain(&t.update)
+        .chain(&t.shadow);
     let max = all.fold(1e-3f32, |a, &b| a.max(b));
     for (q, color) in [
         (&t.scene, egui::Color32::from_rgb(240, 160, 60)),
         (&t.ui, egui::Color32::from_rgb(90, 170, 250)),
         (&t.update, egui::Color32::from_rgb(120, 220, 120)),
+        (&t.shadow, egui::Color32::from_rgb(200, 120, 220)),
     ] {
         let points: Vec<egui::Pos2> = q
             .iter()
@@ -332,7 +346,7 @@ fn timings_ui(ui: &mut egui::Ui, t: &Timings, fps: f32) {
         painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, color)));
     }
     ui.label(format!(
-        "plot: last {HISTORY} frames (orange scene, blue UI, green height update), top = {max:.2} ms"
+        "plot: last {HISTORY} frames (orange scene, blue UI, green height update, violet shadow maps), top = {max:.2} ms"
     ));
 }
 
