@@ -133,17 +133,21 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
         // cutting it (bump normals can face a light the polygon does not).
         float horizon = clamp(Lraw.z * 8.0 + 0.5, 0.0, 1.0);
         float ndl = max(dot(n, L), 0.0) * horizon;
-        // Skipped where the light brings nothing (out of range, outside
-        // the cone, behind the polygon).
+        vec3 H = safe_dir(L + V, -1.0);
+        float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
+        // Skipped where the light brings nothing: out of range, outside the
+        // cone, behind the polygon, or (except for the visibility AOV and
+        // view) where neither its diffuse nor its specular term is lit.
         bool lit = any(greaterThan(radiance, vec3(0.0)));
+        bool shows = ndl > 0.0 || spec > 0.0 || AOV == 1 || DEBUG_VIEW == 4;
         float vis = 1.0;
-        if (SHADOWS && light_bit(SHADOW_MASK, i) && w > 0.0 && L.z > 0.0 && lit) {
+        if (SHADOWS && light_bit(SHADOW_MASK, i) && w > 0.0 && L.z > 0.0 && lit && shows) {
             vis = self_shadow(uv0 + off, d_hit, L, lod, dx, dy, hdx, hdy, w, steps);
         }
         float map = 1.0;
         // (The visibility view reads it where the light is behind the relief
         // normal too, so it shows the map's shadow everywhere.)
-        if (light_bit(MAP_MASK, i) && lit && (ndl > 0.0 || DEBUG_VIEW == 4)) {
+        if (light_bit(MAP_MASK, i) && lit && (ndl > 0.0 || spec > 0.0 || DEBUG_VIEW == 4)) {
             // The light ray from the hit splits in two: inside the relief
             // layer (up to where it rises above the reference plane) it is
             // the self-shadow ray's; beyond, the map's. So the map is read
@@ -159,8 +163,6 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             map = map_visibility(i, R, transpose(to_ts)[2], Lw);
         }
         float v = vis * map;
-        vec3 H = safe_dir(L + V, -1.0);
-        float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
         diffuse += radiance * (ndl * v);
         specular += radiance * (spec * v);
         if (i == 0) {

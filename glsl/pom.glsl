@@ -189,6 +189,8 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
         steps += 1.0;
         float above = (ray_d - s) * u.depth_scale;      // UV units, > 0 blocks
         excess = max(excess, above / (f * ray_len));
+        // Fully occluded: the visibility is 0 whatever the remaining taps.
+        if (excess >= r) break;
     }
     return 1.0 - smoothstep(-r, r, excess);
 }

@@ -348,9 +348,11 @@ impl Renderer {
     /// Contract for a caller's command buffer ([`CommandBuffer::borrowed`]
     /// in an engine): it is recording and *outside* any rendering —
     /// cobble records barriers, query resets, compute dispatches (dynamic
-    /// height fields) and its own `vkCmdBeginRendering` …
-    /// `vkCmdEndRendering` over the full target area, and sets viewport,
-    /// scissor, front face, pipeline and push descriptors, which the
+    /// height fields), a depth-only rendering into its own shadow atlas
+    /// (lights with shadow maps, docs/lighting.md) and its own
+    /// `vkCmdBeginRendering` … `vkCmdEndRendering` over the full target
+    /// area, and sets viewport, scissor, front face, pipeline, push
+    /// descriptors and push constants, which the
     /// caller must set again for its own later draws. States before and
     /// after, stages and accesses: see [`Targets`]. Sampled textures are
     /// cobble's own, in `FragmentSampled`.
