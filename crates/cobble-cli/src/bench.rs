@@ -6,11 +6,16 @@
 //! p99 texel error) per scene, and prints each scene's Pareto front.
 //!
 //! Measurement choices (see docs/speed-vs-error.md): the exact reference
-//! is computed once per scene from the rays of the reference render (the
-//! geometry, hence every pixel's entry point and parallax offset, is the
-//! same for all methods); errors cover the pixels of the scene's first
-//! object shaded at full effect by every method (LOD below threshold − 1);
-//! the FLIP reference is `pom-secant` at 256 samples.
+//! is computed once per scene from the rays of a pixel-centre (1×) render
+//! with AOVs (the geometry, hence every pixel's entry point, parallax offset
+//! and light direction, is the same for all methods; each configuration's
+//! AOVs are checked against those rays, `ray_diff_max`); errors cover the
+//! pixels of the scene's first object shaded at full effect by every method
+//! (LOD below threshold − 1). The FLIP image reference is method-independent
+//! by default (`--reference exact-4x`): `exact` rendered at 4× the size in
+//! each axis (16 samples per pixel) and box-filtered down in linear light;
+//! `--reference pom-secant-256` gives the former reference, `pom-secant` at
+//! 256 samples and 1×, which favours `pom-secant` by construction.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -19,6 +24,7 @@ use anyhow::{bail, Context};
 
 use crate::input;
 use crate::output::Staged;
+use cobble::aov;
 use cobble::options::SampleRule;
 use cobble::renderer::View;
 use cobble::scene::load_scene;
@@ -38,6 +44,48 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
     /// The draw-level LOD (`--no-draw-lod` turns it off).
     pub draw_lod: bool,
+    /// The FLIP image reference (`--reference`).
+    pub reference: Reference,
+}
+
+/// The colour image every configuration's FLIP is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Reference {
+    /// `exact` at 4× the bench size in each axis (16 samples per pixel, a
+    /// 4 × 4 grid), box-filtered down in linear light: method-independent.
+    #[default]
+    #[value(name = "exact-4x")]
+    Exact4x,
+    /// `pom-secant` at 256 samples at the bench size (the former
+    /// reference; favours `pom-secant` by construction).
+    #[value(name = "pom-secant-256")]
+    PomSecant256,
+}
+
+impl Reference {
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::Exact4x => "exact-4x",
+            Reference::PomSecant256 => "pom-secant-256",
+        }
+    }
+
+    /// Supersampling factor per axis.
+    fn factor(self) -> u32 {
+        match self {
+            Reference::Exact4x => 4,
+            Reference::PomSecant256 => 1,
+        }
+    }
+
+    /// The method and sample count of the reference renders (the 1× ray
+    /// render and the colour render).
+    fn method(self) -> (Method, Option<u32>) {
+        match self {
+            Reference::Exact4x => (Method::Exact, None),
+            Reference::PomSecant256 => (Method::PomSecant, Some(256)),
+        }
+    }
 }
 
 /// One configuration's figures.
@@ -56,16 +104,23 @@ pub struct Row {
     pub ns_per_pixel: f64,
     pub steps_mean: f64,
     pub report: Report,
+    /// Mean FLIP against the reference image (`flip_reference`).
     pub flip_mean: f64,
+    pub flip_reference: Reference,
+    /// Largest difference, over the measured pixels, of this
+    /// configuration's ray AOVs (entry UV, parallax offset per depth, light
+    /// direction) from those of the ray render the truth was computed
+    /// from: 0 when the rays are method-independent.
+    pub ray_diff_max: f64,
 }
 
-pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean,update_ms";
+pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean,update_ms,ray_diff_max,flip_reference";
 
 impl Row {
     fn csv(&self) -> String {
         let r = &self.report;
         format!(
-            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5},{:.4}",
+            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5},{:.4},{:e},{}",
             self.scene,
             self.method.name(),
             self.samples,
@@ -84,7 +139,9 @@ impl Row {
             r.visibility.mean,
             r.visibility.p99,
             self.flip_mean,
-            self.update_ms
+            self.update_ms,
+            self.ray_diff_max,
+            self.flip_reference.name()
         )
     }
 }
@@ -121,27 +178,131 @@ fn truths(field: &HeightField, ds: f64, reference: &AovView, mask: &[usize]) -> 
     })
 }
 
-/// The method's errors on the reference's pixels, and its mean samples.
+/// The AOV channels that make a pixel's ray (what `cobble-truth` reads).
+const RAY_CHANNELS: [&str; 7] = [
+    aov::ENTRY_U,
+    aov::ENTRY_V,
+    aov::PPD_U,
+    aov::PPD_V,
+    aov::LIGHT_X,
+    aov::LIGHT_Y,
+    aov::LIGHT_Z,
+];
+
+/// The method's errors on the reference's pixels, its mean samples, and
+/// the largest difference of its rays from the ray render's on them.
 fn errors(
     frame: &Frame,
+    rays: &Frame,
     mask: &[usize],
     truth: &[Option<Exact>],
     field: &HeightField,
-) -> anyhow::Result<(Report, f64)> {
+) -> anyhow::Result<(Report, f64, f64)> {
     let v = aov_view(frame)?;
     let pixels: Vec<_> = mask.iter().map(|&k| v.sample(k)).collect();
-    let steps = channel(frame, cobble::aov::STEPS);
+    let steps = channel(frame, aov::STEPS);
     let mean = mask.iter().map(|&k| steps[k] as f64).sum::<f64>() / mask.len().max(1) as f64;
-    Ok((compare(field, &pixels, truth), mean))
+    let mut diff = 0.0f64;
+    for name in RAY_CHANNELS {
+        let (a, b) = (channel(frame, name), channel(rays, name));
+        for &k in mask {
+            let d = (a[k] as f64 - b[k] as f64).abs();
+            // A NaN counts as the largest difference.
+            diff = if d.is_nan() {
+                f64::INFINITY
+            } else {
+                diff.max(d)
+            };
+        }
+    }
+    Ok((compare(field, &pixels, truth), mean, diff))
 }
 
-fn flip_mean(reference: &Frame, test: &Frame) -> f64 {
-    let rgb =
-        |f: &Frame| -> Vec<u8> { f.rgba8.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    let a = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &rgb(reference));
-    let b = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &rgb(test));
+/// An RGB8 image (sRGB-encoded) for FLIP.
+struct Rgb8 {
+    width: u32,
+    height: u32,
+    data: Vec<u8>,
+}
+
+impl Rgb8 {
+    fn of(f: &Frame) -> Rgb8 {
+        Rgb8 {
+            width: f.width,
+            height: f.height,
+            data: f.rgba8.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        }
+    }
+
+    /// Box-filters `f` down by `k` in each axis, averaging each k × k block
+    /// in linear light (sRGB decoded, averaged, encoded back to 8 bits).
+    fn box_filtered(f: &Frame, k: u32) -> Rgb8 {
+        let decode: Vec<f64> = (0..256)
+            .map(|i| {
+                let c = i as f64 / 255.0;
+                if c <= 0.04045 {
+                    c / 12.92
+                } else {
+                    ((c + 0.055) / 1.055).powf(2.4)
+                }
+            })
+            .collect();
+        let encode = |l: f64| -> u8 {
+            let l = l.clamp(0.0, 1.0);
+            let c = if l <= 0.003_130_8 {
+                12.92 * l
+            } else {
+                1.055 * l.powf(1.0 / 2.4) - 0.055
+            };
+            (c * 255.0).round().clamp(0.0, 255.0) as u8
+        };
+        let (w, h) = (f.width / k, f.height / k);
+        let mut data = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let mut sum = [0.0f64; 3];
+                for dy in 0..k {
+                    for dx in 0..k {
+                        let i = (((y * k + dy) * f.width + x * k + dx) * 4) as usize;
+                        for (c, s) in sum.iter_mut().enumerate() {
+                            *s += decode[f.rgba8[i + c] as usize];
+                        }
+                    }
+                }
+                let n = (k * k) as f64;
+                data.extend(sum.map(|s| encode(s / n)));
+            }
+        }
+        Rgb8 {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+}
+
+fn flip_mean(reference: &Rgb8, test: &Frame) -> f64 {
+    let t = Rgb8::of(test);
+    let a = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &reference.data);
+    let b = nv_flip::FlipImageRgb8::with_data(t.width, t.height, &t.data);
     let err = nv_flip::flip(a, b, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
     nv_flip::FlipPool::from_image(&err).mean() as f64
+}
+
+/// Non-finite values in the AOVs of the covered pixels of `f`.
+fn non_finite(f: &Frame) -> usize {
+    let Some(a) = f.aov.as_ref() else { return 0 };
+    let cov = a.channel(aov::COVERAGE).unwrap_or(&[]);
+    aov::CHANNELS
+        .iter()
+        .filter_map(|n| a.channel(n))
+        .map(|c| {
+            c.iter()
+                .zip(cov)
+                .filter(|(v, m)| **m == 1.0 && !v.is_finite())
+                .count()
+        })
+        .sum()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -269,17 +430,50 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             None => HeightField::of_material(material),
         };
         let ds = material.params.depth_scale as f64;
-        let reference = renderer.render(
+        // The rays the truth is computed from: a pixel-centre render at the
+        // bench size, with AOVs. Entry UV, parallax offset per depth, light
+        // direction, LOD, coverage and object come from the rasterised
+        // geometry and the view, not from the method's search, so any
+        // method gives the same rays (each configuration's AOVs are checked
+        // against these: `ray_diff_max`, 0 on the hard cases).
+        let (ref_method, ref_samples) = args.reference.method();
+        let rays = renderer.render(
             &mut prepared,
             &view,
             &RenderOptions {
-                method: Method::PomSecant,
-                samples: Some(256),
+                method: ref_method,
+                samples: ref_samples,
                 ..base.clone()
             },
         )?;
+        // The colour reference: the same render at k× the size, every
+        // AOV of the covered pixels finite, box-filtered down.
+        let k = args.reference.factor();
+        let reference = if k == 1 {
+            Rgb8::of(&rays)
+        } else {
+            let big = renderer.render(
+                &mut prepared,
+                &view,
+                &RenderOptions {
+                    width: args.size * k,
+                    height: args.size * k,
+                    method: ref_method,
+                    samples: ref_samples,
+                    ..base.clone()
+                },
+            )?;
+            let bad = non_finite(&big);
+            if bad > 0 {
+                bail!(
+                    "{name}: the {} reference has {bad} non-finite AOV value(s)",
+                    args.reference.name()
+                );
+            }
+            Rgb8::box_filtered(&big, k)
+        };
         let lod_max = material.params.lod_threshold - 1.0;
-        let refv = aov_view(&reference)?;
+        let refv = aov_view(&rays)?;
         let mask: Vec<usize> = (0..refv.len())
             .filter(|&k| refv.selected(k, 1.0, lod_max))
             .collect();
@@ -313,7 +507,8 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                         ..opts.clone()
                     },
                 )?;
-                let (report, steps_mean) = errors(&aov, &mask, &truth, &field)?;
+                let (report, steps_mean, ray_diff_max) =
+                    errors(&aov, &rays, &mask, &truth, &field)?;
                 let gpu_ms = median(times);
                 rows.push(Row {
                     scene: name.clone(),
@@ -327,6 +522,8 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                     steps_mean,
                     report,
                     flip_mean: flip_mean(&reference, &colour),
+                    flip_reference: args.reference,
+                    ray_diff_max,
                 });
                 bar.inc(1);
             }
@@ -400,8 +597,14 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut files = Staged::default();
     files.text(&out.join("results.csv"), &csv)?;
+    let reference = match rows.first().map(|r| r.flip_reference) {
+        Some(Reference::PomSecant256) => {
+            "`pom-secant` at 256 samples at the bench size (favours `pom-secant` by construction)"
+        }
+        _ => "`exact` at 4× the size in each axis (16 samples per pixel), box-filtered down in linear light",
+    };
     let mut md = format!(
-        "# cobble bench\n\nDevice: {} · {}×{} · {:.0} s\n\n",
+        "# cobble bench\n\nDevice: {} · {}×{} · {:.0} s\n\nTexel, wrong-layer, depth and visibility errors: per ray, against the exact reference (`cobble-truth`) on the pixel-centre rays. FLIP: mean over the image against {reference}.\n\n",
         renderer.device().adapter().name,
         rows.first().map(|r| r.width).unwrap_or(0),
         rows.first().map(|r| r.height).unwrap_or(0),

@@ -75,6 +75,11 @@ enum Command {
         /// LOD"): every chunk is drawn with the method's pipeline.
         #[arg(long)]
         no_draw_lod: bool,
+        /// The FLIP image reference: `exact-4x` (`exact` at 4× the size in
+        /// each axis, box-filtered down in linear light; method-independent)
+        /// or `pom-secant-256` (the former one, at the bench size).
+        #[arg(long, value_enum, default_value_t = bench::Reference::Exact4x)]
+        reference: bench::Reference,
     },
     /// Error metrics of an AOV EXR (from `render --aov`) against the exact
     /// reference, for the scene's first object.
@@ -345,6 +350,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
             quick,
             out,
             no_draw_lod,
+            reference,
         } => {
             let methods = if methods.is_empty() {
                 Method::ALL.to_vec()
@@ -380,6 +386,7 @@ fn run(cli: &Cli, desc: &InstanceDesc, log: &mut Option<Arc<ValidationLog>>) -> 
                 quick: *quick,
                 out: out.clone(),
                 draw_lod: !*no_draw_lod,
+                reference: *reference,
             };
             bench::run(&args, &mut renderer).map(|_| ())
         }

@@ -177,16 +177,25 @@ fn bench_quick_writes_finite_results() {
         "wrong_layer",
         "visibility_mean",
         "flip_mean",
+        "ray_diff_max",
+        "flip_reference",
     ] {
         assert!(header.contains(&col), "missing column {col}");
     }
+    // The one text column: the FLIP reference, by default the
+    // method-independent supersampled `exact`.
+    assert_eq!(header.last(), Some(&"flip_reference"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // 3 scenes × (bump, parallax at one setting + 7 methods at q 16:
     // steep, relief, pom, pom-dxsdk, pom-secant, exact, exact-soft).
     assert_eq!(rows.len(), 3 * 9, "{csv}");
     for r in &rows {
         assert_eq!(r.len(), header.len());
-        for (name, v) in header.iter().zip(r).skip(2) {
+        assert_eq!(r.last(), Some(&"exact-4x"), "{r:?}");
+        // The rays the truth is computed from are the same for every method.
+        let ray = header.iter().position(|c| *c == "ray_diff_max").unwrap();
+        assert_eq!(r[ray].parse::<f64>().unwrap(), 0.0, "{r:?}");
+        for (name, v) in header.iter().zip(r).skip(2).take(header.len() - 3) {
             let x: f64 = v
                 .parse()
                 .unwrap_or_else(|_| panic!("{name} = {v} is not a number"));
