@@ -9,13 +9,15 @@
 //! is computed once per scene from the rays of a pixel-centre (1×) render
 //! with AOVs (the geometry, hence every pixel's entry point, parallax offset
 //! and light direction, is the same for all methods; each configuration's
-//! AOVs are checked against those rays, `ray_diff_max`); errors cover the
-//! pixels of the scene's first object shaded at full effect by every method
-//! (LOD below threshold − 1). The FLIP image reference is method-independent
+//! AOVs are checked against those rays, `ray_diff_max`, `ray_undrawn`);
+//! errors cover the pixels of the scene's first object shaded at full
+//! effect by every method (LOD below threshold − 1). The FLIP image reference is method-independent
 //! by default (`--reference exact-4x`): `exact` rendered at 4× the size in
 //! each axis (16 samples per pixel) and box-filtered down in linear light;
-//! `--reference pom-secant-256` gives the former reference, `pom-secant` at
-//! 256 samples and 1×, which favours `pom-secant` by construction.
+//! `--reference exact-soft-4x` the same with `exact-soft`'s penumbra (to
+//! tell the shadow model from the geometry in FLIP); `--reference
+//! pom-secant-256` the former reference, `pom-secant` at 256 samples and
+//! 1×, which favours `pom-secant` by construction.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -56,6 +58,10 @@ pub enum Reference {
     #[default]
     #[value(name = "exact-4x")]
     Exact4x,
+    /// `exact-soft` the same way: the exact hits with the soft-shadow
+    /// heuristic, for methods with a penumbra.
+    #[value(name = "exact-soft-4x")]
+    ExactSoft4x,
     /// `pom-secant` at 256 samples at the bench size (the former
     /// reference; favours `pom-secant` by construction).
     #[value(name = "pom-secant-256")]
@@ -66,6 +72,7 @@ impl Reference {
     pub fn name(self) -> &'static str {
         match self {
             Reference::Exact4x => "exact-4x",
+            Reference::ExactSoft4x => "exact-soft-4x",
             Reference::PomSecant256 => "pom-secant-256",
         }
     }
@@ -73,7 +80,7 @@ impl Reference {
     /// Supersampling factor per axis.
     fn factor(self) -> u32 {
         match self {
-            Reference::Exact4x => 4,
+            Reference::Exact4x | Reference::ExactSoft4x => 4,
             Reference::PomSecant256 => 1,
         }
     }
@@ -83,6 +90,7 @@ impl Reference {
     fn method(self) -> (Method, Option<u32>) {
         match self {
             Reference::Exact4x => (Method::Exact, None),
+            Reference::ExactSoft4x => (Method::ExactSoft, None),
             Reference::PomSecant256 => (Method::PomSecant, Some(256)),
         }
     }
@@ -110,17 +118,23 @@ pub struct Row {
     /// Largest difference, over the measured pixels, of this
     /// configuration's ray AOVs (entry UV, parallax offset per depth, light
     /// direction) from those of the ray render the truth was computed
-    /// from: 0 when the rays are method-independent.
+    /// from, on the pixels both drew: 0 when the rays are
+    /// method-independent.
     pub ray_diff_max: f64,
+    /// Measured pixels (shaded by the ray render) this configuration did
+    /// not shade: discarded (`discard_outside`, where the method's hit
+    /// decides) or covered by another object. They count in the errors with
+    /// the AOVs drawn there.
+    pub ray_undrawn: usize,
 }
 
-pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean,update_ms,ray_diff_max,flip_reference";
+pub const CSV_HEADER: &str = "scene,method,samples,width,height,gpu_ms,ns_per_pixel,steps_mean,pixels,texel_p50,texel_p95,texel_p99,texel_max,wrong_layer,depth_p99,visibility_mean,visibility_p99,flip_mean,update_ms,ray_diff_max,ray_undrawn,flip_reference";
 
 impl Row {
     fn csv(&self) -> String {
         let r = &self.report;
         format!(
-            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5},{:.4},{:e},{}",
+            "{},{},{},{},{},{:.4},{:.3},{:.2},{},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.4},{:.4},{:.5},{:.4},{:e},{},{}",
             self.scene,
             self.method.name(),
             self.samples,
@@ -141,6 +155,7 @@ impl Row {
             self.flip_mean,
             self.update_ms,
             self.ray_diff_max,
+            self.ray_undrawn,
             self.flip_reference.name()
         )
     }
@@ -189,23 +204,39 @@ const RAY_CHANNELS: [&str; 7] = [
     aov::LIGHT_Z,
 ];
 
-/// The method's errors on the reference's pixels, its mean samples, and
-/// the largest difference of its rays from the ray render's on them.
+/// The method's figures on the ray render's pixels.
+struct Errors {
+    report: Report,
+    steps_mean: f64,
+    /// Largest difference of its rays from the ray render's, on the pixels
+    /// both shaded.
+    ray_diff_max: f64,
+    /// Pixels of the mask it did not shade.
+    ray_undrawn: usize,
+}
+
 fn errors(
     frame: &Frame,
     rays: &Frame,
     mask: &[usize],
     truth: &[Option<Exact>],
     field: &HeightField,
-) -> anyhow::Result<(Report, f64, f64)> {
+) -> anyhow::Result<Errors> {
     let v = aov_view(frame)?;
     let pixels: Vec<_> = mask.iter().map(|&k| v.sample(k)).collect();
     let steps = channel(frame, aov::STEPS);
     let mean = mask.iter().map(|&k| steps[k] as f64).sum::<f64>() / mask.len().max(1) as f64;
+    let (cov, obj) = (channel(frame, aov::COVERAGE), channel(frame, aov::OBJECT));
+    let (rcov, robj) = (channel(rays, aov::COVERAGE), channel(rays, aov::OBJECT));
+    let drawn: Vec<usize> = mask
+        .iter()
+        .copied()
+        .filter(|&k| cov[k] == rcov[k] && obj[k] == robj[k])
+        .collect();
     let mut diff = 0.0f64;
     for name in RAY_CHANNELS {
         let (a, b) = (channel(frame, name), channel(rays, name));
-        for &k in mask {
+        for &k in &drawn {
             let d = (a[k] as f64 - b[k] as f64).abs();
             // A NaN counts as the largest difference.
             diff = if d.is_nan() {
@@ -215,7 +246,12 @@ fn errors(
             };
         }
     }
-    Ok((compare(field, &pixels, truth), mean, diff))
+    Ok(Errors {
+        report: compare(field, &pixels, truth),
+        steps_mean: mean,
+        ray_diff_max: diff,
+        ray_undrawn: mask.len() - drawn.len(),
+    })
 }
 
 /// An RGB8 image (sRGB-encoded) for FLIP.
@@ -432,10 +468,12 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
         let ds = material.params.depth_scale as f64;
         // The rays the truth is computed from: a pixel-centre render at the
         // bench size, with AOVs. Entry UV, parallax offset per depth, light
-        // direction, LOD, coverage and object come from the rasterised
-        // geometry and the view, not from the method's search, so any
-        // method gives the same rays (each configuration's AOVs are checked
-        // against these: `ray_diff_max`, 0 on the hard cases).
+        // direction and LOD come from the rasterised geometry and the view,
+        // not from the method's search, so any method gives the same rays
+        // on the pixels it shades (each configuration's AOVs are checked
+        // against these: `ray_diff_max`, 0 on every hard case). Which pixels
+        // are shaded can depend on the hit where a material discards
+        // (`discard_outside`): those are counted, `ray_undrawn`.
         let (ref_method, ref_samples) = args.reference.method();
         let rays = renderer.render(
             &mut prepared,
@@ -507,8 +545,8 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                         ..opts.clone()
                     },
                 )?;
-                let (report, steps_mean, ray_diff_max) =
-                    errors(&aov, &rays, &mask, &truth, &field)?;
+                let e = errors(&aov, &rays, &mask, &truth, &field)?;
+                let (report, steps_mean) = (e.report, e.steps_mean);
                 let gpu_ms = median(times);
                 rows.push(Row {
                     scene: name.clone(),
@@ -523,7 +561,8 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
                     report,
                     flip_mean: flip_mean(&reference, &colour),
                     flip_reference: args.reference,
-                    ray_diff_max,
+                    ray_diff_max: e.ray_diff_max,
+                    ray_undrawn: e.ray_undrawn,
                 });
                 bar.inc(1);
             }
@@ -601,6 +640,7 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
         Some(Reference::PomSecant256) => {
             "`pom-secant` at 256 samples at the bench size (favours `pom-secant` by construction)"
         }
+        Some(Reference::ExactSoft4x) => "`exact-soft` at 4× the size in each axis (16 samples per pixel), box-filtered down in linear light",
         _ => "`exact` at 4× the size in each axis (16 samples per pixel), box-filtered down in linear light",
     };
     let mut md = format!(

@@ -76,8 +76,9 @@ enum Command {
         #[arg(long)]
         no_draw_lod: bool,
         /// The FLIP image reference: `exact-4x` (`exact` at 4× the size in
-        /// each axis, box-filtered down in linear light; method-independent)
-        /// or `pom-secant-256` (the former one, at the bench size).
+        /// each axis, box-filtered down in linear light; method-independent),
+        /// `exact-soft-4x` (the same with `exact-soft`'s penumbra) or
+        /// `pom-secant-256` (the former one, at the bench size).
         #[arg(long, value_enum, default_value_t = bench::Reference::Exact4x)]
         reference: bench::Reference,
     },

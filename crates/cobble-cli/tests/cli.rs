@@ -178,6 +178,7 @@ fn bench_quick_writes_finite_results() {
         "visibility_mean",
         "flip_mean",
         "ray_diff_max",
+        "ray_undrawn",
         "flip_reference",
     ] {
         assert!(header.contains(&col), "missing column {col}");
