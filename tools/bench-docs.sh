@@ -11,6 +11,8 @@ cobble=./target/debug/cobble
 # pom-dxsdk, pom-secant, exact, exact-soft: the default `--methods` is all)
 # × q 8,16,32,64. FLIP is against the default `--reference exact-4x`.
 $cobble bench --validation --out "$out/hardcases"
+# The same with the penumbra-matched image reference (only FLIP changes).
+$cobble bench --validation --reference exact-soft-4x --out "$out/hardcases-soft-ref"
 # The exact tier's table: six hard cases, q up to 256.
 sc="$out/exact-scenes"
 rm -rf "$sc" && mkdir -p "$sc"
