@@ -56,5 +56,8 @@ layout(constant_id = 12) const int SHADOW_MASK = 1;
 layout(constant_id = 13) const int MAP_MASK = 0;
 // The colour target stores linear HDR radiance (a float format): no tone map.
 layout(constant_id = 14) const bool LINEAR_OUTPUT = false;
+// The packed layout: heights in the alpha of the normal texture (bound at
+// both bindings 1 and 2).
+layout(constant_id = 16) const bool PACKED = false;
 
 #endif

@@ -17,12 +17,12 @@ layout(push_constant) uniform Push {
     int from_height;     // 1: level 0 from the height map; 0: reduce the level below
     int height_is_depth; // 1: texel stores depth (black = top)
     int wrap;            // 1: repeat, 0: clamp
-    int pad;
+    int channel;         // level 0: the channel holding the height (0 r, 3 a: packed)
 } pc;
 
 float height_at(ivec2 p, ivec2 size) {
     p = pc.wrap != 0 ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
-    float t = texelFetch(src_tex, p, 0).r;
+    float t = texelFetch(src_tex, p, 0)[pc.channel];
     return pc.height_is_depth != 0 ? 1.0 - t : t;
 }
 

@@ -20,7 +20,8 @@ const float EPS = 1e-6;
 
 // Surface depth (1 - height) at uv.
 float surface_depth(vec2 uv, vec2 dx, vec2 dy) {
-    float t = textureGrad(height_tex, uv, dx, dy).r;
+    vec4 s = textureGrad(height_tex, uv, dx, dy);
+    float t = PACKED ? s.a : s.r;
     float h = HEIGHT_IS_DEPTH ? 1.0 - t : t;
     return 1.0 - h;
 }
@@ -217,7 +218,8 @@ ivec2 address(ivec2 p, ivec2 size) {
 
 // Height (white = top) of texel p of mip 0 under the material's addressing.
 float texel_height(ivec2 p, ivec2 size) {
-    float t = texelFetch(height_tex, address(p, size), 0).r;
+    vec4 s = texelFetch(height_tex, address(p, size), 0);
+    float t = PACKED ? s.a : s.r;
     return HEIGHT_IS_DEPTH ? 1.0 - t : t;
 }
 

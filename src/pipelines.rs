@@ -45,6 +45,8 @@ pub struct Features {
     pub discard: bool,
     /// Repeat addressing (the exact methods address texels themselves).
     pub wrap: bool,
+    /// The packed layout (heights in the normal texture's alpha).
+    pub packed: bool,
 }
 
 impl Features {
@@ -58,6 +60,7 @@ impl Features {
             height_is_depth: p.height_convention == HeightConvention::Depth,
             discard: p.discard_outside,
             wrap: p.addressing == cobble_scene::Addressing::Repeat,
+            packed: p.packed,
         }
     }
 }
@@ -195,6 +198,7 @@ impl PipelineCache {
             (8, f.wrap as u32),
             (14, key.linear_output() as u32),
             (15, key.flat_receiver as u32),
+            (16, f.packed as u32),
         ];
         spec.extend(key.lights.constants());
         let mut formats = if key.caster {

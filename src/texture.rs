@@ -35,7 +35,9 @@ use crate::shaders;
 /// where their sources are the same).
 pub struct MaterialTextures {
     /// Height map with a full mip chain: R8 or R16 UNORM from the source,
-    /// or the `R32_SFLOAT` texture of a dynamic height field.
+    /// or the `R32_SFLOAT` texture of a dynamic height field; for the
+    /// packed layout the RGBA8 texture that is also `normal` (height in
+    /// alpha).
     pub height: Arc<Image>,
     /// RGBA8 UNORM normal map with a full mip chain, given or derived from
     /// the height.
@@ -51,10 +53,14 @@ pub struct MaterialTextures {
 }
 
 impl MaterialTextures {
-    /// The material's images.
+    /// The material's images, each once (the packed layout's one texture
+    /// is both height and normal).
     pub fn images(&self) -> impl Iterator<Item = &Arc<Image>> {
-        [&self.height, &self.normal, &self.maxmip.image]
+        let normal = (!Arc::ptr_eq(&self.height, &self.normal)).then_some(&self.normal);
+        [&self.height]
             .into_iter()
+            .chain(normal)
+            .chain([&self.maxmip.image])
             .chain(self.albedo.as_ref())
     }
 }
@@ -90,7 +96,8 @@ struct MaxMipPush {
     from_height: i32,
     height_is_depth: i32,
     wrap: i32,
-    pad: i32,
+    /// The channel of level 0's source holding the height (3: packed).
+    channel: i32,
 }
 
 /// Set-0 layout of `maxmip.comp`.
@@ -178,7 +185,7 @@ impl MaxMip {
                 from_height: (l == 0) as i32,
                 height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
                 wrap: (p.addressing == Addressing::Repeat) as i32,
-                pad: 0,
+                channel: if p.packed { 3 } else { 0 },
             };
             cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
             let (w, h) = ((img.width() >> l).max(1), (img.height() >> l).max(1));
@@ -205,9 +212,9 @@ enum Source {
 }
 
 /// What identifies a max pyramid: its height source, height is depth,
-/// wrap.
+/// wrap, packed (built from the 8-bit heights of the packed texture).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PyramidSource(Source, bool, bool);
+struct PyramidSource(Source, bool, bool, bool);
 
 fn content_hash(bytes: &[u8]) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -323,6 +330,97 @@ pub(crate) fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
         cmd.barrier_levels(image, Access::TransferRead, l, 1);
     }
     cmd.barrier(image, last);
+}
+
+/// Set-0 layout of `pack.comp`.
+const PACK_BINDINGS: [Binding; 3] = [
+    Binding {
+        binding: 0,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::COMPUTE,
+    },
+    Binding {
+        binding: 1,
+        kind: BindingKind::SampledImage,
+        stages: vk::ShaderStageFlags::COMPUTE,
+    },
+    Binding {
+        binding: 2,
+        kind: BindingKind::StorageImage,
+        stages: vk::ShaderStageFlags::COMPUTE,
+    },
+];
+
+/// Records the packed texture of `material` (`glsl/pack.comp`): RGBA8, the
+/// normal's RGB and the height's stored value in alpha, full mips, ending
+/// in `FragmentSampled`; `height` and `normal` are left `FragmentSampled`.
+/// Returns it with the level view and pipeline the submission uses.
+fn pack(
+    device: &Device,
+    cmd: &mut CommandBuffer,
+    material: &Material,
+    height: &Image,
+    normal: &Image,
+    sampler: &Sampler,
+) -> Result<(Arc<Image>, cobble_vk::ImageView, Pipeline)> {
+    let words = shaders::words(shaders::PACK_COMP);
+    let pipe = Pipeline::compute(
+        device,
+        &ComputeDesc {
+            name: "pack normal and height",
+            shader: &words,
+            specialization: &[],
+            bindings: &PACK_BINDINGS,
+            push_constant_bytes: 0,
+        },
+    )?;
+    let (w, h) = (height.width(), height.height());
+    let img = Image::new(
+        device,
+        &ImageDesc {
+            name: &format!("{} packed normal+height", material.name),
+            width: w,
+            height: h,
+            mips: ImageDesc::full_mips(w, h),
+            format: vk::Format::R8G8B8A8_UNORM,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST,
+        },
+    )
+    .map_err(|e| texture_error(material, Slot::Height, e))?;
+    let level0 = img.level_view(0)?;
+    cmd.begin_label("pack normal and height");
+    cmd.barrier(height, Access::ComputeRead);
+    cmd.barrier(normal, Access::ComputeRead);
+    cmd.barrier_levels(&img, Access::ComputeWrite, 0, 1);
+    cmd.bind_pipeline(&pipe);
+    cmd.push_descriptors(
+        &pipe,
+        &[
+            Descriptor::Sampled {
+                binding: 0,
+                view: height.view(),
+                sampler: sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: 1,
+                view: normal.view(),
+                sampler: sampler.raw(),
+            },
+            Descriptor::Storage {
+                binding: 2,
+                view: level0.raw(),
+            },
+        ],
+    );
+    cmd.dispatch(w.div_ceil(8), h.div_ceil(8), 1);
+    build_mips(cmd, &img, Access::FragmentSampled);
+    cmd.barrier(height, Access::FragmentSampled);
+    cmd.barrier(normal, Access::FragmentSampled);
+    cmd.end_label();
+    Ok((Arc::new(img), level0, pipe))
 }
 
 /// Records the upload of `data` into level 0 of `image` (its staging buffer
@@ -520,10 +618,22 @@ pub(crate) fn prepare_upload(
         }
         (None, None) => None,
     };
+    // The packed layout: normal and height in one RGBA8 texture, which
+    // then serves as both (the separate images are dropped unless another
+    // material uses them).
+    let mut keep_packed = None;
+    let (height, normal) = if p.packed {
+        let (packed, view, pipe) = pack(device, &mut cmd, material, &height, &normal, &sampler)?;
+        keep_packed = Some((view, pipe));
+        (packed.clone(), packed)
+    } else {
+        (height, normal)
+    };
     let pyramid_key = PyramidSource(
         height_key,
         p.height_convention == HeightConvention::Depth,
         p.addressing == Addressing::Repeat,
+        p.packed,
     );
     let pyramid = match cache.pyramids.get(&pyramid_key) {
         Some(m) => m.clone(),
@@ -537,12 +647,14 @@ pub(crate) fn prepare_upload(
     };
     cmd.end_label();
     let done = cmd.submit(&[])?;
-    drop((staging, keep_view));
+    drop((staging, keep_view, keep_packed));
     if wait {
         device.wait(done)?;
     }
-    cache.images.insert(height_key, height.clone());
-    cache.images.insert(normal_key, normal.clone());
+    if !p.packed {
+        cache.images.insert(height_key, height.clone());
+        cache.images.insert(normal_key, normal.clone());
+    }
     if let (Some(k), Some(img)) = (albedo_key, &albedo) {
         cache.images.insert(k, img.clone());
     }

@@ -769,15 +769,33 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
         (Some(n), None) => (n.width, n.height),
         _ => (w, h),
     };
-    let mut v = vec![
-        height,
-        TexelImage {
-            label: "normal",
-            format: "RGBA8",
-            bytes: full(vk::Format::R8G8B8A8_UNORM, nw, nh),
-            size: (nw, nh),
-        },
-    ];
+    let mut v = if m.params.packed {
+        // One RGBA8 texture holds both (docs/material.md, "Memory").
+        vec![
+            TexelImage {
+                label: "height",
+                format: "packed with the normal in RGBA8",
+                bytes: full(vk::Format::R8G8B8A8_UNORM, w, h),
+                size: (w, h),
+            },
+            TexelImage {
+                label: "normal",
+                format: "in the packed texture",
+                bytes: 0,
+                size: (w, h),
+            },
+        ]
+    } else {
+        vec![
+            height,
+            TexelImage {
+                label: "normal",
+                format: "RGBA8",
+                bytes: full(vk::Format::R8G8B8A8_UNORM, nw, nh),
+                size: (nw, nh),
+            },
+        ]
+    };
     if let Some(a) = &m.albedo {
         v.push(TexelImage {
             label: "albedo",

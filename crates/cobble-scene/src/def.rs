@@ -37,6 +37,7 @@ pub(crate) struct MaterialDef {
     pub discard_outside: Option<bool>,
     pub specular: Option<f32>,
     pub specular_power: Option<f32>,
+    pub packed: Option<bool>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
     pub dynamic: Option<toml::Value>,
 }
@@ -63,6 +64,7 @@ macro_rules! every_field {
             discard_outside,
             specular,
             specular_power,
+            packed,
             dynamic
         )
     };

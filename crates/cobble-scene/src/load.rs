@@ -1185,10 +1185,20 @@ fn build_material(
         discard_outside: m.discard_outside.unwrap_or(d.discard_outside),
         specular: m.specular.unwrap_or(d.specular),
         specular_power: m.specular_power.unwrap_or(d.specular_power),
+        packed: m.packed.unwrap_or(d.packed),
     };
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
+    if params.packed && dynamic_def.is_some() {
+        return Err(source.param_error(
+            ctx,
+            "packed",
+            "a dynamic height field is written every frame apart from its normals: \
+             `packed` is for static materials"
+                .into(),
+        ));
+    }
     let dynamic = match &dynamic_def {
         Some(v) => Some(dynamic_material(
             ctx,
@@ -1200,6 +1210,19 @@ fn build_material(
         )?),
         None => None,
     };
+    if let (true, Some(n)) = (params.packed, &normal) {
+        if (n.width, n.height) != (height.width, height.height) {
+            return Err(source.param_error(
+                ctx,
+                "packed",
+                format!(
+                    "packing puts the height in the normal map's alpha: the normal map is {}×{}, \
+                     the height map {}×{}",
+                    n.width, n.height, height.width, height.height
+                ),
+            ));
+        }
+    }
     let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
     Ok(Material {
         name: name.to_string(),

@@ -68,6 +68,10 @@ pub struct MaterialParams {
     pub specular: f32,
     /// Specular (Blinn-Phong) exponent, from 1 to [`MAX_SPECULAR_POWER`].
     pub specular_power: f32,
+    /// The paper's packed layout: normal (RGB) and height (alpha, 8 bits)
+    /// in one RGBA8 texture, one fetch for both at the hit (static
+    /// materials whose normal map, if given, has the height map's size).
+    pub packed: bool,
 }
 
 impl Default for MaterialParams {
@@ -87,6 +91,7 @@ impl Default for MaterialParams {
             discard_outside: false,
             specular: 0.15,
             specular_power: 32.0,
+            packed: false,
         }
     }
 }

@@ -1,0 +1,153 @@
+//! The packed layout (docs/material.md, "Memory"): normal and height in one
+//! RGBA8 texture. With an 8-bit height source it is the separate layout bit
+//! for bit (colour, depth, every AOV); with a 16-bit source its hits
+//! satisfy the height equation of the 8-bit field it holds as the separate
+//! layout's satisfy the 16-bit one; it takes 4 of the separate layout's 5
+//! or 6 bytes per texel (mips included); and a dynamic material refuses it.
+
+mod common;
+
+use std::path::Path;
+
+use cobble::renderer::View;
+use cobble::scene::load::load_scene;
+use cobble::scene::Scene;
+use cobble::{Frame, Method, RenderOptions, Renderer};
+use cobble_truth::metrics::{evaluate, samples};
+use cobble_truth::HeightField;
+
+fn hardcase(name: &str) -> Scene {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("data/hardcases/{name}.toml"));
+    load_scene(&p).unwrap()
+}
+
+fn packed(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    for m in &mut s.materials {
+        m.params.packed = true;
+    }
+    s
+}
+
+fn opts(method: Method) -> RenderOptions {
+    RenderOptions {
+        width: 192,
+        height: 192,
+        method,
+        aov: true,
+        read_depth: true,
+        ..Default::default()
+    }
+}
+
+fn render(r: &mut Renderer, scene: &Scene, o: &RenderOptions) -> (Frame, u64) {
+    let mut p = r.prepare(scene, o).unwrap();
+    let f = r.render(&mut p, &View::of(scene), o).unwrap();
+    (f, p.texture_bytes())
+}
+
+/// An 8-bit height map packed is the separate layout bit for bit, for a
+/// ray-marching method and the exact tier, and takes less memory.
+#[test]
+fn packed_8_bit_equals_separate() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = hardcase("bits-8");
+    for method in [Method::PomSecant, Method::Exact] {
+        let (a, bytes_a) = render(&mut r, &scene, &opts(method));
+        let (b, bytes_b) = render(&mut r, &packed(&scene), &opts(method));
+        let what = method.name();
+        assert!(a.rgba8 == b.rgba8, "{what}: colour differs");
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert!(
+            bits(a.depth.as_ref().unwrap()) == bits(b.depth.as_ref().unwrap()),
+            "{what}: depth differs"
+        );
+        for (k, (ca, cb)) in a
+            .aov
+            .as_ref()
+            .unwrap()
+            .channels
+            .iter()
+            .zip(&b.aov.as_ref().unwrap().channels)
+            .enumerate()
+        {
+            assert!(
+                bits(ca) == bits(cb),
+                "{what}: AOV {} differs",
+                cobble::aov::CHANNELS[k]
+            );
+        }
+        // R8 height + RGBA8 normal (5 B/texel) against one RGBA8 (4).
+        assert!(
+            bytes_b < bytes_a,
+            "{bytes_b} B packed, {bytes_a} B separate"
+        );
+    }
+    common::assert_clean(&d);
+}
+
+/// A 16-bit height (the built-in cobblestone) packed holds it at 8 bits:
+/// against the exact reference of the field each layout holds (the 8-bit
+/// quantised one for packed), hits are as good: p99 within 0.05 texel and
+/// wrong-layer fraction within 0.2 points of the separate layout's.
+#[test]
+fn packed_16_bit_hits_satisfy_the_height_equation() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = Scene::plane();
+    let m = &scene.materials[0];
+    let ds = m.params.depth_scale as f64;
+    let field = HeightField::of_material(m);
+    let quantised = HeightField {
+        data: field
+            .data
+            .iter()
+            .map(|h| (h * 255.0).round() / 255.0)
+            .collect(),
+        ..field.clone()
+    };
+    let lod = m.params.lod_threshold - 1.0;
+    for method in [Method::PomSecant, Method::Exact] {
+        let (a, _) = render(&mut r, &scene, &opts(method));
+        let (b, _) = render(&mut r, &packed(&scene), &opts(method));
+        let ra = evaluate(&field, ds, &samples(a.aov.as_ref().unwrap(), 1.0, lod));
+        let rb = evaluate(&quantised, ds, &samples(b.aov.as_ref().unwrap(), 1.0, lod));
+        eprintln!(
+            "{}: separate p99 {:.4} wrong {:.4}; packed p99 {:.4} wrong {:.4} ({} px)",
+            method.name(),
+            ra.texel.p99,
+            ra.wrong_layer,
+            rb.texel.p99,
+            rb.wrong_layer,
+            rb.pixels
+        );
+        assert!(rb.pixels > 2000, "{} pixels", rb.pixels);
+        assert!(rb.texel.p99 <= ra.texel.p99 + 0.05, "p99 {}", rb.texel.p99);
+        assert!(
+            rb.wrong_layer <= ra.wrong_layer + 0.002,
+            "wrong {}",
+            rb.wrong_layer
+        );
+    }
+    common::assert_clean(&d);
+}
+
+/// `packed` with a dynamic height field is an error naming the field.
+#[test]
+fn packed_dynamic_is_refused() {
+    let dir = std::env::temp_dir().join(format!("cobble-packed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(
+        &path,
+        "[camera]\nposition = [0, 1, 1]\ntarget = [0, 0, 0]\n\
+         [materials.m]\npacked = true\n[materials.m.dynamic]\nsize = 64\n\
+         [[materials.m.dynamic.waves]]\namplitude = 0.1\nwavelength = 0.5\ndirection = [1, 0]\nspeed = 1\n\
+         [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let err = load_scene(&path).err().expect("refused").to_string();
+    assert!(err.contains("materials.m.packed"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
