@@ -147,7 +147,7 @@ fn packed_dynamic_is_refused() {
          [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n",
     )
     .unwrap();
-    let err = load_scene(&path).err().expect("refused").to_string();
+    let err = load_scene(&path).expect_err("refused").to_string();
     assert!(err.contains("materials.m.packed"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
