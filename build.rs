@@ -47,21 +47,7 @@ fn material_variants() -> Vec<Job> {
                     if depth { "_depth" } else { "" },
                     if aov { "_aov" } else { "" }
                 );
-                let mut defs: Vec<(String, String)> = METHODS
-                    .iter()
-                    .enumerate()
-                    .map(|(i, row)| (row.1.to_string(), i.to_string()))
-                    .collect();
-                defs.extend(
-                    [
-                        ("METHOD", m.to_string()),
-                        ("REFINE_MODE", format!("REFINE_{}", refine.to_uppercase())),
-                        ("PIXEL_DEPTH", (depth as u32).to_string()),
-                        ("AOV", (aov as u32).to_string()),
-                    ]
-                    .into_iter()
-                    .map(|(k, v)| (k.to_string(), v)),
-                );
+                let defs = variant_defs(m, refine, depth, aov, false);
                 v.push(("material.frag".to_string(), file, defs));
             }
         }
@@ -72,22 +58,7 @@ fn material_variants() -> Vec<Job> {
         if !writes_depth && m != 0 {
             continue;
         }
-        let mut defs: Vec<(String, String)> = METHODS
-            .iter()
-            .enumerate()
-            .map(|(i, row)| (row.1.to_string(), i.to_string()))
-            .collect();
-        defs.extend(
-            [
-                ("METHOD", m.to_string()),
-                ("REFINE_MODE", format!("REFINE_{}", refine.to_uppercase())),
-                ("PIXEL_DEPTH", (*writes_depth as u32).to_string()),
-                ("AOV", "0".to_string()),
-                ("SHADOW_CASTER", "1".to_string()),
-            ]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v)),
-        );
+        let defs = variant_defs(m, refine, *writes_depth, false, true);
         v.push((
             "material.frag".to_string(),
             format!("material_{}_caster", name.replace('-', "_")),
@@ -95,6 +66,34 @@ fn material_variants() -> Vec<Job> {
         ));
     }
     v
+}
+
+/// The defines of one variant: every method's named define, `METHOD`, its
+/// refinement, the depth write, the AOVs and the shadow caster.
+fn variant_defs(
+    m: usize,
+    refine: &str,
+    depth: bool,
+    aov: bool,
+    caster: bool,
+) -> Vec<(String, String)> {
+    let mut defs: Vec<(String, String)> = METHODS
+        .iter()
+        .enumerate()
+        .map(|(i, row)| (row.1.to_string(), i.to_string()))
+        .collect();
+    defs.extend(
+        [
+            ("METHOD", m.to_string()),
+            ("REFINE_MODE", format!("REFINE_{}", refine.to_uppercase())),
+            ("PIXEL_DEPTH", (depth as u32).to_string()),
+            ("AOV", (aov as u32).to_string()),
+            ("SHADOW_CASTER", (caster as u32).to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v)),
+    );
+    defs
 }
 
 fn main() {

@@ -332,24 +332,12 @@ pub(crate) fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
     cmd.barrier(image, last);
 }
 
-/// Set-0 layout of `pack.comp`.
-const PACK_BINDINGS: [Binding; 3] = [
-    Binding {
-        binding: 0,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 1,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 2,
-        kind: BindingKind::StorageImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-];
+/// Set-0 layout of `pack.comp`: height and normal sampled, the packed
+/// level written (the first three bindings of the dynamic update's).
+const PACK_BINDINGS: [Binding; 3] = {
+    let d = crate::dynamic::DYNAMIC_BINDINGS;
+    [d[0], d[1], d[2]]
+};
 
 /// Records the packed texture of `material` (`glsl/pack.comp`): RGBA8, the
 /// normal's RGB and the height's stored value in alpha, full mips, ending

@@ -536,9 +536,14 @@ impl Sampler {
             } else {
                 0.0
             });
-        // SAFETY: valid create info; anisotropy was enabled at device creation.
+        // Anisotropy was enabled at device creation.
+        Self::create(device, name, &info)
+    }
+
+    fn create(device: &Device, name: &str, info: &vk::SamplerCreateInfo) -> Result<Self> {
+        // SAFETY: a valid create info (the callers' settings are supported).
         let raw =
-            unsafe { device.shared.raw.create_sampler(&info, None) }.call("vkCreateSampler")?;
+            unsafe { device.shared.raw.create_sampler(info, None) }.call("vkCreateSampler")?;
         device.shared.set_name(raw, name);
         Ok(Sampler {
             shared: device.shared.clone(),
@@ -562,14 +567,7 @@ impl Sampler {
             .compare_op(vk::CompareOp::LESS_OR_EQUAL)
             .min_lod(0.0)
             .max_lod(0.0);
-        // SAFETY: valid create info.
-        let raw =
-            unsafe { device.shared.raw.create_sampler(&info, None) }.call("vkCreateSampler")?;
-        device.shared.set_name(raw, name);
-        Ok(Sampler {
-            shared: device.shared.clone(),
-            raw,
-        })
+        Self::create(device, name, &info)
     }
 
     /// The raw sampler handle.
