@@ -301,6 +301,14 @@ float first_root(float A, float B, float C, float smax) {
     return -1.0;
 }
 
+// The level a traversal starts at: the smallest whose nodes span the ray's
+// extent `cells` (in cells, the larger axis) — one more than log2 of it —
+// so a short ray does not descend from the root first. Any start level is
+// correct (the node holding the start cell is visited, exits ascend).
+int start_level(float cells, int top) {
+    return clamp(int(ceil(log2(max(cells, 1.0)))) + 1, 0, top);
+}
+
 struct ExactHit {
     float depth;  // d at the hit
     float steps;  // traversal iterations (node visits)
@@ -327,7 +335,7 @@ ExactHit exact_cast(vec2 uv0, vec2 p) {
     r.depth = 0.0;
     float k = max(max(abs(D.x), abs(D.y)), 1.0);   // s scale: sigma = s k
     ivec2 cell = ivec2(floor(P0));
-    int level = top;
+    int level = start_level(k, top);
     float t = 0.0;
     for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
         r.steps += 1.0;
@@ -402,7 +410,7 @@ float exact_shadow(vec2 uv_hit, float d0, vec3 L, inout float steps) {
     int top = textureQueryLevels(maxmip_tex) - 1;
     const float tol = 2e-5;
     ivec2 cell = ivec2(floor(P0));
-    int level = top;
+    int level = start_level(max(abs(D.x), abs(D.y)) * d0, top);
     float t = 0.0;
     for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
         steps += 1.0;
