@@ -657,13 +657,21 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
     for scene in scenes_of(rows) {
         let rs: Vec<&Row> = rows.iter().filter(|r| r.scene == scene).collect();
         let front = pareto(&rs);
-        let fastest = rs
-            .iter()
-            .map(|r| r.gpu_ms)
-            .fold(f64::INFINITY, f64::min)
-            .max(1e-9);
+        // Time as a ratio to bump in the same run (to the fastest row
+        // when bump was not run).
+        let bump = rs.iter().find(|r| r.method == Method::Bump);
+        let (base, unit) = match bump {
+            Some(b) => (b.gpu_ms.max(1e-9), "bump"),
+            None => (
+                rs.iter()
+                    .map(|r| r.gpu_ms)
+                    .fold(f64::INFINITY, f64::min)
+                    .max(1e-9),
+                "fastest",
+            ),
+        };
         md.push_str(&format!(
-            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | samples | time (× fastest) | update (ms) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "## {scene}\n\n![pareto](pareto-{scene}.svg)\n\n| method | samples | time (× {unit}) | update (ms) | steps | texel p50 | p95 | p99 | max | wrong layer | depth p99 | vis. err | FLIP | front |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         ));
         for (i, r) in rs.iter().enumerate() {
             let e = &r.report;
@@ -671,7 +679,7 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
                 "| {} | {} | {:.2} | {} | {:.1} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2}% | {:.4} | {:.3} | {:.4} | {} |\n",
                 r.method.name(),
                 r.samples,
-                r.gpu_ms / fastest,
+                r.gpu_ms / base,
                 // Empty for a static scene (no update recorded).
                 if r.update_ms > 0.0 {
                     format!("{:.3}", r.update_ms)
