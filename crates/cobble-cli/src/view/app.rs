@@ -254,6 +254,7 @@ impl App<'_> {
         self.camera.follow(&self.scene.camera_at(t));
         let mut view = View::at(self.scene, t);
         view.camera = self.camera.camera();
+        view.exposure = self.params.exposure;
         // The drag steers the first directional light.
         let sun = view
             .lights

@@ -82,7 +82,9 @@ pub fn probe_params(args: &ViewArgs, scene: &cobble::scene::Scene) -> panel::Par
         .iter()
         .map(|m| (m.name.clone(), m.params.clone()))
         .collect();
-    panel::Params::new(args.method, args.quality, materials, scene.duration())
+    let mut params = panel::Params::new(args.method, args.quality, materials, scene.duration());
+    params.exposure = scene.exposure;
+    params
 }
 
 /// Where the validation log of the run goes (set once the instance exists).

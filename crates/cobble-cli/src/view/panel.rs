@@ -22,6 +22,9 @@ pub struct Params {
     pub method: Method,
     pub quality: Quality,
     pub debug_view: u32,
+    /// Scale of the linear radiance before the tone map (starts at the
+    /// scene's `exposure`).
+    pub exposure: f32,
     /// (name, parameters) per material, scene order.
     pub materials: Vec<(String, MaterialParams)>,
     pub paused: bool,
@@ -76,6 +79,7 @@ impl Params {
             method,
             quality,
             debug_view: 0,
+            exposure: 1.0,
             materials,
             paused: false,
             time: 0.0,
@@ -117,7 +121,7 @@ impl Params {
     }
 
     /// Applies `key=value` as a panel edit. Keys: `method`, `quality`,
-    /// `debug_view` (index or name), `paused`, `time`, `speed`, `panel`,
+    /// `debug_view` (index or name), `exposure`, `paused`, `time`, `speed`, `panel`,
     /// and material parameters `[MATERIAL.]PARAM` (all materials without a
     /// name): `depth_scale`, `n_min`, `n_max`, `lod_threshold`,
     /// `lod_band`, `shadow_softening`, `shadows`, `pixel_depth`,
@@ -160,6 +164,11 @@ impl Params {
                         .filter(|v| (*v as usize) < DEBUG_VIEWS.len())
                         .ok_or_else(|| bad(&format!("expected one of {DEBUG_VIEWS:?}")))?,
                 }
+            }
+            "exposure" => {
+                self.exposure = Some(float()?)
+                    .filter(|e| *e > 0.0 && *e <= 64.0)
+                    .ok_or_else(|| bad("must be in (0, 64]"))?
             }
             "paused" => self.paused = boolean()?,
             "panel" => self.show_panel = boolean()?,
@@ -258,6 +267,11 @@ impl Params {
                     ui.selectable_value(&mut self.debug_view, i as u32, *v);
                 }
             });
+        ui.add(
+            egui::Slider::new(&mut self.exposure, 0.05..=16.0)
+                .logarithmic(true)
+                .text("exposure"),
+        );
     }
 
     fn animation_ui(&mut self, ui: &mut egui::Ui) {
@@ -376,6 +390,8 @@ mod tests {
         assert_eq!(p.method.name(), "pom");
         p.set("debug_view", "steps").unwrap();
         assert_eq!(p.debug_view, 2);
+        p.set("exposure", "2.5").unwrap();
+        assert_eq!(p.exposure, 2.5);
     }
 
     #[test]
@@ -389,6 +405,8 @@ mod tests {
             ("method", "magic"),
             ("debug_view", "9"),
             ("shadows", "maybe"),
+            ("exposure", "0"),
+            ("exposure", "100"),
         ] {
             let e = p.set(k, v).unwrap_err();
             assert!(e.contains(k), "{e}");
