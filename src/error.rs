@@ -32,6 +32,16 @@ pub enum RenderError {
         /// Why the device refused the image.
         error: Box<cobble_vk::VkError>,
     },
+    /// A scene setting asks for more than the device allows (a shadow-map
+    /// atlas larger than `maxImageDimension2D`); `field` is the scene field
+    /// to change.
+    #[error("`{field}`: {message}")]
+    Limit {
+        /// The scene field, e.g. `shadows.size`.
+        field: String,
+        /// What the device allows and what was asked.
+        message: String,
+    },
     /// The scene is inconsistent or needs what the device or the shaders
     /// lack (e.g. an object naming a missing material).
     #[error("scene: {0}")]

@@ -106,10 +106,13 @@ impl ShadowAtlas {
         };
         let max = device.adapter().max_image_dimension_2d;
         if w > max || h > max {
-            return Err(RenderError::Scene(format!(
-                "shadows.size: {tiles} shadow-map tiles of {tile}² need a {w}×{h} atlas, larger \
-                 than this device's {max} (use a smaller size or fewer cascades)"
-            )));
+            return Err(RenderError::Limit {
+                field: "shadows.size".into(),
+                message: format!(
+                    "{tiles} shadow-map tiles of {tile}² need a {w}×{h} atlas, larger than this \
+                     device's {max} (use a smaller size or fewer cascades)"
+                ),
+            });
         }
         let image = Image::new(
             device,

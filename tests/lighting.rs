@@ -610,3 +610,23 @@ fn light_layout_is_checked() {
     assert!(err.to_string().contains("16"), "{err}");
     common::assert_clean(&d);
 }
+
+/// Shadow-map tiles that make an atlas larger than the device's
+/// `maxImageDimension2D` are refused with an error naming `shadows.size`,
+/// whatever the device's limit.
+#[test]
+fn oversized_atlas_names_the_field() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let max = d.adapter().max_image_dimension_2d;
+    let mut scene = plane_with(vec![sun(Vec3::Y), sun(Vec3::new(0.3, 1.0, 0.2))]);
+    // Two lights × 2 cascades: a 2 × 2 grid of tiles wider than the limit.
+    scene.shadows.cascades = 2;
+    scene.shadows.size = Some(max / 2 + 1);
+    let err = r.prepare(&scene, &hdr(32)).err().expect("refused");
+    assert!(
+        matches!(&err, cobble::RenderError::Limit { field, .. } if field == "shadows.size"),
+        "{err}"
+    );
+    common::assert_clean(&d);
+}

@@ -303,9 +303,11 @@ fn is_input_error(e: &anyhow::Error) -> bool {
                 Some(VkError::ImageLimit { .. })
             )
             || match c.downcast_ref::<cobble::RenderError>() {
-                Some(cobble::RenderError::Material { .. } | cobble::RenderError::Option { .. }) => {
-                    true
-                }
+                Some(
+                    cobble::RenderError::Material { .. }
+                    | cobble::RenderError::Option { .. }
+                    | cobble::RenderError::Limit { .. },
+                ) => true,
                 Some(cobble::RenderError::Texture { error, .. }) => {
                     matches!(**error, VkError::ImageLimit { .. })
                 }

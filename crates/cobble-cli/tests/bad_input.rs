@@ -353,3 +353,51 @@ fn bad_dynamic_height_sources() {
         expect_error(name, &with(table), &[needle]);
     }
 }
+
+/// Lights and shadow settings: wrong kinds, keys of another kind, too many
+/// lights and out-of-range values name the field and exit 2 with no
+/// output (an atlas larger than the device: `tests/lighting.rs`; the CLI
+/// treats its `RenderError::Limit` as an input error).
+#[test]
+fn bad_lights_and_shadow_settings() {
+    let light = |l: &str| GOOD.replace("[[lights]]\ndirection = [0.0, 1.0, 0.2]\n", l);
+    let many: String = (0..17)
+        .map(|_| "[[lights]]\ndirection = [0.0, 1.0, 0.2]\n")
+        .collect();
+    let cases = [
+        (
+            "light_kind.toml",
+            light("[[lights]]\nkind = \"area\"\ndirection = [0.0, 1.0, 0.2]\n"),
+            "lights[0].kind",
+        ),
+        (
+            "light_foreign_key.toml",
+            light("[[lights]]\nkind = \"point\"\nposition = [0.0, 1.0, 0.0]\nrange = 2.0\ndirection = [0.0, 1.0, 0.0]\n"),
+            "lights[0].direction",
+        ),
+        (
+            "light_range.toml",
+            light("[[lights]]\nkind = \"point\"\nposition = [0.0, 1.0, 0.0]\nrange = -1.0\n"),
+            "lights[0].range",
+        ),
+        (
+            "light_cone.toml",
+            light("[[lights]]\nkind = \"spot\"\nposition = [0.0, 1.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nrange = 3.0\ninner_angle = 40\nouter_angle = 30\n"),
+            "lights[0].inner_angle",
+        ),
+        ("light_count.toml", light(&many), "lights"),
+        (
+            "exposure.toml",
+            format!("exposure = 0.0\n{GOOD}"),
+            "exposure",
+        ),
+        (
+            "cascades.toml",
+            format!("{GOOD}\n[shadows]\ncascades = 7\n"),
+            "shadows.cascades",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        expect_error(name, &text, &[needle]);
+    }
+}
