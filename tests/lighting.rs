@@ -630,3 +630,83 @@ fn oversized_atlas_names_the_field() {
     );
     common::assert_clean(&d);
 }
+
+/// Casting with the displaced depth, seen on a receiver: a flat sphere
+/// half-sunk into a deep relief floor under a low light (8.7° elevation),
+/// viewed from the light's side. On the sphere's lit face below the
+/// relief's crests (the polygon), the map says shadow where the light ray
+/// from the point hits the height field (`cobble-truth`, its exact walk)
+/// and light where it leaves through a valley: at least 95% of the pixels
+/// whose answer is robust (the same at ±0.03 depth) agree — measured 436
+/// of 439, 28 of them shadowed. A flat-plane caster would shadow all of
+/// them; the truth lights at least a fifth and shadows at least ten.
+#[test]
+fn relief_casts_its_profile_onto_a_sunk_sphere() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let toward = Vec3::new(-0.98, 0.15, 0.05).normalize();
+    let ds = 0.1f32;
+    let mut scene = floor(ds, toward);
+    scene.camera.position = Vec3::new(-1.6, 0.45, 0.35);
+    scene.camera.target = Vec3::new(0.15, -0.05, 0.0);
+    let (c, radius) = (Vec3::new(0.2, 0.05, 0.0), 0.3);
+    let mut flat = scene.materials[0].clone();
+    flat.name = "sphere".into();
+    flat.params.depth_scale = 0.0;
+    flat.params.shadows = false;
+    scene.materials.push(flat);
+    scene.objects.push(Object {
+        name: "sphere".into(),
+        mesh: Mesh::shape(Shape::Sphere, 1.0),
+        material: 1,
+        transform: Mat4::from_scale_rotation_translation(
+            Vec3::splat(radius),
+            glam::Quat::IDENTITY,
+            c,
+        ),
+        uv_max: 1.0,
+        motion: None,
+    });
+    let opts = RenderOptions {
+        aov: true,
+        debug_view: 4,
+        ..hdr(256)
+    };
+    let f = render(&mut r, &scene, &opts);
+    let field = HeightField::of_material(&scene.materials[0]);
+    let object = f.aov.as_ref().unwrap().channel("object").unwrap().to_vec();
+    let points = world_points(&scene, &f);
+    let l = [toward.x as f64, toward.z as f64, toward.y as f64];
+    let (mut robust, mut agree, mut truth_lit) = (0, 0, 0);
+    for (k, p) in points.iter().enumerate() {
+        let Some(p) = p else { continue };
+        let n = (*p - c).normalize();
+        if object[k] != 2.0 || p.y > -0.005 || n.dot(toward) < 0.2 {
+            continue;
+        }
+        let uv = [(p.x as f64 + 1.0) / 2.0, (p.z as f64 + 1.0) / 2.0];
+        let depth = -p.y as f64 / (ds as f64 * 2.0);
+        let vis = |dd: f64| field.visible_checked(uv, (depth + dd).clamp(0.0, 1.0), l, ds as f64);
+        let (a, lo, hi) = (vis(0.0), vis(-0.03), vis(0.03));
+        if a.is_none() || a != lo || a != hi {
+            continue;
+        }
+        let lit = a.unwrap();
+        robust += 1;
+        truth_lit += lit as usize;
+        agree += (lit == (radiance(&f, k)[0] >= 0.5)) as usize;
+    }
+    eprintln!("{robust} robust sphere pixels below the crests: {agree} agree, {truth_lit} lit by the truth");
+    assert!(robust > 200, "{robust} pixels");
+    assert!(agree * 100 >= robust * 95, "{agree} of {robust} agree");
+    assert!(
+        truth_lit * 5 >= robust,
+        "the truth lights {truth_lit} of {robust}"
+    );
+    assert!(
+        robust - truth_lit >= 10,
+        "the truth shadows {} of {robust}",
+        robust - truth_lit
+    );
+    common::assert_clean(&d);
+}
