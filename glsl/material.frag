@@ -58,7 +58,7 @@ vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
 
 // The displaced point on the view ray for depth d_eff: tangent-space length
 // d*s/V.z in UV units, converted to world with this triangle's world-per-UV
-// scale. d_eff = 0 gives v_world itself.
+// scale `wpu`. d_eff = 0 gives v_world itself.
 // World units per UV unit on this triangle (from the derivatives).
 float world_per_uv(vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
     float area_w = length(cross(dpx, dpy));
@@ -66,9 +66,9 @@ float world_per_uv(vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
     return area_uv > 1e-30 ? sqrt(area_w / area_uv) : 0.0;
 }
 
-vec3 displaced_point(float d_eff, vec3 V, vec3 Vw, vec2 dx, vec2 dy, vec3 dpx, vec3 dpy) {
+vec3 displaced_point(float d_eff, vec3 V, vec3 Vw, float wpu) {
     if (!(d_eff > 0.0)) return v_world;
-    float t = u.depth_scale * d_eff / V.z * world_per_uv(dx, dy, dpx, dpy);
+    float t = u.depth_scale * d_eff / V.z * wpu;
     return v_world - Vw * t;
 }
 
@@ -115,7 +115,8 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
         discard;
     }
 
-    vec3 P = displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy);
+    float wpu = world_per_uv(dx, dy, dpx, dpy);
+    vec3 P = displaced_point(d_eff, V, Vw, wpu);
     vec3 n = decode_normal(uv, dx, dy);
     vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
     vec3 diffuse = vec3(u.ambient);
@@ -156,7 +157,7 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             vec3 R = FLAT_RECEIVER ? v_world : P;
             if (!FLAT_RECEIVER && d_eff > 0.0) {
                 float rise = u.depth_scale * d_eff / max(L.z, 0.1);
-                R += Lw * (rise * world_per_uv(dx, dy, dpx, dpy));
+                R += Lw * (rise * wpu);
             }
             // Biased along the polygon's normal: the reference plane, the
             // relief's top, is the surface around the point read.
@@ -300,7 +301,7 @@ void main() {
         discard;
     }
 #if PIXEL_DEPTH
-    gl_FragDepth = pass_depth(displaced_point(d_eff, V, Vw, dx, dy, dpx, dpy), d_eff);
+    gl_FragDepth = pass_depth(displaced_point(d_eff, V, Vw, world_per_uv(dx, dy, dpx, dpy)), d_eff);
 #endif
 #else
     if (w > 0.0) {
