@@ -212,8 +212,6 @@ pub fn cascade_view(
     scene: &Bounds,
 ) -> TileView {
     let fwd = (camera.target - camera.position).normalize_or(Vec3::NEG_Z);
-    let right = fwd.cross(camera.up).normalize_or(Vec3::X);
-    let up = right.cross(fwd);
     let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
     let tx = ty * aspect;
     // The slice's bounding sphere: centred on the axis where it is
@@ -227,7 +225,6 @@ pub fn cascade_view(
     // Rounded up so the extent does not jitter with rounding.
     let radius = (radius * 16.0).ceil() / 16.0;
     let centre = camera.position + fwd * zc;
-    let _ = up;
 
     // Light basis from the direction only; the centre snapped to texels in it.
     let dir = toward.normalize_or(Vec3::Y);

@@ -36,6 +36,16 @@ fn assert_host_clean(host: &Host) {
     );
 }
 
+/// The host's log is clean, and stays clean when the host destroys its
+/// device and instance (the layer names any object cobble leaked there).
+fn assert_clean_through_teardown(host: Host) {
+    assert_host_clean(&host);
+    let log = host.log.clone();
+    drop(host);
+    let (e, w) = log.counts();
+    assert_eq!((e, w), (0, 0), "at teardown:\n{}", log.report());
+}
+
 /// The example's frame matches its golden, and the box is cut by the
 /// relief, not by the flat plane. Per box pixel the test knows the box's
 /// depth (the engine's frame without cobble), the relief's displaced
@@ -132,11 +142,7 @@ fn relief_cuts_the_engines_box() {
     common::assert_clean(cobble.renderer.device());
     drop((flat_prepared, cobble));
     host.device_still_usable().unwrap();
-    assert_host_clean(&host);
-    let log = host.log.clone();
-    drop(host);
-    let (e, w) = log.counts();
-    assert_eq!((e, w), (0, 0), "at teardown:\n{}", log.report());
+    assert_clean_through_teardown(host);
 }
 
 /// Wrapping the engine's device and dropping the wrappers destroys only
@@ -162,11 +168,7 @@ fn borrowed_device_leaves_the_engines_device_alone() {
     host.device_still_usable().unwrap();
     let again = frame(&host, None, true).unwrap();
     assert!(again.depth.iter().any(|z| *z < 1.0), "the engine draws on");
-    assert_host_clean(&host);
-    let log = host.log.clone();
-    drop(host);
-    let (e, w) = log.counts();
-    assert_eq!((e, w), (0, 0), "at teardown:\n{}", log.report());
+    assert_clean_through_teardown(host);
 }
 
 /// Without debug utils on the engine's instance cobble uses none (no

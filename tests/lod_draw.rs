@@ -28,27 +28,6 @@ fn opts(method: Method) -> RenderOptions {
     }
 }
 
-/// Bit-exact comparison of colour, depth and every AOV channel.
-fn assert_same(a: &Frame, b: &Frame, what: &str) {
-    assert!(a.rgba8 == b.rgba8, "{what}: colour differs");
-    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    let (da, db) = (a.depth.as_ref().unwrap(), b.depth.as_ref().unwrap());
-    let differing = da
-        .iter()
-        .zip(db)
-        .filter(|(x, y)| x.to_bits() != y.to_bits())
-        .count();
-    assert_eq!(differing, 0, "{what}: depth differs at {differing} pixels");
-    let (aa, ab) = (a.aov.as_ref().unwrap(), b.aov.as_ref().unwrap());
-    for (k, (ca, cb)) in aa.channels.iter().zip(&ab.channels).enumerate() {
-        assert!(
-            bits(ca) == bits(cb),
-            "{what}: AOV channel {} differs",
-            cobble::aov::CHANNELS[k]
-        );
-    }
-}
-
 /// Renders `view` with the draw-level LOD off and on; returns both frames
 /// and the stats of the frame with it on.
 fn off_and_on(
@@ -87,7 +66,7 @@ fn draw_lod_keeps_the_picture() {
         let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
         let (off, on, stats) =
             off_and_on(&mut r, &mut p, &View::of(&scene), Method::default_method());
-        assert_same(&off, &on, name);
+        common::assert_same_frame(&off, &on, name);
         eprintln!("{name}: {stats:?}");
     }
     common::assert_clean(&d);
@@ -105,7 +84,7 @@ fn every_method_matches_bump_beyond_the_band() {
     let view = View::of(&scene);
     for &method in Method::ALL.iter().filter(|&&m| m != Method::Bump) {
         let (off, on, stats) = off_and_on(&mut r, &mut p, &view, method);
-        assert_same(&off, &on, method.name());
+        common::assert_same_frame(&off, &on, method.name());
         assert!(
             stats.bump_chunks > stats.outside_chunks,
             "{}: {stats:?}",
@@ -132,7 +111,7 @@ fn dolly_through_the_band() {
         view.camera.position = dir * dist;
         view.camera.target = Vec3::ZERO;
         let (off, on, stats) = off_and_on(&mut r, &mut p, &view, Method::default_method());
-        assert_same(&off, &on, &format!("distance {dist}"));
+        common::assert_same_frame(&off, &on, &format!("distance {dist}"));
         let seen = stats.chunks - stats.outside_chunks;
         fractions.push((stats.bump_chunks - stats.outside_chunks) as f32 / seen as f32);
     }
@@ -183,7 +162,7 @@ fn chunked_mesh_renders_as_unchunked() {
         let view = View::of(&scene);
         let a = r.render(&mut chunked, &view, &o).unwrap();
         let b = r.render(&mut whole, &view, &o).unwrap();
-        assert_same(&a, &b, name);
+        common::assert_same_frame(&a, &b, name);
     }
     common::assert_clean(&d);
 }

@@ -56,28 +56,7 @@ fn packed_8_bit_equals_separate() {
     for method in [Method::PomSecant, Method::Exact] {
         let (a, bytes_a) = render(&mut r, &scene, &opts(method));
         let (b, bytes_b) = render(&mut r, &packed(&scene), &opts(method));
-        let what = method.name();
-        assert!(a.rgba8 == b.rgba8, "{what}: colour differs");
-        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert!(
-            bits(a.depth.as_ref().unwrap()) == bits(b.depth.as_ref().unwrap()),
-            "{what}: depth differs"
-        );
-        for (k, (ca, cb)) in a
-            .aov
-            .as_ref()
-            .unwrap()
-            .channels
-            .iter()
-            .zip(&b.aov.as_ref().unwrap().channels)
-            .enumerate()
-        {
-            assert!(
-                bits(ca) == bits(cb),
-                "{what}: AOV {} differs",
-                cobble::aov::CHANNELS[k]
-            );
-        }
+        common::assert_same_frame(&a, &b, method.name());
         // R8 height + RGBA8 normal (5 B/texel) against one RGBA8 (4).
         assert!(
             bytes_b < bytes_a,

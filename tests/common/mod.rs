@@ -205,3 +205,24 @@ pub fn check_height_equation_field(
     eprintln!("checked {checked} pixels, largest residual/tolerance {worst:.3}");
     checked
 }
+
+/// Bit-exact comparison of colour, depth and every AOV channel.
+pub fn assert_same_frame(a: &cobble::Frame, b: &cobble::Frame, what: &str) {
+    assert!(a.rgba8 == b.rgba8, "{what}: colour differs");
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (da, db) = (a.depth.as_ref().unwrap(), b.depth.as_ref().unwrap());
+    let differing = da
+        .iter()
+        .zip(db)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count();
+    assert_eq!(differing, 0, "{what}: depth differs at {differing} pixels");
+    let (aa, ab) = (a.aov.as_ref().unwrap(), b.aov.as_ref().unwrap());
+    for (k, (ca, cb)) in aa.channels.iter().zip(&ab.channels).enumerate() {
+        assert!(
+            bits(ca) == bits(cb),
+            "{what}: AOV channel {} differs",
+            cobble::aov::CHANNELS[k]
+        );
+    }
+}

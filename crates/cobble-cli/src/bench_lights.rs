@@ -11,6 +11,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
+use crate::bench::median;
 use crate::output::Staged;
 use cobble::renderer::View;
 use cobble::scene::{Light, Scene};
@@ -56,11 +57,6 @@ pub fn with_lights(scene: &Scene, n: usize) -> Scene {
         }))
         .collect();
     s
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Runs the sweep; prints the table and writes it under `out`.

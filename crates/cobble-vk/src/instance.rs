@@ -210,22 +210,28 @@ pub fn load_entry() -> Result<ash::Entry> {
     unsafe { ash::Entry::load() }.map_err(|e| VkError::NoLoader(e.to_string()))
 }
 
+/// Fails unless the loader of `entry` speaks Vulkan 1.3.
+fn check_loader_version(entry: &ash::Entry) -> Result<()> {
+    // SAFETY: plain query on a loaded entry.
+    let version = unsafe { entry.try_enumerate_instance_version() }
+        .call("vkEnumerateInstanceVersion")?
+        .unwrap_or(vk::API_VERSION_1_0);
+    if version < vk::API_VERSION_1_3 {
+        return Err(VkError::NoSuitableDevice(format!(
+            "the Vulkan loader is {}.{}, cobble needs 1.3",
+            vk::api_version_major(version),
+            vk::api_version_minor(version)
+        )));
+    }
+    Ok(())
+}
+
 impl Instance {
     /// Creates an instance. Fails with an install hint when the loader or
     /// the validation layer is missing.
     pub fn new(desc: &InstanceDesc) -> Result<Self> {
         let entry = load_entry()?;
-        // SAFETY: plain queries on a loaded entry.
-        let version = unsafe { entry.try_enumerate_instance_version() }
-            .call("vkEnumerateInstanceVersion")?
-            .unwrap_or(vk::API_VERSION_1_0);
-        if version < vk::API_VERSION_1_3 {
-            return Err(VkError::NoSuitableDevice(format!(
-                "the Vulkan loader is {}.{}, cobble needs 1.3",
-                vk::api_version_major(version),
-                vk::api_version_minor(version)
-            )));
-        }
+        check_loader_version(&entry)?;
         // SAFETY: plain query.
         let layers = unsafe { entry.enumerate_instance_layer_properties() }
             .call("vkEnumerateInstanceLayerProperties")?;
@@ -312,17 +318,7 @@ impl Instance {
         instance: ash::Instance,
         debug_utils: bool,
     ) -> Result<Self> {
-        // SAFETY: plain query on a loaded entry.
-        let version = unsafe { entry.try_enumerate_instance_version() }
-            .call("vkEnumerateInstanceVersion")?
-            .unwrap_or(vk::API_VERSION_1_0);
-        if version < vk::API_VERSION_1_3 {
-            return Err(VkError::NoSuitableDevice(format!(
-                "the Vulkan loader is {}.{}, cobble needs 1.3",
-                vk::api_version_major(version),
-                vk::api_version_minor(version)
-            )));
-        }
+        check_loader_version(&entry)?;
         let log = Arc::new(ValidationLog::default());
         let (utils, messenger) = if debug_utils {
             let utils = ash::ext::debug_utils::Instance::new(&entry, &instance);
