@@ -719,14 +719,19 @@ impl Renderer {
                 // The draw-level LOD of the caster pass: in an orthographic
                 // tile a chunk proved beyond the band casts its flat
                 // polygon, which is what the ray cast writes there.
-                let beyond = |c: &crate::chunks::Chunk| {
-                    !tv.perspective
-                        && crate::chunks::ortho_lod_lower_bound(c, &o.transform, tv.texel)
-                            >= band_end
-                };
+                let beyond: Vec<bool> = o
+                    .chunks
+                    .iter()
+                    .map(|c| {
+                        !tv.perspective
+                            && crate::chunks::ortho_lod_lower_bound(c, &o.transform, tv.texel)
+                                >= band_end
+                    })
+                    .collect();
                 for (p, flat_pass) in [(flat, true), (pipe, false)] {
                     let mut bound = false;
-                    for c in o.chunks.iter().filter(|c| beyond(c) == flat_pass) {
+                    let chunks = o.chunks.iter().zip(&beyond);
+                    for (c, _) in chunks.filter(|(_, b)| **b == flat_pass) {
                         if !bound {
                             bind_material(cmd, p, ub, tex, albedo, None);
                             cmd.push_constants(p, bytemuck::bytes_of(&pass));
