@@ -6,36 +6,11 @@
 // the frame's time, plus the stamp state, to which this frame's new presses
 // [press_begin, press_end) are applied in order first (state kept between
 // frames in an R32F storage image). Writes mip 0 of the height texture.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "interface_dynamic.glsl"
+#include "texel.glsl"
+layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
-layout(set = 0, binding = 0) uniform sampler2D rest_tex;
-layout(set = 0, binding = 1) uniform sampler2D footprint_tex;
-layout(set = 0, binding = 2, r32f) uniform image2D state_img;
-layout(set = 0, binding = 3, r32f) uniform writeonly image2D height_out;
-
-const int MAX_WAVES = 16;
-const int MAX_RIPPLES = 16;
-const int MAX_PRESSES = 512;
-
-layout(set = 0, binding = 4, std140) uniform Sources {
-    vec4 wave_a[MAX_WAVES];     // unit direction.xy, wavelength, amplitude
-    vec4 wave_b[MAX_WAVES];     // speed, phase
-    vec4 ripple_a[MAX_RIPPLES]; // centre.xy, start time, amplitude
-    vec4 ripple_b[MAX_RIPPLES]; // wavelength, speed, decay
-    vec4 press[MAX_PRESSES];    // centre.xy
-} src;
-
-layout(push_constant) uniform Push {
-    float time;
-    float base;       // rest height without a rest image
-    float pressure;   // depth a press moves toward
-    int flags;        // 1: rest image, 2: stamp, 4: rest wraps
-    vec2 stamp_size;  // footprint size in UV
-    int n_waves;
-    int n_ripples;
-    int press_begin;
-    int press_end;
-} pc;
 
 const float TAU = 6.28318530717958647692;
 
@@ -43,7 +18,7 @@ const float TAU = 6.28318530717958647692;
 vec2 torus(vec2 d) { return d - floor(d + 0.5); }
 
 float fetch(sampler2D t, ivec2 p, ivec2 size, bool wrap) {
-    p = wrap ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+    p = texel_address(p, size, wrap);
     return texelFetch(t, p, 0).r;
 }
 

@@ -1,37 +1,15 @@
-// lights.glsl: the frame's lights (binding 5, std140, mirrors
-// `LightUniforms` in src/lights.rs), their falloff and cone, the shadow-map
-// lookup and the tone map. See docs/lighting.md.
+// lights.glsl: the frame's lights (the `Lights` block of the generated
+// interface), their falloff and cone, the shadow-map lookup and the tone
+// map. See docs/lighting.md.
 
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 
 #include "common.glsl"
 
-const int MAX_LIGHTS = 16;
-const int MAX_TILES = 16;
-
-struct LightData {
-    vec4 position;   // xyz: world position (point, spot)
-    vec4 direction;  // xyz: toward the light (directional) or the cone's axis
-                     // (spot, from the light into the scene); w: range
-    vec4 radiance;   // rgb: colour * intensity, linear; w: first shadow-map tile
-    vec4 cone;       // x: cos(outer), y: 1 / (cos(inner) - cos(outer)); z: tiles
-};
-
-layout(set = 0, binding = 5, std140) uniform Lights {
-    LightData light[MAX_LIGHTS];
-    mat4 tile_matrix[MAX_TILES];  // world to (atlas u, atlas v, depth, w) of a tile
-    vec4 tile_rect[MAX_TILES];    // atlas UV of the tile: min.xy, max.xy
-    vec4 tile_texel[MAX_TILES];   // x: world size of a texel (ortho) or of a texel
-                                  // per unit of distance (perspective); y: 1 perspective
-    vec4 cascade_far;             // view depth where cascade k of a directional light ends
-    vec4 camera;                  // xyz: camera position; w: exposure
-    vec4 forward;                 // xyz: camera forward (unit); w: atlas texel (UV)
-    vec4 bias;                    // x: normal offset, y: offset toward the light, w: its slope
-                                  // factor (tile texels); z: PCF tap spacing (atlas texels)
-} lights;
-
-layout(set = 0, binding = 6) uniform sampler2DShadow shadow_atlas;
+// The block `Lights` (instance `lights`, mirrored by `LightUniforms`), its
+// `LightData` struct, MAX_LIGHTS, MAX_TILES and the `shadow_atlas`
+// binding come from the generated interface header (via common.glsl).
 
 bool light_bit(int mask, int i) {
     return ((mask >> i) & 1) != 0;

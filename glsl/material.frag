@@ -23,30 +23,19 @@
 #define SHADOW_CASTER 0
 #endif
 
-layout(set = 0, binding = 2) uniform sampler2D normal_tex;
-layout(set = 0, binding = 3) uniform sampler2D albedo_tex;
-
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec2 v_uv;
 layout(location = 2) in vec3 v_normal;
 layout(location = 3) in vec4 v_tangent;
 
-#if !SHADOW_CASTER
-layout(location = 0) out vec4 out_color;
-#endif
-#if AOV
-layout(location = 1) out vec4 out_aov0;   // entry.u, entry.v, ppd.u, ppd.v
-layout(location = 2) out vec4 out_aov1;   // hit.u, hit.v, hit.depth, visibility
-layout(location = 3) out vec4 out_aov2;   // lod, steps, coverage, object
-layout(location = 4) out vec4 out_aov3;   // light.x, light.y, light.z (tangent space), 0
-#endif
+// The colour output (not in a caster) and the AOV outputs with their
+// packing (`write_aovs`) come from the generated interface header.
 #if PIXEL_DEPTH
 layout(depth_greater) out float gl_FragDepth;
 #endif
 
-// Test-only (docs/lighting.md): look shadow maps up at the flat polygon
-// instead of the displaced point.
-layout(constant_id = 15) const bool FLAT_RECEIVER = false;
+// FLAT_RECEIVER (test-only, docs/lighting.md): shadow maps looked up at the
+// flat polygon instead of the displaced point.
 
 vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     vec3 n = textureGrad(normal_tex, uv, dx, dy).xyz * 2.0 - 1.0;
@@ -192,11 +181,24 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     gl_FragDepth = pass_depth(P, d_eff);
 #endif
 #if AOV
-    out_aov0 = vec4(uv0, ppd);
-    out_aov1 = vec4(uv, d_eff, vis0);
+    float aov[AOV_CHANNELS];
+    aov[AOV_ENTRY_U] = uv0.x;
+    aov[AOV_ENTRY_V] = uv0.y;
+    aov[AOV_PPD_U] = ppd.x;
+    aov[AOV_PPD_V] = ppd.y;
+    aov[AOV_HIT_U] = uv.x;
+    aov[AOV_HIT_V] = uv.y;
+    aov[AOV_HIT_DEPTH] = d_eff;
+    aov[AOV_VISIBILITY] = vis0;
+    aov[AOV_LOD] = lod;
+    aov[AOV_STEPS] = steps;
     // Coverage: a parallax material (depth_scale > 0) was shaded here.
-    out_aov2 = vec4(lod, steps, u.depth_scale > 0.0 ? 1.0 : 0.0, u.object_id);
-    out_aov3 = vec4(L0, 0.0);
+    aov[AOV_COVERAGE] = u.depth_scale > 0.0 ? 1.0 : 0.0;
+    aov[AOV_OBJECT] = u.object_id;
+    aov[AOV_LIGHT_X] = L0.x;
+    aov[AOV_LIGHT_Y] = L0.y;
+    aov[AOV_LIGHT_Z] = L0.z;
+    write_aovs(aov);
 #endif
 }
 #endif

@@ -6,22 +6,14 @@
 // clamp clamps) and height convention (stored as height, white = top): the
 // bilinear surface of a cell never rises above its corners, so the value is
 // conservative. Each level above holds the max of its four children.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "interface_maxmip.glsl"
+#include "texel.glsl"
+layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
-// Level 0: the height map (mip 0 read). Above: the level below (a view of
-// that one level).
-layout(set = 0, binding = 0) uniform sampler2D src_tex;
-layout(set = 0, binding = 1, r32f) uniform writeonly image2D dst;
-
-layout(push_constant) uniform Push {
-    int from_height;     // 1: level 0 from the height map; 0: reduce the level below
-    int height_is_depth; // 1: texel stores depth (black = top)
-    int wrap;            // 1: repeat, 0: clamp
-    int channel;         // level 0: the channel holding the height (0 r, 3 a: packed)
-} pc;
 
 float height_at(ivec2 p, ivec2 size) {
-    p = pc.wrap != 0 ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+    p = texel_address(p, size, pc.wrap != 0);
     float t = texelFetch(src_tex, p, 0)[pc.channel];
     return pc.height_is_depth != 0 ? 1.0 - t : t;
 }

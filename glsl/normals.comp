@@ -3,20 +3,14 @@
 // material's depth scale, written in the OpenGL convention (green toward
 // image-up) so it decodes like an artist's GL map. Central differences of
 // mip 0 with the material's addressing (wrap or clamp).
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "interface_normals.glsl"
+#include "texel.glsl"
+layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
-layout(set = 0, binding = 0) uniform sampler2D height_tex;
-layout(set = 0, binding = 1, rgba8) uniform writeonly image2D normal_out;
-
-layout(push_constant) uniform Push {
-    float depth_scale;   // UV units per unit of depth
-    int height_is_depth; // 1: texel stores depth (black = top)
-    int wrap;            // 1: repeat, 0: clamp
-    int pad;
-} pc;
 
 float h_at(ivec2 p, ivec2 size) {
-    p = pc.wrap != 0 ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+    p = texel_address(p, size, pc.wrap != 0);
     float t = texelFetch(height_tex, p, 0).r;
     return pc.height_is_depth != 0 ? 1.0 - t : t;
 }

@@ -3,11 +3,11 @@
 // normal map's RGB and the height map's stored value (its convention
 // unchanged) in the alpha of one RGBA8 texture, mip 0; the mips are blitted
 // after, which averages the heights as the separate height's mips do.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "interface_pack.glsl"
+#include "texel.glsl"
+layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
-layout(set = 0, binding = 0) uniform sampler2D height_tex;
-layout(set = 0, binding = 1) uniform sampler2D normal_tex;
-layout(set = 0, binding = 2, rgba8) uniform writeonly image2D packed_out;
 
 void main() {
     ivec2 size = imageSize(packed_out);

@@ -13,8 +13,6 @@
 
 #include "common.glsl"
 
-layout(set = 0, binding = 1) uniform sampler2D height_tex;
-
 const int MAX_STEPS = 256;
 const float EPS = 1e-6;
 
@@ -182,7 +180,7 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
     int taps = int(clamp(ceil(texels), 4.0, float(SHADOW_TAPS_MAX)));
     float r = max(u.shadow_softening, 1e-3);
     float excess = -r;
-    for (int k = 1; k <= 64; ++k) {
+    for (int k = 1; k <= SHADOW_TAPS_MAX_RANGE_MAX; ++k) {
         if (k > taps) break;
         float f = float(k) / float(taps);
         float ray_d = d0 * (1.0 - f);
@@ -205,15 +203,14 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
 // "The exact tier".
 #if METHOD == METHOD_EXACT || METHOD == METHOD_EXACT_SOFT
 #define EXACT_TIER 1
-layout(set = 0, binding = 4) uniform sampler2D maxmip_tex;
 
 // Traversal iterations (node visits) one ray may take; reaching it is a
 // defined fallback (see exact_cast), counted in `steps`.
 const int EXACT_MAX_ITERS = 1024;
 
-// p wrapped (repeat) or clamped to [0, size).
+// p wrapped (repeat) or clamped to [0, size) by the material's addressing.
 ivec2 address(ivec2 p, ivec2 size) {
-    return WRAP ? (p % size + size) % size : clamp(p, ivec2(0), size - 1);
+    return texel_address(p, size, WRAP);
 }
 
 // Height (white = top) of texel p of mip 0 under the material's addressing.
@@ -309,6 +306,35 @@ int start_level(float cells, int top) {
     return clamp(int(ceil(log2(max(cells, 1.0)))) + 1, 0, top);
 }
 
+// One node of a traversal: the node at `level` holding `cell`, its first
+// level-0 cell `lo` and side `span`, its max height `m`, and the ray
+// parameters `tex`, `tey` where P0 + D t reaches its far x and y faces.
+struct Node {
+    ivec2 lo;
+    int span;
+    float m;
+    float tex;
+    float tey;
+};
+
+Node visit_node(ivec2 cell, int level, vec2 P0, vec2 D) {
+    Node n;
+    ivec2 node = floor_shift(cell, level);
+    n.span = 1 << level;
+    n.lo = node * n.span;
+    n.m = node_max(node, level);
+    vec2 bound = vec2(D.x >= 0.0 ? n.lo.x + n.span : n.lo.x, D.y >= 0.0 ? n.lo.y + n.span : n.lo.y);
+    n.tex = D.x != 0.0 ? (bound.x - P0.x) / D.x : 1e30;
+    n.tey = D.y != 0.0 ? (bound.y - P0.y) / D.y : 1e30;
+    return n;
+}
+
+// Leaves node `n` at ray parameter t: the cell just past it, one level up.
+void leave_node(Node n, vec2 P0, vec2 D, float t, int top, inout ivec2 cell, inout int level) {
+    cell = cell_beyond(P0 + D * t, D, cell, n.lo, n.span, n.tex <= n.tey);
+    level = min(level + 1, top);
+}
+
 struct ExactHit {
     float depth;  // d at the hit
     float steps;  // traversal iterations (node visits)
@@ -339,21 +365,15 @@ ExactHit exact_cast(vec2 uv0, vec2 p) {
     float t = 0.0;
     for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
         r.steps += 1.0;
-        ivec2 node = floor_shift(cell, level);
-        int span = 1 << level;
-        ivec2 lo = node * span;
-        float m = node_max(node, level);
-        vec2 bound = vec2(D.x >= 0.0 ? lo.x + span : lo.x, D.y >= 0.0 ? lo.y + span : lo.y);
-        float tex = D.x != 0.0 ? (bound.x - P0.x) / D.x : 1e30;
-        float tey = D.y != 0.0 ? (bound.y - P0.y) / D.y : 1e30;
-        float t_exit = max(min(tex, tey), t);
-        float t_need = 1.0 - m;              // the ray reaches the node's top
+        Node n = visit_node(cell, level, P0, D);
+        float t_exit = max(min(n.tex, n.tey), t);
+        float t_need = 1.0 - n.m;              // the ray reaches the node's top
         if (t_need <= t_exit + 1e-6 * (1.0 + t_exit)) {
             if (level > 0) {
                 // Advance to the node's top (the cell kept if t does not move).
                 if (t_need > t) {
                     t = min(t_need, t_exit);
-                    cell = cell_ahead(P0 + D * t, D, cell, lo, span);
+                    cell = cell_ahead(P0 + D * t, D, cell, n.lo, n.span);
                 }
                 level -= 1;
                 continue;
@@ -384,8 +404,7 @@ ExactHit exact_cast(vec2 uv0, vec2 p) {
             return r;
         }
         t = t_exit;
-        cell = cell_beyond(P0 + D * t, D, cell, lo, span, tex <= tey);
-        level = min(level + 1, top);
+        leave_node(n, P0, D, t, top, cell, level);
     }
     r.depth = t;
     return r;
@@ -414,16 +433,10 @@ float exact_shadow(vec2 uv_hit, float d0, vec3 L, inout float steps) {
     float t = 0.0;
     for (int it = 0; it < EXACT_MAX_ITERS; ++it) {
         steps += 1.0;
-        ivec2 node = floor_shift(cell, level);
-        int span = 1 << level;
-        ivec2 lo = node * span;
-        float m = node_max(node, level);
-        vec2 bound = vec2(D.x >= 0.0 ? lo.x + span : lo.x, D.y >= 0.0 ? lo.y + span : lo.y);
-        float tex = D.x != 0.0 ? (bound.x - P0.x) / D.x : 1e30;
-        float tey = D.y != 0.0 ? (bound.y - P0.y) / D.y : 1e30;
-        float t_exit = min(max(min(tex, tey), t), d0);
+        Node n = visit_node(cell, level, P0, D);
+        float t_exit = min(max(min(n.tex, n.tey), t), d0);
         float ray_h = 1.0 - d0 + t;          // the ray's height at the entry
-        if (m > ray_h + tol) {
+        if (n.m > ray_h + tol) {
             if (level > 0) {
                 level -= 1;
                 continue;
@@ -443,8 +456,7 @@ float exact_shadow(vec2 uv_hit, float d0, vec3 L, inout float steps) {
         }
         if (t_exit >= d0) return 1.0;        // left the relief
         t = t_exit;
-        cell = cell_beyond(P0 + D * t, D, cell, lo, span, tex <= tey);
-        level = min(level + 1, top);
+        leave_node(n, P0, D, t, top, cell, level);
     }
     return 1.0;
 }

@@ -262,14 +262,18 @@ impl LodCamera {
             ray_max = ray_max.max(v.length() / z.max(1e-30));
         };
         for f in FACES {
-            let mut poly: Vec<Vec3> = f.iter().map(|&k| w[k]).collect();
+            let mut poly = Poly::default();
+            f.iter().for_each(|&k| poly.push(w[k]));
             for plane in &self.planes {
                 poly = clip(&poly, *plane);
                 if poly.is_empty() {
                     break;
                 }
             }
-            poly.into_iter().for_each(&mut visit);
+            if poly.overflow {
+                return f32::NEG_INFINITY;
+            }
+            poly.points().iter().copied().for_each(&mut visit);
         }
         let inv = transform.inverse();
         if !inv.is_finite() {
@@ -343,13 +347,60 @@ fn max_singular_value(m: glam::Mat3) -> f32 {
     (top.max(0.0).sqrt() * (1.0 + 1e-6)) as f32
 }
 
+/// Vertices a clipped polygon holds: a quad clipped by the 5 planes of
+/// [`LodCamera`] gains at most one per plane; the rest is margin.
+const POLY_MAX: usize = 16;
+
+/// A convex polygon on the stack (the bound is computed every frame for
+/// every chunk, without allocating). `overflow` records a vertex that did
+/// not fit (never for convex input; the bound then proves nothing).
+#[derive(Clone, Copy)]
+struct Poly {
+    v: [Vec3; POLY_MAX],
+    n: usize,
+    overflow: bool,
+}
+
+impl Default for Poly {
+    fn default() -> Self {
+        Poly {
+            v: [Vec3::ZERO; POLY_MAX],
+            n: 0,
+            overflow: false,
+        }
+    }
+}
+
+impl Poly {
+    fn push(&mut self, p: Vec3) {
+        if self.n < POLY_MAX {
+            self.v[self.n] = p;
+            self.n += 1;
+        } else {
+            self.overflow = true;
+        }
+    }
+
+    fn points(&self) -> &[Vec3] {
+        &self.v[..self.n]
+    }
+
+    fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+}
+
 /// `poly` clipped to the half-space `dot(plane, (p, 1)) >= 0`
 /// (Sutherland–Hodgman).
-fn clip(poly: &[Vec3], plane: Vec4) -> Vec<Vec3> {
+fn clip(poly: &Poly, plane: Vec4) -> Poly {
     let d = |p: Vec3| plane.truncate().dot(p) + plane.w;
-    let mut out = Vec::with_capacity(poly.len() + 2);
-    for (i, &a) in poly.iter().enumerate() {
-        let b = poly[(i + 1) % poly.len()];
+    let mut out = Poly {
+        overflow: poly.overflow,
+        ..Poly::default()
+    };
+    let pts = poly.points();
+    for (i, &a) in pts.iter().enumerate() {
+        let b = pts[(i + 1) % pts.len()];
         let (da, db) = (d(a), d(b));
         if da >= 0.0 {
             out.push(a);

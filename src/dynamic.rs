@@ -30,16 +30,17 @@
 
 use std::sync::Arc;
 
-use cobble_scene::dynamic::{DynamicHeight, MAX_PRESSES, MAX_RIPPLES, MAX_WAVES};
+use cobble_scene::dynamic::DynamicHeight;
 use cobble_scene::images::HeightData;
 use cobble_scene::{ImageSlot, Material};
 use cobble_vk::transfer::upload_level0;
 use cobble_vk::{
-    vk, Access, Binding, BindingKind, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device,
-    Image, ImageDesc, ImageView, Memory, Pipeline, SubmitIndex,
+    vk, Access, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device, Image, ImageDesc,
+    ImageView, Memory, Pipeline, SubmitIndex,
 };
 
 use crate::error::{RenderError, Result};
+use crate::interface::{self, binding, DynamicPush, Sources, MAX_PRESSES, MAX_RIPPLES, MAX_WAVES};
 use crate::shaders;
 use crate::texture::{self, MaterialTextures, MaxMip};
 
@@ -55,50 +56,6 @@ const NEEDED: vk::FormatFeatureFlags = vk::FormatFeatureFlags::from_raw(
         | vk::FormatFeatureFlags::BLIT_DST.as_raw(),
 );
 
-/// Set-0 layout of `dynamic.comp`.
-pub const DYNAMIC_BINDINGS: [Binding; 5] = [
-    Binding {
-        binding: 0,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 1,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 2,
-        kind: BindingKind::StorageImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 3,
-        kind: BindingKind::StorageImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 4,
-        kind: BindingKind::UniformBuffer,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-];
-
-/// Push constants of `glsl/dynamic.comp`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct DynamicPush {
-    time: f32,
-    base: f32,
-    pressure: f32,
-    flags: i32,
-    stamp_size: [f32; 2],
-    n_waves: i32,
-    n_ripples: i32,
-    press_begin: i32,
-    press_end: i32,
-}
-
 /// The compute pipeline of the per-frame update.
 pub fn pipeline(device: &Device) -> Result<Pipeline> {
     let words = shaders::words(shaders::DYNAMIC_COMP);
@@ -108,8 +65,8 @@ pub fn pipeline(device: &Device) -> Result<Pipeline> {
             name: "dynamic height",
             shader: &words,
             specialization: &[],
-            bindings: &DYNAMIC_BINDINGS,
-            push_constant_bytes: std::mem::size_of::<DynamicPush>() as u32,
+            bindings: &interface::bindings("dynamic"),
+            push_constant_bytes: interface::push_bytes("dynamic"),
         },
     )?)
 }
@@ -225,25 +182,22 @@ pub(crate) fn prepare(
     )
     .map_err(|e| image_error(material, e))?;
 
-    // The `Sources` block: 4 arrays of MAX_WAVES/MAX_RIPPLES vec4, then
-    // MAX_PRESSES press centres.
-    let mut block = vec![[0f32; 4]; 2 * MAX_WAVES + 2 * MAX_RIPPLES + MAX_PRESSES];
-    for (k, w) in def.waves.iter().enumerate() {
-        block[k] = [w.direction[0], w.direction[1], w.wavelength, w.amplitude];
-        block[MAX_WAVES + k] = [w.speed, w.phase, 0.0, 0.0];
+    // The `Sources` block (boxed: 9 KiB).
+    let mut block: Box<Sources> = Box::default();
+    for (k, w) in def.waves.iter().take(MAX_WAVES).enumerate() {
+        block.wave_a[k] = [w.direction[0], w.direction[1], w.wavelength, w.amplitude];
+        block.wave_b[k] = [w.speed, w.phase, 0.0, 0.0];
     }
-    let r0 = 2 * MAX_WAVES;
-    for (k, r) in def.ripples.iter().enumerate() {
-        block[r0 + k] = [r.center[0], r.center[1], r.time, r.amplitude];
-        block[r0 + MAX_RIPPLES + k] = [r.wavelength, r.speed, r.decay, 0.0];
+    for (k, r) in def.ripples.iter().take(MAX_RIPPLES).enumerate() {
+        block.ripple_a[k] = [r.center[0], r.center[1], r.time, r.amplitude];
+        block.ripple_b[k] = [r.wavelength, r.speed, r.decay, 0.0];
     }
-    let p0 = r0 + 2 * MAX_RIPPLES;
     if let Some(s) = &def.stamp {
         for (k, c) in s.presses().iter().take(MAX_PRESSES).enumerate() {
-            block[p0 + k] = [c[0], c[1], 0.0, 0.0];
+            block.press[k] = [c[0], c[1], 0.0, 0.0];
         }
     }
-    let bytes: &[u8] = bytemuck::cast_slice(&block);
+    let bytes: &[u8] = bytemuck::bytes_of(&*block);
     let mut sources = Buffer::new(
         device,
         &format!("{name} dynamic sources"),
@@ -334,25 +288,25 @@ impl DynamicGpu {
             update,
             &[
                 Descriptor::Sampled {
-                    binding: 0,
+                    binding: binding::dynamic::REST,
                     view: self.rest.view(),
                     sampler: textures.sampler.raw(),
                 },
                 Descriptor::Sampled {
-                    binding: 1,
+                    binding: binding::dynamic::FOOTPRINT,
                     view: self.footprint.view(),
                     sampler: textures.sampler.raw(),
                 },
                 Descriptor::Storage {
-                    binding: 2,
+                    binding: binding::dynamic::STATE,
                     view: self.state.view(),
                 },
                 Descriptor::Storage {
-                    binding: 3,
+                    binding: binding::dynamic::HEIGHT_OUT,
                     view: self.height_level0.raw(),
                 },
                 Descriptor::Uniform {
-                    binding: 4,
+                    binding: binding::dynamic::SOURCES,
                     buffer: &self.sources,
                 },
             ],
@@ -372,7 +326,8 @@ impl DynamicGpu {
             press_end: target as i32,
         };
         cmd.push_constants(update, bytemuck::bytes_of(&push));
-        cmd.dispatch(height.width().div_ceil(8), height.height().div_ceil(8), 1);
+        let (gx, gy) = interface::workgroups(height.width(), height.height());
+        cmd.dispatch(gx, gy, 1);
         cmd.end_label();
         // The rest may be shared with a static material: back to the state
         // static materials leave their images in.
@@ -394,26 +349,5 @@ impl DynamicGpu {
             .maxmip
             .record(cmd, &self.maxmip, height, &textures.sampler, params);
         cmd.barrier(height, Access::FragmentSampled);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bindings_match_the_shader() {
-        let rust: Vec<(u32, u8)> = DYNAMIC_BINDINGS
-            .iter()
-            .map(|b| {
-                let k = match b.kind {
-                    BindingKind::SampledImage => 0,
-                    BindingKind::StorageImage => 1,
-                    BindingKind::UniformBuffer => 2,
-                };
-                (b.binding, k)
-            })
-            .collect();
-        assert_eq!(rust, shaders::DYNAMIC_COMP_BINDINGS.to_vec());
     }
 }

@@ -1,5 +1,5 @@
-//! The frame's lights on the GPU: the std140 block `Lights` of
-//! `glsl/lights.glsl` ([`LightUniforms`]), and the light layout of a scene
+//! The frame's lights on the GPU: the block `Lights` ([`LightUniforms`],
+//! generated from the interface table), and the light layout of a scene
 //! ([`LightLayout`]: how many lights, their kinds and shadows) that is
 //! specialised into every material pipeline.
 //!
@@ -9,67 +9,23 @@
 //! order (their directions, positions, colours and intensities are free).
 
 use cobble_scene::{Light, LightKind, MAX_LIGHTS};
+
+use crate::interface::spec;
 use glam::Vec3;
 
 use crate::error::{RenderError, Result};
 
-/// Shadow-map tiles of the atlas (`MAX_TILES` in `glsl/lights.glsl`).
-pub const MAX_TILES: usize = 16;
+pub use crate::interface::{LightData, LightUniforms, MAX_TILES};
 
 /// Lights that get shadow maps (directional and spot, in scene order); the
 /// others keep their self-shadow rays only (docs/lighting.md).
 pub const MAX_MAP_LIGHTS: usize = 4;
 
-/// One light of the block (`LightData` of `glsl/lights.glsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct LightData {
-    /// xyz: world position (point, spot).
-    pub position: [f32; 4],
-    /// xyz: toward the light (directional) or the cone's axis (spot); w: range.
-    pub direction: [f32; 4],
-    /// rgb: colour × intensity (linear); w: the light's first atlas tile.
-    pub radiance: [f32; 4],
-    /// x: cos(outer), y: 1 / (cos(inner) − cos(outer)), z: tiles.
-    pub cone: [f32; 4],
-}
-
-/// The block `Lights` of `glsl/lights.glsl` (std140: every member is
-/// 16-byte aligned, so the C layout is the std140 one).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct LightUniforms {
-    /// The lights, in scene order; the first `LIGHT_COUNT` are used.
-    pub light: [LightData; MAX_LIGHTS],
-    /// World to (atlas u, atlas v, depth, w) of each shadow-map tile.
-    pub tile_matrix: [[f32; 16]; MAX_TILES],
-    /// Atlas UV rectangle of each tile: min.xy, max.xy.
-    pub tile_rect: [[f32; 4]; MAX_TILES],
-    /// x: world size of a texel (orthographic) or of a texel per unit of
-    /// distance (perspective); y: 1 for perspective.
-    pub tile_texel: [[f32; 4]; MAX_TILES],
-    /// View depth where each cascade of a directional light ends.
-    pub cascade_far: [f32; 4],
-    /// xyz: camera position; w: exposure.
-    pub camera: [f32; 4],
-    /// xyz: camera forward (unit); w: atlas texel in UV.
-    pub forward: [f32; 4],
-    /// x: normal offset, y: offset toward the light, w: its slope factor
-    /// (tile texels); z: PCF tap spacing (atlas texels).
-    pub bias: [f32; 4],
-}
-
-impl Default for LightUniforms {
-    fn default() -> Self {
-        bytemuck::Zeroable::zeroed()
-    }
-}
-
 /// Bytes of [`LightUniforms`].
 pub const LIGHT_UNIFORM_BYTES: u64 = std::mem::size_of::<LightUniforms>() as u64;
 
 /// The lights of a scene as the pipelines are specialised for them
-/// (specialization constants 9–13 of `glsl/common.glsl`).
+/// (the light constants of the interface table).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct LightLayout {
     /// Lights shaded, at most [`MAX_LIGHTS`].
@@ -135,11 +91,11 @@ impl LightLayout {
     /// The specialization constants (id, value) of this layout.
     pub fn constants(&self) -> [(u32, u32); 5] {
         [
-            (9, self.count),
-            (10, self.point_mask),
-            (11, self.spot_mask),
-            (12, self.shadow_mask),
-            (13, self.map_mask),
+            (spec::LIGHT_COUNT, self.count),
+            (spec::POINT_MASK, self.point_mask),
+            (spec::SPOT_MASK, self.spot_mask),
+            (spec::SHADOW_MASK, self.shadow_mask),
+            (spec::MAP_MASK, self.map_mask),
         ]
     }
 }

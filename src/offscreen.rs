@@ -1,7 +1,9 @@
-//! The offscreen path for the CLI, tests and bench: a thin layer over
-//! [`Renderer::record`] that owns targets and readback buffers, records a
-//! frame, copies what was asked for into host-visible buffers in the same
-//! command buffer, submits, waits and reads.
+//! The offscreen path for the CLI, tests and bench, the top layer of the
+//! crate: [`Renderer`] is a [`Recorder`] (which it dereferences to) plus
+//! the targets and readback buffers of [`Renderer::render`], which
+//! records a frame with [`Recorder::record`], copies what was asked for
+//! into host-visible buffers in the same command buffer, submits, waits
+//! and reads. Nothing below this module knows it exists.
 //!
 //! Invariants: targets and readback buffers are created once per size and
 //! output set and reused, so rendering the same view again allocates
@@ -9,18 +11,20 @@
 //! synchronous (it waits for its frame), so one set of targets serves every
 //! frame slot.
 
-use cobble_scene::aov::{self, Aov};
+use cobble_scene::aov::Aov;
 use cobble_vk::{vk, Access, Buffer, CommandBuffer, Image, ImageDesc, Memory};
 
+use cobble_scene::Scene;
+use cobble_vk::Device;
+
 use crate::error::{RenderError, Result};
+use crate::interface::AOV_FORMAT;
 use crate::options::RenderOptions;
 use crate::pipelines::TargetFormats;
-use crate::prepared::PreparedScene;
-use crate::renderer::{FrameInput, Renderer, Targets, View};
+use crate::prepared::{PrepareSettings, PreparedScene};
+use crate::renderer::{FrameInput, Recorder, Targets, View};
 
-/// RGBA32F targets holding the AOV channels (the contract is
-/// `cobble_scene::aov`).
-pub const AOV_TARGETS: usize = aov::TARGETS;
+pub use crate::interface::AOV_TARGETS;
 
 /// Colour format of the offscreen frame (linear shading, sRGB encoding on
 /// store).
@@ -29,8 +33,6 @@ pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 pub const HDR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format of the offscreen frame.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
-/// Format of the AOV attachments.
-pub const AOV_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// A rendered frame on the host.
 pub struct Frame {
@@ -86,9 +88,8 @@ impl Offscreen {
         }
     }
 
-    fn new(r: &Renderer, opts: &RenderOptions) -> Result<Offscreen> {
+    fn new(d: &Device, opts: &RenderOptions) -> Result<Offscreen> {
         let (w, h) = (opts.width, opts.height);
-        let d = r.device();
         let target = |name: &str, format, usage, read: bool| -> Result<Readback> {
             let image = Image::new(
                 d,
@@ -150,7 +151,63 @@ impl Offscreen {
     }
 }
 
+/// Renders prepared scenes offscreen: a [`Recorder`] (every recording
+/// method is its, through `Deref`) with the cached targets, readback
+/// buffers and command buffer of [`Renderer::render`].
+///
+/// Two modes: *owned* (the tools and tests: `Renderer::new(Device::new(..))`,
+/// [`Renderer::prepare`] and [`Renderer::render`], which returns pixels
+/// and AOVs), and *borrowed* (an engine: a `Device::borrowed` on its own
+/// device, [`Recorder::prepare_async`], then [`Recorder::record_with`]
+/// into its command buffer and attachments, which it submits; a bare
+/// [`Recorder`] serves as well).
+pub struct Renderer {
+    recorder: Recorder,
+    offscreen: Option<Offscreen>,
+    /// The offscreen path's command buffer, reused frame after frame.
+    cmd: Option<CommandBuffer>,
+}
+
+impl std::ops::Deref for Renderer {
+    type Target = Recorder;
+    fn deref(&self) -> &Recorder {
+        &self.recorder
+    }
+}
+
+impl std::ops::DerefMut for Renderer {
+    fn deref_mut(&mut self) -> &mut Recorder {
+        &mut self.recorder
+    }
+}
+
 impl Renderer {
+    /// Creates a renderer on `device` ([`Recorder::new`]); the offscreen
+    /// targets are created by the first [`Renderer::render`].
+    pub fn new(device: Device) -> Result<Self> {
+        Ok(Renderer {
+            recorder: Recorder::new(device)?,
+            offscreen: None,
+            cmd: None,
+        })
+    }
+
+    /// Validates and uploads a scene (meshes, textures shared by source,
+    /// derived normals, mips, per-frame state) and creates the pipelines
+    /// it needs to be rendered offscreen with `opts`.
+    /// Every upload is waited for before it returns.
+    pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
+        let settings = PrepareSettings {
+            wait: true,
+            chunk: opts.chunk_meshes,
+            shadow_tile: opts.quality.shadow_map_size(),
+            shadow_maps: opts.shadow_maps,
+        };
+        let formats = Offscreen::formats(opts);
+        let (prepared, _) = self.prepare_with(scene, &settings, &opts.shading(), formats)?;
+        Ok(prepared)
+    }
+
     /// Renders `scene` from `view` (at `view.time`, which dynamic height
     /// fields follow) with `opts` offscreen and reads the result back: prepares any pipeline `opts` needs that is missing,
     /// reuses (or, for a new size or output set, creates) the targets,
@@ -164,13 +221,12 @@ impl Renderer {
     ) -> Result<Frame> {
         opts.validate()?;
         let shading = opts.shading();
-        scene.set_draw_lod(opts.draw_lod);
         self.prepare_pipelines(scene, &shading, Offscreen::formats(opts))?;
         // The cached targets if they fit (put back once the frame is read),
         // else new ones (the old are destroyed after their last use).
         let off = match self.offscreen.take() {
             Some(o) if o.fits(opts) => o,
-            _ => Offscreen::new(self, opts)?,
+            _ => Offscreen::new(self.device(), opts)?,
         };
         let slot = scene.take_slot();
         if let Some(done) = scene.frames[slot].submitted.take() {
@@ -186,7 +242,7 @@ impl Renderer {
         // frame was waited for); a new one only if the last recording was
         // abandoned before its submission.
         let reused = self
-            .offscreen_cmd
+            .cmd
             .take()
             .and_then(|mut c| c.restart().is_ok().then_some(c));
         let mut cmd = match reused {
@@ -211,7 +267,7 @@ impl Renderer {
         let done = cmd.submit(&[])?;
         scene.frames[slot].submitted = Some(done);
         self.device().wait(done)?;
-        self.offscreen_cmd = Some(cmd);
+        self.cmd = Some(cmd);
         let gpu_ms = scene.gpu_ms(slot)?.unwrap_or(0.0);
         let update_ms = scene.update_ms(slot)?.unwrap_or(0.0);
         let shadow_ms = scene.shadow_ms(slot)?.unwrap_or(0.0);

@@ -2,7 +2,6 @@
 //! global quality preset, output size, AOVs and depth readback.
 
 use crate::error::{RenderError, Result};
-use crate::renderer::Shading;
 
 /// How the linear search's bracket is resolved (see `glsl/pom.glsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -189,6 +188,35 @@ impl Quality {
 /// self-shadow ray and shadow map together).
 pub const DEBUG_VIEWS: [&str; 5] = ["shaded", "lod", "steps", "depth", "visibility"];
 
+/// How a frame is shaded: the method and the knobs that select pipelines
+/// and sample counts, and the draw-level LOD switch (everything of
+/// [`RenderOptions`] but the outputs). A per-frame choice: it is passed
+/// with every frame, not stored on the prepared scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shading {
+    /// The parallax method every material is shaded with.
+    pub method: Method,
+    /// The global quality preset scaling sample ranges and LOD distances.
+    pub quality: Quality,
+    /// Overrides every material's sample range (see [`RenderOptions`]).
+    pub samples: Option<u32>,
+    /// An index into [`DEBUG_VIEWS`] (0 shaded).
+    pub debug_view: u32,
+    /// The draw-level LOD (docs/material.md, "Draw-level LOD"): chunks
+    /// proved beyond the LOD band are drawn with the bump pipeline, which
+    /// computes the same picture.
+    pub draw_lod: bool,
+    /// Test-only: shadow maps looked up at the flat polygon.
+    #[doc(hidden)]
+    pub flat_shadow_receiver: bool,
+}
+
+impl Default for Shading {
+    fn default() -> Self {
+        RenderOptions::default().shading()
+    }
+}
+
 /// What to render.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
@@ -211,9 +239,7 @@ pub struct RenderOptions {
     pub samples: Option<u32>,
     /// The draw-level LOD (docs/material.md, "Draw-level LOD"): chunks
     /// proved beyond the LOD band are drawn with the bump pipeline, which
-    /// computes the same picture. Applied by [`crate::Renderer::prepare`]
-    /// and [`crate::Renderer::render`] to the scene
-    /// ([`crate::PreparedScene::set_draw_lod`]). Default on.
+    /// computes the same picture ([`Shading::draw_lod`]). Default on.
     pub draw_lod: bool,
     /// Split large meshes into chunks at prepare (each drawn, and judged by
     /// the draw-level LOD, on its own); read by [`crate::Renderer::prepare`].
@@ -262,6 +288,7 @@ impl RenderOptions {
             quality: self.quality,
             samples: self.samples,
             debug_view: self.debug_view,
+            draw_lod: self.draw_lod,
             flat_shadow_receiver: self.flat_shadow_receiver,
         }
     }

@@ -11,7 +11,8 @@ use cobble_scene::{HeightConvention, MaterialParams, NormalConvention};
 use cobble_vk::{vk, Device, GraphicsDesc, Pipeline};
 
 use crate::error::{RenderError, Result};
-use crate::gpu::{MATERIAL_BINDINGS, PASS_CONSTANT_BYTES, VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::gpu::{VERTEX_ATTRIBUTES, VERTEX_STRIDE};
+use crate::interface::{self, spec, AOV_FORMAT, AOV_TARGETS};
 use crate::lights::LightLayout;
 use crate::options::Method;
 use crate::shaders;
@@ -142,6 +143,9 @@ impl PipelineKey {
     }
 }
 
+/// Most soft-shadow taps every material pipeline is specialised with.
+const SHADOW_TAPS: u32 = 24;
+
 /// Pipelines by key, created once.
 #[derive(Default)]
 pub struct PipelineCache {
@@ -186,28 +190,29 @@ impl PipelineCache {
             })?;
         let vs = shaders::words(shaders::MATERIAL_VERT);
         let fs = shaders::words(frag);
-        let mut spec = vec![
-            (0, f.shadows as u32),
-            (1, f.albedo as u32),
-            (2, f.normal_dx as u32),
-            (3, f.height_is_depth as u32),
-            (4, f.discard as u32),
-            (5, key.method.refine_steps()),
-            (6, 24),
-            (7, key.debug_view),
-            (8, f.wrap as u32),
-            (14, key.linear_output() as u32),
-            (15, key.flat_receiver as u32),
-            (16, f.packed as u32),
+        let mut values = vec![
+            (spec::SHADOWS, f.shadows as u32),
+            (spec::HAS_ALBEDO, f.albedo as u32),
+            (spec::NORMAL_DX, f.normal_dx as u32),
+            (spec::HEIGHT_IS_DEPTH, f.height_is_depth as u32),
+            (spec::DISCARD_OUTSIDE, f.discard as u32),
+            (spec::REFINE_STEPS, key.method.refine_steps()),
+            (spec::SHADOW_TAPS_MAX, SHADOW_TAPS),
+            (spec::DEBUG_VIEW, key.debug_view),
+            (spec::WRAP, f.wrap as u32),
+            (spec::LINEAR_OUTPUT, key.linear_output() as u32),
+            (spec::FLAT_RECEIVER, key.flat_receiver as u32),
+            (spec::PACKED, f.packed as u32),
         ];
-        spec.extend(key.lights.constants());
+        values.extend(key.lights.constants());
+        let spec = interface::spec_data(&values).map_err(RenderError::Scene)?;
         let mut formats = if key.caster {
             Vec::new()
         } else {
             vec![key.formats.color]
         };
         if key.formats.aov && !key.caster {
-            formats.extend([crate::offscreen::AOV_FORMAT; crate::offscreen::AOV_TARGETS]);
+            formats.extend([AOV_FORMAT; AOV_TARGETS]);
         }
         let name = format!(
             "material {}{}",
@@ -226,8 +231,8 @@ impl PipelineCache {
                 color_formats: &formats,
                 depth_format: key.formats.depth,
                 cull_back: true,
-                bindings: &MATERIAL_BINDINGS,
-                push_constant_bytes: PASS_CONSTANT_BYTES,
+                bindings: &interface::bindings("material"),
+                push_constant_bytes: interface::push_bytes("material"),
             },
         )?;
         self.pipelines.insert(key, p);
@@ -250,51 +255,16 @@ pub fn is_float(f: vk::Format) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cobble_vk::BindingKind;
 
-    fn kind_code(k: BindingKind) -> u8 {
-        match k {
-            BindingKind::SampledImage => 0,
-            BindingKind::StorageImage => 1,
-            BindingKind::UniformBuffer => 2,
-        }
-    }
-
-    /// Every variant build.rs compiled uses only bindings of the Rust
-    /// layout, and there is one variant per (method, depth write where the
-    /// method can, AOV).
+    /// There is one variant per (method, depth write where the method can,
+    /// AOV), a caster per depth-writing method and the flat one.
     #[test]
-    fn material_layout_matches_shaders() {
-        let rust: Vec<(u32, u8)> = MATERIAL_BINDINGS
-            .iter()
-            .map(|b| (b.binding, kind_code(b.kind)))
-            .collect();
-        // Per method: colour with and without AOVs, with and without the
-        // depth write where it can; a caster per depth-writing method and
-        // the flat one.
+    fn one_variant_per_method_and_output_set() {
         let expected: usize = Method::ALL
             .iter()
             .map(|m| if m.writes_depth() { 5 } else { 2 })
             .sum::<usize>()
             + 1;
         assert_eq!(shaders::MATERIAL_VARIANTS.len(), expected);
-        for v in shaders::MATERIAL_VARIANTS {
-            let (method, depth, aov) = (v.method, v.pixel_depth, v.aov);
-            let mut used: Vec<(u32, u8)> = v.bindings.to_vec();
-            used.extend_from_slice(shaders::MATERIAL_VERT_BINDINGS);
-            used.sort();
-            used.dedup();
-            for b in &used {
-                assert!(
-                    rust.contains(b),
-                    "method {method} (depth {depth}, aov {aov}) uses binding {b:?} missing from MATERIAL_BINDINGS"
-                );
-            }
-        }
-        let normals: Vec<(u32, u8)> = crate::texture::NORMALS_BINDINGS
-            .iter()
-            .map(|b| (b.binding, kind_code(b.kind)))
-            .collect();
-        assert_eq!(normals, shaders::NORMALS_COMP_BINDINGS.to_vec());
     }
 }

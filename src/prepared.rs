@@ -1,18 +1,24 @@
 //! A scene uploaded to the GPU: meshes, materials with their (shared)
-//! textures, and the per-frame state of each frame in flight.
+//! textures, the shadow atlas, the CPU layout frames are planned from
+//! ([`crate::plan::SceneLayout`]) and the per-frame state of each frame in
+//! flight.
 //!
 //! Invariants:
 //! - Everything a frame needs is created here, once: per frame slot, one
-//!   uniform buffer per object and a timestamp pool. Recording a frame
-//!   writes into the slot's buffers and allocates nothing.
+//!   uniform buffer per object, the lights buffer, timestamp pools and the
+//!   slot's reused [`FramePlan`]. Recording a frame writes into the slot's
+//!   buffers and allocates nothing once the plan has grown.
 //! - A slot's buffers are written only when the GPU is done with that
 //!   slot's previous frame: the offscreen path waits for it; a caller
 //!   recording into its own command buffers guarantees it by its own frames
 //!   in flight (it passes the slot, and waits before reusing one).
+//! - `layout.objects[i]`, `meshes[i]` and every slot's `uniforms[i]` are
+//!   the same object; `layout.materials[k]` and `gpu_materials[k]` the same
+//!   material.
 
 use std::sync::Arc;
 
-use cobble_scene::{MaterialParams, Scene, ShadowSettings, Vertex};
+use cobble_scene::{MaterialParams, Scene, Vertex};
 use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
 use glam::Mat4;
@@ -21,36 +27,30 @@ use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::lights::{LightLayout, LIGHT_UNIFORM_BYTES};
 use crate::pipelines::Features;
-use crate::shadows::ShadowAtlas;
+use crate::plan::{FramePlan, MaterialLayout, ObjectLayout, SceneLayout};
+use crate::shadows::{AtlasLayout, ShadowAtlas};
 use crate::texture::{self, image_bytes, MaterialTextures, TextureCache};
+
+pub use crate::plan::FrameStats;
 
 /// Frames that may be in flight at once (slots of per-frame state): the
 /// swapchain's, so a swapchain frame's slot indexes this state directly.
 pub const FRAMES_IN_FLIGHT: usize = cobble_vk::FRAMES_IN_FLIGHT;
 
-pub(crate) struct GpuObject {
-    pub name: String,
+/// The vertex and index buffers of one object.
+pub(crate) struct GpuMesh {
     pub vertices: Buffer,
+    /// Indices reordered so each chunk is a contiguous range.
     pub indices: Buffer,
-    /// Contiguous ranges of the (reordered) index buffer, for the
-    /// draw-level LOD; one covering everything for a small mesh.
-    pub chunks: Vec<crate::chunks::Chunk>,
-    pub material: usize,
-    pub transform: Mat4,
-    pub uv_max: f32,
-    /// Index of the object in the scene + 1 (the `object` AOV).
-    pub id: f32,
-    /// Index of the object in the scene.
-    pub scene_index: usize,
 }
 
+/// The GPU side of one material.
 pub(crate) struct GpuMaterial {
-    pub name: String,
     /// The per-frame update of a dynamic height field (`None`: static).
     pub dynamic: Option<crate::dynamic::DynamicGpu>,
     pub textures: MaterialTextures,
-    pub params: MaterialParams,
-    pub features: Features,
+    /// The debug label of its per-frame update.
+    pub update_label: String,
 }
 
 /// Per-frame state of one frame in flight.
@@ -69,6 +69,21 @@ pub(crate) struct FrameSlot {
     pub update_timer: Option<TimestampPool>,
     /// The submission that last used this slot (offscreen path).
     pub submitted: Option<SubmitIndex>,
+    /// The plan of the slot's last recorded frame (reused).
+    pub plan: FramePlan,
+}
+
+/// How a scene is prepared.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PrepareSettings {
+    /// Wait for every upload (else leave them in flight).
+    pub wait: bool,
+    /// Split large meshes into chunks for the draw-level LOD.
+    pub chunk: bool,
+    /// Texels of a shadow-map tile's side unless the scene says otherwise.
+    pub shadow_tile: u32,
+    /// Shadow maps for the lights that cast shadows.
+    pub shadow_maps: bool,
 }
 
 /// GPU memory of one material.
@@ -84,38 +99,22 @@ pub struct MaterialMemory {
     pub shared_with: Vec<String>,
 }
 
-/// What the last recorded frame drew ([`PreparedScene::last_frame_stats`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct FrameStats {
-    /// Chunks drawn (every object's, see docs/material.md, "Draw-level LOD").
-    pub chunks: u32,
-    /// Of those, chunks drawn with the bump pipeline: all of them for the
-    /// `bump` method, else those the draw-level LOD proved beyond the band
-    /// or proved to cover no pixel.
-    pub bump_chunks: u32,
-    /// Of those, chunks the draw-level LOD proved to cover no pixel (outside
-    /// the view frustum); 0 with the switch off or the `bump` method.
-    pub outside_chunks: u32,
-}
-
 /// A scene uploaded to the GPU, renderable from any view.
 pub struct PreparedScene {
-    pub(crate) objects: Vec<GpuObject>,
-    pub(crate) materials: Vec<GpuMaterial>,
+    /// What frames are planned from (CPU only).
+    pub(crate) layout: SceneLayout,
+    /// Per object of the layout: its buffers.
+    pub(crate) meshes: Vec<GpuMesh>,
+    /// Per material of the layout: its images and dynamic state.
+    pub(crate) gpu_materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
     pub(crate) next_slot: usize,
-    /// Whether the draw-level LOD is on (docs/material.md, "Draw-level LOD").
-    pub(crate) draw_lod: bool,
     /// What the last recorded frame drew.
     pub(crate) stats: FrameStats,
     /// Builds the max-height pyramids (`glsl/maxmip.comp`).
     maxmip: Arc<cobble_vk::Pipeline>,
-    /// The scene's lights as the pipelines are specialised for them.
-    pub(crate) light_layout: LightLayout,
-    /// The shadow-map atlas (1×1 when no light has a map).
+    /// The shadow-map atlas's image (1×1 when no light has a map).
     pub(crate) atlas: ShadowAtlas,
-    /// The scene's shadow-map settings.
-    pub(crate) shadow_settings: ShadowSettings,
     /// The tiles' views of the last recorded frame.
     pub(crate) last_tiles: Vec<ShadowTile>,
 }
@@ -132,161 +131,49 @@ pub struct ShadowTile {
 }
 
 impl PreparedScene {
-    /// Uploads `scene`: materials (textures through `cache`), meshes and
-    /// the per-frame state of [`FRAMES_IN_FLIGHT`] slots. With `wait`
-    /// every upload is waited for; without, the uploads are left in
-    /// flight and the returned index is the last of them (timeline values
-    /// complete in order, so it covers them all). Either way each upload
-    /// ends with a barrier to the reads that follow on the queue. With
-    /// `chunk` large meshes are split into chunks for the draw-level LOD.
-    /// Shadow-map tiles have `shadow_tile` texels a side unless the scene
-    /// says otherwise; without `shadow_maps` no light gets a map.
+    /// Uploads `scene` with `settings`: materials (textures shared by
+    /// source), meshes and the per-frame state of [`FRAMES_IN_FLIGHT`]
+    /// slots. With `settings.wait` every upload is waited for; without,
+    /// the uploads are left in flight and the returned index is the last
+    /// of them (timeline values complete in order, so it covers them all).
+    /// Either way each upload ends with a barrier to the reads that follow
+    /// on the queue. The scene is validated first ([`Scene::validate`]).
     pub(crate) fn new(
         device: &Device,
         normals: &cobble_vk::Pipeline,
         scene: &Scene,
-        wait: bool,
-        chunk: bool,
-        shadow_tile: u32,
-        shadow_maps: bool,
+        settings: &PrepareSettings,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let light_layout = LightLayout::of(&scene.lights, shadow_maps)?;
-        let tile = scene.shadows.size.unwrap_or(shadow_tile);
-        let atlas = ShadowAtlas::new(device, &scene.lights, &light_layout, &scene.shadows, tile)?;
+        let light_layout = LightLayout::of(&scene.lights, settings.shadow_maps)?;
+        let tile = scene.shadows.size.unwrap_or(settings.shadow_tile);
+        let atlas_layout = AtlasLayout::new(&scene.lights, &light_layout, &scene.shadows, tile);
+        let atlas = ShadowAtlas::new(device, &atlas_layout)?;
         let mut last = device.last_submitted();
-        let mut cache = TextureCache::default();
-        let mut materials = Vec::new();
         // Builds the max pyramids here and, for dynamic materials, every frame.
         let maxmip = Arc::new(texture::maxmip_pipeline(device)?);
-        for m in &scene.materials {
-            validate(&m.name, &m.params)?;
-            let (mut textures, done) =
-                texture::prepare_upload(device, normals, &maxmip, m, &mut cache, wait)?;
-            last = last.max(done);
-            let dynamic = match &m.dynamic {
-                Some(def) => {
-                    let (d, done) = crate::dynamic::prepare(
-                        device,
-                        m,
-                        def,
-                        &mut textures,
-                        maxmip.clone(),
-                        wait,
-                    )?;
-                    last = last.max(done);
-                    Some(d)
-                }
-                None => None,
-            };
-            materials.push(GpuMaterial {
-                name: m.name.clone(),
-                dynamic,
-                textures,
-                params: m.params.clone(),
-                features: Features::of(&m.params, m.albedo.is_some()),
-            });
-        }
-        let mut objects = Vec::new();
-        for (index, o) in scene.objects.iter().enumerate() {
-            if o.material >= materials.len() {
-                return Err(RenderError::Scene(format!(
-                    "object `{}` uses material {} of {}",
-                    o.name,
-                    o.material,
-                    materials.len()
-                )));
-            }
-            if o.mesh.indices.is_empty() {
-                continue;
-            }
-            let mut upload = |what: &str, bytes: &[u8], usage| {
-                let (buffer, done) =
-                    upload_buffer_async(device, &format!("{} {what}", o.name), bytes, usage)?;
-                if wait {
-                    device.wait(done)?;
-                }
-                last = last.max(done);
-                Ok::<_, RenderError>(buffer)
-            };
-            let vertices = upload(
-                "vertices",
-                Vertex::as_bytes(&o.mesh.vertices),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-            )?;
-            let ht = &materials[o.material].textures.height;
-            let (chunks, reordered) =
-                crate::chunks::split(&o.mesh, [ht.width() as f32, ht.height() as f32], chunk);
-            let indices = upload(
-                "indices",
-                bytemuck::cast_slice(&reordered),
-                vk::BufferUsageFlags::INDEX_BUFFER,
-            )?;
-            objects.push(GpuObject {
-                name: o.name.clone(),
-                vertices,
-                indices,
-                chunks,
-                material: o.material,
-                transform: o.transform,
-                uv_max: o.uv_max,
-                id: (index + 1) as f32,
-                scene_index: index,
-            });
-        }
-        let timestamps = device.adapter().timestamps_on_graphics;
-        let any_dynamic = materials.iter().any(|m| m.dynamic.is_some());
+        let (materials, gpu_materials) =
+            prepare_materials(device, normals, &maxmip, scene, settings.wait, &mut last)?;
+        let (objects, meshes) = prepare_objects(device, scene, &materials, settings, &mut last)?;
+        let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
         let frames = (0..FRAMES_IN_FLIGHT)
-            .map(|slot| {
-                let uniforms = objects
-                    .iter()
-                    .map(|o| {
-                        Buffer::new(
-                            device,
-                            &format!("{} uniforms (frame {slot})", o.name),
-                            std::mem::size_of::<MaterialUniforms>() as u64,
-                            vk::BufferUsageFlags::UNIFORM_BUFFER,
-                            Memory::Upload,
-                        )
-                    })
-                    .collect::<cobble_vk::Result<Vec<_>>>()?;
-                let timer = timestamps
-                    .then(|| TimestampPool::new(device, &format!("frame {slot} timer"), 2))
-                    .transpose()?;
-                let shadow_timer = (timestamps && atlas.tiles > 0)
-                    .then(|| TimestampPool::new(device, &format!("frame {slot} shadow timer"), 2))
-                    .transpose()?;
-                let lights = Buffer::new(
-                    device,
-                    &format!("lights (frame {slot})"),
-                    LIGHT_UNIFORM_BYTES,
-                    vk::BufferUsageFlags::UNIFORM_BUFFER,
-                    Memory::Upload,
-                )?;
-                let update_timer = (timestamps && any_dynamic)
-                    .then(|| TimestampPool::new(device, &format!("frame {slot} update timer"), 2))
-                    .transpose()?;
-                Ok(FrameSlot {
-                    uniforms,
-                    lights,
-                    shadow_timer,
-                    timer,
-                    update_timer,
-                    submitted: None,
-                })
-            })
+            .map(|slot| frame_slot(device, slot, &objects, atlas_layout.tiles > 0, any_dynamic))
             .collect::<Result<Vec<_>>>()?;
         Ok((
             PreparedScene {
-                objects,
-                materials,
+                layout: SceneLayout {
+                    objects,
+                    materials,
+                    light_layout,
+                    atlas: atlas_layout,
+                    shadow_settings: scene.shadows,
+                },
+                meshes,
+                gpu_materials,
                 frames,
                 next_slot: 0,
-                draw_lod: true,
                 stats: FrameStats::default(),
                 maxmip,
-                light_layout,
                 atlas,
-                shadow_settings: scene.shadows,
                 last_tiles: Vec::new(),
             },
             last,
@@ -297,23 +184,25 @@ impl PreparedScene {
     /// is listed under each, and counted as shared after the first.
     pub fn material_memory(&self) -> Vec<MaterialMemory> {
         let mut seen: Vec<(*const Image, usize)> = Vec::new();
-        self.materials
+        self.layout
+            .materials
             .iter()
+            .zip(&self.gpu_materials)
             .enumerate()
-            .map(|(index, m)| {
+            .map(|(index, (m, g))| {
                 let mut mem = MaterialMemory {
                     name: m.name.clone(),
                     bytes: 0,
                     shared_bytes: 0,
                     shared_with: Vec::new(),
                 };
-                for img in m.textures.images() {
+                for img in g.textures.images() {
                     let bytes = image_bytes(img);
                     mem.bytes += bytes;
                     match seen.iter().find(|(p, _)| *p == Arc::as_ptr(img)) {
                         Some(&(_, owner)) if owner != index => {
                             mem.shared_bytes += bytes;
-                            let owner = &self.materials[owner].name;
+                            let owner = &self.layout.materials[owner].name;
                             if !mem.shared_with.contains(owner) {
                                 mem.shared_with.push(owner.clone());
                             }
@@ -331,7 +220,7 @@ impl PreparedScene {
     pub fn texture_bytes(&self) -> u64 {
         let mut seen: Vec<*const Image> = Vec::new();
         let mut total = 0;
-        for img in self.materials.iter().flat_map(|m| m.textures.images()) {
+        for img in self.gpu_materials.iter().flat_map(|m| m.textures.images()) {
             if !seen.contains(&Arc::as_ptr(img)) {
                 seen.push(Arc::as_ptr(img));
                 total += image_bytes(img);
@@ -345,7 +234,7 @@ impl PreparedScene {
     /// the scene this was prepared from. The next recorded frame uses the
     /// new transforms.
     pub fn pose(&mut self, scene: &Scene, t: f32) {
-        for o in &mut self.objects {
+        for o in &mut self.layout.objects {
             if let Some(so) = scene.objects.get(o.scene_index) {
                 o.transform = so.transform_at(t);
             }
@@ -355,22 +244,14 @@ impl PreparedScene {
     /// Sets the model matrix of the scene's object `object` (an engine
     /// driving its own animation); objects without triangles are ignored.
     pub fn set_transform(&mut self, object: usize, transform: Mat4) {
-        for o in self.objects.iter_mut().filter(|o| o.scene_index == object) {
+        for o in self
+            .layout
+            .objects
+            .iter_mut()
+            .filter(|o| o.scene_index == object)
+        {
             o.transform = transform;
         }
-    }
-
-    /// Turns the draw-level LOD on (the default) or off: with it on, a
-    /// chunk whose every pixel is proved beyond the LOD band is drawn with
-    /// the bump pipeline of its material, which computes the same picture
-    /// (docs/material.md, "Draw-level LOD").
-    pub fn set_draw_lod(&mut self, on: bool) {
-        self.draw_lod = on;
-    }
-
-    /// Whether the draw-level LOD is on.
-    pub fn draw_lod(&self) -> bool {
-        self.draw_lod
     }
 
     /// What the last recorded frame drew: chunks, and chunks drawn with
@@ -381,12 +262,15 @@ impl PreparedScene {
 
     /// Chunks of every object's mesh (draws per frame).
     pub fn chunk_count(&self) -> usize {
-        self.objects.iter().map(|o| o.chunks.len()).sum()
+        self.layout.objects.iter().map(|o| o.chunks.len()).sum()
     }
 
     /// The materials' names and current parameters, in scene order.
     pub fn materials(&self) -> impl Iterator<Item = (&str, &MaterialParams)> {
-        self.materials.iter().map(|m| (m.name.as_str(), &m.params))
+        self.layout
+            .materials
+            .iter()
+            .map(|m| (m.name.as_str(), &m.params))
     }
 
     /// Replaces material `material`'s parameters (live editing). They are
@@ -394,12 +278,14 @@ impl PreparedScene {
     /// pixel depth, conventions, discard) selects other pipelines: call
     /// [`crate::Renderer::prepare_pipelines`] before the next record.
     pub fn set_params(&mut self, material: usize, params: MaterialParams) -> Result<()> {
-        let m = self
-            .materials
-            .get_mut(material)
-            .ok_or_else(|| RenderError::Scene(format!("no material {material}")))?;
+        let (Some(m), Some(g)) = (
+            self.layout.materials.get_mut(material),
+            self.gpu_materials.get(material),
+        ) else {
+            return Err(RenderError::Scene(format!("no material {material}")));
+        };
         validate(&m.name, &params)?;
-        m.features = Features::of(&params, m.textures.albedo.is_some());
+        m.features = Features::of(&params, g.textures.albedo.is_some());
         m.params = params;
         Ok(())
     }
@@ -414,13 +300,13 @@ impl PreparedScene {
     /// Whether any material has a dynamic height field (updated by every
     /// recorded frame).
     pub fn is_dynamic(&self) -> bool {
-        self.materials.iter().any(|m| m.dynamic.is_some())
+        self.gpu_materials.iter().any(|m| m.dynamic.is_some())
     }
 
     /// Dynamic height updates recorded so far, over all materials: a frame
     /// whose field equals the one last written records none (docs/dynamic.md).
     pub fn dynamic_writes(&self) -> u64 {
-        self.materials
+        self.gpu_materials
             .iter()
             .filter_map(|m| m.dynamic.as_ref())
             .map(|d| d.writes)
@@ -443,7 +329,7 @@ impl PreparedScene {
     /// read it back with `cobble_vk::transfer::read_image`), `None` for a
     /// static material.
     pub fn stamp_state(&self, material: usize) -> Option<&Image> {
-        self.materials
+        self.gpu_materials
             .get(material)?
             .dynamic
             .as_ref()
@@ -454,7 +340,9 @@ impl PreparedScene {
     /// for a dynamic material): mip 0 holds the field of the last recorded
     /// frame once it has completed.
     pub fn height_image(&self, material: usize) -> Option<&Image> {
-        self.materials.get(material).map(|m| &*m.textures.height)
+        self.gpu_materials
+            .get(material)
+            .map(|m| &*m.textures.height)
     }
 
     /// The max-height pyramid material `material` traverses with the exact
@@ -462,7 +350,7 @@ impl PreparedScene {
     /// of each bilinear cell's corners (read it back with
     /// `cobble_vk::transfer::read_image`).
     pub fn maxmip_image(&self, material: usize) -> Option<&Image> {
-        self.materials
+        self.gpu_materials
             .get(material)
             .map(|m| &*m.textures.maxmip.image)
     }
@@ -474,8 +362,8 @@ impl PreparedScene {
     /// Each distinct pyramid once (materials share them by source).
     pub fn record_pyramid_rebuilds(&self, cmd: &mut cobble_vk::CommandBuffer) {
         let mut done: Vec<*const texture::MaxMip> = Vec::new();
-        for m in &self.materials {
-            let t = &m.textures;
+        for (m, g) in self.layout.materials.iter().zip(&self.gpu_materials) {
+            let t = &g.textures;
             if done.contains(&Arc::as_ptr(&t.maxmip)) {
                 continue;
             }
@@ -505,45 +393,18 @@ impl PreparedScene {
 
     /// The scene's lights as the pipelines are specialised for them.
     pub fn light_layout(&self) -> LightLayout {
-        self.light_layout
+        self.layout.light_layout
     }
 
     /// Shadow-map tiles in use and the texels of one tile's side.
     pub fn shadow_tiles(&self) -> (u32, u32) {
-        (self.atlas.tiles, self.atlas.tile)
+        (self.layout.atlas.tiles, self.layout.atlas.tile)
     }
 
     /// The shadow-map atlas (tests and debugging: read it back with
     /// `cobble_vk::transfer::read_image` once a frame has completed).
     pub fn shadow_atlas(&self) -> &Image {
         &self.atlas.image
-    }
-
-    /// World bounds of every object as posed now.
-    pub(crate) fn bounds(&self) -> crate::shadows::Bounds {
-        let mut min = glam::Vec3::splat(f32::INFINITY);
-        let mut max = glam::Vec3::splat(f32::NEG_INFINITY);
-        for o in &self.objects {
-            for c in &o.chunks {
-                for i in 0..8 {
-                    let p = glam::Vec3::new(
-                        if i & 1 == 0 { c.min.x } else { c.max.x },
-                        if i & 2 == 0 { c.min.y } else { c.max.y },
-                        if i & 4 == 0 { c.min.z } else { c.max.z },
-                    );
-                    let w = o.transform.transform_point3(p);
-                    min = min.min(w);
-                    max = max.max(w);
-                }
-            }
-        }
-        if !min.is_finite() || !max.is_finite() {
-            return crate::shadows::Bounds {
-                min: glam::Vec3::ZERO,
-                max: glam::Vec3::ZERO,
-            };
-        }
-        crate::shadows::Bounds { min, max }
     }
 
     /// GPU time of the scene pass last recorded in `slot`, in
@@ -567,4 +428,151 @@ fn validate(material: &str, params: &MaterialParams) -> Result<()> {
             field,
             message,
         })
+}
+
+/// Uploads every material of `scene` (textures through one cache, shared
+/// by source; dynamic state), raising `last` to the last submission.
+fn prepare_materials(
+    device: &Device,
+    normals: &cobble_vk::Pipeline,
+    maxmip: &Arc<cobble_vk::Pipeline>,
+    scene: &Scene,
+    wait: bool,
+    last: &mut SubmitIndex,
+) -> Result<(Vec<MaterialLayout>, Vec<GpuMaterial>)> {
+    let mut cache = TextureCache::default();
+    let mut layouts = Vec::new();
+    let mut gpu = Vec::new();
+    for m in &scene.materials {
+        validate(&m.name, &m.params)?;
+        let (mut textures, done) =
+            texture::prepare_upload(device, normals, maxmip, m, &mut cache, wait)?;
+        *last = (*last).max(done);
+        let dynamic = match &m.dynamic {
+            Some(def) => {
+                let (d, done) =
+                    crate::dynamic::prepare(device, m, def, &mut textures, maxmip.clone(), wait)?;
+                *last = (*last).max(done);
+                Some(d)
+            }
+            None => None,
+        };
+        let ht = &textures.height;
+        layouts.push(MaterialLayout {
+            name: m.name.clone(),
+            params: m.params.clone(),
+            features: Features::of(&m.params, m.albedo.is_some()),
+            tex_size: [ht.width() as f32, ht.height() as f32],
+        });
+        gpu.push(GpuMaterial {
+            dynamic,
+            textures,
+            update_label: format!("update {}", m.name),
+        });
+    }
+    Ok((layouts, gpu))
+}
+
+/// Uploads the mesh of every object of `scene` that has triangles (split
+/// into chunks with `settings.chunk`), raising `last` to the last
+/// submission.
+fn prepare_objects(
+    device: &Device,
+    scene: &Scene,
+    materials: &[MaterialLayout],
+    settings: &PrepareSettings,
+    last: &mut SubmitIndex,
+) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>)> {
+    let mut objects = Vec::new();
+    let mut meshes = Vec::new();
+    for (index, o) in scene.objects.iter().enumerate() {
+        let Some(m) = materials.get(o.material) else {
+            return Err(RenderError::Scene(format!(
+                "object `{}` uses material {} of {}",
+                o.name,
+                o.material,
+                materials.len()
+            )));
+        };
+        if o.mesh.indices.is_empty() {
+            continue;
+        }
+        let mut upload = |what: &str, bytes: &[u8], usage| {
+            let (buffer, done) =
+                upload_buffer_async(device, &format!("{} {what}", o.name), bytes, usage)?;
+            if settings.wait {
+                device.wait(done)?;
+            }
+            *last = (*last).max(done);
+            Ok::<_, RenderError>(buffer)
+        };
+        let vertices = upload(
+            "vertices",
+            Vertex::as_bytes(&o.mesh.vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+        )?;
+        let (chunks, reordered) = crate::chunks::split(&o.mesh, m.tex_size, settings.chunk);
+        let indices = upload(
+            "indices",
+            bytemuck::cast_slice(&reordered),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        )?;
+        meshes.push(GpuMesh { vertices, indices });
+        objects.push(ObjectLayout {
+            name: o.name.clone(),
+            label: format!("draw {}", o.name),
+            chunks,
+            material: o.material,
+            transform: o.transform,
+            uv_max: o.uv_max,
+            id: (index + 1) as f32,
+            scene_index: index,
+        });
+    }
+    Ok((objects, meshes))
+}
+
+/// The per-frame state of frame slot `slot`: a uniform buffer per object,
+/// the lights buffer, timestamp pools (scene pass; shadow pass with
+/// `shadows`; dynamic updates with `dynamic`) where the device has them.
+fn frame_slot(
+    device: &Device,
+    slot: usize,
+    objects: &[ObjectLayout],
+    shadows: bool,
+    dynamic: bool,
+) -> Result<FrameSlot> {
+    let uniforms = objects
+        .iter()
+        .map(|o| {
+            Buffer::new(
+                device,
+                &format!("{} uniforms (frame {slot})", o.name),
+                std::mem::size_of::<MaterialUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                Memory::Upload,
+            )
+        })
+        .collect::<cobble_vk::Result<Vec<_>>>()?;
+    let timestamps = device.adapter().timestamps_on_graphics;
+    let pool = |on: bool, what: &str| {
+        (timestamps && on)
+            .then(|| TimestampPool::new(device, &format!("frame {slot} {what}"), 2))
+            .transpose()
+    };
+    Ok(FrameSlot {
+        uniforms,
+        lights: Buffer::new(
+            device,
+            &format!("lights (frame {slot})"),
+            LIGHT_UNIFORM_BYTES,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            Memory::Upload,
+        )?,
+        shadow_timer: pool(shadows, "shadow timer")?,
+        timer: pool(true, "timer")?,
+        update_timer: pool(dynamic, "update timer")?,
+        submitted: None,
+        plan: FramePlan::default(),
+    })
 }

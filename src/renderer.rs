@@ -1,109 +1,55 @@
-//! The frame renderer: prepare once, record anywhere.
+//! The frame recorder: prepare once, plan a frame, record it anywhere.
 //!
 //! Frame flow (docs/architecture.md):
-//! 1. [`Renderer::prepare`] uploads a scene ([`PreparedScene`]: meshes,
-//!    shared textures, per-frame state) and creates the pipelines it needs
-//!    for the given options; [`Renderer::prepare_pipelines`] adds others
-//!    (another method, other target formats).
-//! 2. [`Renderer::record`] records one frame's passes into a caller's
-//!    command buffer and attachments — an offscreen image, a swapchain
-//!    image or an engine's own attachments all go through it. It writes
-//!    the frame slot's uniforms, creates nothing and submits nothing.
-//! 3. The offscreen path ([`Renderer::render`], in `offscreen.rs`) is a
-//!    thin layer over `record`: cached targets, record, copy to readback
-//!    buffers, submit, wait, read.
+//! 1. [`Recorder::prepare_async`] (or `Renderer::prepare` offscreen)
+//!    uploads a scene ([`PreparedScene`]: meshes, shared textures,
+//!    per-frame state) and creates the pipelines it needs;
+//!    [`Recorder::prepare_pipelines`] adds others (another method, other
+//!    target formats).
+//! 2. [`Recorder::record`] plans the frame ([`crate::plan::plan_frame`]:
+//!    lights, tiles, uniforms, LOD classes; no Vulkan call) into the
+//!    slot's reused plan, writes the slot's uniform buffers from it and
+//!    records its passes into a caller's command buffer and attachments —
+//!    an offscreen image, a swapchain image or an engine's own
+//!    attachments all go through it. It creates nothing, submits nothing
+//!    and, once the plan's vectors have grown, allocates nothing.
+//! 3. The offscreen path (`Renderer::render`, in `offscreen.rs`, the layer
+//!    above) is a thin layer over `record`: cached targets, record, copy
+//!    to readback buffers, submit, wait, read.
 //!
 //! The recording contract (what `record` expects and leaves) is on
-//! [`Targets`] and [`Renderer::record`]; [`Renderer::record_with`] with
+//! [`Targets`] and [`Recorder::record`]; [`Recorder::record_with`] with
 //! [`Contents::Load`] draws over what an engine already drew
 //! (docs/engine-integration.md).
-//!
-//! Two modes: *owned* (the tools and tests: `Renderer::new(Device::new(..))`
-//! and [`Renderer::render`], which returns pixels and AOVs), and
-//! *borrowed* (an engine: a `Device::borrowed` on its own device,
-//! [`Renderer::prepare_async`], then `record_with` into its command buffer
-//! and attachments, which it submits).
 
-use cobble_scene::{Camera, Light, Scene};
+use cobble_scene::Scene;
 use cobble_vk::{
-    vk, Access, ColorTarget, CommandBuffer, Descriptor, Device, Image, ImageDesc, Pipeline,
+    vk, Access, Buffer, ColorTarget, CommandBuffer, Descriptor, Device, Image, ImageDesc, Pipeline,
     SubmitIndex,
 };
-use glam::Vec3;
 
-use crate::chunks::LodCamera;
+use crate::chunks::Chunk;
 use crate::error::{RenderError, Result};
-use crate::gpu::{MaterialUniforms, PassConstants};
-use crate::lights::{light_data, LightUniforms};
-use crate::offscreen::{Offscreen, AOV_TARGETS};
-use crate::options::{Method, Quality, RenderOptions};
+use crate::gpu::PassConstants;
+use crate::interface::{binding, AOV_TARGETS};
+use crate::options::Method;
 use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
-use crate::prepared::{FrameStats, PreparedScene, FRAMES_IN_FLIGHT};
-use crate::texture;
+use crate::plan::{color_key, plan_frame, FramePlan, ObjectPlan};
+use crate::prepared::{GpuMesh, PrepareSettings, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
+use crate::shadows::ShadowAtlas;
+use crate::texture::{self, MaterialTextures};
+
+pub use crate::options::Shading;
+pub use crate::plan::View;
 
 /// Background colour (linear), cleared into colour attachment 0.
 pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
-
-/// What a frame is seen from and lit by, and when.
-#[derive(Clone, Debug)]
-pub struct View {
-    /// The camera the frame is seen from (at the frame's time).
-    pub camera: Camera,
-    /// Every light shading the frame, in scene order: the count and kinds
-    /// the scene was prepared with ([`crate::lights::LightLayout`]), their
-    /// directions, positions, colours and intensities free.
-    pub lights: Vec<Light>,
-    /// Ambient radiance added to the light term before multiplying by albedo
-    /// (the scene's `ambient`).
-    pub ambient: f32,
-    /// Scale of the linear radiance before the tone map (the scene's
-    /// `exposure`, docs/lighting.md).
-    pub exposure: f32,
-    /// The frame's time in seconds: dynamic height fields are updated to
-    /// it (docs/dynamic.md). [`View::at`] sets it; [`View::of`] is time 0.
-    pub time: f32,
-}
-
-impl View {
-    /// The scene's camera and lights at time 0.
-    pub fn of(scene: &Scene) -> View {
-        View::at(scene, 0.0)
-    }
-
-    /// The scene's camera and lights at time `t` (seconds).
-    pub fn at(scene: &Scene, t: f32) -> View {
-        View {
-            camera: scene.camera_at(t),
-            lights: scene.lights_at(t),
-            ambient: scene.ambient,
-            exposure: scene.exposure,
-            time: t,
-        }
-    }
-}
-
-/// How a frame is shaded: the method and the knobs that select pipelines
-/// and sample counts (everything of [`RenderOptions`] but the outputs).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Shading {
-    /// The parallax method every material is shaded with.
-    pub method: Method,
-    /// The global quality preset scaling sample ranges and LOD distances.
-    pub quality: Quality,
-    /// Overrides every material's sample range (see [`RenderOptions`]).
-    pub samples: Option<u32>,
-    /// An index into [`crate::options::DEBUG_VIEWS`] (0 shaded).
-    pub debug_view: u32,
-    /// Test-only: shadow maps looked up at the flat polygon.
-    #[doc(hidden)]
-    pub flat_shadow_receiver: bool,
-}
 
 /// The attachments one frame is recorded into.
 ///
 /// Contract: every image has the same size; `aov` is empty or holds
 /// [`AOV_TARGETS`] RGBA32F images; the pipelines for [`Targets::formats`]
-/// were prepared ([`Renderer::prepare_pipelines`]). Images cobble does not
+/// were prepared ([`Recorder::prepare_pipelines`]). Images cobble does not
 /// own ([`Image::borrowed`]) are told their state first
 /// ([`Image::assume_state`]: the layout and last access the engine left
 /// them in).
@@ -114,7 +60,7 @@ pub struct Shading {
 /// | depth | any state; with [`Contents::Load`] not `Undefined`/`Acquired` | `DepthAttachment` (`DEPTH_ATTACHMENT_OPTIMAL`) |
 /// | AOVs | any state (always cleared to 0) | `ColorAttachment` |
 ///
-/// With [`Contents::Clear`] (what [`Renderer::record`] does) colour is
+/// With [`Contents::Clear`] (what [`Recorder::record`] does) colour is
 /// cleared to [`SKY`] and depth to 1; with [`Contents::Load`] both keep
 /// what is there, and cobble's surfaces depth-test (`LESS`, 0 near, 1
 /// far) against the loaded depth and write theirs, displaced where the
@@ -164,7 +110,7 @@ impl Targets<'_> {
     }
 }
 
-/// What [`Renderer::record_with`] does with the colour and depth
+/// What [`Recorder::record_with`] does with the colour and depth
 /// attachments' existing contents (see [`Targets`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Contents {
@@ -196,8 +142,10 @@ pub struct FrameInput<'a> {
     pub shading: &'a Shading,
 }
 
-/// Renders prepared scenes on one device.
-pub struct Renderer {
+/// Records frames of prepared scenes on one device: the compute
+/// pipelines of the GPU passes, the material pipelines (created by
+/// `prepare_*`, looked up by `record`) and a white fallback albedo.
+pub struct Recorder {
     device: Device,
     normals: Pipeline,
     /// The per-frame update of dynamic height fields.
@@ -205,59 +153,50 @@ pub struct Renderer {
     pipelines: PipelineCache,
     /// 1×1 white sRGB texture bound where a material has no albedo.
     white: Image,
-    pub(crate) offscreen: Option<Offscreen>,
-    /// The offscreen path's command buffer, reused frame after frame.
-    pub(crate) offscreen_cmd: Option<CommandBuffer>,
 }
 
-impl Renderer {
-    /// Creates a renderer on `device`: the compute pipelines for derived
+impl Recorder {
+    /// Creates a recorder on `device`: the compute pipelines for derived
     /// normals and dynamic height fields and a 1×1 white fallback albedo.
-    /// Material pipelines are created by `prepare` and `prepare_pipelines`.
+    /// Material pipelines are created by `prepare_*`.
     pub fn new(device: Device) -> Result<Self> {
         let normals = texture::normals_pipeline(&device)?;
         let dynamic = crate::dynamic::pipeline(&device)?;
         let white = white_texture(&device)?;
-        Ok(Renderer {
+        Ok(Recorder {
             device,
             normals,
             dynamic,
             pipelines: PipelineCache::default(),
             white,
-            offscreen: None,
-            offscreen_cmd: None,
         })
     }
 
-    /// The device the renderer uploads and records on.
+    /// The device the recorder uploads and records on.
     pub fn device(&self) -> &Device {
         &self.device
     }
 
-    /// Validates and uploads a scene (meshes, textures shared by source,
-    /// derived normals, mips, per-frame state) and creates the pipelines
-    /// it needs to be rendered offscreen with `opts`.
-    /// Every upload is waited for before it returns.
-    pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
-        let (mut prepared, _) = PreparedScene::new(
-            &self.device,
-            &self.normals,
-            scene,
-            true,
-            opts.chunk_meshes,
-            opts.quality.shadow_map_size(),
-            opts.shadow_maps,
-        )?;
-        prepared.set_draw_lod(opts.draw_lod);
-        self.prepare_pipelines(&prepared, &opts.shading(), Offscreen::formats(opts))?;
-        Ok(prepared)
+    /// Uploads `scene` with `settings` and creates the pipelines to draw
+    /// it with `shading` into targets of `formats` (the offscreen layer's
+    /// `prepare` and [`Recorder::prepare_async`]).
+    pub(crate) fn prepare_with(
+        &mut self,
+        scene: &Scene,
+        settings: &PrepareSettings,
+        shading: &Shading,
+        formats: TargetFormats,
+    ) -> Result<(PreparedScene, SubmitIndex)> {
+        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, settings)?;
+        self.prepare_pipelines(&prepared, shading, formats)?;
+        Ok((prepared, done))
     }
 
-    /// [`Renderer::prepare`] for an engine: uploads `scene` and creates the
-    /// pipelines to draw it with `shading` into targets of `formats`, but
-    /// does not wait for the uploads. They are submitted to the device's
-    /// queue (cobble's submit path, signalling the device timeline); the
-    /// returned [`SubmitIndex`] is the last of them and covers them all.
+    /// Uploads `scene` for an engine and creates the pipelines to draw it
+    /// with `shading` into targets of `formats`, but does not wait for the
+    /// uploads. They are submitted to the device's queue (cobble's submit
+    /// path, signalling the device timeline); the returned
+    /// [`SubmitIndex`] is the last of them and covers them all.
     ///
     /// Frames recorded into command buffers submitted later *to the same
     /// queue* need nothing more: each upload ends with barriers (images to
@@ -272,17 +211,13 @@ impl Renderer {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let (prepared, done) = PreparedScene::new(
-            &self.device,
-            &self.normals,
-            scene,
-            false,
-            true,
-            shading.quality.shadow_map_size(),
-            true,
-        )?;
-        self.prepare_pipelines(&prepared, shading, formats)?;
-        Ok((prepared, done))
+        let settings = PrepareSettings {
+            wait: false,
+            chunk: true,
+            shadow_tile: shading.quality.shadow_map_size(),
+            shadow_maps: true,
+        };
+        self.prepare_with(scene, &settings, shading, formats)
     }
 
     /// Creates the pipelines `scene` needs to be drawn with `shading` into
@@ -296,13 +231,14 @@ impl Renderer {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<()> {
-        for o in &scene.objects {
-            let m = &scene.materials[o.material];
+        let layout = &scene.layout;
+        for o in &layout.objects {
+            let m = &layout.materials[o.material];
             for method in [shading.method, Method::Bump] {
-                let key = color_key(method, m, shading, formats, scene.light_layout);
+                let key = color_key(method, m.features, shading, formats, layout.light_layout);
                 self.pipelines.ensure(&self.device, key)?;
             }
-            if scene.atlas.tiles > 0 {
+            if layout.atlas.tiles > 0 {
                 for method in [shading.method, Method::Bump] {
                     let key = PipelineKey::caster(method, m.features);
                     self.pipelines.ensure(&self.device, key)?;
@@ -317,21 +253,23 @@ impl Renderer {
         self.pipelines.len()
     }
 
-    /// Records one frame of `scene` into `cmd` and `targets`: writes the
-    /// slot's uniforms; for a scene with dynamic height fields, records
-    /// their update to `frame.view.time` first (compute, normals, mips;
-    /// outside rendering, timed by the slot's update timestamps, see
+    /// Records one frame of `scene` into `cmd` and `targets`: plans it
+    /// into the slot's plan and writes the slot's uniforms; for a scene
+    /// with dynamic height fields, records their update to
+    /// `frame.view.time` first (compute, normals, mips; outside rendering,
+    /// timed by the slot's update timestamps, see
     /// [`PreparedScene::update_ms`]; a static scene records nothing
-    /// there); resets and writes the slot's two timestamps (when
-    /// the device has them) around the scene pass, transitions the targets
+    /// there); resets and writes the slot's two timestamps (when the
+    /// device has them) around the scene pass, transitions the targets
     /// (see [`Targets`]), then one dynamic-rendering pass drawing every
     /// object. It creates no Vulkan object and fails with
-    /// [`RenderError::NotPrepared`] if a pipeline is missing (see
-    /// [`Renderer::prepare_pipelines`]). Nothing is submitted; the caller
-    /// submits `cmd` and keeps the slot's resources unused until it is done.
+    /// [`RenderError::NotPrepared`], before recording anything, if a
+    /// pipeline is missing (see [`Recorder::prepare_pipelines`]). Nothing
+    /// is submitted; the caller submits `cmd` and keeps the slot's
+    /// resources unused until it is done.
     ///
     /// The targets are cleared ([`Contents::Clear`]); see
-    /// [`Renderer::record_with`] to draw over an engine's frame.
+    /// [`Recorder::record_with`] to draw over an engine's frame.
     pub fn record(
         &self,
         cmd: &mut CommandBuffer,
@@ -342,7 +280,7 @@ impl Renderer {
         self.record_with(cmd, scene, frame, targets, Contents::Clear)
     }
 
-    /// [`Renderer::record`], with the colour and depth attachments cleared
+    /// [`Recorder::record`], with the colour and depth attachments cleared
     /// or loaded as `contents` says.
     ///
     /// Contract for a caller's command buffer ([`CommandBuffer::borrowed`]
@@ -364,131 +302,38 @@ impl Renderer {
         targets: &Targets,
         contents: Contents,
     ) -> Result<()> {
-        targets.check()?;
-        if contents == Contents::Load {
-            let undefined = |i: &Image| matches!(i.state(0), Access::Undefined | Access::Acquired);
-            if undefined(targets.color) || targets.depth.is_some_and(undefined) {
-                return Err(RenderError::Targets(
-                    "loading an attachment whose state is Undefined (declare the engine's \
-                     state with Image::assume_state, or clear)"
-                        .into(),
-                ));
-            }
-        }
-        if frame.slot >= FRAMES_IN_FLIGHT {
-            return Err(RenderError::Targets(format!(
-                "frame slot {} of {FRAMES_IN_FLIGHT}",
-                frame.slot
-            )));
-        }
-        scene.light_layout.check(&frame.view.lights)?;
+        check_frame(scene, frame, targets, contents)?;
         let formats = targets.formats();
-        let (w, h) = (targets.color.width(), targets.color.height());
-        let aspect = w as f32 / h as f32;
-        let view_proj = frame.view.camera.view_proj(aspect);
-        let (light_block, tiles) = light_block(scene, frame.view, aspect);
-        scene.last_tiles = tiles
-            .iter()
-            .enumerate()
-            .map(|(t, v)| crate::prepared::ShadowTile {
-                view_proj: v.view_proj,
-                rect: scene.atlas.tile_rect(t as u32),
-            })
-            .collect();
-        scene.frames[frame.slot]
-            .lights
-            .write(bytemuck::bytes_of(&light_block))?;
-        // Per object: its caster, its flat caster, and the LOD band's end.
-        let casters = if tiles.is_empty() {
-            Vec::new()
-        } else {
-            scene
-                .objects
-                .iter()
-                .map(|o| {
-                    let m = &scene.materials[o.material];
-                    let get = |method| self.pipelines.get(&PipelineKey::caster(method, m.features));
-                    let (_, qoff) = frame.shading.quality.scaling();
-                    let band_end = m.params.lod_threshold + qoff + m.params.lod_band;
-                    Ok((get(frame.shading.method)?, get(Method::Bump)?, band_end))
-                })
-                .collect::<Result<Vec<_>>>()?
-        };
-        let lod_camera = LodCamera::new(&frame.view.camera, view_proj, w, h);
-        let lod_on = scene.draw_lod && frame.shading.method != Method::Bump;
-        let mut draws = Vec::with_capacity(scene.objects.len());
-        let mut stats = FrameStats::default();
-        for (i, o) in scene.objects.iter().enumerate() {
-            let m = &scene.materials[o.material];
-            let layout = scene.light_layout;
-            let key = |method| color_key(method, m, frame.shading, formats, layout);
-            let pipeline = self.pipelines.get(&key(frame.shading.method))?;
-            let u = uniforms(frame, o, m);
-            scene.frames[frame.slot].uniforms[i].write(bytemuck::bytes_of(&u))?;
-            // Draw-level LOD: a chunk whose every pixel is proved at or
-            // beyond the band's end is drawn with the bump pipeline, which
-            // computes what the method computes there (docs/material.md).
-            let band_end = u.lod_threshold + u.lod_band;
-            let bump = if lod_on {
-                Some(self.pipelines.get(&key(Method::Bump))?)
-            } else {
-                None
-            };
-            let chunks: Vec<&Pipeline> = o
-                .chunks
-                .iter()
-                .map(|c| match bump {
-                    Some(b) => {
-                        let lod = lod_camera.lod_lower_bound(c, &o.transform);
-                        stats.outside_chunks += (lod == f32::INFINITY) as u32;
-                        if lod >= band_end {
-                            b
-                        } else {
-                            pipeline
-                        }
-                    }
-                    None => pipeline,
-                })
-                .collect();
-            stats.chunks += chunks.len() as u32;
-            stats.bump_chunks += if frame.shading.method == Method::Bump {
-                chunks.len() as u32
-            } else {
-                chunks
-                    .iter()
-                    .filter(|p| bump.is_some_and(|b| std::ptr::eq(**p, b)))
-                    .count() as u32
-            };
-            draws.push(chunks);
+        let size = (targets.color.width(), targets.color.height());
+        let slot = &mut scene.frames[frame.slot];
+        plan_frame(
+            &scene.layout,
+            frame.view,
+            frame.shading,
+            formats,
+            size,
+            &mut slot.plan,
+        );
+        let plan = &slot.plan;
+        self.check_pipelines(plan)?;
+        for (o, ub) in plan.objects.iter().zip(&mut slot.uniforms) {
+            ub.write(bytemuck::bytes_of(&o.uniforms))?;
         }
-        scene.stats = stats;
+        slot.lights.write(bytemuck::bytes_of(&*plan.lights))?;
+        scene.stats = plan.stats;
+        scene.last_tiles.clear();
+        let atlas = &scene.layout.atlas;
+        scene
+            .last_tiles
+            .extend(plan.tiles.iter().enumerate().map(|(t, v)| ShadowTile {
+                view_proj: v.view_proj,
+                rect: atlas.tile_rect(t as u32),
+            }));
 
         cmd.begin_label("frame");
-        if scene.is_dynamic() {
-            let timer = scene.frames[frame.slot].update_timer.as_ref();
-            if let Some(timer) = timer {
-                cmd.reset_queries(timer);
-                cmd.timestamp(timer, 0);
-            }
-            for m in scene.materials.iter_mut() {
-                if let Some(d) = m.dynamic.as_mut() {
-                    cmd.begin_label(&format!("update {}", m.name));
-                    d.record(
-                        cmd,
-                        (&self.dynamic, &self.normals),
-                        &m.textures,
-                        &m.params,
-                        frame.view.time,
-                    );
-                    cmd.end_label();
-                }
-            }
-            if let Some(timer) = timer {
-                cmd.timestamp(timer, 1);
-            }
-        }
+        self.record_updates(cmd, scene, frame);
         let slot = &scene.frames[frame.slot];
-        self.record_shadows(cmd, scene, slot, &tiles, &casters);
+        self.record_shadows(cmd, scene, frame.slot)?;
         if let Some(timer) = &slot.timer {
             cmd.reset_queries(timer);
         }
@@ -502,256 +347,309 @@ impl Renderer {
         if let Some(timer) = &slot.timer {
             cmd.timestamp(timer, 0);
         }
-        let load = contents == Contents::Load;
-        let mut colors = vec![ColorTarget {
-            image: targets.color,
-            clear: (!load).then_some(SKY),
-        }];
-        colors.extend(targets.aov.iter().map(|a| ColorTarget {
-            image: a,
-            clear: Some([0.0; 4]),
-        }));
-        cmd.begin_rendering(&colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
-        let camera_pass = PassConstants::perspective(view_proj, frame.view.camera.position);
-        for ((o, pipes), ub) in scene.objects.iter().zip(draws).zip(&slot.uniforms) {
-            let t = &scene.materials[o.material].textures;
-            let albedo = t.albedo.as_deref().unwrap_or(&self.white);
-            let shadow = Some((&slot.lights, &scene.atlas));
-            cmd.begin_label(&format!("draw {}", o.name));
-            // Chunks grouped by pipeline (bump first): each pipeline is
-            // bound once per object.
-            let mut order: Vec<usize> = (0..pipes.len()).collect();
-            order.sort_by_key(|&k| !std::ptr::eq(pipes[k], pipes[0]));
-            let mut bound: Option<&Pipeline> = None;
-            for k in order {
-                let (c, pipe) = (&o.chunks[k], pipes[k]);
-                if !bound.is_some_and(|b| std::ptr::eq(b, pipe)) {
-                    bind_material(cmd, pipe, ub, t, albedo, shadow);
-                    cmd.push_constants(pipe, bytemuck::bytes_of(&camera_pass));
-                    bound = Some(pipe);
-                    // A mirroring transform reverses the winding of every triangle.
-                    cmd.set_front_face(glam::Mat3::from_mat4(o.transform).determinant() < 0.0);
-                    cmd.bind_mesh(&o.vertices, &o.indices);
-                }
-                cmd.draw_indexed_range(c.first, c.count);
-            }
-            cmd.end_label();
-        }
-        cmd.end_rendering();
+        self.record_scene_pass(cmd, scene, frame.slot, targets, contents)?;
         if let Some(timer) = &slot.timer {
             cmd.timestamp(timer, 1);
         }
         cmd.end_label();
         Ok(())
     }
-}
 
-/// Binds `pipe` and pushes its descriptors: the object's uniforms and the
-/// material's textures, and for a colour pass the frame's lights and the
-/// shadow atlas (a caster pass renders into the atlas and binds neither).
-fn bind_material(
-    cmd: &mut CommandBuffer,
-    pipe: &Pipeline,
-    ub: &cobble_vk::Buffer,
-    t: &crate::texture::MaterialTextures,
-    albedo: &Image,
-    shadow: Option<(&cobble_vk::Buffer, &crate::shadows::ShadowAtlas)>,
-) {
-    cmd.bind_pipeline(pipe);
-    let mut d = vec![
-        Descriptor::Uniform {
-            binding: 0,
-            buffer: ub,
-        },
-        Descriptor::Sampled {
-            binding: 1,
-            view: t.height.view(),
-            sampler: t.sampler.raw(),
-        },
-        Descriptor::Sampled {
-            binding: 2,
-            view: t.normal.view(),
-            sampler: t.sampler.raw(),
-        },
-        Descriptor::Sampled {
-            binding: 3,
-            view: albedo.view(),
-            sampler: t.sampler.raw(),
-        },
-        Descriptor::Sampled {
-            binding: 4,
-            view: t.maxmip.image.view(),
-            sampler: t.sampler.raw(),
-        },
-    ];
-    if let Some((lights, atlas)) = shadow {
-        d.push(Descriptor::Uniform {
-            binding: 5,
-            buffer: lights,
-        });
-        d.push(Descriptor::Sampled {
-            binding: 6,
-            view: atlas.image.view(),
-            sampler: atlas.sampler.raw(),
-        });
-    }
-    cmd.push_descriptors(pipe, &d);
-}
-
-/// The uniform block of object `o` for one frame.
-fn uniforms(
-    frame: &FrameInput,
-    o: &crate::prepared::GpuObject,
-    m: &crate::prepared::GpuMaterial,
-) -> MaterialUniforms {
-    let view = frame.view;
-    let shading = frame.shading;
-    let p = &m.params;
-    let (qf, qoff) = shading.quality.scaling();
-    let (n_min, n_max) = match shading.samples {
-        Some(q) => shading.method.samples_for(q),
-        None => {
-            let n_min = (p.n_min as f32 * qf).clamp(1.0, 256.0);
-            (n_min, (p.n_max as f32 * qf).clamp(n_min, 256.0))
+    /// Every pipeline `plan` draws with exists (so recording cannot fail
+    /// half-way).
+    fn check_pipelines(&self, plan: &FramePlan) -> Result<()> {
+        for o in &plan.objects {
+            self.pipelines.get(&o.color)?;
+            if plan.chunk_bump[o.first_chunk..o.first_chunk + o.chunks].contains(&true) {
+                self.pipelines.get(&o.bump)?;
+            }
+            if !plan.tiles.is_empty() {
+                self.pipelines.get(&o.caster)?;
+                self.pipelines.get(&o.flat_caster)?;
+            }
         }
-    };
-    let ht = &m.textures.height;
-    MaterialUniforms {
-        ambient: view.ambient,
-        depth_scale: p.depth_scale,
-        n_min,
-        n_max,
-        lod_threshold: p.lod_threshold + qoff,
-        lod_band: p.lod_band,
-        shadow_softening: p.shadow_softening,
-        tex_size: [ht.width() as f32, ht.height() as f32],
-        uv_min: [0.0, 0.0],
-        uv_max: [o.uv_max, o.uv_max],
-        specular: p.specular,
-        specular_power: p.specular_power,
-        object_id: o.id,
-        ..MaterialUniforms::mats(o.transform)
+        Ok(())
     }
-}
 
-/// The colour-pass pipeline key of material `m` drawn with `method`.
-fn color_key(
-    method: Method,
-    m: &crate::prepared::GpuMaterial,
-    shading: &Shading,
-    formats: TargetFormats,
-    lights: crate::lights::LightLayout,
-) -> PipelineKey {
-    let mut key = PipelineKey::new(method, m.features, shading.debug_view, formats, lights);
-    key.flat_receiver = shading.flat_shadow_receiver;
-    key
-}
-
-/// The frame's light block and its shadow-map tiles' views.
-fn light_block(
-    scene: &PreparedScene,
-    view: &View,
-    aspect: f32,
-) -> (LightUniforms, Vec<crate::shadows::TileView>) {
-    let mut block = LightUniforms::default();
-    for (i, l) in view.lights.iter().enumerate() {
-        block.light[i] = light_data(l);
+    /// The dynamic height updates of the frame's time (timed by the slot's
+    /// update timestamps); nothing for a static scene.
+    fn record_updates(
+        &self,
+        cmd: &mut CommandBuffer,
+        scene: &mut PreparedScene,
+        frame: &FrameInput,
+    ) {
+        if !scene.is_dynamic() {
+            return;
+        }
+        let timer = scene.frames[frame.slot].update_timer.as_ref();
+        if let Some(timer) = timer {
+            cmd.reset_queries(timer);
+            cmd.timestamp(timer, 0);
+        }
+        for (g, m) in scene.gpu_materials.iter_mut().zip(&scene.layout.materials) {
+            if let Some(d) = g.dynamic.as_mut() {
+                cmd.begin_label(&g.update_label);
+                d.record(
+                    cmd,
+                    (&self.dynamic, &self.normals),
+                    &g.textures,
+                    &m.params,
+                    frame.view.time,
+                );
+                cmd.end_label();
+            }
+        }
+        if let Some(timer) = timer {
+            cmd.timestamp(timer, 1);
+        }
     }
-    let cam = &view.camera;
-    let forward = (cam.target - cam.position).normalize_or(Vec3::NEG_Z);
-    block.camera = cam.position.extend(view.exposure).to_array();
-    block.forward = forward.extend(0.0).to_array();
-    let tiles = if scene.atlas.tiles > 0 {
-        crate::shadows::plan(
-            &scene.atlas,
-            &view.lights,
-            cam,
-            aspect,
-            &scene.shadow_settings,
-            &scene.bounds(),
-            &mut block,
-        )
-    } else {
-        Vec::new()
-    };
-    (block, tiles)
-}
 
-impl Renderer {
+    /// What object `i` of `scene` binds besides its pipeline (`shadow`:
+    /// the colour pass's lights and atlas; a caster pass binds neither).
+    fn binds<'a>(
+        &'a self,
+        scene: &'a PreparedScene,
+        slot: usize,
+        i: usize,
+        shadow: bool,
+    ) -> Binds<'a> {
+        let o = &scene.layout.objects[i];
+        let t = &scene.gpu_materials[o.material].textures;
+        let s = &scene.frames[slot];
+        Binds {
+            uniforms: &s.uniforms[i],
+            textures: t,
+            albedo: t.albedo.as_deref().unwrap_or(&self.white),
+            shadow: shadow.then_some((&s.lights, &scene.atlas)),
+        }
+    }
+
     /// The shadow-map pass: every tile of the atlas cleared and drawn with
-    /// every object's caster from the tile's light view, then the atlas
-    /// made readable by the colour pass. Without tiles only the first
-    /// frame clears the (1×1) atlas, so it has a defined state to bind.
+    /// every object's casters from the tile's light view (flat chunks
+    /// first), then the atlas made readable by the colour pass. Without
+    /// tiles only the first frame clears the (1×1) atlas, so it has a
+    /// defined state to bind.
     fn record_shadows(
         &self,
         cmd: &mut CommandBuffer,
         scene: &PreparedScene,
-        slot: &crate::prepared::FrameSlot,
-        tiles: &[crate::shadows::TileView],
-        casters: &[(&Pipeline, &Pipeline, f32)],
-    ) {
+        slot: usize,
+    ) -> Result<()> {
         let atlas = &scene.atlas;
-        if tiles.is_empty() && atlas.image.state(0) != Access::Undefined {
-            return;
+        let s = &scene.frames[slot];
+        let plan = &s.plan;
+        if plan.tiles.is_empty() && atlas.image.state(0) != Access::Undefined {
+            return Ok(());
         }
         cmd.begin_label("shadow maps");
-        if let Some(timer) = &slot.shadow_timer {
+        if let Some(timer) = &s.shadow_timer {
             cmd.reset_queries(timer);
         }
         cmd.barrier(&atlas.image, Access::DepthAttachment);
-        if let Some(timer) = &slot.shadow_timer {
+        if let Some(timer) = &s.shadow_timer {
             cmd.timestamp(timer, 0);
         }
         cmd.begin_rendering(&[], Some((&atlas.image, Some(1.0))));
-        for (t, tv) in tiles.iter().enumerate() {
-            let (x, y, size) = atlas.tile_rect(t as u32);
+        for (t, tv) in plan.tiles.iter().enumerate() {
+            let (x, y, size) = scene.layout.atlas.tile_rect(t as u32);
             cmd.set_viewport(x, y, size, size);
             let pass = if tv.perspective {
                 PassConstants::perspective(tv.view_proj, tv.eye)
             } else {
                 PassConstants::orthographic(tv.view_proj, tv.eye)
             };
-            for ((o, &(pipe, flat, band_end)), ub) in
-                scene.objects.iter().zip(casters).zip(&slot.uniforms)
-            {
-                let tex = &scene.materials[o.material].textures;
-                let albedo = tex.albedo.as_deref().unwrap_or(&self.white);
-                // The draw-level LOD of the caster pass: in an orthographic
-                // tile a chunk proved beyond the band casts its flat
-                // polygon, which is what the ray cast writes there.
-                let beyond: Vec<bool> = o
-                    .chunks
-                    .iter()
-                    .map(|c| {
-                        !tv.perspective
-                            && crate::chunks::ortho_lod_lower_bound(c, &o.transform, tv.texel)
-                                >= band_end
-                    })
-                    .collect();
-                for (p, flat_pass) in [(flat, true), (pipe, false)] {
-                    let mut bound = false;
-                    let chunks = o.chunks.iter().zip(&beyond);
-                    for (c, _) in chunks.filter(|(_, b)| **b == flat_pass) {
-                        if !bound {
-                            bind_material(cmd, p, ub, tex, albedo, None);
-                            cmd.push_constants(p, bytemuck::bytes_of(&pass));
-                            cmd.set_front_face(
-                                glam::Mat3::from_mat4(o.transform).determinant() < 0.0,
-                            );
-                            cmd.bind_mesh(&o.vertices, &o.indices);
-                            bound = true;
-                        }
-                        cmd.draw_indexed_range(c.first, c.count);
-                    }
+            for (i, o) in plan.objects.iter().enumerate() {
+                let draw = Draw {
+                    binds: self.binds(scene, slot, i, false),
+                    pass: &pass,
+                    object: o,
+                    mesh: &scene.meshes[i],
+                    chunks: &scene.layout.objects[i].chunks,
+                };
+                for (key, flat) in [(&o.flat_caster, true), (&o.caster, false)] {
+                    let pipe = self.pipelines.get(key)?;
+                    draw.chunks(cmd, pipe, |k| plan.flat_in_tile(t, k) == flat);
                 }
             }
         }
         cmd.end_rendering();
-        if let Some(timer) = &slot.shadow_timer {
+        if let Some(timer) = &s.shadow_timer {
             cmd.timestamp(timer, 1);
         }
         cmd.barrier(&atlas.image, Access::FragmentSampled);
         cmd.end_label();
+        Ok(())
+    }
+
+    /// The colour pass: one dynamic rendering drawing every object, its
+    /// chunks grouped by pipeline (the class of its first chunk first), so
+    /// each pipeline is bound once per object.
+    fn record_scene_pass(
+        &self,
+        cmd: &mut CommandBuffer,
+        scene: &PreparedScene,
+        slot: usize,
+        targets: &Targets,
+        contents: Contents,
+    ) -> Result<()> {
+        let load = contents == Contents::Load;
+        let clear = (!load).then_some(SKY);
+        // Colour, then the AOVs (cleared to 0); on the stack.
+        let colors: [ColorTarget; 1 + AOV_TARGETS] = std::array::from_fn(|i| match i {
+            0 => ColorTarget {
+                image: targets.color,
+                clear,
+            },
+            _ => ColorTarget {
+                image: targets.aov.get(i - 1).copied().unwrap_or(targets.color),
+                clear: Some([0.0; 4]),
+            },
+        });
+        let colors = &colors[..1 + targets.aov.len()];
+        cmd.begin_rendering(colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
+        let plan = &scene.frames[slot].plan;
+        for (i, o) in plan.objects.iter().enumerate() {
+            let draw = Draw {
+                binds: self.binds(scene, slot, i, true),
+                pass: &plan.camera_pass,
+                object: o,
+                mesh: &scene.meshes[i],
+                chunks: &scene.layout.objects[i].chunks,
+            };
+            cmd.begin_label(&scene.layout.objects[i].label);
+            let classes = &plan.chunk_bump[o.first_chunk..o.first_chunk + o.chunks];
+            let first = classes.first().copied().unwrap_or(false);
+            for bump in [first, !first] {
+                let key = if bump { &o.bump } else { &o.color };
+                if classes.contains(&bump) {
+                    let pipe = self.pipelines.get(key)?;
+                    draw.chunks(cmd, pipe, |k| classes[k - o.first_chunk] == bump);
+                }
+            }
+            cmd.end_label();
+        }
+        cmd.end_rendering();
+        Ok(())
+    }
+}
+
+/// The checks of [`Recorder::record_with`] before anything is planned.
+fn check_frame(
+    scene: &PreparedScene,
+    frame: &FrameInput,
+    targets: &Targets,
+    contents: Contents,
+) -> Result<()> {
+    targets.check()?;
+    if contents == Contents::Load {
+        let undefined = |i: &Image| matches!(i.state(0), Access::Undefined | Access::Acquired);
+        if undefined(targets.color) || targets.depth.is_some_and(undefined) {
+            return Err(RenderError::Targets(
+                "loading an attachment whose state is Undefined (declare the engine's \
+                 state with Image::assume_state, or clear)"
+                    .into(),
+            ));
+        }
+    }
+    if frame.slot >= FRAMES_IN_FLIGHT {
+        return Err(RenderError::Targets(format!(
+            "frame slot {} of {FRAMES_IN_FLIGHT}",
+            frame.slot
+        )));
+    }
+    scene.layout.light_layout.check(&frame.view.lights)
+}
+
+/// What one object's draws bind besides the pipeline.
+struct Binds<'a> {
+    uniforms: &'a Buffer,
+    textures: &'a MaterialTextures,
+    albedo: &'a Image,
+    /// The frame's lights and the shadow atlas (colour pass only).
+    shadow: Option<(&'a Buffer, &'a ShadowAtlas)>,
+}
+
+/// One object drawn in one pass.
+struct Draw<'a> {
+    binds: Binds<'a>,
+    pass: &'a PassConstants,
+    object: &'a ObjectPlan,
+    mesh: &'a GpuMesh,
+    chunks: &'a [Chunk],
+}
+
+impl Draw<'_> {
+    /// Draws the object's chunks `k` (indices as in
+    /// [`ObjectPlan::first_chunk`]) for which `take(k)` holds with `pipe`,
+    /// binding the pipeline, descriptors, push constants, winding and mesh
+    /// before the first of them (nothing when there is none).
+    fn chunks(&self, cmd: &mut CommandBuffer, pipe: &Pipeline, take: impl Fn(usize) -> bool) {
+        let mut bound = false;
+        for (j, c) in self.chunks.iter().enumerate() {
+            if !take(self.object.first_chunk + j) {
+                continue;
+            }
+            if !bound {
+                self.bind(cmd, pipe);
+                bound = true;
+            }
+            cmd.draw_indexed_range(c.first, c.count);
+        }
+    }
+
+    fn bind(&self, cmd: &mut CommandBuffer, pipe: &Pipeline) {
+        let (b, t) = (&self.binds, self.binds.textures);
+        cmd.bind_pipeline(pipe);
+        let d = [
+            Descriptor::Uniform {
+                binding: binding::material::UNIFORMS,
+                buffer: b.uniforms,
+            },
+            Descriptor::Sampled {
+                binding: binding::material::HEIGHT,
+                view: t.height.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: binding::material::NORMAL,
+                view: t.normal.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: binding::material::ALBEDO,
+                view: b.albedo.view(),
+                sampler: t.sampler.raw(),
+            },
+            Descriptor::Sampled {
+                binding: binding::material::MAXMIP,
+                view: t.maxmip.image.view(),
+                sampler: t.sampler.raw(),
+            },
+        ];
+        match b.shadow {
+            Some((lights, atlas)) => {
+                let shadow = [
+                    Descriptor::Uniform {
+                        binding: binding::material::LIGHTS,
+                        buffer: lights,
+                    },
+                    Descriptor::Sampled {
+                        binding: binding::material::SHADOW_ATLAS,
+                        view: atlas.image.view(),
+                        sampler: atlas.sampler.raw(),
+                    },
+                ];
+                let [a, b2, c, e, f] = d;
+                let [g, h] = shadow;
+                cmd.push_descriptors(pipe, &[a, b2, c, e, f, g, h]);
+            }
+            None => cmd.push_descriptors(pipe, &d),
+        }
+        cmd.push_constants(pipe, bytemuck::bytes_of(self.pass));
+        // A mirroring transform reverses the winding of every triangle.
+        cmd.set_front_face(self.object.mirrored);
+        cmd.bind_mesh(&self.mesh.vertices, &self.mesh.indices);
     }
 }
 

@@ -1,5 +1,6 @@
-//! Embedded SPIR-V (compiled by `build.rs` from `glsl/`) and the reflected
-//! set-0 bindings of each module.
+//! Embedded SPIR-V (compiled by `build.rs` from `glsl/`) and what each
+//! module was reflected to use: set-0 bindings, block offsets and
+//! specialization constants.
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
@@ -20,8 +21,23 @@ pub struct Variant {
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
     /// 1 storage image, 2 uniform buffer.
     pub bindings: &'static [(u32, u8)],
-    /// Reflected members of the uniform block: (name, std140 offset).
-    pub uniforms: &'static [(&'static str, u32)],
+}
+
+/// One compiled SPIR-V module, reflected (checked against the interface
+/// table by `crate::interface`'s tests).
+pub struct Module {
+    /// The `glsl/` stage file.
+    pub file: &'static str,
+    /// The compiled variant's name.
+    pub name: &'static str,
+    /// Set-0 bindings: (binding, kind) with kind 0 sampled, 1 storage
+    /// image, 2 uniform buffer.
+    pub bindings: &'static [(u32, u8)],
+    /// Uniform blocks (keyed by binding) and the push-constant block
+    /// (keyed `u32::MAX`): member offsets in member order.
+    pub blocks: &'static [(u32, &'static [u32])],
+    /// Specialization constant ids declared.
+    pub specs: &'static [u32],
 }
 
 /// Decodes embedded SPIR-V bytes into aligned words.

@@ -55,10 +55,10 @@ pub struct TileView {
     pub texel: f32,
 }
 
-/// The shadow-map atlas of a prepared scene.
-pub(crate) struct ShadowAtlas {
-    pub image: Image,
-    pub sampler: Sampler,
+/// The tiles of a prepared scene's shadow-map atlas (CPU only): which
+/// light has which tiles, and where each tile is.
+#[derive(Clone, Debug)]
+pub(crate) struct AtlasLayout {
     /// Texels per side of one tile.
     pub tile: u32,
     /// Tile columns of the atlas.
@@ -69,17 +69,20 @@ pub(crate) struct ShadowAtlas {
     pub cascades: u32,
     /// Tiles in use.
     pub tiles: u32,
+    /// The atlas's size in texels (1×1 without tiles).
+    pub width: u32,
+    /// Its height.
+    pub height: u32,
 }
 
-impl ShadowAtlas {
-    /// The atlas for `lights` laid out as `layout`, tiles of `tile` texels.
+impl AtlasLayout {
+    /// The tiles of `lights` laid out as `layout`, `tile` texels a side.
     pub fn new(
-        device: &Device,
         lights: &[Light],
         layout: &LightLayout,
         settings: &ShadowSettings,
         tile: u32,
-    ) -> Result<ShadowAtlas> {
+    ) -> AtlasLayout {
         let cascades = settings.cascades.clamp(1, 4);
         let mut assignment = Vec::new();
         let mut tiles = 0u32;
@@ -99,11 +102,43 @@ impl ShadowAtlas {
         debug_assert!(tiles as usize <= MAX_TILES);
         let cols = (tiles as f32).sqrt().ceil().max(1.0) as u32;
         let rows = tiles.div_ceil(cols).max(1);
-        let (w, h) = if tiles == 0 {
+        let (width, height) = if tiles == 0 {
             (1, 1)
         } else {
             (cols * tile, rows * tile)
         };
+        AtlasLayout {
+            tile,
+            cols,
+            assignment,
+            cascades,
+            tiles,
+            width,
+            height,
+        }
+    }
+
+    /// Pixel rectangle (x, y, size) of tile `t` in the atlas.
+    pub fn tile_rect(&self, t: u32) -> (u32, u32, u32) {
+        (
+            (t % self.cols) * self.tile,
+            (t / self.cols) * self.tile,
+            self.tile,
+        )
+    }
+}
+
+/// The shadow-map atlas's image of a prepared scene.
+pub(crate) struct ShadowAtlas {
+    pub image: Image,
+    pub sampler: Sampler,
+}
+
+impl ShadowAtlas {
+    /// The atlas image of `layout`; an input error naming `shadows.size`
+    /// when it is larger than the device allows.
+    pub fn new(device: &Device, layout: &AtlasLayout) -> Result<ShadowAtlas> {
+        let (w, h, tiles, tile) = (layout.width, layout.height, layout.tiles, layout.tile);
         let max = device.adapter().max_image_dimension_2d;
         if w > max || h > max {
             return Err(RenderError::Limit {
@@ -129,24 +164,7 @@ impl ShadowAtlas {
             },
         )?;
         let sampler = Sampler::shadow(device, "shadow atlas")?;
-        Ok(ShadowAtlas {
-            image,
-            sampler,
-            tile,
-            cols,
-            assignment,
-            cascades,
-            tiles,
-        })
-    }
-
-    /// Pixel rectangle (x, y, size) of tile `t` in the atlas.
-    pub fn tile_rect(&self, t: u32) -> (u32, u32, u32) {
-        (
-            (t % self.cols) * self.tile,
-            (t / self.cols) * self.tile,
-            self.tile,
-        )
+        Ok(ShadowAtlas { image, sampler })
     }
 }
 
@@ -172,17 +190,22 @@ impl Bounds {
     }
 }
 
-/// Split distances (view depth) of `n` cascades over `[near, far]`: the
-/// practical scheme, a blend of logarithmic and uniform splits.
-pub fn cascade_splits(near: f32, far: f32, n: u32) -> Vec<f32> {
-    (1..=n)
-        .map(|i| {
-            let f = i as f32 / n as f32;
-            let log = near * (far / near).powf(f);
-            let uni = near + (far - near) * f;
-            SPLIT_LAMBDA * log + (1.0 - SPLIT_LAMBDA) * uni
-        })
-        .collect()
+/// Most cascades of a directional light.
+pub const MAX_CASCADES: usize = 4;
+
+/// Split distances (view depth) of `n` cascades (at most
+/// [`MAX_CASCADES`]) over `[near, far]`: the practical scheme, a blend of
+/// logarithmic and uniform splits; entries from `n` on are unused (0).
+pub fn cascade_splits(near: f32, far: f32, n: u32) -> [f32; MAX_CASCADES] {
+    let mut out = [0.0; MAX_CASCADES];
+    let n = n.min(MAX_CASCADES as u32);
+    for i in 1..=n {
+        let f = i as f32 / n as f32;
+        let log = near * (far / near).powf(f);
+        let uni = near + (far - near) * f;
+        out[i as usize - 1] = SPLIT_LAMBDA * log + (1.0 - SPLIT_LAMBDA) * uni;
+    }
+    out
 }
 
 /// Vulkan clip (y down) from a right-handed projection.
@@ -282,24 +305,26 @@ pub fn spot_view(l: &Light, size: u32) -> TileView {
 
 /// The tiles' views of one frame and the block's shadow members: fills
 /// `block` (tiles, cascades, bias) and each light's tile fields, and
-/// returns the views in tile order.
+/// appends the views to `views` in tile order.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn plan(
-    atlas: &ShadowAtlas,
+    atlas: &AtlasLayout,
     lights: &[Light],
     camera: &Camera,
     aspect: f32,
     settings: &ShadowSettings,
     scene: &Bounds,
     block: &mut LightUniforms,
-) -> Vec<TileView> {
+    views: &mut Vec<TileView>,
+) {
     let far = settings.distance.unwrap_or(camera.far).min(camera.far);
     let near = camera.near.min(far * 0.5);
     let splits = cascade_splits(near, far, atlas.cascades);
+    let splits = &splits[..atlas.cascades as usize];
     for (k, s) in splits.iter().enumerate() {
         block.cascade_far[k] = *s;
     }
-    let (aw, ah) = (atlas.image.width() as f32, atlas.image.height() as f32);
+    let (aw, ah) = (atlas.width as f32, atlas.height as f32);
     block.forward[3] = 1.0 / aw;
     block.bias = [
         NORMAL_OFFSET_TEXELS,
@@ -307,7 +332,6 @@ pub(crate) fn plan(
         PCF_SPACING_TEXELS,
         SLOPE_OFFSET_TEXELS,
     ];
-    let mut views = Vec::new();
     for (i, l) in lights.iter().enumerate() {
         let Some((first, n)) = atlas.assignment.get(i).copied().flatten() else {
             continue;
@@ -355,7 +379,6 @@ pub(crate) fn plan(
             views.push(v);
         }
     }
-    views
 }
 
 #[cfg(test)]

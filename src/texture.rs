@@ -24,11 +24,12 @@ use cobble_scene::images::HeightData;
 use cobble_scene::{Addressing, HeightConvention, ImageSlot as Slot, Material};
 use cobble_vk::transfer::upload_level0;
 use cobble_vk::{
-    vk, Access, Binding, BindingKind, CommandBuffer, ComputeDesc, Descriptor, Device, Image,
-    ImageDesc, Pipeline, Sampler, SamplerDesc, SubmitIndex,
+    vk, Access, CommandBuffer, ComputeDesc, Descriptor, Device, Image, ImageDesc, Pipeline,
+    Sampler, SamplerDesc, SubmitIndex,
 };
 
 use crate::error::{RenderError, Result};
+use crate::interface::{self, binding, MaxMipPush, NormalsPush};
 use crate::shaders;
 
 /// GPU images of one material (shared with other materials of the scene
@@ -89,20 +90,6 @@ pub fn maxmip_levels(w: u32, h: u32) -> u32 {
     w.trailing_zeros().min(h.trailing_zeros()).min(31) + 1
 }
 
-/// Push constants of `glsl/maxmip.comp`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct MaxMipPush {
-    from_height: i32,
-    height_is_depth: i32,
-    wrap: i32,
-    /// The channel of level 0's source holding the height (3: packed).
-    channel: i32,
-}
-
-/// Set-0 layout of `maxmip.comp`.
-pub const MAXMIP_BINDINGS: [Binding; 2] = NORMALS_BINDINGS;
-
 /// The compute pipeline building one level of a max pyramid.
 pub fn maxmip_pipeline(device: &Device) -> Result<Pipeline> {
     let words = shaders::words(shaders::MAXMIP_COMP);
@@ -112,8 +99,8 @@ pub fn maxmip_pipeline(device: &Device) -> Result<Pipeline> {
             name: "max-height pyramid",
             shader: &words,
             specialization: &[],
-            bindings: &MAXMIP_BINDINGS,
-            push_constant_bytes: std::mem::size_of::<MaxMipPush>() as u32,
+            bindings: &interface::bindings("maxmip"),
+            push_constant_bytes: interface::push_bytes("maxmip"),
         },
     )?)
 }
@@ -171,12 +158,12 @@ impl MaxMip {
                 pipeline,
                 &[
                     Descriptor::Sampled {
-                        binding: 0,
+                        binding: binding::maxmip::SOURCE,
                         view: src,
                         sampler: sampler.raw(),
                     },
                     Descriptor::Storage {
-                        binding: 1,
+                        binding: binding::maxmip::DESTINATION,
                         view: self.levels[l as usize].raw(),
                     },
                 ],
@@ -189,7 +176,8 @@ impl MaxMip {
             };
             cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
             let (w, h) = ((img.width() >> l).max(1), (img.height() >> l).max(1));
-            cmd.dispatch(w.div_ceil(8), h.div_ceil(8), 1);
+            let (gx, gy) = interface::workgroups(w, h);
+            cmd.dispatch(gx, gy, 1);
         }
         cmd.barrier(img, Access::FragmentSampled);
         cmd.end_label();
@@ -236,15 +224,6 @@ pub fn image_bytes(i: &Image) -> u64 {
 }
 
 /// Push constants of `glsl/normals.comp`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct NormalsPush {
-    depth_scale: f32,
-    height_is_depth: i32,
-    wrap: i32,
-    pad: i32,
-}
-
 /// The compute pipeline deriving normals from height.
 pub fn normals_pipeline(device: &Device) -> Result<Pipeline> {
     let words = shaders::words(shaders::NORMALS_COMP);
@@ -254,25 +233,11 @@ pub fn normals_pipeline(device: &Device) -> Result<Pipeline> {
             name: "normals from height",
             shader: &words,
             specialization: &[],
-            bindings: &NORMALS_BINDINGS,
-            push_constant_bytes: std::mem::size_of::<NormalsPush>() as u32,
+            bindings: &interface::bindings("normals"),
+            push_constant_bytes: interface::push_bytes("normals"),
         },
     )?)
 }
-
-/// Set-0 layout of `normals.comp`.
-pub const NORMALS_BINDINGS: [Binding; 2] = [
-    Binding {
-        binding: 0,
-        kind: BindingKind::SampledImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-    Binding {
-        binding: 1,
-        kind: BindingKind::StorageImage,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    },
-];
 
 /// Records the derivation of `out`'s level 0 (`level0`, a view of it) from
 /// mip 0 of `height` with `p`'s depth scale, convention and addressing
@@ -296,12 +261,12 @@ pub(crate) fn record_normals(
         normals,
         &[
             Descriptor::Sampled {
-                binding: 0,
+                binding: binding::normals::HEIGHT,
                 view: height.view(),
                 sampler: sampler.raw(),
             },
             Descriptor::Storage {
-                binding: 1,
+                binding: binding::normals::NORMAL_OUT,
                 view: level0.raw(),
             },
         ],
@@ -313,7 +278,8 @@ pub(crate) fn record_normals(
         pad: 0,
     };
     cmd.push_constants(normals, bytemuck::bytes_of(&push));
-    cmd.dispatch(out.width().div_ceil(8), out.height().div_ceil(8), 1);
+    let (gx, gy) = interface::workgroups(out.width(), out.height());
+    cmd.dispatch(gx, gy, 1);
     cmd.end_label();
 }
 
@@ -331,13 +297,6 @@ pub(crate) fn build_mips(cmd: &mut CommandBuffer, image: &Image, last: Access) {
     }
     cmd.barrier(image, last);
 }
-
-/// Set-0 layout of `pack.comp`: height and normal sampled, the packed
-/// level written (the first three bindings of the dynamic update's).
-const PACK_BINDINGS: [Binding; 3] = {
-    let d = crate::dynamic::DYNAMIC_BINDINGS;
-    [d[0], d[1], d[2]]
-};
 
 /// Records the packed texture of `material` (`glsl/pack.comp`): RGBA8, the
 /// normal's RGB and the height's stored value in alpha, full mips, ending
@@ -358,8 +317,8 @@ fn pack(
             name: "pack normal and height",
             shader: &words,
             specialization: &[],
-            bindings: &PACK_BINDINGS,
-            push_constant_bytes: 0,
+            bindings: &interface::bindings("pack"),
+            push_constant_bytes: interface::push_bytes("pack"),
         },
     )?;
     let (w, h) = (height.width(), height.height());
@@ -388,22 +347,23 @@ fn pack(
         &pipe,
         &[
             Descriptor::Sampled {
-                binding: 0,
+                binding: binding::pack::HEIGHT,
                 view: height.view(),
                 sampler: sampler.raw(),
             },
             Descriptor::Sampled {
-                binding: 1,
+                binding: binding::pack::NORMAL,
                 view: normal.view(),
                 sampler: sampler.raw(),
             },
             Descriptor::Storage {
-                binding: 2,
+                binding: binding::pack::PACKED_OUT,
                 view: level0.raw(),
             },
         ],
     );
-    cmd.dispatch(w.div_ceil(8), h.div_ceil(8), 1);
+    let (gx, gy) = interface::workgroups(w, h);
+    cmd.dispatch(gx, gy, 1);
     build_mips(cmd, &img, Access::FragmentSampled);
     cmd.barrier(height, Access::FragmentSampled);
     cmd.barrier(normal, Access::FragmentSampled);

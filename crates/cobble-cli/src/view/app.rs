@@ -272,6 +272,7 @@ impl App<'_> {
             quality: self.params.quality,
             samples: None,
             debug_view: self.params.debug_view,
+            draw_lod: true,
             flat_shadow_receiver: false,
         };
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)

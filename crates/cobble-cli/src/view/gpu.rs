@@ -270,8 +270,9 @@ impl Gpu {
         } else {
             (0.0, 0.0, None, None)
         };
+        let formats = self.formats();
         self.renderer
-            .prepare_pipelines(&self.prepared, shading, self.formats())?;
+            .prepare_pipelines(&self.prepared, shading, formats)?;
 
         // egui textures: change only with nothing in flight.
         if !self.egui_pending.set.is_empty() || !self.egui_free.is_empty() {

@@ -1,0 +1,585 @@
+//! Frame planning: everything one frame draws, decided on the CPU before
+//! a command is recorded — the light block and the shadow-map tiles, every
+//! object's uniforms and pipelines, the draw-level LOD class of every
+//! chunk in the colour pass and in every tile, and the frame's counts.
+//!
+//! Invariants:
+//! - [`plan_frame`] is pure: it reads only the CPU side of a prepared
+//!   scene ([`SceneLayout`]) and the frame's inputs and makes no Vulkan
+//!   call, so it is unit-tested without a device;
+//! - a [`FramePlan`] is reused frame after frame (one per frame slot):
+//!   planning clears and refills its vectors, so once they have grown to
+//!   the scene's size a frame allocates nothing;
+//! - the recorder ([`crate::renderer`]) turns a plan into commands and
+//!   decides nothing itself.
+
+use cobble_scene::{MaterialParams, ShadowSettings};
+use glam::{Mat4, Vec3};
+
+use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera};
+use crate::gpu::{MaterialUniforms, PassConstants};
+use crate::lights::{light_data, LightLayout, LightUniforms};
+use crate::options::{Method, Shading};
+use crate::pipelines::{Features, PipelineKey, TargetFormats};
+use crate::shadows::{AtlasLayout, Bounds, TileView};
+
+/// What a frame is seen from and lit by, and when.
+#[derive(Clone, Debug)]
+pub struct View {
+    /// The camera the frame is seen from (at the frame's time).
+    pub camera: cobble_scene::Camera,
+    /// Every light shading the frame, in scene order: the count and kinds
+    /// the scene was prepared with ([`crate::lights::LightLayout`]), their
+    /// directions, positions, colours and intensities free.
+    pub lights: Vec<cobble_scene::Light>,
+    /// Ambient radiance added to the light term before multiplying by albedo
+    /// (the scene's `ambient`).
+    pub ambient: f32,
+    /// Scale of the linear radiance before the tone map (the scene's
+    /// `exposure`, docs/lighting.md).
+    pub exposure: f32,
+    /// The frame's time in seconds: dynamic height fields are updated to
+    /// it (docs/dynamic.md). [`View::at`] sets it; [`View::of`] is time 0.
+    pub time: f32,
+}
+
+impl View {
+    /// The scene's camera and lights at time 0.
+    pub fn of(scene: &cobble_scene::Scene) -> View {
+        View::at(scene, 0.0)
+    }
+
+    /// The scene's camera and lights at time `t` (seconds).
+    pub fn at(scene: &cobble_scene::Scene, t: f32) -> View {
+        View {
+            camera: scene.camera_at(t),
+            lights: scene.lights_at(t),
+            ambient: scene.ambient,
+            exposure: scene.exposure,
+            time: t,
+        }
+    }
+}
+
+/// What the last recorded frame drew ([`crate::PreparedScene::last_frame_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Chunks drawn (every object's, see docs/material.md, "Draw-level LOD").
+    pub chunks: u32,
+    /// Of those, chunks drawn with the bump pipeline: all of them for the
+    /// `bump` method, else those the draw-level LOD proved beyond the band
+    /// or proved to cover no pixel.
+    pub bump_chunks: u32,
+    /// Of those, chunks the draw-level LOD proved to cover no pixel (outside
+    /// the view frustum); 0 with the switch off or the `bump` method.
+    pub outside_chunks: u32,
+}
+
+/// The CPU side of one prepared object.
+pub(crate) struct ObjectLayout {
+    /// The object's name in the scene.
+    pub name: String,
+    /// The debug label of its draws (made once, so recording formats nothing).
+    pub label: String,
+    /// Contiguous ranges of the (reordered) index buffer, for the
+    /// draw-level LOD; one covering everything for a small mesh.
+    pub chunks: Vec<Chunk>,
+    /// Index into [`SceneLayout::materials`].
+    pub material: usize,
+    /// Object to world, as posed now.
+    pub transform: Mat4,
+    /// Upper corner of the UV domain (the lower is 0).
+    pub uv_max: f32,
+    /// Index of the object in the scene + 1 (the `object` AOV).
+    pub id: f32,
+    /// Index of the object in the scene.
+    pub scene_index: usize,
+}
+
+/// The CPU side of one prepared material.
+pub(crate) struct MaterialLayout {
+    /// The material's name in the scene.
+    pub name: String,
+    /// Its current parameters.
+    pub params: MaterialParams,
+    /// The features selecting its pipelines.
+    pub features: Features,
+    /// Height map size in texels.
+    pub tex_size: [f32; 2],
+}
+
+/// The CPU side of a prepared scene: what planning reads.
+pub(crate) struct SceneLayout {
+    /// Objects with triangles, in scene order.
+    pub objects: Vec<ObjectLayout>,
+    /// Materials, in scene order.
+    pub materials: Vec<MaterialLayout>,
+    /// The lights as the pipelines are specialised for them.
+    pub light_layout: LightLayout,
+    /// The shadow-map atlas's tiles.
+    pub atlas: AtlasLayout,
+    /// The scene's shadow-map settings.
+    pub shadow_settings: ShadowSettings,
+}
+
+impl SceneLayout {
+    /// World bounds of every object as posed now (zero when there is none).
+    pub fn bounds(&self) -> Bounds {
+        let mut min = Vec3::splat(f32::INFINITY);
+        let mut max = Vec3::splat(f32::NEG_INFINITY);
+        for o in &self.objects {
+            for c in &o.chunks {
+                for i in 0..8 {
+                    let p = Vec3::new(
+                        if i & 1 == 0 { c.min.x } else { c.max.x },
+                        if i & 2 == 0 { c.min.y } else { c.max.y },
+                        if i & 4 == 0 { c.min.z } else { c.max.z },
+                    );
+                    let w = o.transform.transform_point3(p);
+                    min = min.min(w);
+                    max = max.max(w);
+                }
+            }
+        }
+        if !min.is_finite() || !max.is_finite() {
+            return Bounds {
+                min: Vec3::ZERO,
+                max: Vec3::ZERO,
+            };
+        }
+        Bounds { min, max }
+    }
+}
+
+/// One object's part of a frame.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ObjectPlan {
+    /// Its uniform block for the frame.
+    pub uniforms: MaterialUniforms,
+    /// Its colour pipeline (the frame's method).
+    pub color: PipelineKey,
+    /// Its colour pipeline for chunks beyond the LOD band (bump).
+    pub bump: PipelineKey,
+    /// Its shadow-map caster (the frame's method) and flat caster.
+    pub caster: PipelineKey,
+    /// The flat (bump) caster.
+    pub flat_caster: PipelineKey,
+    /// Its first chunk in [`FramePlan::chunk_bump`] (and in each tile's
+    /// run of [`FramePlan::caster_flat`]).
+    pub first_chunk: usize,
+    /// Its chunks.
+    pub chunks: usize,
+    /// Whether its transform mirrors (reversing every triangle's winding).
+    pub mirrored: bool,
+}
+
+/// Everything one frame draws (see the module header).
+pub(crate) struct FramePlan {
+    /// World to clip of the camera.
+    pub view_proj: Mat4,
+    /// The colour pass's push constants.
+    pub camera_pass: PassConstants,
+    /// The frame's light block.
+    pub lights: Box<LightUniforms>,
+    /// The shadow-map tiles' views, in atlas order (empty without maps).
+    pub tiles: Vec<TileView>,
+    /// Per object, in [`SceneLayout::objects`] order.
+    pub objects: Vec<ObjectPlan>,
+    /// Per chunk of every object (see [`ObjectPlan::first_chunk`]):
+    /// whether the colour pass draws it with the bump pipeline.
+    pub chunk_bump: Vec<bool>,
+    /// Per tile, per chunk of every object (tile-major): whether the tile
+    /// draws it with the flat caster.
+    pub caster_flat: Vec<bool>,
+    /// What the frame draws.
+    pub stats: FrameStats,
+}
+
+impl Default for FramePlan {
+    fn default() -> Self {
+        FramePlan {
+            view_proj: Mat4::IDENTITY,
+            camera_pass: PassConstants::default(),
+            lights: Box::default(),
+            tiles: Vec::new(),
+            objects: Vec::new(),
+            chunk_bump: Vec::new(),
+            caster_flat: Vec::new(),
+            stats: FrameStats::default(),
+        }
+    }
+}
+
+impl FramePlan {
+    /// Chunks of every object (the length of one tile's caster run).
+    pub fn chunk_total(&self) -> usize {
+        self.chunk_bump.len()
+    }
+
+    /// Whether tile `t` draws chunk `k` (an index as in
+    /// [`ObjectPlan::first_chunk`]) with the flat caster.
+    pub fn flat_in_tile(&self, t: usize, k: usize) -> bool {
+        self.caster_flat[t * self.chunk_total() + k]
+    }
+}
+
+/// The colour-pass pipeline key of a material with `features` drawn with
+/// `method`.
+pub(crate) fn color_key(
+    method: Method,
+    features: Features,
+    shading: &Shading,
+    formats: TargetFormats,
+    lights: LightLayout,
+) -> PipelineKey {
+    let mut key = PipelineKey::new(method, features, shading.debug_view, formats, lights);
+    key.flat_receiver = shading.flat_shadow_receiver;
+    key
+}
+
+/// The uniform block of object `o` (material `m`) for one frame.
+fn uniforms(
+    view: &View,
+    shading: &Shading,
+    o: &ObjectLayout,
+    m: &MaterialLayout,
+) -> MaterialUniforms {
+    let p = &m.params;
+    let (qf, qoff) = shading.quality.scaling();
+    let (n_min, n_max) = match shading.samples {
+        Some(q) => shading.method.samples_for(q),
+        None => {
+            let n_min = (p.n_min as f32 * qf).clamp(1.0, 256.0);
+            (n_min, (p.n_max as f32 * qf).clamp(n_min, 256.0))
+        }
+    };
+    MaterialUniforms {
+        ambient: view.ambient,
+        depth_scale: p.depth_scale,
+        n_min,
+        n_max,
+        lod_threshold: p.lod_threshold + qoff,
+        lod_band: p.lod_band,
+        shadow_softening: p.shadow_softening,
+        tex_size: m.tex_size,
+        uv_min: [0.0, 0.0],
+        uv_max: [o.uv_max, o.uv_max],
+        specular: p.specular,
+        specular_power: p.specular_power,
+        object_id: o.id,
+        ..MaterialUniforms::mats(o.transform)
+    }
+}
+
+/// Fills `block` with the frame's lights and camera and `tiles` with the
+/// shadow-map tiles' views.
+fn plan_lights(
+    scene: &SceneLayout,
+    view: &View,
+    aspect: f32,
+    block: &mut LightUniforms,
+    tiles: &mut Vec<TileView>,
+) {
+    *block = LightUniforms::default();
+    for (i, l) in view.lights.iter().enumerate() {
+        block.light[i] = light_data(l);
+    }
+    let cam = &view.camera;
+    let forward = (cam.target - cam.position).normalize_or(Vec3::NEG_Z);
+    block.camera = cam.position.extend(view.exposure).to_array();
+    block.forward = forward.extend(0.0).to_array();
+    tiles.clear();
+    if scene.atlas.tiles > 0 {
+        crate::shadows::plan(
+            &scene.atlas,
+            &view.lights,
+            cam,
+            aspect,
+            &scene.shadow_settings,
+            &scene.bounds(),
+            block,
+            tiles,
+        );
+    }
+}
+
+/// Plans one frame of `scene` seen by `view`, shaded by `shading`, into
+/// targets of `formats` and `size` (pixels): fills `plan` (see the module
+/// header). The light layout must have been checked against the view.
+pub(crate) fn plan_frame(
+    scene: &SceneLayout,
+    view: &View,
+    shading: &Shading,
+    formats: TargetFormats,
+    size: (u32, u32),
+    plan: &mut FramePlan,
+) {
+    let (w, h) = size;
+    let aspect = w as f32 / h as f32;
+    plan.view_proj = view.camera.view_proj(aspect);
+    plan.camera_pass = PassConstants::perspective(plan.view_proj, view.camera.position);
+    plan_lights(scene, view, aspect, &mut plan.lights, &mut plan.tiles);
+    let lod_camera = LodCamera::new(&view.camera, plan.view_proj, w, h);
+    let lod_on = shading.draw_lod && shading.method != Method::Bump;
+    plan.objects.clear();
+    plan.chunk_bump.clear();
+    let mut stats = FrameStats::default();
+    for o in &scene.objects {
+        let m = &scene.materials[o.material];
+        let key = |method| color_key(method, m.features, shading, formats, scene.light_layout);
+        let u = uniforms(view, shading, o, m);
+        // Draw-level LOD: a chunk whose every pixel is proved at or
+        // beyond the band's end is drawn with the bump pipeline, which
+        // computes what the method computes there (docs/material.md).
+        let band_end = u.lod_threshold + u.lod_band;
+        let first_chunk = plan.chunk_bump.len();
+        for c in &o.chunks {
+            let bump = lod_on && {
+                let lod = lod_camera.lod_lower_bound(c, &o.transform);
+                stats.outside_chunks += (lod == f32::INFINITY) as u32;
+                lod >= band_end
+            };
+            plan.chunk_bump.push(bump);
+            stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
+        }
+        stats.chunks += o.chunks.len() as u32;
+        plan.objects.push(ObjectPlan {
+            uniforms: u,
+            color: key(shading.method),
+            bump: key(Method::Bump),
+            caster: PipelineKey::caster(shading.method, m.features),
+            flat_caster: PipelineKey::caster(Method::Bump, m.features),
+            first_chunk,
+            chunks: o.chunks.len(),
+            mirrored: glam::Mat3::from_mat4(o.transform).determinant() < 0.0,
+        });
+    }
+    plan.stats = stats;
+    plan_casters(scene, shading, plan);
+}
+
+/// The caster class of every chunk in every tile: in an orthographic
+/// tile a chunk proved beyond the band casts its flat polygon, which is
+/// what the ray cast writes there.
+fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
+    plan.caster_flat.clear();
+    let (_, qoff) = shading.quality.scaling();
+    for tv in &plan.tiles {
+        for o in &scene.objects {
+            let p = &scene.materials[o.material].params;
+            let band_end = p.lod_threshold + qoff + p.lod_band;
+            for c in &o.chunks {
+                plan.caster_flat.push(
+                    !tv.perspective && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end,
+                );
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::Quality;
+    use cobble_scene::{Camera, Light};
+
+    fn shading(method: Method, draw_lod: bool) -> Shading {
+        Shading {
+            method,
+            quality: Quality::High,
+            samples: None,
+            debug_view: 0,
+            draw_lod,
+            flat_shadow_receiver: false,
+        }
+    }
+
+    /// A plane of `n`×`n` unit chunks at height 0 with 512² texels per
+    /// unit, seen by `camera`.
+    fn grid(n: usize, map_lights: bool) -> (SceneLayout, Vec<Light>) {
+        let mut chunks = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                chunks.push(Chunk {
+                    first: ((j * n + i) * 6) as u32,
+                    count: 6,
+                    min: Vec3::new(i as f32, 0.0, j as f32),
+                    max: Vec3::new(i as f32 + 1.0, 0.0, j as f32 + 1.0),
+                    density: 512.0,
+                });
+            }
+        }
+        let mut sun = Light::directional(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE, 1.0);
+        sun.shadows = true;
+        let lights = vec![sun];
+        let light_layout = LightLayout::of(&lights, map_lights).unwrap();
+        let settings = ShadowSettings::default();
+        let atlas = AtlasLayout::new(&lights, &light_layout, &settings, 256);
+        let params = MaterialParams::default();
+        let scene = SceneLayout {
+            objects: vec![ObjectLayout {
+                name: "plane".into(),
+                label: "draw plane".into(),
+                chunks,
+                material: 0,
+                transform: Mat4::IDENTITY,
+                uv_max: 1.0,
+                id: 1.0,
+                scene_index: 0,
+            }],
+            materials: vec![MaterialLayout {
+                name: "m".into(),
+                features: Features::of(&params, false),
+                params,
+                tex_size: [512.0, 512.0],
+            }],
+            light_layout,
+            atlas,
+            shadow_settings: settings,
+        };
+        (scene, lights)
+    }
+
+    fn camera(position: Vec3, target: Vec3) -> Camera {
+        Camera {
+            position,
+            target,
+            up: Vec3::Y,
+            fov_y_deg: 60.0,
+            near: 0.05,
+            far: 100.0,
+        }
+    }
+
+    fn view(camera: Camera, lights: Vec<Light>) -> View {
+        View {
+            camera,
+            lights,
+            ambient: 0.1,
+            exposure: 1.0,
+            time: 0.0,
+        }
+    }
+
+    fn formats() -> TargetFormats {
+        TargetFormats {
+            color: cobble_vk::vk::Format::R8G8B8A8_SRGB,
+            depth: Some(cobble_vk::vk::Format::D32_SFLOAT),
+            aov: false,
+        }
+    }
+
+    /// Near chunks keep the method, far ones are proved beyond the band
+    /// (bump), chunks behind the camera cover no pixel; the counts add up
+    /// and switching the draw-level LOD off (or drawing bump) keeps them.
+    #[test]
+    fn chunks_are_classified_by_distance() {
+        let (scene, lights) = grid(64, false);
+        let camera = camera(Vec3::new(32.0, 1.0, 2.0), Vec3::new(32.0, 0.0, 40.0));
+        let v = view(camera, lights);
+        let mut plan = FramePlan::default();
+        plan_frame(
+            &scene,
+            &v,
+            &shading(Method::PomSecant, true),
+            formats(),
+            (256, 256),
+            &mut plan,
+        );
+        let s = plan.stats;
+        assert_eq!(s.chunks, 64 * 64);
+        assert_eq!(plan.chunk_bump.len(), 64 * 64);
+        assert!(s.bump_chunks > 0 && s.bump_chunks < s.chunks, "{s:?}");
+        assert!(
+            s.outside_chunks > 0 && s.outside_chunks <= s.bump_chunks,
+            "{s:?}"
+        );
+        assert_eq!(
+            plan.chunk_bump.iter().filter(|b| **b).count() as u32,
+            s.bump_chunks
+        );
+        // The chunk under the camera is near: the method.
+        let near = 6 * 64 + 32;
+        assert!(!plan.chunk_bump[near]);
+        // Off: nothing is proved, every chunk keeps the method.
+        plan_frame(
+            &scene,
+            &v,
+            &shading(Method::PomSecant, false),
+            formats(),
+            (256, 256),
+            &mut plan,
+        );
+        assert_eq!(plan.stats.bump_chunks, 0);
+        assert_eq!(plan.stats.outside_chunks, 0);
+        // Bump: every chunk counts as bump.
+        plan_frame(
+            &scene,
+            &v,
+            &shading(Method::Bump, true),
+            formats(),
+            (256, 256),
+            &mut plan,
+        );
+        assert_eq!(plan.stats.bump_chunks, 64 * 64);
+        let o = &plan.objects[0];
+        assert_eq!(o.color.method, Method::Bump);
+        assert!(!o.mirrored);
+    }
+
+    /// The object's uniforms carry its transform, material and the
+    /// quality's offset; a mirroring transform is flagged.
+    #[test]
+    fn uniforms_follow_the_object() {
+        let (mut scene, lights) = grid(1, false);
+        scene.objects[0].transform = Mat4::from_scale(Vec3::new(-2.0, 1.0, 1.0));
+        let v = view(
+            camera(Vec3::new(0.5, 2.0, -2.0), Vec3::new(0.5, 0.0, 0.5)),
+            lights,
+        );
+        let mut plan = FramePlan::default();
+        let sh = shading(Method::Pom, true);
+        plan_frame(&scene, &v, &sh, formats(), (128, 64), &mut plan);
+        let o = &plan.objects[0];
+        assert!(o.mirrored);
+        assert_eq!(o.uniforms.det_sign, -1.0);
+        assert_eq!(o.uniforms.tex_size, [512.0, 512.0]);
+        let (_, qoff) = sh.quality.scaling();
+        assert_eq!(
+            o.uniforms.lod_threshold,
+            scene.materials[0].params.lod_threshold + qoff
+        );
+        assert_eq!(plan.view_proj, v.camera.view_proj(2.0));
+        assert_eq!(plan.lights.camera[3], v.exposure);
+        assert!(plan.tiles.is_empty() && plan.caster_flat.is_empty());
+    }
+
+    /// With a mapped directional light every cascade gets a tile and a
+    /// caster class per chunk; planning again reuses the vectors (no
+    /// growth of their capacity).
+    #[test]
+    fn tiles_and_casters_are_planned_in_place() {
+        let (scene, lights) = grid(16, true);
+        let camera = camera(Vec3::new(8.0, 3.0, -4.0), Vec3::new(8.0, 0.0, 8.0));
+        let v = view(camera, lights);
+        let mut plan = FramePlan::default();
+        let sh = shading(Method::PomSecant, true);
+        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan);
+        let tiles = scene.atlas.tiles as usize;
+        assert!(tiles > 0);
+        assert_eq!(plan.tiles.len(), tiles);
+        assert_eq!(plan.caster_flat.len(), tiles * 256);
+        let caps = (
+            plan.tiles.capacity(),
+            plan.chunk_bump.capacity(),
+            plan.caster_flat.capacity(),
+        );
+        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan);
+        let again = (
+            plan.tiles.capacity(),
+            plan.chunk_bump.capacity(),
+            plan.caster_flat.capacity(),
+        );
+        assert_eq!(caps, again);
+    }
+}
