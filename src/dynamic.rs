@@ -158,54 +158,8 @@ pub(crate) fn prepare(
         HEIGHT_FORMAT,
         U::STORAGE | U::TRANSFER_SRC | U::TRANSFER_DST,
     )?;
-    let (fw, fh, fdata, fformat) = match &def.stamp {
-        Some(s) => {
-            let f = &s.footprint;
-            let format = match f.data {
-                HeightData::U8(_) => vk::Format::R8_UNORM,
-                HeightData::U16(_) => vk::Format::R16_UNORM,
-            };
-            (f.width, f.height, f.bytes(), format)
-        }
-        None => (1, 1, vec![0], vk::Format::R8_UNORM),
-    };
-    let footprint = Image::new(
-        device,
-        &ImageDesc {
-            name: &format!("{name} footprint"),
-            width: fw,
-            height: fh,
-            mips: 1,
-            format: fformat,
-            usage: U::SAMPLED | U::TRANSFER_DST,
-        },
-    )
-    .map_err(|e| image_error(material, e))?;
-
-    // The `Sources` block (boxed: 9 KiB).
-    let mut block: Box<Sources> = Box::default();
-    for (k, w) in def.waves.iter().take(MAX_WAVES).enumerate() {
-        block.wave_a[k] = [w.direction[0], w.direction[1], w.wavelength, w.amplitude];
-        block.wave_b[k] = [w.speed, w.phase, 0.0, 0.0];
-    }
-    for (k, r) in def.ripples.iter().take(MAX_RIPPLES).enumerate() {
-        block.ripple_a[k] = [r.center[0], r.center[1], r.time, r.amplitude];
-        block.ripple_b[k] = [r.wavelength, r.speed, r.decay, 0.0];
-    }
-    if let Some(s) = &def.stamp {
-        for (k, c) in s.presses().iter().take(MAX_PRESSES).enumerate() {
-            block.press[k] = [c[0], c[1], 0.0, 0.0];
-        }
-    }
-    let bytes: &[u8] = bytemuck::bytes_of(&*block);
-    let mut sources = Buffer::new(
-        device,
-        &format!("{name} dynamic sources"),
-        bytes.len() as u64,
-        vk::BufferUsageFlags::UNIFORM_BUFFER,
-        Memory::Upload,
-    )?;
-    sources.write(bytes)?;
+    let (footprint, fdata) = footprint_image(device, material, def)?;
+    let sources = sources_buffer(device, name, def)?;
 
     let mut cmd = CommandBuffer::new(device, &format!("prepare dynamic {name}"))?;
     let staging = upload_level0(&mut cmd, device, &footprint, &fdata)?;
@@ -236,6 +190,69 @@ pub(crate) fn prepare(
     textures.normal = normal;
     textures.maxmip = Arc::new(pyramid);
     Ok((gpu, done))
+}
+
+/// The stamp's footprint weights image (1×1 without a stamp), with the
+/// bytes to upload into it.
+fn footprint_image(
+    device: &Device,
+    material: &Material,
+    def: &DynamicHeight,
+) -> Result<(Image, Vec<u8>)> {
+    let (fw, fh, fdata, fformat) = match &def.stamp {
+        Some(s) => {
+            let f = &s.footprint;
+            let format = match f.data {
+                HeightData::U8(_) => vk::Format::R8_UNORM,
+                HeightData::U16(_) => vk::Format::R16_UNORM,
+            };
+            (f.width, f.height, f.bytes(), format)
+        }
+        None => (1, 1, vec![0], vk::Format::R8_UNORM),
+    };
+    let footprint = Image::new(
+        device,
+        &ImageDesc {
+            name: &format!("{} footprint", material.name),
+            width: fw,
+            height: fh,
+            mips: 1,
+            format: fformat,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        },
+    )
+    .map_err(|e| image_error(material, e))?;
+    Ok((footprint, fdata))
+}
+
+/// The `Sources` block of `def` (waves, ripples, press centres) in a
+/// host-written uniform buffer.
+fn sources_buffer(device: &Device, name: &str, def: &DynamicHeight) -> Result<Buffer> {
+    // Boxed: 9 KiB.
+    let mut block: Box<Sources> = Box::default();
+    for (k, w) in def.waves.iter().take(MAX_WAVES).enumerate() {
+        block.wave_a[k] = [w.direction[0], w.direction[1], w.wavelength, w.amplitude];
+        block.wave_b[k] = [w.speed, w.phase, 0.0, 0.0];
+    }
+    for (k, r) in def.ripples.iter().take(MAX_RIPPLES).enumerate() {
+        block.ripple_a[k] = [r.center[0], r.center[1], r.time, r.amplitude];
+        block.ripple_b[k] = [r.wavelength, r.speed, r.decay, 0.0];
+    }
+    if let Some(s) = &def.stamp {
+        for (k, c) in s.presses().iter().take(MAX_PRESSES).enumerate() {
+            block.press[k] = [c[0], c[1], 0.0, 0.0];
+        }
+    }
+    let bytes: &[u8] = bytemuck::bytes_of(&*block);
+    let mut sources = Buffer::new(
+        device,
+        &format!("{name} dynamic sources"),
+        bytes.len() as u64,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
+        Memory::Upload,
+    )?;
+    sources.write(bytes)?;
+    Ok(sources)
 }
 
 impl DynamicGpu {

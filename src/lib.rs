@@ -12,7 +12,7 @@
 // Layers, bottom to top (docs/architecture.md, "Layers"); a module imports
 // only modules of its own layer listed before it or of layers below
 // (`tests/layers.rs` checks it):
-//   interface: error, interface, shaders, options, gpu, lights
+//   interface: error, shaders, interface, options, gpu, lights
 //   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines
 //   frame: plan, prepared, renderer
 //   offscreen (on top, optional): offscreen

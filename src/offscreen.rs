@@ -272,6 +272,18 @@ impl Renderer {
         let update_ms = scene.update_ms(slot)?.unwrap_or(0.0);
         let shadow_ms = scene.shadow_ms(slot)?.unwrap_or(0.0);
 
+        let frame = off.read(opts, (gpu_ms, update_ms, shadow_ms));
+        self.offscreen = Some(off);
+        frame
+    }
+}
+
+impl Offscreen {
+    /// The frame the readback buffers hold for `opts` (the frame was
+    /// waited for), with its GPU times (scene, update, shadow) in ms.
+    fn read(&self, opts: &RenderOptions, times: (f64, f64, f64)) -> Result<Frame> {
+        let (gpu_ms, update_ms, shadow_ms) = times;
+        let off = self;
         let read = |r: &Readback| -> Result<Vec<u8>> {
             Ok(r.buffer
                 .as_ref()
@@ -312,7 +324,6 @@ impl Renderer {
         } else {
             None
         };
-        self.offscreen = Some(off);
         Ok(Frame {
             width: opts.width,
             height: opts.height,

@@ -398,6 +398,20 @@ enum ColorKind {
     Albedo,
 }
 
+/// Uploads the RGBA8 source `src` of `material` as a new `kind` image with
+/// its mip chain (see [`upload`]).
+fn upload_color(
+    cmd: &mut CommandBuffer,
+    device: &Device,
+    material: &Material,
+    src: &cobble_scene::images::Rgba8Image,
+    kind: ColorKind,
+    staging: &mut Vec<cobble_vk::Buffer>,
+) -> Result<Arc<Image>> {
+    let img = color_image(device, material, src.width, src.height, kind)?;
+    upload(cmd, device, img, &src.data, staging)
+}
+
 /// An RGBA8 image of `kind` for `material`, with a full mip chain.
 fn color_image(
     device: &Device,
@@ -457,24 +471,14 @@ pub fn prepare(
     prepare_upload(device, normals, maxmip, material, cache, true).map(|(t, _)| t)
 }
 
-/// [`prepare`], waiting for the submission only if `wait`; returns the
-/// submission's index either way. Every image ends in `FragmentSampled`
-/// by a barrier in that submission, so later submissions on the queue
-/// need no further synchronisation to sample them.
-pub(crate) fn prepare_upload(
-    device: &Device,
-    normals: &Pipeline,
-    maxmip: &Pipeline,
-    material: &Material,
-    cache: &mut TextureCache,
-    wait: bool,
-) -> Result<(MaterialTextures, SubmitIndex)> {
+/// The cache keys of `material`'s height (whose bytes are
+/// `height_bytes`), normal (given, or derived from the height with the
+/// parameters the derivation reads) and albedo.
+fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Option<Source>) {
     let h = &material.height;
-    let name = &material.name;
     let p = &material.params;
-    let height_bytes = h.bytes();
     let wide = matches!(h.data, HeightData::U16(_));
-    let height_hash = content_hash(&height_bytes);
+    let height_hash = content_hash(height_bytes);
     let height_key = Source::Height(h.width, h.height, wide, height_hash);
     let normal_key = match &material.normal {
         Some(n) => Source::Normal(n.width, n.height, content_hash(&n.data)),
@@ -492,78 +496,157 @@ pub(crate) fn prepare_upload(
         .albedo
         .as_ref()
         .map(|a| Source::Albedo(a.width, a.height, content_hash(&a.data)));
+    (height_key, normal_key, albedo_key)
+}
 
-    let address = match p.addressing {
+/// The cache key of the max pyramid of the height `height_key` read with
+/// `p`'s convention, addressing and layout.
+fn pyramid_key(height_key: Source, p: &cobble_scene::MaterialParams) -> PyramidSource {
+    PyramidSource(
+        height_key,
+        p.height_convention == HeightConvention::Depth,
+        p.addressing == Addressing::Repeat,
+        p.packed,
+    )
+}
+
+/// The trilinear sampler of `material`, with its addressing.
+fn material_sampler(device: &Device, material: &Material) -> Result<Sampler> {
+    let address = match material.params.addressing {
         Addressing::Repeat => vk::SamplerAddressMode::REPEAT,
         Addressing::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
     };
-    let sampler = Sampler::new(
+    Ok(Sampler::new(
         device,
-        &format!("{name} sampler"),
+        &format!("{} sampler", material.name),
         &SamplerDesc {
             address,
             linear: true,
             mipmaps: true,
             anisotropy: 1.0,
         },
-    )?;
+    )?)
+}
+
+/// The (empty) height image of `material`: R16 for `wide` sources, else
+/// R8, with a full mip chain.
+fn height_image(device: &Device, material: &Material, wide: bool) -> Result<Image> {
+    let h = &material.height;
+    let format = if wide {
+        vk::Format::R16_UNORM
+    } else {
+        vk::Format::R8_UNORM
+    };
+    Image::new(
+        device,
+        &ImageDesc {
+            name: &format!("{} height", material.name),
+            width: h.width,
+            height: h.height,
+            mips: ImageDesc::full_mips(h.width, h.height),
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+        },
+    )
+    .map_err(|e| texture_error(material, Slot::Height, e))
+}
+
+/// Records the normal map of `material` derived from `height` (mip 0,
+/// then its mips; see [`record_normals`]); returns it with the level view
+/// the submission writes through (kept until it is submitted).
+fn derive_normals(
+    device: &Device,
+    cmd: &mut CommandBuffer,
+    normals: &Pipeline,
+    material: &Material,
+    height: &Image,
+    sampler: &Sampler,
+) -> Result<(Arc<Image>, cobble_vk::ImageView)> {
+    let h = &material.height;
+    let img = color_image(device, material, h.width, h.height, ColorKind::Derived)?;
+    let level0 = img.level_view(0)?;
+    record_normals(
+        cmd,
+        normals,
+        height,
+        sampler,
+        &img,
+        &level0,
+        &material.params,
+    );
+    cmd.barrier(height, Access::FragmentSampled);
+    build_mips(cmd, &img, Access::FragmentSampled);
+    Ok((Arc::new(img), level0))
+}
+
+/// Records the max pyramid of `height` (the material's sampled height,
+/// packed or not); `height` is left `FragmentSampled`.
+fn record_pyramid(
+    device: &Device,
+    cmd: &mut CommandBuffer,
+    maxmip: &Pipeline,
+    material: &Material,
+    height: &Image,
+    sampler: &Sampler,
+) -> Result<MaxMip> {
+    let h = &material.height;
+    let m = MaxMip::new(device, &material.name, h.width, h.height)
+        .map_err(|e| texture_error(material, Slot::Height, e))?;
+    m.record(cmd, maxmip, height, sampler, &material.params);
+    cmd.barrier(height, Access::FragmentSampled);
+    Ok(m)
+}
+
+/// [`prepare`], waiting for the submission only if `wait`; returns the
+/// submission's index either way. Every image ends in `FragmentSampled`
+/// by a barrier in that submission, so later submissions on the queue
+/// need no further synchronisation to sample them.
+pub(crate) fn prepare_upload(
+    device: &Device,
+    normals: &Pipeline,
+    maxmip: &Pipeline,
+    material: &Material,
+    cache: &mut TextureCache,
+    wait: bool,
+) -> Result<(MaterialTextures, SubmitIndex)> {
+    let h = &material.height;
+    let name = &material.name;
+    let p = &material.params;
+    let height_bytes = h.bytes();
+    let wide = matches!(h.data, HeightData::U16(_));
+    let (height_key, normal_key, albedo_key) = source_keys(material, &height_bytes);
+    let sampler = material_sampler(device, material)?;
     let mut cmd = CommandBuffer::new(device, &format!("prepare {name}"))?;
     cmd.begin_label(&format!("prepare material {name}"));
     // Views and staging buffers used by this submission live until it is
     // submitted, so their deferred destruction waits for it.
     let mut staging = Vec::new();
     let mut keep_view = None;
+    let (c, st) = (&mut cmd, &mut staging);
 
     let height = match cache.images.get(&height_key) {
         Some(img) => img.clone(),
         None => {
-            let format = if wide {
-                vk::Format::R16_UNORM
-            } else {
-                vk::Format::R8_UNORM
-            };
-            let img = Image::new(
-                device,
-                &ImageDesc {
-                    name: &format!("{name} height"),
-                    width: h.width,
-                    height: h.height,
-                    mips: ImageDesc::full_mips(h.width, h.height),
-                    format,
-                    usage: vk::ImageUsageFlags::SAMPLED
-                        | vk::ImageUsageFlags::TRANSFER_DST
-                        | vk::ImageUsageFlags::TRANSFER_SRC,
-                },
-            )
-            .map_err(|e| texture_error(material, Slot::Height, e))?;
-            upload(&mut cmd, device, img, &height_bytes, &mut staging)?
+            let img = height_image(device, material, wide)?;
+            upload(c, device, img, &height_bytes, st)?
         }
     };
 
     let normal = match (cache.images.get(&normal_key), &material.normal) {
         (Some(img), _) => img.clone(),
-        (None, Some(n)) => {
-            let img = color_image(device, material, n.width, n.height, ColorKind::Normal)?;
-            upload(&mut cmd, device, img, &n.data, &mut staging)?
-        }
+        (None, Some(n)) => upload_color(c, device, material, n, ColorKind::Normal, st)?,
         (None, None) => {
-            let img = color_image(device, material, h.width, h.height, ColorKind::Derived)?;
-            let level0 = keep_view.insert(img.level_view(0)?);
-            record_normals(&mut cmd, normals, &height, &sampler, &img, level0, p);
-            cmd.barrier(&height, Access::FragmentSampled);
-            build_mips(&mut cmd, &img, Access::FragmentSampled);
-            Arc::new(img)
+            let (img, level0) = derive_normals(device, c, normals, material, &height, &sampler)?;
+            keep_view = Some(level0);
+            img
         }
     };
-    let albedo = match (
-        albedo_key.and_then(|k| cache.images.get(&k)),
-        &material.albedo,
-    ) {
-        (Some(img), _) => Some(img.clone()),
-        (None, Some(a)) => {
-            let img = color_image(device, material, a.width, a.height, ColorKind::Albedo)?;
-            Some(upload(&mut cmd, device, img, &a.data, &mut staging)?)
-        }
+    let cached_albedo = albedo_key.and_then(|k| cache.images.get(&k)).cloned();
+    let albedo = match (cached_albedo, &material.albedo) {
+        (Some(img), _) => Some(img),
+        (None, Some(a)) => Some(upload_color(c, device, material, a, ColorKind::Albedo, st)?),
         (None, None) => None,
     };
     // The packed layout: normal and height in one RGBA8 texture, which
@@ -571,27 +654,18 @@ pub(crate) fn prepare_upload(
     // material uses them).
     let mut keep_packed = None;
     let (height, normal) = if p.packed {
-        let (packed, view, pipe) = pack(device, &mut cmd, material, &height, &normal, &sampler)?;
+        let (packed, view, pipe) = pack(device, c, material, &height, &normal, &sampler)?;
         keep_packed = Some((view, pipe));
         (packed.clone(), packed)
     } else {
         (height, normal)
     };
-    let pyramid_key = PyramidSource(
-        height_key,
-        p.height_convention == HeightConvention::Depth,
-        p.addressing == Addressing::Repeat,
-        p.packed,
-    );
+    let pyramid_key = pyramid_key(height_key, p);
     let pyramid = match cache.pyramids.get(&pyramid_key) {
         Some(m) => m.clone(),
-        None => {
-            let m = MaxMip::new(device, name, h.width, h.height)
-                .map_err(|e| texture_error(material, Slot::Height, e))?;
-            m.record(&mut cmd, maxmip, &height, &sampler, p);
-            cmd.barrier(&height, Access::FragmentSampled);
-            Arc::new(m)
-        }
+        None => Arc::new(record_pyramid(
+            device, c, maxmip, material, &height, &sampler,
+        )?),
     };
     cmd.end_label();
     let done = cmd.submit(&[])?;
@@ -599,22 +673,41 @@ pub(crate) fn prepare_upload(
     if wait {
         device.wait(done)?;
     }
-    if !p.packed {
-        cache.images.insert(height_key, height.clone());
-        cache.images.insert(normal_key, normal.clone());
+    let textures = MaterialTextures {
+        height,
+        normal,
+        albedo,
+        maxmip: pyramid,
+        sampler,
+    };
+    cache.remember(
+        (height_key, normal_key, albedo_key),
+        pyramid_key,
+        &textures,
+        p.packed,
+    );
+    Ok((textures, done))
+}
+
+impl TextureCache {
+    /// Keeps the images of `t` under their sources' keys (height, normal,
+    /// albedo) and its pyramid under `pyramid`; a packed texture is the
+    /// material's own (its separate sources are not cached as it).
+    fn remember(
+        &mut self,
+        keys: (Source, Source, Option<Source>),
+        pyramid: PyramidSource,
+        t: &MaterialTextures,
+        packed: bool,
+    ) {
+        let (height, normal, albedo) = keys;
+        if !packed {
+            self.images.insert(height, t.height.clone());
+            self.images.insert(normal, t.normal.clone());
+        }
+        if let (Some(k), Some(img)) = (albedo, &t.albedo) {
+            self.images.insert(k, img.clone());
+        }
+        self.pyramids.insert(pyramid, t.maxmip.clone());
     }
-    if let (Some(k), Some(img)) = (albedo_key, &albedo) {
-        cache.images.insert(k, img.clone());
-    }
-    cache.pyramids.insert(pyramid_key, pyramid.clone());
-    Ok((
-        MaterialTextures {
-            height,
-            normal,
-            albedo,
-            maxmip: pyramid,
-            sampler,
-        },
-        done,
-    ))
 }
