@@ -1,0 +1,122 @@
+//! Cameras: the first perspective camera at its node's world pose at
+//! t = 0, and, for a file without one, a camera framing the objects.
+//!
+//! Invariants: a camera returned has a field of view, near and far
+//! distance within [`crate::limits`] (values outside them are brought
+//! inside, with a note); an infinite `zfar` is replaced (a note), and a
+//! camera whose node gives no usable pose is ignored (a note).
+
+use glam::{DVec3, Mat4, Vec3};
+
+use super::container::Doc;
+use crate::error::SceneError;
+use crate::limits::{MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MIN_NEAR};
+use crate::scene::Camera;
+
+/// A camera looking at the bounds from the front (+z) and above, the
+/// whole box in view.
+pub(super) fn framing((lo, hi): (DVec3, DVec3)) -> Camera {
+    let (lo, hi) = if lo.cmple(hi).all() {
+        (lo, hi)
+    } else {
+        (DVec3::ZERO, DVec3::ZERO)
+    };
+    let centre = (lo + hi) / 2.0;
+    let radius = ((hi - lo).length() / 2.0).max(1e-3);
+    let fov = 45.0f64;
+    let dist = radius / (fov.to_radians() / 2.0).sin() * 1.1;
+    let position = centre + DVec3::new(0.0, 0.5, 1.0).normalize() * dist;
+    let near = ((dist - radius) * 0.5)
+        .max(dist * 1e-3)
+        .max(MIN_NEAR as f64);
+    let far = ((dist + radius) * 2.0)
+        .min(MAX_FAR as f64)
+        .min(near * MAX_DEPTH_RATIO as f64);
+    Camera {
+        position: position.as_vec3(),
+        target: centre.as_vec3(),
+        up: Vec3::Y,
+        fov_y_deg: fov as f32,
+        near: near as f32,
+        far: far as f32,
+    }
+}
+
+impl Doc<'_> {
+    /// Camera `c` on node `item` with world matrix `world`, when it is a
+    /// perspective camera (others are noted).
+    pub(super) fn camera(
+        &mut self,
+        item: &str,
+        c: usize,
+        world: Mat4,
+        animated: bool,
+    ) -> Result<Option<Camera>, SceneError> {
+        let citem = format!("cameras[{c}]");
+        let Some(cam) = self.root.cameras.get(c) else {
+            return Err(self.err(
+                format!("{item}.camera"),
+                format!("camera {c} does not exist"),
+            ));
+        };
+        let Some(p) = cam.perspective.clone() else {
+            self.note(&citem, "orthographic camera ignored");
+            return Ok(None);
+        };
+        let position = world.w_axis.truncate();
+        let forward = (-world.z_axis.truncate()).normalize_or_zero();
+        let up = world.y_axis.truncate().normalize_or_zero();
+        if !position.is_finite()
+            || position.abs().max_element() > MAX_COORD
+            || forward == Vec3::ZERO
+            || up == Vec3::ZERO
+            || forward.cross(up).length() < 1e-3
+        {
+            self.note(
+                &citem,
+                format!("ignored: its node {item} gives no usable position and orientation"),
+            );
+            return Ok(None);
+        }
+        if animated {
+            self.note(&citem, "its node's animation is not applied to the camera");
+        }
+        let mut fov = p.yfov.to_degrees();
+        if !(1.0..=179.0).contains(&fov) {
+            let was = fov;
+            fov = if fov.is_finite() {
+                fov.clamp(1.0, 179.0)
+            } else {
+                50.0
+            };
+            self.note(&citem, format!("yfov of {was}° brought to {fov}°"));
+        }
+        let mut near = p.znear;
+        if !(near.is_finite() && near >= MIN_NEAR) {
+            self.note(&citem, format!("znear {near} raised to {MIN_NEAR}"));
+            near = MIN_NEAR;
+        }
+        let mut far = p.zfar.unwrap_or(near * 1e4);
+        let most = MAX_FAR.min(near * MAX_DEPTH_RATIO);
+        if !(far.is_finite() && far > near && far <= most) {
+            let was = far;
+            far = if far.is_finite() && far > near {
+                most
+            } else {
+                (near * 1e4).min(most)
+            };
+            self.note(&citem, format!("zfar {was} brought to {far}"));
+        }
+        if p.zfar.is_none() {
+            self.note(&citem, format!("infinite zfar: {far} is used"));
+        }
+        Ok(Some(Camera {
+            position,
+            target: position + forward,
+            up,
+            fov_y_deg: fov,
+            near,
+            far,
+        }))
+    }
+}

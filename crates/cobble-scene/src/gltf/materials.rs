@@ -1,0 +1,235 @@
+//! Materials, textures, samplers and images: a glTF material as a cobble
+//! [`Material`] (base colour texture × factor → albedo, normal texture →
+//! normal map, a flat height and depth scale 0 for the scene file to
+//! override; a CLAMP_TO_EDGE sampler → clamp addressing), each built once
+//! and each image decoded once.
+//!
+//! Invariants: a material's parameters are [`MaterialParams`]' defaults
+//! but for depth scale 0 and the addressing, so they pass
+//! [`MaterialParams::validate`]; what is not used (metallic-roughness, occlusion,
+//! emission, alpha, texCoord other than 0) is said in a note.
+
+use std::path::Path;
+
+use ::gltf::json;
+use json::validation::Checked;
+
+use super::container::Doc;
+use crate::error::SceneError;
+use crate::images::{HeightMap, Rgba8Image};
+use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams};
+
+impl Doc<'_> {
+    /// The cobble material for glTF material `index` (None: the default),
+    /// built once.
+    pub(super) fn material(&mut self, index: Option<usize>) -> Result<usize, SceneError> {
+        if let Some(&k) = self.material_index.get(&index) {
+            return Ok(k);
+        }
+        let m = self.build_material(index)?;
+        self.materials.push(m);
+        let k = self.materials.len() - 1;
+        self.material_index.insert(index, k);
+        Ok(k)
+    }
+
+    pub(super) fn build_material(&mut self, index: Option<usize>) -> Result<Material, SceneError> {
+        let flat = MaterialParams {
+            depth_scale: 0.0,
+            ..MaterialParams::default()
+        };
+        let Some(k) = index else {
+            return Ok(Material {
+                name: "default".into(),
+                height: HeightMap::flat(),
+                normal: None,
+                albedo: None,
+                params: flat,
+                dynamic: None,
+                sources: ImageSources::default(),
+            });
+        };
+        let item = format!("materials[{k}]");
+        let Some(m) = self.root.materials.get(k) else {
+            return Err(self.err(item, "does not exist"));
+        };
+        let m = m.clone();
+        let name = m.name.clone().unwrap_or_else(|| format!("material{k}"));
+        let pbr = &m.pbr_metallic_roughness;
+        let factor = pbr.base_color_factor.0;
+        if factor.iter().any(|x| !x.is_finite()) {
+            return Err(self.err(
+                format!("{item}.pbrMetallicRoughness.baseColorFactor"),
+                "not finite",
+            ));
+        }
+        let factor = factor.map(|x| x.clamp(0.0, 1.0));
+        let mut sources = ImageSources::default();
+        let mut params = flat;
+        let albedo = match &pbr.base_color_texture {
+            Some(info) => {
+                let field = format!("{item}.pbrMetallicRoughness.baseColorTexture");
+                let (img, file, clamp) =
+                    self.texture(&field, info.index.value(), info.tex_coord)?;
+                if clamp {
+                    params.addressing = Addressing::Clamp;
+                }
+                sources.albedo = Some(ImageSource { field, file });
+                Some(tint(img, factor))
+            }
+            None if factor != [1.0; 4] => Some(tint(
+                Rgba8Image {
+                    width: 1,
+                    height: 1,
+                    data: vec![255; 4],
+                },
+                factor,
+            )),
+            None => None,
+        };
+        let normal = match &m.normal_texture {
+            Some(info) => {
+                let field = format!("{item}.normalTexture");
+                if info.scale != 1.0 {
+                    self.note(&field, format!("scale {} ignored (1 is used)", info.scale));
+                }
+                let (img, file, clamp) =
+                    self.texture(&field, info.index.value(), info.tex_coord)?;
+                if clamp {
+                    params.addressing = Addressing::Clamp;
+                }
+                sources.normal = Some(ImageSource { field, file });
+                Some(img)
+            }
+            None => None,
+        };
+        self.note_ignored(&item, &m);
+        Ok(Material {
+            name,
+            height: HeightMap::flat(),
+            normal,
+            albedo,
+            params,
+            dynamic: None,
+            sources,
+        })
+    }
+
+    /// The note of what material `item` sets that cobble does not use.
+    fn note_ignored(&mut self, item: &str, m: &json::Material) {
+        let pbr = &m.pbr_metallic_roughness;
+        let mut ignored = Vec::new();
+        if pbr.metallic_roughness_texture.is_some() {
+            ignored.push("metallicRoughnessTexture");
+        }
+        if m.occlusion_texture.is_some() {
+            ignored.push("occlusionTexture");
+        }
+        if m.emissive_texture.is_some() || m.emissive_factor.0 != [0.0; 3] {
+            ignored.push("emission");
+        }
+        if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Opaque) {
+            ignored.push("alphaMode (drawn opaque)");
+        }
+        if m.double_sided {
+            ignored.push("doubleSided");
+        }
+        if !ignored.is_empty() {
+            self.note(item, format!("ignored: {}", ignored.join(", ")));
+        }
+    }
+
+    /// Texture `t`'s image, its file (for messages) and whether its sampler
+    /// clamps.
+    pub(super) fn texture(
+        &mut self,
+        field: &str,
+        t: usize,
+        tex_coord: u32,
+    ) -> Result<(Rgba8Image, String, bool), SceneError> {
+        use json::texture::WrappingMode as W;
+        if tex_coord != 0 {
+            self.note(
+                field,
+                format!("texCoord {tex_coord} not read: TEXCOORD_0 is used"),
+            );
+        }
+        let Some(tex) = self.root.textures.get(t) else {
+            return Err(self.err(field, format!("texture {t} does not exist")));
+        };
+        let source = tex.source.value();
+        let (mut clamp, mut mirrored) = (false, false);
+        if let Some(s) = tex.sampler {
+            let Some(s) = self.root.samplers.get(s.value()) else {
+                return Err(self.err(format!("textures[{t}].sampler"), "does not exist"));
+            };
+            for w in [s.wrap_s, s.wrap_t] {
+                clamp |= w == Checked::Valid(W::ClampToEdge);
+                mirrored |= w == Checked::Valid(W::MirroredRepeat);
+            }
+        }
+        if mirrored {
+            self.note(
+                &format!("textures[{t}].sampler"),
+                "MIRRORED_REPEAT not supported: REPEAT is used",
+            );
+        }
+        let (img, file) = self.image(source)?;
+        Ok((img, file, clamp))
+    }
+
+    /// Image `i` decoded (once), with its file for messages.
+    pub(super) fn image(&mut self, i: usize) -> Result<(Rgba8Image, String), SceneError> {
+        if let Some(done) = self.images.get(&i) {
+            return Ok(done.clone());
+        }
+        let item = format!("images[{i}]");
+        let Some(img) = self.root.images.get(i) else {
+            return Err(self.err(item, "does not exist"));
+        };
+        let (uri, view) = (img.uri.clone(), img.buffer_view.map(|v| v.value()));
+        let (bytes, file) = match (uri, view) {
+            (Some(uri), _) => self.uri_bytes(&format!("{item}.uri"), &uri)?,
+            (None, Some(v)) => {
+                let (b, _) = self.view(&format!("{item}.bufferView"), v, None)?;
+                (b.to_vec(), format!("{} {item}", self.path.display()))
+            }
+            (None, None) => return Err(self.err(item, "has neither uri nor bufferView")),
+        };
+        let decoded = Rgba8Image::decode(Path::new(&file), &bytes)
+            .map_err(|e| self.err(&item, e.to_string()))?;
+        self.images.insert(i, (decoded.clone(), file.clone()));
+        Ok((decoded, file))
+    }
+}
+
+/// An sRGB image times a linear RGBA factor (colour in linear light).
+pub(super) fn tint(mut img: Rgba8Image, factor: [f32; 4]) -> Rgba8Image {
+    if factor == [1.0; 4] {
+        return img;
+    }
+    let to_linear = |c: u8| {
+        let c = c as f32 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let to_srgb = |l: f32| {
+        let s = if l <= 0.003_130_8 {
+            l * 12.92
+        } else {
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        };
+        (s.clamp(0.0, 1.0) * 255.0).round() as u8
+    };
+    let table: Vec<f32> = (0..=255u8).map(to_linear).collect();
+    for p in img.data.chunks_exact_mut(4) {
+        for c in 0..3 {
+            p[c] = to_srgb(table[p[c] as usize] * factor[c]);
+        }
+        p[3] = (p[3] as f32 * factor[3]).round().clamp(0.0, 255.0) as u8;
+    }
+    img
+}

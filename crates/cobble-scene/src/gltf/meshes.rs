@@ -1,0 +1,302 @@
+//! Meshes: each triangle primitive as a [`Mesh`] (positions, UVs ×
+//! tiling, normals, flat ones where the primitive has none, and tangents,
+//! the file's or MikkTSpace's), built once per (mesh, primitive).
+//!
+//! Invariants: meshes returned satisfy the [`Mesh`] invariants; indices are
+//! in range and a multiple of three; positions, and UVs × tiling, lie
+//! within ±[`MAX_COORD`]; a primitive that is not a triangle list, has no
+//! POSITION or no triangles is skipped with a note.
+
+use ::gltf::json;
+use glam::Vec3;
+use json::validation::Checked;
+
+use super::accessors::Components;
+use super::container::Doc;
+use crate::error::SceneError;
+use crate::limits::{MAX_COORD, MAX_VERTICES};
+use crate::mesh::{Mesh, Vertex};
+
+/// A primitive's vertex attributes as read, each as long as `positions`.
+struct Attributes {
+    positions: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
+    normals: Option<Vec<[f32; 3]>>,
+    tangents: Option<Vec<[f32; 4]>>,
+}
+
+/// A primitive's mesh and its glTF material (None: the default).
+pub(super) type Primitive = (Mesh, Option<usize>);
+
+impl Doc<'_> {
+    /// Mesh `m`'s primitive `p` (cached): `None` when it is skipped.
+    pub(super) fn primitive(
+        &mut self,
+        m: usize,
+        p: usize,
+    ) -> Result<Option<Primitive>, SceneError> {
+        if let Some(done) = self.primitives.get(&(m, p)) {
+            return Ok(done.clone());
+        }
+        let built = self.build_primitive(m, p)?;
+        self.primitives.insert((m, p), built.clone());
+        Ok(built)
+    }
+
+    fn build_primitive(&mut self, m: usize, p: usize) -> Result<Option<Primitive>, SceneError> {
+        use json::mesh::Mode;
+        let item = format!("meshes[{m}].primitives[{p}]");
+        let Some(mesh) = self.root.meshes.get(m) else {
+            return Err(self.err(format!("meshes[{m}]"), "does not exist"));
+        };
+        let name = mesh.name.clone().unwrap_or_else(|| format!("meshes[{m}]"));
+        let Some(prim) = mesh.primitives.get(p) else {
+            return Err(self.err(item, "does not exist"));
+        };
+        let prim = prim.clone();
+        match prim.mode {
+            Checked::Valid(Mode::Triangles) => {}
+            Checked::Valid(mode) => {
+                self.note(
+                    &item,
+                    format!("skipped: mode {mode:?}; only triangle lists are drawn"),
+                );
+                return Ok(None);
+            }
+            Checked::Invalid => return Err(self.err(format!("{item}.mode"), "unknown mode")),
+        }
+        let Some(attrs) = self.attributes(&item, &name, &prim)? else {
+            return Ok(None);
+        };
+        let Some(indices) = self.triangles(&item, &prim, attrs.positions.len())? else {
+            return Ok(None);
+        };
+        self.check_coordinates(&item, &attrs)?;
+        if prim.targets.is_some() {
+            self.note(&item, "morph targets ignored");
+        }
+        let colors = json::mesh::Semantic::Colors(0);
+        if prim.attributes.contains_key(&Checked::Valid(colors)) {
+            self.note(&item, "COLOR_0 ignored");
+        }
+        let out = self.assemble(&item, attrs, indices);
+        Ok(Some((out, prim.material.map(|i| i.value()))))
+    }
+
+    /// The primitive's POSITION, TEXCOORD_0, NORMAL and TANGENT (`None`:
+    /// skipped, without POSITION), each as long as POSITION.
+    fn attributes(
+        &mut self,
+        item: &str,
+        name: &str,
+        prim: &json::mesh::Primitive,
+    ) -> Result<Option<Attributes>, SceneError> {
+        use json::mesh::Semantic;
+        let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value());
+        let attr_item = |s: &str| format!("{item}.attributes.{s}");
+        let Some(pos) = attr(Semantic::Positions) else {
+            self.note(item, "skipped: no POSITION");
+            return Ok(None);
+        };
+        let Some(uv) = attr(Semantic::TexCoords(0)) else {
+            return Err(self.err(
+                format!("{item}.attributes"),
+                format!(
+                    "mesh `{name}` has no TEXCOORD_0: a parallax material needs texture \
+                     coordinates for its tangent frame"
+                ),
+            ));
+        };
+        let positions: Vec<[f32; 3]> =
+            self.vectors(&attr_item("POSITION"), pos, Components::Float)?;
+        let n = positions.len();
+        if n > MAX_VERTICES {
+            return Err(self.err(
+                attr_item("POSITION"),
+                format!("{n} vertices, more than the {MAX_VERTICES} accepted"),
+            ));
+        }
+        let same = |s: &str, len: usize| -> Result<(), SceneError> {
+            if len == n {
+                Ok(())
+            } else {
+                Err(self.err(
+                    attr_item(s),
+                    format!("{len} elements, but POSITION has {n}"),
+                ))
+            }
+        };
+        let uvs: Vec<[f32; 2]> =
+            self.vectors(&attr_item("TEXCOORD_0"), uv, Components::Unsigned)?;
+        same("TEXCOORD_0", uvs.len())?;
+        let normals = match attr(Semantic::Normals) {
+            Some(a) => {
+                let v: Vec<[f32; 3]> = self.vectors(&attr_item("NORMAL"), a, Components::Float)?;
+                same("NORMAL", v.len())?;
+                Some(v)
+            }
+            None => None,
+        };
+        let tangents = match (attr(Semantic::Tangents), &normals) {
+            (Some(a), Some(_)) => {
+                let v: Vec<[f32; 4]> = self.vectors(&attr_item("TANGENT"), a, Components::Float)?;
+                same("TANGENT", v.len())?;
+                Some(v)
+            }
+            (Some(_), None) => {
+                self.note(
+                    item,
+                    "TANGENT ignored: without NORMAL, flat normals and MikkTSpace tangents are computed",
+                );
+                None
+            }
+            (None, _) => None,
+        };
+        Ok(Some(Attributes {
+            positions,
+            uvs,
+            normals,
+            tangents,
+        }))
+    }
+
+    /// The primitive's triangle list over `n` vertices (its indices, or
+    /// the vertices in order); `None`: skipped, no triangles.
+    fn triangles(
+        &mut self,
+        item: &str,
+        prim: &json::mesh::Primitive,
+        n: usize,
+    ) -> Result<Option<Vec<u32>>, SceneError> {
+        let indices = match prim.indices {
+            Some(i) => {
+                let idx = self.indices(&format!("{item}.indices"), i.value())?;
+                if let Some((k, &x)) = idx.iter().enumerate().find(|(_, &x)| x as usize >= n) {
+                    return Err(self.err(
+                        format!("{item}.indices"),
+                        format!("index {x} (element {k}) out of range for {n} vertices"),
+                    ));
+                }
+                idx
+            }
+            None => (0..n as u32).collect(),
+        };
+        if indices.len() % 3 != 0 {
+            return Err(self.err(
+                if prim.indices.is_some() {
+                    format!("{item}.indices")
+                } else {
+                    format!("{item}.attributes.POSITION")
+                },
+                format!(
+                    "{} vertices of triangles is not a multiple of 3",
+                    indices.len()
+                ),
+            ));
+        }
+        if indices.is_empty() {
+            self.note(item, "skipped: no triangles");
+            return Ok(None);
+        }
+        Ok(Some(indices))
+    }
+
+    /// Positions, and UVs × tiling, within ±[`MAX_COORD`].
+    fn check_coordinates(&self, item: &str, attrs: &Attributes) -> Result<(), SceneError> {
+        let tiling = self.tiling;
+        for (k, q) in attrs.positions.iter().enumerate() {
+            if q.iter().any(|x| x.abs() > MAX_COORD) {
+                return Err(self.err(
+                    format!("{item}.attributes.POSITION"),
+                    format!("vertex {k} ({q:?}) is outside ±{MAX_COORD:e}"),
+                ));
+            }
+        }
+        for (k, t) in attrs.uvs.iter().enumerate() {
+            if t.iter()
+                .any(|x| !(x * tiling).is_finite() || (x * tiling).abs() > MAX_COORD)
+            {
+                return Err(self.err(
+                    format!("{item}.attributes.TEXCOORD_0"),
+                    format!("element {k} ({t:?}) times tiling {tiling} is outside ±{MAX_COORD:e}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The mesh of checked attributes and triangles: flat normals where
+    /// there are none, the file's tangents where all are usable, else
+    /// MikkTSpace's.
+    fn assemble(&mut self, item: &str, attrs: Attributes, indices: Vec<u32>) -> Mesh {
+        let tiling = self.tiling;
+        let (positions, uvs) = (&attrs.positions, &attrs.uvs);
+        let vertex = |k: usize, normal: [f32; 3]| Vertex {
+            position: positions[k],
+            normal,
+            tangent: [0.0; 4],
+            uv: [uvs[k][0] * tiling, uvs[k][1] * tiling],
+        };
+        let mut out = Mesh::default();
+        match &attrs.normals {
+            Some(ns) => {
+                out.vertices = (0..positions.len())
+                    .map(|k| vertex(k, unit_normal(ns[k])))
+                    .collect();
+                out.indices = indices;
+            }
+            None => {
+                // Flat normals (the format's rule): each triangle its own
+                // corners, with the normal of its winding.
+                for t in indices.chunks_exact(3) {
+                    let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(positions[i as usize]));
+                    let face = unit_normal((b - a).cross(c - a).to_array());
+                    for &i in t {
+                        out.indices.push(out.vertices.len() as u32);
+                        out.vertices.push(vertex(i as usize, face));
+                    }
+                }
+            }
+        }
+        let usable = attrs.tangents.as_ref().and_then(|ts| {
+            ts.iter()
+                .map(|t| {
+                    let v = Vec3::new(t[0], t[1], t[2]);
+                    let l = v.length();
+                    (t[3].is_finite() && l.is_finite() && l > 1e-6).then(|| {
+                        let v = v / l;
+                        [v.x, v.y, v.z, if t[3] < 0.0 { -1.0 } else { 1.0 }]
+                    })
+                })
+                .collect::<Option<Vec<_>>>()
+        });
+        match usable {
+            Some(ts) => {
+                for (v, t) in out.vertices.iter_mut().zip(ts) {
+                    v.tangent = t;
+                }
+            }
+            None => {
+                if attrs.tangents.is_some() {
+                    self.note(
+                        &format!("{item}.attributes.TANGENT"),
+                        "a tangent of zero length: MikkTSpace tangents are computed instead",
+                    );
+                }
+                out.generate_tangents();
+            }
+        }
+        out
+    }
+}
+
+/// A normal of unit length (`+y` for a zero one).
+pub(super) fn unit_normal(n: [f32; 3]) -> [f32; 3] {
+    let [x, y, z] = n.map(f64::from);
+    let l = (x * x + y * y + z * z).sqrt();
+    if l > 1e-12 && l.is_finite() {
+        [(x / l) as f32, (y / l) as f32, (z / l) as f32]
+    } else {
+        [0.0, 1.0, 0.0]
+    }
+}

@@ -1,0 +1,177 @@
+//! glTF 2.0 files as cobble content (docs/gltf.md): `.gltf` with external
+//! or `data:` buffers and images, `.glb` with its BIN chunk.
+//!
+//! Owns the entry points: [`load_gltf_scene`] (a glTF file as a whole
+//! scene) and `include` (a glTF file's objects and materials for a scene
+//! file's `gltf` object). The work is split by concern: [`container`]
+//! (JSON, GLB, buffers, URIs), [`accessors`], [`nodes`] (scene graph,
+//! transforms, the walk), [`meshes`], [`materials`] (with textures,
+//! samplers and images), [`cameras`], [`lights`] and [`animation`]. What
+//! is not loaded is said in a note.
+//!
+//! Invariants: every index into the document, a buffer or a vertex array
+//! is checked before use, so no input panics, and every error is a
+//! [`SceneError::Gltf`] naming the file and the JSON path of the item at
+//! fault. Objects satisfy the [`Mesh`](crate::mesh::Mesh) invariants,
+//! `transform` is their world matrix at t = 0 and every vertex lies within
+//! ±[`MAX_COORD`](crate::limits::MAX_COORD) there; the tracks' keys are
+//! finite with translations within ±`MAX_COORD` and scales within
+//! [`SCALE`](crate::limits::SCALE) per axis.
+
+mod accessors;
+mod animation;
+mod cameras;
+mod container;
+mod lights;
+mod materials;
+mod meshes;
+mod nodes;
+
+use std::fmt::Display;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+
+use self::container::Doc;
+use crate::anim::Trs;
+use crate::error::SceneError;
+use crate::limits::MAX_LIGHTS;
+use crate::material::Material;
+use crate::scene::{Camera, Light, Object, Scene, ShadowSettings};
+
+/// Whether `path` names a glTF file by its extension (`.gltf`, `.glb`).
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+/// A glTF file as a whole scene: its objects and materials, its first
+/// perspective camera (or one framing the objects) and its lights (or a
+/// default sun; at most [`MAX_LIGHTS`]), ambient 0.1, exposure 1 and the
+/// default shadow settings.
+pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
+    let mut l = load(path, 1.0, None)?;
+    let camera = match l.camera.take() {
+        Some(c) => c,
+        None => {
+            l.note(
+                "cameras",
+                "no perspective camera: one framing the scene is used",
+            );
+            cameras::framing(l.bounds)
+        }
+    };
+    if l.lights.len() > MAX_LIGHTS {
+        return Err(SceneError::Gltf {
+            path: l.path.clone(),
+            item: "KHR_lights_punctual".into(),
+            message: format!(
+                "at most {MAX_LIGHTS} lights, got {} (one per node that places a light)",
+                l.lights.len()
+            ),
+        });
+    }
+    if l.lights.is_empty() {
+        l.note("KHR_lights_punctual", "no light: a default sun is used");
+        l.lights.push(Light::directional(
+            Vec3::new(-0.5, 0.8, 0.6).normalize(),
+            Vec3::new(1.0, 0.95, 0.85),
+            1.0,
+        ));
+    }
+    let names: Vec<&str> = l.materials.iter().map(|m| m.name.as_str()).collect();
+    if let Some(n) = flat_note(path, &names) {
+        l.notes.push(n);
+    }
+    Ok(Scene {
+        camera,
+        lights: l.lights,
+        ambient: 0.1,
+        exposure: 1.0,
+        shadows: ShadowSettings::default(),
+        objects: l.objects,
+        materials: l.materials,
+        notes: l.notes,
+        camera_path: None,
+    })
+}
+
+/// The note for glTF materials left without a height map (the format has
+/// none): flat, normal mapping only.
+pub(crate) fn flat_note(path: &Path, names: &[&str]) -> Option<String> {
+    (!names.is_empty()).then(|| {
+        format!(
+            "{}: materials {}: no height map (glTF has none): a flat surface with normal \
+             mapping only; a scene file's `overrides.NAME.height` adds one",
+            path.display(),
+            names.join(", ")
+        )
+    })
+}
+
+/// What a glTF file adds to a scene file's objects: objects whose
+/// `material` indexes `materials`, and notes.
+pub(crate) struct Included {
+    pub objects: Vec<Object>,
+    /// One per glTF material used (named as in the file, `material{k}`
+    /// when unnamed, `default` for primitives without one), with a flat
+    /// height and depth scale 0.
+    pub materials: Vec<Material>,
+    pub notes: Vec<String>,
+}
+
+/// The objects and materials of a glTF file for a scene file's object:
+/// UVs × `tiling` (the objects' `uv_max`), the whole scene placed by
+/// `placement` (the first node of every chain). Its cameras and lights
+/// are not used (said in a note).
+pub(crate) fn include(path: &Path, tiling: f32, placement: Trs) -> Result<Included, SceneError> {
+    let mut l = load(path, tiling, Some(placement))?;
+    if l.camera.is_some() || !l.lights.is_empty() {
+        l.note(
+            "cameras, lights",
+            "not used: the scene file's camera and lights are",
+        );
+    }
+    Ok(Included {
+        objects: l.objects,
+        materials: l.materials,
+        notes: l.notes,
+    })
+}
+
+/// Everything loaded from one file.
+struct Loaded {
+    path: PathBuf,
+    objects: Vec<Object>,
+    materials: Vec<Material>,
+    camera: Option<Camera>,
+    lights: Vec<Light>,
+    /// World bounds of the objects at t = 0.
+    bounds: (DVec3, DVec3),
+    notes: Vec<String>,
+}
+
+impl Loaded {
+    fn note(&mut self, item: &str, message: impl Display) {
+        self.notes
+            .push(format!("{}: {item}: {message}", self.path.display()));
+    }
+}
+
+fn load(path: &Path, tiling: f32, placement: Option<Trs>) -> Result<Loaded, SceneError> {
+    let mut doc = Doc::open(path, tiling)?;
+    doc.validate()?;
+    doc.read_buffers()?;
+    doc.note_extensions();
+    let walked = doc.walk(placement)?;
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        objects: walked.objects,
+        materials: doc.materials,
+        camera: walked.camera,
+        lights: walked.lights,
+        bounds: walked.bounds,
+        notes: doc.notes,
+    })
+}

@@ -1,0 +1,417 @@
+//! The scene graph: each node's parent (at most one, no cycles), the root
+//! nodes drawn, each node's rest pose (TRS, or a matrix taken apart), and
+//! the walk that flattens every node chain, root first, into
+//! [`Motion::nodes`] and gives the objects, camera and lights at their
+//! world matrices at t = 0.
+//!
+//! Invariants: a chain is at most [`MAX_NODE_DEPTH`] nodes; rest poses
+//! have translations within ±[`MAX_COORD`], unit rotations and scales
+//! within [`crate::limits::SCALE`] per axis; every object's vertices lie
+//! within ±[`MAX_COORD`] at t = 0, and all objects together hold at most
+//! [`MAX_VERTICES`] vertices and [`MAX_INDICES`] indices (an instanced mesh
+//! counted each time).
+
+use std::collections::HashMap;
+
+use glam::{DVec3, Mat4, Quat, Vec3, Vec4};
+
+use super::animation::NodeTracks;
+use super::container::Doc;
+use crate::anim::{Motion, NodeMotion, Trs};
+use crate::error::SceneError;
+use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES, SCALE};
+use crate::scene::{Camera, Light, Object};
+
+impl Doc<'_> {
+    /// Each node's parent; refuses nodes with two parents and cycles.
+    pub(super) fn parents(&self) -> Result<Vec<Option<usize>>, SceneError> {
+        let n = self.root.nodes.len();
+        let mut parent = vec![None; n];
+        for (p, node) in self.root.nodes.iter().enumerate() {
+            for (i, c) in node.children.iter().flatten().enumerate() {
+                let c = c.value();
+                let item = format!("nodes[{p}].children[{i}]");
+                let Some(slot) = parent.get_mut(c) else {
+                    return Err(self.err(item, format!("node {c} does not exist ({n} nodes)")));
+                };
+                if let Some(q) = *slot {
+                    return Err(self.err(
+                        item,
+                        format!(
+                            "node {c} is already a child of nodes[{q}] (a node has one parent)"
+                        ),
+                    ));
+                }
+                *slot = Some(p);
+            }
+        }
+        // 0: not seen, 1: on the current walk up, 2: reaches a root.
+        let mut state = vec![0u8; n];
+        for start in 0..n {
+            let mut walk = Vec::new();
+            let mut at = Some(start);
+            while let Some(k) = at {
+                match state[k] {
+                    2 => break,
+                    1 => {
+                        let p = parent[k].unwrap_or(k);
+                        return Err(self.err(
+                            format!("nodes[{p}].children"),
+                            format!("node {k} is its own ancestor (the children form a cycle)"),
+                        ));
+                    }
+                    _ => {
+                        state[k] = 1;
+                        walk.push(k);
+                        at = parent[k];
+                    }
+                }
+            }
+            for k in walk {
+                state[k] = 2;
+            }
+        }
+        Ok(parent)
+    }
+
+    /// The root nodes drawn: the default scene's, else the first scene's,
+    /// else every node without a parent.
+    pub(super) fn roots(&mut self, parents: &[Option<usize>]) -> Result<Vec<usize>, SceneError> {
+        let scene = match self.root.scene {
+            Some(s) => Some(s.value()),
+            None if !self.root.scenes.is_empty() => Some(0),
+            None => None,
+        };
+        let Some(s) = scene else {
+            self.note("scenes", "none: every node without a parent is drawn");
+            return Ok((0..parents.len())
+                .filter(|&k| parents[k].is_none())
+                .collect());
+        };
+        if self.root.scenes.len() > 1 {
+            self.note(
+                "scenes",
+                format!(
+                    "only scenes[{s}] is drawn ({} scenes)",
+                    self.root.scenes.len()
+                ),
+            );
+        }
+        let Some(scene) = self.root.scenes.get(s) else {
+            return Err(self.err("scene", format!("scene {s} does not exist")));
+        };
+        let roots: Vec<usize> = scene.nodes.iter().map(|n| n.value()).collect();
+        for (i, &r) in roots.iter().enumerate() {
+            let item = format!("scenes[{s}].nodes[{i}]");
+            match parents.get(r) {
+                None => return Err(self.err(item, format!("node {r} does not exist"))),
+                Some(Some(p)) => {
+                    return Err(self.err(
+                        item,
+                        format!("node {r} is not a root: it is a child of nodes[{p}]"),
+                    ))
+                }
+                Some(None) => {}
+            }
+            if roots[..i].contains(&r) {
+                return Err(self.err(item, format!("node {r} is listed twice")));
+            }
+        }
+        Ok(roots)
+    }
+
+    /// A rest pose's parts checked: translation within ±[`MAX_COORD`], a
+    /// unit rotation, scales of at least `SCALE[0]` (smaller ones are
+    /// raised, with a note) and at most `SCALE[1]`.
+    pub(super) fn check_trs(
+        &mut self,
+        item: &str,
+        t: Vec3,
+        r: Vec4,
+        s: Vec3,
+    ) -> Result<Trs, SceneError> {
+        if !t.is_finite() || t.abs().max_element() > MAX_COORD {
+            return Err(self.err(
+                item,
+                format!(
+                    "translation {:?} is not finite or outside ±{MAX_COORD:e}",
+                    t.to_array()
+                ),
+            ));
+        }
+        let rotation = unit_rotation(r).ok_or_else(|| {
+            self.err(
+                item,
+                format!("rotation {:?} is not a rotation", r.to_array()),
+            )
+        })?;
+        let scale = self.scale(item, s)?;
+        Ok(Trs {
+            translation: t,
+            rotation,
+            scale,
+        })
+    }
+
+    pub(super) fn scale(&mut self, item: &str, s: Vec3) -> Result<Vec3, SceneError> {
+        if !s.is_finite() || s.abs().max_element() > SCALE[1] {
+            return Err(self.err(
+                item,
+                format!(
+                    "scale {:?} is not finite or larger than {:e}",
+                    s.to_array(),
+                    SCALE[1]
+                ),
+            ));
+        }
+        if s.abs().min_element() < SCALE[0] {
+            self.note(
+                item,
+                format!(
+                    "scale {:?} raised to at least {:e} per axis",
+                    s.to_array(),
+                    SCALE[0]
+                ),
+            );
+            return Ok(s.map(|x| {
+                if x.abs() < SCALE[0] {
+                    SCALE[0].copysign(if x == 0.0 { 1.0 } else { x })
+                } else {
+                    x
+                }
+            }));
+        }
+        Ok(s)
+    }
+
+    /// A node's rest pose (its TRS, or its matrix taken apart).
+    pub(super) fn rest(&mut self, n: usize) -> Result<Trs, SceneError> {
+        let item = format!("nodes[{n}]");
+        let Some(node) = self.root.nodes.get(n) else {
+            return Err(self.err(item, "does not exist"));
+        };
+        if let Some(m) = node.matrix {
+            let item = format!("{item}.matrix");
+            let mat = Mat4::from_cols_array(&m);
+            let (s, r, t) = mat.to_scale_rotation_translation();
+            let back = Mat4::from_scale_rotation_translation(s, r, t).to_cols_array();
+            let tol = 1e-4 * m.iter().fold(1.0f32, |a, x| a.max(x.abs()));
+            let apart = m.iter().all(|x| x.is_finite())
+                && s.is_finite()
+                && r.is_finite()
+                && back.iter().zip(&m).all(|(a, b)| (a - b).abs() <= tol);
+            if !apart {
+                return Err(self.err(
+                    item,
+                    "not made of a translation, rotation and scale (a shear, projection or \
+                     zero scale, or not finite)",
+                ));
+            }
+            return self.check_trs(&item, t, Vec4::from(r), s);
+        }
+        let t = Vec3::from(node.translation.unwrap_or([0.0; 3]));
+        let r = Vec4::from(node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0));
+        let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
+        self.check_trs(&item, t, r, s)
+    }
+}
+
+/// `q` (x, y, z, w) normalised, or `None` when it is zero or not finite.
+pub(super) fn unit_rotation(q: Vec4) -> Option<Quat> {
+    let l = q.length();
+    (q.is_finite() && l > 1e-6 && l.is_finite()).then(|| Quat::from_vec4(q / l))
+}
+/// What the walk of the scene's nodes gives.
+pub(super) struct Walked {
+    pub(super) objects: Vec<Object>,
+    pub(super) camera: Option<Camera>,
+    pub(super) lights: Vec<Light>,
+    /// World bounds of the objects at t = 0.
+    pub(super) bounds: (DVec3, DVec3),
+    /// Vertices and indices of the objects so far.
+    counted: (usize, usize),
+}
+
+/// Every node's rest pose and tracks, and the placement of the whole
+/// scene (a scene file's `gltf` object), for building node chains.
+struct Poses {
+    placement: Option<Trs>,
+    rests: Vec<Trs>,
+    tracks: HashMap<usize, NodeTracks>,
+}
+
+impl Poses {
+    /// The motion of a node chain (root first, after the placement), and
+    /// whether any of its nodes is animated.
+    fn motion_of(&self, chain: &[usize]) -> (Vec<NodeMotion>, bool) {
+        let mut animated = false;
+        let mut nodes: Vec<NodeMotion> = self
+            .placement
+            .iter()
+            .map(|&rest| NodeMotion {
+                rest,
+                ..Default::default()
+            })
+            .collect();
+        for &n in chain {
+            let t = self.tracks.get(&n);
+            animated |= t.is_some();
+            nodes.push(NodeMotion {
+                rest: self.rests[n],
+                translation: t.and_then(|t| t.translation.clone()),
+                rotation: t.and_then(|t| t.rotation.clone()),
+                scale: t.and_then(|t| t.scale.clone()),
+            });
+        }
+        (nodes, animated)
+    }
+}
+
+impl Doc<'_> {
+    /// The objects, first perspective camera and lights of the scene's
+    /// node chains, each chain placed by `placement` first.
+    pub(super) fn walk(&mut self, placement: Option<Trs>) -> Result<Walked, SceneError> {
+        let parents = self.parents()?;
+        let roots = self.roots(&parents)?;
+        let tracks = self.animation()?;
+        let rests = (0..self.root.nodes.len())
+            .map(|n| self.rest(n))
+            .collect::<Result<Vec<_>, _>>()?;
+        let poses = Poses {
+            placement,
+            rests,
+            tracks,
+        };
+        let mut w = Walked {
+            objects: Vec::new(),
+            camera: None,
+            lights: Vec::new(),
+            bounds: (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+            counted: (0, 0),
+        };
+        let mut stack: Vec<(usize, Vec<usize>)> =
+            roots.iter().rev().map(|&r| (r, vec![])).collect();
+        let mut cameras_seen = 0usize;
+        while let Some((n, mut chain)) = stack.pop() {
+            chain.push(n);
+            let item = format!("nodes[{n}]");
+            if chain.len() > MAX_NODE_DEPTH {
+                return Err(self.err(
+                    item,
+                    format!("deeper than {MAX_NODE_DEPTH} nodes below its scene's root"),
+                ));
+            }
+            let Some(node) = self.root.nodes.get(n) else {
+                return Err(self.err(item, "does not exist"));
+            };
+            let node_name = node.name.clone().unwrap_or_else(|| item.clone());
+            let (mesh, cam, light, skin, children) = (
+                node.mesh.map(|m| m.value()),
+                node.camera.map(|c| c.value()),
+                node.extensions
+                    .as_ref()
+                    .and_then(|e| e.khr_lights_punctual.as_ref())
+                    .map(|l| l.light.value()),
+                node.skin.is_some(),
+                node.children.clone().unwrap_or_default(),
+            );
+            let (nodes, animated) = poses.motion_of(&chain);
+            let motion = Motion {
+                nodes,
+                local: Mat4::IDENTITY,
+            };
+            let world = motion.transform_at(0.0);
+            if skin {
+                self.note(&item, "skin ignored: the mesh is drawn unskinned");
+            }
+            if let Some(m) = mesh {
+                self.node_objects(&mut w, &item, &node_name, m, (&motion, animated))?;
+            }
+            if let Some(c) = cam {
+                cameras_seen += 1;
+                if w.camera.is_none() {
+                    w.camera = self.camera(&item, c, world, animated)?;
+                }
+            }
+            if let Some(l) = light {
+                if let Some(light) = self.light(&item, l, world, animated)? {
+                    w.lights.push(light);
+                }
+            }
+            for c in children.iter().rev() {
+                stack.push((c.value(), chain.clone()));
+            }
+        }
+        if cameras_seen > 1 && w.camera.is_some() {
+            self.note("cameras", "only the first perspective camera is used");
+        }
+        if w.objects.is_empty() {
+            return Err(self.err("scenes", "no triangle primitive to draw"));
+        }
+        Ok(w)
+    }
+
+    /// The objects of node `item` (named `node_name`) drawing mesh `m`, one
+    /// per triangle primitive, with the node chain's motion (and whether
+    /// it is animated).
+    fn node_objects(
+        &mut self,
+        w: &mut Walked,
+        item: &str,
+        node_name: &str,
+        m: usize,
+        (motion, animated): (&Motion, bool),
+    ) -> Result<(), SceneError> {
+        let world = motion.transform_at(0.0);
+        let Some(count) = self.root.meshes.get(m).map(|x| x.primitives.len()) else {
+            return Err(self.err(format!("{item}.mesh"), format!("mesh {m} does not exist")));
+        };
+        for p in 0..count {
+            let Some((mesh, material)) = self.primitive(m, p)? else {
+                continue;
+            };
+            w.counted.0 += mesh.vertices.len();
+            w.counted.1 += mesh.indices.len();
+            if w.counted.0 > MAX_VERTICES || w.counted.1 > MAX_INDICES {
+                return Err(self.err(
+                    item,
+                    format!(
+                        "the scene's objects hold more than {MAX_VERTICES} vertices or \
+                         {MAX_INDICES} indices (instances counted each time)"
+                    ),
+                ));
+            }
+            let exact = world.as_dmat4();
+            for v in &mesh.vertices {
+                let q = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
+                if !q.is_finite() || q.abs().max_element() > MAX_COORD as f64 {
+                    return Err(self.err(
+                        item,
+                        format!(
+                            "its transforms place the vertex {:?} of meshes[{m}] at {:?}, \
+                             outside ±{MAX_COORD:e}",
+                            v.position,
+                            q.to_array()
+                        ),
+                    ));
+                }
+                w.bounds = (w.bounds.0.min(q), w.bounds.1.max(q));
+            }
+            let material = self.material(material)?;
+            let name = if count > 1 {
+                format!("{node_name}/{p}")
+            } else {
+                node_name.to_string()
+            };
+            w.objects.push(Object {
+                name,
+                mesh,
+                material,
+                transform: world,
+                uv_max: self.tiling,
+                motion: animated.then(|| motion.clone()),
+            });
+        }
+        Ok(())
+    }
+}
