@@ -1,4 +1,5 @@
-//! Scene errors: each names the file and the field or line at fault.
+//! Scene errors: each names the file and the field or line at fault, and
+//! has a kind ([`ErrorKind`]) saying whose the fault is.
 //!
 //! Invariant: every message is complete in its `Display`, and no variant
 //! returns a `source()`: the text of a wrapped error (an OS error, or the
@@ -54,6 +55,15 @@ pub enum SceneError {
         item: String,
         message: String,
     },
+    /// Valid input that cobble does not support (a glTF feature it does
+    /// not read: a required extension, a URI scheme, a mesh without
+    /// texture coordinates). `item` as for [`SceneError::Gltf`].
+    #[error("{path}: {item}: {message}")]
+    Unsupported {
+        path: PathBuf,
+        item: String,
+        message: String,
+    },
     /// The file a scene field refers to (an image, mesh or material
     /// library) failed with `error`, which names that file.
     #[error("{path}: `{field}`: {error}")]
@@ -65,7 +75,42 @@ pub enum SceneError {
     },
 }
 
+/// Whose fault an error is, for callers that act on it (an exit status,
+/// whether retrying with other input can help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// A bad input file or parameter: missing, malformed or out of range.
+    /// The message names the file and the field at fault; fixing the
+    /// input fixes it.
+    Input,
+    /// Valid input that cobble does not support (a format feature it does
+    /// not read).
+    Unsupported,
+    /// The GPU or its driver failed or lacks something needed.
+    Device,
+    /// A bug in cobble: an invariant that should have held did not.
+    Internal,
+}
+
 impl SceneError {
+    /// The kind of this error. A referenced file's error is of the kind
+    /// of that file's error.
+    pub fn kind(&self) -> ErrorKind {
+        // Exhaustive, without a catch-all: a new variant must be given a
+        // kind here.
+        match self {
+            SceneError::Io { .. }
+            | SceneError::Parse { .. }
+            | SceneError::Field { .. }
+            | SceneError::Image { .. }
+            | SceneError::Mesh { .. }
+            | SceneError::Syntax { .. }
+            | SceneError::Gltf { .. } => ErrorKind::Input,
+            SceneError::Unsupported { .. } => ErrorKind::Unsupported,
+            SceneError::Referenced { error, .. } => error.kind(),
+        }
+    }
+
     /// The error of the file a scene field refers to, with its context:
     /// the scene file `scene` and the `field` that names the file.
     pub(crate) fn referenced(self, scene: &std::path::Path, field: impl Into<String>) -> Self {

@@ -444,3 +444,37 @@ fn ignored_features_are_notes() {
     assert!((c.target - glam::Vec3::new(0.0, 0.1, 0.0)).length() < 0.2);
     assert!(c.position.z > 0.5 && c.near > 0.0 && c.far > c.near);
 }
+
+/// Malformed files are input errors; valid glTF that cobble does not
+/// read is unsupported, also when a scene file refers to it.
+#[test]
+fn error_kinds() {
+    use cobble_scene::ErrorKind;
+    let kind = |d: &Path, doc: &Value| {
+        let path = d.join("kind.gltf");
+        std::fs::write(&path, doc.to_string()).unwrap();
+        load_scene(&path).unwrap_err().kind()
+    };
+    let (d, mut doc) = asset("kind-input");
+    doc["meshes"][0]["primitives"][0]["indices"] = json!(99);
+    assert_eq!(kind(&d, &doc), ErrorKind::Input);
+
+    let (d, mut doc) = asset("kind-unsupported");
+    doc["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    doc["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    assert_eq!(kind(&d, &doc), ErrorKind::Unsupported);
+    doc.as_object_mut().unwrap().remove("extensionsRequired");
+    doc["buffers"][0]["uri"] = json!("https://example.com/slab.bin");
+    assert_eq!(kind(&d, &doc), ErrorKind::Unsupported);
+
+    let text = "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                [[objects]]\ngltf = \"kind.gltf\"\n";
+    let e = parse_scene(&d.join("s.toml"), text).unwrap_err();
+    assert!(
+        matches!(e, cobble_scene::SceneError::Referenced { .. }),
+        "{e}"
+    );
+    assert_eq!(e.kind(), ErrorKind::Unsupported);
+    let e = parse_scene(&d.join("s.toml"), "[camera]\n").unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Input);
+}

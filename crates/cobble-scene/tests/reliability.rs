@@ -497,6 +497,11 @@ fn os_errors_print_once() {
             item: "nodes[0]".into(),
             message: "m".into(),
         },
+        SceneError::Unsupported {
+            path: p.clone(),
+            item: "asset.version".into(),
+            message: "m".into(),
+        },
         SceneError::Referenced {
             path: p.clone(),
             field: "x".into(),
@@ -516,6 +521,7 @@ fn os_errors_print_once() {
             | SceneError::Mesh { .. }
             | SceneError::Syntax { .. }
             | SceneError::Gltf { .. }
+            | SceneError::Unsupported { .. }
             | SceneError::Referenced { .. } => {}
         }
         assert!(e.source().is_none(), "{e}");

@@ -57,6 +57,19 @@ impl<'a> Doc<'a> {
         }
     }
 
+    /// An error for a feature of `item` that cobble does not read.
+    pub(super) fn unsupported(
+        &self,
+        item: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        SceneError::Unsupported {
+            path: self.path.to_path_buf(),
+            item: item.into(),
+            message: message.into(),
+        }
+    }
+
     pub(super) fn note(&mut self, item: &str, message: impl Display) {
         self.notes
             .push(format!("{}: {item}: {message}", self.path.display()));
@@ -103,7 +116,7 @@ impl Doc<'_> {
     /// extensions known), the first broken one as the error.
     pub(super) fn validate(&self) -> Result<(), SceneError> {
         if !self.root.asset.version.starts_with("2.") {
-            return Err(self.err(
+            return Err(self.unsupported(
                 "asset.version",
                 format!("`{}`; only glTF 2.x is read", self.root.asset.version),
             ));
@@ -139,7 +152,7 @@ impl Doc<'_> {
         use json::validation::Error as E;
         match first {
             None => Ok(()),
-            Some((path, E::Unsupported)) => Err(self.err(
+            Some((path, E::Unsupported)) => Err(self.unsupported(
                 path,
                 "a required extension cobble does not support (only KHR_lights_punctual is)",
             )),
@@ -168,13 +181,13 @@ impl Doc<'_> {
                 return Err(self.err(item, "a data URI without `,`"));
             };
             if !meta.ends_with(";base64") {
-                return Err(self.err(item, "only base64 data URIs are read"));
+                return Err(self.unsupported(item, "only base64 data URIs are read"));
             }
             let bytes = base64(data).map_err(|m| self.err(item, m))?;
             return Ok((bytes, format!("{} {item}", self.path.display())));
         }
         if let Some(s) = scheme(uri) {
-            return Err(self.err(
+            return Err(self.unsupported(
                 item,
                 format!("URI scheme `{s}:` not read (only relative paths and data: URIs)"),
             ));

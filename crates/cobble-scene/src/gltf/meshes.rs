@@ -99,7 +99,7 @@ impl Doc<'_> {
             return Ok(None);
         };
         let Some(uv) = attr(Semantic::TexCoords(0)) else {
-            return Err(self.err(
+            return Err(self.unsupported(
                 format!("{item}.attributes"),
                 format!(
                     "mesh `{name}` has no TEXCOORD_0: a parallax material needs texture \
