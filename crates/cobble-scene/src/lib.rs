@@ -21,6 +21,7 @@ pub mod mesh;
 mod obj;
 pub mod scene;
 mod tracks;
+mod validate;
 mod vector;
 
 pub use self::gltf::load_gltf_scene;

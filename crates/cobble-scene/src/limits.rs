@@ -1,8 +1,9 @@
 //! The accepted ranges of scene-file values, chosen so that everything the
 //! loader accepts renders without overflow, infinities or a silently empty
-//! frame in the renderer's `f32` arithmetic. The scene parser (`load`)
-//! and the OBJ reader check them and name the field (or file and line) of a
-//! value outside them.
+//! frame in the renderer's `f32` arithmetic. One module applies them,
+//! `validate`, for every way a scene comes in (scene file, OBJ/MTL, glTF,
+//! [`Scene::validate`](crate::Scene::validate)); the loaders name the
+//! field (or file and line) of a value outside them.
 //!
 //! Invariant: every range here is finite and non-empty, and the products
 //! the renderer forms from in-range values (positions × scale, UV ×
@@ -66,3 +67,24 @@ pub const MAX_INDICES: usize = 3 << 22;
 
 /// Deepest glTF node hierarchy (nodes from a root to a leaf).
 pub const MAX_NODE_DEPTH: usize = 256;
+
+/// A material's `depth_scale`, UV units (inclusive).
+pub const DEPTH_SCALE: [f32; 2] = [0.0, 1.0];
+
+/// Largest |`lod_threshold`| and `lod_band`, in mip levels.
+pub const MAX_LOD: f32 = 32.0;
+
+/// Largest `specular` factor (it must be at least 0).
+pub const MAX_SPECULAR: f32 = 1e3;
+
+/// Largest `specular_power` exponent.
+pub const MAX_SPECULAR_POWER: f32 = 1e4;
+
+/// A material's `specular_power` (inclusive).
+pub const SPECULAR_POWER: [f32; 2] = [1.0, MAX_SPECULAR_POWER];
+
+/// Largest `shadow_softening`, radians (it must be greater than 0).
+pub const SHADOW_SOFTENING: f32 = 1.0;
+
+/// Most ray-cast samples of a material (`n_max`; `n_min` at least 1).
+pub const MAX_SAMPLES: u32 = 256;

@@ -21,10 +21,7 @@ use crate::anim::Trs;
 use crate::def::{MaterialDef, Overrides};
 use crate::error::SceneError;
 use crate::images::{Bump, HeightMap, Rgba8Image};
-use crate::limits::{
-    FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_EXPOSURE, MAX_FAR, MAX_LIGHTS, MAX_RADIANCE, MAX_SIZE,
-    MAX_SPOT_DEG, MIN_NEAR, SCALE, SHADOW_CASCADES, SHADOW_MAP_SIZE, TILING,
-};
+use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
     Addressing, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources, Material,
@@ -32,11 +29,9 @@ use crate::material::{
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
-use crate::scene::{
-    cobblestone_material, view_fault, Camera, Light, LightKind, Object, Scene, ShadowSettings,
-    ViewFault,
-};
+use crate::scene::{cobblestone_material, Camera, Light, LightKind, Object, Scene, ShadowSettings};
 use crate::tracks::{self, AnimationDef, CameraPathDef, FieldError, LightMotionDef, EULER};
+use crate::validate;
 use crate::vector::{Scale, Vector};
 
 /// The built-in meshes, by the names a scene's `mesh` takes.
@@ -276,30 +271,20 @@ impl Ctx<'_> {
         })
     }
 
-    /// A vector whose components all lie within ±`max`.
-    fn within(&self, field: &str, v: Vector<3>, max: f32) -> Result<Vec3, SceneError> {
-        if v.0.iter().all(|x| x.abs() <= max) {
-            Ok(Vec3::from(v.0))
-        } else {
-            Err(self.field(
-                field,
-                format!("components must be within ±{max:e}, got {:?}", v.0),
-            ))
-        }
+    /// A rule's verdict ([`crate::validate`]) on field `field`.
+    fn rule<T>(&self, field: &str, verdict: validate::Rule<T>) -> Result<T, SceneError> {
+        verdict.map_err(|m| self.field(field, m))
+    }
+
+    /// A position, target, `up`, translation or rotation: within
+    /// ±[`MAX_COORD`].
+    fn coord(&self, field: &str, v: Vector<3>) -> Result<Vec3, SceneError> {
+        self.rule(field, validate::coord(Vec3::from(v.0)))
     }
 
     /// The scene error of a track module's `(field, message)`.
     fn track(&self, (field, message): FieldError) -> SceneError {
         self.field(field, message)
-    }
-
-    /// A number in [lo, hi] (false for NaN).
-    fn range(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str) -> Result<f32, SceneError> {
-        if (lo..=hi).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.field(field, format!("must be in [{lo}, {hi}]{unit}, got {v:?}")))
-        }
     }
 }
 
@@ -372,20 +357,15 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         Some(p) => tracks::camera_path(p, &camera).map_err(|e| ctx.track(e))?,
         None => None,
     };
-    if def.lights.len() > MAX_LIGHTS {
-        return Err(ctx.field(
-            "lights",
-            format!("at most {MAX_LIGHTS} lights, got {}", def.lights.len()),
-        ));
-    }
+    ctx.rule("lights", validate::light_count(def.lights.len()))?;
     let lights = def
         .lights
         .iter()
         .enumerate()
         .map(|(i, l)| light(&ctx, i, l))
         .collect::<Result<Vec<_>, _>>()?;
-    let ambient = ctx.range("ambient", def.ambient, 0.0, MAX_RADIANCE, "")?;
-    let exposure = positive(&ctx, "exposure", def.exposure, MAX_EXPOSURE, "")?;
+    let ambient = ctx.rule("ambient", validate::radiance(def.ambient))?;
+    let exposure = ctx.rule("exposure", validate::exposure(def.exposure))?;
     let shadows = match &def.shadows {
         Some(d) => shadow_settings(&ctx, d)?,
         None => ShadowSettings::default(),
@@ -434,44 +414,19 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     })
 }
 
-/// A number in (0, `hi`] (false for NaN).
-fn positive(ctx: &Ctx, field: &str, v: f32, hi: f32, unit: &str) -> Result<f32, SceneError> {
-    if v > 0.0 && v <= hi {
-        Ok(v)
-    } else {
-        Err(ctx.field(field, format!("must be in (0, {hi}]{unit}, got {v:?}")))
-    }
-}
-
 /// The `[shadows]` table.
 fn shadow_settings(ctx: &Ctx, d: &ShadowsDef) -> Result<ShadowSettings, SceneError> {
-    let [lo, hi] = SHADOW_MAP_SIZE;
-    let size = match d.size {
-        None => None,
-        Some(s) if (lo as i64..=hi as i64).contains(&s) && (s as u32).is_power_of_two() => {
-            Some(s as u32)
-        }
-        Some(s) => {
-            return Err(ctx.field(
-                "shadows.size",
-                format!("must be a power of two from {lo} to {hi}, got {s}"),
-            ))
-        }
-    };
-    let [lo, hi] = SHADOW_CASCADES;
+    let size = d
+        .size
+        .map(|s| ctx.rule("shadows.size", validate::shadow_size(s)))
+        .transpose()?;
     let cascades = match d.cascades {
         None => ShadowSettings::default().cascades,
-        Some(c) if (lo as i64..=hi as i64).contains(&c) => c as u32,
-        Some(c) => {
-            return Err(ctx.field(
-                "shadows.cascades",
-                format!("must be an integer from {lo} to {hi}, got {c}"),
-            ))
-        }
+        Some(c) => ctx.rule("shadows.cascades", validate::shadow_cascades(c))?,
     };
     let distance = d
         .distance
-        .map(|v| positive(ctx, "shadows.distance", v, MAX_COORD, ""))
+        .map(|v| ctx.rule("shadows.distance", validate::shadow_distance(v)))
         .transpose()?;
     Ok(ShadowSettings {
         size,
@@ -516,15 +471,8 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
             ),
         ));
     }
-    let color = l.color.0;
-    if !color.iter().all(|c| (0.0..=MAX_RADIANCE).contains(c)) {
-        return Err(ctx.field(
-            f("color"),
-            format!("components must be in [0, {MAX_RADIANCE}], got {color:?}"),
-        ));
-    }
-    let color = Vec3::from(color);
-    let intensity = ctx.range(&f("intensity"), l.intensity, 0.0, MAX_RADIANCE, "")?;
+    let color = ctx.rule(&f("color"), validate::color(Vec3::from(l.color.0)))?;
+    let intensity = ctx.rule(&f("intensity"), validate::radiance(l.intensity))?;
     let missing = |key: &str, what: &str| {
         ctx.field(
             f(key),
@@ -535,13 +483,8 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         let d = l
             .direction
             .ok_or_else(|| missing("direction", "toward the light"))?;
-        let d = ctx.within(&f("direction"), d, MAX_COORD)?;
-        // In f64: the squared length of in-range f32 components is exact
-        // enough and cannot overflow.
-        let d = d.as_dvec3();
-        if d.length() < 1e-6 {
-            return Err(ctx.field(f("direction"), "must not be zero"));
-        }
+        let d = ctx.coord(&f("direction"), d)?;
+        let d = ctx.rule(&f("direction"), validate::nonzero(d))?.as_dvec3();
         let direction_track = l
             .motion
             .as_ref()
@@ -557,11 +500,11 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
     let position = l
         .position
         .ok_or_else(|| missing("position", "where the light is"))?;
-    let position = ctx.within(&f("position"), position, MAX_COORD)?;
+    let position = ctx.coord(&f("position"), position)?;
     let range = l
         .range
         .ok_or_else(|| missing("range", "the distance at which its light fades to zero"))?;
-    let range = positive(ctx, &f("range"), range, MAX_COORD, "")?;
+    let range = ctx.rule(&f("range"), validate::light_range(range))?;
     let mut light = Light {
         shadows: l.shadows,
         ..Light::point(position, range, color, intensity)
@@ -570,22 +513,15 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         let target = l
             .target
             .ok_or_else(|| missing("target", "the point the cone aims at"))?;
-        let target = ctx.within(&f("target"), target, MAX_COORD)?;
+        let target = ctx.coord(&f("target"), target)?;
         let axis = target.as_dvec3() - position.as_dvec3();
         if axis.length() < 1e-6 {
             return Err(ctx.field(f("target"), "must differ from the light's position"));
         }
         let outer = l.outer_angle.unwrap_or_else(default_outer_angle);
-        let outer = positive(ctx, &f("outer_angle"), outer, MAX_SPOT_DEG, " degrees")?;
+        let outer = ctx.rule(&f("outer_angle"), validate::outer_angle(outer))?;
         let inner = l.inner_angle.unwrap_or_else(default_inner_angle);
-        if !(inner >= 0.0 && inner < outer) {
-            return Err(ctx.field(
-                f("inner_angle"),
-                format!(
-                    "must be at least 0 and less than outer_angle ({outer}) degrees, got {inner:?}"
-                ),
-            ));
-        }
+        let inner = ctx.rule(&f("inner_angle"), validate::inner_angle(inner, outer))?;
         light = Light {
             kind,
             direction: axis.normalize().as_vec3(),
@@ -598,39 +534,13 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
 }
 
 fn camera(ctx: &Ctx, c: &CameraDef) -> Result<Camera, SceneError> {
-    let pos = ctx.within("camera.position", c.position, MAX_COORD)?;
-    let target = ctx.within("camera.target", c.target, MAX_COORD)?;
-    let up = ctx.within("camera.up", c.up, MAX_COORD)?;
-    ctx.range("camera.fov", c.fov, FOV_DEG[0], FOV_DEG[1], " degrees")?;
-    ctx.range("camera.near", c.near, MIN_NEAR, MAX_FAR, "")?;
-    if !(c.far > c.near && c.far <= MAX_FAR) {
-        return Err(ctx.field(
-            "camera.far",
-            format!(
-                "need near < far <= {MAX_FAR:e}, got near {} far {}",
-                c.near, c.far
-            ),
-        ));
-    }
-    if c.far / c.near > MAX_DEPTH_RATIO {
-        return Err(ctx.field(
-            "camera.far",
-            format!(
-                "far / near must be at most {MAX_DEPTH_RATIO:e} (depth precision), got {:e}",
-                c.far / c.near
-            ),
-        ));
-    }
-    match view_fault(pos, target, up) {
-        None => {}
-        Some(ViewFault::TargetAtPosition) => {
-            return Err(ctx.field("camera.target", "must differ from camera.position"))
-        }
-        Some(ViewFault::UpZero) => return Err(ctx.field("camera.up", "must not be zero")),
-        Some(ViewFault::UpParallel) => {
-            return Err(ctx.field("camera.up", "must not be parallel to the view direction"))
-        }
-    }
+    let pos = ctx.coord("camera.position", c.position)?;
+    let target = ctx.coord("camera.target", c.target)?;
+    let up = ctx.coord("camera.up", c.up)?;
+    ctx.rule("camera.fov", validate::fov(c.fov))?;
+    ctx.rule("camera.near", validate::near(c.near))?;
+    ctx.rule("camera.far", validate::far(c.near, c.far))?;
+    validate::view(pos, target, up).map_err(|(k, m)| ctx.field(format!("camera.{k}"), m))?;
     Ok(Camera {
         position: pos,
         target,
@@ -658,9 +568,9 @@ fn object(
     notes: &mut Vec<String>,
 ) -> Result<(Object, ObjectMaterial), SceneError> {
     let field = |k: &str| format!("objects[{i}].{k}");
-    let translate = ctx.within(&field("translate"), o.translate, MAX_COORD)?;
-    let rotate = ctx.within(&field("rotate"), o.rotate, MAX_COORD)?;
-    let tiling = ctx.range(&field("tiling"), o.tiling, TILING[0], TILING[1], "")?;
+    let translate = ctx.coord(&field("translate"), o.translate)?;
+    let rotate = ctx.coord(&field("rotate"), o.rotate)?;
+    let tiling = ctx.rule(&field("tiling"), validate::tiling(o.tiling))?;
     let scale = object_scale(ctx, &field("scale"), o.scale)?;
     if o.overrides.is_some() && o.material.is_some() {
         return Err(ctx.field(
@@ -690,25 +600,14 @@ fn object(
     };
     let (mut mesh, obj_material) = match mesh_spec {
         "plane" => {
-            let size = o.size.unwrap_or(2.0);
-            if !(size > 0.0 && size <= MAX_SIZE) {
-                return Err(ctx.field(
-                    field("size"),
-                    format!("must be in (0, {MAX_SIZE:e}], got {size}"),
-                ));
-            }
+            let size = ctx.rule(&field("size"), validate::plane_size(o.size.unwrap_or(2.0)))?;
             (Mesh::shape(Shape::Plane { size }, tiling), None)
         }
         "sphere" => (Mesh::shape(Shape::Sphere, tiling), None),
         "cube" => (Mesh::shape(Shape::Cube, tiling), None),
         "torus" => {
             let minor = o.minor_radius.unwrap_or(0.4);
-            if !(minor > 0.0 && minor < 1.0) {
-                return Err(ctx.field(
-                    field("minor_radius"),
-                    format!("must be in (0, 1), got {minor}"),
-                ));
-            }
+            let minor = ctx.rule(&field("minor_radius"), validate::minor_radius(minor))?;
             (Mesh::shape(Shape::Torus { minor }, tiling), None)
         }
         spec => {
@@ -1250,22 +1149,7 @@ fn object_scale(ctx: &Ctx, field: &str, scale: Option<Scale>) -> Result<Vec3, Sc
         Some(Scale::Uniform(s)) => Vec3::splat(s),
         Some(Scale::Axes(a)) => Vec3::from(a),
     };
-    if !scale
-        .to_array()
-        .iter()
-        .all(|s| (SCALE[0]..=SCALE[1]).contains(&s.abs()))
-    {
-        return Err(ctx.field(
-            field,
-            format!(
-                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
-                SCALE[0],
-                SCALE[1],
-                scale.to_array()
-            ),
-        ));
-    }
-    Ok(scale)
+    ctx.rule(field, validate::scale(scale))
 }
 
 /// A `gltf = "FILE"` object (docs/gltf.md): the file's objects placed by
@@ -1297,9 +1181,9 @@ fn gltf_objects(
              (`overrides.NAME` changes a glTF material)",
         ));
     }
-    let tiling = ctx.range(&field("tiling"), o.tiling, TILING[0], TILING[1], "")?;
-    let translation = ctx.within(&field("translate"), o.translate, MAX_COORD)?;
-    let r = ctx.within(&field("rotate"), o.rotate, MAX_COORD)?;
+    let tiling = ctx.rule(&field("tiling"), validate::tiling(o.tiling))?;
+    let translation = ctx.coord(&field("translate"), o.translate)?;
+    let r = ctx.coord(&field("rotate"), o.rotate)?;
     let scale = object_scale(ctx, &field("scale"), o.scale)?;
     let placement = Trs {
         translation,

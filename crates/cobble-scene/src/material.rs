@@ -1,7 +1,8 @@
 //! Material inputs and parameters, with their units and validation.
 //!
 //! Invariant: [`MaterialParams::validate`] accepts only finite values in
-//! the documented range of each field, and names the field at fault.
+//! the documented range of each field ([`crate::limits`], applied by the
+//! one validation module), and names the field at fault.
 
 use crate::images::{HeightMap, Rgba8Image};
 
@@ -30,12 +31,7 @@ pub enum Addressing {
     Clamp,
 }
 
-/// Largest |`lod_threshold`| and `lod_band`, in mip levels.
-pub const MAX_LOD: f32 = 32.0;
-/// Largest `specular` factor.
-pub const MAX_SPECULAR: f32 = 1e3;
-/// Largest `specular_power` exponent.
-pub const MAX_SPECULAR_POWER: f32 = 1e4;
+pub use crate::limits::{MAX_LOD, MAX_SPECULAR, MAX_SPECULAR_POWER};
 
 /// Every tunable of a parallax material (the artist's). The ranges are
 /// those [`MaterialParams::validate`] accepts.
@@ -97,63 +93,11 @@ impl Default for MaterialParams {
 }
 
 impl MaterialParams {
-    /// Checks ranges; the error names the field.
+    /// Checks ranges ([`crate::limits`]: the same rules for every scene
+    /// format and for [`Scene::validate`](crate::Scene::validate)); the
+    /// error names the field.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        // (field, value, closed range, unit): finite and within the range;
-        // shadow_softening's lower end is open (checked below).
-        let ranges = [
-            ("depth_scale", self.depth_scale, 0.0, 1.0, " UV units"),
-            (
-                "lod_threshold",
-                self.lod_threshold,
-                -MAX_LOD,
-                MAX_LOD,
-                " mip levels",
-            ),
-            ("lod_band", self.lod_band, 0.0, MAX_LOD, " mip levels"),
-            (
-                "shadow_softening",
-                self.shadow_softening,
-                0.0,
-                1.0,
-                " radians",
-            ),
-            ("specular", self.specular, 0.0, MAX_SPECULAR, ""),
-            (
-                "specular_power",
-                self.specular_power,
-                1.0,
-                MAX_SPECULAR_POWER,
-                "",
-            ),
-        ];
-        for (name, v, lo, hi, unit) in ranges {
-            if !v.is_finite() {
-                return Err((name, format!("must be finite, got {v}")));
-            }
-            if !(lo..=hi).contains(&v) {
-                return Err((name, format!("must be in [{lo}, {hi}]{unit}, got {v}")));
-            }
-        }
-        if self.shadow_softening <= 0.0 {
-            return Err((
-                "shadow_softening",
-                format!("must be in (0, 1] radians, got {}", self.shadow_softening),
-            ));
-        }
-        if self.n_min < 1 {
-            return Err(("n_min", "must be at least 1".into()));
-        }
-        if self.n_max > 256 {
-            return Err(("n_max", format!("must be at most 256, got {}", self.n_max)));
-        }
-        if self.n_min > self.n_max {
-            return Err((
-                "n_min",
-                format!("n_min ({}) > n_max ({})", self.n_min, self.n_max),
-            ));
-        }
-        Ok(())
+        crate::validate::material_params(self)
     }
 }
 

@@ -4,6 +4,7 @@
 use glam::{Mat4, Vec3};
 
 use crate::anim::{CameraPath, Motion, Track};
+use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
@@ -272,7 +273,36 @@ pub fn cobblestone_material() -> Material {
     }
 }
 
+/// The `path` of the errors of [`Scene::validate`]: a scene built in
+/// code has no file.
+pub const BUILT_IN_CODE: &str = "<scene built in code>";
+
 impl Scene {
+    /// Checks the scene against the rules a loaded scene satisfies (the
+    /// same rules, [`crate::limits`], as the scene-file and glTF loaders
+    /// apply), for a scene built or changed in code: the camera (position,
+    /// target and `up` within ±`MAX_COORD`, a defined view, field of view,
+    /// near, far and their ratio); at most `MAX_LIGHTS` lights, each with
+    /// its colour, intensity, unit direction (directional, spot), position
+    /// and range (point, spot) and cone angles (spot) in range; ambient,
+    /// exposure and shadow settings; every material's parameters (and
+    /// `packed` and `dynamic` with its images); at least one object, each
+    /// with a material index in range, a mesh of finite vertices and
+    /// in-range triangle indices, `uv_max` within `TILING`, and a finite
+    /// transform with a non-zero determinant placing every vertex within
+    /// ±`MAX_COORD`. Keyframe tracks are not checked here: [`Track`]'s
+    /// constructors check their keys.
+    ///
+    /// The first fault is a [`SceneError::Field`] whose `path` is
+    /// [`BUILT_IN_CODE`] and whose `field` names the `Scene` field at
+    /// fault by its Rust path: `objects[2].transform`,
+    /// `lights[0].intensity`, `materials[1].depth_scale`,
+    /// `camera.fov_y_deg`. Every scene [`load_scene`](crate::load_scene)
+    /// returns passes.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        crate::validate::scene(self)
+    }
+
     /// The camera at time `t` (seconds). A scene file's camera path is
     /// checked at its keys; where, between them, it would bring the
     /// target onto the position or the view direction onto `up` (an

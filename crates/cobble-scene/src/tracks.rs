@@ -24,6 +24,7 @@ use crate::anim::{
 use crate::limits::{MAX_COORD, SCALE};
 use crate::mesh::Mesh;
 use crate::scene::{view_fault, Camera, ViewFault};
+use crate::validate::{self, scale_ok};
 use crate::vector::Vector;
 
 /// The Euler convention of a scene file's `rotate` and `euler_deg`:
@@ -193,18 +194,7 @@ fn each<const N: usize, T>(
 
 /// A vector within ±[`MAX_COORD`].
 fn coord(v: [f32; 3]) -> Result<Vec3, String> {
-    if v.iter().all(|x| x.abs() <= MAX_COORD) {
-        Ok(Vec3::from(v))
-    } else {
-        Err(format!(
-            "components must be within ±{MAX_COORD:e}, got {v:?}"
-        ))
-    }
-}
-
-/// Whether a scale component is in range.
-fn scale_ok(s: f64) -> bool {
-    (SCALE[0] as f64..=SCALE[1] as f64).contains(&s.abs())
+    validate::coord(Vec3::from(v))
 }
 
 /// A track of positions within ±[`MAX_COORD`] at every time.
@@ -240,14 +230,7 @@ fn coord_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> 
 /// [`SCALE`] per axis, never changing sign.
 fn scale_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> {
     let values = each(&format!("{prefix}.values"), &def.values, |v| {
-        if v.iter().all(|&s| scale_ok(s as f64)) {
-            Ok(Vec3::from(v))
-        } else {
-            Err(format!(
-                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {v:?}",
-                SCALE[0], SCALE[1]
-            ))
-        }
+        validate::scale(Vec3::from(v))
     })?;
     let track = build(
         prefix,

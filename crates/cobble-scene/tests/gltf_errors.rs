@@ -240,7 +240,7 @@ fn broken_meshes() {
     doc["nodes"][0]["translation"] = json!([1e6, 0, 0]);
     fails(&d, &doc, &["nodes[1]", "outside ±1e6"]);
     doc["nodes"][0]["scale"] = json!([3e6, 1, 1]);
-    fails(&d, &doc, &["nodes[0]", "larger than 1e6"]);
+    fails(&d, &doc, &["nodes[0].scale", "|s| in [1e-6, 1e6]"]);
 
     // Other modes are skipped with a note; nothing left to draw is an error.
     let (d, mut doc) = asset("lines");

@@ -717,20 +717,13 @@ fn gltf_point_and_spot_lights_load() {
         .as_array_mut()
         .unwrap()
         .push(json!(parent));
-    // A spot whose inner angle equals its outer.
-    add_light(
-        &mut doc,
-        json!({"type": "spot", "range": 2.0,
-               "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.3}}),
-        json!({}),
-    );
     let s = load_scene(&write(&d, &doc)).unwrap();
     let notes = s.notes.join("\n");
     // The asset's sun and lamp come first.
-    assert_eq!(s.lights.len(), 6, "{:?}", s.lights);
+    assert_eq!(s.lights.len(), 5, "{:?}", s.lights);
     let kinds: Vec<LightKind> = s.lights.iter().map(|l| l.kind).collect();
     use LightKind::*;
-    assert_eq!(kinds, [Directional, Point, Point, Spot, Spot, Spot]);
+    assert_eq!(kinds, [Directional, Point, Point, Spot, Spot]);
 
     let p = &s.lights[2];
     assert!(
@@ -764,23 +757,14 @@ fn gltf_point_and_spot_lights_load() {
         !notes.contains(&format!("lights[{l}]: outerConeAngle")),
         "{notes}"
     );
-
-    let equal = &s.lights[5];
-    assert!((equal.outer_deg - 0.3f32.to_degrees()).abs() < 1e-4);
-    assert!((equal.inner_deg - 0.9 * equal.outer_deg).abs() < 1e-4);
-    assert!(notes.contains("innerConeAngle"), "{notes}");
-    assert!(near(equal.direction, Vec3::NEG_Z));
 }
 
+/// What glTF lets a light leave unsaid is filled in, with a note: the
+/// default cone (outer π/4, inner 0) and, for an infinite range, the
+/// distance where the light falls to 0.005.
 #[test]
-fn gltf_cone_and_range_fixes_are_notes() {
+fn gltf_cone_and_range_defaults_are_notes() {
     let (d, mut doc) = asset("gltf-fixes");
-    // The glTF default outer angle is π/4; 1.57 rad is above 89°.
-    let wide = add_light(
-        &mut doc,
-        json!({"type": "spot", "range": 2.0, "spot": {"outerConeAngle": 1.57}}),
-        json!({}),
-    );
     let default = add_light(
         &mut doc,
         json!({"type": "spot", "intensity": 0.5, "spot": {}}),
@@ -788,13 +772,7 @@ fn gltf_cone_and_range_fixes_are_notes() {
     );
     let s = load_scene(&write(&d, &doc)).unwrap();
     let notes = s.notes.join("\n");
-    let w = &s.lights[2];
-    assert_eq!(w.outer_deg, 89.0);
-    assert!(
-        notes.contains(&format!("lights[{wide}]: outerConeAngle")) && notes.contains("89"),
-        "{notes}"
-    );
-    let def = &s.lights[3];
+    let def = &s.lights[2];
     assert!((def.outer_deg - 45.0).abs() < 1e-4);
     assert_eq!(def.inner_deg, 0.0);
     // No range: intensity / distance² reaches 0.005 at sqrt(0.5 / 0.005) = 10.
@@ -830,6 +808,31 @@ fn bad_gltf_lights_are_errors() {
         (
             json!({"type": "spot", "intensity": -1.0, "spot": {}}),
             "intensity",
+        ),
+        // Outside the ranges a scene file's lights obey: errors, as there
+        // (the same rules and messages), never lowered.
+        (
+            json!({"type": "point", "range": 1.0, "intensity": 2000.0}),
+            "].intensity: must be in [0, 1000], got 2000.0",
+        ),
+        (
+            json!({"type": "directional", "color": [1.0, 2000.0, 0.0]}),
+            "].color: components must be in [0, 1000]",
+        ),
+        (
+            json!({"type": "point", "range": 2e6}),
+            "].range: must be in (0, 1000000], got 2000000.0",
+        ),
+        // 1.57 rad is above 89°.
+        (
+            json!({"type": "spot", "range": 2.0, "spot": {"outerConeAngle": 1.57}}),
+            "spot.outerConeAngle: must be in (0, 89] degrees, got 89.95",
+        ),
+        // The inner angle must be below the outer.
+        (
+            json!({"type": "spot", "range": 2.0,
+                   "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.3}}),
+            "spot.innerConeAngle: must be at least 0 and less than outer_angle",
         ),
     ];
     for (light, want) in cases {

@@ -3,7 +3,8 @@
 //!
 //! Invariants: every track's keys are finite, with translations within
 //! ±[`MAX_COORD`], unit rotations and scales within
-//! [`crate::limits::SCALE`] per axis (smaller ones raised, with a note);
+//! [`crate::limits::SCALE`] per axis (the rules of [`crate::validate`]:
+//! a key outside is an error naming the sampler's output and the key);
 //! morph-target weights and further animations are said in a note.
 
 use std::collections::HashMap;
@@ -17,7 +18,7 @@ use super::container::Doc;
 use super::nodes::unit_rotation;
 use crate::anim::{Interpolation, Keyable, Looping, Track};
 use crate::error::SceneError;
-use crate::limits::MAX_COORD;
+use crate::validate;
 
 /// The tracks animating one node.
 #[derive(Default)]
@@ -190,18 +191,18 @@ impl Doc<'_> {
     fn vector_keys(&mut self, k: Keys, scale: bool) -> Result<Track<Vec3>, SceneError> {
         let output = format!("{}.output", k.sitem);
         let v: Vec<[f32; 3]> = self.vectors(&output, k.output, Components::Float)?;
-        let mut v: Vec<Vec4> = v.into_iter().map(|x| Vec3::from(x).extend(0.0)).collect();
-        if !scale {
-            if let Some(i) = v.iter().position(|x| x.abs().max_element() > MAX_COORD) {
-                return Err(self.err(output, format!("key {i} is outside ±{MAX_COORD:e}")));
-            }
+        let v: Vec<Vec4> = v.into_iter().map(|x| Vec3::from(x).extend(0.0)).collect();
+        let rule = if scale {
+            validate::scale
         } else {
-            let cubic = k.interpolation == Interpolation::Cubic;
-            // Cubic outputs are (in-tangent, value, out-tangent).
-            for (i, x) in v.iter_mut().enumerate() {
-                if !cubic || i % 3 == 1 {
-                    *x = self.scale(&output, x.truncate())?.extend(0.0);
-                }
+            validate::coord
+        };
+        let cubic = k.interpolation == Interpolation::Cubic;
+        // Cubic outputs are (in-tangent, value, out-tangent): a scale's
+        // tangents are not scales; a translation's stay within range too.
+        for (i, x) in v.iter().enumerate() {
+            if !scale || !cubic || i % 3 == 1 {
+                rule(x.truncate()).map_err(|m| self.err(&output, format!("key {i}: {m}")))?;
             }
         }
         self.track(

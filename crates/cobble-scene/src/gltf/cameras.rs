@@ -1,17 +1,21 @@
 //! Cameras: the first perspective camera at its node's world pose at
 //! t = 0, and, for a file without one, a camera framing the objects.
 //!
-//! Invariants: a camera returned has a field of view, near and far
-//! distance within [`crate::limits`] (values outside them are brought
-//! inside, with a note); an infinite `zfar` is replaced (a note), and a
-//! camera whose node gives no usable pose is ignored (a note).
+//! Invariants: a camera returned satisfies the camera rules of
+//! [`crate::validate`], the same as a scene file's camera: `yfov` (in
+//! degrees), `znear`, `zfar` and a position and view target within
+//! ±[`MAX_COORD`](crate::limits::MAX_COORD); a value outside them is an
+//! error naming its JSON path (`cameras[0].perspective.yfov`) or the node
+//! that places the camera. An infinite `zfar` is replaced (a note), and a
+//! camera whose node gives no usable orientation is ignored (a note).
 
 use glam::{DVec3, Mat4, Vec3};
 
 use super::container::Doc;
 use crate::error::SceneError;
-use crate::limits::{MAX_COORD, MAX_DEPTH_RATIO, MAX_FAR, MIN_NEAR};
+use crate::limits::{MAX_DEPTH_RATIO, MAX_FAR, MIN_NEAR};
 use crate::scene::Camera;
+use crate::validate;
 
 /// A camera looking at the bounds from the front (+z) and above, the
 /// whole box in view.
@@ -66,53 +70,39 @@ impl Doc<'_> {
         let position = world.w_axis.truncate();
         let forward = (-world.z_axis.truncate()).normalize_or_zero();
         let up = world.y_axis.truncate().normalize_or_zero();
-        if !position.is_finite()
-            || position.abs().max_element() > MAX_COORD
-            || forward == Vec3::ZERO
-            || up == Vec3::ZERO
-            || forward.cross(up).length() < 1e-3
-        {
+        if forward == Vec3::ZERO || up == Vec3::ZERO || forward.cross(up).length() < 1e-3 {
             self.note(
                 &citem,
-                format!("ignored: its node {item} gives no usable position and orientation"),
+                format!("ignored: its node {item} gives no usable orientation"),
             );
             return Ok(None);
+        }
+        let target = position + forward;
+        for (what, v) in [("position", position), ("view target", target)] {
+            validate::coord(v)
+                .map_err(|m| self.err(item, format!("the {what} of {citem}: {m}")))?;
         }
         if animated {
             self.note(&citem, "its node's animation is not applied to the camera");
         }
-        let mut fov = p.yfov.to_degrees();
-        if !(1.0..=179.0).contains(&fov) {
-            let was = fov;
-            fov = if fov.is_finite() {
-                fov.clamp(1.0, 179.0)
-            } else {
-                50.0
-            };
-            self.note(&citem, format!("yfov of {was}° brought to {fov}°"));
-        }
-        let mut near = p.znear;
-        if !(near.is_finite() && near >= MIN_NEAR) {
-            self.note(&citem, format!("znear {near} raised to {MIN_NEAR}"));
-            near = MIN_NEAR;
-        }
-        let mut far = p.zfar.unwrap_or(near * 1e4);
-        let most = MAX_FAR.min(near * MAX_DEPTH_RATIO);
-        if !(far.is_finite() && far > near && far <= most) {
-            let was = far;
-            far = if far.is_finite() && far > near {
-                most
-            } else {
-                (near * 1e4).min(most)
-            };
-            self.note(&citem, format!("zfar {was} brought to {far}"));
-        }
-        if p.zfar.is_none() {
-            self.note(&citem, format!("infinite zfar: {far} is used"));
-        }
+        let pitem = format!("{citem}.perspective");
+        let radians = |m: String, r: f32| format!("{m} ({r} radians in the file)");
+        let fov = validate::fov(p.yfov.to_degrees())
+            .map_err(|m| self.err(format!("{pitem}.yfov"), radians(m, p.yfov)))?;
+        let near = validate::near(p.znear).map_err(|m| self.err(format!("{pitem}.znear"), m))?;
+        let far = match p.zfar {
+            Some(far) => {
+                validate::far(near, far).map_err(|m| self.err(format!("{pitem}.zfar"), m))?
+            }
+            None => {
+                let far = (near * 1e4).min(MAX_FAR).min(near * MAX_DEPTH_RATIO);
+                self.note(&citem, format!("infinite zfar: {far} is used"));
+                far
+            }
+        };
         Ok(Some(Camera {
             position,
-            target: position + forward,
+            target,
             up,
             fov_y_deg: fov,
             near,

@@ -1,26 +1,33 @@
 //! `KHR_lights_punctual` lights: directional, point and spot lights at
 //! their node's world pose at t = 0.
 //!
-//! Invariants: a light returned has its colour, intensity, range and cone
-//! within [`crate::limits`] (values above them are lowered, with a note);
-//! what glTF lets a light leave unsaid (no range, no spot cone) is filled
-//! in with a note, and a light its node gives no direction or position
-//! in range is ignored (a note).
+//! Invariants: a light returned satisfies the light rules of
+//! [`crate::validate`], the same as a scene file's light: colour,
+//! intensity, range and cone angles outside them are errors naming the
+//! glTF value by its JSON path
+//! (`extensions.KHR_lights_punctual.lights[0].intensity`), never changed;
+//! a position outside ±[`MAX_COORD`] is an error naming the node. What
+//! glTF lets a light leave unsaid (no range: infinite; no spot cone) is
+//! filled in with a note, and a light its node gives no direction is
+//! ignored (a note).
 
 use ::gltf::json;
 use glam::{Mat4, Vec3};
+use json::extensions::scene::khr_lights_punctual::{Light as JsonLight, Spot};
 use json::validation::Checked;
 
 use super::container::Doc;
 use crate::error::SceneError;
-use crate::limits::{MAX_COORD, MAX_RADIANCE, MAX_SPOT_DEG};
+use crate::limits::MAX_COORD;
 use crate::scene::{Light, LightKind};
+use crate::validate::{self, Rule};
 
 impl Doc<'_> {
     /// Light `l` on node `item` with world matrix `world` at t = 0: a
     /// directional light toward the node's +z, or a point or spot light at
     /// its origin (a spot's cone along its -z). A light its node gives no
-    /// direction or a position outside ±[`MAX_COORD`] is ignored (a note).
+    /// direction is ignored (a note); one it places outside ±[`MAX_COORD`]
+    /// is an error naming the node.
     pub(super) fn light(
         &mut self,
         item: &str,
@@ -29,7 +36,7 @@ impl Doc<'_> {
         animated: bool,
     ) -> Result<Option<Light>, SceneError> {
         use json::extensions::scene::khr_lights_punctual::Type as L;
-        let litem = format!("KHR_lights_punctual.lights[{l}]");
+        let litem = format!("extensions.KHR_lights_punctual.lights[{l}]");
         let light = self
             .root
             .extensions
@@ -49,14 +56,9 @@ impl Doc<'_> {
             Checked::Valid(L::Spot) => LightKind::Spot,
             Checked::Invalid => return Err(self.err(format!("{litem}.type"), "unknown type")),
         };
-        if light
-            .color
-            .iter()
-            .chain([&light.intensity])
-            .any(|x| !x.is_finite() || *x < 0.0)
-        {
-            return Err(self.err(litem, "color and intensity must be finite and non-negative"));
-        }
+        let at = |key: &str| format!("{litem}.{key}");
+        let color = self.rule(&at("color"), validate::color(Vec3::from(light.color)))?;
+        let intensity = self.rule(&at("intensity"), validate::radiance(light.intensity))?;
         // +z toward a directional light; a spot's cone along -z.
         let z = world.z_axis.truncate().normalize_or_zero();
         let position = world.w_axis.truncate();
@@ -67,30 +69,13 @@ impl Doc<'_> {
             );
             return Ok(None);
         }
-        if kind != LightKind::Directional
-            && !(position.is_finite() && position.abs().max_element() <= MAX_COORD)
-        {
-            self.note(
-                &litem,
-                format!(
-                    "ignored: its node {item} places it at {:?}, outside ±{MAX_COORD:e}",
-                    position.to_array()
-                ),
-            );
-            return Ok(None);
+        if kind != LightKind::Directional {
+            validate::coord(position)
+                .map_err(|m| self.err(item, format!("the position of {litem}: {m}")))?;
         }
         if animated {
             self.note(&litem, "its node's animation is not applied to the light");
         }
-        let mut intensity = light.intensity;
-        if intensity > MAX_RADIANCE {
-            self.note(
-                &litem,
-                format!("intensity {intensity} lowered to {MAX_RADIANCE}"),
-            );
-            intensity = MAX_RADIANCE;
-        }
-        let color = Vec3::from(light.color).min(Vec3::splat(MAX_RADIANCE));
         if kind == LightKind::Directional {
             return Ok(Some(Light::directional(z, color, intensity)));
         }
@@ -99,7 +84,7 @@ impl Doc<'_> {
         if kind == LightKind::Point {
             return Ok(Some(point));
         }
-        let (inner_deg, outer_deg) = self.cone(&litem, light.spot.as_ref())?;
+        let (inner_deg, outer_deg) = self.cone(&litem, &light)?;
         Ok(Some(Light {
             kind,
             direction: -z,
@@ -109,81 +94,47 @@ impl Doc<'_> {
         }))
     }
 
-    /// A point or spot light's range (`None`: infinite in glTF, replaced
-    /// by the distance where `intensity` / distance² falls to 0.005).
+    /// A rule's verdict on the value at JSON path `item`.
+    fn rule<T>(&self, item: &str, verdict: Rule<T>) -> Result<T, SceneError> {
+        verdict.map_err(|m| self.err(item, m))
+    }
+
+    /// A point or spot light's range, by the rule of a scene file's
+    /// `range`; glTF's infinite range (none given) is replaced by the
+    /// distance where `intensity` / distance² falls to 0.005 (a note).
     fn light_range(
         &mut self,
         litem: &str,
         range: Option<f32>,
         intensity: f32,
     ) -> Result<f32, SceneError> {
-        Ok(match range {
-            Some(r) if !(r.is_finite() && r > 0.0) => {
-                return Err(self.err(
-                    format!("{litem}.range"),
-                    format!("must be finite and greater than 0, got {r}"),
-                ))
-            }
-            Some(r) if r > MAX_COORD => {
-                self.note(litem, format!("range {r} lowered to {MAX_COORD:e}"));
-                MAX_COORD
-            }
-            Some(r) => r,
-            None => {
-                let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
-                self.note(
-                    litem,
-                    format!(
-                        "no range (infinite): {r} is used, where intensity / distance² falls \
-                     to 0.005"
-                    ),
-                );
-                r
-            }
-        })
+        if let Some(r) = range {
+            return self.rule(&format!("{litem}.range"), validate::light_range(r));
+        }
+        let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
+        self.note(
+            litem,
+            format!("no range (infinite): {r} is used, where intensity / distance² falls to 0.005"),
+        );
+        Ok(r)
     }
 
-    /// A spot light's cone half-angles in degrees (inner, outer).
-    fn cone(
-        &mut self,
-        litem: &str,
-        spot: Option<&json::extensions::scene::khr_lights_punctual::Spot>,
-    ) -> Result<(f32, f32), SceneError> {
-        let (inner, outer) = spot.map_or((0.0, std::f32::consts::FRAC_PI_4), |s| {
-            (s.inner_cone_angle, s.outer_cone_angle)
-        });
-        if !(inner.is_finite() && inner >= 0.0) {
-            return Err(self.err(
-                format!("{litem}.spot.innerConeAngle"),
-                format!("must be finite and at least 0, got {inner}"),
-            ));
-        }
-        if !(outer.is_finite() && outer > 0.0) {
-            return Err(self.err(
-                format!("{litem}.spot.outerConeAngle"),
-                format!("must be finite and greater than 0, got {outer}"),
-            ));
-        }
-        let mut outer_deg = outer.to_degrees();
-        if outer_deg > MAX_SPOT_DEG {
-            self.note(
-                litem,
-                format!("outerConeAngle {outer_deg}° lowered to {MAX_SPOT_DEG}°"),
-            );
-            outer_deg = MAX_SPOT_DEG;
-        }
-        let mut inner_deg = inner.to_degrees();
-        if inner_deg >= outer_deg {
-            let was = inner_deg;
-            inner_deg = 0.9 * outer_deg;
-            self.note(
-                litem,
-                format!(
-                    "innerConeAngle {was}° not below the outer angle {outer_deg}°: \
-                 {inner_deg}° is used"
-                ),
-            );
-        }
+    /// A spot light's cone half-angles in degrees (inner, outer), by the
+    /// rules of a scene file's `inner_angle` and `outer_angle` (glTF's
+    /// defaults, 0 and π/4, without a `spot`); the messages add the value
+    /// in radians as the file has it.
+    fn cone(&self, litem: &str, light: &JsonLight) -> Result<(f32, f32), SceneError> {
+        let default = Spot {
+            inner_cone_angle: 0.0,
+            outer_cone_angle: std::f32::consts::FRAC_PI_4,
+        };
+        let spot = light.spot.as_ref().unwrap_or(&default);
+        let (inner, outer) = (spot.inner_cone_angle, spot.outer_cone_angle);
+        let radians = |m: String, r: f32| format!("{m} ({r} radians in the file)");
+        let outer_deg = validate::outer_angle(outer.to_degrees())
+            .map_err(|m| self.err(format!("{litem}.spot.outerConeAngle"), radians(m, outer)))?;
+        let inner_deg = validate::inner_angle(inner.to_degrees(), outer_deg)
+            .map_err(|m| self.err(format!("{litem}.spot.innerConeAngle"), radians(m, inner)))?;
         Ok((inner_deg, outer_deg))
     }
 }

@@ -16,7 +16,11 @@
 //! `transform` is their world matrix at t = 0 and every vertex lies within
 //! ±[`MAX_COORD`](crate::limits::MAX_COORD) there; the tracks' keys are
 //! finite with translations within ±`MAX_COORD` and scales within
-//! [`SCALE`](crate::limits::SCALE) per axis.
+//! [`SCALE`](crate::limits::SCALE) per axis. Values with a counterpart in a
+//! scene file (light colour, intensity, range and cone angles, camera
+//! field of view, near and far, translations and scales) obey the same
+//! rules, [`crate::validate`], and a value outside them is an error here
+//! as there; so a [`Scene`] returned passes [`Scene::validate`].
 
 mod accessors;
 mod animation;
@@ -35,7 +39,6 @@ use glam::{DVec3, Vec3};
 use self::container::Doc;
 use crate::anim::Trs;
 use crate::error::SceneError;
-use crate::limits::MAX_LIGHTS;
 use crate::material::Material;
 use crate::scene::{Camera, Light, Object, Scene, ShadowSettings};
 
@@ -48,7 +51,7 @@ pub fn is_gltf(path: &Path) -> bool {
 
 /// A glTF file as a whole scene: its objects and materials, its first
 /// perspective camera (or one framing the objects) and its lights (or a
-/// default sun; at most [`MAX_LIGHTS`]), ambient 0.1, exposure 1 and the
+/// default sun; at most [`MAX_LIGHTS`](crate::limits::MAX_LIGHTS)), ambient 0.1, exposure 1 and the
 /// default shadow settings.
 pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     let mut l = load(path, 1.0, None)?;
@@ -62,14 +65,11 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             cameras::framing(l.bounds)
         }
     };
-    if l.lights.len() > MAX_LIGHTS {
+    if let Err(m) = crate::validate::light_count(l.lights.len()) {
         return Err(SceneError::Gltf {
             path: l.path.clone(),
             item: "KHR_lights_punctual".into(),
-            message: format!(
-                "at most {MAX_LIGHTS} lights, got {} (one per node that places a light)",
-                l.lights.len()
-            ),
+            message: format!("{m} (one per node that places a light)"),
         });
     }
     if l.lights.is_empty() {

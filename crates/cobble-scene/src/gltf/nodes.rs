@@ -6,7 +6,9 @@
 //!
 //! Invariants: a chain is at most [`MAX_NODE_DEPTH`] nodes; rest poses
 //! have translations within ±[`MAX_COORD`], unit rotations and scales
-//! within [`crate::limits::SCALE`] per axis; every object's vertices lie
+//! within [`crate::limits::SCALE`] per axis (the transform rules of
+//! [`crate::validate`], as for a scene file's object: a value outside is
+//! an error naming `nodes[k].scale` and so on, never changed); every object's vertices lie
 //! within ±[`MAX_COORD`] at t = 0, and all objects together hold at most
 //! [`MAX_VERTICES`] vertices and [`MAX_INDICES`] indices (an instanced mesh
 //! counted each time).
@@ -19,8 +21,9 @@ use super::animation::NodeTracks;
 use super::container::Doc;
 use crate::anim::{Motion, NodeMotion, Trs};
 use crate::error::SceneError;
-use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES, SCALE};
+use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES};
 use crate::scene::{Camera, Light, Object};
+use crate::validate;
 
 impl Doc<'_> {
     /// Each node's parent; refuses nodes with two parents and cycles.
@@ -120,72 +123,33 @@ impl Doc<'_> {
         Ok(roots)
     }
 
-    /// A rest pose's parts checked: translation within ±[`MAX_COORD`], a
-    /// unit rotation, scales of at least `SCALE[0]` (smaller ones are
-    /// raised, with a note) and at most `SCALE[1]`.
+    /// A rest pose's parts checked by the transform rules of
+    /// [`validate`]: translation within ±[`MAX_COORD`], a unit rotation,
+    /// scales within `SCALE` per axis. `item` is the node's JSON path;
+    /// with `matrix`, the parts were taken from its `matrix`.
     pub(super) fn check_trs(
-        &mut self,
+        &self,
         item: &str,
-        t: Vec3,
-        r: Vec4,
-        s: Vec3,
+        matrix: bool,
+        (t, r, s): (Vec3, Vec4, Vec3),
     ) -> Result<Trs, SceneError> {
-        if !t.is_finite() || t.abs().max_element() > MAX_COORD {
-            return Err(self.err(
-                item,
-                format!(
-                    "translation {:?} is not finite or outside ±{MAX_COORD:e}",
-                    t.to_array()
-                ),
-            ));
-        }
-        let rotation = unit_rotation(r).ok_or_else(|| {
-            self.err(
-                item,
-                format!("rotation {:?} is not a rotation", r.to_array()),
-            )
-        })?;
-        let scale = self.scale(item, s)?;
+        let at = |part: &str, m: String| match matrix {
+            true => self.err(format!("{item}.matrix"), format!("its {part}: {m}")),
+            false => self.err(format!("{item}.{part}"), m),
+        };
+        let translation = validate::coord(t).map_err(|m| at("translation", m))?;
+        let rotation = unit_rotation(r)
+            .ok_or_else(|| at("rotation", format!("{:?} is not a rotation", r.to_array())))?;
+        let scale = validate::scale(s).map_err(|m| at("scale", m))?;
         Ok(Trs {
-            translation: t,
+            translation,
             rotation,
             scale,
         })
     }
 
-    pub(super) fn scale(&mut self, item: &str, s: Vec3) -> Result<Vec3, SceneError> {
-        if !s.is_finite() || s.abs().max_element() > SCALE[1] {
-            return Err(self.err(
-                item,
-                format!(
-                    "scale {:?} is not finite or larger than {:e}",
-                    s.to_array(),
-                    SCALE[1]
-                ),
-            ));
-        }
-        if s.abs().min_element() < SCALE[0] {
-            self.note(
-                item,
-                format!(
-                    "scale {:?} raised to at least {:e} per axis",
-                    s.to_array(),
-                    SCALE[0]
-                ),
-            );
-            return Ok(s.map(|x| {
-                if x.abs() < SCALE[0] {
-                    SCALE[0].copysign(if x == 0.0 { 1.0 } else { x })
-                } else {
-                    x
-                }
-            }));
-        }
-        Ok(s)
-    }
-
     /// A node's rest pose (its TRS, or its matrix taken apart).
-    pub(super) fn rest(&mut self, n: usize) -> Result<Trs, SceneError> {
+    pub(super) fn rest(&self, n: usize) -> Result<Trs, SceneError> {
         let item = format!("nodes[{n}]");
         let Some(node) = self.root.nodes.get(n) else {
             return Err(self.err(item, "does not exist"));
@@ -207,12 +171,12 @@ impl Doc<'_> {
                      zero scale, or not finite)",
                 ));
             }
-            return self.check_trs(&item, t, Vec4::from(r), s);
+            return self.check_trs(&format!("nodes[{n}]"), true, (t, Vec4::from(r), s));
         }
         let t = Vec3::from(node.translation.unwrap_or([0.0; 3]));
         let r = Vec4::from(node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0));
         let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
-        self.check_trs(&item, t, r, s)
+        self.check_trs(&item, false, (t, r, s))
     }
 }
 

@@ -1,0 +1,484 @@
+//! The rules every scene value obeys, whichever way it came in: a scene
+//! file (`load`, `tracks`), an OBJ/MTL material (`obj` through `load`), a
+//! glTF file (`gltf`) or code ([`Scene::validate`]). A rule takes a value
+//! and gives it back or says what is wrong with it; the caller names the
+//! file and the field (a scene key such as `lights[0].intensity`, a glTF
+//! JSON path such as `extensions.KHR_lights_punctual.lights[0].intensity`).
+//! The policy per field, and why, is in docs/inputs.md ("One rule per
+//! field").
+//!
+//! Invariants: every range is one of [`crate::limits`]; a value outside
+//! its range is refused, never changed (no loader clamps a value that has
+//! a rule here); NaN fails every rule; a message states the accepted range
+//! and the value got, in the same words for every format.
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+
+use crate::error::SceneError;
+use crate::limits::{
+    DEPTH_SCALE, FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_EXPOSURE, MAX_FAR, MAX_LIGHTS, MAX_LOD,
+    MAX_RADIANCE, MAX_SAMPLES, MAX_SIZE, MAX_SPECULAR, MAX_SPOT_DEG, MIN_NEAR, SCALE,
+    SHADOW_CASCADES, SHADOW_MAP_SIZE, SHADOW_SOFTENING, SPECULAR_POWER, TILING,
+};
+use crate::material::{HeightConvention, Material, MaterialParams};
+use crate::mesh::Mesh;
+use crate::scene::{view_fault, Camera, Light, LightKind, Object, Scene, ViewFault, BUILT_IN_CODE};
+
+/// A rule's verdict: the value, or what is wrong with it.
+pub(crate) type Rule<T> = Result<T, String>;
+
+/// A number in [lo, hi] (false for NaN).
+pub(crate) fn closed(v: f32, [lo, hi]: [f32; 2], unit: &str) -> Rule<f32> {
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("must be in [{lo}, {hi}]{unit}, got {v:?}"))
+    }
+}
+
+/// A number in (0, `hi`] (false for NaN).
+pub(crate) fn positive(v: f32, hi: f32, unit: &str) -> Rule<f32> {
+    if v > 0.0 && v <= hi {
+        Ok(v)
+    } else {
+        Err(format!("must be in (0, {hi}]{unit}, got {v:?}"))
+    }
+}
+
+/// A vector whose components all lie within ±`max`.
+pub(crate) fn within(v: Vec3, max: f32) -> Rule<Vec3> {
+    if v.to_array().iter().all(|x| x.abs() <= max) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "components must be within ±{max:e}, got {:?}",
+            v.to_array()
+        ))
+    }
+}
+
+/// A position, target, `up`, translation or Euler rotation (degrees):
+/// within ±[`MAX_COORD`].
+pub(crate) fn coord(v: Vec3) -> Rule<Vec3> {
+    within(v, MAX_COORD)
+}
+
+/// A direction (toward a light, a spot's axis): not (within 1e-6) zero;
+/// computed in `f64`, so in-range components cannot overflow.
+pub(crate) fn nonzero(v: Vec3) -> Rule<Vec3> {
+    if v.is_finite() && v.as_dvec3().length() >= 1e-6 {
+        Ok(v)
+    } else {
+        Err("must not be zero".into())
+    }
+}
+
+/// Whether one scale factor is in [`SCALE`] (by magnitude).
+pub(crate) fn scale_ok(s: f64) -> bool {
+    (SCALE[0] as f64..=SCALE[1] as f64).contains(&s.abs())
+}
+
+/// A scale: every factor non-zero with |s| in [`SCALE`].
+pub(crate) fn scale(s: Vec3) -> Rule<Vec3> {
+    if s.to_array().iter().all(|&x| scale_ok(x as f64)) {
+        Ok(s)
+    } else {
+        Err(format!(
+            "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
+            SCALE[0],
+            SCALE[1],
+            s.to_array()
+        ))
+    }
+}
+
+/// UV tiling (an object's `uv_max`): in [`TILING`].
+pub(crate) fn tiling(t: f32) -> Rule<f32> {
+    closed(t, TILING, "")
+}
+
+/// A plane's side: in (0, [`MAX_SIZE`]].
+pub(crate) fn plane_size(size: f32) -> Rule<f32> {
+    if size > 0.0 && size <= MAX_SIZE {
+        Ok(size)
+    } else {
+        Err(format!("must be in (0, {MAX_SIZE:e}], got {size}"))
+    }
+}
+
+/// A torus's minor radius (the major radius is 1): in (0, 1).
+pub(crate) fn minor_radius(minor: f32) -> Rule<f32> {
+    if minor > 0.0 && minor < 1.0 {
+        Ok(minor)
+    } else {
+        Err(format!("must be in (0, 1), got {minor}"))
+    }
+}
+
+/// A light's colour: every component in [0, [`MAX_RADIANCE`]].
+pub(crate) fn color(c: Vec3) -> Rule<Vec3> {
+    if c.to_array()
+        .iter()
+        .all(|x| (0.0..=MAX_RADIANCE).contains(x))
+    {
+        Ok(c)
+    } else {
+        Err(format!(
+            "components must be in [0, {MAX_RADIANCE}], got {:?}",
+            c.to_array()
+        ))
+    }
+}
+
+/// A light's intensity, and the ambient level: in [0, [`MAX_RADIANCE`]].
+pub(crate) fn radiance(v: f32) -> Rule<f32> {
+    closed(v, [0.0, MAX_RADIANCE], "")
+}
+
+/// A point or spot light's range: in (0, [`MAX_COORD`]].
+pub(crate) fn light_range(r: f32) -> Rule<f32> {
+    positive(r, MAX_COORD, "")
+}
+
+/// A spot light's outer half-angle: in (0, [`MAX_SPOT_DEG`]] degrees.
+pub(crate) fn outer_angle(deg: f32) -> Rule<f32> {
+    positive(deg, MAX_SPOT_DEG, " degrees")
+}
+
+/// A spot light's inner half-angle: at least 0 and below `outer` degrees.
+pub(crate) fn inner_angle(inner: f32, outer: f32) -> Rule<f32> {
+    if inner >= 0.0 && inner < outer {
+        Ok(inner)
+    } else {
+        Err(format!(
+            "must be at least 0 and less than outer_angle ({outer}) degrees, got {inner:?}"
+        ))
+    }
+}
+
+/// The number of lights: at most [`MAX_LIGHTS`].
+pub(crate) fn light_count(n: usize) -> Rule<usize> {
+    if n <= MAX_LIGHTS {
+        Ok(n)
+    } else {
+        Err(format!("at most {MAX_LIGHTS} lights, got {n}"))
+    }
+}
+
+/// The exposure multiplier: in (0, [`MAX_EXPOSURE`]].
+pub(crate) fn exposure(v: f32) -> Rule<f32> {
+    positive(v, MAX_EXPOSURE, "")
+}
+
+/// A shadow map's texels per side: a power of two in [`SHADOW_MAP_SIZE`].
+pub(crate) fn shadow_size(s: i64) -> Rule<u32> {
+    let [lo, hi] = SHADOW_MAP_SIZE;
+    if (lo as i64..=hi as i64).contains(&s) && (s as u32).is_power_of_two() {
+        Ok(s as u32)
+    } else {
+        Err(format!("must be a power of two from {lo} to {hi}, got {s}"))
+    }
+}
+
+/// A directional light's shadow cascades: in [`SHADOW_CASCADES`].
+pub(crate) fn shadow_cascades(c: i64) -> Rule<u32> {
+    let [lo, hi] = SHADOW_CASCADES;
+    if (lo as i64..=hi as i64).contains(&c) {
+        Ok(c as u32)
+    } else {
+        Err(format!("must be an integer from {lo} to {hi}, got {c}"))
+    }
+}
+
+/// The view distance the cascades cover: in (0, [`MAX_COORD`]].
+pub(crate) fn shadow_distance(d: f32) -> Rule<f32> {
+    positive(d, MAX_COORD, "")
+}
+
+/// A camera's vertical field of view: in [`FOV_DEG`] degrees.
+pub(crate) fn fov(deg: f32) -> Rule<f32> {
+    closed(deg, FOV_DEG, " degrees")
+}
+
+/// A camera's near distance: in [[`MIN_NEAR`], [`MAX_FAR`]].
+pub(crate) fn near(n: f32) -> Rule<f32> {
+    closed(n, [MIN_NEAR, MAX_FAR], "")
+}
+
+/// A camera's far distance: greater than `near`, at most [`MAX_FAR`] and
+/// [`MAX_DEPTH_RATIO`] × `near`.
+pub(crate) fn far(near: f32, far: f32) -> Rule<f32> {
+    if !(far > near && far <= MAX_FAR) {
+        return Err(format!(
+            "need near < far <= {MAX_FAR:e}, got near {near} far {far}"
+        ));
+    }
+    if far / near > MAX_DEPTH_RATIO {
+        return Err(format!(
+            "far / near must be at most {MAX_DEPTH_RATIO:e} (depth precision), got {:e}",
+            far / near
+        ));
+    }
+    Ok(far)
+}
+
+/// A view's fault as (`position`, `target` or `up`, message).
+pub(crate) fn view(position: Vec3, target: Vec3, up: Vec3) -> Result<(), (&'static str, String)> {
+    match view_fault(position, target, up) {
+        None => Ok(()),
+        Some(ViewFault::TargetAtPosition) => {
+            Err(("target", "must differ from camera.position".into()))
+        }
+        Some(ViewFault::UpZero) => Err(("up", "must not be zero".into())),
+        Some(ViewFault::UpParallel) => {
+            Err(("up", "must not be parallel to the view direction".into()))
+        }
+    }
+}
+
+/// A material's parameters; the error names the parameter (its key).
+pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, String)> {
+    // (field, value, closed range, unit): finite and within the range;
+    // shadow_softening's lower end is open (checked below).
+    let ranges = [
+        ("depth_scale", p.depth_scale, DEPTH_SCALE, " UV units"),
+        (
+            "lod_threshold",
+            p.lod_threshold,
+            [-MAX_LOD, MAX_LOD],
+            " mip levels",
+        ),
+        ("lod_band", p.lod_band, [0.0, MAX_LOD], " mip levels"),
+        (
+            "shadow_softening",
+            p.shadow_softening,
+            [0.0, SHADOW_SOFTENING],
+            " radians",
+        ),
+        ("specular", p.specular, [0.0, MAX_SPECULAR], ""),
+        ("specular_power", p.specular_power, SPECULAR_POWER, ""),
+    ];
+    for (name, v, [lo, hi], unit) in ranges {
+        if !v.is_finite() {
+            return Err((name, format!("must be finite, got {v}")));
+        }
+        if !(lo..=hi).contains(&v) {
+            return Err((name, format!("must be in [{lo}, {hi}]{unit}, got {v}")));
+        }
+    }
+    if p.shadow_softening <= 0.0 {
+        return Err((
+            "shadow_softening",
+            format!(
+                "must be in (0, {SHADOW_SOFTENING}] radians, got {}",
+                p.shadow_softening
+            ),
+        ));
+    }
+    if p.n_min < 1 {
+        return Err(("n_min", "must be at least 1".into()));
+    }
+    if p.n_max > MAX_SAMPLES {
+        return Err((
+            "n_max",
+            format!("must be at most {MAX_SAMPLES}, got {}", p.n_max),
+        ));
+    }
+    if p.n_min > p.n_max {
+        return Err((
+            "n_min",
+            format!("n_min ({}) > n_max ({})", p.n_min, p.n_max),
+        ));
+    }
+    Ok(())
+}
+
+/// The rules a material's parameters and images obey together: its
+/// parameters, and `packed` only for a static material whose normal map
+/// (if any) has the height map's size. The error names the key.
+pub(crate) fn material(m: &Material) -> Result<(), (&'static str, String)> {
+    material_params(&m.params)?;
+    if m.params.packed && m.dynamic.is_some() {
+        return Err((
+            "packed",
+            "a dynamic height field is written every frame apart from its normals: \
+             `packed` is for static materials"
+                .into(),
+        ));
+    }
+    if let (true, Some(n)) = (m.params.packed, &m.normal) {
+        if (n.width, n.height) != (m.height.width, m.height.height) {
+            return Err((
+                "packed",
+                format!(
+                    "packing puts the height in the normal map's alpha: the normal map is {}×{}, \
+                     the height map {}×{}",
+                    n.width, n.height, m.height.width, m.height.height
+                ),
+            ));
+        }
+    }
+    if m.dynamic.is_some() && m.normal.is_some() {
+        return Err((
+            "normal",
+            "a dynamic material derives its normals from its changing height: remove `normal`"
+                .into(),
+        ));
+    }
+    if m.dynamic.is_some() && m.params.height_convention == HeightConvention::Depth {
+        return Err((
+            "height_convention",
+            "a dynamic height field is stored as height (white = top): use a height image".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// A [`Scene::validate`] error for `field`.
+fn fault(field: impl Into<String>, message: impl Into<String>) -> SceneError {
+    SceneError::Field {
+        path: PathBuf::from(BUILT_IN_CODE),
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// Every rule over a whole scene (see [`Scene::validate`]).
+pub(crate) fn scene(s: &Scene) -> Result<(), SceneError> {
+    camera(&s.camera)?;
+    light_count(s.lights.len()).map_err(|m| fault("lights", m))?;
+    for (i, l) in s.lights.iter().enumerate() {
+        light(l).map_err(|(k, m)| fault(format!("lights[{i}].{k}"), m))?;
+    }
+    radiance(s.ambient).map_err(|m| fault("ambient", m))?;
+    exposure(s.exposure).map_err(|m| fault("exposure", m))?;
+    if let Some(size) = s.shadows.size {
+        shadow_size(size as i64).map_err(|m| fault("shadows.size", m))?;
+    }
+    shadow_cascades(s.shadows.cascades as i64).map_err(|m| fault("shadows.cascades", m))?;
+    if let Some(d) = s.shadows.distance {
+        shadow_distance(d).map_err(|m| fault("shadows.distance", m))?;
+    }
+    for (k, m) in s.materials.iter().enumerate() {
+        material(m).map_err(|(key, msg)| fault(format!("materials[{k}].{key}"), msg))?;
+    }
+    if s.objects.is_empty() {
+        return Err(fault("objects", "a scene needs at least one object"));
+    }
+    for (i, o) in s.objects.iter().enumerate() {
+        object(o, s.materials.len()).map_err(|(k, m)| fault(format!("objects[{i}].{k}"), m))?;
+    }
+    Ok(())
+}
+
+fn camera(c: &Camera) -> Result<(), SceneError> {
+    let f = |k: &str| format!("camera.{k}");
+    for (k, v) in [("position", c.position), ("target", c.target), ("up", c.up)] {
+        coord(v).map_err(|m| fault(f(k), m))?;
+    }
+    fov(c.fov_y_deg).map_err(|m| fault(f("fov_y_deg"), m))?;
+    near(c.near).map_err(|m| fault(f("near"), m))?;
+    far(c.near, c.far).map_err(|m| fault(f("far"), m))?;
+    view(c.position, c.target, c.up).map_err(|(k, m)| fault(f(k), m))
+}
+
+/// A light's rules; the error names the [`Light`] field.
+fn light(l: &Light) -> Result<(), (&'static str, String)> {
+    color(l.color).map_err(|m| ("color", m))?;
+    radiance(l.intensity).map_err(|m| ("intensity", m))?;
+    if l.kind != LightKind::Point {
+        nonzero(l.direction)
+            .and_then(unit)
+            .map_err(|m| ("direction", m))?;
+    }
+    if l.kind == LightKind::Directional {
+        return Ok(());
+    }
+    coord(l.position).map_err(|m| ("position", m))?;
+    light_range(l.range).map_err(|m| ("range", m))?;
+    if l.kind == LightKind::Spot {
+        outer_angle(l.outer_deg).map_err(|m| ("outer_deg", m))?;
+        inner_angle(l.inner_deg, l.outer_deg).map_err(|m| ("inner_deg", m))?;
+    }
+    Ok(())
+}
+
+/// A direction of unit length (within 1e-3).
+fn unit(v: Vec3) -> Rule<Vec3> {
+    let l = v.as_dvec3().length();
+    if (l - 1.0).abs() <= 1e-3 {
+        Ok(v)
+    } else {
+        Err(format!("must be a unit vector, got length {l}"))
+    }
+}
+
+/// An object's rules, given the scene's number of materials; the error
+/// names the [`Object`] field.
+fn object(o: &Object, materials: usize) -> Result<(), (&'static str, String)> {
+    if o.material >= materials {
+        return Err((
+            "material",
+            format!(
+                "material {} does not exist ({materials} materials)",
+                o.material
+            ),
+        ));
+    }
+    mesh(&o.mesh).map_err(|m| ("mesh", m))?;
+    tiling(o.uv_max).map_err(|m| ("uv_max", m))?;
+    let t = o.transform;
+    let det = t.determinant();
+    if !t.is_finite() || !det.is_finite() || det == 0.0 {
+        return Err((
+            "transform",
+            format!("must be finite with a non-zero determinant, got determinant {det}"),
+        ));
+    }
+    let exact = t.as_dmat4();
+    for v in &o.mesh.vertices {
+        let p = exact.transform_point3(glam::DVec3::from(v.position.map(f64::from)));
+        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
+            return Err((
+                "transform",
+                format!(
+                    "places the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
+                    v.position,
+                    p.to_array()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A mesh's rules: finite vertices, a non-empty triangle list, indices in
+/// range.
+fn mesh(m: &Mesh) -> Rule<()> {
+    let n = m.vertices.len();
+    if let Some(k) = m.vertices.iter().position(|v| {
+        let all = v
+            .position
+            .iter()
+            .chain(&v.normal)
+            .chain(&v.tangent)
+            .chain(&v.uv);
+        !all.into_iter().all(|x| x.is_finite())
+    }) {
+        return Err(format!("vertex {k} is not finite"));
+    }
+    if m.indices.is_empty() || !m.indices.len().is_multiple_of(3) {
+        return Err(format!(
+            "{} indices: a triangle list needs a non-zero multiple of 3",
+            m.indices.len()
+        ));
+    }
+    if let Some((k, &x)) = m.indices.iter().enumerate().find(|(_, &x)| x as usize >= n) {
+        return Err(format!(
+            "index {x} (element {k}) out of range for {n} vertices"
+        ));
+    }
+    Ok(())
+}
