@@ -339,6 +339,20 @@ fn number(l: &dyn Loader, field: &str, v: &Value) -> Result<f32, SceneError> {
     Ok(x as f32)
 }
 
+/// A wave's or ripple's `amplitude` (required): within ±[`MAX_AMPLITUDE`].
+fn amplitude(l: &dyn Loader, t: &toml::Table, field: &str) -> Result<f32, SceneError> {
+    key_in(
+        l,
+        t,
+        field,
+        "amplitude",
+        None,
+        -MAX_AMPLITUDE,
+        MAX_AMPLITUDE,
+        false,
+    )
+}
+
 /// Key `k` of `t` as a number in `[lo, hi]` (or `(lo, hi]` when `open`);
 /// `default` when absent (absent and no default: missing).
 #[allow(clippy::too_many_arguments)]
@@ -448,16 +462,7 @@ pub(crate) fn parse(
             waves.push(Wave {
                 direction: [(d[0] as f64 / len) as f32, (d[1] as f64 / len) as f32],
                 wavelength: key_in(l, w, &f, "wavelength", None, 0.0, 1e3, true)?,
-                amplitude: key_in(
-                    l,
-                    w,
-                    &f,
-                    "amplitude",
-                    None,
-                    -MAX_AMPLITUDE,
-                    MAX_AMPLITUDE,
-                    false,
-                )?,
+                amplitude: amplitude(l, w, &f)?,
                 speed: key_in(l, w, &f, "speed", Some(0.0), -1e3, 1e3, false)?,
                 phase: key_in(l, w, &f, "phase", Some(0.0), -1e3, 1e3, false)?,
             });
@@ -472,16 +477,7 @@ pub(crate) fn parse(
             ripples.push(Ripple {
                 center: pair(l, &format!("{f}.center"), required(l, r, &f, "center")?)?,
                 time: key_in(l, r, &f, "time", Some(0.0), -1e6, 1e6, false)?,
-                amplitude: key_in(
-                    l,
-                    r,
-                    &f,
-                    "amplitude",
-                    None,
-                    -MAX_AMPLITUDE,
-                    MAX_AMPLITUDE,
-                    false,
-                )?,
+                amplitude: amplitude(l, r, &f)?,
                 wavelength: key_in(l, r, &f, "wavelength", None, 0.0, 1e3, true)?,
                 speed: key_in(l, r, &f, "speed", None, 0.0, 1e3, true)?,
                 decay: key_in(l, r, &f, "decay", Some(0.0), 0.0, 1e3, false)?,

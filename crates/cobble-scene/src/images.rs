@@ -394,17 +394,14 @@ pub(crate) mod tests {
         }
     }
 
+    /// A `w × h` EXR of one `Y` channel, all 0.5.
     fn exr_height(w: usize, h: usize) -> Vec<u8> {
         use exr::prelude::*;
-        let channel = AnyChannel::new("Y", FlatSamples::F32(vec![0.5; w * h]));
-        let layer = Layer::new(
-            (w, h),
-            LayerAttributes::default(),
-            Encoding::FAST_LOSSLESS,
-            AnyChannels::sort(SmallVec::from_vec(vec![channel])),
-        );
+        let channels = SpecificChannels::build()
+            .with_channel("Y")
+            .with_pixel_fn(|_| (0.5f32,));
         let mut out = std::io::Cursor::new(Vec::new());
-        Image::from_layer(layer)
+        Image::from_channels((w, h), channels)
             .write()
             .to_buffered(&mut out)
             .unwrap();

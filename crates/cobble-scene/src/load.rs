@@ -1030,6 +1030,53 @@ fn build_material(
     if flat {
         m.depth_scale = Some(source.scene_depth_scale().unwrap_or(0.0));
     }
+    let params = material_params(ctx, source, &m)?;
+    params
+        .validate()
+        .map_err(|(field, message)| source.param_error(ctx, field, message))?;
+    validate::packed_static(params.packed, dynamic_def.is_some())
+        .map_err(|m| source.param_error(ctx, "packed", m))?;
+    let dynamic = match &dynamic_def {
+        Some(v) => Some(dynamic_material(
+            ctx,
+            source,
+            v,
+            rest,
+            &params,
+            normal.is_some(),
+        )?),
+        None => None,
+    };
+    let sizes = normal.as_ref().map(|n| (n.width, n.height));
+    validate::packed_sizes(params.packed, sizes, (height.width, height.height))
+        .map_err(|m| source.param_error(ctx, "packed", m))?;
+    let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
+    Ok(Material {
+        name: name.to_string(),
+        height,
+        normal,
+        albedo,
+        params,
+        dynamic,
+        sources: ImageSources {
+            height: if flat {
+                base.sources.height
+            } else {
+                origin(Slot::Height)
+            },
+            normal: normal_origin,
+            albedo: origin(Slot::Albedo).or(base.sources.albedo),
+        },
+    })
+}
+
+/// The parameters `m` sets (from `source`), cobble's defaults for the
+/// others; integers and names checked, the ranges checked by the caller.
+fn material_params(
+    ctx: &Ctx,
+    source: &Source,
+    m: &MaterialDef,
+) -> Result<MaterialParams, SceneError> {
     let d = MaterialParams::default();
     let count = |k: &str, v: Option<i64>, dv: u32| -> Result<u32, SceneError> {
         match v {
@@ -1086,60 +1133,7 @@ fn build_material(
         specular_power: m.specular_power.unwrap_or(d.specular_power),
         packed: m.packed.unwrap_or(d.packed),
     };
-    params
-        .validate()
-        .map_err(|(field, message)| source.param_error(ctx, field, message))?;
-    if params.packed && dynamic_def.is_some() {
-        return Err(source.param_error(
-            ctx,
-            "packed",
-            "a dynamic height field is written every frame apart from its normals: \
-             `packed` is for static materials"
-                .into(),
-        ));
-    }
-    let dynamic = match &dynamic_def {
-        Some(v) => Some(dynamic_material(
-            ctx,
-            source,
-            v,
-            rest,
-            &params,
-            normal.is_some(),
-        )?),
-        None => None,
-    };
-    if let (true, Some(n)) = (params.packed, &normal) {
-        if (n.width, n.height) != (height.width, height.height) {
-            return Err(source.param_error(
-                ctx,
-                "packed",
-                format!(
-                    "packing puts the height in the normal map's alpha: the normal map is {}×{}, \
-                     the height map {}×{}",
-                    n.width, n.height, height.width, height.height
-                ),
-            ));
-        }
-    }
-    let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
-    Ok(Material {
-        name: name.to_string(),
-        height,
-        normal,
-        albedo,
-        params,
-        dynamic,
-        sources: ImageSources {
-            height: if flat {
-                base.sources.height
-            } else {
-                origin(Slot::Height)
-            },
-            normal: normal_origin,
-            albedo: origin(Slot::Albedo).or(base.sources.albedo),
-        },
-    })
+    Ok(params)
 }
 
 /// An object's `scale` as three factors, each |s| in [`SCALE`].
@@ -1279,18 +1273,8 @@ fn dynamic_material(
         Source::Scene { prefix, .. } => prefix.clone(),
         Source::Mtl { object, .. } => format!("objects[{object}].overrides"),
     };
-    if has_normal {
-        return Err(ctx.field(
-            format!("{prefix}.normal"),
-            "a dynamic material derives its normals from its changing height: remove `normal`",
-        ));
-    }
-    if params.height_convention == HeightConvention::Depth {
-        return Err(ctx.field(
-            format!("{prefix}.height_convention"),
-            "a dynamic height field is stored as height (white = top): use a height image",
-        ));
-    }
+    validate::dynamic_inputs(has_normal, params.height_convention)
+        .map_err(|(key, m)| ctx.field(format!("{prefix}.{key}"), m))?;
     let wrap = params.addressing == Addressing::Repeat;
     crate::dynamic::parse(
         &DynamicLoader { ctx },

@@ -146,26 +146,29 @@ impl Light {
     /// A directional light toward unit `direction`, casting shadows.
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
         Light {
-            kind: LightKind::Directional,
             direction,
-            position: Vec3::ZERO,
-            range: f32::INFINITY,
-            inner_deg: 0.0,
-            outer_deg: 0.0,
-            color,
-            intensity,
-            shadows: true,
-            direction_track: None,
+            ..Light::new(LightKind::Directional, color, intensity)
         }
     }
 
     /// A point light at `position` reaching `range`, casting shadows.
     pub fn point(position: Vec3, range: f32, color: Vec3, intensity: f32) -> Light {
         Light {
-            kind: LightKind::Point,
-            direction: Vec3::NEG_Y,
             position,
             range,
+            ..Light::new(LightKind::Point, color, intensity)
+        }
+    }
+
+    /// A light of `kind` with the values of the fields it does not use
+    /// (direction `-y`, position 0, infinite range, no cone), casting
+    /// shadows.
+    fn new(kind: LightKind, color: Vec3, intensity: f32) -> Light {
+        Light {
+            kind,
+            direction: Vec3::NEG_Y,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
             inner_deg: 0.0,
             outer_deg: 0.0,
             color,

@@ -295,43 +295,70 @@ pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, S
     Ok(())
 }
 
-/// The rules a material's parameters and images obey together: its
-/// parameters, and `packed` only for a static material whose normal map
-/// (if any) has the height map's size. The error names the key.
-pub(crate) fn material(m: &Material) -> Result<(), (&'static str, String)> {
-    material_params(&m.params)?;
-    if m.params.packed && m.dynamic.is_some() {
-        return Err((
-            "packed",
+/// `packed` is for static materials: not with a dynamic height field.
+pub(crate) fn packed_static(packed: bool, dynamic: bool) -> Rule<()> {
+    if packed && dynamic {
+        return Err(
             "a dynamic height field is written every frame apart from its normals: \
              `packed` is for static materials"
                 .into(),
-        ));
+        );
     }
-    if let (true, Some(n)) = (m.params.packed, &m.normal) {
-        if (n.width, n.height) != (m.height.width, m.height.height) {
-            return Err((
-                "packed",
-                format!(
-                    "packing puts the height in the normal map's alpha: the normal map is {}×{}, \
-                     the height map {}×{}",
-                    n.width, n.height, m.height.width, m.height.height
-                ),
-            ));
-        }
+    Ok(())
+}
+
+/// `packed` puts the height in the normal map's alpha: a normal map
+/// (width, height) must have the height map's size.
+pub(crate) fn packed_sizes(
+    packed: bool,
+    normal: Option<(u32, u32)>,
+    height: (u32, u32),
+) -> Rule<()> {
+    match normal {
+        Some(n) if packed && n != height => Err(format!(
+            "packing puts the height in the normal map's alpha: the normal map is {}×{}, \
+             the height map {}×{}",
+            n.0, n.1, height.0, height.1
+        )),
+        _ => Ok(()),
     }
-    if m.dynamic.is_some() && m.normal.is_some() {
+}
+
+/// A dynamic material's images and convention, as (key, message): no
+/// normal map (its normals come from the changing height) and heights
+/// stored as height.
+pub(crate) fn dynamic_inputs(
+    has_normal: bool,
+    convention: HeightConvention,
+) -> Result<(), (&'static str, String)> {
+    if has_normal {
         return Err((
             "normal",
             "a dynamic material derives its normals from its changing height: remove `normal`"
                 .into(),
         ));
     }
-    if m.dynamic.is_some() && m.params.height_convention == HeightConvention::Depth {
+    if convention == HeightConvention::Depth {
         return Err((
             "height_convention",
             "a dynamic height field is stored as height (white = top): use a height image".into(),
         ));
+    }
+    Ok(())
+}
+
+/// The rules a material's parameters and images obey together: its
+/// parameters, `packed` only for a static material whose normal map (if
+/// any) has the height map's size, and a dynamic material's inputs. The
+/// error names the key.
+pub(crate) fn material(m: &Material) -> Result<(), (&'static str, String)> {
+    material_params(&m.params)?;
+    let p = m.params.packed;
+    packed_static(p, m.dynamic.is_some()).map_err(|e| ("packed", e))?;
+    let normal = m.normal.as_ref().map(|n| (n.width, n.height));
+    packed_sizes(p, normal, (m.height.width, m.height.height)).map_err(|e| ("packed", e))?;
+    if m.dynamic.is_some() {
+        dynamic_inputs(m.normal.is_some(), m.params.height_convention)?;
     }
     Ok(())
 }
