@@ -592,41 +592,7 @@ fn object(
         Some(Overrides::Keys(keys)) => Some(&**keys),
         None => None,
     };
-    let Some(mesh_spec) = o.mesh.as_deref() else {
-        return Err(ctx.field(
-            field("mesh"),
-            "missing: a built-in mesh, an OBJ file, or `gltf = \"FILE\"` instead",
-        ));
-    };
-    let (mut mesh, obj_material) = match mesh_spec {
-        "plane" => {
-            let size = ctx.rule(&field("size"), validate::plane_size(o.size.unwrap_or(2.0)))?;
-            (Mesh::shape(Shape::Plane { size }, tiling), None)
-        }
-        "sphere" => (Mesh::shape(Shape::Sphere, tiling), None),
-        "cube" => (Mesh::shape(Shape::Cube, tiling), None),
-        "torus" => {
-            let minor = o.minor_radius.unwrap_or(0.4);
-            let minor = ctx.rule(&field("minor_radius"), validate::minor_radius(minor))?;
-            (Mesh::shape(Shape::Torus { minor }, tiling), None)
-        }
-        spec => {
-            let p = ctx.resolve(&field("mesh"), spec)?;
-            let is_obj = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-            if !is_obj {
-                return Err(ctx.field(
-                    field("mesh"),
-                    format!(
-                        "`{spec}` is neither a built-in mesh ({}) nor an OBJ file (`.obj`)",
-                        BUILTIN_MESHES.join(", ")
-                    ),
-                ));
-            }
-            let loaded =
-                obj::load(&p, tiling).map_err(|e| e.referenced(ctx.path, field("mesh")))?;
-            (loaded.mesh, Some((p, loaded.material)))
-        }
-    };
+    let (mut mesh, obj_material) = object_mesh(ctx, i, o, tiling)?;
     if o.mirror_u {
         for v in &mut mesh.vertices {
             v.uv[0] = tiling - v.uv[0];
@@ -638,6 +604,7 @@ fn object(
         rotation: tracks::euler_quat(rotate),
         scale,
     };
+    let rest_parts = (translate, rotate, scale);
     let motion = match &o.animation {
         Some(a) => tracks::object_motion(&format!("objects[{i}]"), a, rest, &mesh)
             .map_err(|e| ctx.track(e))?,
@@ -647,34 +614,33 @@ fn object(
     let transform = motion
         .as_ref()
         .map_or(rest.matrix(), |m| m.transform_at(0.0));
-    // Every vertex of a still object where the renderer will put it, in
-    // f64 so that the check itself cannot overflow. (`object_motion` has
-    // checked a moving object's bound over all times.)
-    let (z, y, x) = tracks::euler_radians(rotate);
-    let exact = DMat4::from_scale_rotation_translation(
-        scale.as_dvec3(),
-        DQuat::from_euler(EULER, z as f64, y as f64, x as f64),
-        translate.as_dvec3(),
-    );
-    let still = if motion.is_none() {
-        &mesh.vertices[..]
-    } else {
-        &[]
-    };
-    for v in still {
-        let p = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
-        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
-            return Err(ctx.field(
-                format!("objects[{i}]"),
-                format!(
-                    "translate, rotate and scale place the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
-                    v.position,
-                    p.to_array()
-                ),
-            ));
-        }
+    if motion.is_none() {
+        still_in_range(ctx, i, &mesh, rest_parts)?;
     }
-    let material = match (&o.material, obj_material) {
+    let material = object_material(ctx, i, o, names, (obj_material, overrides), notes)?;
+    let object = Object {
+        name: o.name.clone().unwrap_or_else(|| format!("object{i}")),
+        mesh,
+        material: 0,
+        transform,
+        uv_max: tiling,
+        motion,
+    };
+    Ok((object, material))
+}
+
+/// Object `i`'s material: the scene material it names, or the one built
+/// from its OBJ's MTL material (with the object's `overrides`).
+fn object_material(
+    ctx: &Ctx,
+    i: usize,
+    o: &ObjectDef,
+    names: &BTreeMap<String, usize>,
+    (obj_material, overrides): (Option<(PathBuf, ObjMaterial)>, Option<&MaterialDef>),
+    notes: &mut Vec<String>,
+) -> Result<ObjectMaterial, SceneError> {
+    let field = |k: &str| format!("objects[{i}].{k}");
+    Ok(match (&o.material, obj_material) {
         (Some(name), _) => ObjectMaterial::Scene(*names.get(name).ok_or_else(|| {
             ctx.field(
                 field("material"),
@@ -709,16 +675,89 @@ fn object(
                 "missing (a built-in mesh has no MTL material)",
             ))
         }
+    })
+}
+
+/// An object's mesh (built-in, or an OBJ file with its MTL material's
+/// result and path), UVs × `tiling`.
+fn object_mesh(
+    ctx: &Ctx,
+    i: usize,
+    o: &ObjectDef,
+    tiling: f32,
+) -> Result<(Mesh, Option<(PathBuf, ObjMaterial)>), SceneError> {
+    let field = |k: &str| format!("objects[{i}].{k}");
+    let Some(mesh_spec) = o.mesh.as_deref() else {
+        return Err(ctx.field(
+            field("mesh"),
+            "missing: a built-in mesh, an OBJ file, or `gltf = \"FILE\"` instead",
+        ));
     };
-    let object = Object {
-        name: o.name.clone().unwrap_or_else(|| format!("object{i}")),
-        mesh,
-        material: 0,
-        transform,
-        uv_max: tiling,
-        motion,
-    };
-    Ok((object, material))
+    Ok(match mesh_spec {
+        "plane" => {
+            let size = ctx.rule(&field("size"), validate::plane_size(o.size.unwrap_or(2.0)))?;
+            (Mesh::shape(Shape::Plane { size }, tiling), None)
+        }
+        "sphere" => (Mesh::shape(Shape::Sphere, tiling), None),
+        "cube" => (Mesh::shape(Shape::Cube, tiling), None),
+        "torus" => {
+            let minor = o.minor_radius.unwrap_or(0.4);
+            let minor = ctx.rule(&field("minor_radius"), validate::minor_radius(minor))?;
+            (Mesh::shape(Shape::Torus { minor }, tiling), None)
+        }
+        spec => {
+            let p = ctx.resolve(&field("mesh"), spec)?;
+            let is_obj = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+            if !is_obj {
+                return Err(ctx.field(
+                    field("mesh"),
+                    format!(
+                        "`{spec}` is neither a built-in mesh ({}) nor an OBJ file (`.obj`)",
+                        BUILTIN_MESHES.join(", ")
+                    ),
+                ));
+            }
+            let loaded =
+                obj::load(&p, tiling).map_err(|e| e.referenced(ctx.path, field("mesh")))?;
+            (loaded.mesh, Some((p, loaded.material)))
+        }
+    })
+}
+
+/// What an OBJ file says of its material ([`obj::LoadedObj::material`]).
+type ObjMaterial = Result<Option<MtlMaterial>, SceneError>;
+
+/// Object `i` at rest (translate, rotate in degrees, scale) places every
+/// vertex of `mesh` within ±[`MAX_COORD`].
+fn still_in_range(
+    ctx: &Ctx,
+    i: usize,
+    mesh: &Mesh,
+    (translate, rotate, scale): (Vec3, Vec3, Vec3),
+) -> Result<(), SceneError> {
+    // Every vertex of a still object where the renderer will put it, in
+    // f64 so that the check itself cannot overflow. (`object_motion` has
+    // checked a moving object's bound over all times.)
+    let (z, y, x) = tracks::euler_radians(rotate);
+    let exact = DMat4::from_scale_rotation_translation(
+        scale.as_dvec3(),
+        DQuat::from_euler(EULER, z as f64, y as f64, x as f64),
+        translate.as_dvec3(),
+    );
+    for v in &mesh.vertices {
+        let p = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
+        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
+            return Err(ctx.field(
+                format!("objects[{i}]"),
+                format!(
+                    "translate, rotate and scale place the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
+                    v.position,
+                    p.to_array()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Where a material's keys come from.
@@ -982,21 +1021,7 @@ fn build_material(
     let rest = height.clone();
     let height = height.or_else(|| dynamic_def.as_ref().map(|_| crate::dynamic::placeholder()));
     let Some(height) = height else {
-        return Err(match source {
-            Source::Scene { prefix, .. } => ctx.field(
-                format!("{prefix}.height"),
-                "missing: every parallax material needs a height map",
-            ),
-            Source::Mtl { object, mtl, .. } => SceneError::Syntax {
-                path: mtl.library.clone(),
-                line: 1,
-                message: format!(
-                    "material `{}` has no height map (`disp` or `bump`)",
-                    mtl.name
-                ),
-            }
-            .referenced(ctx.path, format!("objects[{object}].material")),
-        });
+        return Err(missing_height(ctx, source));
     };
     let base = base.unwrap_or_else(|| Material {
         name: String::new(),
@@ -1068,6 +1093,25 @@ fn build_material(
             albedo: origin(Slot::Albedo).or(base.sources.albedo),
         },
     })
+}
+
+/// The error of a material without a height map, for its source.
+fn missing_height(ctx: &Ctx, source: &Source) -> SceneError {
+    match source {
+        Source::Scene { prefix, .. } => ctx.field(
+            format!("{prefix}.height"),
+            "missing: every parallax material needs a height map",
+        ),
+        Source::Mtl { object, mtl, .. } => SceneError::Syntax {
+            path: mtl.library.clone(),
+            line: 1,
+            message: format!(
+                "material `{}` has no height map (`disp` or `bump`)",
+                mtl.name
+            ),
+        }
+        .referenced(ctx.path, format!("objects[{object}].material")),
+    }
 }
 
 /// The parameters `m` sets (from `source`), cobble's defaults for the

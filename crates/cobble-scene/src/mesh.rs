@@ -258,6 +258,18 @@ fn cube() -> Mesh {
     m
 }
 
+/// A normal of unit length (`+y` for a zero or non-finite one), in `f64`
+/// so that the sum of squares of `f32` components cannot overflow.
+pub(crate) fn unit_normal(n: [f32; 3]) -> [f32; 3] {
+    let [x, y, z] = n.map(f64::from);
+    let l = (x * x + y * y + z * z).sqrt();
+    if l > 1e-12 && l.is_finite() {
+        [(x / l) as f32, (y / l) as f32, (z / l) as f32]
+    } else {
+        [0.0, 1.0, 0.0]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -403,84 +403,79 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
     }
     let mut mesh = Mesh::default();
     for m in &models {
-        let g = &m.mesh;
-        let n = g.positions.len() / 3;
-        if n == 0 {
-            continue;
-        }
-        if g.texcoords.len() / 2 != n {
-            return Err(err(format!(
-                "object `{}` has no texture coordinates (vt); a parallax material needs a tangent frame",
-                m.name
-            )));
-        }
-        if g.positions
-            .iter()
-            .chain(g.texcoords.iter())
-            .chain(g.normals.iter())
-            .any(|x| !x.is_finite())
-        {
-            return Err(err(format!(
-                "object `{}` has non-finite coordinates",
-                m.name
-            )));
-        }
-        let base = mesh.vertices.len() as u32;
-        let has_normals = g.normals.len() / 3 == n;
-        for k in 0..n {
-            let uv = [
-                g.texcoords[2 * k] * tiling,
-                (1.0 - g.texcoords[2 * k + 1]) * tiling,
-            ];
-            if uv.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD) {
-                return Err(err(format!(
-                    "texture coordinate ({}, {}) times tiling {tiling} is outside ±{MAX_COORD:e}",
-                    g.texcoords[2 * k],
-                    g.texcoords[2 * k + 1]
-                )));
-            }
-            mesh.vertices.push(Vertex {
-                position: [
-                    g.positions[3 * k],
-                    g.positions[3 * k + 1],
-                    g.positions[3 * k + 2],
-                ],
-                normal: if has_normals {
-                    [g.normals[3 * k], g.normals[3 * k + 1], g.normals[3 * k + 2]]
-                } else {
-                    [0.0; 3]
-                },
-                tangent: [0.0; 4],
-                uv,
-            });
-        }
-        if g.indices.iter().any(|&i| i as usize >= n) {
-            return Err(err(format!(
-                "object `{}` has an index out of range",
-                m.name
-            )));
-        }
-        mesh.indices.extend(g.indices.iter().map(|i| i + base));
-        if !has_normals {
-            smooth_normals(&mut mesh, base as usize);
-        }
+        append_model(&mut mesh, m, tiling).map_err(err)?;
     }
     if mesh.indices.is_empty() {
         return Err(err("no triangles".into()));
     }
     for v in &mut mesh.vertices {
-        // In f64: the sum of squares of f32 components cannot overflow.
-        let [x, y, z] = v.normal.map(f64::from);
-        let l = (x * x + y * y + z * z).sqrt();
-        v.normal = if l > 1e-12 && l.is_finite() {
-            [(x / l) as f32, (y / l) as f32, (z / l) as f32]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
+        v.normal = crate::mesh::unit_normal(v.normal);
     }
     mesh.generate_tangents();
     let material = find_material(path, &scan);
     Ok(LoadedObj { mesh, material })
+}
+
+/// Model `m`'s vertices (UVs × `tiling`, `v` flipped to top-down) and
+/// triangles appended to `mesh`, smooth normals where it has none; the
+/// error is the OBJ's mesh error message.
+fn append_model(mesh: &mut Mesh, m: &tobj::Model, tiling: f32) -> Result<(), String> {
+    let g = &m.mesh;
+    let n = g.positions.len() / 3;
+    if n == 0 {
+        return Ok(());
+    }
+    if g.texcoords.len() / 2 != n {
+        return Err(format!(
+            "object `{}` has no texture coordinates (vt); a parallax material needs a tangent frame",
+            m.name
+        ));
+    }
+    if g.positions
+        .iter()
+        .chain(g.texcoords.iter())
+        .chain(g.normals.iter())
+        .any(|x| !x.is_finite())
+    {
+        return Err(format!("object `{}` has non-finite coordinates", m.name));
+    }
+    let base = mesh.vertices.len() as u32;
+    let has_normals = g.normals.len() / 3 == n;
+    for k in 0..n {
+        let uv = [
+            g.texcoords[2 * k] * tiling,
+            (1.0 - g.texcoords[2 * k + 1]) * tiling,
+        ];
+        if uv.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD) {
+            return Err(format!(
+                "texture coordinate ({}, {}) times tiling {tiling} is outside ±{MAX_COORD:e}",
+                g.texcoords[2 * k],
+                g.texcoords[2 * k + 1]
+            ));
+        }
+        mesh.vertices.push(Vertex {
+            position: [
+                g.positions[3 * k],
+                g.positions[3 * k + 1],
+                g.positions[3 * k + 2],
+            ],
+            normal: if has_normals {
+                [g.normals[3 * k], g.normals[3 * k + 1], g.normals[3 * k + 2]]
+            } else {
+                [0.0; 3]
+            },
+            tangent: [0.0; 4],
+            uv,
+        });
+    }
+    if g.indices.iter().any(|&i| i as usize >= n) {
+        return Err(format!("object `{}` has an index out of range", m.name));
+    }
+    mesh.indices.extend(g.indices.iter().map(|i| i + base));
+    if !has_normals {
+        smooth_normals(mesh, base as usize);
+    }
+    Ok(())
 }
 
 /// Area-weighted vertex normals for vertices from `first` on.

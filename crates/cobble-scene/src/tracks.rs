@@ -59,6 +59,21 @@ pub(crate) struct TrackDef {
     looping: Option<String>,
 }
 
+impl TrackDef {
+    /// The track of `values` (checked from this table's `values`) at this
+    /// table's times, with its interpolation and looping.
+    fn track<T: Keyable>(&self, prefix: &str, values: Vec<T>) -> Result<Track<T>, FieldError> {
+        build(
+            prefix,
+            "values",
+            &self.times,
+            values,
+            &self.interpolation,
+            &self.looping,
+        )
+    }
+}
+
 /// A rotation track: keys as Euler angles or as quaternions, exactly one.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -200,14 +215,7 @@ fn coord(v: [f32; 3]) -> Result<Vec3, String> {
 /// A track of positions within ±[`MAX_COORD`] at every time.
 fn coord_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> {
     let values = each(&format!("{prefix}.values"), &def.values, coord)?;
-    let track = build(
-        prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(prefix, values)?;
     for k in 0..track.times().len() - 1 {
         let (lo, hi) = track.segment_bounds(k);
         let reach = lo.abs().max(hi.abs()).max_element();
@@ -232,14 +240,7 @@ fn scale_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> 
     let values = each(&format!("{prefix}.values"), &def.values, |v| {
         validate::scale(Vec3::from(v))
     })?;
-    let track = build(
-        prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(prefix, values)?;
     if track.interpolation() != Interpolation::Step {
         for k in 0..track.times().len() - 1 {
             let (lo, hi) = track.segment_bounds(k);
@@ -485,14 +486,7 @@ pub(crate) fn light_motion(prefix: &str, def: &LightMotionDef) -> Result<Track<V
             Ok(d.normalize().as_vec3())
         }
     })?;
-    let track = build(
-        &prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(&prefix, values)?;
     if track.interpolation() != Interpolation::Step {
         for (k, w) in track.values().windows(2).enumerate() {
             // The closest a linear blend of unit keys comes to zero.

@@ -533,6 +533,38 @@ fn byte_edit() -> impl Strategy<Value = ByteEdit> {
     ]
 }
 
+/// Small PNG and JPEG files whose headers claim huge sizes are refused
+/// from the header, at once.
+#[test]
+fn png_and_jpeg_with_lying_headers_are_refused() {
+    let encode = |format| {
+        let mut out = std::io::Cursor::new(Vec::new());
+        image::RgbImage::from_fn(8, 8, |i, j| image::Rgb([i as u8 * 30, j as u8 * 30, 9]))
+            .write_to(&mut out, format)
+            .unwrap();
+        out.into_inner()
+    };
+    let mut png = encode(image::ImageFormat::Png);
+    claim(&mut png, 16000, 16000);
+    let mut jpeg = encode(image::ImageFormat::Jpeg);
+    claim(&mut jpeg, 0xffff, 0xffff);
+    for (name, bytes, want) in [
+        ("h.png", &png, "more than a"),
+        ("h.jpg", &jpeg, "65535×65535 pixels is larger than accepted"),
+    ] {
+        let start = Instant::now();
+        let e = HeightMap::decode(Path::new(name), bytes)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(name) && e.contains(want), "{e}");
+        let e = Rgba8Image::decode(Path::new(name), bytes)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(name) && e.contains(want), "{e}");
+        assert!(start.elapsed() < Duration::from_millis(500));
+    }
+}
+
 /// Rewrites the size a PNG, JPEG or EXR header claims.
 fn claim(bytes: &mut [u8], w: u32, h: u32) {
     if bytes.starts_with(b"\x89PNG") && bytes.len() >= 24 {

@@ -15,7 +15,7 @@ use super::accessors::Components;
 use super::container::Doc;
 use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_VERTICES};
-use crate::mesh::{Mesh, Vertex};
+use crate::mesh::{unit_normal, Mesh, Vertex};
 
 /// A primitive's vertex attributes as read, each as long as `positions`.
 struct Attributes {
@@ -287,16 +287,5 @@ impl Doc<'_> {
             }
         }
         out
-    }
-}
-
-/// A normal of unit length (`+y` for a zero one).
-pub(super) fn unit_normal(n: [f32; 3]) -> [f32; 3] {
-    let [x, y, z] = n.map(f64::from);
-    let l = (x * x + y * y + z * z).sqrt();
-    if l > 1e-12 && l.is_finite() {
-        [(x / l) as f32, (y / l) as f32, (z / l) as f32]
-    } else {
-        [0.0, 1.0, 0.0]
     }
 }
