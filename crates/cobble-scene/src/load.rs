@@ -2,7 +2,9 @@
 //! docs/animation.md for the tracks, which `tracks.rs` parses). Parsing is
 //! strict: unknown keys, wrong types, vectors of the wrong length and
 //! values outside the ranges of [`crate::limits`] are errors that name the
-//! file, the field and (where the text has it) the line. Relative paths
+//! file, the field and (where the text has it) the line. The range rules
+//! are those of the `validate` module, shared with the glTF loader and
+//! [`Scene::validate`], so a field has one rule and one message. Relative paths
 //! resolve against the scene file's directory.
 //!
 //! Invariants: a [`Scene`] returned here satisfies the ranges of

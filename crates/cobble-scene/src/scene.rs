@@ -9,8 +9,8 @@ use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
 
-/// A perspective camera. The ranges given are those a scene file must
-/// satisfy ([`crate::limits`]).
+/// A perspective camera. The ranges given are those every loaded scene
+/// satisfies and [`Scene::validate`] checks ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
     /// |component| at most [`MAX_COORD`](crate::limits::MAX_COORD).
@@ -105,8 +105,8 @@ impl LightKind {
     }
 }
 
-/// A light of the scene. The ranges given are those a scene file must
-/// satisfy ([`crate::limits`]).
+/// A light of the scene. The ranges given are those every loaded scene
+/// satisfies and [`Scene::validate`] checks ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
@@ -129,10 +129,9 @@ pub struct Light {
     pub inner_deg: f32,
     pub outer_deg: f32,
     /// Linear RGB, each component from 0 to
-    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene file.
+    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub color: Vec3,
-    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
-    /// file.
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub intensity: f32,
     /// Whether the light casts shadows (self-shadow rays and shadow
     /// maps); default true.
@@ -216,7 +215,7 @@ pub struct Object {
     /// transforms lies within ±[`MAX_COORD`](crate::limits::MAX_COORD).
     pub transform: Mat4,
     /// UV domain [0, tiling]² (for discarding rays that leave it); tiling
-    /// within [`TILING`](crate::limits::TILING) in a scene file.
+    /// within [`TILING`](crate::limits::TILING).
     pub uv_max: f32,
     /// Keyframed motion; `transform` is the still pose without it (and
     /// the pose at time 0 with it).
@@ -238,8 +237,7 @@ pub struct Scene {
     pub camera: Camera,
     /// At most [`MAX_LIGHTS`](crate::limits::MAX_LIGHTS).
     pub lights: Vec<Light>,
-    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
-    /// file.
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub ambient: f32,
     /// Exposure multiplier of the lit colour, in (0,
     /// [`MAX_EXPOSURE`](crate::limits::MAX_EXPOSURE)]; default 1.

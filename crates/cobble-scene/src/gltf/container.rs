@@ -2,15 +2,17 @@
 //! file's JSON chunk), its buffers (external files, `data:` URIs, the GLB
 //! BIN chunk), the URIs buffers and images name, and the glTF schema's own
 //! checks. Owns [`Doc`], the document being turned into cobble content,
-//! and its error and note helpers.
+//! and the functions that make its errors and notes.
 //!
 //! Invariants: the `gltf` crate only parses and validates the JSON; it
 //! opens no file. Every file is read through [`crate::file`] with the
 //! [`MAX_GLTF_BYTES`] budget for the glTF and all it refers to, and only
 //! relative paths and base64 `data:` URIs are read. After
 //! [`Doc::read_buffers`], `buffers[k]` holds exactly buffer `k`'s
-//! `byteLength` bytes. Every error is a [`SceneError::Gltf`] naming the
-//! file and the JSON path of the item (or the part of the file) at fault.
+//! `byteLength` bytes. Every error is a [`SceneError::Gltf`] (a
+//! [`SceneError::Unsupported`] for a glTF version, required extension or
+//! URI cobble does not read) naming the file and the JSON path of the
+//! item (or the part of the file) at fault.
 
 use std::collections::HashMap;
 use std::fmt::Display;

@@ -3,23 +3,24 @@
 //!
 //! Owns the entry points: [`load_gltf_scene`] (a glTF file as a whole
 //! scene) and `include` (a glTF file's objects and materials for a scene
-//! file's `gltf` object). The work is split by concern: [`container`]
-//! (JSON, GLB, buffers, URIs), [`accessors`], [`nodes`] (scene graph,
-//! transforms, the walk), [`meshes`], [`materials`] (with textures,
-//! samplers and images), [`cameras`], [`lights`] and [`animation`]. What
+//! file's `gltf` object). The work is split by concern: `container`
+//! (JSON, GLB, buffers, URIs), `accessors`, `nodes` (scene graph,
+//! transforms, the walk), `meshes`, `materials` (with textures,
+//! samplers and images), `cameras`, `lights` and `animation`. What
 //! is not loaded is said in a note.
 //!
 //! Invariants: every index into the document, a buffer or a vertex array
 //! is checked before use, so no input panics, and every error is a
-//! [`SceneError::Gltf`] naming the file and the JSON path of the item at
-//! fault. Objects satisfy the [`Mesh`](crate::mesh::Mesh) invariants,
+//! [`SceneError::Gltf`] (or, for valid glTF that cobble does not read, a
+//! [`SceneError::Unsupported`]) naming the file and the JSON path of the
+//! item at fault. Objects satisfy the [`Mesh`](crate::mesh::Mesh) invariants,
 //! `transform` is their world matrix at t = 0 and every vertex lies within
 //! ±[`MAX_COORD`](crate::limits::MAX_COORD) there; the tracks' keys are
 //! finite with translations within ±`MAX_COORD` and scales within
 //! [`SCALE`](crate::limits::SCALE) per axis. Values with a counterpart in a
 //! scene file (light colour, intensity, range and cone angles, camera
 //! field of view, near and far, translations and scales) obey the same
-//! rules, [`crate::validate`], and a value outside them is an error here
+//! rules (`crate::validate`), and a value outside them is an error here
 //! as there; so a [`Scene`] returned passes [`Scene::validate`].
 
 mod accessors;
