@@ -4,12 +4,13 @@
 use glam::{Mat4, Vec3};
 
 use crate::anim::{CameraPath, Motion, Track};
+use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
 
-/// A perspective camera. The ranges given are those a scene file must
-/// satisfy ([`crate::limits`]).
+/// A perspective camera. The ranges given are those every loaded scene
+/// satisfies and [`Scene::validate`] checks ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
     /// |component| at most [`MAX_COORD`](crate::limits::MAX_COORD).
@@ -104,8 +105,8 @@ impl LightKind {
     }
 }
 
-/// A light of the scene. The ranges given are those a scene file must
-/// satisfy ([`crate::limits`]).
+/// A light of the scene. The ranges given are those every loaded scene
+/// satisfies and [`Scene::validate`] checks ([`crate::limits`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
@@ -128,10 +129,9 @@ pub struct Light {
     pub inner_deg: f32,
     pub outer_deg: f32,
     /// Linear RGB, each component from 0 to
-    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene file.
+    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub color: Vec3,
-    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
-    /// file.
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub intensity: f32,
     /// Whether the light casts shadows (self-shadow rays and shadow
     /// maps); default true.
@@ -145,26 +145,29 @@ impl Light {
     /// A directional light toward unit `direction`, casting shadows.
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
         Light {
-            kind: LightKind::Directional,
             direction,
-            position: Vec3::ZERO,
-            range: f32::INFINITY,
-            inner_deg: 0.0,
-            outer_deg: 0.0,
-            color,
-            intensity,
-            shadows: true,
-            direction_track: None,
+            ..Light::new(LightKind::Directional, color, intensity)
         }
     }
 
     /// A point light at `position` reaching `range`, casting shadows.
     pub fn point(position: Vec3, range: f32, color: Vec3, intensity: f32) -> Light {
         Light {
-            kind: LightKind::Point,
-            direction: Vec3::NEG_Y,
             position,
             range,
+            ..Light::new(LightKind::Point, color, intensity)
+        }
+    }
+
+    /// A light of `kind` with the values of the fields it does not use
+    /// (direction `-y`, position 0, infinite range, no cone), casting
+    /// shadows.
+    fn new(kind: LightKind, color: Vec3, intensity: f32) -> Light {
+        Light {
+            kind,
+            direction: Vec3::NEG_Y,
+            position: Vec3::ZERO,
+            range: f32::INFINITY,
             inner_deg: 0.0,
             outer_deg: 0.0,
             color,
@@ -212,7 +215,7 @@ pub struct Object {
     /// transforms lies within ±[`MAX_COORD`](crate::limits::MAX_COORD).
     pub transform: Mat4,
     /// UV domain [0, tiling]² (for discarding rays that leave it); tiling
-    /// within [`TILING`](crate::limits::TILING) in a scene file.
+    /// within [`TILING`](crate::limits::TILING).
     pub uv_max: f32,
     /// Keyframed motion; `transform` is the still pose without it (and
     /// the pose at time 0 with it).
@@ -234,8 +237,7 @@ pub struct Scene {
     pub camera: Camera,
     /// At most [`MAX_LIGHTS`](crate::limits::MAX_LIGHTS).
     pub lights: Vec<Light>,
-    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE) in a scene
-    /// file.
+    /// From 0 to [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE).
     pub ambient: f32,
     /// Exposure multiplier of the lit colour, in (0,
     /// [`MAX_EXPOSURE`](crate::limits::MAX_EXPOSURE)]; default 1.
@@ -272,7 +274,36 @@ pub fn cobblestone_material() -> Material {
     }
 }
 
+/// The `path` of the errors of [`Scene::validate`]: a scene built in
+/// code has no file.
+pub const BUILT_IN_CODE: &str = "<scene built in code>";
+
 impl Scene {
+    /// Checks the scene against the rules a loaded scene satisfies (the
+    /// same rules, [`crate::limits`], as the scene-file and glTF loaders
+    /// apply), for a scene built or changed in code: the camera (position,
+    /// target and `up` within ±`MAX_COORD`, a defined view, field of view,
+    /// near, far and their ratio); at most `MAX_LIGHTS` lights, each with
+    /// its colour, intensity, unit direction (directional, spot), position
+    /// and range (point, spot) and cone angles (spot) in range; ambient,
+    /// exposure and shadow settings; every material's parameters (and
+    /// `packed` and `dynamic` with its images); at least one object, each
+    /// with a material index in range, a mesh of finite vertices and
+    /// in-range triangle indices, `uv_max` within `TILING`, and a finite
+    /// transform with a non-zero determinant placing every vertex within
+    /// ±`MAX_COORD`. Keyframe tracks are not checked here: [`Track`]'s
+    /// constructors check their keys.
+    ///
+    /// The first fault is a [`SceneError::Field`] whose `path` is
+    /// [`BUILT_IN_CODE`] and whose `field` names the `Scene` field at
+    /// fault by its Rust path: `objects[2].transform`,
+    /// `lights[0].intensity`, `materials[1].depth_scale`,
+    /// `camera.fov_y_deg`. Every scene [`load_scene`](crate::load_scene)
+    /// returns passes.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        crate::validate::scene(self)
+    }
+
     /// The camera at time `t` (seconds). A scene file's camera path is
     /// checked at its keys; where, between them, it would bring the
     /// target onto the position or the view direction onto `up` (an

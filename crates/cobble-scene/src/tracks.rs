@@ -24,6 +24,7 @@ use crate::anim::{
 use crate::limits::{MAX_COORD, SCALE};
 use crate::mesh::Mesh;
 use crate::scene::{view_fault, Camera, ViewFault};
+use crate::validate::{self, scale_ok};
 use crate::vector::Vector;
 
 /// The Euler convention of a scene file's `rotate` and `euler_deg`:
@@ -56,6 +57,21 @@ pub(crate) struct TrackDef {
     interpolation: Option<String>,
     #[serde(default, rename = "loop")]
     looping: Option<String>,
+}
+
+impl TrackDef {
+    /// The track of `values` (checked from this table's `values`) at this
+    /// table's times, with its interpolation and looping.
+    fn track<T: Keyable>(&self, prefix: &str, values: Vec<T>) -> Result<Track<T>, FieldError> {
+        build(
+            prefix,
+            "values",
+            &self.times,
+            values,
+            &self.interpolation,
+            &self.looping,
+        )
+    }
 }
 
 /// A rotation track: keys as Euler angles or as quaternions, exactly one.
@@ -193,31 +209,13 @@ fn each<const N: usize, T>(
 
 /// A vector within ±[`MAX_COORD`].
 fn coord(v: [f32; 3]) -> Result<Vec3, String> {
-    if v.iter().all(|x| x.abs() <= MAX_COORD) {
-        Ok(Vec3::from(v))
-    } else {
-        Err(format!(
-            "components must be within ±{MAX_COORD:e}, got {v:?}"
-        ))
-    }
-}
-
-/// Whether a scale component is in range.
-fn scale_ok(s: f64) -> bool {
-    (SCALE[0] as f64..=SCALE[1] as f64).contains(&s.abs())
+    validate::coord(Vec3::from(v))
 }
 
 /// A track of positions within ±[`MAX_COORD`] at every time.
 fn coord_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> {
     let values = each(&format!("{prefix}.values"), &def.values, coord)?;
-    let track = build(
-        prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(prefix, values)?;
     for k in 0..track.times().len() - 1 {
         let (lo, hi) = track.segment_bounds(k);
         let reach = lo.abs().max(hi.abs()).max_element();
@@ -240,23 +238,9 @@ fn coord_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> 
 /// [`SCALE`] per axis, never changing sign.
 fn scale_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> {
     let values = each(&format!("{prefix}.values"), &def.values, |v| {
-        if v.iter().all(|&s| scale_ok(s as f64)) {
-            Ok(Vec3::from(v))
-        } else {
-            Err(format!(
-                "must be non-zero with |s| in [{:e}, {:e}] per axis, got {v:?}",
-                SCALE[0], SCALE[1]
-            ))
-        }
+        validate::scale(Vec3::from(v))
     })?;
-    let track = build(
-        prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(prefix, values)?;
     if track.interpolation() != Interpolation::Step {
         for k in 0..track.times().len() - 1 {
             let (lo, hi) = track.segment_bounds(k);
@@ -502,14 +486,7 @@ pub(crate) fn light_motion(prefix: &str, def: &LightMotionDef) -> Result<Track<V
             Ok(d.normalize().as_vec3())
         }
     })?;
-    let track = build(
-        &prefix,
-        "values",
-        &def.times,
-        values,
-        &def.interpolation,
-        &def.looping,
-    )?;
+    let track = def.track(&prefix, values)?;
     if track.interpolation() != Interpolation::Step {
         for (k, w) in track.values().windows(2).enumerate() {
             // The closest a linear blend of unit keys comes to zero.

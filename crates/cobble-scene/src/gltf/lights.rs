@@ -1,0 +1,140 @@
+//! `KHR_lights_punctual` lights: directional, point and spot lights at
+//! their node's world pose at t = 0.
+//!
+//! Invariants: a light returned satisfies the light rules of
+//! [`crate::validate`], the same as a scene file's light: colour,
+//! intensity, range and cone angles outside them are errors naming the
+//! glTF value by its JSON path
+//! (`extensions.KHR_lights_punctual.lights[0].intensity`), never changed;
+//! a position outside ±[`MAX_COORD`] is an error naming the node. What
+//! glTF lets a light leave unsaid (no range: infinite; no spot cone) is
+//! filled in with a note, and a light its node gives no direction is
+//! ignored (a note).
+
+use ::gltf::json;
+use glam::{Mat4, Vec3};
+use json::extensions::scene::khr_lights_punctual::{Light as JsonLight, Spot};
+use json::validation::Checked;
+
+use super::container::Doc;
+use crate::error::SceneError;
+use crate::limits::MAX_COORD;
+use crate::scene::{Light, LightKind};
+use crate::validate::{self, Rule};
+
+impl Doc<'_> {
+    /// Light `l` on node `item` with world matrix `world` at t = 0: a
+    /// directional light toward the node's +z, or a point or spot light at
+    /// its origin (a spot's cone along its -z). A light its node gives no
+    /// direction is ignored (a note); one it places outside ±[`MAX_COORD`]
+    /// is an error naming the node.
+    pub(super) fn light(
+        &mut self,
+        item: &str,
+        l: usize,
+        world: Mat4,
+        animated: bool,
+    ) -> Result<Option<Light>, SceneError> {
+        use json::extensions::scene::khr_lights_punctual::Type as L;
+        let litem = format!("extensions.KHR_lights_punctual.lights[{l}]");
+        let light = self
+            .root
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .and_then(|k| k.lights.get(l))
+            .cloned();
+        let Some(light) = light else {
+            return Err(self.err(
+                format!("{item}.extensions.KHR_lights_punctual.light"),
+                format!("light {l} does not exist"),
+            ));
+        };
+        let kind = match light.type_ {
+            Checked::Valid(L::Directional) => LightKind::Directional,
+            Checked::Valid(L::Point) => LightKind::Point,
+            Checked::Valid(L::Spot) => LightKind::Spot,
+            Checked::Invalid => return Err(self.err(format!("{litem}.type"), "unknown type")),
+        };
+        let at = |key: &str| format!("{litem}.{key}");
+        let color = self.rule(&at("color"), validate::color(Vec3::from(light.color)))?;
+        let intensity = self.rule(&at("intensity"), validate::radiance(light.intensity))?;
+        // +z toward a directional light; a spot's cone along -z.
+        let z = world.z_axis.truncate().normalize_or_zero();
+        let position = world.w_axis.truncate();
+        if kind != LightKind::Point && (!z.is_finite() || z == Vec3::ZERO) {
+            self.note(
+                &litem,
+                format!("ignored: its node {item} gives it no direction"),
+            );
+            return Ok(None);
+        }
+        if kind != LightKind::Directional {
+            validate::coord(position)
+                .map_err(|m| self.err(item, format!("the position of {litem}: {m}")))?;
+        }
+        if animated {
+            self.note(&litem, "its node's animation is not applied to the light");
+        }
+        if kind == LightKind::Directional {
+            return Ok(Some(Light::directional(z, color, intensity)));
+        }
+        let range = self.light_range(&litem, light.range, intensity)?;
+        let point = Light::point(position, range, color, intensity);
+        if kind == LightKind::Point {
+            return Ok(Some(point));
+        }
+        let (inner_deg, outer_deg) = self.cone(&litem, &light)?;
+        Ok(Some(Light {
+            kind,
+            direction: -z,
+            inner_deg,
+            outer_deg,
+            ..point
+        }))
+    }
+
+    /// A rule's verdict on the value at JSON path `item`.
+    fn rule<T>(&self, item: &str, verdict: Rule<T>) -> Result<T, SceneError> {
+        verdict.map_err(|m| self.err(item, m))
+    }
+
+    /// A point or spot light's range, by the rule of a scene file's
+    /// `range`; glTF's infinite range (none given) is replaced by the
+    /// distance where `intensity` / distance² falls to 0.005 (a note).
+    fn light_range(
+        &mut self,
+        litem: &str,
+        range: Option<f32>,
+        intensity: f32,
+    ) -> Result<f32, SceneError> {
+        if let Some(r) = range {
+            return self.rule(&format!("{litem}.range"), validate::light_range(r));
+        }
+        let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
+        self.note(
+            litem,
+            format!("no range (infinite): {r} is used, where intensity / distance² falls to 0.005"),
+        );
+        Ok(r)
+    }
+
+    /// A spot light's cone half-angles in degrees (inner, outer), by the
+    /// rules of a scene file's `inner_angle` and `outer_angle` (glTF's
+    /// defaults, 0 and π/4, without a `spot`); the messages add the value
+    /// in radians as the file has it.
+    fn cone(&self, litem: &str, light: &JsonLight) -> Result<(f32, f32), SceneError> {
+        let default = Spot {
+            inner_cone_angle: 0.0,
+            outer_cone_angle: std::f32::consts::FRAC_PI_4,
+        };
+        let spot = light.spot.as_ref().unwrap_or(&default);
+        let (inner, outer) = (spot.inner_cone_angle, spot.outer_cone_angle);
+        let radians = |m: String, r: f32| format!("{m} ({r} radians in the file)");
+        let outer_deg = validate::outer_angle(outer.to_degrees())
+            .map_err(|m| self.err(format!("{litem}.spot.outerConeAngle"), radians(m, outer)))?;
+        let inner_deg = validate::inner_angle(inner.to_degrees(), outer_deg)
+            .map_err(|m| self.err(format!("{litem}.spot.innerConeAngle"), radians(m, inner)))?;
+        Ok((inner_deg, outer_deg))
+    }
+}
