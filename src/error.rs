@@ -55,6 +55,11 @@ pub enum RenderError {
     /// readback that cannot be decoded.
     #[error("render targets: {0}")]
     Targets(String),
+    /// The scene fails [`cobble_scene::Scene::validate`] (a scene built in
+    /// code with a field out of range, or indices that do not match); the
+    /// error names the field.
+    #[error(transparent)]
+    SceneInput(#[from] cobble_scene::SceneError),
     /// A render option is out of range.
     #[error("render option `{field}`: {message}")]
     Option {

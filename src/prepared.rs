@@ -144,6 +144,7 @@ impl PreparedScene {
         scene: &Scene,
         settings: &PrepareSettings,
     ) -> Result<(PreparedScene, SubmitIndex)> {
+        scene.validate()?;
         let light_layout = LightLayout::of(&scene.lights, settings.shadow_maps)?;
         let tile = scene.shadows.size.unwrap_or(settings.shadow_tile);
         let atlas_layout = AtlasLayout::new(&scene.lights, &light_layout, &scene.shadows, tile);
