@@ -6,46 +6,7 @@
 
 use ash::vk;
 
-/// What a command did (or will do) with a resource.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Access {
-    /// Contents discarded (first use, or don't-care).
-    Undefined,
-    /// Source of a copy or blit.
-    TransferRead,
-    /// Destination of a copy, blit or clear.
-    TransferWrite,
-    /// Written as a colour attachment.
-    ColorAttachment,
-    /// Read and written as a depth attachment.
-    DepthAttachment,
-    /// Sampled by fragment shaders.
-    FragmentSampled,
-    /// Read as vertex attributes or indices (buffers only).
-    VertexInput,
-    /// Sampled or read by compute shaders.
-    ComputeRead,
-    /// Written as a storage image/buffer by compute shaders.
-    ComputeWrite,
-    /// Read and written in place as a storage image by compute shaders
-    /// (state that a pass updates from its previous value).
-    ComputeReadWrite,
-    /// Read by the host after the GPU wrote it.
-    HostRead,
-    /// General layout, any shader/transfer use (test and debug paths).
-    General,
-    /// A swapchain image just acquired: contents undefined, and its first
-    /// use must wait for the acquire semaphore. The swapchain waits on that
-    /// semaphore at exactly this state's stages, so the first barrier out
-    /// of it (whose source scope they are) chains after the wait; a
-    /// barrier from `Undefined` (source scope empty) would not. Never a
-    /// barrier's destination.
-    Acquired,
-    /// Handed to the presentation engine (`PRESENT_SRC_KHR`). As a
-    /// destination no stage or access follows: the render-finished
-    /// semaphore signal after the barrier is what orders the present.
-    Present,
-}
+pub use crate::types::Access;
 
 /// (stages, access, layout) of a state. One row per state, kept as a table.
 #[rustfmt::skip]

@@ -25,10 +25,11 @@ use crate::access::{enterable, info, Access};
 use crate::conv::{aspect_of, descriptor_layout, descriptor_type};
 use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
 use crate::error::{CallExt, Result, VkError};
-use crate::pipeline::{BindingKind, Pipeline};
+use crate::pipeline::Pipeline;
 use crate::query::TimestampPool;
 use crate::resource::{Buffer, Image};
 use crate::sync::Semaphore;
+use crate::types::BindingKind;
 
 /// One resource binding for a push-descriptor update.
 pub enum Descriptor<'a> {

@@ -7,12 +7,9 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::access::{info, Access};
+use crate::access::info;
 use crate::error::{Result, VkError};
-use crate::pipeline::BindingKind;
-use crate::resource::Memory;
-use crate::swapchain::PresentMode;
-use crate::validation::Severity;
+use crate::types::{Access, BindingKind, Memory, PresentMode, Severity};
 
 /// The aspects of an image of `format` (depth, depth+stencil or colour).
 pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {

@@ -31,11 +31,11 @@ use ash::vk;
 use ash::vk::Handle;
 use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 
+use crate::conv;
 use crate::error::{CallExt, Result, VkError};
 use crate::instance::{AdapterInfo, Instance, InstanceDesc, DEVICE_EXTENSIONS};
-use crate::resource::ImageDesc;
 use crate::surface::Surface;
-use crate::sync::create_timeline;
+use crate::types::ImageDesc;
 use crate::validation::ValidationLog;
 
 /// A handle queued for destruction once the GPU passes `value`.
@@ -491,7 +491,7 @@ impl Device {
         if desc.mips > props.max_mip_levels {
             return Err(limit(format!("maxMipLevels ({})", props.max_mip_levels)));
         }
-        let bytes = crate::conv::image_bytes(desc.format, desc.width, desc.height, desc.mips);
+        let bytes = conv::image_bytes(desc.format, desc.width, desc.height, desc.mips);
         if let Some(bytes) = bytes {
             if bytes > props.max_resource_size {
                 return Err(limit(format!(
@@ -537,6 +537,17 @@ impl Device {
     pub fn allocations_made(&self) -> u64 {
         self.shared.allocations.load(Ordering::Relaxed)
     }
+}
+
+/// Creates a timeline semaphore at value 0 on `device` (the device's own
+/// timeline and every [`crate::Semaphore`]).
+pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
+    let mut ty = vk::SemaphoreTypeCreateInfo::default()
+        .semaphore_type(vk::SemaphoreType::TIMELINE)
+        .initial_value(0);
+    let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
+    // SAFETY: `device` is live; the chain outlives the call.
+    unsafe { device.create_semaphore(&info, None) }.call("vkCreateSemaphore")
 }
 
 impl DeviceShared {

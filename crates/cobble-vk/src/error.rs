@@ -3,7 +3,7 @@
 
 use ash::vk;
 
-use crate::swapchain::PresentMode;
+use crate::types::PresentMode;
 
 /// Errors from `cobble-vk`.
 #[derive(Debug, thiserror::Error)]

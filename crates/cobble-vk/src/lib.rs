@@ -12,6 +12,22 @@
 //! Invariant: image states are tracked in recording order, which is
 //! submission order because everything goes through one queue; see
 //! `resource` for what that rules out.
+//!
+//! The modules form layers, each importing only from layers below it (no
+//! cycles; `tests/layers.rs` checks it against this list, bottom first):
+//!
+//! 1. `types`: plain descriptions and enums (`Access`, `BindingKind`,
+//!    `Memory`, `ImageDesc`, `PresentMode`, `Severity`);
+//! 2. `access`: the barrier table of `Access`;
+//! 3. `error`: `VkError`;
+//! 4. `conv`: conversions to Vulkan and `gpu-allocator` values;
+//! 5. `validation`, then `instance`, then `surface`, then `device`;
+//! 6. resources: `resource` (buffers, images, samplers), `sync`,
+//!    `pipeline`, `query`, which do not import each other;
+//! 7. `command`, then `transfer`, then `swapchain`.
+//!
+//! Each type is defined in its layer and re-exported where it was always
+//! found (`resource::Memory`, `swapchain::PresentMode`, …) and at the root.
 
 #![warn(missing_docs)]
 
@@ -28,6 +44,7 @@ pub mod surface;
 pub mod swapchain;
 pub mod sync;
 pub mod transfer;
+pub mod types;
 pub mod validation;
 
 pub use access::Access;

@@ -10,17 +10,7 @@ use ash::vk;
 use crate::conv::descriptor_type;
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result};
-
-/// The kind of resource at a binding of set 0.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BindingKind {
-    /// Combined image sampler ([`crate::Descriptor::Sampled`]).
-    SampledImage,
-    /// Storage image in `GENERAL` layout ([`crate::Descriptor::Storage`]).
-    StorageImage,
-    /// Uniform buffer, bound whole ([`crate::Descriptor::Uniform`]).
-    UniformBuffer,
-}
+pub use crate::types::BindingKind;
 
 /// One binding of set 0.
 #[derive(Clone, Copy, Debug)]

@@ -31,17 +31,7 @@ use crate::access::{writes, Access};
 use crate::conv::{aspect_of, filter, memory_location};
 use crate::device::{Device, DeviceShared, Garbage};
 use crate::error::{CallExt, Result, VkError};
-
-/// Where a buffer lives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Memory {
-    /// Device-local, not mapped.
-    Gpu,
-    /// Host-visible, mapped, written by the CPU (uploads, uniforms).
-    Upload,
-    /// Host-visible, mapped, read by the CPU (readback).
-    Readback,
-}
+pub use crate::types::{ImageDesc, Memory};
 
 fn allocate(
     shared: &DeviceShared,
@@ -206,31 +196,6 @@ impl Drop for Buffer {
     fn drop(&mut self) {
         self.shared
             .defer(Garbage::Buffer(self.raw, self.allocation.take()));
-    }
-}
-
-/// Description of a 2D image.
-#[derive(Clone, Debug)]
-pub struct ImageDesc<'a> {
-    /// Debug name (also names the allocation and the view).
-    pub name: &'a str,
-    /// Width of level 0 in texels; nonzero.
-    pub width: u32,
-    /// Height of level 0 in texels; nonzero.
-    pub height: u32,
-    /// Number of mip levels, at least 1 (see [`ImageDesc::full_mips`]).
-    pub mips: u32,
-    /// Texel format.
-    pub format: vk::Format,
-    /// Usage flags; a view is made only if they include a view usage (sampled, storage or
-    /// attachment).
-    pub usage: vk::ImageUsageFlags,
-}
-
-impl ImageDesc<'_> {
-    /// Number of levels of a full mip chain for `w`×`h`.
-    pub fn full_mips(w: u32, h: u32) -> u32 {
-        32 - w.max(h).max(1).leading_zeros()
     }
 }
 

@@ -41,6 +41,7 @@ use crate::error::{CallExt, Result, VkError};
 use crate::resource::Image;
 use crate::surface::{Surface, SurfaceShared};
 use crate::sync::create_binary;
+pub use crate::types::PresentMode;
 
 /// Frames that may be in flight at once (recorded and submitted, not yet
 /// completed on the GPU). [`Frame::slot`] is in `0..FRAMES_IN_FLIGHT`.
@@ -57,27 +58,6 @@ const IMAGE_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
         | vk::ImageUsageFlags::TRANSFER_SRC.as_raw()
         | vk::ImageUsageFlags::TRANSFER_DST.as_raw(),
 );
-
-/// How presented images reach the screen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum PresentMode {
-    /// Wait for vertical blank, never tear (always supported).
-    #[default]
-    Fifo,
-    /// Wait for vertical blank, replacing a queued image with a newer one.
-    Mailbox,
-    /// Present at once; may tear.
-    Immediate,
-}
-
-impl PresentMode {
-    /// Every mode, in this order.
-    pub const ALL: [PresentMode; 3] = [
-        PresentMode::Fifo,
-        PresentMode::Mailbox,
-        PresentMode::Immediate,
-    ];
-}
 
 /// An acquired swapchain image, to be recorded into and handed back to
 /// [`Swapchain::present`]. Not `Clone`: each acquire is presented once.

@@ -1,24 +1,14 @@
-//! Extra timeline semaphores (the device's own timeline lives in `device`),
-//! used to gate submissions on host or external events, and the creation
-//! of the binary semaphores a swapchain owns (`swapchain`).
+//! Extra timeline semaphores, used to gate submissions on host or external
+//! events, and the creation of the binary semaphores a swapchain owns
+//! (`swapchain`). The device's own timeline, and the function that creates
+//! every timeline, live in `device`, below this module.
 
 use std::sync::Arc;
 
 use ash::vk;
 
-use crate::device::{Device, DeviceShared};
+use crate::device::{create_timeline, Device, DeviceShared};
 use crate::error::{CallExt, Result};
-
-/// Creates a timeline semaphore at value 0 on `device` (the device's own
-/// timeline and every [`Semaphore`]).
-pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
-    let mut ty = vk::SemaphoreTypeCreateInfo::default()
-        .semaphore_type(vk::SemaphoreType::TIMELINE)
-        .initial_value(0);
-    let info = vk::SemaphoreCreateInfo::default().push_next(&mut ty);
-    // SAFETY: `device` is live; the chain outlives the call.
-    unsafe { device.create_semaphore(&info, None) }.call("vkCreateSemaphore")
-}
 
 /// Creates a binary semaphore named `name`; its owner destroys it.
 pub(crate) fn create_binary(device: &Device, name: &str) -> Result<vk::Semaphore> {

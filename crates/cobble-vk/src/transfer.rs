@@ -8,7 +8,8 @@ use crate::command::CommandBuffer;
 use crate::conv::texel_bytes;
 use crate::device::{Device, SubmitIndex};
 use crate::error::{Result, VkError};
-use crate::resource::{Buffer, Image, Memory};
+use crate::resource::{Buffer, Image};
+use crate::types::Memory;
 
 /// Creates a device-local buffer holding `data` (one submission, waited
 /// on).

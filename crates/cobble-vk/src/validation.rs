@@ -5,16 +5,7 @@
 
 use std::sync::Mutex;
 
-/// Severity of a validation message.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Severity {
-    /// `VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT`.
-    Error,
-    /// `VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT`.
-    Warning,
-    /// Informational or verbose (not requested by default; never counted).
-    Info,
-}
+pub use crate::types::Severity;
 
 /// One message from the validation layer or the loader.
 #[derive(Clone, Debug)]
