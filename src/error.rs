@@ -65,5 +65,25 @@ pub enum RenderError {
     },
 }
 
+impl RenderError {
+    /// Whose problem this is: a wrapped device-layer error's own kind; bad
+    /// material parameters and render options are the caller's input; a
+    /// limit of the device is unsupported; an inconsistent scene (one the
+    /// loader would have refused), an unprepared pipeline and unusable
+    /// render targets are the calling code's bug.
+    pub fn kind(&self) -> cobble_vk::ErrorKind {
+        use cobble_vk::ErrorKind;
+        match self {
+            RenderError::Vulkan(e) => e.kind(),
+            RenderError::Texture { error, .. } => error.kind(),
+            RenderError::Material { .. } | RenderError::Option { .. } => ErrorKind::Input,
+            RenderError::Limit { .. } => ErrorKind::Unsupported,
+            RenderError::Scene(_) | RenderError::NotPrepared(_) | RenderError::Targets(_) => {
+                ErrorKind::Internal
+            }
+        }
+    }
+}
+
 /// Result alias for the renderer.
 pub type Result<T> = std::result::Result<T, RenderError>;

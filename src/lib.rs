@@ -26,6 +26,7 @@ pub mod texture;
 pub use cobble_scene as scene;
 pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;
+pub use cobble_vk::ErrorKind;
 pub use error::RenderError;
 pub use offscreen::Frame;
 pub use options::{Method, Quality, RenderOptions, DEBUG_VIEWS};

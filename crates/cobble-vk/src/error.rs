@@ -1,8 +1,12 @@
 //! Error type of the device layer. Every Vulkan failure names the call that
 //! failed and the `VkResult`; environment problems say what to install.
+//!
+//! Invariant: every variant has an [`ErrorKind`] ([`VkError::kind`], an
+//! exhaustive match), so a new variant must be classified to compile.
 
 use ash::vk;
 
+pub use crate::types::ErrorKind;
 use crate::types::PresentMode;
 
 /// Errors from `cobble-vk`.
@@ -87,6 +91,28 @@ pub enum VkError {
     /// A wait on the GPU timed out.
     #[error("timed out waiting for the GPU ({0})")]
     Timeout(&'static str),
+}
+
+impl VkError {
+    /// Whose problem this is. `Invalid` is [`ErrorKind::Internal`]: the
+    /// callers of this layer are code, which checks its user's input
+    /// before (a scene's images, render options), so an argument this
+    /// layer refuses is a broken precondition. `DeviceNotFound` is
+    /// [`ErrorKind::Input`]: `COBBLE_DEVICE` is the user's choice.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            VkError::NoLoader(_)
+            | VkError::NoDriver(_)
+            | VkError::NoSuitableDevice(_)
+            | VkError::MissingFeature { .. }
+            | VkError::NoValidationLayer
+            | VkError::ImageLimit { .. }
+            | VkError::UnsupportedPresentMode { .. } => ErrorKind::Unsupported,
+            VkError::DeviceNotFound(..) => ErrorKind::Input,
+            VkError::Call { .. } | VkError::Alloc { .. } | VkError::Timeout(_) => ErrorKind::Device,
+            VkError::Invalid(_) => ErrorKind::Internal,
+        }
+    }
 }
 
 /// Result alias for the device layer.

@@ -17,9 +17,9 @@
 //! cycles; `tests/layers.rs` checks it against this list, bottom first):
 //!
 //! 1. `types`: plain descriptions and enums (`Access`, `BindingKind`,
-//!    `Memory`, `ImageDesc`, `PresentMode`, `Severity`);
+//!    `Memory`, `ImageDesc`, `PresentMode`, `Severity`, `ErrorKind`);
 //! 2. `access`: the barrier table of `Access`;
-//! 3. `error`: `VkError`;
+//! 3. `error`: `VkError` and its `ErrorKind`;
 //! 4. `conv`: conversions to Vulkan and `gpu-allocator` values;
 //! 5. `validation`, then `instance`, then `surface`, then `device`;
 //! 6. resources: `resource` (buffers, images, samplers), `sync`,
@@ -62,4 +62,5 @@ pub use swapchain::{
     Frame, PresentMode, PresentResult, PresentStatus, Swapchain, FRAMES_IN_FLIGHT,
 };
 pub use sync::Semaphore;
+pub use types::ErrorKind;
 pub use validation::{Message, Severity, ValidationLog};
