@@ -327,48 +327,19 @@ impl CommandBuffer {
         let atts: Vec<_> = colors
             .iter()
             .map(|c| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(c.image.view())
-                    .image_layout(layout_in(
-                        c.image,
-                        0,
-                        &[Access::ColorAttachment, Access::General],
-                        "colour attachment",
-                    ))
-                    .load_op(if c.clear.is_some() {
-                        vk::AttachmentLoadOp::CLEAR
-                    } else {
-                        vk::AttachmentLoadOp::LOAD
-                    })
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue {
-                            float32: c.clear.unwrap_or([0.0; 4]),
-                        },
-                    })
+                let clear = c.clear.map(|float32| vk::ClearValue {
+                    color: vk::ClearColorValue { float32 },
+                });
+                let allowed = [Access::ColorAttachment, Access::General];
+                attachment(c.image, &allowed, "colour attachment", clear)
             })
             .collect();
         let depth_att = depth.map(|(img, clear)| {
-            vk::RenderingAttachmentInfo::default()
-                .image_view(img.view())
-                .image_layout(layout_in(
-                    img,
-                    0,
-                    &[Access::DepthAttachment, Access::General],
-                    "depth attachment",
-                ))
-                .load_op(if clear.is_some() {
-                    vk::AttachmentLoadOp::CLEAR
-                } else {
-                    vk::AttachmentLoadOp::LOAD
-                })
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: clear.unwrap_or(1.0),
-                        stencil: 0,
-                    },
-                })
+            let clear = clear.map(|depth| vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
+            });
+            let allowed = [Access::DepthAttachment, Access::General];
+            attachment(img, &allowed, "depth attachment", clear)
         });
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
@@ -801,6 +772,27 @@ fn layout_in(image: &Image, level: u32, allowed: &[Access], what: &str) -> vk::I
         image.raw()
     );
     info(state).2
+}
+
+/// An attachment of level 0 of `image` in its tracked layout (one of
+/// `allowed`, debug-asserted as `what`), cleared to `clear` or loaded,
+/// and stored.
+fn attachment(
+    image: &Image,
+    allowed: &[Access],
+    what: &str,
+    clear: Option<vk::ClearValue>,
+) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(image.view())
+        .image_layout(layout_in(image, 0, allowed, what))
+        .load_op(if clear.is_some() {
+            vk::AttachmentLoadOp::CLEAR
+        } else {
+            vk::AttachmentLoadOp::LOAD
+        })
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(clear.unwrap_or_default())
 }
 
 fn image_copy(image: &Image, level: u32) -> vk::BufferImageCopy {
