@@ -1,4 +1,5 @@
-//! The viewer's GPU side: device and swapchain for the window, the
+//! The viewer's GPU side: the swapchain for the window (on the device
+//! `crate::gpu::Gpu` opens to present to it), the
 //! prepared scene, the egui renderer, and one frame = scene pass (through
 //! `Renderer::record`) + UI pass + optional screenshot copy + present.
 //!
@@ -20,8 +21,8 @@ use cobble::offscreen::DEPTH_FORMAT;
 use cobble::renderer::{FrameInput, Shading, Targets, View};
 use cobble::scene::Scene;
 use cobble::vk::{
-    vk, Access, Buffer, ColorTarget, CommandBuffer, Device, Image, ImageDesc, Instance, Memory,
-    PresentMode, Surface, Swapchain, TimestampPool,
+    vk, Access, Buffer, ColorTarget, CommandBuffer, Device, Image, ImageDesc, Memory, PresentMode,
+    Surface, Swapchain, TimestampPool,
 };
 use cobble::{PreparedScene, Renderer, TargetFormats, FRAMES_IN_FLIGHT};
 
@@ -48,7 +49,7 @@ pub struct Shot {
     pub rgba8: Vec<u8>,
 }
 
-pub struct Gpu {
+pub struct ViewGpu {
     egui: ManuallyDrop<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>>,
     egui_pool: vk::CommandPool,
     /// egui texture changes not yet applied (kept across frames that draw
@@ -77,18 +78,16 @@ fn present_mode(p: PresentArg) -> PresentMode {
     }
 }
 
-impl Gpu {
+impl ViewGpu {
     pub fn new(
-        instance: Arc<Instance>,
+        opened: crate::gpu::Gpu,
         surface: Surface,
         scene: &Scene,
         params: &Params,
         size: (u32, u32),
         present: PresentArg,
-    ) -> anyhow::Result<Gpu> {
-        let adapter = instance.choose_adapter()?;
-        let device = Device::with_surface(instance.clone(), adapter, &surface)?;
-        let mut renderer = Renderer::new(device)?;
+    ) -> anyhow::Result<ViewGpu> {
+        let mut renderer = opened.renderer;
         let opts = cobble::RenderOptions {
             method: params.method,
             quality: params.quality,
@@ -104,7 +103,7 @@ impl Gpu {
             let raw = device.raw().clone();
             let allocator = gpu_allocator::vulkan::Allocator::new(
                 &gpu_allocator::vulkan::AllocatorCreateDesc {
-                    instance: instance.raw().clone(),
+                    instance: device.instance().raw().clone(),
                     device: raw.clone(),
                     physical_device: device.adapter().physical_device(),
                     debug_settings: Default::default(),
@@ -143,7 +142,7 @@ impl Gpu {
                     .transpose()
             })
             .collect::<cobble::vk::Result<Vec<_>>>()?;
-        let mut gpu = Gpu {
+        let mut gpu = ViewGpu {
             egui: ManuallyDrop::new(egui),
             egui_pool,
             egui_pending: egui::TexturesDelta::default(),
@@ -398,7 +397,7 @@ fn is_srgb(f: vk::Format) -> bool {
     matches!(f, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB)
 }
 
-impl Drop for Gpu {
+impl Drop for ViewGpu {
     fn drop(&mut self) {
         let _ = self.device().wait_idle();
         self.egui_pending.clear();

@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 
-use crate::input;
+use crate::error::input;
 use crate::output::Staged;
 use cobble::aov;
 use cobble::options::SampleRule;

@@ -13,7 +13,7 @@ use std::time::Instant;
 use anyhow::Context;
 use cobble::renderer::{Shading, View};
 use cobble::scene::Scene;
-use cobble::vk::{Instance, InstanceDesc, Surface};
+use cobble::vk::{InstanceDesc, Surface};
 use glam::Vec3;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
@@ -24,9 +24,10 @@ use winit::keyboard::{KeyCode, ModifiersState, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use super::camera::{CameraControl, LightControl};
-use super::gpu::{write_png, Gpu};
+use super::gpu::{write_png, ViewGpu};
 use super::panel::{Params, Timings};
-use super::{instance_desc, LogSlot, ViewArgs};
+use super::ViewArgs;
+use crate::gpu::{Gpu, LogSlot};
 
 /// The sizes `--resize-storm` steps through after each frame; `None` is a
 /// minimise (the window reports a zero extent) for three frames.
@@ -56,7 +57,7 @@ struct App<'a> {
     log: LogSlot<'a>,
     scene: &'a Scene,
     window: Option<Arc<Window>>,
-    gpu: Option<Gpu>,
+    gpu: Option<ViewGpu>,
     egui_ctx: egui::Context,
     egui_state: Option<egui_winit::State>,
     params: Params,
@@ -105,16 +106,15 @@ impl App<'_> {
                 .context("creating the window")?,
         );
         let display = event_loop.display_handle()?.as_raw();
-        let desc = instance_desc(self.desc, display)?;
-        let instance = Arc::new(Instance::new(&desc)?);
-        *self.log = Some(instance.log().clone());
+        let instance = Gpu::instance(self.desc, Some(display), self.log)?;
         // SAFETY: the window outlives the surface: the surface is dropped
         // with `gpu`, which is dropped before `window` (see `run`).
         let surface =
             unsafe { Surface::new(&instance, display, window.window_handle()?.as_raw())? };
         let size = window.inner_size();
-        let gpu = Gpu::new(
-            instance,
+        let opened = Gpu::on(instance, Some(&surface))?;
+        let gpu = ViewGpu::new(
+            opened,
             surface,
             self.scene,
             &self.params,
@@ -226,7 +226,7 @@ impl App<'_> {
         let frame_no = self.drawn;
         for (at, k, v) in &self.args.script {
             if *at == frame_no {
-                self.params.set(k, v).map_err(crate::input)?;
+                self.params.set(k, v).map_err(crate::error::input)?;
             }
         }
         self.advance_clock();
@@ -440,7 +440,7 @@ pub fn run(
     log: LogSlot,
 ) -> anyhow::Result<()> {
     let event_loop = EventLoop::new().map_err(|e| {
-        crate::input(format!(
+        crate::error::input(format!(
             "cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? \
              Headless: run under xvfb-run (./tools/setup-debian.sh installs it)"
         ))

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use crate::bench::median;
+use super::sweep::median;
 use crate::output::Staged;
 use cobble::renderer::View;
 use cobble::scene::{Light, Scene};

@@ -1,0 +1,118 @@
+//! `cobble bench`: the sweep of methods × sample counts × hard cases
+//! (`sweep`) or, with `--lights`, the cost of lights (`lights`). This
+//! module checks the arguments and opens the GPU for either.
+//!
+//! Invariant: arguments are checked before the GPU is opened; `--quick`
+//! replaces the sample counts, size and frame count before the checks.
+
+pub mod lights;
+pub mod sweep;
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+use cobble::scene::Scene;
+use cobble::vk::InstanceDesc;
+use cobble::Method;
+
+use crate::args::MethodArg;
+use crate::error::input;
+use crate::gpu::{Gpu, LogSlot};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A scene file or a directory of them.
+    #[arg(long, default_value = "data/hardcases")]
+    scenes: PathBuf,
+    /// Comma-separated methods (default: all).
+    #[arg(long, value_delimiter = ',')]
+    methods: Vec<MethodArg>,
+    /// Comma-separated largest sample counts to sweep (each 2..=256;
+    /// the same meaning as `render --samples`).
+    #[arg(long, value_delimiter = ',', default_value = "8,16,32,64",
+          value_parser = clap::value_parser!(u32).range(2..=256))]
+    samples: Vec<u32>,
+    /// Width and height of every render.
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Timed frames per configuration (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// A CI-sized smoke run: 64², one timed frame, three scenes, q 16.
+    #[arg(long)]
+    quick: bool,
+    /// Output directory (default bench/<date>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Turn the draw-level LOD off (docs/material.md, "Draw-level
+    /// LOD"): every chunk is drawn with the method's pipeline.
+    #[arg(long)]
+    no_draw_lod: bool,
+    /// The cost of lights instead (docs/lighting.md): the default scene
+    /// (or the `--scenes` file) with 1, 2, 4 and 8 lights, shadow maps
+    /// on and off, as ratios to 1 light without maps.
+    #[arg(long)]
+    lights: bool,
+    /// The FLIP image reference: `exact-4x` (`exact` at 4× the size in
+    /// each axis, box-filtered down in linear light; method-independent),
+    /// `exact-soft-4x` (the same with `exact-soft`'s penumbra) or
+    /// `pom-secant-256` (the former one, at the bench size).
+    #[arg(long, value_enum, default_value_t = sweep::Reference::Exact4x)]
+    reference: sweep::Reference,
+}
+
+pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()> {
+    let methods = if args.methods.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        args.methods.iter().map(|m| m.0).collect()
+    };
+    let (mut samples, mut size, mut frames) = (args.samples.clone(), args.size, args.frames);
+    if args.quick {
+        samples = vec![16];
+        size = 64;
+        frames = 1;
+    }
+    if !(16..=4096).contains(&size) {
+        bail!(input(format!("--size: must be in 16..=4096, got {size}")));
+    }
+    if frames == 0 || frames > 1000 {
+        bail!(input(format!(
+            "--frames: must be in 1..=1000, got {frames}"
+        )));
+    }
+    let mut renderer = Gpu::open(desc, log)?.renderer;
+    if args.lights {
+        let (scene, name) = if args.scenes.is_file() {
+            let name = args
+                .scenes
+                .file_stem()
+                .unwrap_or_default()
+                .to_string_lossy();
+            (cobble::scene::load_scene(&args.scenes)?, name.into_owned())
+        } else {
+            (Scene::sidewalk(), "sidewalk".to_string())
+        };
+        return lights::run(
+            &mut renderer,
+            &scene,
+            &name,
+            size,
+            frames,
+            args.out.as_deref(),
+        )
+        .map(|_| ());
+    }
+    let sweep = sweep::BenchArgs {
+        scenes: args.scenes.clone(),
+        methods,
+        samples,
+        size,
+        frames,
+        quick: args.quick,
+        out: args.out.clone(),
+        draw_lod: !args.no_draw_lod,
+        reference: args.reference,
+    };
+    sweep::run(&sweep, &mut renderer).map(|_| ())
+}

@@ -1,0 +1,252 @@
+//! `cobble info`: the Vulkan loader and every device with its features,
+//! timestamps and heaps; with a scene, each material's GPU memory and its
+//! bytes per texel computed from the image formats beside the renderer's
+//! figure.
+//!
+//! Invariant: the device list is printed before a scene is loaded or a
+//! device opened, so it is shown even where neither can be.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use cobble::vk::{Instance, InstanceDesc};
+use cobble::RenderOptions;
+
+use crate::gpu::{Gpu, LogSlot};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (TOML) to measure.
+    scene: Option<PathBuf>,
+}
+
+pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()> {
+    let instance = Gpu::instance(desc, None, log)?;
+    list_devices(&instance)?;
+    let Some(path) = &args.scene else {
+        return Ok(());
+    };
+    let scene = cobble::scene::load_scene(path)?;
+    let mut renderer = Gpu::on(instance, None)?.renderer;
+    let prepared = renderer
+        .prepare(&scene, &RenderOptions::default())
+        .with_context(|| path.display().to_string())?;
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    println!("scene {}", path.display());
+    for m in prepared.material_memory() {
+        let shared = if m.shared_with.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({:.2} MiB shared with {})",
+                mib(m.shared_bytes),
+                m.shared_with.join(", ")
+            )
+        };
+        println!(
+            "  material {}: {:.2} MiB GPU memory{shared}",
+            m.name,
+            mib(m.bytes)
+        );
+        if let Some(mat) = scene.materials.iter().find(|x| x.name == m.name) {
+            print_texel_memory(mat, m.bytes);
+        }
+    }
+    println!(
+        "  textures in all: {:.2} MiB (shared images counted once)",
+        mib(prepared.texture_bytes())
+    );
+    Ok(())
+}
+
+/// One GPU image of a material, as `cobble::texture` and `cobble::dynamic`
+/// create it (formats documented there: height R8 or R16 UNORM from the
+/// source, R32F for a dynamic field; normal RGBA8 UNORM, derived at the
+/// height map's size when absent; albedo RGBA8 sRGB; all with full mip
+/// chains; the max pyramid R32F over the levels that halve exactly).
+struct TexelImage {
+    label: &'static str,
+    format: &'static str,
+    bytes: u64,
+    /// Mip-0 size.
+    size: (u32, u32),
+}
+
+/// The images of `m` and the height map's mip-0 texel count. Computed
+/// here from the loaded material and those formats, since the prepared
+/// scene exposes only each material's byte total
+/// (`PreparedScene::material_memory`), not its images.
+fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
+    use cobble::scene::images::HeightData;
+    use cobble::vk::{vk, ImageDesc};
+    let bytes = |format: vk::Format, w: u32, h: u32, mips: u32| {
+        cobble::vk::conv::image_bytes(format, w, h, mips).unwrap_or(0)
+    };
+    let full = |format, w, h| bytes(format, w, h, ImageDesc::full_mips(w, h));
+    let (w, h, height) = match &m.dynamic {
+        Some(d) => (
+            d.size,
+            d.size,
+            TexelImage {
+                label: "height",
+                format: "R32F",
+                bytes: full(vk::Format::R32_SFLOAT, d.size, d.size),
+                size: (d.size, d.size),
+            },
+        ),
+        None => {
+            let (format, name) = match m.height.data {
+                HeightData::U8(_) => (vk::Format::R8_UNORM, "R8"),
+                HeightData::U16(_) => (vk::Format::R16_UNORM, "R16"),
+            };
+            let (w, h) = (m.height.width, m.height.height);
+            let bytes = full(format, w, h);
+            (
+                w,
+                h,
+                TexelImage {
+                    label: "height",
+                    format: name,
+                    bytes,
+                    size: (w, h),
+                },
+            )
+        }
+    };
+    let (nw, nh) = match (&m.normal, &m.dynamic) {
+        (Some(n), None) => (n.width, n.height),
+        _ => (w, h),
+    };
+    let mut v = if m.params.packed {
+        // One RGBA8 texture holds both (docs/material.md, "Memory").
+        vec![
+            TexelImage {
+                label: "height",
+                format: "packed with the normal in RGBA8",
+                bytes: full(vk::Format::R8G8B8A8_UNORM, w, h),
+                size: (w, h),
+            },
+            TexelImage {
+                label: "normal",
+                format: "in the packed texture",
+                bytes: 0,
+                size: (w, h),
+            },
+        ]
+    } else {
+        vec![
+            height,
+            TexelImage {
+                label: "normal",
+                format: "RGBA8",
+                bytes: full(vk::Format::R8G8B8A8_UNORM, nw, nh),
+                size: (nw, nh),
+            },
+        ]
+    };
+    if let Some(a) = &m.albedo {
+        v.push(TexelImage {
+            label: "albedo",
+            format: "RGBA8 sRGB",
+            bytes: full(vk::Format::R8G8B8A8_SRGB, a.width, a.height),
+            size: (a.width, a.height),
+        });
+    }
+    v.push(TexelImage {
+        label: "max pyramid",
+        format: "R32F",
+        bytes: bytes(
+            cobble::texture::MAXMIP_FORMAT,
+            w,
+            h,
+            cobble::texture::maxmip_levels(w, h),
+        ),
+        size: (w, h),
+    });
+    (w as u64 * h as u64, v)
+}
+
+/// Bytes per texel of the height map (mip 0), with mips: height + normal
+/// (what every parallax fetch reads), albedo and the max pyramid apart,
+/// and the total; `renderer_bytes` is the renderer's figure for the
+/// material, printed beside ours where they differ.
+fn print_texel_memory(m: &cobble::scene::Material, renderer_bytes: u64) {
+    let (texels, images) = texel_images(m);
+    let per = |b: u64| b as f64 / texels.max(1) as f64;
+    let find = |l: &str| images.iter().find(|i| i.label == l);
+    let size = images.first().map(|i| i.size).unwrap_or_default();
+    // An image of another size than the height map says so after its figure.
+    let part = |i: &TexelImage| {
+        let t = format!("{} {} {:.2}", i.label, i.format, per(i.bytes));
+        if i.size != size {
+            format!("{t} B/texel ({}×{})", i.size.0, i.size.1)
+        } else {
+            format!("{t} B/texel")
+        }
+    };
+    let (Some(height), Some(normal)) = (find("height"), find("normal")) else {
+        return;
+    };
+    let mut line = format!(
+        "    bytes per texel of the {}×{} ({}-texel) height map, with mips: {} + {} = {:.2} B/texel (height + normal)",
+        size.0,
+        size.1,
+        texels,
+        part(height),
+        part(normal),
+        per(height.bytes + normal.bytes)
+    );
+    for l in ["albedo", "max pyramid"] {
+        if let Some(i) = find(l) {
+            line.push_str(&format!("; {}", part(i)));
+        }
+    }
+    let total: u64 = images.iter().map(|i| i.bytes).sum();
+    line.push_str(&format!("; total {:.2} B/texel", per(total)));
+    if total != renderer_bytes {
+        line.push_str(&format!(
+            " ({} B computed from the formats, the renderer reports {} B)",
+            total, renderer_bytes
+        ));
+    }
+    println!("{line}");
+}
+
+fn list_devices(instance: &Instance) -> anyhow::Result<()> {
+    println!("Vulkan loader {}", instance.loader_version());
+    for a in instance.adapters()? {
+        println!(
+            "device {}: {} ({:?}), Vulkan {}, driver {} ({:#x})",
+            a.index,
+            a.name,
+            a.device_type,
+            a.api_string(),
+            a.driver_name,
+            a.driver_version
+        );
+        for (name, ok) in &a.features {
+            println!("  {:<24} {}", name, if *ok { "present" } else { "ABSENT" });
+        }
+        println!(
+            "  timestamp period        {} ns{}",
+            a.timestamp_period_ns,
+            if a.timestamps_on_graphics {
+                ""
+            } else {
+                " (no timestamps on graphics)"
+            }
+        );
+        for (i, (size, local)) in a.heaps.iter().enumerate() {
+            println!(
+                "  heap {i}: {:.1} MiB{}",
+                *size as f64 / (1024.0 * 1024.0),
+                if *local { " device-local" } else { "" }
+            );
+        }
+        println!(
+            "  suitable for cobble     {}",
+            if a.suitable() { "yes" } else { "no" }
+        );
+    }
+    Ok(())
+}
