@@ -29,8 +29,8 @@ use crate::output::Staged;
 use cobble::aov;
 use cobble::options::SampleRule;
 use cobble::renderer::View;
-use cobble::scene::load_scene;
-use cobble::{Frame, Method, RenderOptions, Renderer};
+use cobble::scene::{load_scene, Scene};
+use cobble::{Frame, Method, PreparedScene, RenderOptions, Renderer};
 use cobble_truth::metrics::{compare, exact, AovView, Exact, Report};
 use cobble_truth::HeightField;
 
@@ -410,6 +410,7 @@ fn samples_of(m: Method, counts: &[u32]) -> Vec<u32> {
     }
 }
 
+/// Runs the sweep over every scene; writes and prints the results.
 pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>> {
     let scenes = scene_files(&args.scenes, args.quick)?;
     let out = args
@@ -438,6 +439,48 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
     let started = Instant::now();
     let mut rows = Vec::new();
     for (path, scene) in &scenes {
+        let mut truth = SceneTruth::new(args, renderer, path, scene)?;
+        for &method in &args.methods {
+            for q in samples_of(method, &args.samples) {
+                bar.set_message(format!("{} {} {q}", truth.name, method.name()));
+                rows.push(truth.measure(args, renderer, method, q)?);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    write_outputs(&out, &rows, renderer, started.elapsed().as_secs_f64())?;
+    print_fronts(&rows);
+    eprintln!(
+        "wrote {}/results.csv, results.md and pareto-*.svg",
+        out.display()
+    );
+    Ok(rows)
+}
+
+/// What every configuration of one scene is measured against: the ray
+/// render, the colour reference, the mask of pixels measured and the
+/// exact hits there.
+struct SceneTruth {
+    name: String,
+    prepared: PreparedScene,
+    view: View,
+    /// Options every configuration shares (size, AOVs, shadow maps off).
+    base: RenderOptions,
+    field: HeightField,
+    rays: Frame,
+    reference: Rgb8,
+    mask: Vec<usize>,
+    truth: Vec<Option<Exact>>,
+}
+
+impl SceneTruth {
+    fn new(
+        args: &BenchArgs,
+        renderer: &mut Renderer,
+        path: &Path,
+        scene: &Scene,
+    ) -> anyhow::Result<Self> {
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -480,32 +523,21 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
         // are shaded can depend on the hit where a material discards
         // (`discard_outside`): those are counted, `ray_undrawn`.
         let (ref_method, ref_samples) = args.reference.method();
-        let rays = renderer.render(
-            &mut prepared,
-            &view,
-            &RenderOptions {
-                method: ref_method,
-                samples: ref_samples,
-                ..base.clone()
-            },
-        )?;
+        let at = |k: u32| RenderOptions {
+            width: args.size * k,
+            height: args.size * k,
+            method: ref_method,
+            samples: ref_samples,
+            ..base.clone()
+        };
+        let rays = renderer.render(&mut prepared, &view, &at(1))?;
         // The colour reference: the same render at k× the size, every
         // AOV of the covered pixels finite, box-filtered down.
         let k = args.reference.factor();
         let reference = if k == 1 {
             Rgb8::of(&rays)
         } else {
-            let big = renderer.render(
-                &mut prepared,
-                &view,
-                &RenderOptions {
-                    width: args.size * k,
-                    height: args.size * k,
-                    method: ref_method,
-                    samples: ref_samples,
-                    ..base.clone()
-                },
-            )?;
+            let big = renderer.render(&mut prepared, &view, &at(k))?;
             let bad = non_finite(&big);
             if bad > 0 {
                 bail!(
@@ -521,66 +553,74 @@ pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>
             .filter(|&k| refv.selected(k, 1.0, lod_max))
             .collect();
         let truth = truths(&field, ds, &refv, &mask);
-        for &method in &args.methods {
-            for q in samples_of(method, &args.samples) {
-                bar.set_message(format!("{name} {} {q}", method.name()));
-                let opts = RenderOptions {
-                    method,
-                    samples: (q > 1).then_some(q),
-                    aov: false,
-                    ..base.clone()
-                };
-                // Warm-up: the first draw pays the driver's shader compile.
-                renderer.render(&mut prepared, &view, &opts)?;
-                let mut times = Vec::with_capacity(args.frames);
-                let mut updates = Vec::with_capacity(args.frames);
-                let mut last = None;
-                for _ in 0..args.frames.max(1) {
-                    let f = renderer.render(&mut prepared, &view, &opts)?;
-                    times.push(f.gpu_ms);
-                    updates.push(f.update_ms);
-                    last = Some(f);
-                }
-                let colour = last.context("no frame")?;
-                let aov = renderer.render(
-                    &mut prepared,
-                    &view,
-                    &RenderOptions {
-                        aov: true,
-                        ..opts.clone()
-                    },
-                )?;
-                let e = errors(&aov, &rays, &mask, &truth, &field)?;
-                let (report, steps_mean) = (e.report, e.steps_mean);
-                let gpu_ms = median(times);
-                rows.push(Row {
-                    scene: name.clone(),
-                    method,
-                    samples: q,
-                    width: args.size,
-                    height: args.size,
-                    gpu_ms,
-                    update_ms: median(updates),
-                    ns_per_pixel: gpu_ms * 1e6 / (args.size as f64 * args.size as f64),
-                    steps_mean,
-                    report,
-                    flip_mean: flip_mean(&reference, &colour),
-                    flip_reference: args.reference,
-                    ray_diff_max: e.ray_diff_max,
-                    ray_undrawn: e.ray_undrawn,
-                });
-                bar.inc(1);
-            }
-        }
+        Ok(SceneTruth {
+            name,
+            prepared,
+            view,
+            base,
+            field,
+            rays,
+            reference,
+            mask,
+            truth,
+        })
     }
-    bar.finish_and_clear();
-    write_outputs(&out, &rows, renderer, started.elapsed().as_secs_f64())?;
-    print_fronts(&rows);
-    eprintln!(
-        "wrote {}/results.csv, results.md and pareto-*.svg",
-        out.display()
-    );
-    Ok(rows)
+
+    /// Times `method` at `q` samples (median of the frames after a
+    /// warm-up) and measures its errors.
+    fn measure(
+        &mut self,
+        args: &BenchArgs,
+        renderer: &mut Renderer,
+        method: Method,
+        q: u32,
+    ) -> anyhow::Result<Row> {
+        let opts = RenderOptions {
+            method,
+            samples: (q > 1).then_some(q),
+            aov: false,
+            ..self.base.clone()
+        };
+        let (prepared, view) = (&mut self.prepared, &self.view);
+        // Warm-up: the first draw pays the driver's shader compile.
+        renderer.render(prepared, view, &opts)?;
+        let mut times = Vec::with_capacity(args.frames);
+        let mut updates = Vec::with_capacity(args.frames);
+        let mut last = None;
+        for _ in 0..args.frames.max(1) {
+            let f = renderer.render(prepared, view, &opts)?;
+            times.push(f.gpu_ms);
+            updates.push(f.update_ms);
+            last = Some(f);
+        }
+        let colour = last.context("no frame")?;
+        let aov = renderer.render(
+            prepared,
+            view,
+            &RenderOptions {
+                aov: true,
+                ..opts.clone()
+            },
+        )?;
+        let e = errors(&aov, &self.rays, &self.mask, &self.truth, &self.field)?;
+        let gpu_ms = median(times);
+        Ok(Row {
+            scene: self.name.clone(),
+            method,
+            samples: q,
+            width: args.size,
+            height: args.size,
+            gpu_ms,
+            update_ms: median(updates),
+            ns_per_pixel: gpu_ms * 1e6 / (args.size as f64 * args.size as f64),
+            steps_mean: e.steps_mean,
+            report: e.report,
+            flip_mean: flip_mean(&self.reference, &colour),
+            flip_reference: args.reference,
+            ray_diff_max: e.ray_diff_max,
+            ray_undrawn: e.ray_undrawn,
+        })
+    }
 }
 
 /// Indices of the rows of one scene on the time / p99-error Pareto front,
@@ -713,106 +753,160 @@ fn write_outputs(out: &Path, rows: &[Row], renderer: &Renderer, secs: f64) -> an
 /// colour per method, points of a method joined in sample-count order, the
 /// Pareto front dashed.
 fn svg(scene: &str, rows: &[&Row], front: &[usize]) -> String {
-    let (w, h, l, r, t, b) = (640.0, 420.0, 70.0, 150.0, 40.0, 50.0);
-    let xmax = rows.iter().map(|r| r.gpu_ms).fold(0.0, f64::max).max(1e-6) * 1.05;
-    let ys: Vec<f64> = rows.iter().map(|r| r.report.texel.p99.max(1e-3)).collect();
-    let (ymin, ymax) = (
-        ys.iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min)
-            .log10()
-            .floor(),
-        ys.iter()
-            .cloned()
-            .fold(0.0, f64::max)
-            .log10()
-            .ceil()
-            .max(-2.0),
-    );
-    let ymax = if ymax <= ymin { ymin + 1.0 } else { ymax };
-    let px = |x: f64| l + (w - l - r) * x / xmax;
-    let py = |y: f64| t + (h - t - b) * (1.0 - (y.max(1e-3).log10() - ymin) / (ymax - ymin));
-    let colours = [
-        "#444444", "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd", "#8c564b",
-    ];
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{}\" y=\"22\" font-size=\"15\">{scene}: GPU time vs p99 hit error</text>\n",
-        l
-    );
-    s.push_str(&format!(
-        "<line x1=\"{l}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/><line x1=\"{l}\" y1=\"{t}\" x2=\"{l}\" y2=\"{}\" stroke=\"black\"/>\n",
-        h - b, w - r, h - b, h - b
-    ));
-    for k in 0..=4 {
-        let x = xmax * k as f64 / 4.0;
-        s.push_str(&format!(
-            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.1}</text>\n",
-            px(x),
-            h - b + 16.0
-        ));
-    }
-    let mut e = ymin;
-    while e <= ymax + 1e-9 {
-        s.push_str(&format!(
-            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text><line x1=\"{l}\" y1=\"{:.1}\" x2=\"{}\" y2=\"{:.1}\" stroke=\"#eeeeee\"/>\n",
-            l - 6.0,
-            py(10f64.powf(e)) + 4.0,
-            10f64.powf(e),
-            py(10f64.powf(e)),
-            w - r,
-            py(10f64.powf(e))
-        ));
-        e += 1.0;
-    }
-    s.push_str(&format!(
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">GPU time per frame (ms, median)</text>\n<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">p99 hit error (texels of mip 0)</text>\n",
-        (l + w - r) / 2.0,
-        h - 12.0,
-        (t + h - b) / 2.0
-    ));
+    let p = Plot::of(rows);
+    let mut s = p.axes(scene);
     for (mi, m) in Method::ALL.iter().enumerate() {
         let pts: Vec<&Row> = rows.iter().copied().filter(|r| r.method == *m).collect();
-        if pts.is_empty() {
-            continue;
+        if !pts.is_empty() {
+            s.push_str(&p.series(mi, *m, &pts));
         }
-        let c = colours[mi % colours.len()];
-        let path: Vec<String> = pts
-            .iter()
-            .map(|r| format!("{:.1},{:.1}", px(r.gpu_ms), py(r.report.texel.p99)))
-            .collect();
+    }
+    let path: Vec<String> = front.iter().map(|&i| p.point(rows[i])).collect();
+    s.push_str(&format!(
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-dasharray=\"4 3\"/>\n<text x=\"{}\" y=\"{}\">- - Pareto front</text>\n</svg>\n",
+        path.join(" "),
+        p.w - p.r + 12.0,
+        p.t + 16.0 * 8.0 + 10.0
+    ));
+    s
+}
+
+/// The frame of the bench's plot: its size, margins (left, right, top,
+/// bottom) and ranges (x from 0 ms, y in whole decades of texels).
+struct Plot {
+    w: f64,
+    h: f64,
+    l: f64,
+    r: f64,
+    t: f64,
+    b: f64,
+    xmax: f64,
+    ymin: f64,
+    ymax: f64,
+}
+
+impl Plot {
+    fn of(rows: &[&Row]) -> Plot {
+        let xmax = rows.iter().map(|r| r.gpu_ms).fold(0.0, f64::max).max(1e-6) * 1.05;
+        let ys: Vec<f64> = rows.iter().map(|r| r.report.texel.p99.max(1e-3)).collect();
+        let (ymin, ymax) = (
+            ys.iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
+                .log10()
+                .floor(),
+            ys.iter()
+                .cloned()
+                .fold(0.0, f64::max)
+                .log10()
+                .ceil()
+                .max(-2.0),
+        );
+        let ymax = if ymax <= ymin { ymin + 1.0 } else { ymax };
+        Plot {
+            w: 640.0,
+            h: 420.0,
+            l: 70.0,
+            r: 150.0,
+            t: 40.0,
+            b: 50.0,
+            xmax,
+            ymin,
+            ymax,
+        }
+    }
+
+    fn px(&self, x: f64) -> f64 {
+        self.l + (self.w - self.l - self.r) * x / self.xmax
+    }
+
+    fn py(&self, y: f64) -> f64 {
+        let (t, h, b) = (self.t, self.h, self.b);
+        t + (h - t - b) * (1.0 - (y.max(1e-3).log10() - self.ymin) / (self.ymax - self.ymin))
+    }
+
+    /// A row's point, `x,y`.
+    fn point(&self, r: &Row) -> String {
+        format!(
+            "{:.1},{:.1}",
+            self.px(r.gpu_ms),
+            self.py(r.report.texel.p99)
+        )
+    }
+
+    /// The document's start: title, axes, ticks, grid and axis labels.
+    fn axes(&self, scene: &str) -> String {
+        let (w, h, l, r, t, b) = (self.w, self.h, self.l, self.r, self.t, self.b);
+        let mut s = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{}\" y=\"22\" font-size=\"15\">{scene}: GPU time vs p99 hit error</text>\n",
+            l
+        );
         s.push_str(&format!(
+            "<line x1=\"{l}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/><line x1=\"{l}\" y1=\"{t}\" x2=\"{l}\" y2=\"{}\" stroke=\"black\"/>\n",
+            h - b, w - r, h - b, h - b
+        ));
+        for k in 0..=4 {
+            let x = self.xmax * k as f64 / 4.0;
+            s.push_str(&format!(
+                "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.1}</text>\n",
+                self.px(x),
+                h - b + 16.0
+            ));
+        }
+        let mut e = self.ymin;
+        while e <= self.ymax + 1e-9 {
+            let y = self.py(10f64.powf(e));
+            s.push_str(&format!(
+                "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text><line x1=\"{l}\" y1=\"{:.1}\" x2=\"{}\" y2=\"{:.1}\" stroke=\"#eeeeee\"/>\n",
+                l - 6.0,
+                y + 4.0,
+                10f64.powf(e),
+                y,
+                w - r,
+                y
+            ));
+            e += 1.0;
+        }
+        s.push_str(&format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">GPU time per frame (ms, median)</text>\n<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">p99 hit error (texels of mip 0)</text>\n",
+            (l + w - r) / 2.0,
+            h - 12.0,
+            (t + h - b) / 2.0
+        ));
+        s
+    }
+
+    /// Method `m`'s points `pts` (the `mi`-th method): line, dots with
+    /// their sample counts, and its legend entry.
+    fn series(&self, mi: usize, m: Method, pts: &[&Row]) -> String {
+        const COLOURS: [&str; 7] = [
+            "#444444", "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd", "#8c564b",
+        ];
+        let c = COLOURS[mi % COLOURS.len()];
+        let path: Vec<String> = pts.iter().map(|r| self.point(r)).collect();
+        let mut s = format!(
             "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\"/>\n",
             path.join(" ")
-        ));
-        for r in &pts {
+        );
+        for r in pts {
             s.push_str(&format!(
                 "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{c}\"><title>{} {}</title></circle>\n",
-                px(r.gpu_ms),
-                py(r.report.texel.p99),
+                self.px(r.gpu_ms),
+                self.py(r.report.texel.p99),
                 m.name(),
                 r.samples
             ));
         }
-        let ly = t + 16.0 * mi as f64 + 10.0;
+        let ly = self.t + 16.0 * mi as f64 + 10.0;
+        let x = self.w - self.r;
         s.push_str(&format!(
             "<rect x=\"{}\" y=\"{}\" width=\"10\" height=\"10\" fill=\"{c}\"/><text x=\"{}\" y=\"{}\">{}</text>\n",
-            w - r + 12.0,
+            x + 12.0,
             ly - 9.0,
-            w - r + 28.0,
+            x + 28.0,
             ly,
             m.name()
         ));
+        s
     }
-    let path: Vec<String> = front
-        .iter()
-        .map(|&i| rows[i])
-        .map(|r| format!("{:.1},{:.1}", px(r.gpu_ms), py(r.report.texel.p99)))
-        .collect();
-    s.push_str(&format!(
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-dasharray=\"4 3\"/>\n<text x=\"{}\" y=\"{}\">- - Pareto front</text>\n</svg>\n",
-        path.join(" "),
-        w - r + 12.0,
-        t + 16.0 * 8.0 + 10.0
-    ));
-    s
 }

@@ -29,6 +29,9 @@ use cobble::{PreparedScene, Renderer, TargetFormats, FRAMES_IN_FLIGHT};
 use super::panel::Params;
 use super::PresentArg;
 
+/// egui's renderer, on memory from its own `gpu-allocator`.
+type EguiRenderer = egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>;
+
 /// What a drawn frame reports: the GPU milliseconds of the scene and UI
 /// passes of the slot's previous frame, and the screenshot if asked.
 pub struct Drawn {
@@ -50,7 +53,7 @@ pub struct Shot {
 }
 
 pub struct ViewGpu {
-    egui: ManuallyDrop<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>>,
+    egui: ManuallyDrop<EguiRenderer>,
     egui_pool: vk::CommandPool,
     /// egui texture changes not yet applied (kept across frames that draw
     /// nothing, so a minimised window loses no upload).
@@ -210,23 +213,16 @@ impl ViewGpu {
     /// GPU milliseconds of the scene and UI passes of the frame last
     /// recorded in the slot the next frame will use (complete by then).
     fn timings(&self, slot: usize) -> (f32, f32, Option<f32>, Option<f32>) {
-        let scene = self.prepared.gpu_ms(slot).ok().flatten().unwrap_or(0.0) as f32;
-        let update = self
-            .prepared
-            .update_ms(slot)
-            .ok()
-            .flatten()
-            .map(|v| v as f32);
+        fn ms<E>(v: Result<Option<f64>, E>) -> Option<f32> {
+            v.ok().flatten().map(|v| v as f32)
+        }
+        let scene = ms(self.prepared.gpu_ms(slot)).unwrap_or(0.0);
+        let update = ms(self.prepared.update_ms(slot));
         let ui = self.ui_timers[slot]
             .as_ref()
             .and_then(|t| t.read_ns().ok())
             .map_or(0.0, |ts| ((ts[1] - ts[0]) / 1e6) as f32);
-        let shadow = self
-            .prepared
-            .shadow_ms(slot)
-            .ok()
-            .flatten()
-            .map(|v| v as f32);
+        let shadow = ms(self.prepared.shadow_ms(slot));
         (scene, ui, update, shadow)
     }
 
@@ -271,38 +267,12 @@ impl ViewGpu {
         };
         self.renderer
             .prepare_pipelines(&self.prepared, shading, self.formats())?;
-
-        // egui textures: change only with nothing in flight.
-        if !self.egui_pending.set.is_empty() || !self.egui_free.is_empty() {
-            self.device().wait_idle()?;
-            for id in std::mem::take(&mut self.egui_free) {
-                self.egui.free_texture(id)?;
-            }
-            let (egui, pool, pending) = (&mut self.egui, self.egui_pool, &self.egui_pending);
-            // SAFETY: egui's upload waits for its queue to idle before it
-            // returns, and its images are its own.
-            unsafe {
-                self.renderer.device().with_queue(|queue| {
-                    for (id, deltas) in &pending.set {
-                        for delta in deltas {
-                            egui.set_texture(queue, pool, *id, delta)?;
-                        }
-                    }
-                    Ok::<_, egui_ash_renderer::RendererError>(())
-                })??
-            };
-        }
+        self.apply_ui_textures()?;
         self.egui_free
             .extend(ui.textures_delta.free.iter().copied());
         let primitives = egui_ctx.tessellate(ui.shapes.clone(), ui.pixels_per_point);
 
-        let mut cmd = match self.cmds[slot].take() {
-            Some(mut c) => {
-                c.restart()?;
-                c
-            }
-            None => CommandBuffer::new(self.renderer.device(), &format!("view frame {slot}"))?,
-        };
+        let mut cmd = self.command_buffer(slot)?;
         let image = self.swapchain.image(&acquired);
         let targets = Targets {
             color: image,
@@ -316,40 +286,17 @@ impl ViewGpu {
         };
         self.renderer
             .record(&mut cmd, &mut self.prepared, &input, &targets)?;
-        if let Some(t) = &self.ui_timers[slot] {
-            cmd.reset_queries(t);
-            cmd.timestamp(t, 0);
-        }
-        cmd.begin_label("ui");
-        cmd.begin_rendering(&[ColorTarget { image, clear: None }], None);
-        let extent = vk::Extent2D {
-            width: image.width(),
-            height: image.height(),
-        };
-        // SAFETY: egui draws inside the rendering begun above and leaves
-        // the image in its colour-attachment layout, as tracked.
-        unsafe {
-            self.egui
-                .cmd_draw(cmd.raw(), extent, ui.pixels_per_point, &primitives)?
-        };
-        cmd.end_rendering();
-        cmd.end_label();
-        if let Some(t) = &self.ui_timers[slot] {
-            cmd.timestamp(t, 1);
-        }
+        let timer = self.ui_timers[slot].as_ref();
+        record_ui(
+            &mut self.egui,
+            timer,
+            &mut cmd,
+            image,
+            ui.pixels_per_point,
+            &primitives,
+        )?;
         let readback = if screenshot {
-            let (w, h) = (image.width(), image.height());
-            let buffer = Buffer::new(
-                self.renderer.device(),
-                "screenshot",
-                w as u64 * h as u64 * 4,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                Memory::Readback,
-            )?;
-            cmd.barrier(image, Access::TransferRead);
-            cmd.copy_image_to_buffer(image, &buffer);
-            cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
-            Some((buffer, w, h, image.format()))
+            Some(Readback::record(&mut cmd, self.renderer.device(), image)?)
         } else {
             None
         };
@@ -360,21 +307,9 @@ impl ViewGpu {
         self.cmds[slot] = Some(cmd);
         self.frame += 1;
         let shot = match readback {
-            Some((buffer, w, h, format)) => {
+            Some(r) => {
                 self.device().wait_idle()?;
-                let mut rgba8 = buffer.read()?.to_vec();
-                match format {
-                    vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM => {
-                        rgba8.chunks_exact_mut(4).for_each(|p| p.swap(0, 2))
-                    }
-                    vk::Format::R8G8B8A8_SRGB | vk::Format::R8G8B8A8_UNORM => {}
-                    f => bail!("screenshot of a {f:?} swapchain is not supported"),
-                }
-                Some(Shot {
-                    width: w,
-                    height: h,
-                    rgba8,
-                })
+                Some(r.shot()?)
             }
             None => None,
         };
@@ -387,9 +322,124 @@ impl ViewGpu {
         }))
     }
 
+    /// Applies the pending egui texture changes and frees, with the device
+    /// idle (nothing in flight samples them).
+    fn apply_ui_textures(&mut self) -> anyhow::Result<()> {
+        if self.egui_pending.set.is_empty() && self.egui_free.is_empty() {
+            return Ok(());
+        }
+        self.device().wait_idle()?;
+        for id in std::mem::take(&mut self.egui_free) {
+            self.egui.free_texture(id)?;
+        }
+        let (egui, pool, pending) = (&mut self.egui, self.egui_pool, &self.egui_pending);
+        // SAFETY: egui's upload waits for its queue to idle before it
+        // returns, and its images are its own.
+        unsafe {
+            self.renderer.device().with_queue(|queue| {
+                for (id, deltas) in &pending.set {
+                    for delta in deltas {
+                        egui.set_texture(queue, pool, *id, delta)?;
+                    }
+                }
+                Ok::<_, egui_ash_renderer::RendererError>(())
+            })??
+        };
+        Ok(())
+    }
+
+    /// The slot's command buffer, restarted (its previous frame completed).
+    fn command_buffer(&mut self, slot: usize) -> anyhow::Result<CommandBuffer> {
+        Ok(match self.cmds[slot].take() {
+            Some(mut c) => {
+                c.restart()?;
+                c
+            }
+            None => CommandBuffer::new(self.renderer.device(), &format!("view frame {slot}"))?,
+        })
+    }
+
     /// Waits for the GPU (before dropping, or before replacing the scene).
     pub fn idle(&self) -> anyhow::Result<()> {
         Ok(self.device().wait_idle()?)
+    }
+}
+
+/// Records the UI pass over `image`, timed by `timer` when there is one.
+fn record_ui(
+    egui: &mut EguiRenderer,
+    timer: Option<&TimestampPool>,
+    cmd: &mut CommandBuffer,
+    image: &Image,
+    pixels_per_point: f32,
+    primitives: &[egui::ClippedPrimitive],
+) -> anyhow::Result<()> {
+    if let Some(t) = timer {
+        cmd.reset_queries(t);
+        cmd.timestamp(t, 0);
+    }
+    cmd.begin_label("ui");
+    cmd.begin_rendering(&[ColorTarget { image, clear: None }], None);
+    let extent = vk::Extent2D {
+        width: image.width(),
+        height: image.height(),
+    };
+    // SAFETY: egui draws inside the rendering begun above and leaves
+    // the image in its colour-attachment layout, as tracked.
+    unsafe { egui.cmd_draw(cmd.raw(), extent, pixels_per_point, primitives)? };
+    cmd.end_rendering();
+    cmd.end_label();
+    if let Some(t) = timer {
+        cmd.timestamp(t, 1);
+    }
+    Ok(())
+}
+
+/// A screenshot's copy of the swapchain image, read once the frame is done.
+struct Readback {
+    buffer: Buffer,
+    width: u32,
+    height: u32,
+    format: vk::Format,
+}
+
+impl Readback {
+    /// Records the copy of `image` into a new host-readable buffer.
+    fn record(cmd: &mut CommandBuffer, device: &Device, image: &Image) -> anyhow::Result<Self> {
+        let (w, h) = (image.width(), image.height());
+        let buffer = Buffer::new(
+            device,
+            "screenshot",
+            w as u64 * h as u64 * 4,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            Memory::Readback,
+        )?;
+        cmd.barrier(image, Access::TransferRead);
+        cmd.copy_image_to_buffer(image, &buffer);
+        cmd.memory_barrier(Access::TransferWrite, Access::HostRead);
+        Ok(Readback {
+            buffer,
+            width: w,
+            height: h,
+            format: image.format(),
+        })
+    }
+
+    /// The pixels as RGBA8 (the device must be idle).
+    fn shot(self) -> anyhow::Result<Shot> {
+        let mut rgba8 = self.buffer.read()?.to_vec();
+        match self.format {
+            vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM => {
+                rgba8.chunks_exact_mut(4).for_each(|p| p.swap(0, 2))
+            }
+            vk::Format::R8G8B8A8_SRGB | vk::Format::R8G8B8A8_UNORM => {}
+            f => bail!("screenshot of a {f:?} swapchain is not supported"),
+        }
+        Ok(Shot {
+            width: self.width,
+            height: self.height,
+            rgba8,
+        })
     }
 }
 
