@@ -123,7 +123,7 @@ pub(crate) fn prepare(
 ) -> Result<(DynamicGpu, SubmitIndex)> {
     let features = device.format_features(HEIGHT_FORMAT);
     if !features.contains(NEEDED) {
-        return Err(RenderError::Scene(format!(
+        return Err(RenderError::Unsupported(format!(
             "material `{}`: the device cannot store, filter and blit {HEIGHT_FORMAT:?} \
              images (features {features:?}), which a dynamic height field needs",
             material.name

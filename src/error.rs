@@ -46,6 +46,10 @@ pub enum RenderError {
     /// lack (e.g. an object naming a missing material).
     #[error("scene: {0}")]
     Scene(String),
+    /// The device lacks what a valid scene needs (e.g. storage, filtering
+    /// and blits of the format a dynamic height field uses).
+    #[error("unsupported: {0}")]
+    Unsupported(String),
     /// A draw needs a pipeline that was not created beforehand; the text
     /// names the pipeline key.
     #[error("no pipeline prepared for {0}; call Renderer::prepare_pipelines first")]
@@ -68,6 +72,40 @@ pub enum RenderError {
         /// The allowed range and the value given.
         message: String,
     },
+}
+
+impl RenderError {
+    /// Whose problem this is: a wrapped device-layer error's own kind; bad
+    /// material parameters and render options are the caller's input; a
+    /// limit of the device is unsupported; an inconsistent scene (one the
+    /// loader would have refused), an unprepared pipeline and unusable
+    /// render targets are the calling code's bug.
+    pub fn kind(&self) -> cobble_vk::ErrorKind {
+        use cobble_vk::ErrorKind;
+        match self {
+            RenderError::Vulkan(e) => e.kind(),
+            RenderError::Texture { error, .. } => error.kind(),
+            RenderError::Material { .. } | RenderError::Option { .. } => ErrorKind::Input,
+            RenderError::Limit { .. } | RenderError::Unsupported(_) => ErrorKind::Unsupported,
+            RenderError::SceneInput(e) => scene_kind(e.kind()),
+            RenderError::Scene(_) | RenderError::NotPrepared(_) | RenderError::Targets(_) => {
+                ErrorKind::Internal
+            }
+        }
+    }
+}
+
+/// The device layer's [`cobble_vk::ErrorKind`] of a scene error's kind
+/// (the two crates share the four kinds; neither depends on the other).
+pub fn scene_kind(kind: cobble_scene::ErrorKind) -> cobble_vk::ErrorKind {
+    use cobble_scene::ErrorKind as S;
+    use cobble_vk::ErrorKind as K;
+    match kind {
+        S::Input => K::Input,
+        S::Unsupported => K::Unsupported,
+        S::Device => K::Device,
+        S::Internal => K::Internal,
+    }
 }
 
 /// Result alias for the renderer.
