@@ -1,10 +1,61 @@
 //! The renderer's structure, validation on: one `record` path for every
 //! target (the offscreen path and a caller's own command buffer and
 //! attachments give the same pixels), frames in flight on separate slots,
-//! no device allocation and no pipeline creation in steady state, depth
-//! read back only on request, textures shared by source.
+//! no device allocation, no heap allocation in `record` and no pipeline
+//! creation in steady state, depth read back only on request, textures
+//! shared by source.
 
 mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts the heap allocations of the current thread while it is asked to
+/// (tests run as threads: each counts only its own).
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note_allocation() {
+    if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; the
+// counting touches only const-initialised thread locals (no allocation).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note_allocation();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Heap allocations this thread makes in `f`.
+fn heap_allocations<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    let out = f();
+    COUNTING.with(|c| c.set(false));
+    (out, ALLOCATIONS.with(|n| n.get()))
+}
 
 use cobble::offscreen::DEPTH_FORMAT;
 use cobble::renderer::{FrameInput, Targets, View};
@@ -82,6 +133,79 @@ fn steady_state_allocates_nothing() {
         "pipelines created while drawing"
     );
     drop((p, r));
+    common::assert_clean(&d);
+}
+
+/// `record` of a steady frame allocates nothing on the heap: the plan's
+/// vectors are the slot's and keep their capacity, labels are made at
+/// prepare, and command recording (barriers, attachments, descriptors)
+/// uses the stack. Checked on the default scene (shadow maps, a point
+/// light, AOV targets) and on a dynamic height field (its update recorded
+/// every frame), with the view moving so every frame is planned anew.
+#[test]
+fn steady_record_allocates_nothing_on_the_heap() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let dynamic = cobble::scene::load_scene(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/puddle-ripples.toml"),
+    )
+    .unwrap();
+    for scene in [Scene::sidewalk(), dynamic] {
+        let opts = RenderOptions {
+            aov: true,
+            ..opts()
+        };
+        let mut p = r.prepare(&scene, &opts).unwrap();
+        let color = attachment(&d, "colour", vk::Format::R8G8B8A8_SRGB);
+        let depth = attachment(&d, "depth", DEPTH_FORMAT);
+        let aovs: Vec<Image> = (0..cobble::interface::AOV_TARGETS)
+            .map(|i| attachment(&d, &format!("aov {i}"), cobble::interface::AOV_FORMAT))
+            .collect();
+        let aov_refs: Vec<&Image> = aovs.iter().collect();
+        let targets = Targets {
+            color: &color,
+            depth: Some(&depth),
+            aov: &aov_refs,
+        };
+        let shading = opts.shading();
+        r.prepare_pipelines(&p, &shading, targets.formats())
+            .unwrap();
+        let mut cmds: Vec<CommandBuffer> = (0..cobble::FRAMES_IN_FLIGHT)
+            .map(|s| CommandBuffer::new(&d, &format!("frame slot {s}")).unwrap())
+            .collect();
+        let mut counts = Vec::new();
+        for frame in 0..8usize {
+            let slot = frame % cobble::FRAMES_IN_FLIGHT;
+            let mut view = View::at(&scene, frame as f32 * 0.1);
+            view.camera.position.x += frame as f32 * 0.05;
+            let input = FrameInput {
+                slot,
+                view: &view,
+                shading: &shading,
+            };
+            let cmd = &mut cmds[slot];
+            if frame >= cobble::FRAMES_IN_FLIGHT {
+                cmd.restart().unwrap();
+            }
+            let (result, n) = heap_allocations(|| r.record(cmd, &mut p, &input, &targets));
+            result.unwrap();
+            d.wait(cmd.submit(&[]).unwrap()).unwrap();
+            counts.push(n);
+        }
+        // The first frame of each slot grows its plan; none after.
+        assert!(
+            counts[cobble::FRAMES_IN_FLIGHT..].iter().all(|n| *n == 0),
+            "heap allocations per recorded frame: {counts:?}"
+        );
+        if scene.materials.iter().any(|m| m.dynamic.is_some()) {
+            assert!(
+                p.dynamic_writes() >= 8,
+                "the dynamic field was updated every frame"
+            );
+        }
+        drop((cmds, p));
+    }
+    drop(r);
     common::assert_clean(&d);
 }
 

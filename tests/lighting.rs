@@ -612,22 +612,34 @@ fn light_layout_is_checked() {
 }
 
 /// Shadow-map tiles that make an atlas larger than the device's
-/// `maxImageDimension2D` are refused with an error naming `shadows.size`,
-/// whatever the device's limit.
+/// `maxImageDimension2D` are refused with an error naming `shadows.size`:
+/// four mapped suns × 4 cascades of the largest valid tile (8192²) make a
+/// 4 × 4 grid 32768 texels wide, beyond lavapipe's 16384 (a device that
+/// holds it must prepare the scene instead).
 #[test]
 fn oversized_atlas_names_the_field() {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let max = d.adapter().max_image_dimension_2d;
-    let mut scene = plane_with(vec![sun(Vec3::Y), sun(Vec3::new(0.3, 1.0, 0.2))]);
-    // Two lights × 2 cascades: a 2 × 2 grid of tiles wider than the limit.
-    scene.shadows.cascades = 2;
-    scene.shadows.size = Some(max / 2 + 1);
-    let err = r.prepare(&scene, &hdr(32)).err().expect("refused");
-    assert!(
-        matches!(&err, cobble::RenderError::Limit { field, .. } if field == "shadows.size"),
-        "{err}"
-    );
+    let dirs = [
+        Vec3::Y,
+        Vec3::new(0.3, 1.0, 0.2),
+        Vec3::new(-0.3, 1.0, 0.2),
+        Vec3::new(0.0, 1.0, -0.4),
+    ];
+    let mut scene = plane_with(dirs.iter().map(|d| sun(*d)).collect());
+    scene.shadows.cascades = 4;
+    scene.shadows.size = Some(8192);
+    let result = r.prepare(&scene, &hdr(32));
+    if 4 * 8192 > max {
+        let err = result.err().expect("refused");
+        assert!(
+            matches!(&err, cobble::RenderError::Limit { field, .. } if field == "shadows.size"),
+            "{err}"
+        );
+    } else {
+        assert!(result.is_ok(), "the device holds a {0}×{0} atlas", 4 * 8192);
+    }
     common::assert_clean(&d);
 }
 

@@ -15,7 +15,6 @@
 //! Invariant: every command is recorded through this type (no other crate
 //! calls `vkCmd*`), and every region is labelled for debuggers.
 
-use std::ffi::CString;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
@@ -27,7 +26,7 @@ use crate::device::{Device, DeviceShared, Garbage, SubmitIndex};
 use crate::error::{CallExt, Result, VkError};
 use crate::pipeline::Pipeline;
 use crate::query::TimestampPool;
-use crate::resource::{Buffer, Image};
+use crate::resource::{Buffer, Image, MAX_LEVELS};
 use crate::sync::Semaphore;
 use crate::types::BindingKind;
 
@@ -212,11 +211,23 @@ impl CommandBuffer {
     /// Opens a named region (a debug utils label; nothing when the
     /// instance has no debug utils).
     pub fn begin_label(&mut self, name: &str) {
-        let Ok(name) = CString::new(name) else { return };
         let Some(utils) = &self.shared.debug_utils else {
             return;
         };
-        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // On the stack (a frame's labels allocate nothing): the name cut
+        // at its first nul or at LABEL_BYTES - 1 bytes, nul-terminated.
+        let mut buf = [0u8; LABEL_BYTES];
+        let bytes = name.as_bytes();
+        let n = bytes
+            .iter()
+            .position(|b| *b == 0)
+            .unwrap_or(bytes.len())
+            .min(LABEL_BYTES - 1);
+        buf[..n].copy_from_slice(&bytes[..n]);
+        let Ok(name) = std::ffi::CStr::from_bytes_until_nul(&buf) else {
+            return;
+        };
+        let label = vk::DebugUtilsLabelEXT::default().label_name(name);
         // SAFETY: recording state.
         unsafe { utils.cmd_begin_debug_utils_label(self.raw, &label) };
     }
@@ -260,10 +271,10 @@ impl CommandBuffer {
         let base = base.min(image.mips());
         let count = count.min(image.mips() - base);
         let (dst_stage, dst_access, new_layout) = info(to);
-        let barriers: Vec<_> = image
-            .transition(base, count, to)
-            .into_iter()
-            .map(|run| {
+        let runs = image.transition(base, count, to);
+        let mut barriers = [vk::ImageMemoryBarrier2::default(); MAX_LEVELS];
+        for (b, run) in barriers.iter_mut().zip(runs.iter()) {
+            *b = {
                 let (src_stage, src_access, old_layout) = info(run.from);
                 vk::ImageMemoryBarrier2::default()
                     .src_stage_mask(src_stage)
@@ -282,12 +293,12 @@ impl CommandBuffer {
                             .level_count(run.count)
                             .layer_count(1),
                     )
-            })
-            .collect();
-        if barriers.is_empty() {
+            };
+        }
+        if runs.is_empty() {
             return;
         }
-        let dep = vk::DependencyInfo::default().image_memory_barriers(&barriers);
+        let dep = vk::DependencyInfo::default().image_memory_barriers(&barriers[..runs.len()]);
         // SAFETY: recording state; the image is live and each run's old
         // layout is its tracked state (module invariant of `resource`).
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
@@ -324,16 +335,21 @@ impl CommandBuffer {
             .map(|c| (c.image.width(), c.image.height()))
             .or(depth.map(|(d, _)| (d.width(), d.height())))
             .unwrap_or((1, 1));
-        let atts: Vec<_> = colors
-            .iter()
-            .map(|c| {
-                let clear = c.clear.map(|float32| vk::ClearValue {
-                    color: vk::ClearColorValue { float32 },
-                });
-                let allowed = [Access::ColorAttachment, Access::General];
-                attachment(c.image, &allowed, "colour attachment", clear)
-            })
-            .collect();
+        debug_assert!(
+            colors.len() <= MAX_COLOR_TARGETS,
+            "{} colour targets",
+            colors.len()
+        );
+        let colors = &colors[..colors.len().min(MAX_COLOR_TARGETS)];
+        let mut atts = [vk::RenderingAttachmentInfo::default(); MAX_COLOR_TARGETS];
+        for (a, c) in atts.iter_mut().zip(colors) {
+            let clear = c.clear.map(|float32| vk::ClearValue {
+                color: vk::ClearColorValue { float32 },
+            });
+            let allowed = [Access::ColorAttachment, Access::General];
+            *a = attachment(c.image, &allowed, "colour attachment", clear);
+        }
+        let atts = &atts[..colors.len()];
         let depth_att = depth.map(|(img, clear)| {
             let clear = clear.map(|depth| vk::ClearValue {
                 depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
@@ -351,7 +367,7 @@ impl CommandBuffer {
         let mut ri = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
-            .color_attachments(&atts);
+            .color_attachments(atts);
         if let Some(d) = depth_att.as_ref() {
             ri = ri.depth_attachment(d);
         }
@@ -419,43 +435,43 @@ impl CommandBuffer {
     pub fn push_descriptors(&mut self, p: &Pipeline, descriptors: &[Descriptor]) {
         // One image and one buffer info per descriptor, so write `i` points
         // at entry `i` of whichever it uses.
-        let images: Vec<_> = descriptors
-            .iter()
-            .map(|d| {
-                let (view, sampler) = match d {
-                    Descriptor::Sampled { view, sampler, .. } => (*view, *sampler),
-                    Descriptor::Storage { view, .. } => (*view, vk::Sampler::null()),
-                    Descriptor::Uniform { .. } => (vk::ImageView::null(), vk::Sampler::null()),
-                };
-                vk::DescriptorImageInfo::default()
-                    .image_view(view)
-                    .sampler(sampler)
-                    .image_layout(descriptor_layout(d.kind()))
-            })
-            .collect();
-        let buffers: Vec<_> = descriptors
-            .iter()
-            .map(|d| match d {
-                Descriptor::Uniform { buffer, .. } => vk::DescriptorBufferInfo::default()
-                    .buffer(buffer.raw())
+        // On the stack (binding a draw allocates nothing).
+        debug_assert!(
+            descriptors.len() <= MAX_DESCRIPTORS,
+            "{} descriptors",
+            descriptors.len()
+        );
+        let descriptors = &descriptors[..descriptors.len().min(MAX_DESCRIPTORS)];
+        let mut images = [vk::DescriptorImageInfo::default(); MAX_DESCRIPTORS];
+        let mut buffers = [vk::DescriptorBufferInfo::default(); MAX_DESCRIPTORS];
+        for ((d, image), buffer) in descriptors.iter().zip(&mut images).zip(&mut buffers) {
+            let (view, sampler) = match d {
+                Descriptor::Sampled { view, sampler, .. } => (*view, *sampler),
+                Descriptor::Storage { view, .. } => (*view, vk::Sampler::null()),
+                Descriptor::Uniform { .. } => (vk::ImageView::null(), vk::Sampler::null()),
+            };
+            *image = vk::DescriptorImageInfo::default()
+                .image_view(view)
+                .sampler(sampler)
+                .image_layout(descriptor_layout(d.kind()));
+            if let Descriptor::Uniform { buffer: b, .. } = d {
+                *buffer = vk::DescriptorBufferInfo::default()
+                    .buffer(b.raw())
                     .offset(0)
-                    .range(vk::WHOLE_SIZE),
-                _ => vk::DescriptorBufferInfo::default(),
-            })
-            .collect();
-        let writes: Vec<_> = descriptors
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                let w = vk::WriteDescriptorSet::default()
-                    .dst_binding(d.binding())
-                    .descriptor_type(descriptor_type(d.kind()));
-                match d {
-                    Descriptor::Uniform { .. } => w.buffer_info(std::slice::from_ref(&buffers[i])),
-                    _ => w.image_info(std::slice::from_ref(&images[i])),
-                }
-            })
-            .collect();
+                    .range(vk::WHOLE_SIZE);
+            }
+        }
+        let mut writes = [vk::WriteDescriptorSet::default(); MAX_DESCRIPTORS];
+        for (i, (w, d)) in writes.iter_mut().zip(descriptors).enumerate() {
+            let base = vk::WriteDescriptorSet::default()
+                .dst_binding(d.binding())
+                .descriptor_type(descriptor_type(d.kind()));
+            *w = match d {
+                Descriptor::Uniform { .. } => base.buffer_info(std::slice::from_ref(&buffers[i])),
+                _ => base.image_info(std::slice::from_ref(&images[i])),
+            };
+        }
+        let writes = &writes[..descriptors.len()];
         // SAFETY: layout has the push-descriptor flag; resources are live.
         unsafe {
             self.shared.push_descriptor.cmd_push_descriptor_set(
@@ -463,7 +479,7 @@ impl CommandBuffer {
                 p.bind_point(),
                 p.layout(),
                 0,
-                &writes,
+                writes,
             )
         };
     }
@@ -757,6 +773,13 @@ pub(crate) fn submit_batch(
 }
 
 /// States a transfer may read an image level in.
+/// Bytes of a debug label's name, nul included (longer names are cut).
+const LABEL_BYTES: usize = 256;
+/// Colour attachments one rendering may have.
+pub const MAX_COLOR_TARGETS: usize = 8;
+/// Descriptors one push may carry.
+pub const MAX_DESCRIPTORS: usize = 16;
+
 const TRANSFER_SRC: &[Access] = &[Access::TransferRead, Access::General];
 /// States a transfer may write an image level in.
 const TRANSFER_DST: &[Access] = &[Access::TransferWrite, Access::General];

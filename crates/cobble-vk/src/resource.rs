@@ -223,6 +223,52 @@ pub(crate) struct LevelRun {
     pub(crate) count: u32,
 }
 
+/// Most mip levels an image can have (a 2D image of u32 sides).
+pub(crate) const MAX_LEVELS: usize = 32;
+
+/// The runs of one transition, on the stack (recording a barrier
+/// allocates nothing); at most one run per level.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LevelRuns {
+    runs: [LevelRun; MAX_LEVELS],
+    len: usize,
+}
+
+impl Default for LevelRuns {
+    fn default() -> Self {
+        let empty = LevelRun {
+            from: Access::Undefined,
+            base: 0,
+            count: 0,
+        };
+        LevelRuns {
+            runs: [empty; MAX_LEVELS],
+            len: 0,
+        }
+    }
+}
+
+impl LevelRuns {
+    fn push(&mut self, run: LevelRun) {
+        // An image has at most MAX_LEVELS levels, so there is room.
+        if self.len < MAX_LEVELS {
+            self.runs[self.len] = run;
+            self.len += 1;
+        }
+    }
+
+    fn last_mut(&mut self) -> Option<&mut LevelRun> {
+        self.runs[..self.len].last_mut()
+    }
+}
+
+impl std::ops::Deref for LevelRuns {
+    type Target = [LevelRun];
+    fn deref(&self) -> &[LevelRun] {
+        &self.runs[..self.len]
+    }
+}
+
 fn create_view(
     shared: &DeviceShared,
     image: vk::Image,
@@ -405,10 +451,10 @@ impl Image {
     /// it leaves. A level needs none when it is already in `to` and `to`
     /// does not write (a read after the same read, in the same layout);
     /// a repeated write state still needs one (write after write).
-    pub(crate) fn transition(&self, base: u32, count: u32, to: Access) -> Vec<LevelRun> {
+    pub(crate) fn transition(&self, base: u32, count: u32, to: Access) -> LevelRuns {
         let mut state = self.lock_state();
         let levels = &mut state[base as usize..(base + count) as usize];
-        let mut runs: Vec<LevelRun> = Vec::new();
+        let mut runs = LevelRuns::default();
         for (level, from) in (base..).zip(levels.iter_mut()) {
             if *from != to || writes(to) {
                 match runs.last_mut() {
@@ -577,28 +623,28 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            image.transition(0, 6, TransferWrite),
+            *image.transition(0, 6, TransferWrite),
             [run(Undefined, 0, 6)]
         );
         // Write after the same write: every level, one run.
         assert_eq!(
-            image.transition(2, 2, TransferWrite),
+            *image.transition(2, 2, TransferWrite),
             [run(TransferWrite, 2, 2)]
         );
         assert_eq!(
-            image.transition(1, 2, FragmentSampled),
+            *image.transition(1, 2, FragmentSampled),
             [run(TransferWrite, 1, 2)]
         );
         // Levels 1 and 2 are already FragmentSampled: they split the rest.
         assert_eq!(
-            image.transition(0, 6, FragmentSampled),
+            *image.transition(0, 6, FragmentSampled),
             [run(TransferWrite, 0, 1), run(TransferWrite, 3, 3)]
         );
-        assert_eq!(image.transition(0, 6, FragmentSampled), []);
+        assert_eq!(*image.transition(0, 6, FragmentSampled), []);
         image.assume_state(ComputeRead);
-        assert_eq!(image.transition(4, 2, General), [run(ComputeRead, 4, 2)]);
+        assert_eq!(*image.transition(4, 2, General), [run(ComputeRead, 4, 2)]);
         assert_eq!(
-            image.transition(0, 6, TransferRead),
+            *image.transition(0, 6, TransferRead),
             [run(ComputeRead, 0, 4), run(General, 4, 2)]
         );
         assert_eq!(device.log().counts(), (0, 0), "{}", device.log().report());
