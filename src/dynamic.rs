@@ -1,6 +1,6 @@
 //! Dynamic height fields on the GPU (docs/dynamic.md): a material with a
 //! `dynamic` table gets a storage-capable height texture that
-//! [`crate::Renderer::record`] rewrites every frame, before the scene pass
+//! [`crate::Recorder::record`] rewrites every frame, before the scene pass
 //! and outside rendering, with no CPU round trip:
 //!
 //! 1. `glsl/dynamic.comp` writes mip 0 of the height for the frame's time:

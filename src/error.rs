@@ -87,24 +87,11 @@ impl RenderError {
             RenderError::Texture { error, .. } => error.kind(),
             RenderError::Material { .. } | RenderError::Option { .. } => ErrorKind::Input,
             RenderError::Limit { .. } | RenderError::Unsupported(_) => ErrorKind::Unsupported,
-            RenderError::SceneInput(e) => scene_kind(e.kind()),
+            RenderError::SceneInput(e) => e.kind(),
             RenderError::Scene(_) | RenderError::NotPrepared(_) | RenderError::Targets(_) => {
                 ErrorKind::Internal
             }
         }
-    }
-}
-
-/// The device layer's [`cobble_vk::ErrorKind`] of a scene error's kind
-/// (the two crates share the four kinds; neither depends on the other).
-pub fn scene_kind(kind: cobble_scene::ErrorKind) -> cobble_vk::ErrorKind {
-    use cobble_scene::ErrorKind as S;
-    use cobble_vk::ErrorKind as K;
-    match kind {
-        S::Input => K::Input,
-        S::Unsupported => K::Unsupported,
-        S::Device => K::Device,
-        S::Internal => K::Internal,
     }
 }
 

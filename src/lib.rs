@@ -25,7 +25,7 @@ pub mod lights;
 pub mod offscreen;
 pub mod options;
 pub mod pipelines;
-pub mod plan;
+mod plan;
 pub mod prepared;
 pub mod renderer;
 pub mod shaders;

@@ -280,7 +280,7 @@ impl Default for RenderOptions {
 }
 
 impl RenderOptions {
-    /// The shading part of the options (what [`crate::Renderer::record`]
+    /// The shading part of the options (what [`crate::Recorder::record`]
     /// needs besides the view and targets).
     pub fn shading(&self) -> Shading {
         Shading {

@@ -271,6 +271,14 @@ fn uniforms(
     }
 }
 
+/// The mip level where a material's LOD band ends under `shading`'s
+/// quality (the shader's `lod_threshold + lod_band`): a chunk proved at or
+/// beyond it is drawn flat (bump) by the draw-level LOD.
+fn band_end(p: &MaterialParams, shading: &Shading) -> f32 {
+    let (_, qoff) = shading.quality.scaling();
+    p.lod_threshold + qoff + p.lod_band
+}
+
 /// Fills `block` with the frame's lights and camera and `tiles` with the
 /// shadow-map tiles' views.
 fn plan_lights(
@@ -331,7 +339,7 @@ pub(crate) fn plan_frame(
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
         // computes what the method computes there (docs/material.md).
-        let band_end = u.lod_threshold + u.lod_band;
+        let band_end = band_end(&m.params, shading);
         let first_chunk = plan.chunk_bump.len();
         for c in &o.chunks {
             let bump = lod_on && {
@@ -363,11 +371,9 @@ pub(crate) fn plan_frame(
 /// what the ray cast writes there.
 fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
     plan.caster_flat.clear();
-    let (_, qoff) = shading.quality.scaling();
     for tv in &plan.tiles {
         for o in &scene.objects {
-            let p = &scene.materials[o.material].params;
-            let band_end = p.lod_threshold + qoff + p.lod_band;
+            let band_end = band_end(&scene.materials[o.material].params, shading);
             for c in &o.chunks {
                 plan.caster_flat.push(
                     !tv.perspective && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end,

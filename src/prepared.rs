@@ -1,12 +1,12 @@
 //! A scene uploaded to the GPU: meshes, materials with their (shared)
 //! textures, the shadow atlas, the CPU layout frames are planned from
-//! ([`crate::plan::SceneLayout`]) and the per-frame state of each frame in
+//! (`plan::SceneLayout`) and the per-frame state of each frame in
 //! flight.
 //!
 //! Invariants:
 //! - Everything a frame needs is created here, once: per frame slot, one
 //!   uniform buffer per object, the lights buffer, timestamp pools and the
-//!   slot's reused [`FramePlan`]. Recording a frame writes into the slot's
+//!   slot's reused `FramePlan`. Recording a frame writes into the slot's
 //!   buffers and allocates nothing once the plan has grown.
 //! - A slot's buffers are written only when the GPU is done with that
 //!   slot's previous frame: the offscreen path waits for it; a caller
@@ -277,7 +277,7 @@ impl PreparedScene {
     /// Replaces material `material`'s parameters (live editing). They are
     /// validated as at load time. A change of a feature parameter (shadows,
     /// pixel depth, conventions, discard) selects other pipelines: call
-    /// [`crate::Renderer::prepare_pipelines`] before the next record.
+    /// [`crate::Recorder::prepare_pipelines`] before the next record.
     pub fn set_params(&mut self, material: usize, params: MaterialParams) -> Result<()> {
         let (Some(m), Some(g)) = (
             self.layout.materials.get_mut(material),

@@ -6,7 +6,7 @@
 //!    per-frame state) and creates the pipelines it needs;
 //!    [`Recorder::prepare_pipelines`] adds others (another method, other
 //!    target formats).
-//! 2. [`Recorder::record`] plans the frame ([`crate::plan::plan_frame`]:
+//! 2. [`Recorder::record`] plans the frame (`plan::plan_frame`:
 //!    lights, tiles, uniforms, LOD classes; no Vulkan call) into the
 //!    slot's reused plan, writes the slot's uniform buffers from it and
 //!    records its passes into a caller's command buffer and attachments —

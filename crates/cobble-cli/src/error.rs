@@ -37,7 +37,7 @@ fn kind_of(e: &(dyn std::error::Error + 'static)) -> Option<ErrorKind> {
         Some(e.kind())
     } else {
         e.downcast_ref::<cobble::scene::SceneError>()
-            .map(|e| cobble::error::scene_kind(e.kind()))
+            .map(|e| e.kind())
     }
 }
 

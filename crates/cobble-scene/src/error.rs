@@ -75,22 +75,8 @@ pub enum SceneError {
     },
 }
 
-/// Whose fault an error is, for callers that act on it (an exit status,
-/// whether retrying with other input can help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ErrorKind {
-    /// A bad input file or parameter: missing, malformed or out of range.
-    /// The message names the file and the field at fault; fixing the
-    /// input fixes it.
-    Input,
-    /// Valid input that cobble does not support (a format feature it does
-    /// not read).
-    Unsupported,
-    /// The GPU or its driver failed or lacks something needed.
-    Device,
-    /// A bug in cobble: an invariant that should have held did not.
-    Internal,
-}
+/// Whose problem a [`SceneError`] is (shared by every cobble library).
+pub use cobble_error::ErrorKind;
 
 impl SceneError {
     /// The kind of this error. A referenced file's error is of the kind

@@ -8,28 +8,8 @@
 
 use ash::vk;
 
-/// What a [`crate::VkError`] (and the errors of crates built on this one)
-/// says about whose problem it is. Callers choose their response from it,
-/// e.g. the command line's exit status, instead of matching variants.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ErrorKind {
-    /// Bad input or parameter from the caller: a value (a scene, an option,
-    /// a size, an environment variable naming a device) that fails a
-    /// documented check. Fixed by changing the input.
-    Input,
-    /// A valid request the device, driver or environment cannot satisfy:
-    /// no loader, no driver, no suitable device, a missing feature, an
-    /// image larger than the device allows, no validation layer, a present
-    /// mode the surface lacks. Fixed by other hardware or installation.
-    Unsupported,
-    /// A Vulkan call failed at run time (device lost, out of memory, a
-    /// timeout): the request was valid and supported.
-    Device,
-    /// A bug: in cobble, or in the calling code's use of an API (a
-    /// precondition broken, such as recording into a buffer still in
-    /// flight), not in data the caller passed on from its user.
-    Internal,
-}
+/// Whose problem a [`crate::VkError`] is (shared by every cobble library).
+pub use cobble_error::ErrorKind;
 
 /// What a command did (or will do) with a resource.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
