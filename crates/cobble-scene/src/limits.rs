@@ -3,7 +3,10 @@
 //! frame in the renderer's `f32` arithmetic. One module applies them,
 //! `validate`, for every way a scene comes in (scene file, OBJ/MTL, glTF,
 //! [`Scene::validate`](crate::Scene::validate)); the loaders name the
-//! field (or file and line) of a value outside them.
+//! field (or file and line) of a value outside them, and either refuse it
+//! or, for the light and camera values glTF files also give, use the
+//! nearest value inside with a note (docs/inputs.md, "One rule per
+//! field").
 //!
 //! Invariant: every range here is finite and non-empty, and the products
 //! the renderer forms from in-range values (positions × scale, UV ×
@@ -15,31 +18,43 @@
 /// object's transform.
 pub const MAX_COORD: f32 = 1e6;
 
-/// Smallest camera `near` distance.
+/// Smallest camera `near` distance cobble uses (a smaller positive one
+/// is raised to it, with a note).
 pub const MIN_NEAR: f32 = 1e-4;
-/// Largest camera `far` distance.
+/// Largest camera `far` distance cobble uses (a larger one is lowered to
+/// it, with a note); a `near` distance must be below it.
 pub const MAX_FAR: f32 = 1e7;
-/// Largest `far / near` (depth-buffer precision).
+/// Largest `far / near` (depth-buffer precision; a larger far distance is
+/// lowered, with a note).
 pub const MAX_DEPTH_RATIO: f32 = 1e7;
 
-/// Vertical field of view, degrees (inclusive).
+/// Vertical field of view cobble uses, degrees (inclusive); one in
+/// (0°, 180°) outside it is brought to the nearer end, with a note.
 pub const FOV_DEG: [f32; 2] = [1.0, 179.0];
 
 /// UV tiling of an object (inclusive).
 pub const TILING: [f32; 2] = [1e-3, 1e4];
 
-/// Largest light colour component, light intensity and ambient level
-/// (all of them at least 0).
+/// Largest light colour component and light intensity cobble uses
+/// (larger ones are lowered to it, with a note), and largest ambient
+/// level (all of them at least 0).
 pub const MAX_RADIANCE: f32 = 1e3;
 
-/// |scale| per axis (inclusive).
+/// |scale| per axis: factors above `SCALE[1]` are refused; factors below
+/// `SCALE[0]` (0 included) are used as given, with a note (the object is
+/// flat on that axis, invisible at 0).
 pub const SCALE: [f32; 2] = [1e-6, 1e6];
 
 /// Most lights of a scene (scene file or glTF).
 pub const MAX_LIGHTS: usize = 16;
 
-/// Largest spot-light cone half-angle (`outer_angle`), degrees.
+/// Largest spot-light cone half-angle (`outer_angle`) cobble draws,
+/// degrees; a larger one up to [`SPOT_DOMAIN_DEG`] is lowered to it.
 pub const MAX_SPOT_DEG: f32 = 89.0;
+
+/// Largest spot-light cone half-angle a scene may give, degrees (a
+/// hemisphere; glTF's `outerConeAngle` is at most π/2).
+pub const SPOT_DOMAIN_DEG: f32 = 90.0;
 
 /// Largest scene `exposure` (it must be greater than 0).
 pub const MAX_EXPOSURE: f32 = 64.0;

@@ -1,18 +1,23 @@
 //! The TOML scene format (see docs/material.md, "Scene files", and
 //! docs/animation.md for the tracks, which `tracks.rs` parses). Parsing is
 //! strict: unknown keys, wrong types, vectors of the wrong length and
-//! values outside the ranges of [`crate::limits`] are errors that name the
-//! file, the field and (where the text has it) the line. The range rules
-//! are those of the `validate` module, shared with the glTF loader and
-//! [`Scene::validate`], so a field has one rule and one message. Relative paths
-//! resolve against the scene file's directory.
+//! values invalid in themselves or outside the ranges of
+//! [`crate::limits`] are errors that name the file, the field and (where
+//! the text has it) the line; a light or camera value a glTF file may
+//! also give that is only beyond cobble's limit is brought to it, with a
+//! note naming the field. The rules are those of the `validate` module,
+//! shared with the glTF loader and [`Scene::validate`], so a field has one
+//! rule and one message. Relative paths resolve against the scene file's
+//! directory.
 //!
 //! Invariants: a [`Scene`] returned here satisfies the ranges of
-//! [`crate::limits`] (so the renderer's `f32` arithmetic stays finite);
+//! [`crate::limits`] (so the renderer's `f32` arithmetic stays finite)
+//! and passes [`Scene::validate`];
 //! every error names the scene file and a field or line, and an error of a
 //! file a field refers to (image, mesh, material library) is wrapped in
 //! [`SceneError::Referenced`] naming that field.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -214,7 +219,8 @@ struct ObjectDef {
     /// axes ([`EULER`]); |component| ≤ [`MAX_COORD`].
     #[serde(default = "zero")]
     rotate: Vector<3>,
-    /// Per axis |s| in [`SCALE`]. Every vertex after translate, rotate and
+    /// Per axis |s| at most `SCALE[1]` (below `SCALE[0]`, 0 included:
+    /// used as given, a note). Every vertex after translate, rotate and
     /// scale must stay within ±[`MAX_COORD`].
     #[serde(default)]
     scale: Option<Scale>,
@@ -241,6 +247,9 @@ struct Ctx<'a> {
     path: &'a Path,
     dir: PathBuf,
     spans: Spans,
+    /// The notes of values used other than as written (see
+    /// [`Ctx::fit`]), in the order met.
+    notes: RefCell<Vec<String>>,
 }
 
 impl Ctx<'_> {
@@ -276,6 +285,24 @@ impl Ctx<'_> {
     /// A rule's verdict ([`crate::validate`]) on field `field`.
     fn rule<T>(&self, field: &str, verdict: validate::Rule<T>) -> Result<T, SceneError> {
         verdict.map_err(|m| self.field(field, m))
+    }
+
+    /// A fitting rule's verdict ([`crate::validate::Fit`]) on field
+    /// `field`: the value to use, with a note when it is not the value
+    /// written.
+    fn fit<T>(&self, field: &str, verdict: validate::Fit<T>) -> Result<T, SceneError> {
+        let (v, adjust) = verdict.map_err(|m| self.field(field, m))?;
+        if let Some(a) = adjust {
+            self.note(field, a.note());
+        }
+        Ok(v)
+    }
+
+    /// A note on field `field`.
+    fn note(&self, field: &str, message: impl std::fmt::Display) {
+        self.notes
+            .borrow_mut()
+            .push(format!("{}: `{field}`: {message}", self.path.display()));
     }
 
     /// A position, target, `up`, translation or rotation: within
@@ -353,6 +380,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         path,
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         spans: Spans::new(text),
+        notes: RefCell::new(Vec::new()),
     };
     let camera = camera(&ctx, &def.camera)?;
     let camera_path = match &def.camera.path {
@@ -403,6 +431,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     if objects.is_empty() {
         return Err(ctx.field("objects", "a scene needs at least one object"));
     }
+    notes.splice(0..0, ctx.notes.take());
     Ok(Scene {
         camera,
         lights,
@@ -473,8 +502,8 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
             ),
         ));
     }
-    let color = ctx.rule(&f("color"), validate::color(Vec3::from(l.color.0)))?;
-    let intensity = ctx.rule(&f("intensity"), validate::radiance(l.intensity))?;
+    let color = ctx.fit(&f("color"), validate::color(Vec3::from(l.color.0)))?;
+    let intensity = ctx.fit(&f("intensity"), validate::intensity(l.intensity))?;
     let missing = |key: &str, what: &str| {
         ctx.field(
             f(key),
@@ -506,7 +535,7 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
     let range = l
         .range
         .ok_or_else(|| missing("range", "the distance at which its light fades to zero"))?;
-    let range = ctx.rule(&f("range"), validate::light_range(range))?;
+    let range = ctx.fit(&f("range"), validate::light_range(range))?;
     let mut light = Light {
         shadows: l.shadows,
         ..Light::point(position, range, color, intensity)
@@ -520,10 +549,13 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         if axis.length() < 1e-6 {
             return Err(ctx.field(f("target"), "must differ from the light's position"));
         }
-        let outer = l.outer_angle.unwrap_or_else(default_outer_angle);
-        let outer = ctx.rule(&f("outer_angle"), validate::outer_angle(outer))?;
+        let given = l.outer_angle.unwrap_or_else(default_outer_angle);
+        let outer = ctx.fit(&f("outer_angle"), validate::outer_angle(given))?;
         let inner = l.inner_angle.unwrap_or_else(default_inner_angle);
-        let inner = ctx.rule(&f("inner_angle"), validate::inner_angle(inner, outer))?;
+        let inner = ctx.fit(
+            &f("inner_angle"),
+            validate::inner_angle(inner, given, outer),
+        )?;
         light = Light {
             kind,
             direction: axis.normalize().as_vec3(),
@@ -539,17 +571,17 @@ fn camera(ctx: &Ctx, c: &CameraDef) -> Result<Camera, SceneError> {
     let pos = ctx.coord("camera.position", c.position)?;
     let target = ctx.coord("camera.target", c.target)?;
     let up = ctx.coord("camera.up", c.up)?;
-    ctx.rule("camera.fov", validate::fov(c.fov))?;
-    ctx.rule("camera.near", validate::near(c.near))?;
-    ctx.rule("camera.far", validate::far(c.near, c.far))?;
+    let fov = ctx.fit("camera.fov", validate::fov(c.fov))?;
+    let near = ctx.fit("camera.near", validate::near(c.near))?;
+    let far = ctx.fit("camera.far", validate::far(c.near, near, c.far))?;
     validate::view(pos, target, up).map_err(|(k, m)| ctx.field(format!("camera.{k}"), m))?;
     Ok(Camera {
         position: pos,
         target,
         up,
-        fov_y_deg: c.fov,
-        near: c.near,
-        far: c.far,
+        fov_y_deg: fov,
+        near,
+        far,
     })
 }
 
@@ -1182,14 +1214,19 @@ fn material_params(
     Ok(params)
 }
 
-/// An object's `scale` as three factors, each |s| in [`SCALE`].
+/// An object's `scale` as three factors, each |s| at most `SCALE[1]`
+/// (smaller than `SCALE[0]`, 0 included: used as given, with a note).
 fn object_scale(ctx: &Ctx, field: &str, scale: Option<Scale>) -> Result<Vec3, SceneError> {
     let scale = match scale {
         None => Vec3::ONE,
         Some(Scale::Uniform(s)) => Vec3::splat(s),
         Some(Scale::Axes(a)) => Vec3::from(a),
     };
-    ctx.rule(field, validate::scale(scale))
+    let scale = ctx.rule(field, validate::scale(scale))?;
+    if let Some(n) = validate::scale_note(scale) {
+        ctx.note(field, n);
+    }
+    Ok(scale)
 }
 
 /// A `gltf = "FILE"` object (docs/gltf.md): the file's objects placed by

@@ -290,9 +290,15 @@ impl Scene {
     /// `packed` and `dynamic` with its images); at least one object, each
     /// with a material index in range, a mesh of finite vertices and
     /// in-range triangle indices, `uv_max` within `TILING`, and a finite
-    /// transform with a non-zero determinant placing every vertex within
-    /// ±`MAX_COORD`. Keyframe tracks are not checked here: [`Track`]'s
-    /// constructors check their keys.
+    /// transform placing every vertex within ±`MAX_COORD` (a singular one,
+    /// from a zero scale, is accepted: the object is flat or invisible).
+    /// Keyframe tracks are not checked here: [`Track`]'s constructors
+    /// check their keys.
+    ///
+    /// A value the loaders would bring to cobble's limits with a note (an
+    /// intensity above 1000, a spot cone above 89°, a near plane below
+    /// 1e-4, ...) is an error here: a scene built in code is used as it
+    /// is, so it must already be within them.
     ///
     /// The first fault is a [`SceneError::Field`] whose `path` is
     /// [`BUILT_IN_CODE`] and whose `field` names the `Scene` field at

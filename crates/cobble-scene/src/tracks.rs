@@ -5,8 +5,9 @@
 //! Invariants: what is returned here satisfies the ranges of
 //! [`crate::limits`] at every time, not only at the keys: translations
 //! and camera positions and targets within ±[`MAX_COORD`] (the overshoot
-//! of cubic interpolation included); scales within [`SCALE`] per axis,
-//! never reaching zero between keys; an object's mesh within
+//! of cubic interpolation included); scales with |s| at most `SCALE[1]`
+//! per axis (0, and a sign change through it, allowed: the object is flat
+//! or invisible there); an object's mesh within
 //! ±[`MAX_COORD`] in any pose its tracks can reach (a conservative bound,
 //! [`object_motion`]). Camera-path keys satisfy the camera rule
 //! ([`view_fault`]) at every key time; light-direction keys are non-zero
@@ -234,8 +235,10 @@ fn coord_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> 
     Ok(track)
 }
 
-/// A scale track: every key and every value between keys within
-/// [`SCALE`] per axis, never changing sign.
+/// A scale track: every key and every value between keys with |s| at
+/// most `SCALE[1]` per axis. Keys of 0, and values passing through 0
+/// between keys, are allowed (the object is flat or invisible there; a
+/// change of sign mirrors it).
 fn scale_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> {
     let values = each(&format!("{prefix}.values"), &def.values, |v| {
         validate::scale(Vec3::from(v))
@@ -245,22 +248,17 @@ fn scale_track(prefix: &str, def: &TrackDef) -> Result<Track<Vec3>, FieldError> 
         for k in 0..track.times().len() - 1 {
             let (lo, hi) = track.segment_bounds(k);
             for axis in 0..3 {
-                if !(scale_ok(lo[axis])
-                    && scale_ok(hi[axis])
-                    && lo[axis].signum() == hi[axis].signum())
-                {
+                if !(scale_ok(lo[axis]) && scale_ok(hi[axis])) {
                     return Err((
                         format!("{prefix}.values[{}]", k + 1),
                         format!(
                             "between keys {k} and {} the {} scale on axis {} spans [{}, {}], \
-                             which reaches zero or leaves |s| in [{:e}, {:e}] (keys of opposite \
-                             sign pass through zero; use step interpolation to flip)",
+                             which leaves |s| at most {:e}",
                             k + 1,
                             name(track.interpolation()),
                             ["x", "y", "z"][axis],
                             lo[axis] as f32,
                             hi[axis] as f32,
-                            SCALE[0],
                             SCALE[1]
                         ),
                     ));

@@ -7,10 +7,21 @@
 //! The policy per field, and why, is in docs/inputs.md ("One rule per
 //! field").
 //!
-//! Invariants: every range is one of [`crate::limits`]; a value outside
-//! its range is refused, never changed (no loader clamps a value that has
-//! a rule here); NaN fails every rule; a message states the accepted range
-//! and the value got, in the same words for every format.
+//! Two classes of rule. A [`Rule`] refuses a value outside its range. A
+//! [`Fit`] (light colour, intensity, range and cone angles, camera field
+//! of view, near and far) refuses only a value invalid in itself (not
+//! finite, negative, outside the format's own domain) and brings a value
+//! the formats allow but cobble cannot use to the nearest one it can,
+//! with an [`Adjust`] the loaders turn into a note naming the field, the
+//! value given and the value used; [`Scene::validate`] refuses it
+//! ([`strict`]), as it changes nothing.
+//!
+//! Invariants: every range is one of [`crate::limits`]; no loader changes
+//! a value that has a rule here other than through a [`Fit`]; NaN fails
+//! every rule; a message states the accepted range and the value got, in
+//! the same words for every format. A scale factor of 0 is accepted
+//! (the object is flat or invisible at that pose): nothing in this crate
+//! divides by a scale or inverts a transform.
 
 use std::path::PathBuf;
 
@@ -20,7 +31,7 @@ use crate::error::SceneError;
 use crate::limits::{
     DEPTH_SCALE, FOV_DEG, MAX_COORD, MAX_DEPTH_RATIO, MAX_EXPOSURE, MAX_FAR, MAX_LIGHTS, MAX_LOD,
     MAX_RADIANCE, MAX_SAMPLES, MAX_SIZE, MAX_SPECULAR, MAX_SPOT_DEG, MIN_NEAR, SCALE,
-    SHADOW_CASCADES, SHADOW_MAP_SIZE, SHADOW_SOFTENING, SPECULAR_POWER, TILING,
+    SHADOW_CASCADES, SHADOW_MAP_SIZE, SHADOW_SOFTENING, SPECULAR_POWER, SPOT_DOMAIN_DEG, TILING,
 };
 use crate::material::{HeightConvention, Material, MaterialParams};
 use crate::mesh::Mesh;
@@ -28,6 +39,70 @@ use crate::scene::{view_fault, Camera, Light, LightKind, Object, Scene, ViewFaul
 
 /// A rule's verdict: the value, or what is wrong with it.
 pub(crate) type Rule<T> = Result<T, String>;
+
+/// A value the formats allow that cobble cannot use as it is, and the
+/// one it uses instead.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Adjust {
+    /// The value given, as written in the messages.
+    pub(crate) given: String,
+    /// The value used.
+    pub(crate) used: String,
+    /// cobble's limit the given value is beyond ("at most 1000").
+    pub(crate) limit: String,
+}
+
+impl Adjust {
+    fn new(given: impl std::fmt::Debug, used: impl std::fmt::Debug, limit: String) -> Self {
+        Self {
+            given: format!("{given:?}"),
+            used: format!("{used:?}"),
+            limit,
+        }
+    }
+
+    /// The loaders' note (after the field's name).
+    pub(crate) fn note(&self) -> String {
+        format!(
+            "{} is beyond cobble's limit ({}): {} is used",
+            self.given, self.limit, self.used
+        )
+    }
+
+    /// [`Scene::validate`]'s error: a scene built in code is not adjusted.
+    pub(crate) fn refusal(&self) -> String {
+        format!(
+            "must be {} (cobble's limit), got {}",
+            self.limit, self.given
+        )
+    }
+}
+
+/// A fitting rule's verdict: the value to use and, when it is not the
+/// value given, what was adjusted; or what is wrong with the value.
+pub(crate) type Fit<T> = Result<(T, Option<Adjust>), String>;
+
+/// A [`Fit`] as a [`Rule`]: an adjustment is refused (what
+/// [`Scene::validate`] checks).
+pub(crate) fn strict<T>(fit: Fit<T>) -> Rule<T> {
+    match fit? {
+        (v, None) => Ok(v),
+        (_, Some(a)) => Err(a.refusal()),
+    }
+}
+
+/// `v` as it is, or `used` because `v` is beyond `limit`.
+fn fit_if<T: std::fmt::Debug + PartialEq + Copy>(
+    v: T,
+    used: T,
+    limit: impl FnOnce() -> String,
+) -> Fit<T> {
+    if v == used {
+        Ok((v, None))
+    } else {
+        Ok((used, Some(Adjust::new(v, used, limit()))))
+    }
+}
 
 /// A number in [lo, hi] (false for NaN).
 pub(crate) fn closed(v: f32, [lo, hi]: [f32; 2], unit: &str) -> Rule<f32> {
@@ -75,23 +150,37 @@ pub(crate) fn nonzero(v: Vec3) -> Rule<Vec3> {
     }
 }
 
-/// Whether one scale factor is in [`SCALE`] (by magnitude).
+/// Whether one scale factor is allowed: finite with |s| at most
+/// `SCALE[1]` (0 included: the object is flat on that axis).
 pub(crate) fn scale_ok(s: f64) -> bool {
-    (SCALE[0] as f64..=SCALE[1] as f64).contains(&s.abs())
+    s.abs() <= SCALE[1] as f64
 }
 
-/// A scale: every factor non-zero with |s| in [`SCALE`].
+/// A scale: every factor with |s| at most `SCALE[1]`; 0 is allowed.
 pub(crate) fn scale(s: Vec3) -> Rule<Vec3> {
     if s.to_array().iter().all(|&x| scale_ok(x as f64)) {
         Ok(s)
     } else {
         Err(format!(
-            "must be non-zero with |s| in [{:e}, {:e}] per axis, got {:?}",
-            SCALE[0],
+            "must have |s| at most {:e} per axis, got {:?}",
             SCALE[1],
             s.to_array()
         ))
     }
+}
+
+/// The note for a rest scale (a node's, an object's) with a factor below
+/// `SCALE[0]` in magnitude: it is used as given, and the object is flat
+/// (at 0, invisible) at that pose.
+pub(crate) fn scale_note(s: Vec3) -> Option<String> {
+    s.to_array().iter().any(|x| x.abs() < SCALE[0]).then(|| {
+        format!(
+            "{:?} has a factor below {:e}: used as given, the object is flat on that axis \
+             (invisible at 0)",
+            s.to_array(),
+            SCALE[0]
+        )
+    })
 }
 
 /// UV tiling (an object's `uv_max`): in [`TILING`].
@@ -117,45 +206,78 @@ pub(crate) fn minor_radius(minor: f32) -> Rule<f32> {
     }
 }
 
-/// A light's colour: every component in [0, [`MAX_RADIANCE`]].
-pub(crate) fn color(c: Vec3) -> Rule<Vec3> {
-    if c.to_array()
-        .iter()
-        .all(|x| (0.0..=MAX_RADIANCE).contains(x))
-    {
-        Ok(c)
-    } else {
-        Err(format!(
-            "components must be in [0, {MAX_RADIANCE}], got {:?}",
+/// A light's colour: every component finite and at least 0; components
+/// above [`MAX_RADIANCE`] are lowered to it.
+pub(crate) fn color(c: Vec3) -> Fit<Vec3> {
+    if !c.to_array().iter().all(|x| x.is_finite() && *x >= 0.0) {
+        return Err(format!(
+            "components must be finite and at least 0, got {:?}",
             c.to_array()
-        ))
+        ));
     }
+    let used = c.min(Vec3::splat(MAX_RADIANCE));
+    fit_if(c.to_array(), used.to_array(), || {
+        format!("components at most {MAX_RADIANCE}")
+    })
+    .map(|(v, a)| (Vec3::from(v), a))
 }
 
-/// A light's intensity, and the ambient level: in [0, [`MAX_RADIANCE`]].
+/// A light's intensity: finite and at least 0; above [`MAX_RADIANCE`] it
+/// is lowered to it.
+pub(crate) fn intensity(v: f32) -> Fit<f32> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(format!("must be finite and at least 0, got {v:?}"));
+    }
+    fit_if(v, v.min(MAX_RADIANCE), || format!("at most {MAX_RADIANCE}"))
+}
+
+/// The ambient level: in [0, [`MAX_RADIANCE`]].
 pub(crate) fn radiance(v: f32) -> Rule<f32> {
     closed(v, [0.0, MAX_RADIANCE], "")
 }
 
-/// A point or spot light's range: in (0, [`MAX_COORD`]].
-pub(crate) fn light_range(r: f32) -> Rule<f32> {
-    positive(r, MAX_COORD, "")
-}
-
-/// A spot light's outer half-angle: in (0, [`MAX_SPOT_DEG`]] degrees.
-pub(crate) fn outer_angle(deg: f32) -> Rule<f32> {
-    positive(deg, MAX_SPOT_DEG, " degrees")
-}
-
-/// A spot light's inner half-angle: at least 0 and below `outer` degrees.
-pub(crate) fn inner_angle(inner: f32, outer: f32) -> Rule<f32> {
-    if inner >= 0.0 && inner < outer {
-        Ok(inner)
-    } else {
-        Err(format!(
-            "must be at least 0 and less than outer_angle ({outer}) degrees, got {inner:?}"
-        ))
+/// A point or spot light's range: finite and greater than 0; above
+/// [`MAX_COORD`] it is lowered to it.
+pub(crate) fn light_range(r: f32) -> Fit<f32> {
+    if !(r.is_finite() && r > 0.0) {
+        return Err(format!("must be finite and greater than 0, got {r:?}"));
     }
+    fit_if(r, r.min(MAX_COORD), || format!("at most {MAX_COORD:e}"))
+}
+
+/// A spot light's outer half-angle: in (0, [`SPOT_DOMAIN_DEG`]] degrees
+/// (the cone of a hemisphere at most); above [`MAX_SPOT_DEG`] it is
+/// lowered to it.
+pub(crate) fn outer_angle(deg: f32) -> Fit<f32> {
+    // 90° within f32 rounding (π/2 radians in f32 is a hair above).
+    if !(deg > 0.0 && deg <= SPOT_DOMAIN_DEG * (1.0 + 1e-6)) {
+        return Err(format!(
+            "must be in (0, {SPOT_DOMAIN_DEG}] degrees, got {deg:?}"
+        ));
+    }
+    fit_if(deg, deg.min(MAX_SPOT_DEG), || {
+        format!("at most {MAX_SPOT_DEG} degrees")
+    })
+}
+
+/// A spot light's inner half-angle: at least 0 and below the outer angle
+/// given (`outer`, degrees); when the outer angle was lowered to `used`
+/// and `inner` is not below it, `inner` is lowered in proportion
+/// (`inner` × `used` / `outer`).
+pub(crate) fn inner_angle(inner: f32, outer: f32, used: f32) -> Fit<f32> {
+    if !(inner >= 0.0 && inner < outer) {
+        return Err(format!(
+            "must be at least 0 and less than outer_angle ({outer}) degrees, got {inner:?}"
+        ));
+    }
+    let fitted = if inner < used {
+        inner
+    } else {
+        inner * (used / outer)
+    };
+    fit_if(inner, fitted, || {
+        format!("less than the outer angle used, {used} degrees")
+    })
 }
 
 /// The number of lights: at most [`MAX_LIGHTS`].
@@ -197,31 +319,47 @@ pub(crate) fn shadow_distance(d: f32) -> Rule<f32> {
     positive(d, MAX_COORD, "")
 }
 
-/// A camera's vertical field of view: in [`FOV_DEG`] degrees.
-pub(crate) fn fov(deg: f32) -> Rule<f32> {
-    closed(deg, FOV_DEG, " degrees")
+/// A camera's vertical field of view: in (0, 180) degrees; outside
+/// [`FOV_DEG`] it is brought to the nearer end.
+pub(crate) fn fov(deg: f32) -> Fit<f32> {
+    if !(deg > 0.0 && deg < 180.0) {
+        return Err(format!("must be in (0, 180) degrees, got {deg:?}"));
+    }
+    let [lo, hi] = FOV_DEG;
+    fit_if(deg, deg.clamp(lo, hi), || {
+        format!("in [{lo}, {hi}] degrees")
+    })
 }
 
-/// A camera's near distance: in [[`MIN_NEAR`], [`MAX_FAR`]].
-pub(crate) fn near(n: f32) -> Rule<f32> {
-    closed(n, [MIN_NEAR, MAX_FAR], "")
+/// A camera's near distance: greater than 0 and less than [`MAX_FAR`]
+/// (beyond, every position cobble accepts is in front of it); below
+/// [`MIN_NEAR`] it is raised to it.
+pub(crate) fn near(n: f32) -> Fit<f32> {
+    if !(n > 0.0 && n < MAX_FAR) {
+        return Err(format!("must be in (0, {MAX_FAR:e}), got {n:?}"));
+    }
+    fit_if(n, n.max(MIN_NEAR), || format!("at least {MIN_NEAR:e}"))
 }
 
-/// A camera's far distance: greater than `near`, at most [`MAX_FAR`] and
-/// [`MAX_DEPTH_RATIO`] × `near`.
-pub(crate) fn far(near: f32, far: f32) -> Rule<f32> {
-    if !(far > near && far <= MAX_FAR) {
+/// A camera's far distance: finite and greater than `near` (as given);
+/// it is lowered to at most [`MAX_FAR`] and [`MAX_DEPTH_RATIO`] × `used`
+/// (the near distance used), and a far distance not beyond a raised near
+/// one is raised in proportion (`far` × `used` / `near`).
+pub(crate) fn far(near: f32, used: f32, far: f32) -> Fit<f32> {
+    if !(far.is_finite() && far > near) {
         return Err(format!(
-            "need near < far <= {MAX_FAR:e}, got near {near} far {far}"
+            "need near < far, both finite, got near {near} far {far}"
         ));
     }
-    if far / near > MAX_DEPTH_RATIO {
-        return Err(format!(
-            "far / near must be at most {MAX_DEPTH_RATIO:e} (depth precision), got {:e}",
-            far / near
-        ));
-    }
-    Ok(far)
+    let most = MAX_FAR.min(used * MAX_DEPTH_RATIO);
+    let fitted = if far > used { far } else { far * (used / near) };
+    fit_if(far, fitted.min(most), || {
+        if far > most {
+            format!("at most {MAX_FAR:e} and {MAX_DEPTH_RATIO:e} × near ({used})")
+        } else {
+            format!("beyond the near distance used, {used}")
+        }
+    })
 }
 
 /// A view's fault as (`position`, `target` or `up`, message).
@@ -405,16 +543,16 @@ fn camera(c: &Camera) -> Result<(), SceneError> {
     for (k, v) in [("position", c.position), ("target", c.target), ("up", c.up)] {
         coord(v).map_err(|m| fault(f(k), m))?;
     }
-    fov(c.fov_y_deg).map_err(|m| fault(f("fov_y_deg"), m))?;
-    near(c.near).map_err(|m| fault(f("near"), m))?;
-    far(c.near, c.far).map_err(|m| fault(f("far"), m))?;
+    strict(fov(c.fov_y_deg)).map_err(|m| fault(f("fov_y_deg"), m))?;
+    strict(near(c.near)).map_err(|m| fault(f("near"), m))?;
+    strict(far(c.near, c.near, c.far)).map_err(|m| fault(f("far"), m))?;
     view(c.position, c.target, c.up).map_err(|(k, m)| fault(f(k), m))
 }
 
 /// A light's rules; the error names the [`Light`] field.
 fn light(l: &Light) -> Result<(), (&'static str, String)> {
-    color(l.color).map_err(|m| ("color", m))?;
-    radiance(l.intensity).map_err(|m| ("intensity", m))?;
+    strict(color(l.color)).map_err(|m| ("color", m))?;
+    strict(intensity(l.intensity)).map_err(|m| ("intensity", m))?;
     if l.kind != LightKind::Point {
         nonzero(l.direction)
             .and_then(unit)
@@ -424,10 +562,10 @@ fn light(l: &Light) -> Result<(), (&'static str, String)> {
         return Ok(());
     }
     coord(l.position).map_err(|m| ("position", m))?;
-    light_range(l.range).map_err(|m| ("range", m))?;
+    strict(light_range(l.range)).map_err(|m| ("range", m))?;
     if l.kind == LightKind::Spot {
-        outer_angle(l.outer_deg).map_err(|m| ("outer_deg", m))?;
-        inner_angle(l.inner_deg, l.outer_deg).map_err(|m| ("inner_deg", m))?;
+        strict(outer_angle(l.outer_deg)).map_err(|m| ("outer_deg", m))?;
+        strict(inner_angle(l.inner_deg, l.outer_deg, l.outer_deg)).map_err(|m| ("inner_deg", m))?;
     }
     Ok(())
 }
@@ -456,13 +594,11 @@ fn object(o: &Object, materials: usize) -> Result<(), (&'static str, String)> {
     }
     mesh(&o.mesh).map_err(|m| ("mesh", m))?;
     tiling(o.uv_max).map_err(|m| ("uv_max", m))?;
+    // A zero determinant (a zero scale) is accepted: the object is flat
+    // or invisible; nothing here inverts the transform.
     let t = o.transform;
-    let det = t.determinant();
-    if !t.is_finite() || !det.is_finite() || det == 0.0 {
-        return Err((
-            "transform",
-            format!("must be finite with a non-zero determinant, got determinant {det}"),
-        ));
+    if !t.is_finite() {
+        return Err(("transform", "must be finite".into()));
     }
     let exact = t.as_dmat4();
     for v in &o.mesh.vertices {

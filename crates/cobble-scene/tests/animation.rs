@@ -434,28 +434,20 @@ fn bad_tracks_name_the_field() {
         ),
         // Scale keys.
         (
-            replace(sv, "values = [[0.5, 0.25, 0.75], [0.25, 0.0, 1.0]]"),
-            format!("{o}.scale.values[1]"),
-            "must be non-zero",
-        ),
-        (
             replace(sv, "values = [[0.5, 0.25, 0.75], [0.25, 0.5, 2e6]]"),
             format!("{o}.scale.values[1]"),
-            "|s| in [1e-6, 1e6]",
+            "|s| at most 1e6",
         ),
         (
-            replace(
-                "values = [[0.5, 0.25, 0.75], [0.25, 0.5, 1.0]]\ninterpolation = \"step\"",
-                "values = [[0.5, 0.25, 0.75], [0.25, -0.5, 1.0]]\ninterpolation = \"linear\"",
-            ),
+            replace(sv, "values = [[0.5, 0.25, 0.75], [0.25, nan, 1.0]]"),
             format!("{o}.scale.values[1]"),
-            "reaches zero",
+            "not finite",
         ),
-        // Same sign at the keys, but the cubic overshoots through zero.
+        // In range at the keys, but the cubic overshoots past 1e6.
         (
             replace(
                 "times = [0.0, 3.0]\nvalues = [[0.5, 0.25, 0.75], [0.25, 0.5, 1.0]]\ninterpolation = \"step\"",
-                "times = [0.0, 1.0, 2.0]\nvalues = [[1.0, 1.0, 1.0], [1.0, 0.001, 1.0], [1.0, 0.001, 1.0]]\ninterpolation = \"cubic\"",
+                "times = [0.0, 1.0, 2.0]\nvalues = [[1.0, 1.0, 1.0], [1.0, 9.5e5, 1.0], [1.0, 9.5e5, 1.0]]\ninterpolation = \"cubic\"",
             ),
             format!("{o}.scale.values[2]"),
             "axis y",
@@ -609,14 +601,15 @@ fn times(s: &Scene) -> Vec<f32> {
     t
 }
 
-/// What a returned scene promises at any time: finite, invertible model
-/// matrices placing every vertex within ±MAX_COORD, a usable camera and
-/// unit light directions.
+/// What a returned scene promises at any time: finite model matrices
+/// (singular where a scale is 0: the object flat or invisible) placing
+/// every vertex within ±MAX_COORD, a usable camera and unit light
+/// directions.
 fn check_at_all_times(s: &Scene) -> Result<(), String> {
     for t in times(s) {
         for (i, o) in s.objects.iter().enumerate() {
             let m = o.transform_at(t);
-            if !m.is_finite() || Mat3::from_mat4(m).determinant() == 0.0 {
+            if !m.is_finite() {
                 return Err(format!("object {i} at {t}: {m}"));
             }
             for v in &o.mesh.vertices {
@@ -954,4 +947,27 @@ fn mutated_animated_scenes() {
             Ok(())
         })
         .unwrap();
+}
+
+/// Scale keys of 0 (hiding an object) and scales passing through 0
+/// between keys load: the object is flat or invisible there, and every
+/// pose stays finite.
+#[test]
+fn scale_keys_through_zero_load() {
+    let sv = "values = [[0.5, 0.25, 0.75], [0.25, 0.5, 1.0]]\ninterpolation = \"step\"";
+    for values in [
+        "values = [[0.5, 0.25, 0.75], [0.0, 0.0, 0.0]]\ninterpolation = \"linear\"",
+        "values = [[0.5, 0.25, 0.75], [0.25, -0.5, 1.0]]\ninterpolation = \"linear\"",
+        "values = [[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]\ninterpolation = \"cubic\"",
+    ] {
+        let s = parse(&replace(sv, values));
+        check_at_all_times(&s).unwrap();
+        let torus = &s.objects[1];
+        let end = torus.transform_at(3.0);
+        assert!(end.is_finite(), "{end}");
+        if values.contains("[0.0, 0.0, 0.0]]") {
+            let det = |i: i32| Mat3::from_mat4(torus.transform_at(i as f32 * 0.01)).determinant();
+            assert!((0..=300).any(|i| det(i).abs() < 1e-9), "{values}");
+        }
+    }
 }

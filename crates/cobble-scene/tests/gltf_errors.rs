@@ -240,7 +240,7 @@ fn broken_meshes() {
     doc["nodes"][0]["translation"] = json!([1e6, 0, 0]);
     fails(&d, &doc, &["nodes[1]", "outside ±1e6"]);
     doc["nodes"][0]["scale"] = json!([3e6, 1, 1]);
-    fails(&d, &doc, &["nodes[0].scale", "|s| in [1e-6, 1e6]"]);
+    fails(&d, &doc, &["nodes[0].scale", "|s| at most 1e6 per axis"]);
 
     // Other modes are skipped with a note; nothing left to draw is an error.
     let (d, mut doc) = asset("lines");
@@ -290,6 +290,43 @@ fn broken_nodes() {
     let (d, mut doc) = asset("matrix");
     doc["nodes"][1]["matrix"] = json!([1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]);
     fails(&d, &doc, &["nodes[1].matrix", "shear"]);
+    // A zero scale is not a shear: a matrix with a zero column, or a zero
+    // 3×3 part, loads (the object flat or hidden), with a note.
+    for (m, zero) in [
+        (
+            json!([0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0.1, 0, 1]),
+            1,
+        ),
+        (json!([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.1, 0, 1]), 3),
+    ] {
+        let (d, mut doc) = asset("matrix-zero");
+        doc["nodes"][0]["matrix"] = m.clone();
+        doc["nodes"][0]
+            .as_object_mut()
+            .unwrap()
+            .remove("translation");
+        let path = d.join("zero.gltf");
+        std::fs::write(&path, doc.to_string()).unwrap();
+        let s = load_scene(&path).unwrap_or_else(|e| panic!("{m}: {e}"));
+        s.validate().unwrap();
+        let note = s
+            .notes
+            .iter()
+            .find(|n| n.contains("nodes[0].matrix: its scale"));
+        assert!(
+            note.is_some_and(|n| n.contains("used as given")),
+            "{:?}",
+            s.notes
+        );
+        let t = glam::Mat3::from_mat4(s.objects[0].transform);
+        assert!(t.is_finite(), "{t}");
+        let cols = [t.x_axis, t.y_axis, t.z_axis];
+        assert_eq!(
+            cols.iter().filter(|c| c.length() < 1e-6).count(),
+            zero,
+            "{t}"
+        );
+    }
 
     let (d, mut doc) = asset("rotation");
     doc["nodes"][0]["rotation"] = json!([0, 0, 0, 0]);

@@ -243,17 +243,12 @@ fn bad_values_name_the_field() {
         (
             edit("range = 4.0", "range = 0"),
             "lights[1].range",
-            "must be in (0, 1000000], got 0.0",
+            "must be finite and greater than 0, got 0.0",
         ),
         (
             edit("range = 4.0", "range = -1"),
             "lights[1].range",
-            "must be in (0",
-        ),
-        (
-            edit("range = 4.0", "range = 2e6"),
-            "lights[1].range",
-            "must be in (0",
+            "must be finite and greater than 0",
         ),
         (
             edit("range = 4.0", "range = inf"),
@@ -296,14 +291,14 @@ fn bad_values_name_the_field() {
             "within ±1e6",
         ),
         (
-            spot_edit("outer_angle = 30", "outer_angle = 90"),
+            spot_edit("outer_angle = 30", "outer_angle = 100"),
             "lights[2].outer_angle",
-            "must be in (0, 89] degrees, got 90.0",
+            "must be in (0, 90] degrees, got 100.0",
         ),
         (
             spot_edit("outer_angle = 30", "outer_angle = 0"),
             "lights[2].outer_angle",
-            "must be in (0, 89] degrees",
+            "must be in (0, 90] degrees",
         ),
         (
             spot_edit("outer_angle = 30", "outer_angle = nan"),
@@ -343,12 +338,17 @@ fn bad_values_name_the_field() {
         (
             edit("range = 4.0", "range = 4.0\nintensity = -1"),
             "lights[1].intensity",
-            "must be in [0, 1000]",
+            "must be finite and at least 0, got -1.0",
         ),
         (
-            edit("range = 4.0", "range = 4.0\ncolor = [2e3, 0, 0]"),
+            edit("range = 4.0", "range = 4.0\nintensity = nan"),
+            "lights[1].intensity",
+            "must be finite and at least 0, got NaN",
+        ),
+        (
+            edit("range = 4.0", "range = 4.0\ncolor = [-1, 0, 0]"),
             "lights[1].color",
-            "components must be in [0, 1000]",
+            "components must be finite and at least 0",
         ),
         (
             scene(&format!("exposure = 0\n{SUN}")),
@@ -809,24 +809,20 @@ fn bad_gltf_lights_are_errors() {
             json!({"type": "spot", "intensity": -1.0, "spot": {}}),
             "intensity",
         ),
-        // Outside the ranges a scene file's lights obey: errors, as there
-        // (the same rules and messages), never lowered.
+        // Invalid in themselves: errors, as in a scene file (the same
+        // rules and messages).
         (
-            json!({"type": "point", "range": 1.0, "intensity": 2000.0}),
-            "].intensity: must be in [0, 1000], got 2000.0",
+            json!({"type": "point", "range": -2.0}),
+            "].range: must be finite and greater than 0, got -2.0",
         ),
         (
-            json!({"type": "directional", "color": [1.0, 2000.0, 0.0]}),
-            "].color: components must be in [0, 1000]",
+            json!({"type": "point", "range": 1.0, "intensity": -3.0}),
+            "].intensity: must be finite and at least 0, got -3.0",
         ),
+        // 1.75 rad is about 100°, beyond the hemisphere glTF allows.
         (
-            json!({"type": "point", "range": 2e6}),
-            "].range: must be in (0, 1000000], got 2000000.0",
-        ),
-        // 1.57 rad is above 89°.
-        (
-            json!({"type": "spot", "range": 2.0, "spot": {"outerConeAngle": 1.57}}),
-            "spot.outerConeAngle: must be in (0, 89] degrees, got 89.95",
+            json!({"type": "spot", "range": 2.0, "spot": {"outerConeAngle": 1.75}}),
+            "spot.outerConeAngle: must be in (0, 90] degrees, got 100.2",
         ),
         // The inner angle must be below the outer.
         (
@@ -881,4 +877,224 @@ fn included_gltf_lights_stay_unused() {
     assert_eq!(s.lights.len(), 1);
     assert_eq!(s.lights[0].kind, LightKind::Directional);
     assert!(s.notes.iter().any(|n| n.contains("not used")));
+}
+
+/// Values glTF allows and exporters write that are only beyond cobble's
+/// limits load, lowered to them with a note naming the value: an
+/// intensity of thousands (candela, lux), a colour component above 1000,
+/// a range above 1e6, a cone of up to 90°.
+#[test]
+fn gltf_values_beyond_cobbles_limits_are_notes() {
+    let cases: Vec<(Value, &str, &str)> = vec![
+        (
+            json!({"type": "point", "range": 1.0, "intensity": 2000.0}),
+            "].intensity: 2000.0 is beyond cobble's limit (at most 1000): 1000.0 is used",
+            "intensity",
+        ),
+        (
+            json!({"type": "directional", "color": [1.0, 2000.0, 0.0]}),
+            "].color: [1.0, 2000.0, 0.0] is beyond cobble's limit (components at most 1000): \
+             [1.0, 1000.0, 0.0] is used",
+            "color",
+        ),
+        (
+            json!({"type": "point", "range": 2e6}),
+            "].range: 2000000.0 is beyond cobble's limit (at most 1e6): 1000000.0 is used",
+            "range",
+        ),
+        (
+            json!({"type": "spot", "range": 2.0, "spot": {"outerConeAngle": 1.57}}),
+            "].spot.outerConeAngle: 89.95438 is beyond cobble's limit (at most 89 degrees): \
+             89.0 is used (1.57 radians in the file)",
+            "outer",
+        ),
+        // A cone of 90° and an inner angle of 89.5°: both lowered, the
+        // inner in proportion, so it stays below the outer.
+        (
+            json!({"type": "spot", "range": 2.0,
+                   "spot": {"innerConeAngle": 89.5f32.to_radians(),
+                            "outerConeAngle": std::f32::consts::FRAC_PI_2}}),
+            "].spot.innerConeAngle: 89.5 is beyond cobble's limit (less than the outer angle \
+             used, 89 degrees): 88.505554 is used",
+            "inner",
+        ),
+    ];
+    for (light, want, what) in cases {
+        let (d, mut doc) = asset("gltf-fit");
+        add_light(&mut doc, light.clone(), json!({}));
+        let s = load_scene(&write(&d, &doc)).unwrap_or_else(|e| panic!("{light}: {e}"));
+        let notes = s.notes.join("\n");
+        assert!(notes.contains(want), "{want}:\n{notes}");
+        let l = &s.lights[2];
+        match what {
+            "intensity" => assert_eq!(l.intensity, 1000.0),
+            "color" => assert_eq!(l.color, Vec3::new(1.0, 1000.0, 0.0)),
+            "range" => assert_eq!(l.range, 1e6),
+            "outer" => assert_eq!(l.outer_deg, 89.0),
+            _ => assert!(l.inner_deg < l.outer_deg && l.outer_deg == 89.0, "{l:?}"),
+        }
+        s.validate().unwrap();
+    }
+}
+
+/// The same values in a glTF file and a scene file: a 90° spot, a zero
+/// scale, an intensity of 5000 (candela in glTF) and a near plane of
+/// 1e-5 load in both, each with a note of the same text; invalid values
+/// (a NaN intensity, a negative range, a 100° cone) are errors in both.
+#[test]
+fn both_formats_fit_and_refuse_alike() {
+    let (d, mut doc) = asset("gltf-both");
+    add_light(
+        &mut doc,
+        json!({"type": "spot", "intensity": 5000.0, "range": 4.0,
+               "spot": {"outerConeAngle": std::f32::consts::FRAC_PI_2}}),
+        json!({"translation": [0.0, 2.0, 0.0]}),
+    );
+    doc["nodes"][1]["scale"] = json!([0.0, 0.0, 0.0]);
+    // The node's scale animated from 0 (hidden) at t = 0 to 1 at t = 1:
+    // keys of 0 load, as a zero rest scale does.
+    let keys: Vec<u8> = [0.0f32, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    std::fs::write(d.join("scale0.bin"), &keys).unwrap();
+    let push = |doc: &mut Value, key: &str, v: Value| {
+        let a = doc[key].as_array_mut().unwrap();
+        a.push(v);
+        a.len() - 1
+    };
+    let buffer = push(
+        &mut doc,
+        "buffers",
+        json!({"uri": "scale0.bin", "byteLength": 32}),
+    );
+    let view = push(
+        &mut doc,
+        "bufferViews",
+        json!({"buffer": buffer, "byteOffset": 0, "byteLength": 32}),
+    );
+    let input = push(
+        &mut doc,
+        "accessors",
+        json!({"bufferView": view, "byteOffset": 0, "componentType": 5126, "count": 2,
+               "type": "SCALAR", "min": [0.0], "max": [1.0]}),
+    );
+    let output = push(
+        &mut doc,
+        "accessors",
+        json!({"bufferView": view, "byteOffset": 8, "componentType": 5126, "count": 2,
+               "type": "VEC3"}),
+    );
+    let anim = &mut doc["animations"][0];
+    let channel = anim["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|c| c["target"] == json!({"node": 1, "path": "scale"}))
+        .unwrap();
+    let sampler = anim["samplers"].as_array().unwrap().len();
+    anim["samplers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
+    anim["channels"][channel]["sampler"] = json!(sampler);
+    doc["cameras"][0]["perspective"]["znear"] = json!(1e-5);
+    let g = load_scene(&write(&d, &doc)).unwrap_or_else(|e| panic!("{e}"));
+    g.validate().unwrap();
+    let gnotes = g.notes.join("\n");
+    let spot = "KHR_lights_punctual.lights[2]";
+    let gltf_wants = [
+        format!("{spot}.spot.outerConeAngle: 90.0 is beyond cobble's limit (at most 89 degrees): 89.0 is used"),
+        format!("{spot}.intensity: 5000.0 is beyond cobble's limit (at most 1000): 1000.0 is used"),
+        "nodes[1].scale: [0.0, 0.0, 0.0] has a factor below 1e-6: used as given".into(),
+        "cameras[0].perspective.znear: 1e-5 is beyond cobble's limit (at least 1e-4): 0.0001 is used".into(),
+    ];
+    for w in &gltf_wants {
+        assert!(gnotes.contains(w.as_str()), "{w}:\n{gnotes}");
+    }
+    assert_eq!(g.lights[2].outer_deg, 89.0);
+    assert_eq!(g.lights[2].intensity, 1000.0);
+    assert_eq!(g.camera.near, 1e-4);
+    let slab = g.objects.iter().find(|o| o.name == "Slab/0").unwrap();
+    assert_eq!(slab.transform.x_axis.x, 0.0);
+    assert!(slab.transform.is_finite());
+    let later = slab.transform_at(0.5);
+    assert!(later.is_finite() && later.x_axis.length() > 0.1, "{later}");
+
+    // The scene file.
+    let spot_toml = "[[lights]]\nkind = \"spot\"\nposition = [0.0, 2.0, 0.0]\n\
+                     target = [0.0, 0.0, 0.0]\nrange = 4.0\nintensity = 5000\nouter_angle = 90\n";
+    let text = format!(
+        "{spot_toml}[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         near = 1e-5\n[materials.m]\nheight = \"builtin:cobblestone\"\n[[objects]]\n\
+         mesh = \"plane\"\nmaterial = \"m\"\nscale = 0\n"
+    );
+    let t = parse(&text);
+    t.validate().unwrap();
+    let tnotes = t.notes.join("\n");
+    for (field, w) in [
+        ("lights[0].outer_angle", &gltf_wants[0]),
+        ("lights[0].intensity", &gltf_wants[1]),
+        ("objects[0].scale", &gltf_wants[2]),
+        ("camera.near", &gltf_wants[3]),
+    ] {
+        // The same text after the field's name.
+        let (_, text) = w.split_once(": ").unwrap();
+        let want = format!("`{field}`: {text}");
+        assert!(tnotes.contains(&want), "{want}:\n{tnotes}");
+    }
+    assert_eq!(t.lights[0].outer_deg, 89.0);
+    assert_eq!(t.lights[0].intensity, 1000.0);
+    assert_eq!(t.camera.near, 1e-4);
+    assert_eq!(t.objects[0].transform, Mat4::from_scale(Vec3::ZERO));
+
+    // Invalid values: errors in both, with the same message.
+    let gltf_error = |light: Value| {
+        let (d, mut doc) = asset("gltf-both-bad");
+        add_light(&mut doc, light, json!({}));
+        load_scene(&write(&d, &doc))
+            .expect_err("invalid")
+            .to_string()
+    };
+    let pairs = [
+        (
+            gltf_error(json!({"type": "spot", "range": -1.0, "spot": {}})),
+            ("range = 4.0", "range = -1", "lights[0].range"),
+            "must be finite and greater than 0, got -1.0",
+        ),
+        (
+            gltf_error(json!({"type": "spot", "range": 1.0,
+                              "spot": {"outerConeAngle": 100f32.to_radians()}})),
+            (
+                "outer_angle = 90",
+                "outer_angle = 100",
+                "lights[0].outer_angle",
+            ),
+            "must be in (0, 90] degrees, got 100.0",
+        ),
+    ];
+    for (g, (from, to, field), want) in pairs {
+        assert!(g.contains(want), "{want}: {g}");
+        fails(&scene(&spot_toml.replacen(from, to, 1)), field, &[want]);
+    }
+    // JSON has no NaN: a glTF file writing one is not JSON, an error; in
+    // a scene file, the intensity's rule refuses it.
+    let (d, mut doc) = asset("gltf-nan");
+    add_light(
+        &mut doc,
+        json!({"type": "point", "range": 1.0, "intensity": 12345.0}),
+        json!({}),
+    );
+    let path = write(&d, &doc);
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("12345.0", "NaN");
+    std::fs::write(&path, text).unwrap();
+    let e = load_scene(&path).expect_err("NaN");
+    assert_eq!(e.kind(), cobble_scene::ErrorKind::Input, "{e}");
+    fails(
+        &scene(&spot_toml.replacen("intensity = 5000", "intensity = nan", 1)),
+        "lights[0].intensity",
+        &["must be finite and at least 0, got NaN"],
+    );
 }

@@ -7,7 +7,7 @@
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
-use cobble_scene::{parse_scene, SceneError};
+use cobble_scene::{parse_scene, Scene, SceneError};
 
 /// A scene that loads; the cases below edit it.
 const GOOD: &str = r#"
@@ -140,13 +140,8 @@ fn colours_and_intensities_are_in_range() {
             "color = [-1.0, 1.0, 1.0]",
             "lights[0].color",
         ),
-        (
-            "color = [1.0, 1.0, 1.0]",
-            "color = [1.0, 1e9, 1.0]",
-            "lights[0].color",
-        ),
         ("intensity = 1.0", "intensity = -0.5", "lights[0].intensity"),
-        ("intensity = 1.0", "intensity = 1e30", "lights[0].intensity"),
+        ("intensity = 1.0", "intensity = inf", "lights[0].intensity"),
         ("[camera]", "ambient = -0.1\n[camera]", "ambient"),
         ("[camera]", "ambient = 1e20\n[camera]", "ambient"),
         (
@@ -183,6 +178,42 @@ fn colours_and_intensities_are_in_range() {
         let e = expect_error(&d, &replace(from, to), &[&format!("`{field}`")]);
         assert!(e.contains("must be"), "{e}");
     }
+    // Beyond cobble's radiance bound only: lowered to it, with a note.
+    expect_note(
+        &d,
+        &replace("color = [1.0, 1.0, 1.0]", "color = [1.0, 1e9, 1.0]"),
+        "lights[0].color",
+        &[
+            "[1.0, 1000000000.0, 1.0] is beyond cobble's limit",
+            "[1.0, 1000.0, 1.0] is used",
+        ],
+    );
+    expect_note(
+        &d,
+        &replace("intensity = 1.0", "intensity = 1e30"),
+        "lights[0].intensity",
+        &[
+            "1e30 is beyond cobble's limit (at most 1000)",
+            "1000.0 is used",
+        ],
+    );
+}
+
+/// Parses `text` as `dir/s.toml`, expecting it to load with a note on
+/// `field` that contains every needle; returns the scene.
+fn expect_note(dir: &Path, text: &str, field: &str, needles: &[&str]) -> Scene {
+    let scene = dir.join("s.toml");
+    let s = parse_scene(&scene, text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let prefix = format!("{}: `{field}`: ", scene.display());
+    let note = s
+        .notes
+        .iter()
+        .find(|n| n.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("no note on `{field}`: {:?}", s.notes));
+    for n in needles {
+        assert!(note.contains(n), "missing `{n}` in: {note}");
+    }
+    s
 }
 
 /// An unknown `builtin:` name, or a mesh name that is neither built in
@@ -558,16 +589,16 @@ fn no_overflow_or_silent_wrong_output() {
             "direction = [0.0, 1e20, 1e20]",
             "lights[0].direction",
         ),
-        ("[[lights]]", "near = 1e-10\n[[lights]]", "camera.near"),
         ("[[lights]]", "near = 0\n[[lights]]", "camera.near"),
-        ("[[lights]]", "far = 1e30\n[[lights]]", "camera.far"),
         (
             "[[lights]]",
-            "near = 1e-3\nfar = 1e5\n[[lights]]",
-            "camera.far",
+            "near = 2e7\nfar = 3e7\n[[lights]]",
+            "camera.near",
         ),
-        ("[[lights]]", "fov = 1e-40\n[[lights]]", "camera.fov"),
-        ("[[lights]]", "fov = 179.9\n[[lights]]", "camera.fov"),
+        ("[[lights]]", "far = inf\n[[lights]]", "camera.far"),
+        ("[[lights]]", "near = 2\nfar = 1\n[[lights]]", "camera.far"),
+        ("[[lights]]", "fov = 0\n[[lights]]", "camera.fov"),
+        ("[[lights]]", "fov = 180\n[[lights]]", "camera.fov"),
         (
             "material = \"m\"",
             "material = \"m\"\ntiling = 3e38",
@@ -586,11 +617,6 @@ fn no_overflow_or_silent_wrong_output() {
         (
             "scale = [1.0, 1.0, 1.0]",
             "scale = 1e20",
-            "objects[0].scale",
-        ),
-        (
-            "scale = [1.0, 1.0, 1.0]",
-            "scale = [1.0, 1e-20, 1.0]",
             "objects[0].scale",
         ),
         (
@@ -618,6 +644,70 @@ fn no_overflow_or_silent_wrong_output() {
         let e = expect_error(&d, &replace(from, to), &[&format!("`{field}`")]);
         assert!(!e.contains("parallel"), "{e}");
     }
+    // Beyond cobble's camera limits only: brought to them, with a note.
+    for (camera, field, want) in [
+        (
+            "near = 1e-10",
+            "camera.near",
+            "1e-10 is beyond cobble's limit (at least 1e-4): 0.0001 is used",
+        ),
+        (
+            "far = 1e30",
+            "camera.far",
+            "1e30 is beyond cobble's limit (at most 1e7",
+        ),
+        (
+            "near = 1e-3\nfar = 1e5",
+            "camera.far",
+            "100000.0 is beyond cobble's limit (at most 1e7 and 1e7 × near (0.001)",
+        ),
+        (
+            "fov = 1e-40",
+            "camera.fov",
+            "is beyond cobble's limit (in [1, 179] degrees): 1.0 is used",
+        ),
+        (
+            "fov = 179.9",
+            "camera.fov",
+            "179.9 is beyond cobble's limit (in [1, 179] degrees): 179.0 is used",
+        ),
+    ] {
+        let text = replace("[[lights]]", &format!("{camera}\n[[lights]]"));
+        expect_note(&d, &text, field, &[want]);
+    }
+    let s = expect_note(
+        &d,
+        &replace(
+            "[[lights]]",
+            "near = 1e-10\nfar = 1e30\nfov = 179.9\n[[lights]]",
+        ),
+        "camera.far",
+        &["1e30"],
+    );
+    assert_eq!(
+        (s.camera.near, s.camera.far, s.camera.fov_y_deg),
+        (1e-4, 1e3, 179.0)
+    );
+    // A far plane beyond the near plane written but not the near plane
+    // used moves with it.
+    let s = expect_note(
+        &d,
+        &replace("[[lights]]", "near = 1e-6\nfar = 5e-5\n[[lights]]"),
+        "camera.far",
+        &["5e-5"],
+    );
+    assert!(s.camera.far > s.camera.near, "{:?}", s.camera);
+    s.validate().unwrap();
+    // A scale below 1e-6, or 0, is used as given (the object is flat or
+    // invisible), with a note.
+    let s = expect_note(
+        &d,
+        &replace("scale = [1.0, 1.0, 1.0]", "scale = [1.0, 1e-20, 1.0]"),
+        "objects[0].scale",
+        &["[1.0, 1e-20, 1.0] has a factor below 1e-6: used as given"],
+    );
+    assert_eq!(s.objects[0].transform.y_axis.y, 1e-20);
+    s.validate().unwrap();
     // Large but accepted values give exact results.
     let s = parse_scene(
         &d.join("s.toml"),

@@ -72,10 +72,19 @@ fn bad_fields_are_named() {
     fails(
         |s| s.camera.fov_y_deg = 0.0,
         "camera.fov_y_deg",
-        "must be in [1, 179] degrees",
+        "must be in (0, 180) degrees",
+    );
+    // Values a loader would adjust (with a note) are refused here: a
+    // scene built in code is used as it is.
+    fails(
+        |s| s.camera.fov_y_deg = 0.5,
+        "camera.fov_y_deg",
+        "must be in [1, 179] degrees (cobble's limit), got 0.5",
     );
     fails(|s| s.camera.near = 0.0, "camera.near", "must be in");
-    fails(|s| s.camera.far = 1e9, "camera.far", "near < far");
+    fails(|s| s.camera.near = 1e-5, "camera.near", "at least 1e-4");
+    fails(|s| s.camera.far = 1e9, "camera.far", "at most 1e7");
+    fails(|s| s.camera.far = 0.01, "camera.far", "near < far");
     fails(
         |s| s.camera.target = s.camera.position,
         "camera.target",
@@ -95,12 +104,17 @@ fn bad_fields_are_named() {
     fails(
         |s| s.lights[0].intensity = 2000.0,
         "lights[0].intensity",
-        "must be in [0, 1000], got 2000.0",
+        "must be at most 1000 (cobble's limit), got 2000.0",
+    );
+    fails(
+        |s| s.lights[0].intensity = f32::NAN,
+        "lights[0].intensity",
+        "must be finite and at least 0, got NaN",
     );
     fails(
         |s| s.lights[1].color = Vec3::new(-1.0, 0.0, 0.0),
         "lights[1].color",
-        "components must be in [0, 1000]",
+        "components must be finite and at least 0",
     );
     fails(
         |s| s.lights[0].direction = Vec3::ZERO,
@@ -115,7 +129,7 @@ fn bad_fields_are_named() {
     fails(
         |s| s.lights[1].range = 0.0,
         "lights[1].range",
-        "(0, 1000000]",
+        "must be finite and greater than 0",
     );
     fails(
         |s| s.lights[1].position.y = 2e6,
@@ -125,7 +139,12 @@ fn bad_fields_are_named() {
     fails(
         |s| s.lights[2].outer_deg = 90.0,
         "lights[2].outer_deg",
-        "(0, 89] degrees",
+        "must be at most 89 degrees (cobble's limit), got 90.0",
+    );
+    fails(
+        |s| s.lights[2].outer_deg = 100.0,
+        "lights[2].outer_deg",
+        "must be in (0, 90] degrees, got 100.0",
     );
     fails(
         |s| s.lights[2].inner_deg = 30.0,
@@ -183,11 +202,6 @@ fn bad_fields_are_named() {
         "material 7 does not exist (2 materials)",
     );
     fails(
-        |s| s.objects[0].transform = Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)),
-        "objects[0].transform",
-        "non-zero determinant",
-    );
-    fails(
         |s| s.objects[0].transform.x_axis.x = f32::NAN,
         "objects[0].transform",
         "finite",
@@ -215,4 +229,15 @@ fn bad_fields_are_named() {
         "must be in",
     );
     fails(|s| s.objects.clear(), "objects", "at least one object");
+}
+
+/// A singular transform (a zero scale: the object flat or invisible) is
+/// accepted.
+#[test]
+fn zero_scales_pass() {
+    for scale in [Vec3::new(1.0, 0.0, 1.0), Vec3::ZERO] {
+        let mut s = Scene::sidewalk();
+        s.objects[0].transform = Mat4::from_scale(scale);
+        s.validate().unwrap();
+    }
 }

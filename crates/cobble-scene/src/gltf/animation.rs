@@ -2,9 +2,10 @@
 //! channels as per-node tracks, looping with the animation's duration.
 //!
 //! Invariants: every track's keys are finite, with translations within
-//! ±[`MAX_COORD`], unit rotations and scales within
-//! [`crate::limits::SCALE`] per axis (the rules of [`crate::validate`]:
-//! a key outside is an error naming the sampler's output and the key);
+//! ±[`MAX_COORD`], unit rotations and scales of |s| at most
+//! `SCALE[1]` per axis, keys of 0 included (the rules of
+//! [`crate::validate`]: a key outside is an error naming the sampler's
+//! output and the key; a scale key of 0 hides the node at that time);
 //! morph-target weights and further animations are said in a note.
 
 use std::collections::HashMap;

@@ -4,14 +4,20 @@
 //! Invariants: a camera returned satisfies the camera rules of
 //! [`crate::validate`], the same as a scene file's camera: `yfov` (in
 //! degrees), `znear`, `zfar` and a position and view target within
-//! ±[`MAX_COORD`](crate::limits::MAX_COORD); a value outside them is an
-//! error naming its JSON path (`cameras[0].perspective.yfov`) or the node
-//! that places the camera. An infinite `zfar` is replaced (a note), and a
+//! ±[`MAX_COORD`](crate::limits::MAX_COORD). A value invalid in itself
+//! (`yfov` not in (0°, 180°), `znear` not greater than 0, `zfar` not
+//! beyond `znear`) or a position outside ±`MAX_COORD` is an error naming
+//! its JSON path (`cameras[0].perspective.yfov`) or the node that places
+//! the camera; a value only beyond cobble's limits (`znear` below 1e-4,
+//! `zfar` beyond 1e7 or 1e7 × `znear`, `yfov` outside [1°, 179°]) is
+//! brought to them with a note, as in a scene file. An infinite `zfar` is
+//! replaced (a note), and a
 //! camera whose node gives no usable orientation is ignored (a note).
 
 use glam::{DVec3, Mat4, Vec3};
 
 use super::container::Doc;
+use super::lights::id;
 use crate::error::SceneError;
 use crate::limits::{MAX_DEPTH_RATIO, MAX_FAR, MIN_NEAR};
 use crate::scene::Camera;
@@ -86,14 +92,20 @@ impl Doc<'_> {
             self.note(&citem, "its node's animation is not applied to the camera");
         }
         let pitem = format!("{citem}.perspective");
-        let radians = |m: String, r: f32| format!("{m} ({r} radians in the file)");
-        let fov = validate::fov(p.yfov.to_degrees())
-            .map_err(|m| self.err(format!("{pitem}.yfov"), radians(m, p.yfov)))?;
-        let near = validate::near(p.znear).map_err(|m| self.err(format!("{pitem}.znear"), m))?;
+        let yfov = p.yfov;
+        let radians = move |m: String| format!("{m} ({yfov} radians in the file)");
+        let fov = self.fit(
+            &format!("{pitem}.yfov"),
+            validate::fov(yfov.to_degrees()),
+            radians,
+        )?;
+        let near = self.fit(&format!("{pitem}.znear"), validate::near(p.znear), id)?;
         let far = match p.zfar {
-            Some(far) => {
-                validate::far(near, far).map_err(|m| self.err(format!("{pitem}.zfar"), m))?
-            }
+            Some(far) => self.fit(
+                &format!("{pitem}.zfar"),
+                validate::far(p.znear, near, far),
+                id,
+            )?,
             None => {
                 let far = (near * 1e4).min(MAX_FAR).min(near * MAX_DEPTH_RATIO);
                 self.note(&citem, format!("infinite zfar: {far} is used"));

@@ -77,6 +77,23 @@ impl<'a> Doc<'a> {
             .push(format!("{}: {item}: {message}", self.path.display()));
     }
 
+    /// A fitting rule's verdict on the value at JSON path `item`: an
+    /// error, or the value to use, with a note when it is not the value
+    /// the file gives. `how` adds to either message (the value in the
+    /// file's units).
+    pub(super) fn fit<T>(
+        &mut self,
+        item: &str,
+        verdict: crate::validate::Fit<T>,
+        how: impl Fn(String) -> String,
+    ) -> Result<T, SceneError> {
+        let (v, adjust) = verdict.map_err(|m| self.err(item, how(m)))?;
+        if let Some(a) = adjust {
+            self.note(item, how(a.note()));
+        }
+        Ok(v)
+    }
+
     pub(super) fn open(path: &'a Path, tiling: f32) -> Result<Self, SceneError> {
         let bytes = crate::file::read_regular_max(path, MAX_GLTF_BYTES).map_err(|error| {
             SceneError::Io {

@@ -2,11 +2,15 @@
 //! their node's world pose at t = 0.
 //!
 //! Invariants: a light returned satisfies the light rules of
-//! [`crate::validate`], the same as a scene file's light: colour,
-//! intensity, range and cone angles outside them are errors naming the
-//! glTF value by its JSON path
-//! (`extensions.KHR_lights_punctual.lights[0].intensity`), never changed;
-//! a position outside ±[`MAX_COORD`] is an error naming the node. What
+//! [`crate::validate`], the same as a scene file's light: a colour,
+//! intensity, range or cone angle invalid in itself (not finite,
+//! negative, a cone beyond 90°, an inner angle not below the outer) is an
+//! error naming the glTF value by its JSON path
+//! (`extensions.KHR_lights_punctual.lights[0].intensity`); one only
+//! beyond cobble's limit (an intensity above 1000 — lux and candela make
+//! thousands common —, a range above 1e6, a cone above 89°) is brought to
+//! it with a note naming the value, as in a scene file; a position
+//! outside ±[`MAX_COORD`] is an error naming the node. What
 //! glTF lets a light leave unsaid (no range: infinite; no spot cone) is
 //! filled in with a note, and a light its node gives no direction is
 //! ignored (a note).
@@ -20,7 +24,7 @@ use super::container::Doc;
 use crate::error::SceneError;
 use crate::limits::MAX_COORD;
 use crate::scene::{Light, LightKind};
-use crate::validate::{self, Rule};
+use crate::validate;
 
 impl Doc<'_> {
     /// Light `l` on node `item` with world matrix `world` at t = 0: a
@@ -57,8 +61,8 @@ impl Doc<'_> {
             Checked::Invalid => return Err(self.err(format!("{litem}.type"), "unknown type")),
         };
         let at = |key: &str| format!("{litem}.{key}");
-        let color = self.rule(&at("color"), validate::color(Vec3::from(light.color)))?;
-        let intensity = self.rule(&at("intensity"), validate::radiance(light.intensity))?;
+        let color = self.fit(&at("color"), validate::color(Vec3::from(light.color)), id)?;
+        let intensity = self.fit(&at("intensity"), validate::intensity(light.intensity), id)?;
         // +z toward a directional light; a spot's cone along -z.
         let z = world.z_axis.truncate().normalize_or_zero();
         let position = world.w_axis.truncate();
@@ -94,11 +98,6 @@ impl Doc<'_> {
         }))
     }
 
-    /// A rule's verdict on the value at JSON path `item`.
-    fn rule<T>(&self, item: &str, verdict: Rule<T>) -> Result<T, SceneError> {
-        verdict.map_err(|m| self.err(item, m))
-    }
-
     /// A point or spot light's range, by the rule of a scene file's
     /// `range`; glTF's infinite range (none given) is replaced by the
     /// distance where `intensity` / distance² falls to 0.005 (a note).
@@ -109,7 +108,7 @@ impl Doc<'_> {
         intensity: f32,
     ) -> Result<f32, SceneError> {
         if let Some(r) = range {
-            return self.rule(&format!("{litem}.range"), validate::light_range(r));
+            return self.fit(&format!("{litem}.range"), validate::light_range(r), id);
         }
         let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
         self.note(
@@ -123,18 +122,30 @@ impl Doc<'_> {
     /// rules of a scene file's `inner_angle` and `outer_angle` (glTF's
     /// defaults, 0 and π/4, without a `spot`); the messages add the value
     /// in radians as the file has it.
-    fn cone(&self, litem: &str, light: &JsonLight) -> Result<(f32, f32), SceneError> {
+    fn cone(&mut self, litem: &str, light: &JsonLight) -> Result<(f32, f32), SceneError> {
         let default = Spot {
             inner_cone_angle: 0.0,
             outer_cone_angle: std::f32::consts::FRAC_PI_4,
         };
         let spot = light.spot.as_ref().unwrap_or(&default);
         let (inner, outer) = (spot.inner_cone_angle, spot.outer_cone_angle);
-        let radians = |m: String, r: f32| format!("{m} ({r} radians in the file)");
-        let outer_deg = validate::outer_angle(outer.to_degrees())
-            .map_err(|m| self.err(format!("{litem}.spot.outerConeAngle"), radians(m, outer)))?;
-        let inner_deg = validate::inner_angle(inner.to_degrees(), outer_deg)
-            .map_err(|m| self.err(format!("{litem}.spot.innerConeAngle"), radians(m, inner)))?;
+        let radians = |r: f32| move |m: String| format!("{m} ({r} radians in the file)");
+        let given = outer.to_degrees();
+        let outer_deg = self.fit(
+            &format!("{litem}.spot.outerConeAngle"),
+            validate::outer_angle(given),
+            radians(outer),
+        )?;
+        let inner_deg = self.fit(
+            &format!("{litem}.spot.innerConeAngle"),
+            validate::inner_angle(inner.to_degrees(), given, outer_deg),
+            radians(inner),
+        )?;
         Ok((inner_deg, outer_deg))
     }
+}
+
+/// A message as it is (for [`Doc::fit`]).
+pub(super) fn id(m: String) -> String {
+    m
 }

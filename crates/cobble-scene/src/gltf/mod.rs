@@ -16,12 +16,14 @@
 //! item at fault. Objects satisfy the [`Mesh`](crate::mesh::Mesh) invariants,
 //! `transform` is their world matrix at t = 0 and every vertex lies within
 //! ±[`MAX_COORD`](crate::limits::MAX_COORD) there; the tracks' keys are
-//! finite with translations within ±`MAX_COORD` and scales within
-//! [`SCALE`](crate::limits::SCALE) per axis. Values with a counterpart in a
+//! finite with translations within ±`MAX_COORD` and scales of |s| at
+//! most `SCALE[1]` per axis (0 allowed). Values with a counterpart in a
 //! scene file (light colour, intensity, range and cone angles, camera
 //! field of view, near and far, translations and scales) obey the same
-//! rules (`crate::validate`), and a value outside them is an error here
-//! as there; so a [`Scene`] returned passes [`Scene::validate`].
+//! rules (`crate::validate`): a value invalid in itself is an error here
+//! as there, and one only beyond cobble's limits is brought to them with
+//! a note here as there; so a [`Scene`] returned passes
+//! [`Scene::validate`].
 
 mod accessors;
 mod animation;

@@ -5,17 +5,19 @@
 //! world matrices at t = 0.
 //!
 //! Invariants: a chain is at most [`MAX_NODE_DEPTH`] nodes; rest poses
-//! have translations within ±[`MAX_COORD`], unit rotations and scales
-//! within [`crate::limits::SCALE`] per axis (the transform rules of
+//! have translations within ±[`MAX_COORD`], unit rotations and scales of
+//! |s| at most `SCALE[1]` per axis (the transform rules of
 //! [`crate::validate`], as for a scene file's object: a value outside is
-//! an error naming `nodes[k].scale` and so on, never changed); every object's vertices lie
+//! an error naming `nodes[k].scale` and so on, never changed; a factor
+//! below `SCALE[0]`, 0 included, is used as given with a note, the
+//! object flat or invisible); every object's vertices lie
 //! within ±[`MAX_COORD`] at t = 0, and all objects together hold at most
 //! [`MAX_VERTICES`] vertices and [`MAX_INDICES`] indices (an instanced mesh
 //! counted each time).
 
 use std::collections::HashMap;
 
-use glam::{DVec3, Mat4, Quat, Vec3, Vec4};
+use glam::{DVec3, Mat3, Mat4, Quat, Vec3, Vec4};
 
 use super::animation::NodeTracks;
 use super::container::Doc;
@@ -125,10 +127,11 @@ impl Doc<'_> {
 
     /// A rest pose's parts checked by the transform rules of
     /// [`validate`]: translation within ±[`MAX_COORD`], a unit rotation,
-    /// scales within `SCALE` per axis. `item` is the node's JSON path;
-    /// with `matrix`, the parts were taken from its `matrix`.
+    /// scales of |s| at most `SCALE[1]` per axis (smaller than
+    /// `SCALE[0]`: a note). `item` is the node's JSON path; with `matrix`,
+    /// the parts were taken from its `matrix`.
     pub(super) fn check_trs(
-        &self,
+        &mut self,
         item: &str,
         matrix: bool,
         (t, r, s): (Vec3, Vec4, Vec3),
@@ -141,6 +144,12 @@ impl Doc<'_> {
         let rotation = unit_rotation(r)
             .ok_or_else(|| at("rotation", format!("{:?} is not a rotation", r.to_array())))?;
         let scale = validate::scale(s).map_err(|m| at("scale", m))?;
+        if let Some(n) = validate::scale_note(scale) {
+            match matrix {
+                true => self.note(&format!("{item}.matrix"), format!("its scale {n}")),
+                false => self.note(&format!("{item}.scale"), n),
+            }
+        }
         Ok(Trs {
             translation,
             rotation,
@@ -149,7 +158,7 @@ impl Doc<'_> {
     }
 
     /// A node's rest pose (its TRS, or its matrix taken apart).
-    pub(super) fn rest(&self, n: usize) -> Result<Trs, SceneError> {
+    pub(super) fn rest(&mut self, n: usize) -> Result<Trs, SceneError> {
         let item = format!("nodes[{n}]");
         let Some(node) = self.root.nodes.get(n) else {
             return Err(self.err(item, "does not exist"));
@@ -157,7 +166,11 @@ impl Doc<'_> {
         if let Some(m) = node.matrix {
             let item = format!("{item}.matrix");
             let mat = Mat4::from_cols_array(&m);
-            let (s, r, t) = mat.to_scale_rotation_translation();
+            let (s, r, t) = match mat.to_scale_rotation_translation() {
+                (s, r, t) if r.is_finite() => (s, r, t),
+                // A zero scale leaves glam no rotation to find.
+                _ => take_apart(mat),
+            };
             let back = Mat4::from_scale_rotation_translation(s, r, t).to_cols_array();
             let tol = 1e-4 * m.iter().fold(1.0f32, |a, x| a.max(x.abs()));
             let apart = m.iter().all(|x| x.is_finite())
@@ -167,8 +180,8 @@ impl Doc<'_> {
             if !apart {
                 return Err(self.err(
                     item,
-                    "not made of a translation, rotation and scale (a shear, projection or \
-                     zero scale, or not finite)",
+                    "not made of a translation, rotation and scale (a shear or projection, \
+                     or not finite)",
                 ));
             }
             return self.check_trs(&format!("nodes[{n}]"), true, (t, Vec4::from(r), s));
@@ -178,6 +191,36 @@ impl Doc<'_> {
         let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
         self.check_trs(&item, false, (t, r, s))
     }
+}
+
+/// A matrix taken apart as (scale, rotation, translation) when a column
+/// of its 3×3 part is zero (a zero scale): the rotation's axes are the
+/// other columns' directions, completed to a right-handed frame (any
+/// completion gives the same matrix). The caller checks that the parts
+/// give the matrix back (no shear).
+fn take_apart(m: Mat4) -> (Vec3, Quat, Vec3) {
+    let cols = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.truncate());
+    let mut s = Vec3::from(cols.map(Vec3::length));
+    let mut u = cols.map(Vec3::normalize_or_zero);
+    let zero: Vec<usize> = (0..3).filter(|&i| u[i] == Vec3::ZERO).collect();
+    match zero[..] {
+        [] => {}
+        [i] => u[i] = u[(i + 1) % 3].cross(u[(i + 2) % 3]).normalize_or_zero(),
+        [i, j] => {
+            let k = 3 - i - j;
+            let a = u[k].any_orthonormal_vector();
+            u[(k + 1) % 3] = a;
+            u[(k + 2) % 3] = u[k].cross(a);
+        }
+        _ => u = [Vec3::X, Vec3::Y, Vec3::Z],
+    }
+    let mut r = Mat3::from_cols(u[0], u[1], u[2]);
+    if r.determinant() < 0.0 {
+        s.x = -s.x;
+        r.x_axis = -r.x_axis;
+    }
+    let q = Quat::from_mat3(&r).normalize();
+    (s, q, m.w_axis.truncate())
 }
 
 /// `q` (x, y, z, w) normalised, or `None` when it is zero or not finite.
