@@ -209,6 +209,11 @@ pub struct Shading {
     /// Test-only: shadow maps looked up at the flat polygon.
     #[doc(hidden)]
     pub flat_shadow_receiver: bool,
+    /// Test-only: the caster pass's draw-level LOD (a chunk proved beyond
+    /// the band in an orthographic tile casts its flat polygon); off, every
+    /// chunk casts with the method's ray-cast caster. Default on.
+    #[doc(hidden)]
+    pub caster_lod: bool,
 }
 
 impl Default for Shading {
@@ -257,6 +262,9 @@ pub struct RenderOptions {
     /// displaced point (proves the displaced lookup matters).
     #[doc(hidden)]
     pub flat_shadow_receiver: bool,
+    /// Test-only: the caster pass's draw-level LOD ([`Shading::caster_lod`]).
+    #[doc(hidden)]
+    pub caster_lod: bool,
 }
 
 impl Default for RenderOptions {
@@ -275,6 +283,7 @@ impl Default for RenderOptions {
             hdr: false,
             shadow_maps: true,
             flat_shadow_receiver: false,
+            caster_lod: true,
         }
     }
 }
@@ -290,6 +299,7 @@ impl RenderOptions {
             debug_view: self.debug_view,
             draw_lod: self.draw_lod,
             flat_shadow_receiver: self.flat_shadow_receiver,
+            caster_lod: self.caster_lod,
         }
     }
 

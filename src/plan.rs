@@ -73,6 +73,12 @@ pub struct FrameStats {
     /// Of those, chunks the draw-level LOD proved to cover no pixel (outside
     /// the view frustum); 0 with the switch off or the `bump` method.
     pub outside_chunks: u32,
+    /// (chunk, shadow-map tile) pairs the caster pass draws: every chunk in
+    /// every tile.
+    pub caster_draws: u32,
+    /// Of those, pairs drawn with the flat caster (the chunk proved beyond
+    /// the LOD band in an orthographic tile).
+    pub flat_casters: u32,
 }
 
 /// The CPU side of one prepared object.
@@ -375,9 +381,12 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
         for o in &scene.objects {
             let band_end = band_end(&scene.materials[o.material].params, shading);
             for c in &o.chunks {
-                plan.caster_flat.push(
-                    !tv.perspective && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end,
-                );
+                let flat = shading.caster_lod
+                    && !tv.perspective
+                    && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end;
+                plan.caster_flat.push(flat);
+                plan.stats.caster_draws += 1;
+                plan.stats.flat_casters += flat as u32;
             }
         }
     }
@@ -397,6 +406,7 @@ mod tests {
             debug_view: 0,
             draw_lod,
             flat_shadow_receiver: false,
+            caster_lod: true,
         }
     }
 

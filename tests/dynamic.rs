@@ -127,7 +127,9 @@ fn gpu_field_matches_the_cpu_model() {
             let range =
                 cpu.iter().fold(0f32, |m, h| m.max(*h)) - cpu.iter().fold(1f32, |m, h| m.min(*h));
             eprintln!("{name} t={t}: max |gpu - cpu| = {err:.2e} (field range {range:.3})");
-            assert!(err <= 2e-5, "{name} at t={t}: {err}");
+            // docs/dynamic.md quotes this bound: a few f32 ulps of a field in
+            // [0, 1] (the GPU and the CPU model evaluate the same formulas).
+            assert!(err <= 5e-7, "{name} at t={t}: {err}");
             assert!(range > 0.05, "{name}: the field is not flat");
             if def.stamp.is_some() {
                 let state = floats(&read_image(&d, p.stamp_state(0).unwrap()).unwrap());
@@ -145,7 +147,10 @@ fn gpu_field_matches_the_cpu_model() {
                     "stamps t={t}: {} presses, {pressed} texels pressed, max state error {err:.2e}",
                     def.presses_at(t)
                 );
-                assert!(err <= 2e-5 && pressed > 50);
+                assert!(
+                    err <= 5e-7 && pressed > 50,
+                    "state error {err}, {pressed} pressed"
+                );
             }
         }
         drop((p, r));

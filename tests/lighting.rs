@@ -457,7 +457,8 @@ fn shadow_is_received_at_the_displaced_point() {
         compared > 5000 && shadowed > 300,
         "{compared} compared, {shadowed} shadowed"
     );
-    assert!(far <= compared / 500, "{far} far disagreements");
+    // docs/lighting.md quotes this bound.
+    assert!(far <= 2, "{far} of {compared} far disagreements");
     let flat = RenderOptions {
         flat_shadow_receiver: true,
         ..opts
@@ -475,7 +476,8 @@ fn shadow_is_received_at_the_displaced_point() {
 /// Casting with the displaced depth: under a low light, the atlas holds
 /// the relief as the light sees it. For every texel of the first cascade
 /// on the floor, the depth equals the light ray's exact first hit on the
-/// height field (`cobble-truth`) within 3 mm (p99), where the flat polygon
+/// height field (`cobble-truth`) within 10⁻⁵ world units (p99; the
+/// f32 depth of a 0.4-unit-deep tile resolves ~10⁻⁷), where the flat polygon
 /// would be tens of millimetres off.
 #[test]
 fn shadow_map_holds_the_relief_profile() {
@@ -548,7 +550,8 @@ fn shadow_map_holds_the_relief_profile() {
         errs.len(),
         errs[errs.len() - 1]
     );
-    assert!(p99 < 0.003, "casting depth p99 {p99}");
+    // docs/lighting.md quotes this bound.
+    assert!(p99 <= 1e-5, "casting depth p99 {p99}");
     assert!(
         flat_mean > 0.02,
         "the flat polygon would be {flat_mean} off"

@@ -1,7 +1,9 @@
 //! The draw-level LOD (docs/material.md, "Draw-level LOD") on the real
 //! driver, validation on: chunks proved beyond the LOD band are drawn with
 //! the bump pipeline, and the picture (colour, depth, AOVs) is bit for bit
-//! the picture of the per-pixel LOD alone.
+//! the picture of the per-pixel LOD alone; in the shadow-map pass, chunks
+//! proved beyond the band in an orthographic tile cast their flat polygon,
+//! and the atlas is bit for bit the atlas of the ray-cast casters.
 
 mod common;
 
@@ -9,6 +11,7 @@ use std::path::Path;
 
 use cobble::renderer::View;
 use cobble::scene::Scene;
+use cobble::vk::transfer::read_image;
 use cobble::{Frame, Method, PreparedScene, RenderOptions, Renderer};
 use glam::Vec3;
 
@@ -198,5 +201,74 @@ fn far_scene_selects_bump() {
     let s = p.last_frame_stats();
     assert_eq!(s.bump_chunks, s.outside_chunks, "typical plane: {s:?}");
     assert!(s.outside_chunks < s.chunks, "typical plane: {s:?}");
+    common::assert_clean(&d);
+}
+
+/// The shadow atlas of `view` with the caster LOD on or off, and the stats.
+fn atlas(
+    r: &mut Renderer,
+    p: &mut PreparedScene,
+    view: &View,
+    caster_lod: bool,
+) -> (Vec<u8>, cobble::FrameStats) {
+    let o = RenderOptions {
+        caster_lod,
+        ..opts(Method::default_method())
+    };
+    r.render(p, view, &o).unwrap();
+    (
+        read_image(r.device(), p.shadow_atlas()).unwrap(),
+        p.last_frame_stats(),
+    )
+}
+
+/// The caster pass's draw-level LOD never changes the shadow atlas: the
+/// default scene (a sun with three cascades) and the far plane under a
+/// low sun, seen from near to far so the cascades' texels grow — with the
+/// caster LOD on some (chunk, tile) pairs cast flat and some cast the ray
+/// (both occur), and every atlas texel equals the atlas of the ray-cast
+/// casters alone, bit for bit.
+#[test]
+fn caster_lod_keeps_the_shadow_atlas() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let (mut flat, mut total) = (0u32, 0u32);
+    let mut mixed_frame = false;
+    for (name, scene) in [("sidewalk", Scene::sidewalk()), ("far", perf("far"))] {
+        let mut scene = scene;
+        for l in scene.lights.iter_mut() {
+            l.shadows = true;
+        }
+        let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+        assert!(p.shadow_tiles().0 > 0, "{name}: no shadow-map tiles");
+        for dist in [0.5f32, 1.0, 2.0] {
+            let mut view = View::of(&scene);
+            view.camera.position =
+                view.camera.target + (view.camera.position - view.camera.target) * dist;
+            let (ray, off) = atlas(&mut r, &mut p, &view, false);
+            assert_eq!(off.flat_casters, 0, "{name}: the switch is off");
+            let (lod, on) = atlas(&mut r, &mut p, &view, true);
+            assert_eq!(on.caster_draws, off.caster_draws, "{name}");
+            let differing = ray
+                .chunks(4)
+                .zip(lod.chunks(4))
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(
+                differing, 0,
+                "{name} at {dist}×: {differing} atlas texels differ with the caster LOD \
+                 ({} of {} pairs flat)",
+                on.flat_casters, on.caster_draws
+            );
+            mixed_frame |= on.flat_casters > 0 && on.flat_casters < on.caster_draws;
+            flat += on.flat_casters;
+            total += on.caster_draws;
+        }
+    }
+    eprintln!("flat casters: {flat} of {total} (chunk, tile) pairs");
+    assert!(
+        mixed_frame,
+        "no frame mixed flat and ray-cast casters ({flat} of {total})"
+    );
     common::assert_clean(&d);
 }

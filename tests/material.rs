@@ -457,12 +457,18 @@ fn hard_cases_produce_no_nan_or_inf() {
 }
 
 /// Goldens of every data scene (same bound as the built-in goldens).
+/// `data/scenes/sidewalk.toml` is the built-in default scene written as a
+/// file: it is held to the built-in's golden (`tests/render.rs`), one file.
 #[test]
 fn golden_data_scenes() {
     for name in ["sidewalk", "closeup", "mirrored", "obj-mesh"] {
         let scene = load_scene(&data(&format!("scenes/{name}.toml"))).unwrap();
         let opts = RenderOptions::default();
         let f = render_all(&scene, &[View::of(&scene)], &opts).remove(0);
-        common::check_golden(&format!("scene-{name}"), f.width, f.height, &f.rgba8, 0.005);
+        let golden = match name {
+            "sidewalk" => "sidewalk".to_string(),
+            _ => format!("scene-{name}"),
+        };
+        common::check_golden(&golden, f.width, f.height, &f.rgba8, 0.005);
     }
 }

@@ -24,7 +24,20 @@ mesh = "plane"
 material = "m"
 "#;
 
-/// Renders `scene_text` (written as `name`) and returns (status, stderr).
+/// Whether anything was written for the output `out`: the file itself or
+/// a temporary sibling (`.NAME.partial`, `crates/cobble-cli/src/output.rs`).
+fn written(out: &Path) -> bool {
+    let name = out.file_name().unwrap().to_string_lossy().into_owned();
+    let parent = out.parent().unwrap();
+    out.exists()
+        || std::fs::read_dir(parent)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().contains(name.as_str()))
+}
+
+/// Renders `scene_text` (written as `name`) and returns (status, stderr,
+/// whether anything was written for the output).
 fn render(name: &str, scene_text: &str) -> (Option<i32>, String, bool) {
     let d = dir();
     let scene = d.join(name);
@@ -44,7 +57,7 @@ fn render(name: &str, scene_text: &str) -> (Option<i32>, String, bool) {
     (
         o.status.code(),
         String::from_utf8_lossy(&o.stderr).into_owned(),
-        out.exists(),
+        written(&out),
     )
 }
 
@@ -87,6 +100,7 @@ fn missing_scene_file() {
         err.contains("/nonexistent/scene.toml") && err.contains("cannot read"),
         "{err}"
     );
+    assert!(!written(&out), "an output was written: {}", out.display());
 }
 
 #[test]
@@ -243,8 +257,8 @@ fn obj_without_uvs() {
 
 #[test]
 fn scene_path_that_is_a_directory() {
-    let (code, err, _) = {
-        let out = dir().join("dir.png");
+    let out = dir().join("dir.png");
+    let (code, err, wrote) = {
         let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
             .args([
                 "render",
@@ -257,12 +271,12 @@ fn scene_path_that_is_a_directory() {
         (
             o.status.code(),
             String::from_utf8_lossy(&o.stderr).into_owned(),
-            out.exists(),
+            written(&out),
         )
     };
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains(dir().to_str().unwrap()), "{err}");
-    let _ = Path::new("");
+    assert!(!wrote, "an output was written: {}", out.display());
 }
 
 /// Images wider than any device this runs on holds (16384, lavapipe's

@@ -186,7 +186,10 @@ fn evaluate_rejects_aovs_of_another_scene() {
 
 /// Odd rays in an AOV file take a defined path through `cobble evaluate`:
 /// non-finite entries or offsets and absurd offsets (1e30, 1e12 UV per
-/// unit depth) are skipped and counted, quickly, never a panic or a spin.
+/// unit depth) are skipped and counted, quickly, never a panic or a spin;
+/// a file whose rays are all unusable is refused (exit 2, no report), one
+/// with some is evaluated and says on its first line what fraction was
+/// skipped.
 #[test]
 fn evaluate_skips_and_counts_odd_rays() {
     let d = fresh("odd-rays");
@@ -223,18 +226,43 @@ fn evaluate_skips_and_counts_odd_rays() {
             height: aov.height,
             channels: aov.channels.clone(),
         };
+        // Every ray unusable: no metric means anything, an input error.
         odd.channels[index(channel)].fill(value);
         let path = d.join(format!("{name}.exr"));
         odd.write_exr(&path).unwrap();
         let start = std::time::Instant::now();
         let o = cobble(&["evaluate", &scene, "--aov", path.to_str().unwrap()]);
-        let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        assert!(o.status.success(), "{name}: {}", stderr(&o));
-        assert!(out.contains("skipped"), "{name}: nothing skipped: {out}");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(path.to_str().unwrap()) && err.contains("can be evaluated"),
+            "{name}: {err}"
+        );
+        assert!(o.stdout.is_empty(), "{name}: printed a report");
         assert!(
             start.elapsed() < std::time::Duration::from_secs(20),
             "{name}: took {:?}",
             start.elapsed()
+        );
+        // Every other pixel unusable: evaluated, and the first line says
+        // what fraction was skipped.
+        let mut half = cobble::Aov {
+            width: aov.width,
+            height: aov.height,
+            channels: aov.channels.clone(),
+        };
+        for v in half.channels[index(channel)].iter_mut().step_by(2) {
+            *v = value;
+        }
+        let path = d.join(format!("{name}-half.exr"));
+        half.write_exr(&path).unwrap();
+        let o = cobble(&["evaluate", &scene, "--aov", path.to_str().unwrap()]);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{name}-half: {}", stderr(&o));
+        let first = out.lines().next().unwrap_or("");
+        assert!(
+            first.starts_with("skipped ") && first.contains(" of ") && first.contains('%'),
+            "{name}-half: the first line does not say what was skipped: {out}"
         );
     }
 }

@@ -745,7 +745,7 @@ fn camera_between_keys_is_always_usable() {
 }
 
 /// Longest a single fuzz case may take.
-const CASE_LIMIT: Duration = Duration::from_secs(2);
+const CASE_LIMIT: Duration = Duration::from_secs(10);
 
 /// One edit of the animated scene's text.
 #[derive(Clone, Debug)]

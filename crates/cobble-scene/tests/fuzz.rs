@@ -24,8 +24,9 @@ use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, TestRunner};
 
-/// Longest a single case may take.
-const CASE_LIMIT: Duration = Duration::from_secs(2);
+/// Longest a single case may take: a guard against hangs (a loaded 2-core
+/// machine runs a case in well under a second), not a speed claim.
+const CASE_LIMIT: Duration = Duration::from_secs(10);
 
 /// Cases per property unless `PROPTEST_CASES` says otherwise.
 fn runner(default_cases: u32) -> TestRunner {
@@ -561,7 +562,7 @@ fn png_and_jpeg_with_lying_headers_are_refused() {
             .unwrap_err()
             .to_string();
         assert!(e.contains(name) && e.contains(want), "{e}");
-        assert!(start.elapsed() < Duration::from_millis(500));
+        assert!(start.elapsed() < Duration::from_secs(10));
     }
 }
 

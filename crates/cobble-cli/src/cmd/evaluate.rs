@@ -4,7 +4,9 @@
 //!
 //! Invariant: an AOV file that cannot have been rendered from the scene
 //! (foreign object ids, no pixel of the first object, entry UVs outside
-//! its mesh) is refused as input before any metric is computed.
+//! its mesh) is refused as input before any metric is computed, and so is
+//! one whose rays are all unusable (no metric would mean anything); when
+//! some pixels are skipped, the first line of the report says how many.
 
 use std::path::PathBuf;
 
@@ -31,6 +33,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .map_err(|m| input(format!("{}: {m}", aov_path.display())))?;
     let field = cobble_truth::HeightField::of_material(material);
     let r = cobble_truth::metrics::evaluate(&field, material.params.depth_scale as f64, &px);
+    let total = r.pixels + r.skipped;
+    if r.pixels == 0 {
+        return Err(input(format!(
+            "{}: none of the {total} pixel(s) of the first object can be evaluated \
+             (every ray is non-finite or one the exact walk cannot bound): no metric to report",
+            aov_path.display()
+        )));
+    }
+    if r.skipped > 0 {
+        println!(
+            "skipped {} of {total} pixel(s) ({:.2}%): non-finite rays, or rays the exact walk cannot bound",
+            r.skipped,
+            100.0 * r.skipped as f64 / total as f64
+        );
+    }
     println!("pixels {}", r.pixels);
     for (name, s) in [
         ("texel", r.texel),
@@ -43,12 +60,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     println!("wrong layer {:.4}", r.wrong_layer);
-    if r.skipped > 0 {
-        println!(
-            "skipped {} (non-finite rays, or rays the exact walk cannot bound)",
-            r.skipped
-        );
-    }
     Ok(())
 }
 
