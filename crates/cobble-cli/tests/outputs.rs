@@ -266,3 +266,30 @@ fn evaluate_skips_and_counts_odd_rays() {
         );
     }
 }
+
+/// An output directory that cannot be created (a path under a regular
+/// file) is an input error for both kinds of bench, named by `--out`,
+/// before any GPU work, and nothing is written.
+#[test]
+fn bench_out_under_a_file_exits_2() {
+    let d = fresh("bench-out");
+    let file = d.join("a-file");
+    std::fs::write(&file, b"not a directory").unwrap();
+    let out = file.join("sub");
+    for extra in [
+        &["--quick"][..],
+        &["--lights", "--size", "16", "--frames", "1"][..],
+    ] {
+        let mut args = vec!["bench", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = cobble(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(
+            err.contains("--out") && err.contains("a-file") && err.contains("not a directory"),
+            "{extra:?}: {err}"
+        );
+        assert!(!out.exists(), "{extra:?}: wrote {}", out.display());
+        assert_eq!(std::fs::read(&file).unwrap(), b"not a directory");
+    }
+}

@@ -81,6 +81,9 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
             "--frames: must be in 1..=1000, got {frames}"
         )));
     }
+    if let Some(out) = &args.out {
+        crate::output::check_dir_creatable(out, "--out").map_err(input)?;
+    }
     let mut renderer = Gpu::open(desc, log)?.renderer;
     if args.lights {
         let (scene, name) = if args.scenes.is_file() {
