@@ -129,6 +129,22 @@ fn packed_16_bit_hits_satisfy_the_height_equation() {
             rb.wrong_layer,
             rb.pixels
         );
+        // The 8-bit quantisation measured against the 16-bit truth
+        // (docs/material.md quotes these bounds for `exact`).
+        let rc = evaluate(&field, ds, &samples(b.aov.as_ref().unwrap(), 1.0, lod));
+        eprintln!(
+            "{}: packed against the 16-bit truth: p99 {:.4}",
+            method.name(),
+            rc.texel.p99
+        );
+        if method == Method::Exact {
+            assert!(ra.texel.p99 <= 0.001, "separate exact p99 {}", ra.texel.p99);
+            assert!(
+                rc.texel.p99 <= 0.1,
+                "packed exact p99 against 16 bits {}",
+                rc.texel.p99
+            );
+        }
         assert!(rb.pixels > 2000, "{} pixels", rb.pixels);
         assert!(rb.texel.p99 <= ra.texel.p99 + 0.05, "p99 {}", rb.texel.p99);
         assert!(
