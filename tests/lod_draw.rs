@@ -272,3 +272,105 @@ fn caster_lod_keeps_the_shadow_atlas() {
     );
     common::assert_clean(&d);
 }
+
+/// The per-pixel LOD blend's ends, pixel by pixel from the `lod` AOV (the
+/// mip level the shader computed): at and beyond `lod_threshold +
+/// lod_band` the method's pixel is bump mapping's bit for bit (colour and
+/// hit), below `lod_threshold` it is the full ray cast's (the same scene
+/// with the fade moved out of reach gives the same hit and colour), and
+/// in between the hit moves from the full cast's toward the entry as the
+/// level grows. Views of the far plane from inside the band to beyond it.
+#[test]
+fn lod_blend_ends_where_the_band_says() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = perf("far");
+    let mut no_fade = scene.clone();
+    for m in no_fade.materials.iter_mut() {
+        m.params.lod_threshold = 30.0;
+    }
+    let params = &scene.materials[0].params;
+    let (t0, t1) = (params.lod_threshold, params.lod_threshold + params.lod_band);
+    let method = Method::default_method();
+    let o = |method| RenderOptions {
+        draw_lod: false,
+        ..opts(method)
+    };
+    let mut p = r.prepare(&scene, &o(method)).unwrap();
+    let mut q = r.prepare(&no_fade, &o(method)).unwrap();
+    let dir = scene.camera.position.normalize();
+    let (mut beyond, mut below, mut between) = (0usize, 0usize, 0usize);
+    for dist in [0.03f32, 0.06, 0.25, 0.6, 1.3] {
+        let mut view = View::of(&scene);
+        view.camera.position = dir * dist;
+        view.camera.target = Vec3::ZERO;
+        let full = r.render(&mut p, &view, &o(method)).unwrap();
+        let bump = r.render(&mut p, &view, &o(Method::Bump)).unwrap();
+        let cast = r.render(&mut q, &view, &o(method)).unwrap();
+        let a = full.aov.as_ref().unwrap();
+        let ch = |f: &Frame, n: &str| f.aov.as_ref().unwrap().channel(n).unwrap().to_vec();
+        let lod = a.channel(cobble::aov::LOD).unwrap();
+        let cov = a.channel(cobble::aov::COVERAGE).unwrap();
+        let (hu, hv) = (ch(&full, cobble::aov::HIT_U), ch(&full, cobble::aov::HIT_V));
+        let (bu, bv) = (ch(&bump, cobble::aov::HIT_U), ch(&bump, cobble::aov::HIT_V));
+        let (cu, cv) = (ch(&cast, cobble::aov::HIT_U), ch(&cast, cobble::aov::HIT_V));
+        let (eu, ev) = (
+            ch(&full, cobble::aov::ENTRY_U),
+            ch(&full, cobble::aov::ENTRY_V),
+        );
+        let mut band: Vec<(f32, f32)> = Vec::new();
+        for k in 0..lod.len() {
+            if cov[k] < 0.5 || !lod[k].is_finite() {
+                continue;
+            }
+            let l = lod[k];
+            if l >= t1 + 1e-4 {
+                beyond += 1;
+                assert!(
+                    full.rgba8[4 * k..4 * k + 4] == bump.rgba8[4 * k..4 * k + 4]
+                        && (hu[k], hv[k]) == (bu[k], bv[k]),
+                    "distance {dist}: pixel {k} at level {l} (band ends at {t1}) differs from bump"
+                );
+            } else if l <= t0 - 1e-4 {
+                below += 1;
+                assert!(
+                    full.rgba8[4 * k..4 * k + 4] == cast.rgba8[4 * k..4 * k + 4] && (hu[k], hv[k]) == (cu[k], cv[k]),
+                    "distance {dist}: pixel {k} at level {l} (fade starts at {t0}) is not the full ray cast"
+                );
+            } else if l > t0 + 0.05 && l < t1 - 0.05 {
+                // The fraction of the full cast's offset the pixel keeps.
+                let full_off = ((cu[k] - eu[k]).powi(2) + (cv[k] - ev[k]).powi(2)).sqrt();
+                if full_off > 1e-4 {
+                    let off = ((hu[k] - eu[k]).powi(2) + (hv[k] - ev[k]).powi(2)).sqrt();
+                    band.push((l, off / full_off));
+                    between += 1;
+                }
+            }
+        }
+        // In the band the kept fraction falls with the level: split the
+        // band in halves, the nearer half keeps more on average.
+        let mid = 0.5 * (t0 + t1);
+        let mean = |f: &dyn Fn(f32) -> bool| -> (f32, usize) {
+            let v: Vec<f32> = band
+                .iter()
+                .filter(|(l, _)| f(*l))
+                .map(|(_, w)| *w)
+                .collect();
+            (v.iter().sum::<f32>() / v.len().max(1) as f32, v.len())
+        };
+        let (near, n_near) = mean(&|l| l < mid);
+        let (far, n_far) = mean(&|l| l >= mid);
+        if n_near > 50 && n_far > 50 {
+            assert!(
+                near > far && near <= 1.0 + 1e-3,
+                "distance {dist}: the blend does not fall across the band ({near} then {far})"
+            );
+        }
+    }
+    eprintln!("pixels: {below} below the band, {between} in it, {beyond} beyond");
+    assert!(
+        below > 1000 && beyond > 1000 && between > 1000,
+        "{below} / {between} / {beyond}"
+    );
+    common::assert_clean(&d);
+}
