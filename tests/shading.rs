@@ -8,13 +8,14 @@
 //! What the model cannot reproduce exactly is taken out of the picture:
 //! self-shadows off (material `shadows = false`) and shadow maps off
 //! (`RenderOptions::shadow_maps = false`), so every visibility is 1; the
-//! textures are 32² over a plane of ~110 pixels, magnified (the `lod` AOV
-//! is below −0.5 at every covered pixel), so bilinear sampling of mip 0 is
-//! the right model; and the hit UV and depth come from the AOVs, so the
-//! ray cast is not what is tested here. The world hit and the frame are
-//! derived from the mesh and camera (see `common/shade.rs`); the AOV's
-//! tangent-space direction toward the first light is compared with the
-//! model's to check that derivation.
+//! maps are 32² over the whole plane, magnified (each texel 1.7 pixels
+//! wide or more: the `lod` AOV is asserted ≤ −0.5 at every covered
+//! pixel, measured ≤ −0.76), so bilinear sampling of mip 0 is the right
+//! model; and the hit UV and depth come from the AOVs, so the ray cast is
+//! not what is tested here. The world hit and the frame are derived from
+//! the mesh and camera (see `common/shade.rs`); the AOV's tangent-space
+//! direction toward the first light is compared with the model's to check
+//! that derivation.
 //!
 //! Tolerance, 8-bit frames: the p99 of the largest channel difference per
 //! covered pixel is at most 2/255. The model is exact in f64; the shader
@@ -23,13 +24,17 @@
 //! approximation of the curve (0.34 % high at 128) and filters UNORM8
 //! normals in 8-bit fixed point (the filtered normal off by up to about
 //! one 8-bit step, 0.008 in n·L, measured; see `common/shade.rs`), which
-//! the Blinn–Phong lobe multiplies by its exponent. A difference of 0.3 %
-//! in radiance is about 1/255 after the encode, a value near a rounding
-//! boundary lands one step off anyway, so 1/255 is common and 2/255 is
-//! the bound; 3/255 occurs at a few highlight pixels (the p99, not the
-//! maximum, is bounded; the test prints both). A wrong formula moves a
-//! large part of the image by more.
-//! HDR frames: relative tolerance, see `hdr_matches_the_model_before_the_tone_map`.
+//! the Blinn–Phong lobe multiplies by its exponent (16 here). The sRGB
+//! decode error is a third of a step or less after the encode, the normal
+//! noise a step or so in highlights, and a value near a rounding boundary
+//! lands one step off anyway: 1/255 is common, 2/255 is the bound, and
+//! 3/255 occurs at a few highlight pixels (so the p99, not the maximum, is
+//! bounded; the test prints both and the histogram). A wrong formula moves
+//! a large part of the image by more. The tone map's shoulder has a second,
+//! finer check (`check_ldr`: the mean signed difference where the exposed
+//! value lies in [0.9, 1.2]), since a knee moved by 0.05 changes single
+//! pixels by only about two steps. HDR frames: a per-pixel budget, see
+//! `hdr_matches_the_model_before_the_tone_map`.
 
 mod common;
 #[path = "common/shade.rs"]
@@ -314,9 +319,20 @@ fn model_pixels(name: &str, s: &Scene, f: &Frame) -> Vec<Covered> {
     out
 }
 
+/// The tone map's most sensitive band of exposed values: a knee moved by
+/// 0.05 changes the 8-bit result here by 1.4–2.2 steps (0.7 at 0.85), too
+/// little for the p99 bound alone to see reliably.
+const SHOULDER: (f64, f64) = (0.9, 1.2);
+
 /// Renders `s` to sRGB RGBA8 and compares every covered pixel with the
 /// model: p99 of the largest channel difference ≤ 2/255 (module header).
-fn check_ldr(name: &str, s: &Scene) {
+/// And, where at least `shoulder_min` channels have exposed values in
+/// [`SHOULDER`], their mean signed difference is within ±0.6/255: the
+/// driver's errors there are a fraction of a step and of either sign
+/// (the sRGB-decode approximation, 0.34 % high, moves these values by
+/// about 0.15/255; normal noise averages out), while a tone map off by a
+/// knee shift of 0.05 biases them all by 1.4–2.2 steps.
+fn check_ldr(name: &str, s: &Scene, shoulder_min: usize) {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let f = render(&mut r, s, &options(false));
@@ -324,8 +340,15 @@ fn check_ldr(name: &str, s: &Scene) {
     let mut diffs: Vec<u8> = Vec::with_capacity(pixels.len());
     let mut worst = (0u8, 0usize, [0u8; 3], [0u8; 3]);
     let mut above_knee = 0usize;
+    let (mut shoulder_n, mut shoulder_sum) = (0usize, 0i64);
     for p in &pixels {
         let got = &f.rgba8[4 * p.k..4 * p.k + 3];
+        for (c, g) in got.iter().enumerate() {
+            if (SHOULDER.0..=SHOULDER.1).contains(&p.model.hdr[c]) {
+                shoulder_n += 1;
+                shoulder_sum += *g as i64 - p.model.rgb8[c] as i64;
+            }
+        }
         let e = (0..3)
             .map(|c| got[c].abs_diff(p.model.rgb8[c]))
             .max()
@@ -347,6 +370,23 @@ fn check_ldr(name: &str, s: &Scene) {
          3+: {hist:?}; {above_knee} px above the knee",
         worst.0, worst.1, worst.2, worst.3
     );
+    let bias = shoulder_sum as f64 / shoulder_n.max(1) as f64;
+    eprintln!(
+        "{name}: {shoulder_n} channels with exposed values in {SHOULDER:?}, mean signed \
+         difference {bias:+.3}/255"
+    );
+    assert!(
+        shoulder_n >= shoulder_min,
+        "{name}: only {shoulder_n} channels in the tone map's shoulder {SHOULDER:?}, expected \
+         at least {shoulder_min}"
+    );
+    if shoulder_min > 0 {
+        assert!(
+            bias.abs() <= 0.6,
+            "{name}: the tone map's shoulder is off: channels with exposed values in \
+             {SHOULDER:?} differ from the model by {bias:+.3}/255 on average (bound ±0.6)"
+        );
+    }
     assert!(
         p99 <= 2,
         "{name}: rendered colour differs from the CPU shading model: p99 {p99}/255 > 2/255 \
@@ -361,17 +401,18 @@ fn check_ldr(name: &str, s: &Scene) {
 
 #[test]
 fn one_light_matches_the_model() {
-    check_ldr("1 light", &one_light());
+    check_ldr("1 light", &one_light(), 2000);
 }
 
 #[test]
 fn three_lights_match_the_model() {
-    check_ldr("3 lights", &three_lights());
+    check_ldr("3 lights", &three_lights(), 1000);
 }
 
 #[test]
 fn sixteen_lights_match_the_model() {
-    check_ldr("16 lights", &sixteen_lights());
+    // Below the knee almost everywhere: its shoulder is not checked here.
+    check_ldr("16 lights", &sixteen_lights(), 0);
 }
 
 /// `RenderOptions::hdr`: `Frame::hdr` holds the exposed linear radiance
