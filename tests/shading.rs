@@ -380,22 +380,22 @@ fn check_ldr(name: &str, s: &Scene, shoulder_min: usize) {
         "{name}: only {shoulder_n} channels in the tone map's shoulder {SHOULDER:?}, expected \
          at least {shoulder_min}"
     );
-    if shoulder_min > 0 {
-        assert!(
-            bias.abs() <= 0.6,
-            "{name}: the tone map's shoulder is off: channels with exposed values in \
-             {SHOULDER:?} differ from the model by {bias:+.3}/255 on average (bound ±0.6)"
-        );
+    // Both claims are checked and every failed one is named.
+    let mut failed = Vec::new();
+    if p99 > 2 {
+        failed.push(format!(
+            "rendered colour differs from the CPU shading model: p99 {p99}/255 > 2/255 (max \
+             {}/255 at px {}: got {:?}, model {:?})",
+            worst.0, worst.1, worst.2, worst.3
+        ));
     }
-    assert!(
-        p99 <= 2,
-        "{name}: rendered colour differs from the CPU shading model: p99 {p99}/255 > 2/255 \
-         (max {}/255 at px {}: got {:?}, model {:?})",
-        worst.0,
-        worst.1,
-        worst.2,
-        worst.3
-    );
+    if shoulder_min > 0 && bias.abs() > 0.6 {
+        failed.push(format!(
+            "colours in the tone map's shoulder (exposed values in {SHOULDER:?}) differ from \
+             the model by {bias:+.3}/255 on average (bound ±0.6)"
+        ));
+    }
+    assert!(failed.is_empty(), "{name}: {}", failed.join("; "));
     common::assert_clean(&d);
 }
 

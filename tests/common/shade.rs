@@ -25,6 +25,14 @@
 //! tests keep the level of detail below 0, checked with the `lod` AOV),
 //! albedo texels decoded sRGB → linear before filtering (the Vulkan rule
 //! for an sRGB format).
+//!
+//! Two details the documents leave open are taken from
+//! `glsl/material.frag`: the horizon fade ("light below the geometric
+//! horizon fades out over a few degrees") is `clamp(8 L.z + ½, 0, 1)`, and
+//! the Blinn–Phong lobe is not gated by `n·L` (the shader's
+//! `step(0.0, ndl)` is 1 for every `ndl = max(…, 0)`), so a light behind
+//! the bump normal but above the polygon can still add specular. In the
+//! scenes of `tests/shading.rs` gating it or not gives identical figures.
 
 #![allow(dead_code)]
 
