@@ -4,11 +4,14 @@
 //!
 //! Invariant: arguments are checked before the GPU is opened; `--quick`
 //! replaces the sample counts, size and frame count before the checks.
+//! The output directory is among them: it is created and removed again
+//! (`probe_out`), so one that cannot be created is a usage error (exit 2)
+//! naming the path, and nothing is left behind.
 
 pub mod lights;
 pub mod sweep;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::bail;
 use cobble::scene::Scene;
@@ -81,6 +84,14 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
             "--frames: must be in 1..=1000, got {frames}"
         )));
     }
+    let out = match (&args.out, args.lights) {
+        (Some(dir), _) => Some(dir.clone()),
+        (None, false) => Some(sweep::default_out()),
+        (None, true) => None,
+    };
+    if let Some(dir) = &out {
+        probe_out(dir)?;
+    }
     let mut renderer = Gpu::open(desc, log)?.renderer;
     if args.lights {
         let (scene, name) = if args.scenes.is_file() {
@@ -110,9 +121,36 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
         size,
         frames,
         quick: args.quick,
-        out: args.out.clone(),
+        out,
         draw_lod: !args.no_draw_lod,
         reference: args.reference,
     };
     sweep::run(&sweep, &mut renderer).map(|_| ())
+}
+
+/// Checks that the output directory `dir` can be created: creates it (and
+/// any missing parents) and removes again what it created, so that a run
+/// that fails later leaves nothing. An input error naming the path if not.
+fn probe_out(dir: &Path) -> anyhow::Result<()> {
+    crate::output::check_dir_creatable(dir, "--out").map_err(input)?;
+    let mut missing = Vec::new();
+    let mut p = dir;
+    while !p.as_os_str().is_empty() && std::fs::symlink_metadata(p).is_err() {
+        missing.push(p.to_path_buf());
+        match p.parent() {
+            Some(up) => p = up,
+            None => break,
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        input(format!(
+            "--out: {}: cannot create the directory: {e}",
+            dir.display()
+        ))
+    })?;
+    // Deepest first: each was created empty by this probe.
+    for p in &missing {
+        let _ = std::fs::remove_dir(p);
+    }
+    Ok(())
 }

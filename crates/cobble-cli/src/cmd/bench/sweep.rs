@@ -347,6 +347,11 @@ pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The output directory without `--out`: `bench/<date>`.
+pub fn default_out() -> PathBuf {
+    PathBuf::from("bench").join(today())
+}
+
 fn today() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -413,10 +418,7 @@ fn samples_of(m: Method, counts: &[u32]) -> Vec<u32> {
 /// Runs the sweep over every scene; writes and prints the results.
 pub fn run(args: &BenchArgs, renderer: &mut Renderer) -> anyhow::Result<Vec<Row>> {
     let scenes = scene_files(&args.scenes, args.quick)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("bench").join(today()));
+    let out = args.out.clone().unwrap_or_else(default_out);
     // Nothing is written before the end: check the output directory now,
     // and load every scene before the first render.
     crate::output::check_dir_creatable(&out, "--out").map_err(input)?;
