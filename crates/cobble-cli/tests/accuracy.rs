@@ -235,6 +235,7 @@ fn assert_reproduces(run: &Table, table: &Table, columns: &[&str], claim: &str) 
         "{claim}: the run's configurations differ from the committed table's"
     );
     let mut bad = Vec::new();
+    let mut methods = BTreeSet::new();
     for key in table.rows.keys() {
         for &c in columns {
             let (x, y) = (&run.rows[key][run.col(c)], &table.rows[key][table.col(c)]);
@@ -243,6 +244,7 @@ fn assert_reproduces(run: &Table, table: &Table, columns: &[&str], claim: &str) 
                 _ => x == y,
             };
             if !same {
+                methods.insert(key.1.as_str());
                 bad.push(format!(
                     "{} {} q{}: {c} table {y}, now {x}",
                     key.0, key.1, key.2
@@ -252,7 +254,7 @@ fn assert_reproduces(run: &Table, table: &Table, columns: &[&str], claim: &str) 
     }
     assert!(
         bad.is_empty(),
-        "{claim}: {} figure(s) differ from the committed table (tolerance 0), e.g.\n{}",
+        "{claim}: {} figure(s) of {methods:?} differ from the committed table (tolerance 0), e.g.\n{}",
         bad.len(),
         bad.iter().take(25).cloned().collect::<Vec<_>>().join("\n")
     );
@@ -433,6 +435,15 @@ fn printed(s: &str) -> (f64, f64) {
     (v * scale, 0.5 * 10f64.powi(-digits) * scale + 1e-12)
 }
 
+/// `truth` on the scale of the printed `cell` (a percentage if it is one).
+fn as_printed(cell: &str, truth: f64) -> String {
+    if cell.trim().ends_with('%') {
+        format!("{:.4}%", 100.0 * truth)
+    } else {
+        format!("{truth:.6}")
+    }
+}
+
 fn docs() -> String {
     std::fs::read_to_string(Path::new(ROOT).join("docs/speed-vs-error.md")).unwrap()
 }
@@ -471,7 +482,10 @@ fn check_summary(md: &Md, csv: &Table, what: &str) {
     let mut check = |row: &str, col: &str, cell: &str, truth: f64| {
         let (v, tol) = printed(cell);
         if (v - truth).abs() > tol {
-            bad.push(format!("{row}, {col}: doc {cell}, CSV {truth:.6}"));
+            bad.push(format!(
+                "{row}, {col}: doc {cell}, CSV {}",
+                as_printed(cell, truth)
+            ));
         }
     };
     for r in &md.rows {
@@ -572,7 +586,11 @@ fn docs_quote_the_512_summary_and_per_case_tables() {
                 let (v, tol) = printed(cell);
                 let truth = csv.num(&key, col);
                 if (v - truth).abs() > tol {
-                    bad.push(format!("{} {m}: {col} doc {cell}, CSV {truth}", r[0]));
+                    bad.push(format!(
+                        "{} {m}: {col} doc {cell}, CSV {}",
+                        r[0],
+                        as_printed(cell, truth)
+                    ));
                 }
             }
         }
@@ -616,7 +634,10 @@ fn docs_quote_the_quick_csv() {
             let (v, tol) = printed(cell);
             let truth = csv.num(&key, col);
             if (v - truth).abs() > tol {
-                bad.push(format!("{key:?} {name}: doc {cell}, CSV {truth}"));
+                bad.push(format!(
+                    "{key:?} {name}: doc {cell}, CSV {}",
+                    as_printed(cell, truth)
+                ));
             }
         }
     }
