@@ -51,6 +51,7 @@ for step in $steps; do
     done
     csv_to "$out/scaling/results.csv" --scenes data/scaling --methods pom,pom-dxsdk,pom-secant --samples 32 ;;
   perf)
+    mkdir -p "$out/perf"
     for run in 1 2; do
       $cobble bench --validation --scenes data/perf --methods bump,pom,pom-secant,exact \
         --samples 4,32 --size 512 --frames 5 --out "$tmp/perf-$run"
@@ -59,6 +60,7 @@ for step in $steps; do
     cp "$tmp/perf-1/results.md" "$out/perf/results-run1.md"
     cp "$tmp"/perf-1/pareto-*.svg "$out/perf/" ;;
   lights)
+    mkdir -p "$out/perf"
     for run in 1 2; do
       $cobble bench --lights --validation --size 512 --frames 5 --out "$tmp/lights-$run"
       cp "$tmp/lights-$run/lights.csv" "$out/perf/lights-run$run.csv"

@@ -17,7 +17,7 @@
 //!   table), each case measured on some pixels.
 //! - **Soft self-shadows.** The visibility error against the exact hard
 //!   shadow (mean, p99) of every method on every case (each hard case has
-//!   a light, `light-1/3/5` the grazing ones) reproduces the table, and
+//!   a light; `light-1/3/5` are the low suns) reproduces the table, and
 //!   `exact`'s mean is at most 0.01 on every case.
 //! - **The rest of the row** (height samples per pixel, FLIP, ray checks)
 //!   reproduces the table, and `cobble bench --quick` reproduces every
@@ -30,11 +30,13 @@
 //!   with nothing written.
 //!
 //! Tolerances. Against the committed tables: 0. On lavapipe the error
-//! columns are deterministic: two runs of the sweep, and `--quick` across
-//! builds, gave identical CSVs but for the timing columns, and the bench
-//! prints 4–5 decimals (wrong layer to 1e-5, under one pixel of the ~2 800
-//! to ~11 000 measured at 128²), so any change of a hit or a shadow moves a
-//! printed digit. The figures are regenerated with `tools/bench-docs.sh
+//! columns are deterministic: two runs of the sweep, of `minify` at 256²
+//! and of `--quick` gave identical CSVs but for the timing columns (and
+//! `--quick`'s error columns were identical across builds), and the bench
+//! prints 4–5 decimals (wrong layer to 1e-5, finer than one pixel: at most
+//! 16 384 are measured at 128²), so a change of a hit or a shadow moves a
+//! printed digit while rounding noise, of which there is none, would need
+//! a tolerance. The figures are regenerated with `tools/bench-docs.sh
 //! docs/bench accuracy quick docs`. Doc against CSV: half a unit of the
 //! last digit the doc prints (it rounds). `exact`'s visibility bound 0.01:
 //! its hits are exact and its shadow is the exact hard shadow up to f32
@@ -42,7 +44,8 @@
 //! methods are at 0.05–0.8 on the light cases.
 //!
 //! The whole sweep runs once (shared by the tests): about 35 s alone on the
-//! 2-core lavapipe machine, and `minify` at 256² about 7 s.
+//! 2-core lavapipe machine, `minify` at 256² about 7 s, the whole file
+//! 40–70 s.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
