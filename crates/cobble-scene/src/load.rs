@@ -727,6 +727,19 @@ fn object_mesh(
             "missing: a built-in mesh, an OBJ file, or `gltf = \"FILE\"` instead",
         ));
     };
+    // A key of one built-in's shape on another mesh would be ignored:
+    // refused instead, as unknown keys are.
+    for (key, given, applies) in [
+        ("size", o.size.is_some(), "plane"),
+        ("minor_radius", o.minor_radius.is_some(), "torus"),
+    ] {
+        if given && mesh_spec != applies {
+            return Err(ctx.field(
+                field(key),
+                format!("applies only to `mesh = \"{applies}\"`, not to `{mesh_spec}`"),
+            ));
+        }
+    }
     Ok(match mesh_spec {
         "plane" => {
             let size = ctx.rule(&field("size"), validate::plane_size(o.size.unwrap_or(2.0)))?;

@@ -50,3 +50,47 @@ fn every_data_scene_loads() {
         }
     }
 }
+
+/// A key of one built-in shape on another mesh (`size` is the plane's,
+/// `minor_radius` the torus's) is refused naming the key, as unknown keys
+/// are, instead of being ignored.
+#[test]
+fn shape_keys_of_another_mesh_name_the_key() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/scenes");
+    let scene = |object: &str| {
+        format!(
+            "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [[lights]]\ndirection = [0.0, 1.0, 0.0]\n\
+             [materials.m]\nheight = \"builtin:cobblestone\"\n\
+             [[objects]]\nmaterial = \"m\"\n{object}\n"
+        )
+    };
+    for (object, field) in [
+        ("mesh = \"sphere\"\nsize = 3", "objects[0].size"),
+        ("mesh = \"cube\"\nsize = 3", "objects[0].size"),
+        (
+            "mesh = \"plane\"\nminor_radius = 0.2",
+            "objects[0].minor_radius",
+        ),
+        (
+            "mesh = \"sphere\"\nminor_radius = 0.2",
+            "objects[0].minor_radius",
+        ),
+    ] {
+        let err = cobble_scene::parse_scene(&dir.join("shape-keys.toml"), &scene(object))
+            .err()
+            .unwrap_or_else(|| panic!("{object}: accepted"))
+            .to_string();
+        assert!(
+            err.contains("shape-keys.toml") && err.contains(field) && err.contains("applies only"),
+            "{object}: {err}"
+        );
+    }
+    for object in [
+        "mesh = \"plane\"\nsize = 3",
+        "mesh = \"torus\"\nminor_radius = 0.2",
+    ] {
+        cobble_scene::parse_scene(&dir.join("shape-keys.toml"), &scene(object))
+            .unwrap_or_else(|e| panic!("{object}: {e}"));
+    }
+}
