@@ -88,8 +88,9 @@ pub(crate) struct ObjectLayout {
     /// The debug label of its draws (made once, so recording formats nothing).
     pub label: String,
     /// Contiguous ranges of the (reordered) index buffer, for the
-    /// draw-level LOD; one covering everything for a small mesh.
-    pub chunks: Vec<Chunk>,
+    /// draw-level LOD; one covering everything for a small mesh. Shared
+    /// by every object drawing the same mesh.
+    pub chunks: std::sync::Arc<[Chunk]>,
     /// Index into [`SceneLayout::materials`].
     pub material: usize,
     /// Object to world, as posed now.
@@ -134,7 +135,7 @@ impl SceneLayout {
         let mut min = Vec3::splat(f32::INFINITY);
         let mut max = Vec3::splat(f32::NEG_INFINITY);
         for o in &self.objects {
-            for c in &o.chunks {
+            for c in o.chunks.iter() {
                 for i in 0..8 {
                     let p = Vec3::new(
                         if i & 1 == 0 { c.min.x } else { c.max.x },
@@ -347,7 +348,7 @@ pub(crate) fn plan_frame(
         // computes what the method computes there (docs/material.md).
         let band_end = band_end(&m.params, shading);
         let first_chunk = plan.chunk_bump.len();
-        for c in &o.chunks {
+        for c in o.chunks.iter() {
             let bump = lod_on && {
                 let lod = lod_camera.lod_lower_bound(c, &o.transform);
                 stats.outside_chunks += (lod == f32::INFINITY) as u32;
@@ -380,7 +381,7 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
     for tv in &plan.tiles {
         for o in &scene.objects {
             let band_end = band_end(&scene.materials[o.material].params, shading);
-            for c in &o.chunks {
+            for c in o.chunks.iter() {
                 let flat = shading.caster_lod
                     && !tv.perspective
                     && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end;
@@ -436,7 +437,7 @@ mod tests {
             objects: vec![ObjectLayout {
                 name: "plane".into(),
                 label: "draw plane".into(),
-                chunks,
+                chunks: chunks.into(),
                 material: 0,
                 transform: Mat4::IDENTITY,
                 uv_max: 1.0,

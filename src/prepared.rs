@@ -103,8 +103,9 @@ pub struct MaterialMemory {
 pub struct PreparedScene {
     /// What frames are planned from (CPU only).
     pub(crate) layout: SceneLayout,
-    /// Per object of the layout: its buffers.
-    pub(crate) meshes: Vec<GpuMesh>,
+    /// Per object of the layout: its buffers (shared by objects drawing
+    /// the same mesh).
+    pub(crate) meshes: Vec<Arc<GpuMesh>>,
     /// Per material of the layout: its images and dynamic state.
     pub(crate) gpu_materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
@@ -259,6 +260,18 @@ impl PreparedScene {
     /// the bump pipeline.
     pub fn last_frame_stats(&self) -> FrameStats {
         self.stats
+    }
+
+    /// Distinct GPU meshes (vertex and index buffer pairs): objects that
+    /// draw the same mesh share one.
+    pub fn mesh_count(&self) -> usize {
+        let mut seen: Vec<*const GpuMesh> = Vec::new();
+        for m in &self.meshes {
+            if !seen.contains(&Arc::as_ptr(m)) {
+                seen.push(Arc::as_ptr(m));
+            }
+        }
+        seen.len()
     }
 
     /// Chunks of every object's mesh (draws per frame).
@@ -474,18 +487,35 @@ fn prepare_materials(
     Ok((layouts, gpu))
 }
 
+/// A mesh already uploaded for an earlier object: its scene object (whose
+/// mesh it is), the height map size its chunks were measured with, its
+/// buffers and its chunks.
+type SharedMesh = (usize, [f32; 2], Arc<GpuMesh>, Arc<[crate::chunks::Chunk]>);
+
+/// The content hash of a mesh (vertices and indices).
+fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    Vertex::as_bytes(&mesh.vertices).hash(&mut h);
+    mesh.indices.hash(&mut h);
+    h.finish()
+}
+
 /// Uploads the mesh of every object of `scene` that has triangles (split
-/// into chunks with `settings.chunk`), raising `last` to the last
-/// submission.
+/// into chunks with `settings.chunk`), once per distinct mesh: objects
+/// whose mesh is the same (vertex for vertex, index for index) and whose
+/// material's height map has the same size share one pair of buffers and
+/// one chunk list. Raises `last` to the last submission.
 fn prepare_objects(
     device: &Device,
     scene: &Scene,
     materials: &[MaterialLayout],
     settings: &PrepareSettings,
     last: &mut SubmitIndex,
-) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>)> {
+) -> Result<(Vec<ObjectLayout>, Vec<Arc<GpuMesh>>)> {
     let mut objects = Vec::new();
     let mut meshes = Vec::new();
+    let mut shared: std::collections::HashMap<u64, Vec<SharedMesh>> = Default::default();
     for (index, o) in scene.objects.iter().enumerate() {
         let Some(m) = materials.get(o.material) else {
             return Err(RenderError::Scene(format!(
@@ -496,6 +526,20 @@ fn prepare_objects(
             )));
         };
         if o.mesh.indices.is_empty() {
+            continue;
+        }
+        let hash = mesh_hash(&o.mesh);
+        let same = shared.get(&hash).and_then(|list| {
+            list.iter().find(|(j, size, _, _)| {
+                let other = &scene.objects[*j].mesh;
+                *size == m.tex_size
+                    && other.indices == o.mesh.indices
+                    && Vertex::as_bytes(&other.vertices) == Vertex::as_bytes(&o.mesh.vertices)
+            })
+        });
+        if let Some((_, _, mesh, chunks)) = same {
+            meshes.push(mesh.clone());
+            objects.push(object_layout(index, o, chunks.clone()));
             continue;
         }
         let mut upload = |what: &str, bytes: &[u8], usage| {
@@ -518,19 +562,32 @@ fn prepare_objects(
             bytemuck::cast_slice(&reordered),
             vk::BufferUsageFlags::INDEX_BUFFER,
         )?;
-        meshes.push(GpuMesh { vertices, indices });
-        objects.push(ObjectLayout {
-            name: o.name.clone(),
-            label: format!("draw {}", o.name),
-            chunks,
-            material: o.material,
-            transform: o.transform,
-            uv_max: o.uv_max,
-            id: (index + 1) as f32,
-            scene_index: index,
-        });
+        let mesh = Arc::new(GpuMesh { vertices, indices });
+        let chunks: Arc<[crate::chunks::Chunk]> = chunks.into();
+        let entry = (index, m.tex_size, mesh.clone(), chunks.clone());
+        shared.entry(hash).or_default().push(entry);
+        meshes.push(mesh);
+        objects.push(object_layout(index, o, chunks));
     }
     Ok((objects, meshes))
+}
+
+/// The CPU side of scene object `index` drawing `chunks`.
+fn object_layout(
+    index: usize,
+    o: &cobble_scene::Object,
+    chunks: Arc<[crate::chunks::Chunk]>,
+) -> ObjectLayout {
+    ObjectLayout {
+        name: o.name.clone(),
+        label: format!("draw {}", o.name),
+        chunks,
+        material: o.material,
+        transform: o.transform,
+        uv_max: o.uv_max,
+        id: (index + 1) as f32,
+        scene_index: index,
+    }
 }
 
 /// The per-frame state of frame slot `slot`: a uniform buffer per object,

@@ -57,7 +57,7 @@ fn spinning_scene() -> Scene {
     };
     scene.objects.push(Object {
         name: "cube".into(),
-        mesh: Mesh::shape(Shape::Cube, 1.0),
+        mesh: Mesh::shape(Shape::Cube, 1.0).into(),
         material: 1,
         transform: motion.transform_at(0.0),
         uv_max: 1.0,
@@ -156,14 +156,14 @@ fn posed_tangent_frames_match_tangents_generated_in_world_space() {
         let n = Mat4::from_mat3(glam::Mat3::from_mat4(m).inverse().transpose());
         let mut baked = scene.clone();
         let cube = &mut baked.objects[1];
-        for v in &mut cube.mesh.vertices {
+        for v in &mut std::sync::Arc::make_mut(&mut cube.mesh).vertices {
             v.position = m.transform_point3(Vec3::from(v.position)).to_array();
             v.normal = n
                 .transform_vector3(Vec3::from(v.normal))
                 .normalize()
                 .to_array();
         }
-        cube.mesh.generate_tangents();
+        std::sync::Arc::make_mut(&mut cube.mesh).generate_tangents();
         cube.transform = Mat4::IDENTITY;
         cube.motion = None;
         let mut still = r.prepare(&baked, &o).unwrap();

@@ -109,7 +109,7 @@ fn without_shadows(mut scene: Scene) -> Scene {
 fn object(name: &str, mesh: Mesh, transform: Mat4, uv_max: f32) -> Object {
     Object {
         name: name.into(),
-        mesh,
+        mesh: mesh.into(),
         material: 0,
         transform,
         uv_max,

@@ -348,3 +348,43 @@ fn materials_share_textures_by_source() {
     drop((p, r));
     common::assert_clean(&d);
 }
+
+/// Objects drawing the same mesh share one GPU mesh: the default scene's
+/// sphere repeated, plus its floor, is two meshes however many spheres,
+/// and each added sphere allocates only its per-frame uniforms.
+#[test]
+fn equal_meshes_share_gpu_buffers() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let base = Scene::sidewalk();
+    let mut counts = Vec::new();
+    for extra in [1usize, 9] {
+        let mut scene = base.clone();
+        let sphere = scene
+            .objects
+            .iter()
+            .find(|o| o.name == "sphere")
+            .cloned()
+            .expect("the default scene has a sphere");
+        for k in 0..extra {
+            let mut o = sphere.clone();
+            o.name = format!("sphere {k}");
+            o.transform = glam::Mat4::from_translation(glam::Vec3::new(k as f32, 0.5, -3.0))
+                * glam::Mat4::from_scale(glam::Vec3::splat(0.3));
+            scene.objects.push(o);
+        }
+        let before = d.allocations_made();
+        let p = r.prepare(&scene, &opts()).unwrap();
+        counts.push(d.allocations_made() - before);
+        assert_eq!(p.mesh_count(), 2, "{} objects", scene.objects.len());
+        drop(p);
+    }
+    // Eight more objects: per frame slot one uniform buffer each, nothing else.
+    assert_eq!(
+        counts[1] - counts[0],
+        8 * cobble::FRAMES_IN_FLIGHT as u64,
+        "device allocations for 8 more spheres: {counts:?}"
+    );
+    drop(r);
+    common::assert_clean(&d);
+}

@@ -279,7 +279,7 @@ fn lights_at_surface_points_give_no_nan() {
 fn floor(depth_scale: f32, toward: Vec3) -> Scene {
     let mut s = plane_with(vec![sun(toward)]);
     s.materials[0].params.depth_scale = depth_scale;
-    s.objects[0].mesh = Mesh::shape(Shape::Plane { size: 2.0 }, 1.0);
+    s.objects[0].mesh = Mesh::shape(Shape::Plane { size: 2.0 }, 1.0).into();
     s.objects[0].uv_max = 1.0;
     s
 }
@@ -297,7 +297,7 @@ fn floor_and_box(depth_scale: f32, toward: Vec3, box_at: Vec3, half: f32) -> Sce
     s.materials.push(flat);
     s.objects.push(Object {
         name: "box".into(),
-        mesh: Mesh::shape(Shape::Cube, 1.0),
+        mesh: Mesh::shape(Shape::Cube, 1.0).into(),
         material: 1,
         transform: Mat4::from_scale_rotation_translation(
             Vec3::splat(half),
@@ -672,7 +672,7 @@ fn relief_casts_its_profile_onto_a_sunk_sphere() {
     scene.materials.push(flat);
     scene.objects.push(Object {
         name: "sphere".into(),
-        mesh: Mesh::shape(Shape::Sphere, 1.0),
+        mesh: Mesh::shape(Shape::Sphere, 1.0).into(),
         material: 1,
         transform: Mat4::from_scale_rotation_translation(
             Vec3::splat(radius),

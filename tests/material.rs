@@ -430,11 +430,13 @@ fn hard_cases_produce_no_nan_or_inf() {
         ),
     ];
     for (k, (height, cam, light, ds, mesh)) in cases.iter().enumerate() {
+        // `size` is the plane's (on another mesh it is an error).
+        let size = if *mesh == "plane" { "size = 2\n" } else { "" };
         let text = format!(
             "[camera]\nposition = {cam}\ntarget = [0.0, 0.0, 0.0]\nfov = 60\n\
              [[lights]]\ndirection = {light}\n\
              [materials.m]\nheight = \"{height}\"\ndepth_scale = {ds}\n\
-             [[objects]]\nmesh = \"{mesh}\"\nsize = 2\ntiling = 1\nmaterial = \"m\"\n"
+             [[objects]]\nmesh = \"{mesh}\"\n{size}tiling = 1\nmaterial = \"m\"\n"
         );
         let scene = parse_scene(&dir.join(format!("case{k}.toml")), &text).unwrap();
         let f = render_aov(&scene, 128, 128);

@@ -138,7 +138,8 @@ fn scene(lights: Vec<Light>, exposure: f32, convention: NormalConvention) -> Sce
                 size: PLANE.size as f32,
             },
             PLANE.tiling as f32,
-        ),
+        )
+        .into(),
         material: 0,
         transform: Mat4::IDENTITY,
         uv_max: PLANE.tiling as f32,

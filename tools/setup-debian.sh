@@ -3,11 +3,12 @@
 # the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver), the validation
 # layers and tools, the toolchain shaderc's source build needs, and for
 # the viewer the X11 client libraries winit loads at run time plus Xvfb
-# (its tests open real windows on a private X server).
+# (its tests open real windows on a private X server), and `time` (peak
+# memory in tools/scale-objects.sh).
 # Idempotent: installs only missing packages. Needs root or sudo.
 set -euo pipefail
 packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
-          cmake ninja-build g++ python3 pkg-config
+          cmake ninja-build g++ python3 pkg-config time
           xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxi6 libxcb1 libxkbcommon0 libxkbcommon-x11-0)
 missing=()
 for p in "${packages[@]}"; do

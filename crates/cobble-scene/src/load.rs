@@ -18,8 +18,9 @@
 //! [`SceneError::Referenced`] naming that field.
 
 use std::cell::RefCell;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat4, DQuat, DVec3, Vec3};
 use serde::Deserialize;
@@ -250,7 +251,14 @@ struct Ctx<'a> {
     /// The notes of values used other than as written (see
     /// [`Ctx::fit`]), in the order met.
     notes: RefCell<Vec<String>>,
+    /// Built-in meshes made so far, by shape, parameters, tiling and
+    /// `mirror_u`: objects with the same ones share one.
+    builtins: RefCell<HashMap<BuiltinKey, Arc<Mesh>>>,
 }
+
+/// What makes a built-in mesh: its name, the bits of its size (plane) or
+/// minor radius (torus), of its tiling, and whether its U is mirrored.
+type BuiltinKey = (String, u32, u32, bool);
 
 impl Ctx<'_> {
     /// A field error, with the field's line where the text has one.
@@ -381,6 +389,7 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         spans: Spans::new(text),
         notes: RefCell::new(Vec::new()),
+        builtins: RefCell::new(HashMap::new()),
     };
     let camera = camera(&ctx, &def.camera)?;
     let camera_path = match &def.camera.path {
@@ -626,13 +635,7 @@ fn object(
         Some(Overrides::Keys(keys)) => Some(&**keys),
         None => None,
     };
-    let (mut mesh, obj_material) = object_mesh(ctx, i, o, tiling)?;
-    if o.mirror_u {
-        for v in &mut mesh.vertices {
-            v.uv[0] = tiling - v.uv[0];
-        }
-        mesh.generate_tangents();
-    }
+    let (mesh, obj_material) = object_mesh(ctx, i, o, tiling)?;
     let rest = Trs {
         translation: translate,
         rotation: tracks::euler_quat(rotate),
@@ -713,13 +716,54 @@ fn object_material(
 }
 
 /// An object's mesh (built-in, or an OBJ file with its MTL material's
-/// result and path), UVs × `tiling`.
-fn object_mesh(
-    ctx: &Ctx,
-    i: usize,
-    o: &ObjectDef,
-    tiling: f32,
-) -> Result<(Mesh, Option<(PathBuf, ObjMaterial)>), SceneError> {
+/// result and path), UVs × `tiling`, U mirrored with `mirror_u`. Built-in
+/// meshes are made once per shape, parameters, tiling and mirroring and
+/// shared.
+fn object_mesh(ctx: &Ctx, i: usize, o: &ObjectDef, tiling: f32) -> Result<ObjectMesh, SceneError> {
+    let finish = |mut mesh: Mesh| {
+        if o.mirror_u {
+            for v in &mut mesh.vertices {
+                v.uv[0] = tiling - v.uv[0];
+            }
+            mesh.generate_tangents();
+        }
+        Arc::new(mesh)
+    };
+    let (mesh, obj) = built_or_obj(ctx, i, o, tiling)?;
+    let Some(shape) = mesh else {
+        let (mesh, path, material) = obj.expect("an OBJ when not built in");
+        return Ok((finish(mesh), Some((path, material))));
+    };
+    let param = match shape {
+        Shape::Plane { size } => size.to_bits(),
+        Shape::Torus { minor } => minor.to_bits(),
+        _ => 0,
+    };
+    let key = (
+        o.mesh.clone().unwrap_or_default(),
+        param,
+        tiling.to_bits(),
+        o.mirror_u,
+    );
+    if let Some(m) = ctx.builtins.borrow().get(&key) {
+        return Ok((m.clone(), None));
+    }
+    let mesh = finish(Mesh::shape(shape, tiling));
+    ctx.builtins.borrow_mut().insert(key, mesh.clone());
+    Ok((mesh, None))
+}
+
+/// An object's (shared) mesh, and for an OBJ file its path and MTL
+/// material's result.
+type ObjectMesh = (Arc<Mesh>, Option<(PathBuf, ObjMaterial)>);
+
+/// A built-in object's shape, or an OBJ object's mesh with its path and
+/// MTL material's result.
+type BuiltOrObj = (Option<Shape>, Option<(Mesh, PathBuf, ObjMaterial)>);
+
+/// The shape of a built-in mesh, or the loaded OBJ file (see
+/// [`object_mesh`]).
+fn built_or_obj(ctx: &Ctx, i: usize, o: &ObjectDef, tiling: f32) -> Result<BuiltOrObj, SceneError> {
     let field = |k: &str| format!("objects[{i}].{k}");
     let Some(mesh_spec) = o.mesh.as_deref() else {
         return Err(ctx.field(
@@ -743,14 +787,14 @@ fn object_mesh(
     Ok(match mesh_spec {
         "plane" => {
             let size = ctx.rule(&field("size"), validate::plane_size(o.size.unwrap_or(2.0)))?;
-            (Mesh::shape(Shape::Plane { size }, tiling), None)
+            (Some(Shape::Plane { size }), None)
         }
-        "sphere" => (Mesh::shape(Shape::Sphere, tiling), None),
-        "cube" => (Mesh::shape(Shape::Cube, tiling), None),
+        "sphere" => (Some(Shape::Sphere), None),
+        "cube" => (Some(Shape::Cube), None),
         "torus" => {
             let minor = o.minor_radius.unwrap_or(0.4);
             let minor = ctx.rule(&field("minor_radius"), validate::minor_radius(minor))?;
-            (Mesh::shape(Shape::Torus { minor }, tiling), None)
+            (Some(Shape::Torus { minor }), None)
         }
         spec => {
             let p = ctx.resolve(&field("mesh"), spec)?;
@@ -766,7 +810,7 @@ fn object_mesh(
             }
             let loaded =
                 obj::load(&p, tiling).map_err(|e| e.referenced(ctx.path, field("mesh")))?;
-            (loaded.mesh, Some((p, loaded.material)))
+            (None, Some((loaded.mesh, p, loaded.material)))
         }
     })
 }

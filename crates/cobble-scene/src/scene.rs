@@ -208,7 +208,10 @@ impl Default for ShadowSettings {
 #[derive(Clone, Debug)]
 pub struct Object {
     pub name: String,
-    pub mesh: Mesh,
+    /// Shared by the objects that draw the same mesh (a loader builds each
+    /// distinct built-in shape, OBJ file or glTF primitive once); change it
+    /// with `Arc::make_mut`, which copies a shared one.
+    pub mesh: std::sync::Arc<Mesh>,
     /// Index into `Scene::materials`.
     pub material: usize,
     /// Scale, rotation, translation. From a scene file, every vertex it
@@ -389,7 +392,7 @@ impl Scene {
             shadows: ShadowSettings::default(),
             objects: vec![Object {
                 name: "plane".into(),
-                mesh: Mesh::shape(Shape::Plane { size: 2.0 }, 2.0),
+                mesh: Mesh::shape(Shape::Plane { size: 2.0 }, 2.0).into(),
                 material: 0,
                 transform: Mat4::IDENTITY,
                 uv_max: 2.0,
@@ -440,7 +443,7 @@ impl Scene {
             objects: vec![
                 Object {
                     name: "sidewalk".into(),
-                    mesh: Mesh::shape(Shape::Plane { size: 40.0 }, 20.0),
+                    mesh: Mesh::shape(Shape::Plane { size: 40.0 }, 20.0).into(),
                     material: 0,
                     transform: Mat4::from_translation(Vec3::new(0.0, 0.0, -16.0)),
                     uv_max: 20.0,
@@ -448,7 +451,7 @@ impl Scene {
                 },
                 Object {
                     name: "sphere".into(),
-                    mesh: Mesh::shape(Shape::Sphere, 2.0),
+                    mesh: Mesh::shape(Shape::Sphere, 2.0).into(),
                     material: 1,
                     transform: Mat4::from_scale_rotation_translation(
                         Vec3::splat(0.55),

@@ -94,3 +94,39 @@ fn shape_keys_of_another_mesh_name_the_key() {
             .unwrap_or_else(|e| panic!("{object}: {e}"));
     }
 }
+
+/// Objects drawing the same built-in mesh (shape, parameters, tiling and
+/// `mirror_u`) share one `Mesh`; any difference makes its own.
+#[test]
+fn equal_builtin_meshes_are_shared() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/scenes");
+    let mut text = String::from(
+        "[camera]\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[lights]]\ndirection = [0.0, 1.0, 0.0]\n\
+         [materials.m]\nheight = \"builtin:cobblestone\"\n",
+    );
+    for object in [
+        "mesh = \"sphere\"\ntranslate = [-1.0, 0.0, 0.0]",
+        "mesh = \"sphere\"\ntranslate = [1.0, 0.0, 0.0]\nscale = 0.5",
+        "mesh = \"sphere\"\nmirror_u = true",
+        "mesh = \"sphere\"\ntiling = 3",
+        "mesh = \"plane\"\nsize = 4",
+        "mesh = \"plane\"\nsize = 5",
+    ] {
+        text.push_str(&format!("[[objects]]\nmaterial = \"m\"\n{object}\n"));
+    }
+    let scene = cobble_scene::parse_scene(&dir.join("shared.toml"), &text).unwrap();
+    let m: Vec<_> = scene.objects.iter().map(|o| &o.mesh).collect();
+    assert!(
+        std::sync::Arc::ptr_eq(m[0], m[1]),
+        "two plain spheres share"
+    );
+    for (a, b) in [(0, 2), (0, 3), (4, 5), (2, 3)] {
+        assert!(
+            !std::sync::Arc::ptr_eq(m[a], m[b]),
+            "objects {a} and {b} differ"
+        );
+    }
+    // The mirrored one is mirrored: its U runs the other way.
+    assert_ne!(m[0].vertices[1].uv, m[2].vertices[1].uv);
+}

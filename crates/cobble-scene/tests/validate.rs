@@ -212,13 +212,15 @@ fn bad_fields_are_named() {
         "outside ±1e6",
     );
     fails(
-        |s| s.objects[0].mesh.indices[0] = 1 << 30,
+        |s| std::sync::Arc::make_mut(&mut s.objects[0].mesh).indices[0] = 1 << 30,
         "objects[0].mesh",
         "out of range",
     );
     fails(
         |s| {
-            s.objects[0].mesh.indices.pop();
+            std::sync::Arc::make_mut(&mut s.objects[0].mesh)
+                .indices
+                .pop();
         },
         "objects[0].mesh",
         "multiple of 3",

@@ -26,7 +26,7 @@ struct Attributes {
 }
 
 /// A primitive's mesh and its glTF material (None: the default).
-pub(super) type Primitive = (Mesh, Option<usize>);
+pub(super) type Primitive = (std::sync::Arc<Mesh>, Option<usize>);
 
 impl Doc<'_> {
     /// Mesh `m`'s primitive `p` (cached): `None` when it is skipped.
@@ -80,7 +80,7 @@ impl Doc<'_> {
             self.note(&item, "COLOR_0 ignored");
         }
         let out = self.assemble(&item, attrs, indices);
-        Ok(Some((out, prim.material.map(|i| i.value()))))
+        Ok(Some((out.into(), prim.material.map(|i| i.value()))))
     }
 
     /// The primitive's POSITION, TEXCOORD_0, NORMAL and TANGENT (`None`:
