@@ -2,9 +2,10 @@
 # The cost of many objects: a grid of N small cobbled spheres (built-in
 # `sphere`, one material, scale 0.5, none overlapping) on no floor, under
 # one sun with shadow maps, rendered at 512² with `cobble render --timings`.
-# Prints, per N: the scene pass and shadow-map times (GPU timestamps; on
-# lavapipe compare them as ratios between rows only), the chunks drawn,
-# the peak resident memory and the wall time of the whole command.
+# Prints, per N: the scene pass and shadow-map GPU times (timestamps) as
+# ratios to the first N's (on lavapipe only ratios within one run mean
+# anything), the chunks drawn, the peak resident memory and the wall time
+# of the whole command (load, prepare, first frame, write) as a ratio too.
 # Usage: tools/scale-objects.sh [N ...]   (default 1 100 1000 4000)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,6 +17,7 @@ cobble=$target/debug/cobble
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 printf '| N | scene pass | shadow maps | chunks | peak RSS | wall |\n|---|---|---|---|---|---|\n'
+base=""
 for n in "${counts[@]}"; do
   python3 - "$n" "$dir/spheres-$n.toml" <<'PY'
 import math, sys
@@ -37,5 +39,9 @@ PY
   chunks=$(sed -E 's/.*chunks ([0-9]+).*/\1/' <<<"$line")
   rss=$(sed -E 's/.*rss ([0-9]+).*/\1/' <<<"$line")
   wall=$(sed -E 's/.*wall ([0-9.]+).*/\1/' <<<"$line")
-  printf '| %s | %s ms | %s ms | %s | %s MB | %s s |\n' "$n" "$scene" "$shadow" "$chunks" "$((rss / 1024))" "$wall"
+  [ -n "$base" ] || base="$scene $shadow $wall"
+  read -r s0 h0 w0 <<<"$base"
+  ratio() { python3 -c "print(f'{$1 / $2:.2f}×')"; }
+  printf '| %s | %s | %s | %s | %s MB | %s |\n' "$n" "$(ratio "$scene" "$s0")" \
+    "$(ratio "$shadow" "$h0")" "$chunks" "$((rss / 1024))" "$(ratio "$wall" "$w0")"
 done
