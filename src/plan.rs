@@ -64,14 +64,15 @@ impl View {
 /// What the last recorded frame drew ([`crate::PreparedScene::last_frame_stats`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
-    /// Chunks drawn (every object's, see docs/material.md, "Draw-level LOD").
+    /// Chunks of every object (see docs/material.md, "Draw-level LOD").
     pub chunks: u32,
-    /// Of those, chunks drawn with the bump pipeline: all of them for the
+    /// Of those, chunks the colour pass treats as bump: all of them for the
     /// `bump` method, else those the draw-level LOD proved beyond the band
-    /// or proved to cover no pixel.
+    /// (drawn with the bump pipeline) or proved to cover no pixel.
     pub bump_chunks: u32,
     /// Of those, chunks the draw-level LOD proved to cover no pixel (outside
-    /// the view frustum); 0 with the switch off or the `bump` method.
+    /// the view frustum), which the colour pass does not draw; 0 with the
+    /// switch off or the `bump` method.
     pub outside_chunks: u32,
     /// (chunk, shadow-map tile) pairs the caster pass draws: every chunk in
     /// every tile.
@@ -195,6 +196,10 @@ pub(crate) struct FramePlan {
     /// Per chunk of every object (see [`ObjectPlan::first_chunk`]):
     /// whether the colour pass draws it with the bump pipeline.
     pub chunk_bump: Vec<bool>,
+    /// Per chunk of every object (as `chunk_bump`): whether the colour
+    /// pass skips it, the draw-level LOD having proved it covers no pixel
+    /// (outside the view frustum).
+    pub chunk_culled: Vec<bool>,
     /// Per tile, per chunk of every object (tile-major): whether the tile
     /// draws it with the flat caster.
     pub caster_flat: Vec<bool>,
@@ -211,6 +216,7 @@ impl Default for FramePlan {
             tiles: Vec::new(),
             objects: Vec::new(),
             chunk_bump: Vec::new(),
+            chunk_culled: Vec::new(),
             caster_flat: Vec::new(),
             stats: FrameStats::default(),
         }
@@ -338,6 +344,7 @@ pub(crate) fn plan_frame(
     let lod_on = shading.draw_lod && shading.method != Method::Bump;
     plan.objects.clear();
     plan.chunk_bump.clear();
+    plan.chunk_culled.clear();
     let mut stats = FrameStats::default();
     for o in &scene.objects {
         let m = &scene.materials[o.material];
@@ -349,12 +356,15 @@ pub(crate) fn plan_frame(
         let band_end = band_end(&m.params, shading);
         let first_chunk = plan.chunk_bump.len();
         for c in o.chunks.iter() {
-            let bump = lod_on && {
+            let (bump, outside) = if lod_on {
                 let lod = lod_camera.lod_lower_bound(c, &o.transform);
-                stats.outside_chunks += (lod == f32::INFINITY) as u32;
-                lod >= band_end
+                (lod >= band_end, lod == f32::INFINITY)
+            } else {
+                (false, false)
             };
+            stats.outside_chunks += outside as u32;
             plan.chunk_bump.push(bump);
+            plan.chunk_culled.push(outside);
             stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
         }
         stats.chunks += o.chunks.len() as u32;

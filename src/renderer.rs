@@ -518,13 +518,15 @@ impl Recorder {
                 chunks: &scene.layout.objects[i].chunks,
             };
             cmd.begin_label(&scene.layout.objects[i].label);
-            let classes = &plan.chunk_bump[o.first_chunk..o.first_chunk + o.chunks];
+            let range = o.first_chunk..o.first_chunk + o.chunks;
+            let (classes, culled) = (&plan.chunk_bump[range.clone()], &plan.chunk_culled[range]);
             let first = classes.first().copied().unwrap_or(false);
             for bump in [first, !first] {
                 let key = if bump { &o.bump } else { &o.color };
                 if classes.contains(&bump) {
                     let pipe = self.pipelines.get(key)?;
-                    draw.chunks(cmd, pipe, |k| classes[k - o.first_chunk] == bump);
+                    let f = o.first_chunk;
+                    draw.chunks(cmd, pipe, |k| classes[k - f] == bump && !culled[k - f]);
                 }
             }
             cmd.end_label();
@@ -583,18 +585,34 @@ impl Draw<'_> {
     /// Draws the object's chunks `k` (indices as in
     /// [`ObjectPlan::first_chunk`]) for which `take(k)` holds with `pipe`,
     /// binding the pipeline, descriptors, push constants, winding and mesh
-    /// before the first of them (nothing when there is none).
+    /// before the first of them (nothing when there is none). Taken chunks
+    /// that are contiguous in the index buffer are one draw (the same
+    /// triangles in the same order).
     fn chunks(&self, cmd: &mut CommandBuffer, pipe: &Pipeline, take: impl Fn(usize) -> bool) {
         let mut bound = false;
+        let mut run: Option<(u32, u32)> = None;
         for (j, c) in self.chunks.iter().enumerate() {
             if !take(self.object.first_chunk + j) {
+                if let Some((first, count)) = run.take() {
+                    cmd.draw_indexed_range(first, count);
+                }
                 continue;
             }
             if !bound {
                 self.bind(cmd, pipe);
                 bound = true;
             }
-            cmd.draw_indexed_range(c.first, c.count);
+            run = match run {
+                Some((first, count)) if first + count == c.first => Some((first, count + c.count)),
+                Some((first, count)) => {
+                    cmd.draw_indexed_range(first, count);
+                    Some((c.first, c.count))
+                }
+                None => Some((c.first, c.count)),
+            };
+        }
+        if let Some((first, count)) = run {
+            cmd.draw_indexed_range(first, count);
         }
     }
 
