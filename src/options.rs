@@ -214,6 +214,11 @@ pub struct Shading {
     /// chunk casts with the method's ray-cast caster. Default on.
     #[doc(hidden)]
     pub caster_lod: bool,
+    /// Test-only: culling — the colour pass skips chunks proved outside
+    /// the view, the caster pass chunks outside a tile. Off, everything is
+    /// drawn. Default on.
+    #[doc(hidden)]
+    pub cull: bool,
 }
 
 impl Default for Shading {
@@ -265,6 +270,9 @@ pub struct RenderOptions {
     /// Test-only: the caster pass's draw-level LOD ([`Shading::caster_lod`]).
     #[doc(hidden)]
     pub caster_lod: bool,
+    /// Test-only: culling ([`Shading::cull`]).
+    #[doc(hidden)]
+    pub cull: bool,
 }
 
 impl Default for RenderOptions {
@@ -284,6 +292,7 @@ impl Default for RenderOptions {
             shadow_maps: true,
             flat_shadow_receiver: false,
             caster_lod: true,
+            cull: true,
         }
     }
 }
@@ -300,6 +309,7 @@ impl RenderOptions {
             draw_lod: self.draw_lod,
             flat_shadow_receiver: self.flat_shadow_receiver,
             caster_lod: self.caster_lod,
+            cull: self.cull,
         }
     }
 

@@ -77,8 +77,11 @@ pub struct FrameStats {
     /// (chunk, shadow-map tile) pairs the caster pass draws: every chunk in
     /// every tile.
     pub caster_draws: u32,
-    /// Of those, pairs drawn with the flat caster (the chunk proved beyond
-    /// the LOD band in an orthographic tile).
+    /// Of those, pairs not drawn: the chunk's box lies outside the tile's
+    /// view.
+    pub culled_casters: u32,
+    /// Of those drawn, pairs drawn with the flat caster (the chunk proved
+    /// beyond the LOD band in an orthographic tile).
     pub flat_casters: u32,
 }
 
@@ -203,6 +206,9 @@ pub(crate) struct FramePlan {
     /// Per tile, per chunk of every object (tile-major): whether the tile
     /// draws it with the flat caster.
     pub caster_flat: Vec<bool>,
+    /// Per tile, per chunk (as `caster_flat`): whether the tile skips it
+    /// (its box is outside the tile's view).
+    pub caster_culled: Vec<bool>,
     /// What the frame draws.
     pub stats: FrameStats,
 }
@@ -218,6 +224,7 @@ impl Default for FramePlan {
             chunk_bump: Vec::new(),
             chunk_culled: Vec::new(),
             caster_flat: Vec::new(),
+            caster_culled: Vec::new(),
             stats: FrameStats::default(),
         }
     }
@@ -233,6 +240,11 @@ impl FramePlan {
     /// [`ObjectPlan::first_chunk`]) with the flat caster.
     pub fn flat_in_tile(&self, t: usize, k: usize) -> bool {
         self.caster_flat[t * self.chunk_total() + k]
+    }
+
+    /// Whether tile `t` skips chunk `k` (outside the tile's view).
+    pub fn culled_in_tile(&self, t: usize, k: usize) -> bool {
+        self.caster_culled[t * self.chunk_total() + k]
     }
 }
 
@@ -364,7 +376,7 @@ pub(crate) fn plan_frame(
             };
             stats.outside_chunks += outside as u32;
             plan.chunk_bump.push(bump);
-            plan.chunk_culled.push(outside);
+            plan.chunk_culled.push(outside && shading.cull);
             stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
         }
         stats.chunks += o.chunks.len() as u32;
@@ -388,19 +400,49 @@ pub(crate) fn plan_frame(
 /// what the ray cast writes there.
 fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
     plan.caster_flat.clear();
+    plan.caster_culled.clear();
     for tv in &plan.tiles {
         for o in &scene.objects {
             let band_end = band_end(&scene.materials[o.material].params, shading);
+            let to_clip = tv.view_proj * o.transform;
             for c in o.chunks.iter() {
+                let culled = shading.cull && outside_clip_xy(c, &to_clip);
                 let flat = shading.caster_lod
                     && !tv.perspective
                     && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end;
                 plan.caster_flat.push(flat);
+                plan.caster_culled.push(culled);
                 plan.stats.caster_draws += 1;
-                plan.stats.flat_casters += flat as u32;
+                plan.stats.culled_casters += culled as u32;
+                plan.stats.flat_casters += (flat && !culled) as u32;
             }
         }
     }
+}
+
+/// Whether `chunk`'s box, taken to clip space by `to_clip`, lies entirely
+/// beyond one of the side planes (x = ±w, y = ±w): then no triangle of it
+/// reaches the viewport, whatever its depth. Clip coordinates are linear
+/// in the position, so eight corners beyond one plane put the whole box
+/// beyond it (conservative: a box straddling the view is never culled).
+fn outside_clip_xy(chunk: &Chunk, to_clip: &Mat4) -> bool {
+    let mut out = [true; 4];
+    for i in 0..8 {
+        let p = glam::Vec3::new(
+            if i & 1 == 0 { chunk.min.x } else { chunk.max.x },
+            if i & 2 == 0 { chunk.min.y } else { chunk.max.y },
+            if i & 4 == 0 { chunk.min.z } else { chunk.max.z },
+        );
+        let c = *to_clip * p.extend(1.0);
+        if !c.is_finite() {
+            return false;
+        }
+        out[0] &= c.x > c.w;
+        out[1] &= c.x < -c.w;
+        out[2] &= c.y > c.w;
+        out[3] &= c.y < -c.w;
+    }
+    out.iter().any(|o| *o)
 }
 
 #[cfg(test)]
@@ -418,6 +460,7 @@ mod tests {
             draw_lod,
             flat_shadow_receiver: false,
             caster_lod: true,
+            cull: true,
         }
     }
 

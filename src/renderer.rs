@@ -469,7 +469,9 @@ impl Recorder {
                 };
                 for (key, flat) in [(&o.flat_caster, true), (&o.caster, false)] {
                     let pipe = self.pipelines.get(key)?;
-                    draw.chunks(cmd, pipe, |k| plan.flat_in_tile(t, k) == flat);
+                    draw.chunks(cmd, pipe, |k| {
+                        plan.flat_in_tile(t, k) == flat && !plan.culled_in_tile(t, k)
+                    });
                 }
             }
         }

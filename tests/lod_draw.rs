@@ -374,3 +374,57 @@ fn lod_blend_ends_where_the_band_says() {
     );
     common::assert_clean(&d);
 }
+
+/// Culling changes no picture: with it off (everything drawn) and on
+/// (chunks proved outside the view skipped by the colour pass, chunks
+/// whose box lies beyond a tile's side planes skipped by that tile), the
+/// frame (colour, depth, AOVs) and the shadow atlas are bit for bit the
+/// same, on the default scene and the far plane from near and far, and
+/// both passes did skip something.
+#[test]
+fn culling_keeps_frame_and_atlas() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let (mut culled_chunks, mut culled_casters) = (0u32, 0u32);
+    for (name, scene) in [("sidewalk", Scene::sidewalk()), ("far", perf("far"))] {
+        let mut scene = scene;
+        for l in scene.lights.iter_mut() {
+            l.shadows = true;
+        }
+        let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+        for dist in [0.3f32, 1.0, 2.0] {
+            let mut view = View::of(&scene);
+            view.camera.position =
+                view.camera.target + (view.camera.position - view.camera.target) * dist;
+            let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
+                let o = RenderOptions {
+                    cull,
+                    ..opts(Method::default_method())
+                };
+                let f = r.render(p, &view, &o).unwrap();
+                let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
+                (f, atlas, p.last_frame_stats())
+            };
+            let (all, all_atlas, s_all) = render(&mut r, &mut p, false);
+            assert_eq!(s_all.culled_casters, 0, "{name}: culling is off");
+            let (culled, culled_atlas, s) = render(&mut r, &mut p, true);
+            common::assert_same_frame(&all, &culled, &format!("{name} at {dist}×"));
+            assert!(
+                all_atlas == culled_atlas,
+                "{name} at {dist}×: the shadow atlas differs with culling ({} of {} casters culled)",
+                s.culled_casters,
+                s.caster_draws
+            );
+            culled_chunks += s.outside_chunks;
+            culled_casters += s.culled_casters;
+        }
+    }
+    eprintln!(
+        "culled: {culled_chunks} chunks in colour passes, {culled_casters} (chunk, tile) pairs"
+    );
+    assert!(
+        culled_chunks > 0 && culled_casters > 0,
+        "{culled_chunks} / {culled_casters}"
+    );
+    common::assert_clean(&d);
+}

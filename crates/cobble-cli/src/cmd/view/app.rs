@@ -275,6 +275,7 @@ impl App<'_> {
             draw_lod: true,
             flat_shadow_receiver: false,
             caster_lod: true,
+            cull: true,
         };
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
