@@ -206,19 +206,38 @@ pub struct Shading {
     /// proved beyond the LOD band are drawn with the bump pipeline, which
     /// computes the same picture.
     pub draw_lod: bool,
-    /// Test-only: shadow maps looked up at the flat polygon.
+    /// Test-only switches (the same in [`RenderOptions`]).
     #[doc(hidden)]
+    pub test: TestSwitches,
+}
+
+/// Test-only switches of a frame, each proving that what it turns off
+/// changes the picture only as claimed (the tests of `tests/lighting.rs`
+/// and `tests/lod_draw.rs`). The default is what every frame does.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TestSwitches {
+    /// Shadow maps looked up at the flat polygon instead of the displaced
+    /// point (proves the displaced lookup matters). Default off.
     pub flat_shadow_receiver: bool,
-    /// Test-only: the caster pass's draw-level LOD (a chunk proved beyond
-    /// the band in an orthographic tile casts its flat polygon); off, every
-    /// chunk casts with the method's ray-cast caster. Default on.
-    #[doc(hidden)]
+    /// The caster pass's draw-level LOD (a chunk proved beyond the band in
+    /// an orthographic tile casts its flat polygon); off, every chunk casts
+    /// with the method's ray-cast caster. Default on.
     pub caster_lod: bool,
-    /// Test-only: culling — the colour pass skips chunks proved outside
-    /// the view, the caster pass chunks outside a tile. Off, everything is
-    /// drawn. Default on.
-    #[doc(hidden)]
+    /// Culling: the colour pass skips chunks proved outside the view, the
+    /// caster pass chunks outside a tile; off, everything is drawn.
+    /// Default on.
     pub cull: bool,
+}
+
+impl Default for TestSwitches {
+    fn default() -> Self {
+        TestSwitches {
+            flat_shadow_receiver: false,
+            caster_lod: true,
+            cull: true,
+        }
+    }
 }
 
 impl Default for Shading {
@@ -263,16 +282,9 @@ pub struct RenderOptions {
     /// off, lights keep their self-shadow rays only. Read by
     /// [`crate::Renderer::prepare`]. Default on.
     pub shadow_maps: bool,
-    /// Test-only: shadow maps looked up at the flat polygon instead of the
-    /// displaced point (proves the displaced lookup matters).
+    /// Test-only switches ([`TestSwitches`]), passed on to [`Shading`].
     #[doc(hidden)]
-    pub flat_shadow_receiver: bool,
-    /// Test-only: the caster pass's draw-level LOD ([`Shading::caster_lod`]).
-    #[doc(hidden)]
-    pub caster_lod: bool,
-    /// Test-only: culling ([`Shading::cull`]).
-    #[doc(hidden)]
-    pub cull: bool,
+    pub test: TestSwitches,
 }
 
 impl Default for RenderOptions {
@@ -290,9 +302,7 @@ impl Default for RenderOptions {
             chunk_meshes: true,
             hdr: false,
             shadow_maps: true,
-            flat_shadow_receiver: false,
-            caster_lod: true,
-            cull: true,
+            test: TestSwitches::default(),
         }
     }
 }
@@ -307,9 +317,7 @@ impl RenderOptions {
             samples: self.samples,
             debug_view: self.debug_view,
             draw_lod: self.draw_lod,
-            flat_shadow_receiver: self.flat_shadow_receiver,
-            caster_lod: self.caster_lod,
-            cull: self.cull,
+            test: self.test,
         }
     }
 

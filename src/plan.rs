@@ -258,7 +258,7 @@ pub(crate) fn color_key(
     lights: LightLayout,
 ) -> PipelineKey {
     let mut key = PipelineKey::new(method, features, shading.debug_view, formats, lights);
-    key.flat_receiver = shading.flat_shadow_receiver;
+    key.flat_receiver = shading.test.flat_shadow_receiver;
     key
 }
 
@@ -376,7 +376,7 @@ pub(crate) fn plan_frame(
             };
             stats.outside_chunks += outside as u32;
             plan.chunk_bump.push(bump);
-            plan.chunk_culled.push(outside && shading.cull);
+            plan.chunk_culled.push(outside && shading.test.cull);
             stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
         }
         stats.chunks += o.chunks.len() as u32;
@@ -406,8 +406,8 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let band_end = band_end(&scene.materials[o.material].params, shading);
             let to_clip = tv.view_proj * o.transform;
             for c in o.chunks.iter() {
-                let culled = shading.cull && outside_clip_xy(c, &to_clip);
-                let flat = shading.caster_lod
+                let culled = shading.test.cull && outside_clip_xy(c, &to_clip);
+                let flat = shading.test.caster_lod
                     && !tv.perspective
                     && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end;
                 plan.caster_flat.push(flat);
@@ -458,9 +458,7 @@ mod tests {
             samples: None,
             debug_view: 0,
             draw_lod,
-            flat_shadow_receiver: false,
-            caster_lod: true,
-            cull: true,
+            test: Default::default(),
         }
     }
 

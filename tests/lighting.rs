@@ -460,7 +460,10 @@ fn shadow_is_received_at_the_displaced_point() {
     // docs/lighting.md quotes this bound.
     assert!(far <= 2, "{far} of {compared} far disagreements");
     let flat = RenderOptions {
-        flat_shadow_receiver: true,
+        test: cobble::options::TestSwitches {
+            flat_shadow_receiver: true,
+            ..Default::default()
+        },
         ..opts
     };
     let g = render(&mut r, &scene, &flat);

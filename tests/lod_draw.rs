@@ -212,7 +212,10 @@ fn atlas(
     caster_lod: bool,
 ) -> (Vec<u8>, cobble::FrameStats) {
     let o = RenderOptions {
-        caster_lod,
+        test: cobble::options::TestSwitches {
+            caster_lod,
+            ..Default::default()
+        },
         ..opts(Method::default_method())
     };
     r.render(p, view, &o).unwrap();
@@ -398,7 +401,10 @@ fn culling_keeps_frame_and_atlas() {
                 view.camera.target + (view.camera.position - view.camera.target) * dist;
             let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
                 let o = RenderOptions {
-                    cull,
+                    test: cobble::options::TestSwitches {
+                        cull,
+                        ..Default::default()
+                    },
                     ..opts(Method::default_method())
                 };
                 let f = r.render(p, &view, &o).unwrap();

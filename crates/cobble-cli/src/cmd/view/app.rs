@@ -273,9 +273,7 @@ impl App<'_> {
             samples: None,
             debug_view: self.params.debug_view,
             draw_lod: true,
-            flat_shadow_receiver: false,
-            caster_lod: true,
-            cull: true,
+            test: Default::default(),
         };
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
