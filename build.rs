@@ -172,13 +172,14 @@ fn main() {
                      pub static {upper}: &[u8] = include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{name}.spv\"));"
                 )
                 .unwrap();
-                let blocks: Vec<String> = reflect_blocks(&words)
+                let (blocks, strides) = reflect_blocks(&words);
+                let blocks: Vec<String> = blocks
                     .iter()
                     .map(|(b, offsets)| format!("({b}, &{offsets:?})"))
                     .collect();
                 writeln!(
                     modules,
-                    "    Module {{ file: {file:?}, name: {name:?}, bindings: {upper}_BINDINGS, blocks: &[{}], specs: &{:?} }},",
+                    "    Module {{ file: {file:?}, name: {name:?}, bindings: {upper}_BINDINGS, blocks: &[{}], strides: &{strides:?}, specs: &{:?} }},",
                     blocks.join(", "),
                     reflect_spec_ids(&words)
                 )
@@ -208,7 +209,7 @@ fn main() {
                     .collect();
                 writeln!(
                     generated,
-                    "/// Set-0 bindings of `{name}`: (binding, kind) with kind 0 sampled, 1 storage image, 2 uniform buffer.\n\
+                    "/// Set-0 bindings of `{name}`: (binding, kind) with kind 0 sampled, 1 storage image, 2 uniform buffer, 3 storage buffer.\n\
                      pub static {upper}_BINDINGS: &[(u32, u8)] = &[{}];",
                     list.join(", ")
                 )
@@ -395,9 +396,13 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
     let mut out: Vec<(u32, u8)> = vars
         .iter()
         .filter(|(id, _, sc)| {
-            (*sc == 0 || *sc == 2) && set.get(id) == Some(&0) && binding.contains_key(id)
+            matches!(sc, 0 | 2 | 12) && set.get(id) == Some(&0) && binding.contains_key(id)
         })
-        .filter_map(|(id, ty, _)| {
+        .filter_map(|(id, ty, sc)| {
+            if *sc == 12 {
+                // StorageBuffer storage class: a storage buffer.
+                return Some((binding[id], 3));
+            }
             let pointee = pointer.get(ty)?;
             Some((binding[id], *kind.get(pointee)?))
         })
@@ -406,14 +411,22 @@ fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
     out
 }
 
-/// Minimal SPIR-V reflection: every uniform block of set 0 (keyed by its
-/// binding) and the push-constant block (keyed `u32::MAX`), each with its
-/// members' offsets in member order, sorted by key.
-fn reflect_blocks(words: &[u32]) -> Vec<(u32, Vec<u32>)> {
+/// A block's key (binding, or `u32::MAX` for push constants) and its
+/// members' offsets in member order.
+type BlockOffsets = (u32, Vec<u32>);
+
+/// Minimal SPIR-V reflection: every uniform block of set 0 and the
+/// element struct of every set-0 storage buffer holding an array of
+/// structs (keyed by binding), and the push-constant block (keyed
+/// `u32::MAX`), each with its members' offsets in member order, sorted by
+/// key; and (binding, array stride) of every set-0 storage buffer's array.
+fn reflect_blocks(words: &[u32]) -> (Vec<BlockOffsets>, Vec<(u32, u32)>) {
     use std::collections::HashMap;
     let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
     let mut deco: HashMap<(u32, u32), u32> = HashMap::new(); // (id, decoration) -> value
     let mut pointer: HashMap<u32, u32> = HashMap::new();
+    let mut first_member: HashMap<u32, u32> = HashMap::new(); // struct -> member 0 type
+    let mut runtime_array: HashMap<u32, u32> = HashMap::new(); // array -> element type
     let mut vars: Vec<(u32, u32, u32)> = Vec::new(); // (id, ptr type, storage class)
     for (op, w) in instructions(words) {
         match op {
@@ -426,32 +439,62 @@ fn reflect_blocks(words: &[u32]) -> Vec<(u32, Vec<u32>)> {
             32 if w.len() >= 4 => {
                 pointer.insert(w[1], w[3]);
             }
-            59 if w.len() >= 4 && (w[3] == 2 || w[3] == 9) => vars.push((w[2], w[1], w[3])),
+            30 if w.len() >= 3 => {
+                first_member.insert(w[1], w[2]);
+            }
+            29 if w.len() >= 3 => {
+                runtime_array.insert(w[1], w[2]);
+            }
+            59 if w.len() >= 4 && matches!(w[3], 2 | 9 | 12) => vars.push((w[2], w[1], w[3])),
             _ => {}
         }
     }
-    let mut out: Vec<(u32, Vec<u32>)> = vars
-        .iter()
-        .filter_map(|(id, ty, class)| {
-            let key = if *class == 9 {
-                u32::MAX
-            } else if deco.get(&(*id, 34)) == Some(&0) {
-                *deco.get(&(*id, 33))?
-            } else {
-                return None;
-            };
-            let block = pointer.get(ty)?;
-            let mut members: Vec<(u32, u32)> = offsets
-                .iter()
-                .filter(|((s, _), _)| s == block)
-                .map(|((_, m), off)| (*m, *off))
-                .collect();
-            members.sort();
-            Some((key, members.into_iter().map(|(_, o)| o).collect()))
-        })
-        .collect();
+    let members_of = |block: u32| -> Vec<u32> {
+        let mut members: Vec<(u32, u32)> = offsets
+            .iter()
+            .filter(|((s, _), _)| *s == block)
+            .map(|((_, m), off)| (*m, *off))
+            .collect();
+        members.sort();
+        members.into_iter().map(|(_, o)| o).collect()
+    };
+    let mut out = Vec::new();
+    let mut strides = Vec::new();
+    for (id, ty, class) in &vars {
+        let key = if *class == 9 {
+            u32::MAX
+        } else if deco.get(&(*id, 34)) == Some(&0) {
+            match deco.get(&(*id, 33)) {
+                Some(b) => *b,
+                None => continue,
+            }
+        } else {
+            continue;
+        };
+        let Some(block) = pointer.get(ty).copied() else {
+            continue;
+        };
+        if *class != 12 {
+            out.push((key, members_of(block)));
+            continue;
+        }
+        // A storage buffer: { element[] }; the element's struct if any.
+        let Some(array) = first_member.get(&block).copied() else {
+            continue;
+        };
+        let Some(element) = runtime_array.get(&array).copied() else {
+            continue;
+        };
+        if let Some(stride) = deco.get(&(array, 6)) {
+            strides.push((key, *stride));
+        }
+        if first_member.contains_key(&element) {
+            out.push((key, members_of(element)));
+        }
+    }
     out.sort();
-    out
+    strides.sort();
+    (out, strides)
 }
 
 /// Minimal SPIR-V reflection: the `SpecId` of every specialization

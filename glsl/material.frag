@@ -27,6 +27,8 @@ layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec2 v_uv;
 layout(location = 2) in vec3 v_normal;
 layout(location = 3) in vec4 v_tangent;
+// The drawn object's element of `objects` (material.vert).
+layout(location = 4) flat in uint v_object;
 
 // The colour output (not in a caster) and the AOV outputs with their
 // packing (`write_aovs`) come from the generated interface header.
@@ -204,6 +206,7 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
 #endif
 
 void main() {
+    u = objects[v_object];
     // Derivatives first, in uniform control flow.
     vec2 uv0 = v_uv;
     vec2 dx = dFdx(uv0);

@@ -1,6 +1,7 @@
 #version 460
 // material.vert: world position, UV and the per-vertex tangent frame
-// (MikkTSpace, bitangent sign in tangent.w). The fragment stage rebuilds
+// (MikkTSpace, bitangent sign in tangent.w) of the object the instance
+// draws (`instances[gl_InstanceIndex]` indexes `objects`). The fragment stage rebuilds
 // an orthonormal frame per pixel and forms V and L in tangent space there.
 #include "common.glsl"
 
@@ -13,8 +14,13 @@ layout(location = 0) out vec3 v_world;
 layout(location = 1) out vec2 v_uv;
 layout(location = 2) out vec3 v_normal;
 layout(location = 3) out vec4 v_tangent;
+// The drawn object's element of `objects`, for the fragment stage.
+layout(location = 4) flat out uint v_object;
 
 void main() {
+    // Each instance draws one object (src/plan.rs lists them per draw).
+    v_object = instances[gl_InstanceIndex];
+    u = objects[v_object];
     vec4 world = u.model * vec4(in_pos, 1.0);
     v_world = world.xyz;
     v_uv = in_uv;

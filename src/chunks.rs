@@ -92,6 +92,32 @@ fn min_texel_density(p: [DVec3; 3], uv: [[f64; 2]; 3], tex: [f64; 2]) -> Option<
     Some(smin2.max(0.0).sqrt())
 }
 
+/// The union of `chunks`' boxes with their smallest density and every
+/// index they cover (their first to their last): a box holding each
+/// chunk's, with a density no larger than any chunk's, so any LOD or
+/// culling bound of it bounds every chunk's too.
+pub(crate) fn union(chunks: &[Chunk]) -> Chunk {
+    let mut u = Chunk {
+        first: chunks.iter().map(|c| c.first).min().unwrap_or(0),
+        count: 0,
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+        density: f32::INFINITY,
+    };
+    for c in chunks {
+        u.count = u.count.max(c.first + c.count - u.first);
+        u.min = u.min.min(c.min);
+        u.max = u.max.max(c.max);
+        u.density = u.density.min(c.density);
+    }
+    if chunks.is_empty() {
+        u.min = Vec3::ZERO;
+        u.max = Vec3::ZERO;
+        u.density = 0.0;
+    }
+    u
+}
+
 /// Splits `mesh` into chunks (one if `split` is false or the mesh is
 /// small) for a height texture of `tex` texels; returns the chunks and the
 /// reordered index buffer.

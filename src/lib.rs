@@ -14,8 +14,9 @@
 // (`tests/layers.rs` checks it):
 //   interface: error, shaders, interface, options, gpu, lights
 //   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines
-//   frame: plan, prepared, renderer
+//   frame: batch, plan, prepared, renderer
 //   offscreen (on top, optional): offscreen
+mod batch;
 mod chunks;
 pub mod dynamic;
 pub mod error;

@@ -1,7 +1,8 @@
 //! Frame planning: everything one frame draws, decided on the CPU before
 //! a command is recorded — the light block and the shadow-map tiles, every
-//! object's uniforms and pipelines, the draw-level LOD class of every
-//! chunk in the colour pass and in every tile, and the frame's counts.
+//! object's uniforms, the draw-level LOD class of every chunk in the
+//! colour pass and in every tile, the pass's instanced draws
+//! ([`crate::batch`]) and the frame's counts.
 //!
 //! Invariants:
 //! - [`plan_frame`] is pure: it reads only the CPU side of a prepared
@@ -10,12 +11,17 @@
 //! - a [`FramePlan`] is reused frame after frame (one per frame slot):
 //!   planning clears and refills its vectors, so once they have grown to
 //!   the scene's size a frame allocates nothing;
+//! - an object's chunks are classified as a whole first (its box, the
+//!   union of its chunks' boxes with their smallest density: a lower
+//!   bound of every chunk's bound), one by one only where the whole does
+//!   not decide (it straddles the band or the view);
 //! - the recorder ([`crate::renderer`]) turns a plan into commands and
 //!   decides nothing itself.
 
 use cobble_scene::{MaterialParams, ShadowSettings};
 use glam::{Mat4, Vec3};
 
+use crate::batch::{Batcher, Pipe, Run, PIPES};
 use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera};
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
@@ -83,18 +89,24 @@ pub struct FrameStats {
     /// Of those drawn, pairs drawn with the flat caster (the chunk proved
     /// beyond the LOD band in an orthographic tile).
     pub flat_casters: u32,
+    /// Draw calls of the colour pass (each draws every object of one
+    /// batch: same mesh, material, pipeline, winding and index range).
+    pub draws: u32,
+    /// Draw calls of the shadow-map pass, every tile together.
+    pub caster_calls: u32,
 }
 
 /// The CPU side of one prepared object.
 pub(crate) struct ObjectLayout {
-    /// The object's name in the scene.
-    pub name: String,
-    /// The debug label of its draws (made once, so recording formats nothing).
-    pub label: String,
     /// Contiguous ranges of the (reordered) index buffer, for the
     /// draw-level LOD; one covering everything for a small mesh. Shared
     /// by every object drawing the same mesh.
     pub chunks: std::sync::Arc<[Chunk]>,
+    /// The union of the chunks' boxes with their smallest density: a
+    /// bound no larger than any chunk's (for classifying the whole first).
+    pub bound: Chunk,
+    /// Index of its mesh among the prepared scene's distinct meshes.
+    pub mesh: usize,
     /// Index into [`SceneLayout::materials`].
     pub material: usize,
     /// Object to world, as posed now.
@@ -117,6 +129,8 @@ pub(crate) struct MaterialLayout {
     pub features: Features,
     /// Height map size in texels.
     pub tex_size: [f32; 2],
+    /// The debug label of its draws (made once).
+    pub label: String,
 }
 
 /// The CPU side of a prepared scene: what planning reads.
@@ -165,21 +179,6 @@ impl SceneLayout {
 /// One object's part of a frame.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ObjectPlan {
-    /// Its uniform block for the frame.
-    pub uniforms: MaterialUniforms,
-    /// Its colour pipeline (the frame's method).
-    pub color: PipelineKey,
-    /// Its colour pipeline for chunks beyond the LOD band (bump).
-    pub bump: PipelineKey,
-    /// Its shadow-map caster (the frame's method) and flat caster.
-    pub caster: PipelineKey,
-    /// The flat (bump) caster.
-    pub flat_caster: PipelineKey,
-    /// Its first chunk in [`FramePlan::chunk_bump`] (and in each tile's
-    /// run of [`FramePlan::caster_flat`]).
-    pub first_chunk: usize,
-    /// Its chunks.
-    pub chunks: usize,
     /// Whether its transform mirrors (reversing every triangle's winding).
     pub mirrored: bool,
 }
@@ -196,6 +195,13 @@ pub(crate) struct FramePlan {
     pub tiles: Vec<TileView>,
     /// Per object, in [`SceneLayout::objects`] order.
     pub objects: Vec<ObjectPlan>,
+    /// Per object (same order): its element of the `objects` buffer.
+    pub uniforms: Vec<MaterialUniforms>,
+    /// Per material, its pipelines (indexed by `Pipe as usize`).
+    pub pipelines: Vec<[PipelineKey; PIPES]>,
+    /// The draws of the colour pass (pass 0) and of each tile (pass
+    /// 1 + tile), and their instance list.
+    pub batch: Batcher,
     /// Per chunk of every object (see [`ObjectPlan::first_chunk`]):
     /// whether the colour pass draws it with the bump pipeline.
     pub chunk_bump: Vec<bool>,
@@ -221,30 +227,15 @@ impl Default for FramePlan {
             lights: Box::default(),
             tiles: Vec::new(),
             objects: Vec::new(),
+            uniforms: Vec::new(),
+            pipelines: Vec::new(),
+            batch: Batcher::default(),
             chunk_bump: Vec::new(),
             chunk_culled: Vec::new(),
             caster_flat: Vec::new(),
             caster_culled: Vec::new(),
             stats: FrameStats::default(),
         }
-    }
-}
-
-impl FramePlan {
-    /// Chunks of every object (the length of one tile's caster run).
-    pub fn chunk_total(&self) -> usize {
-        self.chunk_bump.len()
-    }
-
-    /// Whether tile `t` draws chunk `k` (an index as in
-    /// [`ObjectPlan::first_chunk`]) with the flat caster.
-    pub fn flat_in_tile(&self, t: usize, k: usize) -> bool {
-        self.caster_flat[t * self.chunk_total() + k]
-    }
-
-    /// Whether tile `t` skips chunk `k` (outside the tile's view).
-    pub fn culled_in_tile(&self, t: usize, k: usize) -> bool {
-        self.caster_culled[t * self.chunk_total() + k]
     }
 }
 
@@ -355,21 +346,40 @@ pub(crate) fn plan_frame(
     let lod_camera = LodCamera::new(&view.camera, plan.view_proj, w, h);
     let lod_on = shading.draw_lod && shading.method != Method::Bump;
     plan.objects.clear();
+    plan.uniforms.clear();
     plan.chunk_bump.clear();
     plan.chunk_culled.clear();
-    let mut stats = FrameStats::default();
-    for o in &scene.objects {
-        let m = &scene.materials[o.material];
+    plan.batch.clear();
+    let chunk_total = scene.objects.iter().map(|o| o.chunks.len()).sum();
+    plan.batch
+        .reserve(chunk_total, 1 + scene.atlas.tiles as usize);
+    plan.pipelines.clear();
+    for m in &scene.materials {
         let key = |method| color_key(method, m.features, shading, formats, scene.light_layout);
-        let u = uniforms(view, shading, o, m);
+        plan.pipelines.push([
+            key(shading.method),
+            key(Method::Bump),
+            PipelineKey::caster(shading.method, m.features),
+            PipelineKey::caster(Method::Bump, m.features),
+        ]);
+    }
+    let mut stats = FrameStats::default();
+    for (i, o) in scene.objects.iter().enumerate() {
+        let m = &scene.materials[o.material];
+        plan.uniforms.push(uniforms(view, shading, o, m));
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
         // computes what the method computes there (docs/material.md).
+        // The whole object first: beyond the band (or outside the view)
+        // as a whole, so is every chunk.
         let band_end = band_end(&m.params, shading);
+        let whole = (lod_on && o.chunks.len() > 1)
+            .then(|| lod_camera.lod_lower_bound(&o.bound, &o.transform))
+            .filter(|lod| *lod >= band_end);
         let first_chunk = plan.chunk_bump.len();
         for c in o.chunks.iter() {
             let (bump, outside) = if lod_on {
-                let lod = lod_camera.lod_lower_bound(c, &o.transform);
+                let lod = whole.unwrap_or_else(|| lod_camera.lod_lower_bound(c, &o.transform));
                 (lod >= band_end, lod == f32::INFINITY)
             } else {
                 (false, false)
@@ -380,19 +390,35 @@ pub(crate) fn plan_frame(
             stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
         }
         stats.chunks += o.chunks.len() as u32;
-        plan.objects.push(ObjectPlan {
-            uniforms: u,
-            color: key(shading.method),
-            bump: key(Method::Bump),
-            caster: PipelineKey::caster(shading.method, m.features),
-            flat_caster: PipelineKey::caster(Method::Bump, m.features),
-            first_chunk,
-            chunks: o.chunks.len(),
-            mirrored: glam::Mat3::from_mat4(o.transform).determinant() < 0.0,
-        });
+        let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
+        let (bump, culled) = (
+            &plan.chunk_bump[first_chunk..],
+            &plan.chunk_culled[first_chunk..],
+        );
+        plan.batch.push_chunks(
+            i as u32,
+            run_of(o, mirrored),
+            o.chunks.iter().map(|c| (c.first, c.count)),
+            |k| (!culled[k]).then_some(if bump[k] { Pipe::Bump } else { Pipe::Color }),
+        );
+        plan.objects.push(ObjectPlan { mirrored });
     }
+    plan.batch.finish_pass();
+    stats.draws = plan.batch.pass(0).len() as u32;
     plan.stats = stats;
     plan_casters(scene, shading, plan);
+}
+
+/// The run template of object `o` (pipeline and indices to be set).
+fn run_of(o: &ObjectLayout, mirrored: bool) -> Run {
+    Run {
+        pipe: Pipe::Color,
+        material: o.material as u32,
+        mesh: o.mesh as u32,
+        mirrored,
+        first: 0,
+        count: 0,
+    }
 }
 
 /// The caster class of every chunk in every tile: in an orthographic
@@ -402,22 +428,47 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
     plan.caster_flat.clear();
     plan.caster_culled.clear();
     for tv in &plan.tiles {
-        for o in &scene.objects {
+        for (i, o) in scene.objects.iter().enumerate() {
             let band_end = band_end(&scene.materials[o.material].params, shading);
             let to_clip = tv.view_proj * o.transform;
-            for c in o.chunks.iter() {
-                let culled = shading.test.cull && outside_clip_xy(c, &to_clip);
-                let flat = shading.test.caster_lod
+            let flat_lod = |c: &Chunk| {
+                shading.test.caster_lod
                     && !tv.perspective
-                    && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end;
+                    && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end
+            };
+            // The whole object first (its box contains every chunk's, its
+            // density is their smallest).
+            let split = o.chunks.len() > 1;
+            let whole_culled = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
+            let whole_flat = split && flat_lod(&o.bound);
+            let first = plan.caster_flat.len();
+            for c in o.chunks.iter() {
+                let culled = whole_culled || (shading.test.cull && outside_clip_xy(c, &to_clip));
+                let flat = whole_flat || flat_lod(c);
                 plan.caster_flat.push(flat);
                 plan.caster_culled.push(culled);
                 plan.stats.caster_draws += 1;
                 plan.stats.culled_casters += culled as u32;
                 plan.stats.flat_casters += (flat && !culled) as u32;
             }
+            let mirrored = plan.objects[i].mirrored;
+            let (flat, culled) = (&plan.caster_flat[first..], &plan.caster_culled[first..]);
+            plan.batch.push_chunks(
+                i as u32,
+                run_of(o, mirrored),
+                o.chunks.iter().map(|c| (c.first, c.count)),
+                |k| {
+                    (!culled[k]).then_some(if flat[k] {
+                        Pipe::FlatCaster
+                    } else {
+                        Pipe::Caster
+                    })
+                },
+            );
         }
+        plan.batch.finish_pass();
     }
+    plan.stats.caster_calls = (plan.batch.draws().len() - plan.batch.pass(0).len()) as u32;
 }
 
 /// Whether `chunk`'s box, taken to clip space by `to_clip`, lies entirely
@@ -486,8 +537,8 @@ mod tests {
         let params = MaterialParams::default();
         let scene = SceneLayout {
             objects: vec![ObjectLayout {
-                name: "plane".into(),
-                label: "draw plane".into(),
+                bound: crate::chunks::union(&chunks),
+                mesh: 0,
                 chunks: chunks.into(),
                 material: 0,
                 transform: Mat4::IDENTITY,
@@ -500,6 +551,7 @@ mod tests {
                 features: Features::of(&params, false),
                 params,
                 tex_size: [512.0, 512.0],
+                label: "draw material m".into(),
             }],
             light_layout,
             atlas,
@@ -590,9 +642,8 @@ mod tests {
             &mut plan,
         );
         assert_eq!(plan.stats.bump_chunks, 64 * 64);
-        let o = &plan.objects[0];
-        assert_eq!(o.color.method, Method::Bump);
-        assert!(!o.mirrored);
+        assert_eq!(plan.pipelines[0][Pipe::Color as usize].method, Method::Bump);
+        assert!(!plan.objects[0].mirrored);
     }
 
     /// The object's uniforms carry its transform, material and the
@@ -608,13 +659,13 @@ mod tests {
         let mut plan = FramePlan::default();
         let sh = shading(Method::Pom, true);
         plan_frame(&scene, &v, &sh, formats(), (128, 64), &mut plan);
-        let o = &plan.objects[0];
-        assert!(o.mirrored);
-        assert_eq!(o.uniforms.det_sign, -1.0);
-        assert_eq!(o.uniforms.tex_size, [512.0, 512.0]);
+        assert!(plan.objects[0].mirrored);
+        let u = &plan.uniforms[0];
+        assert_eq!(u.det_sign, -1.0);
+        assert_eq!(u.tex_size, [512.0, 512.0]);
         let (_, qoff) = sh.quality.scaling();
         assert_eq!(
-            o.uniforms.lod_threshold,
+            u.lod_threshold,
             scene.materials[0].params.lod_threshold + qoff
         );
         assert_eq!(plan.view_proj, v.camera.view_proj(2.0));

@@ -4,17 +4,18 @@
 //! flight.
 //!
 //! Invariants:
-//! - Everything a frame needs is created here, once: per frame slot, one
-//!   uniform buffer per object, the lights buffer, timestamp pools and the
-//!   slot's reused `FramePlan`. Recording a frame writes into the slot's
+//! - Everything a frame needs is created here, once: per frame slot, the
+//!   objects' storage buffer (one element per object), the instance list
+//!   (sized for the most entries a frame can list), the lights buffer,
+//!   timestamp pools and the slot's reused `FramePlan`. Recording a frame writes into the slot's
 //!   buffers and allocates nothing once the plan has grown.
 //! - A slot's buffers are written only when the GPU is done with that
 //!   slot's previous frame: the offscreen path waits for it; a caller
 //!   recording into its own command buffers guarantees it by its own frames
 //!   in flight (it passes the slot, and waits before reusing one).
-//! - `layout.objects[i]`, `meshes[i]` and every slot's `uniforms[i]` are
-//!   the same object; `layout.materials[k]` and `gpu_materials[k]` the same
-//!   material.
+//! - `layout.objects[i]` and element `i` of every slot's `objects` buffer
+//!   are the same object, `meshes[layout.objects[i].mesh]` its buffers;
+//!   `layout.materials[k]` and `gpu_materials[k]` the same material.
 
 use std::sync::Arc;
 
@@ -37,7 +38,7 @@ pub use crate::plan::FrameStats;
 /// swapchain's, so a swapchain frame's slot indexes this state directly.
 pub const FRAMES_IN_FLIGHT: usize = cobble_vk::FRAMES_IN_FLIGHT;
 
-/// The vertex and index buffers of one object.
+/// The vertex and index buffers of one distinct mesh.
 pub(crate) struct GpuMesh {
     pub vertices: Buffer,
     /// Indices reordered so each chunk is a contiguous range.
@@ -55,8 +56,10 @@ pub(crate) struct GpuMaterial {
 
 /// Per-frame state of one frame in flight.
 pub(crate) struct FrameSlot {
-    /// One uniform buffer per object (same order).
-    pub uniforms: Vec<Buffer>,
+    /// Every object's `Uniforms`, in layout order (`objects` binding).
+    pub objects: Buffer,
+    /// The instance list of the slot's frame (`instances` binding).
+    pub instances: Buffer,
     /// The frame's lights (`glsl/lights.glsl`).
     pub lights: Buffer,
     /// Start and end of the shadow-map pass, when the scene has shadow
@@ -103,9 +106,8 @@ pub struct MaterialMemory {
 pub struct PreparedScene {
     /// What frames are planned from (CPU only).
     pub(crate) layout: SceneLayout,
-    /// Per object of the layout: its buffers (shared by objects drawing
-    /// the same mesh).
-    pub(crate) meshes: Vec<Arc<GpuMesh>>,
+    /// The distinct meshes' buffers (`ObjectLayout::mesh` indexes them).
+    pub(crate) meshes: Vec<GpuMesh>,
     /// Per material of the layout: its images and dynamic state.
     pub(crate) gpu_materials: Vec<GpuMaterial>,
     pub(crate) frames: Vec<FrameSlot>,
@@ -158,7 +160,7 @@ impl PreparedScene {
         let (objects, meshes) = prepare_objects(device, scene, &materials, settings, &mut last)?;
         let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
         let frames = (0..FRAMES_IN_FLIGHT)
-            .map(|slot| frame_slot(device, slot, &objects, atlas_layout.tiles > 0, any_dynamic))
+            .map(|slot| frame_slot(device, slot, &objects, atlas_layout.tiles, any_dynamic))
             .collect::<Result<Vec<_>>>()?;
         Ok((
             PreparedScene {
@@ -265,13 +267,7 @@ impl PreparedScene {
     /// Distinct GPU meshes (vertex and index buffer pairs): objects that
     /// draw the same mesh share one.
     pub fn mesh_count(&self) -> usize {
-        let mut seen: Vec<*const GpuMesh> = Vec::new();
-        for m in &self.meshes {
-            if !seen.contains(&Arc::as_ptr(m)) {
-                seen.push(Arc::as_ptr(m));
-            }
-        }
-        seen.len()
+        self.meshes.len()
     }
 
     /// Chunks of every object's mesh (draws per frame).
@@ -477,6 +473,7 @@ fn prepare_materials(
             params: m.params.clone(),
             features: Features::of(&m.params, m.albedo.is_some()),
             tex_size: [ht.width() as f32, ht.height() as f32],
+            label: format!("draw material {}", m.name),
         });
         gpu.push(GpuMaterial {
             dynamic,
@@ -489,8 +486,8 @@ fn prepare_materials(
 
 /// A mesh already uploaded for an earlier object: its scene object (whose
 /// mesh it is), the height map size its chunks were measured with, its
-/// buffers and its chunks.
-type SharedMesh = (usize, [f32; 2], Arc<GpuMesh>, Arc<[crate::chunks::Chunk]>);
+/// index among the distinct meshes and its chunks.
+type SharedMesh = (usize, [f32; 2], usize, Arc<[crate::chunks::Chunk]>);
 
 /// The content hash of a mesh (vertices and indices).
 fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
@@ -512,7 +509,7 @@ fn prepare_objects(
     materials: &[MaterialLayout],
     settings: &PrepareSettings,
     last: &mut SubmitIndex,
-) -> Result<(Vec<ObjectLayout>, Vec<Arc<GpuMesh>>)> {
+) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>)> {
     let mut objects = Vec::new();
     let mut meshes = Vec::new();
     let mut shared: std::collections::HashMap<u64, Vec<SharedMesh>> = Default::default();
@@ -538,8 +535,7 @@ fn prepare_objects(
             })
         });
         if let Some((_, _, mesh, chunks)) = same {
-            meshes.push(mesh.clone());
-            objects.push(object_layout(index, o, chunks.clone()));
+            objects.push(object_layout(index, o, *mesh, chunks.clone()));
             continue;
         }
         let mut upload = |what: &str, bytes: &[u8], usage| {
@@ -562,25 +558,27 @@ fn prepare_objects(
             bytemuck::cast_slice(&reordered),
             vk::BufferUsageFlags::INDEX_BUFFER,
         )?;
-        let mesh = Arc::new(GpuMesh { vertices, indices });
+        let mesh = meshes.len();
+        meshes.push(GpuMesh { vertices, indices });
         let chunks: Arc<[crate::chunks::Chunk]> = chunks.into();
-        let entry = (index, m.tex_size, mesh.clone(), chunks.clone());
+        let entry = (index, m.tex_size, mesh, chunks.clone());
         shared.entry(hash).or_default().push(entry);
-        meshes.push(mesh);
-        objects.push(object_layout(index, o, chunks));
+        objects.push(object_layout(index, o, mesh, chunks));
     }
     Ok((objects, meshes))
 }
 
-/// The CPU side of scene object `index` drawing `chunks`.
+/// The CPU side of scene object `index` drawing `chunks` of distinct mesh
+/// `mesh`.
 fn object_layout(
     index: usize,
     o: &cobble_scene::Object,
+    mesh: usize,
     chunks: Arc<[crate::chunks::Chunk]>,
 ) -> ObjectLayout {
     ObjectLayout {
-        name: o.name.clone(),
-        label: format!("draw {}", o.name),
+        bound: crate::chunks::union(&chunks),
+        mesh,
         chunks,
         material: o.material,
         transform: o.transform,
@@ -590,28 +588,42 @@ fn object_layout(
     }
 }
 
-/// The per-frame state of frame slot `slot`: a uniform buffer per object,
-/// the lights buffer, timestamp pools (scene pass; shadow pass with
-/// `shadows`; dynamic updates with `dynamic`) where the device has them.
+/// Entries the instance list of one frame can hold: each pass (the colour
+/// pass and each of `tiles` tiles) lists an object at most once per chunk.
+fn instance_capacity(objects: &[ObjectLayout], tiles: u32) -> usize {
+    let chunks: usize = objects.iter().map(|o| o.chunks.len()).sum();
+    chunks * (1 + tiles as usize)
+}
+
+/// The per-frame state of frame slot `slot`: the objects' storage buffer
+/// and the instance list, the lights buffer, timestamp pools (scene pass;
+/// shadow pass with `tiles`; dynamic updates with `dynamic`) where the
+/// device has them.
 fn frame_slot(
     device: &Device,
     slot: usize,
     objects: &[ObjectLayout],
-    shadows: bool,
+    tiles: u32,
     dynamic: bool,
 ) -> Result<FrameSlot> {
-    let uniforms = objects
-        .iter()
-        .map(|o| {
-            Buffer::new(
-                device,
-                &format!("{} uniforms (frame {slot})", o.name),
-                std::mem::size_of::<MaterialUniforms>() as u64,
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                Memory::Upload,
-            )
-        })
-        .collect::<cobble_vk::Result<Vec<_>>>()?;
+    let shadows = tiles > 0;
+    let storage = |what: &str, bytes: usize| {
+        Buffer::new(
+            device,
+            &format!("{what} (frame {slot})"),
+            bytes.max(16) as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Memory::Upload,
+        )
+    };
+    let objects_buffer = storage(
+        "objects",
+        objects.len() * std::mem::size_of::<MaterialUniforms>(),
+    )?;
+    let instances = storage(
+        "instances",
+        instance_capacity(objects, tiles) * std::mem::size_of::<u32>(),
+    )?;
     let timestamps = device.adapter().timestamps_on_graphics;
     let pool = |on: bool, what: &str| {
         (timestamps && on)
@@ -619,7 +631,8 @@ fn frame_slot(
             .transpose()
     };
     Ok(FrameSlot {
-        uniforms,
+        objects: objects_buffer,
+        instances,
         lights: Buffer::new(
             device,
             &format!("lights (frame {slot})"),

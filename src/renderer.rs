@@ -28,14 +28,14 @@ use cobble_vk::{
     SubmitIndex,
 };
 
-use crate::chunks::Chunk;
+use crate::batch::Pipe;
 use crate::error::{RenderError, Result};
 use crate::gpu::PassConstants;
 use crate::interface::{binding, AOV_TARGETS};
 use crate::options::Method;
 use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
-use crate::plan::{color_key, plan_frame, FramePlan, ObjectPlan};
-use crate::prepared::{GpuMesh, PrepareSettings, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
+use crate::plan::{color_key, plan_frame, FramePlan};
+use crate::prepared::{PrepareSettings, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
 use crate::shadows::ShadowAtlas;
 use crate::texture::{self, MaterialTextures};
 
@@ -316,9 +316,9 @@ impl Recorder {
         );
         let plan = &slot.plan;
         self.check_pipelines(plan)?;
-        for (o, ub) in plan.objects.iter().zip(&mut slot.uniforms) {
-            ub.write(bytemuck::bytes_of(&o.uniforms))?;
-        }
+        slot.objects.write(bytemuck::cast_slice(&plan.uniforms))?;
+        slot.instances
+            .write(bytemuck::cast_slice(plan.batch.instances()))?;
         slot.lights.write(bytemuck::bytes_of(&*plan.lights))?;
         scene.stats = plan.stats;
         scene.last_tiles.clear();
@@ -358,15 +358,9 @@ impl Recorder {
     /// Every pipeline `plan` draws with exists (so recording cannot fail
     /// half-way).
     fn check_pipelines(&self, plan: &FramePlan) -> Result<()> {
-        for o in &plan.objects {
-            self.pipelines.get(&o.color)?;
-            if plan.chunk_bump[o.first_chunk..o.first_chunk + o.chunks].contains(&true) {
-                self.pipelines.get(&o.bump)?;
-            }
-            if !plan.tiles.is_empty() {
-                self.pipelines.get(&o.caster)?;
-                self.pipelines.get(&o.flat_caster)?;
-            }
+        for d in plan.batch.draws() {
+            self.pipelines
+                .get(&plan.pipelines[d.run.material as usize][d.run.pipe as usize])?;
         }
         Ok(())
     }
@@ -405,31 +399,10 @@ impl Recorder {
         }
     }
 
-    /// What object `i` of `scene` binds besides its pipeline (`shadow`:
-    /// the colour pass's lights and atlas; a caster pass binds neither).
-    fn binds<'a>(
-        &'a self,
-        scene: &'a PreparedScene,
-        slot: usize,
-        i: usize,
-        shadow: bool,
-    ) -> Binds<'a> {
-        let o = &scene.layout.objects[i];
-        let t = &scene.gpu_materials[o.material].textures;
-        let s = &scene.frames[slot];
-        Binds {
-            uniforms: &s.uniforms[i],
-            textures: t,
-            albedo: t.albedo.as_deref().unwrap_or(&self.white),
-            shadow: shadow.then_some((&s.lights, &scene.atlas)),
-        }
-    }
-
     /// The shadow-map pass: every tile of the atlas cleared and drawn with
-    /// every object's casters from the tile's light view (flat chunks
-    /// first), then the atlas made readable by the colour pass. Without
-    /// tiles only the first frame clears the (1×1) atlas, so it has a
-    /// defined state to bind.
+    /// its batches of casters from the tile's light view, then the atlas
+    /// made readable by the colour pass. Without tiles only the first
+    /// frame clears the (1×1) atlas, so it has a defined state to bind.
     fn record_shadows(
         &self,
         cmd: &mut CommandBuffer,
@@ -459,21 +432,7 @@ impl Recorder {
             } else {
                 PassConstants::orthographic(tv.view_proj, tv.eye)
             };
-            for (i, o) in plan.objects.iter().enumerate() {
-                let draw = Draw {
-                    binds: self.binds(scene, slot, i, false),
-                    pass: &pass,
-                    object: o,
-                    mesh: &scene.meshes[i],
-                    chunks: &scene.layout.objects[i].chunks,
-                };
-                for (key, flat) in [(&o.flat_caster, true), (&o.caster, false)] {
-                    let pipe = self.pipelines.get(key)?;
-                    draw.chunks(cmd, pipe, |k| {
-                        plan.flat_in_tile(t, k) == flat && !plan.culled_in_tile(t, k)
-                    });
-                }
-            }
+            self.record_batches(cmd, scene, slot, 1 + t, &pass, false)?;
         }
         cmd.end_rendering();
         if let Some(timer) = &s.shadow_timer {
@@ -484,9 +443,7 @@ impl Recorder {
         Ok(())
     }
 
-    /// The colour pass: one dynamic rendering drawing every object, its
-    /// chunks grouped by pipeline (the class of its first chunk first), so
-    /// each pipeline is bound once per object.
+    /// The colour pass: one dynamic rendering drawing the plan's batches.
     fn record_scene_pass(
         &self,
         cmd: &mut CommandBuffer,
@@ -511,29 +468,66 @@ impl Recorder {
         let colors = &colors[..1 + targets.aov.len()];
         cmd.begin_rendering(colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
         let plan = &scene.frames[slot].plan;
-        for (i, o) in plan.objects.iter().enumerate() {
-            let draw = Draw {
-                binds: self.binds(scene, slot, i, true),
-                pass: &plan.camera_pass,
-                object: o,
-                mesh: &scene.meshes[i],
-                chunks: &scene.layout.objects[i].chunks,
-            };
-            cmd.begin_label(&scene.layout.objects[i].label);
-            let range = o.first_chunk..o.first_chunk + o.chunks;
-            let (classes, culled) = (&plan.chunk_bump[range.clone()], &plan.chunk_culled[range]);
-            let first = classes.first().copied().unwrap_or(false);
-            for bump in [first, !first] {
-                let key = if bump { &o.bump } else { &o.color };
-                if classes.contains(&bump) {
-                    let pipe = self.pipelines.get(key)?;
-                    let f = o.first_chunk;
-                    draw.chunks(cmd, pipe, |k| classes[k - f] == bump && !culled[k - f]);
+        self.record_batches(cmd, scene, slot, 0, &plan.camera_pass, true)?;
+        cmd.end_rendering();
+        Ok(())
+    }
+
+    /// Draws pass `pass` of the slot's plan (0: colour, 1 + t: tile t)
+    /// with `constants`: per batch one instanced draw, binding only what
+    /// changes from the batch before — pipeline, descriptors and push
+    /// constants when the pipeline or material does (with `shadow` the
+    /// colour pass's lights and atlas too), the mesh, the winding (a
+    /// mirroring transform reverses every triangle). Each material's
+    /// draws are under its debug label.
+    fn record_batches(
+        &self,
+        cmd: &mut CommandBuffer,
+        scene: &PreparedScene,
+        slot: usize,
+        pass: usize,
+        constants: &PassConstants,
+        shadow: bool,
+    ) -> Result<()> {
+        let s = &scene.frames[slot];
+        let plan = &s.plan;
+        let mut bound: Option<(Pipe, u32)> = None;
+        let mut mesh: Option<u32> = None;
+        let mut mirrored: Option<bool> = None;
+        for d in plan.batch.pass(pass) {
+            let r = d.run;
+            if bound != Some((r.pipe, r.material)) {
+                if bound.is_some() {
+                    cmd.end_label();
                 }
+                let m = r.material as usize;
+                let pipe = self.pipelines.get(&plan.pipelines[m][r.pipe as usize])?;
+                cmd.begin_label(&scene.layout.materials[m].label);
+                let textures = &scene.gpu_materials[m].textures;
+                let binds = Binds {
+                    objects: &s.objects,
+                    instances: &s.instances,
+                    textures,
+                    albedo: textures.albedo.as_deref().unwrap_or(&self.white),
+                    shadow: shadow.then_some((&s.lights, &scene.atlas)),
+                };
+                binds.bind(cmd, pipe, constants);
+                bound = Some((r.pipe, r.material));
             }
+            if mesh != Some(r.mesh) {
+                let m = &scene.meshes[r.mesh as usize];
+                cmd.bind_mesh(&m.vertices, &m.indices);
+                mesh = Some(r.mesh);
+            }
+            if mirrored != Some(r.mirrored) {
+                cmd.set_front_face(r.mirrored);
+                mirrored = Some(r.mirrored);
+            }
+            cmd.draw_indexed_instanced(r.first, r.count, d.first_instance, d.instances);
+        }
+        if bound.is_some() {
             cmd.end_label();
         }
-        cmd.end_rendering();
         Ok(())
     }
 }
@@ -565,66 +559,31 @@ fn check_frame(
     scene.layout.light_layout.check(&frame.view.lights)
 }
 
-/// What one object's draws bind besides the pipeline.
+/// What a batch binds besides the pipeline.
 struct Binds<'a> {
-    uniforms: &'a Buffer,
+    /// Every object's `Uniforms`.
+    objects: &'a Buffer,
+    /// The frame's instance list.
+    instances: &'a Buffer,
     textures: &'a MaterialTextures,
     albedo: &'a Image,
     /// The frame's lights and the shadow atlas (colour pass only).
     shadow: Option<(&'a Buffer, &'a ShadowAtlas)>,
 }
 
-/// One object drawn in one pass.
-struct Draw<'a> {
-    binds: Binds<'a>,
-    pass: &'a PassConstants,
-    object: &'a ObjectPlan,
-    mesh: &'a GpuMesh,
-    chunks: &'a [Chunk],
-}
-
-impl Draw<'_> {
-    /// Draws the object's chunks `k` (indices as in
-    /// [`ObjectPlan::first_chunk`]) for which `take(k)` holds with `pipe`,
-    /// binding the pipeline, descriptors, push constants, winding and mesh
-    /// before the first of them (nothing when there is none). Taken chunks
-    /// that are contiguous in the index buffer are one draw (the same
-    /// triangles in the same order).
-    fn chunks(&self, cmd: &mut CommandBuffer, pipe: &Pipeline, take: impl Fn(usize) -> bool) {
-        let mut bound = false;
-        let mut run: Option<(u32, u32)> = None;
-        for (j, c) in self.chunks.iter().enumerate() {
-            if !take(self.object.first_chunk + j) {
-                if let Some((first, count)) = run.take() {
-                    cmd.draw_indexed_range(first, count);
-                }
-                continue;
-            }
-            if !bound {
-                self.bind(cmd, pipe);
-                bound = true;
-            }
-            run = match run {
-                Some((first, count)) if first + count == c.first => Some((first, count + c.count)),
-                Some((first, count)) => {
-                    cmd.draw_indexed_range(first, count);
-                    Some((c.first, c.count))
-                }
-                None => Some((c.first, c.count)),
-            };
-        }
-        if let Some((first, count)) = run {
-            cmd.draw_indexed_range(first, count);
-        }
-    }
-
-    fn bind(&self, cmd: &mut CommandBuffer, pipe: &Pipeline) {
-        let (b, t) = (&self.binds, self.binds.textures);
+impl Binds<'_> {
+    /// Binds `pipe`, pushes set 0 and the pass's push constants.
+    fn bind(&self, cmd: &mut CommandBuffer, pipe: &Pipeline, constants: &PassConstants) {
+        let t = self.textures;
         cmd.bind_pipeline(pipe);
         let d = [
-            Descriptor::Uniform {
-                binding: binding::material::UNIFORMS,
-                buffer: b.uniforms,
+            Descriptor::StorageBuffer {
+                binding: binding::material::OBJECTS,
+                buffer: self.objects,
+            },
+            Descriptor::StorageBuffer {
+                binding: binding::material::INSTANCES,
+                buffer: self.instances,
             },
             Descriptor::Sampled {
                 binding: binding::material::HEIGHT,
@@ -638,7 +597,7 @@ impl Draw<'_> {
             },
             Descriptor::Sampled {
                 binding: binding::material::ALBEDO,
-                view: b.albedo.view(),
+                view: self.albedo.view(),
                 sampler: t.sampler.raw(),
             },
             Descriptor::Sampled {
@@ -647,7 +606,7 @@ impl Draw<'_> {
                 sampler: t.sampler.raw(),
             },
         ];
-        match b.shadow {
+        match self.shadow {
             Some((lights, atlas)) => {
                 let shadow = [
                     Descriptor::Uniform {
@@ -660,16 +619,13 @@ impl Draw<'_> {
                         sampler: atlas.sampler.raw(),
                     },
                 ];
-                let [a, b2, c, e, f] = d;
-                let [g, h] = shadow;
-                cmd.push_descriptors(pipe, &[a, b2, c, e, f, g, h]);
+                let [a, b, c, e, f, g] = d;
+                let [h, i] = shadow;
+                cmd.push_descriptors(pipe, &[a, b, c, e, f, g, h, i]);
             }
             None => cmd.push_descriptors(pipe, &d),
         }
-        cmd.push_constants(pipe, bytemuck::bytes_of(self.pass));
-        // A mirroring transform reverses the winding of every triangle.
-        cmd.set_front_face(self.object.mirrored);
-        cmd.bind_mesh(&self.mesh.vertices, &self.mesh.indices);
+        cmd.push_constants(pipe, bytemuck::bytes_of(constants));
     }
 }
 

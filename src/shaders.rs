@@ -19,7 +19,7 @@ pub struct Variant {
     /// The SPIR-V module as little-endian bytes (see [`words`]).
     pub spirv: &'static [u8],
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
-    /// 1 storage image, 2 uniform buffer.
+    /// 1 storage image, 2 uniform buffer, 3 storage buffer.
     pub bindings: &'static [(u32, u8)],
 }
 
@@ -31,11 +31,14 @@ pub struct Module {
     /// The compiled variant's name.
     pub name: &'static str,
     /// Set-0 bindings: (binding, kind) with kind 0 sampled, 1 storage
-    /// image, 2 uniform buffer.
+    /// image, 2 uniform buffer, 3 storage buffer.
     pub bindings: &'static [(u32, u8)],
-    /// Uniform blocks (keyed by binding) and the push-constant block
-    /// (keyed `u32::MAX`): member offsets in member order.
+    /// Uniform blocks and storage buffers' element structs (keyed by
+    /// binding) and the push-constant block (keyed `u32::MAX`): member
+    /// offsets in member order.
     pub blocks: &'static [(u32, &'static [u32])],
+    /// (binding, array stride in bytes) of every storage buffer's array.
+    pub strides: &'static [(u32, u32)],
     /// Specialization constant ids declared.
     pub specs: &'static [u32],
 }

@@ -351,7 +351,7 @@ fn materials_share_textures_by_source() {
 
 /// Objects drawing the same mesh share one GPU mesh: the default scene's
 /// sphere repeated, plus its floor, is two meshes however many spheres,
-/// and each added sphere allocates only its per-frame uniforms.
+/// and an added sphere allocates nothing on the device.
 #[test]
 fn equal_meshes_share_gpu_buffers() {
     let d = common::device();
@@ -379,10 +379,11 @@ fn equal_meshes_share_gpu_buffers() {
         assert_eq!(p.mesh_count(), 2, "{} objects", scene.objects.len());
         drop(p);
     }
-    // Eight more objects: per frame slot one uniform buffer each, nothing else.
+    // Eight more objects: no device allocation at all (their elements of
+    // the slots' `objects` buffers and instance lists are in buffers every
+    // scene has).
     assert_eq!(
-        counts[1] - counts[0],
-        8 * cobble::FRAMES_IN_FLIGHT as u64,
+        counts[1], counts[0],
         "device allocations for 8 more spheres: {counts:?}"
     );
     drop(r);

@@ -17,7 +17,7 @@ const ORDER: &[(&str, &[&str])] = &[
         "GPU passes and resources",
         &["texture", "dynamic", "shadows", "chunks", "pipelines"],
     ),
-    ("frame", &["plan", "prepared", "renderer"]),
+    ("frame", &["batch", "plan", "prepared", "renderer"]),
     ("offscreen", &["offscreen"]),
 ];
 

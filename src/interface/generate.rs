@@ -36,13 +36,58 @@ fn glsl_body(b: &Block) -> String {
     s
 }
 
+/// Whether `b` is a storage buffer of a block's elements (not of scalars).
+fn is_block_array(b: &table::BindingDef) -> bool {
+    b.kind == Kind::StorageBuffer && b.ty != "uint"
+}
+
+/// The declaration of a storage-buffer binding: for a block's elements
+/// the element struct, the buffer and (when the block has an instance
+/// name) the global the stages copy the drawn element into.
+fn glsl_storage_buffer(b: &table::BindingDef) -> String {
+    if !is_block_array(b) {
+        return format!(
+            "// {}
+layout(set = 0, binding = {}, std430) readonly buffer {}_buffer {{ {} {}[]; }};
+",
+            b.doc, b.binding, b.name, b.ty, b.name
+        );
+    }
+    let blk = block(b.ty);
+    let mut s = format!(
+        "// {}
+struct {} {};
+// {}
+layout(set = 0, binding = {}, std430) readonly buffer {}_buffer {{ {} {}[]; }};
+",
+        blk.doc,
+        blk.glsl,
+        glsl_body(blk),
+        b.doc,
+        b.binding,
+        b.name,
+        blk.glsl,
+        b.name
+    );
+    if !blk.instance.is_empty() {
+        writeln!(
+            s,
+            "// The element drawn (each stage's main sets it first).
+{} {};",
+            blk.glsl, blk.instance
+        )
+        .unwrap();
+    }
+    s
+}
+
 /// The blocks and structs `pipeline` uses, structs first.
 fn structs_of(p: &PipelineDef) -> Vec<&'static Block> {
     let mut used: Vec<&'static Block> = Vec::new();
     let blocks = p
         .bindings
         .iter()
-        .filter(|b| b.kind == Kind::Uniform)
+        .filter(|b| b.kind == Kind::Uniform || is_block_array(b))
         .map(|b| b.ty)
         .chain((!p.push.is_empty()).then_some(p.push));
     for name in blocks {
@@ -132,6 +177,7 @@ pub fn glsl_header(p: &PipelineDef) -> String {
                 b.binding, b.format, b.ty, b.name, b.doc
             )
             .unwrap(),
+            Kind::StorageBuffer => s.push_str(&glsl_storage_buffer(b)),
         }
     }
     if p.name == "material" {
@@ -313,6 +359,7 @@ pub fn markdown(variants: &[String]) -> String {
                 Kind::Sampled => "sampled image",
                 Kind::Storage => "storage image",
                 Kind::Uniform => "uniform buffer",
+                Kind::StorageBuffer => "storage buffer",
             };
             writeln!(
                 s,

@@ -70,6 +70,7 @@ pub fn bindings(name: &str) -> Vec<Binding> {
                 table::Kind::Sampled => BindingKind::SampledImage,
                 table::Kind::Storage => BindingKind::StorageImage,
                 table::Kind::Uniform => BindingKind::UniformBuffer,
+                table::Kind::StorageBuffer => BindingKind::StorageBuffer,
             },
             stages: vk::ShaderStageFlags::from_raw(b.stages),
         })
@@ -140,6 +141,7 @@ mod tests {
             table::Kind::Sampled => 0,
             table::Kind::Storage => 1,
             table::Kind::Uniform => 2,
+            table::Kind::StorageBuffer => 3,
         }
     }
 
@@ -199,7 +201,13 @@ mod tests {
                 } else {
                     p.bindings
                         .iter()
-                        .find(|b| b.binding == *key && b.kind == table::Kind::Uniform)
+                        .find(|b| {
+                            b.binding == *key
+                                && matches!(
+                                    b.kind,
+                                    table::Kind::Uniform | table::Kind::StorageBuffer
+                                )
+                        })
                         .map(|b| b.ty)
                         .unwrap_or_else(|| {
                             panic!("{}: block at binding {key} not in the table", m.name)
@@ -231,8 +239,33 @@ mod tests {
                 b.glsl
             );
         }
+        // Every storage buffer's array stride is its Rust element's size.
+        let mut strides = 0;
+        for m in shaders::MODULES {
+            let p = pipeline_of(m.file);
+            for (key, stride) in m.strides {
+                let def = p
+                    .bindings
+                    .iter()
+                    .find(|b| b.binding == *key && b.kind == table::Kind::StorageBuffer)
+                    .unwrap_or_else(|| {
+                        panic!("{}: buffer at binding {key} not in the table", m.name)
+                    });
+                let bytes = match def.ty {
+                    "uint" => 4,
+                    glsl => block_layout(glsl).expect("generated struct").0,
+                };
+                assert_eq!(
+                    *stride as usize, bytes,
+                    "{}: `{}` array stride",
+                    m.name, def.name
+                );
+                strides += 1;
+            }
+        }
+        assert!(strides > shaders::MATERIAL_VARIANTS.len());
         assert!(checked > shaders::MATERIAL_VARIANTS.len());
-        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 200);
+        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 208);
         assert_eq!(std::mem::size_of::<PassConstants>(), 80);
     }
 

@@ -36,6 +36,9 @@ pub enum Kind {
     Storage,
     /// A uniform buffer holding one [`Block`].
     Uniform,
+    /// A read-only storage buffer holding a runtime array (std430) of a
+    /// [`Block`]'s struct or of a scalar (`uint`).
+    StorageBuffer,
 }
 
 /// Shader stages, as Vulkan's `VkShaderStageFlagBits`.
@@ -201,8 +204,9 @@ pub const LIMITS: &[Limit] = &[
 pub mod binding {
     /// The material pipelines (`material.vert`, `material.frag`).
     pub mod material {
-        /// The object's uniform block `Uniforms`.
-        pub const UNIFORMS: u32 = 0;
+        /// Every object's `Uniforms` (one array element per object of the
+        /// scene, in the prepared scene's order).
+        pub const OBJECTS: u32 = 0;
         /// Height map (or the packed normal+height texture).
         pub const HEIGHT: u32 = 1;
         /// Normal map.
@@ -215,6 +219,9 @@ pub mod binding {
         pub const LIGHTS: u32 = 5;
         /// The shadow-map atlas (comparison sampler).
         pub const SHADOW_ATLAS: u32 = 6;
+        /// The object drawn by each instance: `instances[gl_InstanceIndex]`
+        /// indexes `OBJECTS`.
+        pub const INSTANCES: u32 = 7;
     }
     /// `normals.comp`: normals derived from height.
     pub mod normals {
@@ -279,13 +286,25 @@ const fn uniform(binding: u32, block: &'static str, stages: u32, doc: &'static s
     BindingDef { binding, name: block, kind: Kind::Uniform, stages, ty: block, format: "", doc }
 }
 
+/// A read-only storage-buffer binding: an array of `element` (a block's
+/// GLSL name, or `uint`) named `name`.
+const fn buffer(
+    binding: u32,
+    name: &'static str,
+    element: &'static str,
+    stages: u32,
+    doc: &'static str,
+) -> BindingDef {
+    BindingDef { binding, name, kind: Kind::StorageBuffer, stages, ty: element, format: "", doc }
+}
+
 /// Every pipeline's interface.
 pub const PIPELINES: &[PipelineDef] = &[
     PipelineDef {
         name: "material",
         stages: &["material.vert", "material.frag"],
         bindings: &[
-            uniform(binding::material::UNIFORMS, "Uniforms", VF, "the object's uniforms"),
+            buffer(binding::material::OBJECTS, "objects", "Uniforms", VF, "every object's uniforms"),
             sampled(binding::material::HEIGHT, "height_tex", F, "height (packed: normal+height)"),
             sampled(binding::material::NORMAL, "normal_tex", F, "normal map"),
             sampled(binding::material::ALBEDO, "albedo_tex", F, "albedo (sRGB)"),
@@ -300,6 +319,7 @@ pub const PIPELINES: &[PipelineDef] = &[
                 format: "",
                 doc: "shadow-map atlas (comparison sampler)",
             },
+            buffer(binding::material::INSTANCES, "instances", "uint", stage::VERTEX, "the object of each instance"),
         ],
         push: "Pass",
         specialized: true,
@@ -411,8 +431,9 @@ pub const BLOCKS: &[Block] = &[
             m("specular_power", "float", "Specular exponent."),
             m("det_sign", "float", "Sign of the model matrix's determinant (mirroring flips handedness)."),
             m("object_id", "float", "Object index + 1 (written to the `object` AOV)."),
+            m("_pad1", "vec2", "Padding to the std430 array stride (a multiple of 16 bytes)."),
         ],
-        doc: "The object's uniform block of the material pipelines (std140).",
+        doc: "One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.",
     },
     Block {
         glsl: "Lights",

@@ -56,6 +56,13 @@ pub enum Descriptor<'a> {
         /// The buffer, bound from offset 0 to its end.
         buffer: &'a Buffer,
     },
+    /// A whole storage buffer (created with `STORAGE_BUFFER` usage).
+    StorageBuffer {
+        /// Binding number in set 0.
+        binding: u32,
+        /// The buffer, bound from offset 0 to its end.
+        buffer: &'a Buffer,
+    },
 }
 
 impl Descriptor<'_> {
@@ -64,7 +71,8 @@ impl Descriptor<'_> {
         match self {
             Descriptor::Sampled { binding, .. }
             | Descriptor::Storage { binding, .. }
-            | Descriptor::Uniform { binding, .. } => *binding,
+            | Descriptor::Uniform { binding, .. }
+            | Descriptor::StorageBuffer { binding, .. } => *binding,
         }
     }
 
@@ -74,6 +82,7 @@ impl Descriptor<'_> {
             Descriptor::Sampled { .. } => BindingKind::SampledImage,
             Descriptor::Storage { .. } => BindingKind::StorageImage,
             Descriptor::Uniform { .. } => BindingKind::UniformBuffer,
+            Descriptor::StorageBuffer { .. } => BindingKind::StorageBuffer,
         }
     }
 }
@@ -448,13 +457,17 @@ impl CommandBuffer {
             let (view, sampler) = match d {
                 Descriptor::Sampled { view, sampler, .. } => (*view, *sampler),
                 Descriptor::Storage { view, .. } => (*view, vk::Sampler::null()),
-                Descriptor::Uniform { .. } => (vk::ImageView::null(), vk::Sampler::null()),
+                Descriptor::Uniform { .. } | Descriptor::StorageBuffer { .. } => {
+                    (vk::ImageView::null(), vk::Sampler::null())
+                }
             };
             *image = vk::DescriptorImageInfo::default()
                 .image_view(view)
                 .sampler(sampler)
                 .image_layout(descriptor_layout(d.kind()));
-            if let Descriptor::Uniform { buffer: b, .. } = d {
+            if let Descriptor::Uniform { buffer: b, .. }
+            | Descriptor::StorageBuffer { buffer: b, .. } = d
+            {
                 *buffer = vk::DescriptorBufferInfo::default()
                     .buffer(b.raw())
                     .offset(0)
@@ -467,7 +480,9 @@ impl CommandBuffer {
                 .dst_binding(d.binding())
                 .descriptor_type(descriptor_type(d.kind()));
             *w = match d {
-                Descriptor::Uniform { .. } => base.buffer_info(std::slice::from_ref(&buffers[i])),
+                Descriptor::Uniform { .. } | Descriptor::StorageBuffer { .. } => {
+                    base.buffer_info(std::slice::from_ref(&buffers[i]))
+                }
                 _ => base.image_info(std::slice::from_ref(&images[i])),
             };
         }
@@ -528,6 +543,24 @@ impl CommandBuffer {
     pub fn draw_indexed_range(&mut self, first: u32, count: u32) {
         // SAFETY: a graphics pipeline and mesh are bound.
         unsafe { self.d().cmd_draw_indexed(self.raw, count, 1, first, 0, 0) };
+    }
+
+    /// Instanced indexed draw: `count` indices from index `first` of the
+    /// bound index buffer, instances `first_instance ..
+    /// first_instance + instances` (`gl_InstanceIndex` counts from
+    /// `first_instance`).
+    pub fn draw_indexed_instanced(
+        &mut self,
+        first: u32,
+        count: u32,
+        first_instance: u32,
+        instances: u32,
+    ) {
+        // SAFETY: a graphics pipeline and mesh are bound.
+        unsafe {
+            self.d()
+                .cmd_draw_indexed(self.raw, count, instances, first, 0, first_instance)
+        };
     }
 
     /// Compute dispatch.

@@ -63,6 +63,7 @@ pub fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
         BindingKind::SampledImage => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
         BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+        BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
     }
 }
 
@@ -73,7 +74,7 @@ pub fn descriptor_layout(kind: BindingKind) -> vk::ImageLayout {
     match kind {
         BindingKind::SampledImage => info(Access::FragmentSampled).2,
         BindingKind::StorageImage => info(Access::ComputeWrite).2,
-        BindingKind::UniformBuffer => vk::ImageLayout::UNDEFINED,
+        BindingKind::UniformBuffer | BindingKind::StorageBuffer => vk::ImageLayout::UNDEFINED,
     }
 }
 

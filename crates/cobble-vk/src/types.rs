@@ -61,6 +61,8 @@ pub enum BindingKind {
     StorageImage,
     /// Uniform buffer, bound whole ([`crate::Descriptor::Uniform`]).
     UniformBuffer,
+    /// Storage buffer, bound whole ([`crate::Descriptor::StorageBuffer`]).
+    StorageBuffer,
 }
 
 /// Where a buffer lives.
