@@ -92,6 +92,18 @@ fn min_texel_density(p: [DVec3; 3], uv: [[f64; 2]; 3], tex: [f64; 2]) -> Option<
     Some(smin2.max(0.0).sqrt())
 }
 
+/// A coarser level of a mesh ([`cobble_scene::Lod`]) as uploaded: one
+/// chunk (its index range in the mesh's index buffer, after the full
+/// mesh's and finer levels', its box and density) and its error.
+#[derive(Clone, Debug)]
+pub(crate) struct MeshLevel {
+    /// Its indices, box and smallest texel density.
+    pub chunk: Chunk,
+    /// Largest distance from the full mesh, object units
+    /// ([`cobble_scene::Lod::error`]).
+    pub error: f32,
+}
+
 /// The union of `chunks`' boxes with their smallest density and every
 /// index they cover (their first to their last): a box holding each
 /// chunk's, with a density no larger than any chunk's, so any LOD or
@@ -214,6 +226,10 @@ pub(crate) struct LodCamera {
     near_corners: [Vec3; 4],
     /// View-slope step of one pixel, 2 tan(fov/2) / height.
     pixel: f32,
+    /// 1 + the slope of the frustum's corner rays (widened as the sides):
+    /// how much more than `|δ| / z` a displacement δ at view depth z can
+    /// move in the image plane.
+    corner_slope: f32,
 }
 
 impl LodCamera {
@@ -248,7 +264,33 @@ impl LodCamera {
             planes,
             near_corners,
             pixel: 2.0 * t / height as f32,
+            corner_slope: 1.0 + t * ((aspect * kx).powi(2) + ky * ky).sqrt(),
         }
+    }
+
+    /// An upper bound of the pixels a displacement of one world unit can
+    /// move at any point of `chunk` drawn with `transform` that lies in
+    /// front of the near plane: a displacement δ at view depth z moves the
+    /// projected point (x/z, y/z) by at most `|δ| (1 + |x/z| + |y/z|) / z`
+    /// ≤ `|δ| corner_slope / z` inside the frustum, one pixel being `z ·
+    /// pixel` wide; z is at least the box's smallest view depth. Infinite
+    /// when the box reaches the near plane (nothing proved).
+    pub fn pixels_per_unit(&self, chunk: &Chunk, transform: &Mat4) -> f32 {
+        let mut z_min = f32::INFINITY;
+        for k in 0..8 {
+            let c = Vec3::new(
+                if k & 1 == 0 { chunk.min.x } else { chunk.max.x },
+                if k & 2 == 0 { chunk.min.y } else { chunk.max.y },
+                if k & 4 == 0 { chunk.min.z } else { chunk.max.z },
+            );
+            let w = transform.transform_point3(c);
+            z_min = z_min.min((w - self.position).dot(self.forward));
+        }
+        let near = self.near_corners[0] - self.position;
+        if z_min.is_nan() || z_min <= near.dot(self.forward) || !z_min.is_finite() {
+            return f32::INFINITY;
+        }
+        self.corner_slope / (z_min * self.pixel)
     }
 
     /// A lower bound of the shader's mip level λ over every pixel of
@@ -354,7 +396,7 @@ pub(crate) fn ortho_lod_lower_bound(chunk: &Chunk, transform: &Mat4, pixel: f32)
 /// stretch a length): the square root of the largest eigenvalue of `mᵀm`
 /// by the closed form for symmetric 3×3 matrices, in f64, raised by 10⁻⁶
 /// relative for its rounding.
-fn max_singular_value(m: glam::Mat3) -> f32 {
+pub(crate) fn max_singular_value(m: glam::Mat3) -> f32 {
     let m = m.as_dmat3();
     let a = m.transpose() * m;
     let (a00, a11, a22) = (a.x_axis.x, a.y_axis.y, a.z_axis.z);

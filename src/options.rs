@@ -228,6 +228,9 @@ pub struct TestSwitches {
     /// caster pass chunks outside a tile; off, everything is drawn.
     /// Default on.
     pub cull: bool,
+    /// Coarser mesh levels where their error is under half a pixel (or
+    /// tile texel); off, every object draws its full mesh. Default on.
+    pub mesh_lod: bool,
 }
 
 impl Default for TestSwitches {
@@ -236,6 +239,7 @@ impl Default for TestSwitches {
             flat_shadow_receiver: false,
             caster_lod: true,
             cull: true,
+            mesh_lod: true,
         }
     }
 }

@@ -22,7 +22,7 @@ use cobble_scene::{MaterialParams, ShadowSettings};
 use glam::{Mat4, Vec3};
 
 use crate::batch::{Batcher, Pipe, Run, PIPES};
-use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera};
+use crate::chunks::{max_singular_value, ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel};
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
 use crate::options::{Method, Shading};
@@ -94,6 +94,12 @@ pub struct FrameStats {
     pub draws: u32,
     /// Draw calls of the shadow-map pass, every tile together.
     pub caster_calls: u32,
+    /// Objects the colour pass draws with a coarser level of their mesh
+    /// (its error under half a pixel; docs/material.md, "Mesh levels").
+    pub coarse_objects: u32,
+    /// (object, tile) pairs drawn with a coarser level (its error under
+    /// half a tile texel).
+    pub coarse_casters: u32,
 }
 
 /// The CPU side of one prepared object.
@@ -107,6 +113,8 @@ pub(crate) struct ObjectLayout {
     pub bound: Chunk,
     /// Index of its mesh among the prepared scene's distinct meshes.
     pub mesh: usize,
+    /// The mesh's coarser levels, finest first (shared like `chunks`).
+    pub levels: std::sync::Arc<[MeshLevel]>,
     /// Index into [`SceneLayout::materials`].
     pub material: usize,
     /// Object to world, as posed now.
@@ -367,30 +375,65 @@ pub(crate) fn plan_frame(
     for (i, o) in scene.objects.iter().enumerate() {
         let m = &scene.materials[o.material];
         plan.uniforms.push(uniforms(view, shading, o, m));
+        let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
+        plan.objects.push(ObjectPlan { mirrored });
+        stats.chunks += o.chunks.len() as u32;
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
         // computes what the method computes there (docs/material.md).
-        // The whole object first: beyond the band (or outside the view)
-        // as a whole, so is every chunk.
         let band_end = band_end(&m.params, shading);
-        let whole = (lod_on && o.chunks.len() > 1)
-            .then(|| lod_camera.lod_lower_bound(&o.bound, &o.transform))
-            .filter(|lod| *lod >= band_end);
-        let first_chunk = plan.chunk_bump.len();
-        for c in o.chunks.iter() {
-            let (bump, outside) = if lod_on {
-                let lod = whole.unwrap_or_else(|| lod_camera.lod_lower_bound(c, &o.transform));
+        let class = |c: &Chunk| {
+            if lod_on {
+                let lod = lod_camera.lod_lower_bound(c, &o.transform);
                 (lod >= band_end, lod == f32::INFINITY)
             } else {
                 (false, false)
+            }
+        };
+        let first_chunk = plan.chunk_bump.len();
+        let level = shading.test.mesh_lod.then(|| {
+            let stretch = max_singular_value(glam::Mat3::from_mat4(o.transform));
+            coarsest(
+                &o.levels,
+                stretch * lod_camera.pixels_per_unit(&o.bound, &o.transform),
+            )
+        });
+        if let Some(level) = level.flatten() {
+            // A coarser level: one chunk, classified as such.
+            let (bump, outside) = class(&level.chunk);
+            let culled = outside && shading.test.cull;
+            for _ in o.chunks.iter() {
+                plan.chunk_bump.push(bump);
+                plan.chunk_culled.push(culled);
+            }
+            let n = o.chunks.len() as u32;
+            stats.outside_chunks += n * outside as u32;
+            stats.bump_chunks += n * (bump || shading.method == Method::Bump) as u32;
+            stats.coarse_objects += 1;
+            let c = &level.chunk;
+            plan.batch.push_chunks(
+                i as u32,
+                run_of(o, mirrored),
+                std::iter::once((c.first, c.count)),
+                |_| (!culled).then_some(if bump { Pipe::Bump } else { Pipe::Color }),
+            );
+            continue;
+        }
+        // The whole object first: beyond the band (or outside the view)
+        // as a whole, so is every chunk.
+        let whole = (lod_on && o.chunks.len() > 1)
+            .then(|| lod_camera.lod_lower_bound(&o.bound, &o.transform))
+            .filter(|lod| *lod >= band_end);
+        for c in o.chunks.iter() {
+            let (bump, outside) = match whole {
+                Some(lod) => (true, lod == f32::INFINITY),
+                None => class(c),
             };
             stats.outside_chunks += outside as u32;
             plan.chunk_bump.push(bump);
             plan.chunk_culled.push(outside && shading.test.cull);
             stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
         }
-        stats.chunks += o.chunks.len() as u32;
-        let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
         let (bump, culled) = (
             &plan.chunk_bump[first_chunk..],
             &plan.chunk_culled[first_chunk..],
@@ -401,12 +444,24 @@ pub(crate) fn plan_frame(
             o.chunks.iter().map(|c| (c.first, c.count)),
             |k| (!culled[k]).then_some(if bump[k] { Pipe::Bump } else { Pipe::Color }),
         );
-        plan.objects.push(ObjectPlan { mirrored });
     }
     plan.batch.finish_pass();
     stats.draws = plan.batch.pass(0).len() as u32;
     plan.stats = stats;
     plan_casters(scene, shading, plan);
+}
+
+/// Largest error, in pixels (or shadow-map texels), of a coarser mesh
+/// level drawn instead of the mesh (docs/material.md, "Mesh levels").
+pub(crate) const LEVEL_ERROR_PX: f32 = 0.5;
+
+/// The coarsest of `levels` whose error, at `px_per_unit` pixels per
+/// object unit, is at most [`LEVEL_ERROR_PX`]; `None`: the mesh itself.
+fn coarsest(levels: &[MeshLevel], px_per_unit: f32) -> Option<&MeshLevel> {
+    levels
+        .iter()
+        .rev()
+        .find(|l| l.error * px_per_unit <= LEVEL_ERROR_PX)
 }
 
 /// The run template of object `o` (pipeline and indices to be set).
@@ -436,12 +491,40 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
                     && !tv.perspective
                     && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end
             };
+            let mirrored = plan.objects[i].mirrored;
+            // A coarser level where its error is under a texel of an
+            // orthographic tile: one chunk.
+            let stretch = max_singular_value(glam::Mat3::from_mat4(o.transform));
+            let level = (shading.test.mesh_lod && !tv.perspective)
+                .then(|| coarsest(&o.levels, stretch / tv.texel))
+                .flatten();
+            let first = plan.caster_flat.len();
+            if let Some(level) = level {
+                let c = &level.chunk;
+                let culled = shading.test.cull && outside_clip_xy(c, &to_clip);
+                let flat = flat_lod(c);
+                let n = o.chunks.len() as u32;
+                for _ in o.chunks.iter() {
+                    plan.caster_flat.push(flat);
+                    plan.caster_culled.push(culled);
+                }
+                plan.stats.caster_draws += n;
+                plan.stats.culled_casters += n * culled as u32;
+                plan.stats.flat_casters += n * (flat && !culled) as u32;
+                plan.stats.coarse_casters += 1;
+                plan.batch.push_chunks(
+                    i as u32,
+                    run_of(o, mirrored),
+                    std::iter::once((c.first, c.count)),
+                    |_| (!culled).then_some(if flat { Pipe::FlatCaster } else { Pipe::Caster }),
+                );
+                continue;
+            }
             // The whole object first (its box contains every chunk's, its
             // density is their smallest).
             let split = o.chunks.len() > 1;
             let whole_culled = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
             let whole_flat = split && flat_lod(&o.bound);
-            let first = plan.caster_flat.len();
             for c in o.chunks.iter() {
                 let culled = whole_culled || (shading.test.cull && outside_clip_xy(c, &to_clip));
                 let flat = whole_flat || flat_lod(c);
@@ -451,7 +534,6 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
                 plan.stats.culled_casters += culled as u32;
                 plan.stats.flat_casters += (flat && !culled) as u32;
             }
-            let mirrored = plan.objects[i].mirrored;
             let (flat, culled) = (&plan.caster_flat[first..], &plan.caster_culled[first..]);
             plan.batch.push_chunks(
                 i as u32,
@@ -539,6 +621,7 @@ mod tests {
             objects: vec![ObjectLayout {
                 bound: crate::chunks::union(&chunks),
                 mesh: 0,
+                levels: Vec::new().into(),
                 chunks: chunks.into(),
                 material: 0,
                 transform: Mat4::IDENTITY,

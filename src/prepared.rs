@@ -24,6 +24,7 @@ use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
 use glam::Mat4;
 
+use crate::chunks::{Chunk, MeshLevel};
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::lights::{LightLayout, LIGHT_UNIFORM_BYTES};
@@ -487,7 +488,7 @@ fn prepare_materials(
 /// A mesh already uploaded for an earlier object: its scene object (whose
 /// mesh it is), the height map size its chunks were measured with, its
 /// index among the distinct meshes and its chunks.
-type SharedMesh = (usize, [f32; 2], usize, Arc<[crate::chunks::Chunk]>);
+type SharedMesh = (usize, [f32; 2], usize, Arc<[Chunk]>, Arc<[MeshLevel]>);
 
 /// The content hash of a mesh (vertices and indices).
 fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
@@ -527,15 +528,21 @@ fn prepare_objects(
         }
         let hash = mesh_hash(&o.mesh);
         let same = shared.get(&hash).and_then(|list| {
-            list.iter().find(|(j, size, _, _)| {
+            list.iter().find(|(j, size, ..)| {
                 let other = &scene.objects[*j].mesh;
                 *size == m.tex_size
                     && other.indices == o.mesh.indices
                     && Vertex::as_bytes(&other.vertices) == Vertex::as_bytes(&o.mesh.vertices)
             })
         });
-        if let Some((_, _, mesh, chunks)) = same {
-            objects.push(object_layout(index, o, *mesh, chunks.clone()));
+        if let Some((_, _, mesh, chunks, levels)) = same {
+            objects.push(object_layout(
+                index,
+                o,
+                *mesh,
+                chunks.clone(),
+                levels.clone(),
+            ));
             continue;
         }
         let mut upload = |what: &str, bytes: &[u8], usage| {
@@ -547,38 +554,70 @@ fn prepare_objects(
             *last = (*last).max(done);
             Ok::<_, RenderError>(buffer)
         };
+        let (chunks, levels, all_vertices, all_indices) =
+            mesh_buffers(&o.mesh, m.tex_size, settings.chunk);
         let vertices = upload(
             "vertices",
-            Vertex::as_bytes(&o.mesh.vertices),
+            Vertex::as_bytes(&all_vertices),
             vk::BufferUsageFlags::VERTEX_BUFFER,
         )?;
-        let (chunks, reordered) = crate::chunks::split(&o.mesh, m.tex_size, settings.chunk);
         let indices = upload(
             "indices",
-            bytemuck::cast_slice(&reordered),
+            bytemuck::cast_slice(&all_indices),
             vk::BufferUsageFlags::INDEX_BUFFER,
         )?;
         let mesh = meshes.len();
         meshes.push(GpuMesh { vertices, indices });
-        let chunks: Arc<[crate::chunks::Chunk]> = chunks.into();
-        let entry = (index, m.tex_size, mesh, chunks.clone());
+        let (chunks, levels): (Arc<[Chunk]>, Arc<[MeshLevel]>) = (chunks.into(), levels.into());
+        let entry = (index, m.tex_size, mesh, chunks.clone(), levels.clone());
         shared.entry(hash).or_default().push(entry);
-        objects.push(object_layout(index, o, mesh, chunks));
+        objects.push(object_layout(index, o, mesh, chunks, levels));
     }
     Ok((objects, meshes))
 }
 
-/// The CPU side of scene object `index` drawing `chunks` of distinct mesh
-/// `mesh`.
+/// What one distinct mesh uploads: the full mesh's chunks (split with
+/// `split` for a height map of `tex` texels), its coarser levels (one
+/// chunk each) and the vertices and indices of all of them, one after the
+/// other (each level's indices pointing at its own vertices).
+fn mesh_buffers(
+    mesh: &cobble_scene::Mesh,
+    tex: [f32; 2],
+    split: bool,
+) -> (Vec<Chunk>, Vec<MeshLevel>, Vec<Vertex>, Vec<u32>) {
+    let (chunks, mut indices) = crate::chunks::split(mesh, tex, split);
+    let mut vertices = mesh.vertices.clone();
+    let mut levels = Vec::new();
+    for lod in &mesh.lods {
+        let (mut one, reordered) = crate::chunks::split(&lod.mesh, tex, false);
+        let Some(mut chunk) = one.pop() else {
+            continue;
+        };
+        let base = vertices.len() as u32;
+        chunk.first = indices.len() as u32;
+        indices.extend(reordered.iter().map(|i| i + base));
+        vertices.extend_from_slice(&lod.mesh.vertices);
+        levels.push(MeshLevel {
+            chunk,
+            error: lod.error,
+        });
+    }
+    (chunks, levels, vertices, indices)
+}
+
+/// The CPU side of scene object `index` drawing `chunks` (and coarser
+/// `levels`) of distinct mesh `mesh`.
 fn object_layout(
     index: usize,
     o: &cobble_scene::Object,
     mesh: usize,
-    chunks: Arc<[crate::chunks::Chunk]>,
+    chunks: Arc<[Chunk]>,
+    levels: Arc<[MeshLevel]>,
 ) -> ObjectLayout {
     ObjectLayout {
         bound: crate::chunks::union(&chunks),
         mesh,
+        levels,
         chunks,
         material: o.material,
         transform: o.transform,

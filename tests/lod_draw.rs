@@ -434,3 +434,112 @@ fn culling_keeps_frame_and_atlas() {
     );
     common::assert_clean(&d);
 }
+
+/// Coarser mesh levels (docs/material.md, "Mesh levels") move the
+/// picture only as much as their bound says, checked against the full
+/// meshes' own picture: two rows of spheres and tori from near to far
+/// (the default scene's sphere keeps its mesh, the far ones take coarser
+/// levels, in the colour pass and in the shadow tiles), with the switch
+/// off and on. A pixel whose object changes lies within one pixel of a
+/// silhouette of the full picture (the levels move silhouettes by at most
+/// half a pixel); away from silhouettes the colour stays within one 8-bit
+/// step at the 99th percentile and a quarter of a step on average
+/// (measured: 1 and 0.045; what remains is the interpolated normal of a
+/// coarser triangle).
+#[test]
+fn mesh_levels_move_silhouettes_under_a_pixel() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut scene = Scene::sidewalk();
+    let sphere = scene
+        .objects
+        .iter()
+        .find(|o| o.name == "sphere")
+        .cloned()
+        .unwrap();
+    let torus = cobble::scene::Mesh::shape(cobble::scene::Shape::Torus { minor: 0.35 }, 2.0);
+    for k in 0..16 {
+        let mut o = sphere.clone();
+        o.name = format!("far {k}");
+        if k % 2 == 1 {
+            o.mesh = torus.clone().into();
+        }
+        let z = -1.0 - 1.6f32.powi(k / 2 + 1);
+        let x = if k % 2 == 0 { -0.6 } else { 0.6 } * (1.0 - z * 0.1);
+        o.transform = glam::Mat4::from_translation(Vec3::new(x, 0.35, z))
+            * glam::Mat4::from_scale(Vec3::splat(0.3));
+        scene.objects.push(o);
+    }
+    let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+    let view = View::of(&scene);
+    let render = |r: &mut Renderer, p: &mut PreparedScene, mesh_lod: bool| {
+        let o = RenderOptions {
+            test: cobble::options::TestSwitches {
+                mesh_lod,
+                ..Default::default()
+            },
+            ..opts(Method::default_method())
+        };
+        let f = r.render(p, &view, &o).unwrap();
+        (f, p.last_frame_stats())
+    };
+    let (full, s_full) = render(&mut r, &mut p, false);
+    assert_eq!(
+        s_full.coarse_objects + s_full.coarse_casters,
+        0,
+        "the switch is off"
+    );
+    let (coarse, s) = render(&mut r, &mut p, true);
+    let n = scene.objects.len() as u32;
+    assert!(
+        s.coarse_objects >= 8 && s.coarse_objects < n,
+        "{} of {n} objects coarse",
+        s.coarse_objects
+    );
+    assert!(s.coarse_casters > 0, "{s:?}");
+    let (w, h) = (256usize, 256usize);
+    let id = |f: &Frame| f.aov.as_ref().unwrap().channel("object").unwrap().to_vec();
+    let (a, b) = (id(&full), id(&coarse));
+    let near_edge = |x: usize, y: usize| {
+        let c = a[y * w + x];
+        (y.saturating_sub(1)..(y + 2).min(h))
+            .any(|yy| (x.saturating_sub(1)..(x + 2).min(w)).any(|xx| a[yy * w + xx] != c))
+    };
+    let (mut moved, mut stray) = (0, 0);
+    let mut diffs = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if a[k] != b[k] {
+                moved += 1;
+                stray += !near_edge(x, y) as u32;
+            } else if !near_edge(x, y) && a[k] > 1.0 {
+                let dmax = full.rgba8[k * 4..k * 4 + 3]
+                    .iter()
+                    .zip(&coarse.rgba8[k * 4..k * 4 + 3])
+                    .map(|(p, q)| (*p as i32 - *q as i32).abs())
+                    .max()
+                    .unwrap();
+                diffs.push(dmax);
+            }
+        }
+    }
+    diffs.sort();
+    let p99 = diffs[diffs.len() * 99 / 100];
+    let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+    eprintln!(
+        "mesh levels: {} objects coarse, {} casters; {moved} pixels changed object ({stray} away from a silhouette); \
+         interior colour of {} pixels: mean {mean:.3}, p99 {p99}, max {} (8-bit)",
+        s.coarse_objects,
+        s.coarse_casters,
+        diffs.len(),
+        diffs.last().unwrap()
+    );
+    assert_eq!(stray, 0, "pixels changed object away from every silhouette");
+    assert!(moved > 0, "the levels changed nothing: are they drawn?");
+    assert!(
+        p99 <= 1 && mean <= 0.25,
+        "interior colour: p99 {p99}, mean {mean}"
+    );
+    common::assert_clean(&d);
+}

@@ -35,5 +35,5 @@ pub use material::{
     Addressing, HeightConvention, ImageSlot, ImageSource, ImageSources, Material, MaterialParams,
     NormalConvention,
 };
-pub use mesh::{Mesh, Shape, Vertex};
+pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

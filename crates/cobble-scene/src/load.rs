@@ -722,10 +722,7 @@ fn object_material(
 fn object_mesh(ctx: &Ctx, i: usize, o: &ObjectDef, tiling: f32) -> Result<ObjectMesh, SceneError> {
     let finish = |mut mesh: Mesh| {
         if o.mirror_u {
-            for v in &mut mesh.vertices {
-                v.uv[0] = tiling - v.uv[0];
-            }
-            mesh.generate_tangents();
+            mesh.map_uv(|uv| [tiling - uv[0], uv[1]]);
         }
         Arc::new(mesh)
     };

@@ -1,5 +1,6 @@
-//! Triangle meshes on the CPU: the vertex format, built-in shapes and
-//! MikkTSpace tangent frames.
+//! Triangle meshes on the CPU: the vertex format, built-in shapes (the
+//! curved ones with coarser levels of detail) and MikkTSpace tangent
+//! frames.
 //!
 //! Invariant: every `Mesh` has finite positions, unit normals, tangents from
 //! MikkTSpace with the bitangent sign in `tangent[3]` (±1), and indices in
@@ -30,6 +31,22 @@ impl Vertex {
 pub struct Mesh {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
+    /// Coarser versions of the same surface, finest first (empty: none).
+    /// The built-in sphere and torus have them (the same parametric
+    /// surface on coarser grids); meshes from files have none. A renderer
+    /// may draw one where its [`Lod::error`] is invisible.
+    pub lods: Vec<Lod>,
+}
+
+/// A coarser version of a [`Mesh`] (a geometric level of detail).
+#[derive(Clone, Debug, Default)]
+pub struct Lod {
+    /// Its triangles (with no levels of its own).
+    pub mesh: Mesh,
+    /// An upper bound, in object units, of the distance between each
+    /// point of this level and the point of the full mesh with the same
+    /// texture coordinates (so of the distance between the two surfaces).
+    pub error: f32,
 }
 
 /// Built-in shapes, all with UVs spanning [0, tiling].
@@ -118,14 +135,15 @@ impl Mesh {
         self.indices = indices;
     }
 
-    /// A built-in shape with UVs scaled by `tiling`, tangents generated.
+    /// A built-in shape with UVs scaled by `tiling`, tangents generated;
+    /// the sphere and the torus with their coarser levels.
     pub fn shape(shape: Shape, tiling: f32) -> Mesh {
         let mut m = match shape {
             Shape::Plane { size } => grid(16, 16, |s, t| {
                 let p = [(s - 0.5) * size, 0.0, (t - 0.5) * size];
                 (p, [0.0, 1.0, 0.0], [s, t])
             }),
-            Shape::Sphere => grid(64, 32, |s, t| {
+            Shape::Sphere => with_lods(64, 32, |s, t| {
                 let (phi, theta) = (s * std::f32::consts::TAU, t * std::f32::consts::PI);
                 let n = [
                     -phi.cos() * theta.sin(),
@@ -134,7 +152,7 @@ impl Mesh {
                 ];
                 (n, n, [s, t])
             }),
-            Shape::Torus { minor } => grid(64, 32, |s, t| {
+            Shape::Torus { minor } => with_lods(64, 32, |s, t| {
                 let (a, b) = (s * std::f32::consts::TAU, t * std::f32::consts::TAU);
                 let n = [a.cos() * b.cos(), b.sin(), -a.sin() * b.cos()];
                 let p = [
@@ -146,12 +164,70 @@ impl Mesh {
             }),
             Shape::Cube => cube(),
         };
-        for v in &mut m.vertices {
-            v.uv = [v.uv[0] * tiling, v.uv[1] * tiling];
-        }
-        m.generate_tangents();
+        m.map_uv(|uv| [uv[0] * tiling, uv[1] * tiling]);
         m
     }
+
+    /// Replaces every texture coordinate `uv` by `f(uv)`, in the mesh and
+    /// its levels, and generates their tangents again.
+    pub fn map_uv(&mut self, f: impl Fn([f32; 2]) -> [f32; 2]) {
+        let mut lods = std::mem::take(&mut self.lods);
+        let levels = std::iter::once(&mut *self).chain(lods.iter_mut().map(|l| &mut l.mesh));
+        for m in levels {
+            for v in &mut m.vertices {
+                v.uv = f(v.uv);
+            }
+            m.generate_tangents();
+        }
+        self.lods = lods;
+    }
+}
+
+/// The parametric surface `f` on an `nu`×`nv` grid (see [`grid`]) with
+/// its coarser levels: the same surface on the grids 2, 4, 8, … times
+/// coarser (while at least 4×2 cells). Each coarse cell is a union of
+/// fine cells split along the same diagonal, so every fine triangle lies
+/// inside one coarse triangle: the difference between the two surfaces at
+/// equal (s, t) is linear on each fine triangle and largest at a fine
+/// vertex, which is where [`Lod::error`] is measured (in f64, rounded up).
+fn with_lods(nu: u32, nv: u32, f: impl Fn(f32, f32) -> ([f32; 3], [f32; 3], [f32; 2])) -> Mesh {
+    let mut m = grid(nu, nv, &f);
+    let pos = |s: f32, t: f32| {
+        let p = f(s, t).0;
+        [p[0] as f64, p[1] as f64, p[2] as f64]
+    };
+    let mut k = 2;
+    while nu.is_multiple_of(k) && nv.is_multiple_of(k) && nu / k >= 4 && nv / k >= 2 {
+        let (cu, cv) = (nu / k, nv / k);
+        let corner = |i: u32, j: u32| pos(i as f32 / cu as f32, j as f32 / cv as f32);
+        let mut error = 0.0f64;
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let (ci, cj) = ((i / k).min(cu - 1), (j / k).min(cv - 1));
+                let x = (i - ci * k) as f64 / k as f64;
+                let y = (j - cj * k) as f64 / k as f64;
+                let (a, b) = (corner(ci, cj), corner(ci + 1, cj));
+                let (c, d) = (corner(ci, cj + 1), corner(ci + 1, cj + 1));
+                // Cells split along b–c (see `grid`).
+                let p: [f64; 3] = std::array::from_fn(|n| {
+                    if x + y <= 1.0 {
+                        a[n] + x * (b[n] - a[n]) + y * (c[n] - a[n])
+                    } else {
+                        d[n] + (1.0 - x) * (c[n] - d[n]) + (1.0 - y) * (b[n] - d[n])
+                    }
+                });
+                let q = pos(i as f32 / nu as f32, j as f32 / nv as f32);
+                let e = (0..3).map(|n| (p[n] - q[n]).powi(2)).sum::<f64>().sqrt();
+                error = error.max(e);
+            }
+        }
+        m.lods.push(Lod {
+            mesh: grid(cu, cv, &f),
+            error: (error * (1.0 + 1e-4) + 1e-6) as f32,
+        });
+        k *= 2;
+    }
+    m
 }
 
 fn bits(v: &Vertex) -> [u32; 12] {

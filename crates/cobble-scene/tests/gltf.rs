@@ -139,6 +139,7 @@ fn the_asset_loads_as_a_whole_scene() {
     let mut mikk = Mesh {
         vertices: top.mesh.vertices.clone(),
         indices: top.mesh.indices.clone(),
+        ..Default::default()
     };
     mikk.generate_tangents();
     for v in &mikk.vertices {

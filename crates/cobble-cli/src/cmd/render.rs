@@ -220,9 +220,11 @@ fn timing_line(
         format!("{:.3} ms ({tiles} tiles of {size}²)", frame.shadow_ms)
     };
     format!(
-        "timings {}: scene pass {scene}, shadow maps {shadows}, dynamic update {update}, chunks {} ({} bump)",
+        "timings {}: scene pass {scene}, shadow maps {shadows}, dynamic update {update}, chunks {} ({} bump), draws {} (shadow maps {})",
         out.display(),
         stats.chunks,
-        stats.bump_chunks
+        stats.bump_chunks,
+        stats.draws,
+        stats.caster_calls
     )
 }
