@@ -104,6 +104,30 @@ pub(crate) struct MeshLevel {
     pub error: f32,
 }
 
+/// An object's transform with what the bounds of its chunks take from
+/// it, computed once per frame (not once per chunk and pass).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Placement {
+    /// Object to world.
+    pub transform: Mat4,
+    /// World to object.
+    pub inverse: Mat4,
+    /// Upper bound of how much the transform stretches a length
+    /// ([`max_singular_value`]).
+    pub stretch: f32,
+}
+
+impl Placement {
+    /// The placement of an object drawn with `transform`.
+    pub fn new(transform: Mat4) -> Self {
+        Placement {
+            transform,
+            inverse: transform.inverse(),
+            stretch: max_singular_value(glam::Mat3::from_mat4(transform)),
+        }
+    }
+}
+
 /// The union of `chunks`' boxes with their smallest density and every
 /// index they cover (their first to their last): a box holding each
 /// chunk's, with a density no larger than any chunk's, so any LOD or
@@ -297,8 +321,8 @@ impl LodCamera {
     /// `chunk` drawn with `transform`, in mip levels, the margin
     /// subtracted; `-inf` when nothing can be proved, `+inf` when the
     /// chunk covers no pixel.
-    pub fn lod_lower_bound(&self, chunk: &Chunk, transform: &Mat4) -> f32 {
-        let stretch = max_singular_value(glam::Mat3::from_mat4(*transform));
+    pub fn lod_lower_bound(&self, chunk: &Chunk, placement: &Placement) -> f32 {
+        let (transform, stretch) = (&placement.transform, placement.stretch);
         if chunk.density <= 0.0 || stretch <= 0.0 || !stretch.is_finite() {
             return f32::NEG_INFINITY;
         }
@@ -343,7 +367,7 @@ impl LodCamera {
             }
             poly.points().iter().copied().for_each(&mut visit);
         }
-        let inv = transform.inverse();
+        let inv = placement.inverse;
         if !inv.is_finite() {
             return f32::NEG_INFINITY;
         }
@@ -383,8 +407,8 @@ impl LodCamera {
 /// stretch` texels; UV is affine in screen space on each triangle of an
 /// orthographic view, so derivatives are exact and only the rounding
 /// margin is subtracted. `-inf` when nothing can be proved.
-pub(crate) fn ortho_lod_lower_bound(chunk: &Chunk, transform: &Mat4, pixel: f32) -> f32 {
-    let stretch = max_singular_value(glam::Mat3::from_mat4(*transform));
+pub(crate) fn ortho_lod_lower_bound(chunk: &Chunk, placement: &Placement, pixel: f32) -> f32 {
+    let stretch = placement.stretch;
     let texels = chunk.density / stretch * pixel;
     if texels.is_nan() || texels <= 0.0 || !texels.is_finite() {
         return f32::NEG_INFINITY;

@@ -58,6 +58,9 @@ pub struct Frame {
     /// GPU time of the shadow-map pass, in milliseconds (0 without shadow
     /// maps or timestamps).
     pub shadow_ms: f64,
+    /// CPU time of recording the frame (planning it and recording its
+    /// commands, [`crate::Recorder::record`]), in milliseconds.
+    pub record_ms: f64,
 }
 
 /// An image and the host buffer it is copied into.
@@ -254,7 +257,9 @@ impl Renderer {
             view,
             shading: &shading,
         };
+        let started = std::time::Instant::now();
         self.record(&mut cmd, scene, &frame, &targets)?;
+        let record_ms = started.elapsed().as_secs_f64() * 1e3;
         cmd.begin_label("readback");
         for r in [&off.color, &off.depth].into_iter().chain(&off.aovs) {
             if let Some(buffer) = &r.buffer {
@@ -272,7 +277,7 @@ impl Renderer {
         let update_ms = scene.update_ms(slot)?.unwrap_or(0.0);
         let shadow_ms = scene.shadow_ms(slot)?.unwrap_or(0.0);
 
-        let frame = off.read(opts, (gpu_ms, update_ms, shadow_ms));
+        let frame = off.read(opts, [gpu_ms, update_ms, shadow_ms, record_ms]);
         self.offscreen = Some(off);
         frame
     }
@@ -280,9 +285,10 @@ impl Renderer {
 
 impl Offscreen {
     /// The frame the readback buffers hold for `opts` (the frame was
-    /// waited for), with its GPU times (scene, update, shadow) in ms.
-    fn read(&self, opts: &RenderOptions, times: (f64, f64, f64)) -> Result<Frame> {
-        let (gpu_ms, update_ms, shadow_ms) = times;
+    /// waited for), with its times in ms (GPU: scene, update, shadow; CPU:
+    /// recording).
+    fn read(&self, opts: &RenderOptions, times: [f64; 4]) -> Result<Frame> {
+        let [gpu_ms, update_ms, shadow_ms, record_ms] = times;
         let off = self;
         let read = |r: &Readback| -> Result<Vec<u8>> {
             Ok(r.buffer
@@ -334,6 +340,7 @@ impl Offscreen {
             gpu_ms,
             update_ms,
             shadow_ms,
+            record_ms,
         })
     }
 }

@@ -22,7 +22,7 @@ use cobble_scene::{MaterialParams, ShadowSettings};
 use glam::{Mat4, Vec3};
 
 use crate::batch::{Batcher, Pipe, Run, PIPES};
-use crate::chunks::{max_singular_value, ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel};
+use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel, Placement};
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
 use crate::options::{Method, Shading};
@@ -189,6 +189,8 @@ impl SceneLayout {
 pub(crate) struct ObjectPlan {
     /// Whether its transform mirrors (reversing every triangle's winding).
     pub mirrored: bool,
+    /// Its transform, inverse and stretch.
+    pub placed: Placement,
 }
 
 /// Everything one frame draws (see the module header).
@@ -376,7 +378,8 @@ pub(crate) fn plan_frame(
         let m = &scene.materials[o.material];
         plan.uniforms.push(uniforms(view, shading, o, m));
         let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
-        plan.objects.push(ObjectPlan { mirrored });
+        let placed = Placement::new(o.transform);
+        plan.objects.push(ObjectPlan { mirrored, placed });
         stats.chunks += o.chunks.len() as u32;
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
@@ -384,7 +387,7 @@ pub(crate) fn plan_frame(
         let band_end = band_end(&m.params, shading);
         let class = |c: &Chunk| {
             if lod_on {
-                let lod = lod_camera.lod_lower_bound(c, &o.transform);
+                let lod = lod_camera.lod_lower_bound(c, &placed);
                 (lod >= band_end, lod == f32::INFINITY)
             } else {
                 (false, false)
@@ -392,10 +395,9 @@ pub(crate) fn plan_frame(
         };
         let first_chunk = plan.chunk_bump.len();
         let level = shading.test.mesh_lod.then(|| {
-            let stretch = max_singular_value(glam::Mat3::from_mat4(o.transform));
             coarsest(
                 &o.levels,
-                stretch * lod_camera.pixels_per_unit(&o.bound, &o.transform),
+                placed.stretch * lod_camera.pixels_per_unit(&o.bound, &o.transform),
             )
         });
         if let Some(level) = level.flatten() {
@@ -422,7 +424,7 @@ pub(crate) fn plan_frame(
         // The whole object first: beyond the band (or outside the view)
         // as a whole, so is every chunk.
         let whole = (lod_on && o.chunks.len() > 1)
-            .then(|| lod_camera.lod_lower_bound(&o.bound, &o.transform))
+            .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
             .filter(|lod| *lod >= band_end);
         for c in o.chunks.iter() {
             let (bump, outside) = match whole {
@@ -486,17 +488,17 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
         for (i, o) in scene.objects.iter().enumerate() {
             let band_end = band_end(&scene.materials[o.material].params, shading);
             let to_clip = tv.view_proj * o.transform;
+            let ObjectPlan { mirrored, placed } = &plan.objects[i];
+            let (mirrored, placed) = (*mirrored, *placed);
             let flat_lod = |c: &Chunk| {
                 shading.test.caster_lod
                     && !tv.perspective
-                    && ortho_lod_lower_bound(c, &o.transform, tv.texel) >= band_end
+                    && ortho_lod_lower_bound(c, &placed, tv.texel) >= band_end
             };
-            let mirrored = plan.objects[i].mirrored;
             // A coarser level where its error is under a texel of an
             // orthographic tile: one chunk.
-            let stretch = max_singular_value(glam::Mat3::from_mat4(o.transform));
             let level = (shading.test.mesh_lod && !tv.perspective)
-                .then(|| coarsest(&o.levels, stretch / tv.texel))
+                .then(|| coarsest(&o.levels, placed.stretch / tv.texel))
                 .flatten();
             let first = plan.caster_flat.len();
             if let Some(level) = level {

@@ -514,6 +514,8 @@ fn prepare_objects(
     let mut objects = Vec::new();
     let mut meshes = Vec::new();
     let mut shared: std::collections::HashMap<u64, Vec<SharedMesh>> = Default::default();
+    let mut seen: std::collections::HashMap<(*const cobble_scene::Mesh, [u32; 2]), SharedMesh> =
+        Default::default();
     for (index, o) in scene.objects.iter().enumerate() {
         let Some(m) = materials.get(o.material) else {
             return Err(RenderError::Scene(format!(
@@ -526,23 +528,29 @@ fn prepare_objects(
         if o.mesh.indices.is_empty() {
             continue;
         }
-        let hash = mesh_hash(&o.mesh);
-        let same = shared.get(&hash).and_then(|list| {
-            list.iter().find(|(j, size, ..)| {
-                let other = &scene.objects[*j].mesh;
-                *size == m.tex_size
-                    && other.indices == o.mesh.indices
-                    && Vertex::as_bytes(&other.vertices) == Vertex::as_bytes(&o.mesh.vertices)
+        // The same `Arc` (the loaders share equal meshes) is the same mesh
+        // without hashing it; else equal contents are.
+        let size_bits = m.tex_size.map(f32::to_bits);
+        let by_pointer = (Arc::as_ptr(&o.mesh), size_bits);
+        let same = seen.get(&by_pointer).cloned().or_else(|| {
+            let hash = mesh_hash(&o.mesh);
+            shared.get(&hash).and_then(|list| {
+                list.iter()
+                    .find(|(j, size, ..)| {
+                        let other = &scene.objects[*j].mesh;
+                        *size == m.tex_size
+                            && other.indices == o.mesh.indices
+                            && Vertex::as_bytes(&other.vertices)
+                                == Vertex::as_bytes(&o.mesh.vertices)
+                    })
+                    .cloned()
             })
         });
+        let same = same.inspect(|entry| {
+            seen.insert(by_pointer, entry.clone());
+        });
         if let Some((_, _, mesh, chunks, levels)) = same {
-            objects.push(object_layout(
-                index,
-                o,
-                *mesh,
-                chunks.clone(),
-                levels.clone(),
-            ));
+            objects.push(object_layout(index, o, mesh, chunks, levels));
             continue;
         }
         let mut upload = |what: &str, bytes: &[u8], usage| {
@@ -570,7 +578,8 @@ fn prepare_objects(
         meshes.push(GpuMesh { vertices, indices });
         let (chunks, levels): (Arc<[Chunk]>, Arc<[MeshLevel]>) = (chunks.into(), levels.into());
         let entry = (index, m.tex_size, mesh, chunks.clone(), levels.clone());
-        shared.entry(hash).or_default().push(entry);
+        seen.insert(by_pointer, entry.clone());
+        shared.entry(mesh_hash(&o.mesh)).or_default().push(entry);
         objects.push(object_layout(index, o, mesh, chunks, levels));
     }
     Ok((objects, meshes))

@@ -22,7 +22,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{DMat4, DQuat, DVec3, Vec3};
+use glam::{DMat4, DQuat, Vec3};
 use serde::Deserialize;
 
 use crate::anim::Trs;
@@ -832,19 +832,14 @@ fn still_in_range(
         DQuat::from_euler(EULER, z as f64, y as f64, x as f64),
         translate.as_dvec3(),
     );
-    for v in &mesh.vertices {
-        let p = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
-        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
-            return Err(ctx.field(
-                format!("objects[{i}]"),
-                format!(
-                    "translate, rotate and scale place the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
-                    v.position,
-                    p.to_array()
-                ),
-            ));
-        }
-    }
+    validate::placed_in_range(exact, mesh, validate::mesh_box(mesh)).map_err(|(v, p)| {
+        ctx.field(
+            format!("objects[{i}]"),
+            format!(
+                "translate, rotate and scale place the vertex {v:?} at {p:?}, outside ±{MAX_COORD:e}"
+            ),
+        )
+    })?;
     Ok(())
 }
 

@@ -532,8 +532,69 @@ pub(crate) fn scene(s: &Scene) -> Result<(), SceneError> {
     if s.objects.is_empty() {
         return Err(fault("objects", "a scene needs at least one object"));
     }
+    // Each distinct mesh (objects share them by `Arc`) is checked once.
+    let mut boxes: std::collections::HashMap<*const Mesh, MeshBox> = Default::default();
     for (i, o) in s.objects.iter().enumerate() {
-        object(o, s.materials.len()).map_err(|(k, m)| fault(format!("objects[{i}].{k}"), m))?;
+        let f = |(k, m): (&str, String)| fault(format!("objects[{i}].{k}"), m);
+        let ptr = std::sync::Arc::as_ptr(&o.mesh);
+        let bbox = match boxes.get(&ptr) {
+            Some(b) => *b,
+            None => {
+                mesh(&o.mesh).map_err(|m| f(("mesh", m)))?;
+                let b = mesh_box(&o.mesh);
+                boxes.insert(ptr, b);
+                b
+            }
+        };
+        object(o, s.materials.len(), bbox).map_err(f)?;
+    }
+    Ok(())
+}
+
+/// The box of every vertex of a mesh and its levels (f64), `None` for no
+/// vertex.
+pub(crate) type MeshBox = Option<(glam::DVec3, glam::DVec3)>;
+
+/// The [`MeshBox`] of `m`.
+pub(crate) fn mesh_box(m: &Mesh) -> MeshBox {
+    let levels = std::iter::once(m).chain(m.lods.iter().map(|l| &l.mesh));
+    let mut it = levels
+        .flat_map(|l| l.vertices.iter())
+        .map(|v| glam::DVec3::from(v.position.map(f64::from)));
+    let first = it.next()?;
+    Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
+/// Whether `exact` places every vertex of `m` (and of its levels) within
+/// ±[`MAX_COORD`]; the first that it does not, (local, placed), if not.
+/// The box's eight corners first: each coordinate is affine in the
+/// position, so its extremes over the box are at corners, and corners in
+/// range put every vertex in range; only otherwise is every vertex
+/// checked (the corners are not vertices).
+pub(crate) fn placed_in_range(
+    exact: glam::DMat4,
+    m: &Mesh,
+    bbox: MeshBox,
+) -> Result<(), ([f32; 3], [f64; 3])> {
+    let ok = |p: glam::DVec3| p.is_finite() && p.abs().max_element() <= MAX_COORD as f64;
+    if let Some((lo, hi)) = bbox {
+        let corners = (0..8).map(|k| {
+            glam::DVec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            )
+        });
+        if corners.map(|c| exact.transform_point3(c)).all(ok) {
+            return Ok(());
+        }
+    }
+    let levels = std::iter::once(m).chain(m.lods.iter().map(|l| &l.mesh));
+    for v in levels.flat_map(|l| l.vertices.iter()) {
+        let p = exact.transform_point3(glam::DVec3::from(v.position.map(f64::from)));
+        if !ok(p) {
+            return Err((v.position, p.to_array()));
+        }
     }
     Ok(())
 }
@@ -582,7 +643,8 @@ fn unit(v: Vec3) -> Rule<Vec3> {
 
 /// An object's rules, given the scene's number of materials; the error
 /// names the [`Object`] field.
-fn object(o: &Object, materials: usize) -> Result<(), (&'static str, String)> {
+/// An object's rules (its mesh checked already, `bbox` its [`MeshBox`]).
+fn object(o: &Object, materials: usize, bbox: MeshBox) -> Result<(), (&'static str, String)> {
     if o.material >= materials {
         return Err((
             "material",
@@ -592,7 +654,6 @@ fn object(o: &Object, materials: usize) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
-    mesh(&o.mesh).map_err(|m| ("mesh", m))?;
     tiling(o.uv_max).map_err(|m| ("uv_max", m))?;
     // A zero determinant (a zero scale) is accepted: the object is flat
     // or invisible; nothing here inverts the transform.
@@ -600,26 +661,36 @@ fn object(o: &Object, materials: usize) -> Result<(), (&'static str, String)> {
     if !t.is_finite() {
         return Err(("transform", "must be finite".into()));
     }
-    let exact = t.as_dmat4();
-    for v in &o.mesh.vertices {
-        let p = exact.transform_point3(glam::DVec3::from(v.position.map(f64::from)));
-        if !p.is_finite() || p.abs().max_element() > MAX_COORD as f64 {
-            return Err((
-                "transform",
-                format!(
-                    "places the vertex {:?} at {:?}, outside ±{MAX_COORD:e}",
-                    v.position,
-                    p.to_array()
-                ),
+    placed_in_range(t.as_dmat4(), &o.mesh, bbox).map_err(|(v, p)| {
+        (
+            "transform",
+            format!("places the vertex {v:?} at {p:?}, outside ±{MAX_COORD:e}"),
+        )
+    })
+}
+
+/// A mesh's rules: finite vertices, a non-empty triangle list, indices in
+/// range; the same for each of its levels, whose error must be finite and
+/// not negative.
+fn mesh(m: &Mesh) -> Rule<()> {
+    one_mesh(m)?;
+    for (k, l) in m.lods.iter().enumerate() {
+        one_mesh(&l.mesh).map_err(|e| format!("lods[{k}]: {e}"))?;
+        if !(l.error.is_finite() && l.error >= 0.0) {
+            return Err(format!(
+                "lods[{k}].error {} must be finite and ≥ 0",
+                l.error
             ));
+        }
+        if !l.mesh.lods.is_empty() {
+            return Err(format!("lods[{k}] has levels of its own"));
         }
     }
     Ok(())
 }
 
-/// A mesh's rules: finite vertices, a non-empty triangle list, indices in
-/// range.
-fn mesh(m: &Mesh) -> Rule<()> {
+/// [`mesh`]'s rules for one level.
+fn one_mesh(m: &Mesh) -> Rule<()> {
     let n = m.vertices.len();
     if let Some(k) = m.vertices.iter().position(|v| {
         let all = v

@@ -231,6 +231,36 @@ fn bad_fields_are_named() {
         "must be in",
     );
     fails(|s| s.objects.clear(), "objects", "at least one object");
+    // The sphere's coarser levels follow the mesh's rules.
+    let sphere = Scene::sidewalk()
+        .objects
+        .iter()
+        .position(|o| !o.mesh.lods.is_empty())
+        .expect("the default scene's sphere has levels");
+    let field = format!("objects[{sphere}].mesh");
+    fn lods(s: &mut Scene, k: usize) -> &mut Vec<cobble_scene::Lod> {
+        &mut std::sync::Arc::make_mut(&mut s.objects[k].mesh).lods
+    }
+    fails(
+        |s| lods(s, sphere)[0].mesh.indices[0] = 1 << 30,
+        &field,
+        "lods[0]: index",
+    );
+    fails(
+        |s| lods(s, sphere)[1].error = f32::NAN,
+        &field,
+        "lods[1].error",
+    );
+    fails(
+        |s| lods(s, sphere)[2].mesh.vertices[0].position[1] = f32::INFINITY,
+        &field,
+        "lods[2]: vertex 0 is not finite",
+    );
+    fails(
+        |s| lods(s, sphere)[3].mesh.vertices[3].position = [4e6, 0.0, 0.0],
+        &format!("objects[{sphere}].transform"),
+        "outside ±1e6",
+    );
 }
 
 /// A singular transform (a zero scale: the object flat or invisible) is

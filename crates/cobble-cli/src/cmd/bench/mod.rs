@@ -1,6 +1,7 @@
 //! `cobble bench`: the sweep of methods × sample counts × hard cases
-//! (`sweep`) or, with `--lights`, the cost of lights (`lights`). This
-//! module checks the arguments and opens the GPU for either.
+//! (`sweep`) or, with `--lights`, the cost of lights (`lights`), or with
+//! `--objects`, the cost of many objects (`objects`). This module checks
+//! the arguments and opens the GPU for them.
 //!
 //! Invariant: arguments are checked before the GPU is opened; `--quick`
 //! replaces the sample counts, size and frame count before the checks.
@@ -9,6 +10,7 @@
 //! naming the path, and nothing is left behind.
 
 pub mod lights;
+pub mod objects;
 pub mod sweep;
 
 use std::path::{Path, PathBuf};
@@ -56,6 +58,17 @@ pub struct Args {
     /// on and off, as ratios to 1 light without maps.
     #[arg(long)]
     lights: bool,
+    /// The cost of many objects instead (docs/speed-vs-error.md, "Many
+    /// objects"): for each comma-separated count (1..=100000), a grid of
+    /// that many small spheres, measured in a process of its own.
+    #[arg(long, value_delimiter = ',',
+          value_parser = clap::value_parser!(u32).range(1..=objects::MAX_OBJECTS as i64))]
+    objects: Vec<u32>,
+    /// One count of `--objects`, measured in this process (what each of
+    /// its processes runs).
+    #[arg(long, hide = true,
+          value_parser = clap::value_parser!(u32).range(1..=objects::MAX_OBJECTS as i64))]
+    objects_one: Option<u32>,
     /// The FLIP image reference: `exact-4x` (`exact` at 4× the size in
     /// each axis, box-filtered down in linear light; method-independent),
     /// `exact-soft-4x` (the same with `exact-soft`'s penumbra) or
@@ -84,7 +97,8 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
             "--frames: must be in 1..=1000, got {frames}"
         )));
     }
-    let out = match (&args.out, args.lights) {
+    let own_table = args.lights || !args.objects.is_empty() || args.objects_one.is_some();
+    let out = match (&args.out, own_table) {
         (Some(dir), _) => Some(dir.clone()),
         (None, false) => Some(sweep::default_out()),
         (None, true) => None,
@@ -92,7 +106,20 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
     if let Some(dir) = &out {
         probe_out(dir)?;
     }
+    if !args.objects.is_empty() && args.objects_one.is_none() {
+        return objects::run(
+            &args.objects,
+            size,
+            frames,
+            desc.validation,
+            args.out.as_deref(),
+        )
+        .map(|_| ());
+    }
     let mut renderer = Gpu::open(desc, log)?.renderer;
+    if let Some(n) = args.objects_one {
+        return objects::run_one(&mut renderer, n, size, frames);
+    }
     if args.lights {
         let (scene, name) = if args.scenes.is_file() {
             let name = args
