@@ -389,3 +389,78 @@ fn equal_meshes_share_gpu_buffers() {
     drop(r);
     common::assert_clean(&d);
 }
+
+/// Objects that share mesh, material, pipeline and winding are drawn as
+/// instanced batches; the picture is the picture of drawing them one at a
+/// time, checked against the same scene in which every sphere has a
+/// material of its own (equal parameters and images, so nothing batches):
+/// colour, depth, every AOV and the shadow atlas bit for bit the same,
+/// with far fewer draws. The spheres stand near and far, a third of them
+/// mirrored, and take coarser mesh levels; the default scene's sphere
+/// keeps its full mesh and straddles the LOD band chunk by chunk.
+#[test]
+fn batches_draw_what_objects_draw_one_by_one() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut batched = Scene::sidewalk();
+    for l in batched.lights.iter_mut() {
+        l.shadows = true;
+    }
+    let sphere = batched
+        .objects
+        .iter()
+        .find(|o| o.name == "sphere")
+        .cloned()
+        .unwrap();
+    for k in 0..40 {
+        let mut o = sphere.clone();
+        o.name = format!("sphere {k}");
+        let (i, j) = ((k % 8) as f32, (k / 8) as f32);
+        let mirror = if k % 3 == 0 { -1.0 } else { 1.0 };
+        o.transform = glam::Mat4::from_translation(glam::Vec3::new(
+            (i - 3.5) * 0.5 * (1.0 + j),
+            0.2,
+            -1.0 - j * j * 2.0,
+        )) * glam::Mat4::from_scale(glam::Vec3::new(0.2 * mirror, 0.2, 0.2));
+        batched.objects.push(o);
+    }
+    let mut single = batched.clone();
+    let material = sphere.material;
+    for (k, o) in single.objects.iter_mut().enumerate() {
+        if o.material == material && o.name != "sphere" {
+            let mut m = single.materials[material].clone();
+            m.name = format!("sphere material {k}");
+            single.materials.push(m);
+            o.material = single.materials.len() - 1;
+        }
+    }
+    let o = RenderOptions {
+        aov: true,
+        read_depth: true,
+        width: 256,
+        height: 256,
+        ..Default::default()
+    };
+    let mut render = |scene: &Scene| {
+        let mut p = r.prepare(scene, &o).unwrap();
+        let f = r.render(&mut p, &View::of(scene), &o).unwrap();
+        let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
+        (f, atlas, p.last_frame_stats())
+    };
+    let (a, atlas_a, sa) = render(&batched);
+    let (b, atlas_b, sb) = render(&single);
+    eprintln!(
+        "draws: batched {} (shadow maps {}), one at a time {} ({}); coarse objects {}",
+        sa.draws, sa.caster_calls, sb.draws, sb.caster_calls, sa.coarse_objects
+    );
+    common::assert_same_frame(&a, &b, "batched against one material per sphere");
+    assert!(atlas_a == atlas_b, "the shadow atlas differs");
+    let n = batched.objects.len() as u32;
+    assert!(sa.coarse_objects >= 40 && sa.coarse_objects < n, "{sa:?}");
+    assert!(sa.bump_chunks > 0 && sa.bump_chunks < sa.chunks, "{sa:?}");
+    assert!(
+        sa.draws * 2 < sb.draws && sa.caster_calls * 3 < sb.caster_calls,
+        "batched {sa:?} against {sb:?}"
+    );
+    common::assert_clean(&d);
+}

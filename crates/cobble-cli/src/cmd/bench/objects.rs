@@ -223,7 +223,14 @@ pub fn run(
             .find_map(|l| l.strip_prefix("objects-row "))
             .and_then(ObjectsRow::parse)
             .with_context(|| format!("{n} objects: no figures in its output:\n{stdout}"))?;
-        eprintln!("{n} objects: {}", row.csv());
+        // The process's own validation summary (it fails on any message).
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let validation = stderr
+            .lines()
+            .find(|l| l.starts_with("validation: "))
+            .map(|l| format!(" ({l})"))
+            .unwrap_or_default();
+        eprintln!("{n} objects{validation}: {}", row.csv());
         rows.push(row);
     }
     let table = table(&rows, size);
