@@ -3,8 +3,7 @@
 # the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver), the validation
 # layers and tools, the toolchain shaderc's source build needs, and for
 # the viewer the X11 client libraries winit loads at run time plus Xvfb
-# (its tests open real windows on a private X server), and `time` (peak
-# memory in tools/scale-objects.sh).
+# (its tests open real windows on a private X server), and `time`.
 # Idempotent: installs only missing packages. Needs root or sudo.
 set -euo pipefail
 packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
