@@ -380,72 +380,53 @@ pub(crate) fn plan_frame(
         let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
         let placed = Placement::new(o.transform);
         plan.objects.push(ObjectPlan { mirrored, placed });
-        stats.chunks += o.chunks.len() as u32;
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
         // computes what the method computes there (docs/material.md).
         let band_end = band_end(&m.params, shading);
-        let class = |c: &Chunk| {
-            if lod_on {
-                let lod = lod_camera.lod_lower_bound(c, &placed);
-                (lod >= band_end, lod == f32::INFINITY)
-            } else {
-                (false, false)
-            }
-        };
-        let first_chunk = plan.chunk_bump.len();
-        let level = shading.test.mesh_lod.then(|| {
-            coarsest(
-                &o.levels,
-                placed.stretch * lod_camera.pixels_per_unit(&o.bound, &o.transform),
-            )
-        });
-        if let Some(level) = level.flatten() {
-            // A coarser level: one chunk, classified as such.
-            let (bump, outside) = class(&level.chunk);
-            let culled = outside && shading.test.cull;
-            for _ in o.chunks.iter() {
-                plan.chunk_bump.push(bump);
-                plan.chunk_culled.push(culled);
-            }
-            let n = o.chunks.len() as u32;
-            stats.outside_chunks += n * outside as u32;
-            stats.bump_chunks += n * (bump || shading.method == Method::Bump) as u32;
-            stats.coarse_objects += 1;
-            let c = &level.chunk;
-            plan.batch.push_chunks(
-                i as u32,
-                run_of(o, mirrored),
-                std::iter::once((c.first, c.count)),
-                |_| (!culled).then_some(if bump { Pipe::Bump } else { Pipe::Color }),
-            );
-            continue;
-        }
-        // The whole object first: beyond the band (or outside the view)
-        // as a whole, so is every chunk.
-        let whole = (lod_on && o.chunks.len() > 1)
+        let level = shading
+            .test
+            .mesh_lod
+            .then(|| {
+                let px = lod_camera.pixels_per_unit(&o.bound, &o.transform);
+                coarsest(&o.levels, placed.stretch * px)
+            })
+            .flatten();
+        // The whole mesh first: beyond the band (or outside the view) as
+        // a whole, so is every chunk (a level is one chunk of its own).
+        let whole = (lod_on && level.is_none() && o.chunks.len() > 1)
             .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
             .filter(|lod| *lod >= band_end);
-        for c in o.chunks.iter() {
-            let (bump, outside) = match whole {
-                Some(lod) => (true, lod == f32::INFINITY),
-                None => class(c),
-            };
-            stats.outside_chunks += outside as u32;
-            plan.chunk_bump.push(bump);
-            plan.chunk_culled.push(outside && shading.test.cull);
-            stats.bump_chunks += (bump || shading.method == Method::Bump) as u32;
-        }
-        let (bump, culled) = (
-            &plan.chunk_bump[first_chunk..],
-            &plan.chunk_culled[first_chunk..],
+        let class = |c: &Chunk| match (lod_on, whole) {
+            (false, _) => (false, false),
+            (true, Some(lod)) => (true, lod == f32::INFINITY),
+            (true, None) => {
+                let lod = lod_camera.lod_lower_bound(c, &placed);
+                (lod >= band_end, lod == f32::INFINITY)
+            }
+        };
+        let pass = ObjectPass {
+            object: i as u32,
+            layout: o,
+            level,
+            template: run_of(o, mirrored),
+            pipes: [Pipe::Color, Pipe::Bump],
+            cull: shading.test.cull,
+        };
+        let n = pass.push(
+            &mut plan.batch,
+            &mut plan.chunk_bump,
+            &mut plan.chunk_culled,
+            class,
         );
-        plan.batch.push_chunks(
-            i as u32,
-            run_of(o, mirrored),
-            o.chunks.iter().map(|c| (c.first, c.count)),
-            |k| (!culled[k]).then_some(if bump[k] { Pipe::Bump } else { Pipe::Color }),
-        );
+        stats.chunks += o.chunks.len() as u32;
+        stats.outside_chunks += n.outside;
+        stats.bump_chunks += if shading.method == Method::Bump {
+            o.chunks.len() as u32
+        } else {
+            n.alt
+        };
+        stats.coarse_objects += pass.level.is_some() as u32;
     }
     plan.batch.finish_pass();
     stats.draws = plan.batch.pass(0).len() as u32;
@@ -464,6 +445,87 @@ fn coarsest(levels: &[MeshLevel], px_per_unit: f32) -> Option<&MeshLevel> {
         .iter()
         .rev()
         .find(|l| l.error * px_per_unit <= LEVEL_ERROR_PX)
+}
+
+/// One object's part of one pass (the colour pass or a tile).
+struct ObjectPass<'a> {
+    /// Its index (its element of the objects buffer).
+    object: u32,
+    layout: &'a ObjectLayout,
+    /// The coarser level it draws instead of its mesh, if any.
+    level: Option<&'a MeshLevel>,
+    /// Material, mesh and winding of its runs.
+    template: Run,
+    /// The pass's pipelines: the method's and the alternative (bump,
+    /// flat caster).
+    pipes: [Pipe; 2],
+    /// Whether chunks outside the pass's view are skipped.
+    cull: bool,
+}
+
+/// What [`ObjectPass::push`] classified, counted per chunk of the mesh.
+struct PassCounts {
+    /// Chunks of the alternative pipeline.
+    alt: u32,
+    /// Of those, drawn (not culled).
+    alt_drawn: u32,
+    /// Chunks proved outside the pass's view.
+    outside: u32,
+    /// Chunks skipped (outside, with culling on).
+    culled: u32,
+}
+
+impl ObjectPass<'_> {
+    /// Classifies the object's chunks with `class` (→ alternative
+    /// pipeline, outside the view) — with a coarser level, the level's one
+    /// chunk for all of them — pushes each chunk's classes to `alt` and
+    /// `culled`, and the runs it draws to `batch`.
+    fn push(
+        &self,
+        batch: &mut Batcher,
+        alt: &mut Vec<bool>,
+        culled: &mut Vec<bool>,
+        class: impl Fn(&Chunk) -> (bool, bool),
+    ) -> PassCounts {
+        let chunks = &self.layout.chunks;
+        let first = alt.len();
+        let level = self.level.map(|l| (&l.chunk, class(&l.chunk)));
+        let mut n = PassCounts {
+            alt: 0,
+            alt_drawn: 0,
+            outside: 0,
+            culled: 0,
+        };
+        for c in chunks.iter() {
+            let (a, outside) = level.map_or_else(|| class(c), |(_, k)| k);
+            let skip = outside && self.cull;
+            alt.push(a);
+            culled.push(skip);
+            n.alt += a as u32;
+            n.alt_drawn += (a && !skip) as u32;
+            n.outside += outside as u32;
+            n.culled += skip as u32;
+        }
+        let pipe = |a: bool, skip: bool| (!skip).then_some(self.pipes[a as usize]);
+        match level {
+            Some((c, _)) => batch.push_chunks(
+                self.object,
+                self.template,
+                std::iter::once((c.first, c.count)),
+                |_| pipe(alt[first], culled[first]),
+            ),
+            None => {
+                let (a, skip) = (&alt[first..], &culled[first..]);
+                batch.push_chunks(
+                    self.object,
+                    self.template,
+                    chunks.iter().map(|c| (c.first, c.count)),
+                    |k| pipe(a[k], skip[k]),
+                )
+            }
+        }
+        n
+    }
 }
 
 /// The run template of object `o` (pipeline and indices to be set).
@@ -500,55 +562,30 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let level = (shading.test.mesh_lod && !tv.perspective)
                 .then(|| coarsest(&o.levels, placed.stretch / tv.texel))
                 .flatten();
-            let first = plan.caster_flat.len();
-            if let Some(level) = level {
-                let c = &level.chunk;
-                let culled = shading.test.cull && outside_clip_xy(c, &to_clip);
-                let flat = flat_lod(c);
-                let n = o.chunks.len() as u32;
-                for _ in o.chunks.iter() {
-                    plan.caster_flat.push(flat);
-                    plan.caster_culled.push(culled);
-                }
-                plan.stats.caster_draws += n;
-                plan.stats.culled_casters += n * culled as u32;
-                plan.stats.flat_casters += n * (flat && !culled) as u32;
-                plan.stats.coarse_casters += 1;
-                plan.batch.push_chunks(
-                    i as u32,
-                    run_of(o, mirrored),
-                    std::iter::once((c.first, c.count)),
-                    |_| (!culled).then_some(if flat { Pipe::FlatCaster } else { Pipe::Caster }),
-                );
-                continue;
-            }
-            // The whole object first (its box contains every chunk's, its
-            // density is their smallest).
-            let split = o.chunks.len() > 1;
-            let whole_culled = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
+            // The whole mesh first (its box contains every chunk's, its
+            // density is their smallest; a level is one chunk of its own).
+            let split = level.is_none() && o.chunks.len() > 1;
+            let whole_outside = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
             let whole_flat = split && flat_lod(&o.bound);
-            for c in o.chunks.iter() {
-                let culled = whole_culled || (shading.test.cull && outside_clip_xy(c, &to_clip));
-                let flat = whole_flat || flat_lod(c);
-                plan.caster_flat.push(flat);
-                plan.caster_culled.push(culled);
-                plan.stats.caster_draws += 1;
-                plan.stats.culled_casters += culled as u32;
-                plan.stats.flat_casters += (flat && !culled) as u32;
-            }
-            let (flat, culled) = (&plan.caster_flat[first..], &plan.caster_culled[first..]);
-            plan.batch.push_chunks(
-                i as u32,
-                run_of(o, mirrored),
-                o.chunks.iter().map(|c| (c.first, c.count)),
-                |k| {
-                    (!culled[k]).then_some(if flat[k] {
-                        Pipe::FlatCaster
-                    } else {
-                        Pipe::Caster
-                    })
-                },
-            );
+            let class = |c: &Chunk| {
+                let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
+                (whole_flat || flat_lod(c), outside)
+            };
+            let pass = ObjectPass {
+                object: i as u32,
+                layout: o,
+                level,
+                template: run_of(o, mirrored),
+                pipes: [Pipe::Caster, Pipe::FlatCaster],
+                cull: shading.test.cull,
+            };
+            let (flat, culled) = (&mut plan.caster_flat, &mut plan.caster_culled);
+            let n = pass.push(&mut plan.batch, flat, culled, class);
+            let stats = &mut plan.stats;
+            stats.caster_draws += o.chunks.len() as u32;
+            stats.culled_casters += n.culled;
+            stats.flat_casters += n.alt_drawn;
+            stats.coarse_casters += level.is_some() as u32;
         }
         plan.batch.finish_pass();
     }
