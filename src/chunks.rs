@@ -353,7 +353,20 @@ impl LodCamera {
             z_min = z_min.min(z);
             ray_max = ray_max.max(v.length() / z.max(1e-30));
         };
-        for f in FACES {
+        // A box inside every plane clips to itself: its corners are the
+        // vertices (what clipping each face would return, unchanged).
+        let inside = |p: &Vec3| {
+            self.planes
+                .iter()
+                .all(|plane| plane.truncate().dot(*p) + plane.w >= 0.0)
+        };
+        let faces: &[[usize; 4]] = if w.iter().all(inside) {
+            w.iter().copied().for_each(&mut visit);
+            &[]
+        } else {
+            &FACES
+        };
+        for f in faces {
             let mut poly = Poly::default();
             f.iter().for_each(|&k| poly.push(w[k]));
             for plane in &self.planes {
