@@ -221,8 +221,10 @@ fn with_lods(nu: u32, nv: u32, f: impl Fn(f32, f32) -> ([f32; 3], [f32; 3], [f32
                 error = error.max(e);
             }
         }
+        let mut coarse = grid(cu, cv, &f);
+        drop_degenerate(&mut coarse);
         m.lods.push(Lod {
-            mesh: grid(cu, cv, &f),
+            mesh: coarse,
             error: (error * (1.0 + 1e-4) + 1e-6) as f32,
         });
         k *= 2;
@@ -269,6 +271,24 @@ fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> ([f32; 3], [f32; 3], [f32; 2])
     }
     fix_winding(&mut m);
     m
+}
+
+/// Removes triangles of no area (two corners at one point, as at a
+/// sphere's poles): they cover no pixel but cost a coarse level's draw
+/// as much as the others.
+fn drop_degenerate(m: &mut Mesh) {
+    let v = &m.vertices;
+    let keep: Vec<u32> = m
+        .indices
+        .chunks_exact(3)
+        .filter(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| v[i as usize].position);
+            cross(sub(b, a), sub(c, a)) != [0.0; 3]
+        })
+        .flatten()
+        .copied()
+        .collect();
+    m.indices = keep;
 }
 
 /// Flips triangles whose geometric normal disagrees with the vertex normals.
