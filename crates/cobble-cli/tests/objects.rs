@@ -55,3 +55,20 @@ fn ten_thousand_objects_render_validated() {
     }
     assert!(out.contains("| 10000 |"), "{out}");
 }
+
+/// docs/speed-vs-error.md quotes the committed run of the bench
+/// (`docs/bench/objects/objects.md`, written by `cobble bench --objects
+/// … --out docs/bench/objects`) verbatim.
+#[test]
+fn docs_quote_the_committed_run() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let run = std::fs::read_to_string(root.join("docs/bench/objects/objects.md")).unwrap();
+    let table = run.split_once("\n\n").map(|(_, t)| t.trim()).unwrap();
+    let doc = std::fs::read_to_string(root.join("docs/speed-vs-error.md")).unwrap();
+    assert!(
+        doc.contains(table),
+        "docs/speed-vs-error.md, \"Many objects\": replace the table by docs/bench/objects/objects.md's"
+    );
+    let csv = std::fs::read_to_string(root.join("docs/bench/objects/objects.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 6, "{csv}");
+}
