@@ -349,6 +349,21 @@ fn svg(rows: &[ObjectsRow]) -> String {
             r.objects
         ));
     }
+    // Cost proportional to N, for reference (clipped at the top).
+    let last = rows.iter().map(|r| r.objects).max().unwrap_or(1) as f64;
+    let reach = (last / b.objects as f64).min(10f64.powf(top));
+    s.push_str(&format!(
+        "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n\
+         <text x=\"{:.1}\" y=\"{:.1}\" fill=\"#999\">∝ N</text>\n<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">objects</text>\n",
+        px(b.objects as f64),
+        py(1.0),
+        px(b.objects as f64 * reach),
+        py(reach),
+        px(b.objects as f64 * reach) + 4.0,
+        py(reach) + 12.0,
+        w / 2.0,
+        h - m + 36.0
+    ));
     for (i, (name, colour, f)) in series.iter().enumerate() {
         let points: Vec<String> = rows
             .iter()
