@@ -543,3 +543,45 @@ fn mesh_levels_move_silhouettes_under_a_pixel() {
     );
     common::assert_clean(&d);
 }
+
+/// A camera turned away from a grid of 1000 spheres draws nothing in the
+/// colour pass (every object's box is proved outside the view, so no
+/// chunk of any is drawn), and turned back draws them all in a few
+/// instanced draws.
+#[test]
+fn objects_outside_the_view_cost_no_draw() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut scene = Scene::sidewalk();
+    let sphere = scene
+        .objects
+        .iter()
+        .find(|o| o.name == "sphere")
+        .cloned()
+        .unwrap();
+    scene.objects.clear();
+    for k in 0..1000 {
+        let mut o = sphere.clone();
+        o.name = format!("sphere {k}");
+        let (x, z) = ((k % 32) as f32 * 2.0 - 32.0, (k / 32) as f32 * -2.0 - 4.0);
+        o.transform = glam::Mat4::from_translation(Vec3::new(x, 0.1, z))
+            * glam::Mat4::from_scale(Vec3::splat(0.1));
+        scene.objects.push(o);
+    }
+    let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+    let mut view = View::of(&scene);
+    r.render(&mut p, &view, &opts(Method::default_method()))
+        .unwrap();
+    let toward = p.last_frame_stats();
+    assert!(toward.draws > 0 && toward.draws <= 8, "{toward:?}");
+    view.camera.target = view.camera.position + (view.camera.position - view.camera.target);
+    let f = r
+        .render(&mut p, &view, &opts(Method::default_method()))
+        .unwrap();
+    let away = p.last_frame_stats();
+    assert_eq!(away.draws, 0, "{away:?}");
+    assert_eq!(away.outside_chunks, away.chunks, "{away:?}");
+    let covered = f.depth.unwrap().iter().filter(|z| **z < 1.0).count();
+    assert_eq!(covered, 0);
+    common::assert_clean(&d);
+}
