@@ -547,3 +547,128 @@ fn normal_map_statistics() {
     );
     assert!(!looks_like_normal_map(&solid([200, 128, 255])), "red off");
 }
+
+/// A file's tangents, written as the glTF specification defines them
+/// (`T = ∂P/∂u`; the bitangent `cross(N, T) · w` is the normal map's +Y,
+/// image-up, i.e. toward decreasing `v`), load as the same tangent frame
+/// MikkTSpace gives the same mesh without them: two quads, the left one's
+/// `u` mirrored (u = |x|), so both handednesses occur. The tangents are
+/// derived here from each triangle's positions and UVs, independently of
+/// the loader and of MikkTSpace.
+#[test]
+fn file_tangents_are_the_generated_frame() {
+    let d = dir("tangents");
+    // Two quads on y = 0 (normal +y), x in [-1, 0] and [0, 1], z in [0, 1];
+    // u = |x|, v = z.
+    let mut pos: Vec<[f32; 3]> = Vec::new();
+    let mut uv: Vec<[f32; 2]> = Vec::new();
+    let mut idx: Vec<u16> = Vec::new();
+    for side in [-1.0f32, 1.0] {
+        let base = pos.len() as u16;
+        for (x, z) in [(0.0, 0.0), (side, 0.0), (0.0, 1.0), (side, 1.0)] {
+            pos.push([x, 0.0, z]);
+            uv.push([x * side, z]);
+        }
+        // Counter-clockwise seen from +y for both quads.
+        let tri = if side > 0.0 {
+            [0, 2, 1, 1, 2, 3]
+        } else {
+            [0, 1, 2, 1, 3, 2]
+        };
+        idx.extend(tri.iter().map(|k| base + k));
+    }
+    let n = Vec3::Y;
+    let mut tangents = vec![[0.0f32; 4]; pos.len()];
+    for t in idx.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+        let (p0, p1, p2) = (Vec3::from(pos[a]), Vec3::from(pos[b]), Vec3::from(pos[c]));
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        let (du1, dv1) = (uv[b][0] - uv[a][0], uv[b][1] - uv[a][1]);
+        let (du2, dv2) = (uv[c][0] - uv[a][0], uv[c][1] - uv[a][1]);
+        let r = 1.0 / (du1 * dv2 - du2 * dv1);
+        let dpdu = (e1 * dv2 - e2 * dv1) * r;
+        let dpdv = (e2 * du1 - e1 * du2) * r;
+        let tn = dpdu.normalize();
+        let w = if n.cross(tn).dot(-dpdv) > 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        for k in [a, b, c] {
+            tangents[k] = [tn.x, tn.y, tn.z, w];
+        }
+    }
+    let mut bin: Vec<u8> = Vec::new();
+    let mut view = |bytes: Vec<u8>| {
+        let offset = bin.len();
+        bin.extend(bytes);
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        (offset, bin.len() - offset)
+    };
+    let f = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let views = [
+        view(f(pos.as_flattened())),
+        view(f(&vec![[0.0f32, 1.0, 0.0]; pos.len()].concat())),
+        view(f(tangents.as_flattened())),
+        view(f(uv.as_flattened())),
+        view(idx.iter().flat_map(|i| i.to_le_bytes()).collect()),
+    ];
+    std::fs::write(d.join("quads.bin"), &bin).unwrap();
+    let views_json: Vec<serde_json::Value> = views
+        .iter()
+        .map(|(o, l)| serde_json::json!({"buffer": 0, "byteOffset": o, "byteLength": l}))
+        .collect();
+    let count = pos.len();
+    let doc = |with_tangents: bool| {
+        let mut attributes = serde_json::json!({"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 3});
+        if with_tangents {
+            attributes["TANGENT"] = serde_json::json!(2);
+        }
+        serde_json::json!({
+            "asset": {"version": "2.0"},
+            "scene": 0,
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0, "name": "quads"}],
+            "meshes": [{"primitives": [{"attributes": attributes, "indices": 4}]}],
+            "buffers": [{"uri": "quads.bin", "byteLength": bin.len()}],
+            "bufferViews": views_json,
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "count": count, "type": "VEC3",
+                 "min": [-1.0, 0.0, 0.0], "max": [1.0, 0.0, 1.0]},
+                {"bufferView": 1, "componentType": 5126, "count": count, "type": "VEC3"},
+                {"bufferView": 2, "componentType": 5126, "count": count, "type": "VEC4"},
+                {"bufferView": 3, "componentType": 5126, "count": count, "type": "VEC2"},
+                {"bufferView": 4, "componentType": 5123, "count": idx.len(), "type": "SCALAR"}
+            ]
+        })
+    };
+    let load = |name: &str, with: bool| {
+        let path = d.join(name);
+        std::fs::write(&path, doc(with).to_string()).unwrap();
+        let scene = load_scene(&path).unwrap();
+        scene.objects[0].mesh.clone()
+    };
+    let (file, mikk) = (load("with.gltf", true), load("without.gltf", false));
+    assert!(
+        file.vertices.iter().any(|v| v.tangent[3] > 0.0)
+            && file.vertices.iter().any(|v| v.tangent[3] < 0.0),
+        "both handednesses"
+    );
+    // The vertices on the mirror seam (x = 0, u = 0) exist once per quad,
+    // with opposite tangents: a vertex is matched by position, UV and
+    // tangent direction, and then its handedness must agree.
+    for v in &file.vertices {
+        let m = mikk
+            .vertices
+            .iter()
+            .find(|m| {
+                m.position == v.position
+                    && m.uv == v.uv
+                    && (0..3).all(|c| (m.tangent[c] - v.tangent[c]).abs() < 1e-5)
+            })
+            .unwrap_or_else(|| panic!("no MikkTSpace vertex with the file's tangent: {v:?}"));
+        assert_eq!(v.tangent[3], m.tangent[3], "handedness at {:?}", v.position);
+    }
+}

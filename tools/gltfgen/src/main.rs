@@ -276,10 +276,12 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
     let mut inter = Vec::new();
     for p in &top {
         let uv = [(p[0] + 0.45) / 0.9, (p[2] + 0.45) / 0.9];
-        // T = dP/du = +x; B = cross(N, T) * w = dP/dv = +z needs w = -1.
+        // glTF's tangent frame: T = dP/du = +x; B = cross(N, T) * w is the
+        // normal map's +Y, image-up, toward decreasing v: -dP/dv = -z.
+        // cross(+y, +x) = -z, so w = +1.
         inter.extend(floats(p));
         inter.extend(floats(&[0.0, 1.0, 0.0]));
-        inter.extend(floats(&[1.0, 0.0, 0.0, -1.0]));
+        inter.extend(floats(&[1.0, 0.0, 0.0, 1.0]));
         inter.extend(floats(&uv));
     }
     let v_top = bin.view(&inter, Some(48), Some(ARRAY_BUFFER));

@@ -265,7 +265,7 @@ impl Doc<'_> {
                     let l = v.length();
                     (t[3].is_finite() && l.is_finite() && l > 1e-6).then(|| {
                         let v = v / l;
-                        [v.x, v.y, v.z, if t[3] < 0.0 { -1.0 } else { 1.0 }]
+                        [v.x, v.y, v.z, gltf_handedness(t[3])]
                     })
                 })
                 .collect::<Option<Vec<_>>>()
@@ -287,5 +287,19 @@ impl Doc<'_> {
             }
         }
         out
+    }
+}
+
+/// cobble's bitangent sign (`tangent.w`) for a glTF file's `w`. glTF's
+/// bitangent `cross(N, T) · w` is the normal map's +Y, which is image-up:
+/// toward decreasing `v` (glTF's texture coordinates run top-down, like
+/// cobble's), `−∂P/∂v`. cobble's (MikkTSpace over the same coordinates,
+/// docs/material.md, "Conventions") is `+∂P/∂v`, so the sign flips: a
+/// file's tangents and the ones cobble generates give the same frame.
+fn gltf_handedness(w: f32) -> f32 {
+    if w < 0.0 {
+        1.0
+    } else {
+        -1.0
     }
 }
