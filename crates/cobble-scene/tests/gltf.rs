@@ -602,7 +602,7 @@ fn file_tangents_are_the_generated_frame() {
     let mut view = |bytes: Vec<u8>| {
         let offset = bin.len();
         bin.extend(bytes);
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         (offset, bin.len() - offset)
