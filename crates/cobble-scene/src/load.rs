@@ -332,10 +332,14 @@ fn read(path: &Path) -> Result<Vec<u8>, SceneError> {
     })
 }
 
-/// Loads a scene file, or a glTF file (`.gltf`, `.glb`) as a whole scene.
+/// Loads a scene file, or a glTF file (`.gltf`, `.glb`) or an OBJ file
+/// (`.obj`, [`load_obj_scene`]) as a whole scene.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     if crate::gltf::is_gltf(path) {
         return crate::gltf::load_gltf_scene(path);
+    }
+    if is_obj(path) {
+        return load_obj_scene(path);
     }
     let bytes = read(path)?;
     let text = String::from_utf8(bytes).map_err(|e| {
@@ -347,6 +351,57 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
         }
     })?;
     parse_scene(path, &text)
+}
+
+/// Whether `path` names an OBJ file (by its extension).
+pub fn is_obj(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
+
+/// An OBJ file as a whole scene, as a scene file with one object of that
+/// mesh would load it (the same rules and errors, which name the OBJ):
+/// its MTL material, or without one the built-in cobblestone material (a
+/// note); a camera framing the mesh from the front and above (a note);
+/// a default sun (a note); ambient 0.1, exposure 1.
+pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mtl = crate::obj::has_material(path)?;
+    let mesh = toml::Value::String(name).to_string();
+    let text = if mtl {
+        format!("[camera]\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\n[[objects]]\nmesh = {mesh}\n")
+    } else {
+        format!(
+            "[camera]\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\n[materials.cobblestone]\nheight = \"builtin:cobblestone\"\n\n\
+             [[objects]]\nmesh = {mesh}\nmaterial = \"cobblestone\"\n"
+        )
+    };
+    let mut scene = parse_scene(path, &text)?;
+    let shown = path.display();
+    if !mtl {
+        scene.notes.push(format!(
+            "{shown}: no MTL material: the built-in cobblestone material is used"
+        ));
+    }
+    scene.camera = Camera::framing(crate::scene::framing_bounds(&scene.objects));
+    scene
+        .notes
+        .push(format!("{shown}: no camera: one framing the mesh is used"));
+    if scene.lights.is_empty() {
+        scene.lights.push(Light::directional(
+            Vec3::new(-0.5, 0.8, 0.6).normalize(),
+            Vec3::new(1.0, 0.95, 0.85),
+            1.0,
+        ));
+        scene
+            .notes
+            .push(format!("{shown}: no light: a default sun is used"));
+    }
+    Ok(scene)
 }
 
 /// A TOML error as a scene error: its line and column, and the field at

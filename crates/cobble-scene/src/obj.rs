@@ -366,6 +366,15 @@ fn find_material(obj: &Path, scan: &Scan) -> Result<Option<MtlMaterial>, SceneEr
     })
 }
 
+/// Whether the OBJ at `path` names an MTL material its libraries hold
+/// (an error as [`LoadedObj::material`]'s when the one it names cannot be
+/// read).
+pub(crate) fn has_material(path: &Path) -> Result<bool, SceneError> {
+    let text = read_text(path)?;
+    let scan = scan(path, &text)?;
+    Ok(find_material(path, &scan)?.is_some())
+}
+
 pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
     let err = |m: String| SceneError::Mesh {
         path: path.to_path_buf(),

@@ -29,7 +29,59 @@ pub struct Camera {
     pub far: f32,
 }
 
+/// The fraction of the view's half-height (and half-width) a framing
+/// camera ([`Camera::framing`]) fills with the box.
+const FRAMING_FILL: f64 = 0.9;
+
 impl Camera {
+    /// A camera looking at the box `(lo, hi)` from the front (+z) and
+    /// above, as close as keeps every corner of the box inside 90% of the
+    /// view's height and of a square view's width (wider views show more
+    /// around it), and never inside the box's bounding sphere.
+    pub(crate) fn framing((lo, hi): (glam::DVec3, glam::DVec3)) -> Camera {
+        use glam::DVec3;
+        let (lo, hi) = if lo.cmple(hi).all() && lo.is_finite() && hi.is_finite() {
+            (lo, hi)
+        } else {
+            (DVec3::ZERO, DVec3::ZERO)
+        };
+        let centre = (lo + hi) / 2.0;
+        let radius = ((hi - lo).length() / 2.0).max(1e-3);
+        let fov = 45.0f64;
+        let slope = (fov.to_radians() / 2.0).tan() * FRAMING_FILL;
+        let back = DVec3::new(0.0, 0.5, 1.0).normalize();
+        let forward = -back;
+        let right = forward.cross(DVec3::Y).normalize();
+        let up = right.cross(forward);
+        // Corner c at view depth d + z (z along forward from the centre)
+        // is inside when |x|, |y| ≤ slope (d + z).
+        let mut dist = radius * 1.05;
+        for k in 0..8 {
+            let c = DVec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            ) - centre;
+            let (x, y, z) = (c.dot(right), c.dot(up), c.dot(forward));
+            dist = dist.max(x.abs().max(y.abs()) / slope - z);
+        }
+        let position = centre + back * dist;
+        let near = ((dist - radius) * 0.5)
+            .max(dist * 1e-3)
+            .max(crate::limits::MIN_NEAR as f64);
+        let far = ((dist + radius) * 2.0)
+            .min(crate::limits::MAX_FAR as f64)
+            .min(near * crate::limits::MAX_DEPTH_RATIO as f64);
+        Camera {
+            position: position.as_vec3(),
+            target: centre.as_vec3(),
+            up: Vec3::Y,
+            fov_y_deg: fov as f32,
+            near: near as f32,
+            far: far as f32,
+        }
+    }
+
     /// World-to-clip for Vulkan (y down in clip space, depth 0..1).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         let view = Mat4::look_at_rh(self.position, self.target, self.up);
@@ -223,6 +275,56 @@ pub struct Object {
     /// Keyframed motion; `transform` is the still pose without it (and
     /// the pose at time 0 with it).
     pub motion: Option<Motion>,
+}
+
+/// Times at which a moving object's box is sampled for a framing camera.
+const FRAMING_SAMPLES: u32 = 64;
+
+/// The world box of `objects` for a framing camera: every vertex at rest
+/// and, for a moving object, its mesh's box (eight corners) at
+/// [`FRAMING_SAMPLES`] times evenly over its motion (and at its end), so
+/// animated parts stay in view (sampled: motion between samples is not
+/// bounded).
+pub(crate) fn framing_bounds(objects: &[Object]) -> (glam::DVec3, glam::DVec3) {
+    use glam::DVec3;
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    let mut add = |p: DVec3| {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    };
+    for o in objects {
+        let at_rest = o.transform.as_dmat4();
+        let local: Vec<DVec3> = o
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from(v.position.map(f64::from)))
+            .collect();
+        local.iter().for_each(|p| add(at_rest.transform_point3(*p)));
+        let Some(m) = &o.motion else {
+            continue;
+        };
+        let Some((mlo, mhi)) = local.iter().fold(None, |b: Option<(DVec3, DVec3)>, p| {
+            Some(b.map_or((*p, *p), |(l, h)| (l.min(*p), h.max(*p))))
+        }) else {
+            continue;
+        };
+        let end = m.end().max(0.0);
+        for k in 0..=FRAMING_SAMPLES {
+            let t = end * k as f32 / FRAMING_SAMPLES as f32;
+            let w = m.transform_at(t).as_dmat4();
+            for c in 0..8 {
+                let p = DVec3::new(
+                    if c & 1 == 0 { mlo.x } else { mhi.x },
+                    if c & 2 == 0 { mlo.y } else { mhi.y },
+                    if c & 4 == 0 { mlo.z } else { mhi.z },
+                );
+                add(w.transform_point3(p));
+            }
+        }
+    }
+    (lo, hi)
 }
 
 impl Object {

@@ -476,9 +476,10 @@ fn ignored_features_are_notes() {
         s.materials[0].params.addressing,
         cobble_scene::Addressing::Clamp
     );
-    // The framing camera sees the slab.
+    // The framing camera looks at the slab (over its animation: see
+    // tests/load.rs, `a_framing_camera_follows_the_animation`).
     let c = &s.camera;
-    assert!((c.target - glam::Vec3::new(0.0, 0.1, 0.0)).length() < 0.2);
+    assert!((c.target - glam::Vec3::new(0.0, 0.1, 0.0)).length() < 0.5);
     assert!(c.position.z > 0.5 && c.near > 0.0 && c.far > c.near);
 }
 

@@ -130,3 +130,80 @@ fn equal_builtin_meshes_are_shared() {
     // The mirrored one is mirrored: its U runs the other way.
     assert_ne!(m[0].vertices[1].uv, m[2].vertices[1].uv);
 }
+
+/// Every vertex of every object at time `t`, projected by the scene's
+/// camera into a square view: the largest |x| and |y| in clip space over
+/// w (1 is the view's edge), and whether every vertex is in front.
+fn extent_in_view(scene: &cobble_scene::Scene, t: f32) -> (f32, bool) {
+    let vp = scene.camera.view_proj(1.0);
+    let mut most = 0.0f32;
+    let mut in_front = true;
+    for o in &scene.objects {
+        let m = o.transform_at(t);
+        for v in &o.mesh.vertices {
+            let c = vp * m * glam::Vec3::from(v.position).extend(1.0);
+            in_front &= c.w > 0.0 && c.z >= 0.0 && c.z <= c.w;
+            most = most.max((c.x / c.w).abs()).max((c.y / c.w).abs());
+        }
+    }
+    (most, in_front)
+}
+
+/// An OBJ file is a whole scene (`cobble render model.obj`): its mesh with
+/// its MTL material, or the built-in cobblestone without one, each with a
+/// note; a camera that frames it closely (every vertex inside 90% of a
+/// square view, at least one beyond half of it) and a default sun.
+#[test]
+fn an_obj_file_is_a_scene() {
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/meshes");
+    let vase = cobble_scene::load_scene(&meshes.join("vase.obj")).unwrap();
+    assert_eq!(vase.objects.len(), 1);
+    assert_eq!(vase.materials[vase.objects[0].material].name, "vase");
+    let quad = cobble_scene::load_scene(&meshes.join("mirrored_quad.obj")).unwrap();
+    assert!(
+        quad.notes
+            .iter()
+            .any(|n| n.contains("built-in cobblestone")),
+        "{:?}",
+        quad.notes
+    );
+    for s in [&vase, &quad] {
+        assert_eq!(s.lights.len(), 1);
+        assert!(s.notes.iter().any(|n| n.contains("one framing the mesh")));
+        let (most, in_front) = extent_in_view(s, 0.0);
+        assert!(in_front && most <= 0.9 + 1e-4 && most > 0.5, "{most}");
+    }
+    // A broken OBJ is an error naming it.
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obj-scene");
+    std::fs::create_dir_all(&d).unwrap();
+    let bad = d.join("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    let e = cobble_scene::load_scene(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.obj"), "{e}");
+}
+
+/// A glTF file without a camera is framed over its animation: the slab
+/// (its camera removed) stays inside the view at every time of its loop.
+#[test]
+fn a_framing_camera_follows_the_animation() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/gltf");
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("framing");
+    std::fs::create_dir_all(&d).unwrap();
+    for f in ["slab.bin", "slab_albedo.png", "slab_normal.png"] {
+        std::fs::copy(data.join(f), d.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(data.join("slab.gltf")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for node in doc["nodes"].as_array_mut().unwrap() {
+        node.as_object_mut().unwrap().remove("camera");
+    }
+    let path = d.join("slab.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = cobble_scene::load_scene(&path).unwrap();
+    assert!(s.objects.iter().any(|o| o.motion.is_some()));
+    for k in 0..=40 {
+        let t = k as f32 * 0.1;
+        let (most, in_front) = extent_in_view(&s, t);
+        assert!(in_front && most <= 0.9 + 1e-3, "t = {t}: {most}");
+    }
+}

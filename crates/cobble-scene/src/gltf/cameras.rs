@@ -14,43 +14,14 @@
 //! replaced (a note), and a
 //! camera whose node gives no usable orientation is ignored (a note).
 
-use glam::{DVec3, Mat4, Vec3};
+use glam::{Mat4, Vec3};
 
 use super::container::Doc;
 use super::lights::id;
 use crate::error::SceneError;
-use crate::limits::{MAX_DEPTH_RATIO, MAX_FAR, MIN_NEAR};
+use crate::limits::{MAX_DEPTH_RATIO, MAX_FAR};
 use crate::scene::Camera;
 use crate::validate;
-
-/// A camera looking at the bounds from the front (+z) and above, the
-/// whole box in view.
-pub(super) fn framing((lo, hi): (DVec3, DVec3)) -> Camera {
-    let (lo, hi) = if lo.cmple(hi).all() {
-        (lo, hi)
-    } else {
-        (DVec3::ZERO, DVec3::ZERO)
-    };
-    let centre = (lo + hi) / 2.0;
-    let radius = ((hi - lo).length() / 2.0).max(1e-3);
-    let fov = 45.0f64;
-    let dist = radius / (fov.to_radians() / 2.0).sin() * 1.1;
-    let position = centre + DVec3::new(0.0, 0.5, 1.0).normalize() * dist;
-    let near = ((dist - radius) * 0.5)
-        .max(dist * 1e-3)
-        .max(MIN_NEAR as f64);
-    let far = ((dist + radius) * 2.0)
-        .min(MAX_FAR as f64)
-        .min(near * MAX_DEPTH_RATIO as f64);
-    Camera {
-        position: position.as_vec3(),
-        target: centre.as_vec3(),
-        up: Vec3::Y,
-        fov_y_deg: fov as f32,
-        near: near as f32,
-        far: far as f32,
-    }
-}
 
 impl Doc<'_> {
     /// Camera `c` on node `item` with world matrix `world`, when it is a

@@ -37,7 +37,7 @@ mod nodes;
 use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use self::container::Doc;
 use crate::anim::Trs;
@@ -65,7 +65,7 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
                 "cameras",
                 "no perspective camera: one framing the scene is used",
             );
-            cameras::framing(l.bounds)
+            Camera::framing(crate::scene::framing_bounds(&l.objects))
         }
     };
     if let Err(m) = crate::validate::light_count(l.lights.len()) {
@@ -150,8 +150,6 @@ struct Loaded {
     materials: Vec<Material>,
     camera: Option<Camera>,
     lights: Vec<Light>,
-    /// World bounds of the objects at t = 0.
-    bounds: (DVec3, DVec3),
     notes: Vec<String>,
 }
 
@@ -174,7 +172,6 @@ fn load(path: &Path, tiling: f32, placement: Option<Trs>) -> Result<Loaded, Scen
         materials: doc.materials,
         camera: walked.camera,
         lights: walked.lights,
-        bounds: walked.bounds,
         notes: doc.notes,
     })
 }

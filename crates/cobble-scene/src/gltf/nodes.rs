@@ -233,8 +233,6 @@ pub(super) struct Walked {
     pub(super) objects: Vec<Object>,
     pub(super) camera: Option<Camera>,
     pub(super) lights: Vec<Light>,
-    /// World bounds of the objects at t = 0.
-    pub(super) bounds: (DVec3, DVec3),
     /// Vertices and indices of the objects so far.
     counted: (usize, usize),
 }
@@ -293,7 +291,6 @@ impl Doc<'_> {
             objects: Vec::new(),
             camera: None,
             lights: Vec::new(),
-            bounds: (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
             counted: (0, 0),
         };
         let mut stack: Vec<(usize, Vec<usize>)> =
@@ -402,7 +399,6 @@ impl Doc<'_> {
                         ),
                     ));
                 }
-                w.bounds = (w.bounds.0.min(q), w.bounds.1.max(q));
             }
             let material = self.material(material)?;
             let name = if count > 1 {
