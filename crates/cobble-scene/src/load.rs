@@ -1386,7 +1386,29 @@ fn gltf_objects(
             ))
         }
     };
-    let names: Vec<&str> = included.materials.iter().map(|m| m.name.as_str()).collect();
+    // A height map needs texture coordinates: not on a material that a
+    // primitive without them also draws.
+    for (_, base, item) in &included.untextured {
+        if tables.get(base).and_then(|d| d.height.as_ref()).is_some() {
+            return Err(ctx.field(
+                field(&format!("overrides.{base}.height")),
+                format!(
+                    "material `{base}` of {} is also drawn by {item}, which has no TEXCOORD_0: \
+                     a height map needs texture coordinates",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    // The materials a table may name: not the untextured variants.
+    let untextured: Vec<usize> = included.untextured.iter().map(|(k, ..)| *k).collect();
+    let names: Vec<&str> = included
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !untextured.contains(k))
+        .map(|(_, m)| m.name.as_str())
+        .collect();
     if let Some(name) = tables.keys().find(|k| !names.contains(&k.as_str())) {
         return Err(ctx.field(
             field(&format!("overrides.{name}")),
@@ -1404,8 +1426,11 @@ fn gltf_objects(
         .collect();
     notes.extend(crate::gltf::flat_note(&path, &flat));
     let first = materials.len();
-    for base in included.materials {
-        let material = match tables.get(&base.name) {
+    for (k, base) in included.materials.into_iter().enumerate() {
+        let table = (!untextured.contains(&k))
+            .then(|| tables.get(&base.name))
+            .flatten();
+        let material = match table {
             Some(def) => {
                 let name = base.name.clone();
                 let prefix = field(&format!("overrides.{name}"));

@@ -198,20 +198,6 @@ fn broken_meshes() {
         ],
     );
 
-    let (d, mut doc) = asset("uvs");
-    doc["meshes"][0]["primitives"][1]["attributes"]
-        .as_object_mut()
-        .unwrap()
-        .remove("TEXCOORD_0");
-    fails(
-        &d,
-        &doc,
-        &[
-            "meshes[0].primitives[1].attributes",
-            "mesh `Slab` has no TEXCOORD_0",
-        ],
-    );
-
     let (d, mut doc) = asset("triangles");
     doc["accessors"][4]["count"] = json!(5);
     fails(
@@ -515,4 +501,61 @@ fn error_kinds() {
     assert_eq!(e.kind(), ErrorKind::Unsupported);
     let e = parse_scene(&d.join("s.toml"), "[camera]\n").unwrap_err();
     assert_eq!(e.kind(), ErrorKind::Input);
+}
+
+/// A primitive without TEXCOORD_0 loads (real files often have none) and
+/// is drawn with its material's factors only: a variant of the material
+/// without textures, said in a note, the other primitives keeping their
+/// maps; a scene file's height override on that material is an error
+/// naming the primitive, since a height map needs texture coordinates.
+#[test]
+fn primitives_without_uvs_draw_untextured() {
+    let (d, mut doc) = asset("uvs");
+    doc["meshes"][0]["primitives"][1]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("TEXCOORD_0");
+    let path = d.join("nouv.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("meshes[0].primitives[1].attributes")
+            && notes.contains("mesh `Slab` has no TEXCOORD_0"),
+        "{notes}"
+    );
+    let rim = s.objects.iter().find(|o| o.name.ends_with("/1")).unwrap();
+    let top = s.objects.iter().find(|o| !o.name.ends_with("/1")).unwrap();
+    let (m_rim, m_top) = (&s.materials[rim.material], &s.materials[top.material]);
+    assert!(m_rim.name.ends_with("(untextured)"), "{}", m_rim.name);
+    assert!(m_rim.normal.is_none() && m_rim.sources.albedo.is_none());
+    assert!(rim.mesh.vertices.iter().all(|v| v.uv == [0.0, 0.0]));
+    assert!(
+        m_top.normal.is_some(),
+        "the textured primitive keeps its maps"
+    );
+    // A height override on the material: an error naming the primitive.
+    let base = m_rim.name.trim_end_matches(" (untextured)").to_string();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [[objects]]\ngltf = \"nouv.gltf\"\n\
+             [objects.overrides.{base}]\nheight = \"builtin:cobblestone\"\n"
+        ),
+    )
+    .unwrap();
+    let e = match load_scene(&scene) {
+        Ok(_) => panic!("a height override on `{base}` loaded"),
+        Err(e) => e.to_string(),
+    };
+    for want in [
+        format!("overrides.{base}.height"),
+        "meshes[0].primitives[1]".to_string(),
+        "no TEXCOORD_0".to_string(),
+        "s.toml".to_string(),
+    ] {
+        assert!(e.contains(&want), "`{want}` not in: {e}");
+    }
 }

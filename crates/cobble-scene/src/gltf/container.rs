@@ -43,7 +43,12 @@ pub(super) struct Doc<'a> {
     pub(super) primitives: HashMap<(usize, usize), Option<Primitive>>,
     pub(super) images: HashMap<usize, (Rgba8Image, String)>,
     /// glTF material (None: the default) → index into `materials`.
-    pub(super) material_index: HashMap<Option<usize>, usize>,
+    /// Built materials by (glTF material, textured).
+    pub(super) material_index: HashMap<(Option<usize>, bool), usize>,
+    /// Materials built without textures for primitives without
+    /// TEXCOORD_0: (index among the built, the glTF material's name, the
+    /// first primitive's item).
+    pub(super) untextured: Vec<(usize, String, String)>,
     pub(super) materials: Vec<Material>,
 }
 
@@ -125,6 +130,7 @@ impl<'a> Doc<'a> {
             primitives: HashMap::new(),
             images: HashMap::new(),
             material_index: HashMap::new(),
+            untextured: Vec::new(),
             materials: Vec::new(),
         })
     }

@@ -21,19 +21,35 @@ use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialP
 
 impl Doc<'_> {
     /// The cobble material for glTF material `index` (None: the default),
-    /// built once.
-    pub(super) fn material(&mut self, index: Option<usize>) -> Result<usize, SceneError> {
-        if let Some(&k) = self.material_index.get(&index) {
+    /// built once; for a primitive without texture coordinates
+    /// (`textured` false, `item` naming it) a variant without textures
+    /// (the base colour factor alone, no normal map), called `NAME
+    /// (untextured)`, also built once.
+    pub(super) fn material(
+        &mut self,
+        index: Option<usize>,
+        textured: bool,
+        item: &str,
+    ) -> Result<usize, SceneError> {
+        if let Some(&k) = self.material_index.get(&(index, textured)) {
             return Ok(k);
         }
-        let m = self.build_material(index)?;
+        let mut m = self.build_material(index, textured)?;
+        let k = self.materials.len();
+        if !textured {
+            self.untextured.push((k, m.name.clone(), item.to_string()));
+            m.name = format!("{} (untextured)", m.name);
+        }
         self.materials.push(m);
-        let k = self.materials.len() - 1;
-        self.material_index.insert(index, k);
+        self.material_index.insert((index, textured), k);
         Ok(k)
     }
 
-    pub(super) fn build_material(&mut self, index: Option<usize>) -> Result<Material, SceneError> {
+    pub(super) fn build_material(
+        &mut self,
+        index: Option<usize>,
+        textured: bool,
+    ) -> Result<Material, SceneError> {
         let flat = MaterialParams {
             depth_scale: 0.0,
             ..MaterialParams::default()
@@ -67,7 +83,7 @@ impl Doc<'_> {
         let mut sources = ImageSources::default();
         let mut params = flat;
         let albedo = match &pbr.base_color_texture {
-            Some(info) => {
+            Some(info) if textured => {
                 let field = format!("{item}.pbrMetallicRoughness.baseColorTexture");
                 let (img, file, clamp) =
                     self.texture(&field, info.index.value(), info.tex_coord)?;
@@ -77,7 +93,7 @@ impl Doc<'_> {
                 sources.albedo = Some(ImageSource { field, file });
                 Some(tint(img, factor))
             }
-            None if factor != [1.0; 4] => Some(tint(
+            _ if factor != [1.0; 4] => Some(tint(
                 Rgba8Image {
                     width: 1,
                     height: 1,
@@ -85,10 +101,10 @@ impl Doc<'_> {
                 },
                 factor,
             )),
-            None => None,
+            _ => None,
         };
         let normal = match &m.normal_texture {
-            Some(info) => {
+            Some(info) if textured => {
                 let field = format!("{item}.normalTexture");
                 if info.scale != 1.0 {
                     self.note(&field, format!("scale {} ignored (1 is used)", info.scale));
@@ -101,7 +117,7 @@ impl Doc<'_> {
                 sources.normal = Some(ImageSource { field, file });
                 Some(img)
             }
-            None => None,
+            _ => None,
         };
         self.note_ignored(&item, &m);
         Ok(Material {

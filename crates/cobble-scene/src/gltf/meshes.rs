@@ -20,13 +20,18 @@ use crate::mesh::{unit_normal, Mesh, Vertex};
 /// A primitive's vertex attributes as read, each as long as `positions`.
 struct Attributes {
     positions: Vec<[f32; 3]>,
+    /// TEXCOORD_0, or zeros where the primitive has none (`textured`).
     uvs: Vec<[f32; 2]>,
+    /// Whether the primitive has TEXCOORD_0.
+    textured: bool,
     normals: Option<Vec<[f32; 3]>>,
     tangents: Option<Vec<[f32; 4]>>,
 }
 
-/// A primitive's mesh and its glTF material (None: the default).
-pub(super) type Primitive = (std::sync::Arc<Mesh>, Option<usize>);
+/// A primitive's mesh, its glTF material (None: the default) and whether
+/// it has texture coordinates (without, its material is drawn without
+/// textures: docs/gltf.md).
+pub(super) type Primitive = (std::sync::Arc<Mesh>, Option<usize>, bool);
 
 impl Doc<'_> {
     /// Mesh `m`'s primitive `p` (cached): `None` when it is skipped.
@@ -79,8 +84,13 @@ impl Doc<'_> {
         if prim.attributes.contains_key(&Checked::Valid(colors)) {
             self.note(&item, "COLOR_0 ignored");
         }
+        let textured = attrs.textured;
         let out = self.assemble(&item, attrs, indices);
-        Ok(Some((out.into(), prim.material.map(|i| i.value()))))
+        Ok(Some((
+            out.into(),
+            prim.material.map(|i| i.value()),
+            textured,
+        )))
     }
 
     /// The primitive's POSITION, TEXCOORD_0, NORMAL and TANGENT (`None`:
@@ -97,15 +107,6 @@ impl Doc<'_> {
         let Some(pos) = attr(Semantic::Positions) else {
             self.note(item, "skipped: no POSITION");
             return Ok(None);
-        };
-        let Some(uv) = attr(Semantic::TexCoords(0)) else {
-            return Err(self.unsupported(
-                format!("{item}.attributes"),
-                format!(
-                    "mesh `{name}` has no TEXCOORD_0: a parallax material needs texture \
-                     coordinates for its tangent frame"
-                ),
-            ));
         };
         let positions: Vec<[f32; 3]> =
             self.vectors(&attr_item("POSITION"), pos, Components::Float)?;
@@ -126,9 +127,15 @@ impl Doc<'_> {
                 ))
             }
         };
-        let uvs: Vec<[f32; 2]> =
-            self.vectors(&attr_item("TEXCOORD_0"), uv, Components::Unsigned)?;
-        same("TEXCOORD_0", uvs.len())?;
+        let uv = attr(Semantic::TexCoords(0));
+        let uvs: Vec<[f32; 2]> = match uv {
+            Some(uv) => {
+                let v = self.vectors(&attr_item("TEXCOORD_0"), uv, Components::Unsigned)?;
+                same("TEXCOORD_0", v.len())?;
+                v
+            }
+            None => vec![[0.0; 2]; n],
+        };
         let normals = match attr(Semantic::Normals) {
             Some(a) => {
                 let v: Vec<[f32; 3]> = self.vectors(&attr_item("NORMAL"), a, Components::Float)?;
@@ -152,9 +159,19 @@ impl Doc<'_> {
             }
             (None, _) => None,
         };
+        if uv.is_none() {
+            self.note(
+                &format!("{item}.attributes"),
+                format!(
+                    "mesh `{name}` has no TEXCOORD_0: drawn with its material's factors \
+                     only (no texture, no relief)"
+                ),
+            );
+        }
         Ok(Some(Attributes {
             positions,
             uvs,
+            textured: uv.is_some(),
             normals,
             tangents,
         }))

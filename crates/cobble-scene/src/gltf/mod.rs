@@ -83,7 +83,11 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             1.0,
         ));
     }
-    let names: Vec<&str> = l.materials.iter().map(|m| m.name.as_str()).collect();
+    let untextured: Vec<usize> = l.untextured.iter().map(|(k, ..)| *k).collect();
+    let names: Vec<&str> = (l.materials.iter().enumerate())
+        .filter(|(k, _)| !untextured.contains(k))
+        .map(|(_, m)| m.name.as_str())
+        .collect();
     if let Some(n) = flat_note(path, &names) {
         l.notes.push(n);
     }
@@ -121,6 +125,10 @@ pub(crate) struct Included {
     /// when unnamed, `default` for primitives without one), with a flat
     /// height and depth scale 0.
     pub materials: Vec<Material>,
+    /// The materials built without textures for primitives without
+    /// TEXCOORD_0: (index in `materials`, the glTF material's name, the
+    /// first such primitive's item).
+    pub untextured: Vec<(usize, String, String)>,
     pub notes: Vec<String>,
 }
 
@@ -139,6 +147,7 @@ pub(crate) fn include(path: &Path, tiling: f32, placement: Trs) -> Result<Includ
     Ok(Included {
         objects: l.objects,
         materials: l.materials,
+        untextured: l.untextured,
         notes: l.notes,
     })
 }
@@ -150,6 +159,7 @@ struct Loaded {
     materials: Vec<Material>,
     camera: Option<Camera>,
     lights: Vec<Light>,
+    untextured: Vec<(usize, String, String)>,
     notes: Vec<String>,
 }
 
@@ -172,6 +182,7 @@ fn load(path: &Path, tiling: f32, placement: Option<Trs>) -> Result<Loaded, Scen
         materials: doc.materials,
         camera: walked.camera,
         lights: walked.lights,
+        untextured: doc.untextured,
         notes: doc.notes,
     })
 }

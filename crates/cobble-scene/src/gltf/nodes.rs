@@ -371,7 +371,7 @@ impl Doc<'_> {
             return Err(self.err(format!("{item}.mesh"), format!("mesh {m} does not exist")));
         };
         for p in 0..count {
-            let Some((mesh, material)) = self.primitive(m, p)? else {
+            let Some((mesh, material, textured)) = self.primitive(m, p)? else {
                 continue;
             };
             w.counted.0 += mesh.vertices.len();
@@ -400,7 +400,8 @@ impl Doc<'_> {
                     ));
                 }
             }
-            let material = self.material(material)?;
+            let material =
+                self.material(material, textured, &format!("meshes[{m}].primitives[{p}]"))?;
             let name = if count > 1 {
                 format!("{node_name}/{p}")
             } else {
