@@ -1193,7 +1193,8 @@ fn build_material(
     if flat {
         m.depth_scale = Some(source.scene_depth_scale().unwrap_or(0.0));
     }
-    let params = material_params(ctx, source, &m)?;
+    // A glTF base's sampler wrapping holds unless `source` sets one.
+    let params = material_params(ctx, source, &m, base.params.addressing)?;
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
@@ -1253,13 +1254,18 @@ fn missing_height(ctx: &Ctx, source: &Source) -> SceneError {
 }
 
 /// The parameters `m` sets (from `source`), cobble's defaults for the
-/// others; integers and names checked, the ranges checked by the caller.
+/// others (`addressing` for the addressing: a glTF material's wrapping);
+/// integers and names checked, the ranges checked by the caller.
 fn material_params(
     ctx: &Ctx,
     source: &Source,
     m: &MaterialDef,
+    addressing: Addressing,
 ) -> Result<MaterialParams, SceneError> {
-    let d = MaterialParams::default();
+    let d = MaterialParams {
+        addressing,
+        ..MaterialParams::default()
+    };
     let count = |k: &str, v: Option<i64>, dv: u32| -> Result<u32, SceneError> {
         match v {
             None => Ok(dv),

@@ -559,3 +559,51 @@ fn primitives_without_uvs_draw_untextured() {
         assert!(e.contains(&want), "`{want}` not in: {e}");
     }
 }
+
+/// A sampler's wrapping holds through a scene file's override table (the
+/// override sets a height, not the addressing), and mixed wrap modes are
+/// said as what is used.
+#[test]
+fn wrapping_survives_overrides() {
+    let (d, mut doc) = asset("wrap");
+    doc["samplers"][0]["wrapS"] = json!(33648); // MIRRORED_REPEAT
+    doc["samplers"][0]["wrapT"] = json!(33071); // CLAMP_TO_EDGE
+    std::fs::write(d.join("wrap.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("wrap.gltf")).unwrap();
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("MIRRORED_REPEAT not supported: CLAMP_TO_EDGE is used on both axes"),
+        "{notes}"
+    );
+    let clamped: Vec<&str> = s
+        .materials
+        .iter()
+        .filter(|m| m.params.addressing == cobble_scene::Addressing::Clamp)
+        .map(|m| m.name.as_str())
+        .collect();
+    assert!(!clamped.is_empty(), "a clamped material");
+    let scene = d.join("s.toml");
+    let mut text = String::from(
+        "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[objects]]\ngltf = \"wrap.gltf\"\n",
+    );
+    for name in &clamped {
+        text.push_str(&format!(
+            "[objects.overrides.{name}]\nheight = \"builtin:cobblestone\"\n"
+        ));
+    }
+    std::fs::write(&scene, text).unwrap();
+    let with = load_scene(&scene).unwrap();
+    for name in &clamped {
+        let m = with.materials.iter().find(|m| m.name == *name).unwrap();
+        assert_eq!(
+            m.params.addressing,
+            cobble_scene::Addressing::Clamp,
+            "`{name}` keeps the sampler's clamp under an override"
+        );
+        assert!(
+            m.params.depth_scale > 0.0,
+            "the override's height has relief"
+        );
+    }
+}

@@ -185,9 +185,24 @@ impl Doc<'_> {
             }
         }
         if mirrored {
+            let used = if clamp { "CLAMP_TO_EDGE" } else { "REPEAT" };
             self.note(
                 &format!("textures[{t}].sampler"),
-                "MIRRORED_REPEAT not supported: REPEAT is used",
+                format!(
+                    "MIRRORED_REPEAT not supported: {used} is used on both axes (one \
+                     addressing mode per material)"
+                ),
+            );
+        } else if clamp
+            && tex.sampler.is_some_and(|s| {
+                let s = &self.root.samplers[s.value()];
+                s.wrap_s != s.wrap_t
+            })
+        {
+            self.note(
+                &format!("textures[{t}].sampler"),
+                "wrapS and wrapT differ: CLAMP_TO_EDGE is used on both axes (one addressing \
+                 mode per material)",
             );
         }
         let (img, file) = self.image(source)?;
