@@ -8,7 +8,8 @@
 //!    target formats).
 //! 2. [`Recorder::record`] plans the frame (`plan::plan_frame`:
 //!    lights, tiles, uniforms, LOD classes; no Vulkan call) into the
-//!    slot's reused plan, writes the slot's uniform buffers from it and
+//!    slot's reused plan, writes the slot's buffers from it (the objects'
+//!    storage buffer, the instance list, the lights) and
 //!    records its passes into a caller's command buffer and attachments —
 //!    an offscreen image, a swapchain image or an engine's own
 //!    attachments all go through it. It creates nothing, submits nothing
@@ -129,7 +130,7 @@ pub enum Contents {
 /// frame's time, [`View::time`]) and shading.
 pub struct FrameInput<'a> {
     /// Frame-in-flight slot, `0..FRAMES_IN_FLIGHT`. `record` writes the
-    /// slot's uniform buffers from the host and resets its timestamp
+    /// slot's buffers from the host and resets its timestamp
     /// pools, so the submission that last used slot k must have completed
     /// before slot k is recorded again (an engine with N frames in flight
     /// uses slot `frame % FRAMES_IN_FLIGHT` and waits, as it does for its
