@@ -48,9 +48,6 @@ impl PassConstants {
     }
 }
 
-/// Bytes of [`PassConstants`].
-pub const PASS_CONSTANT_BYTES: u32 = std::mem::size_of::<PassConstants>() as u32;
-
 /// Vertex attributes of [`Vertex`] at binding 0.
 pub const VERTEX_ATTRIBUTES: [VertexAttribute; 4] = [
     VertexAttribute {

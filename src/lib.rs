@@ -1,11 +1,48 @@
-//! `cobble`: the material system and renderer of Practical Dynamic Parallax
-//! Occlusion Mapping on raw Vulkan.
+//! `cobble`: Practical Dynamic Parallax Occlusion Mapping on raw Vulkan,
+//! as an offscreen renderer or inside an engine's own frame.
 //!
-//! It owns the GLSL (compiled by `build.rs`, its interface generated from
-//! one table: [`interface`]), pipelines and descriptor layouts, material parameters, texture preparation on the GPU (mip
-//! chains, normals from height) and the frame renderer. It never parses
-//! files (that is `cobble-scene`) and never calls `ash::Device` directly
-//! (that is `cobble-vk`).
+//! A scene (`cobble::scene`, from a file or built in code) is prepared
+//! once on a device — meshes, textures, pipelines, per-frame state — and
+//! each frame is planned on the CPU and recorded into a command buffer.
+//! cobble owns its GLSL, pipelines, textures and frame plan; it never
+//! parses files (that is [`scene`]) and never calls `ash::Device` directly
+//! (that is [`vk`]).
+//!
+//! # Offscreen
+//!
+//! ```no_run
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use cobble::{RenderOptions, Renderer, View};
+//! let device = cobble::vk::Device::new(&cobble::vk::InstanceDesc::from_env())?;
+//! let scene = cobble::scene::load_scene(std::path::Path::new("data/scenes/sidewalk.toml"))?;
+//! let opts = RenderOptions { width: 512, height: 512, ..Default::default() };
+//! let mut renderer = Renderer::new(device)?;
+//! let mut prepared = renderer.prepare(&scene, &opts)?;
+//! let frame = renderer.render(&mut prepared, &View::of(&scene), &opts)?;
+//! assert_eq!(frame.rgba8.len(), 512 * 512 * 4);
+//! # Ok(()) }
+//! ```
+//!
+//! # In an engine's frame
+//!
+//! A [`Recorder`] records into the engine's command buffer and
+//! attachments ([`Targets`], borrowed with `cobble::vk::Image::borrowed`):
+//! [`Recorder::prepare_async`] uploads a scene and creates the pipelines
+//! for the attachments' formats ([`TargetFormats`]); each frame,
+//! [`Recorder::record`] (or [`Recorder::record_with`] and
+//! [`Contents::Load`] to draw over what the engine drew) takes a
+//! [`FrameInput`] — the frame slot (`0..`[`FRAMES_IN_FLIGHT`]), the
+//! [`View`] and the [`Shading`] — and records the shadow maps and the
+//! scene pass; the engine submits. The recording contract (states before
+//! and after, synchronisation, what is cleared) is on [`Targets`] and
+//! [`Recorder::record_with`]; docs/engine-integration.md walks through it.
+//!
+//! # What a frame reports
+//!
+//! [`PreparedScene::last_frame_stats`] ([`FrameStats`]: chunks, draws,
+//! coarser mesh levels, culled casters), GPU times per pass
+//! ([`PreparedScene::gpu_ms`], [`PreparedScene::shadow_ms`]) and memory
+//! ([`PreparedScene::material_memory`]).
 
 #![warn(missing_docs)]
 
@@ -18,29 +55,43 @@
 //   offscreen (on top, optional): offscreen
 mod batch;
 mod chunks;
-pub mod dynamic;
-pub mod error;
-pub mod gpu;
-pub mod interface;
-pub mod lights;
-pub mod offscreen;
-pub mod options;
-pub mod pipelines;
+mod dynamic;
+mod error;
+mod gpu;
+mod interface;
+mod lights;
+mod offscreen;
+mod options;
+mod pipelines;
 mod plan;
-pub mod prepared;
-pub mod renderer;
-pub mod shaders;
-pub mod shadows;
-pub mod texture;
+mod prepared;
+mod renderer;
+mod shaders;
+mod shadows;
+mod texture;
 
 pub use cobble_scene as scene;
 pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;
 pub use cobble_vk::ErrorKind;
 pub use error::RenderError;
+pub use error::Result;
+pub use interface::{AOV_FORMAT, AOV_TARGETS};
+pub use lights::{LightLayout, MAX_MAP_LIGHTS};
 pub use offscreen::{Frame, Renderer};
+pub use offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
+pub use options::SampleRule;
 pub use options::{Method, Quality, RenderOptions, Shading, DEBUG_VIEWS};
 pub use pipelines::TargetFormats;
 pub use plan::{FrameStats, View};
 pub use prepared::{MaterialMemory, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
-pub use renderer::{Contents, FrameInput, Recorder, Targets};
+pub use renderer::{Contents, FrameInput, Recorder, Targets, SKY};
+pub use texture::{maxmip_levels, MAXMIP_FORMAT};
+
+/// Hooks for cobble's own tests (the `testing` feature): switches that
+/// prove a frame's optimisations change nothing, and internals the tests
+/// check against independent models. Not part of the embedding API.
+#[cfg(feature = "testing")]
+pub mod testing {
+    pub use crate::options::TestSwitches;
+}

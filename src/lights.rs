@@ -42,7 +42,7 @@ pub struct LightLayout {
 
 impl LightLayout {
     /// The layout of `lights`: shadow maps for the first
-    /// [`MAX_MAP_LIGHTS`] directional or spot lights that cast shadows
+    /// [`MAX_MAP_LIGHTS`](crate::MAX_MAP_LIGHTS) directional or spot lights that cast shadows
     /// when `maps` is on.
     pub fn of(lights: &[Light], maps: bool) -> Result<LightLayout> {
         if lights.len() > MAX_LIGHTS {

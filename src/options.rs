@@ -286,7 +286,8 @@ pub struct RenderOptions {
     /// off, lights keep their self-shadow rays only. Read by
     /// [`crate::Renderer::prepare`]. Default on.
     pub shadow_maps: bool,
-    /// Test-only switches ([`TestSwitches`]), passed on to [`Shading`].
+    /// Test-only switches (`cobble::testing::TestSwitches` with the
+    /// `testing` feature), passed on to [`Shading`].
     #[doc(hidden)]
     pub test: TestSwitches,
 }

@@ -165,11 +165,6 @@ impl PipelineCache {
         self.pipelines.len()
     }
 
-    /// Whether no pipeline was created yet.
-    pub fn is_empty(&self) -> bool {
-        self.pipelines.is_empty()
-    }
-
     /// Creates the pipeline of `key` unless it exists.
     pub fn ensure(&mut self, device: &Device, key: PipelineKey) -> Result<()> {
         if self.pipelines.contains_key(&key) {

@@ -2,7 +2,14 @@
 //! module was reflected to use: set-0 bindings, block offsets and
 //! specialization constants.
 
-include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+// The reflection data (`MODULES`, each module's bindings) is read by the
+// interface tests (`src/interface/mod.rs`), the SPIR-V by the pipelines.
+#[allow(dead_code)]
+mod generated {
+    use super::{Module, Variant};
+    include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+}
+pub use generated::*;
 
 /// One compiled variant of `glsl/material.frag`.
 pub struct Variant {
@@ -19,12 +26,15 @@ pub struct Variant {
     /// The SPIR-V module as little-endian bytes (see [`words`]).
     pub spirv: &'static [u8],
     /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
-    /// 1 storage image, 2 uniform buffer, 3 storage buffer.
+    /// 1 storage image, 2 uniform buffer, 3 storage buffer (the interface
+    /// tests read them).
+    #[allow(dead_code)]
     pub bindings: &'static [(u32, u8)],
 }
 
 /// One compiled SPIR-V module, reflected (checked against the interface
 /// table by `crate::interface`'s tests).
+#[allow(dead_code)]
 pub struct Module {
     /// The `glsl/` stage file.
     pub file: &'static str,

@@ -458,19 +458,6 @@ fn texture_error(material: &Material, slot: Slot, error: cobble_vk::VkError) -> 
     }
 }
 
-/// Uploads and prepares one material's textures in one submission,
-/// reusing the images of `cache` whose source is the same, and waits for
-/// it.
-pub fn prepare(
-    device: &Device,
-    normals: &Pipeline,
-    maxmip: &Pipeline,
-    material: &Material,
-    cache: &mut TextureCache,
-) -> Result<MaterialTextures> {
-    prepare_upload(device, normals, maxmip, material, cache, true).map(|(t, _)| t)
-}
-
 /// The cache keys of `material`'s height (whose bytes are
 /// `height_bytes`), normal (given, or derived from the height with the
 /// parameters the derivation reads) and albedo.

@@ -6,9 +6,9 @@
 
 mod common;
 
-use cobble::renderer::View;
 use cobble::scene::anim::{Interpolation, Looping, Motion, NodeMotion, Track, Trs};
 use cobble::scene::{Mesh, Object, Scene, Shape};
+use cobble::View;
 use cobble::{Method, RenderOptions, Renderer};
 use glam::{Mat4, Quat, Vec3};
 

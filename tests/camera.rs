@@ -30,9 +30,9 @@ mod rays;
 
 use std::path::Path;
 
-use cobble::renderer::View;
 use cobble::scene::mesh::{Mesh, Shape};
 use cobble::scene::{Object, Scene};
+use cobble::View;
 use cobble::{Aov, RenderOptions, Renderer};
 use glam::{DVec2, Mat4, Quat, Vec3};
 use rays::{Cam, Hit, Tri};

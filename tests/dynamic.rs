@@ -9,10 +9,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use cobble::renderer::View;
 use cobble::scene::{parse_scene, Scene};
 use cobble::vk::transfer::read_image;
 use cobble::vk::Device;
+use cobble::View;
 use cobble::{Method, PreparedScene, RenderOptions, Renderer};
 
 const SIZE: u32 = 128;

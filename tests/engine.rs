@@ -10,9 +10,9 @@ mod common;
 #[allow(dead_code)]
 mod example;
 
-use cobble::renderer::{Contents, FrameInput, Targets, View};
 use cobble::scene::Scene;
 use cobble::vk::{vk, CommandBuffer, Image, ImageDesc};
+use cobble::{Contents, FrameInput, Targets, View};
 use cobble::{RenderError, RenderOptions, Renderer};
 use example::host::Host;
 use example::{frame, Cobble, SIZE};
@@ -214,12 +214,12 @@ fn loading_an_undeclared_attachment_is_an_error() {
     };
     let color = image(
         "colour",
-        cobble::offscreen::COLOR_FORMAT,
+        cobble::COLOR_FORMAT,
         vk::ImageUsageFlags::COLOR_ATTACHMENT,
     );
     let depth = image(
         "depth",
-        cobble::offscreen::DEPTH_FORMAT,
+        cobble::DEPTH_FORMAT,
         vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
     );
     let targets = Targets {

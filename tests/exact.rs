@@ -16,10 +16,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use cobble::renderer::View;
 use cobble::scene::{load_scene, parse_scene, Scene};
 use cobble::vk::transfer::read_image;
 use cobble::vk::{Access, CommandBuffer};
+use cobble::View;
 use cobble::{Method, RenderOptions, Renderer};
 use cobble_truth::metrics::{self, PixelSample};
 

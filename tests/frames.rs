@@ -57,11 +57,11 @@ fn heap_allocations<T>(f: impl FnOnce() -> T) -> (T, u64) {
     (out, ALLOCATIONS.with(|n| n.get()))
 }
 
-use cobble::offscreen::DEPTH_FORMAT;
-use cobble::renderer::{FrameInput, Targets, View};
 use cobble::scene::Scene;
 use cobble::vk::transfer::read_image;
 use cobble::vk::{vk, Access, CommandBuffer, Device, Image, ImageDesc};
+use cobble::DEPTH_FORMAT;
+use cobble::{FrameInput, Targets, View};
 use cobble::{RenderError, RenderOptions, Renderer};
 
 const SIZE: u32 = 128;
@@ -158,8 +158,8 @@ fn steady_record_allocates_nothing_on_the_heap() {
         let mut p = r.prepare(&scene, &opts).unwrap();
         let color = attachment(&d, "colour", vk::Format::R8G8B8A8_SRGB);
         let depth = attachment(&d, "depth", DEPTH_FORMAT);
-        let aovs: Vec<Image> = (0..cobble::interface::AOV_TARGETS)
-            .map(|i| attachment(&d, &format!("aov {i}"), cobble::interface::AOV_FORMAT))
+        let aovs: Vec<Image> = (0..cobble::AOV_TARGETS)
+            .map(|i| attachment(&d, &format!("aov {i}"), cobble::AOV_FORMAT))
             .collect();
         let aov_refs: Vec<&Image> = aovs.iter().collect();
         let targets = Targets {

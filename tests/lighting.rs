@@ -460,7 +460,7 @@ fn shadow_is_received_at_the_displaced_point() {
     // docs/lighting.md quotes this bound.
     assert!(far <= 2, "{far} of {compared} far disagreements");
     let flat = RenderOptions {
-        test: cobble::options::TestSwitches {
+        test: cobble::testing::TestSwitches {
             flat_shadow_receiver: true,
             ..Default::default()
         },

@@ -9,9 +9,9 @@ mod common;
 
 use std::path::Path;
 
-use cobble::renderer::View;
 use cobble::scene::Scene;
 use cobble::vk::transfer::read_image;
+use cobble::View;
 use cobble::{Frame, Method, PreparedScene, RenderOptions, Renderer};
 use glam::Vec3;
 
@@ -212,7 +212,7 @@ fn atlas(
     caster_lod: bool,
 ) -> (Vec<u8>, cobble::FrameStats) {
     let o = RenderOptions {
-        test: cobble::options::TestSwitches {
+        test: cobble::testing::TestSwitches {
             caster_lod,
             ..Default::default()
         },
@@ -401,7 +401,7 @@ fn culling_keeps_frame_and_atlas() {
                 view.camera.target + (view.camera.position - view.camera.target) * dist;
             let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
                 let o = RenderOptions {
-                    test: cobble::options::TestSwitches {
+                    test: cobble::testing::TestSwitches {
                         cull,
                         ..Default::default()
                     },
@@ -474,7 +474,7 @@ fn mesh_levels_move_silhouettes_under_a_pixel() {
     let view = View::of(&scene);
     let render = |r: &mut Renderer, p: &mut PreparedScene, mesh_lod: bool| {
         let o = RenderOptions {
-            test: cobble::options::TestSwitches {
+            test: cobble::testing::TestSwitches {
                 mesh_lod,
                 ..Default::default()
             },

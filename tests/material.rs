@@ -6,8 +6,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use cobble::renderer::View;
 use cobble::scene::{load_scene, parse_scene, Scene};
+use cobble::View;
 use cobble::{Frame, Method, RenderOptions, Renderer};
 
 fn data(p: &str) -> PathBuf {

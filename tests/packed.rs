@@ -9,9 +9,9 @@ mod common;
 
 use std::path::Path;
 
-use cobble::renderer::View;
 use cobble::scene::load::load_scene;
 use cobble::scene::Scene;
+use cobble::View;
 use cobble::{Frame, Method, RenderOptions, Renderer};
 use cobble_truth::metrics::{evaluate, samples};
 use cobble_truth::HeightField;

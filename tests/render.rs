@@ -2,8 +2,8 @@
 
 mod common;
 
-use cobble::renderer::View;
 use cobble::scene::Scene;
+use cobble::View;
 use cobble::{Method, Quality, RenderOptions, Renderer};
 
 fn render(scene: &Scene, opts: &RenderOptions) -> (cobble::Frame, cobble::vk::Device) {

@@ -6,8 +6,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use cobble::renderer::View;
 use cobble::scene::load_scene;
+use cobble::View;
 use cobble::{Method, RenderOptions, Renderer};
 
 fn hardcases() -> Vec<PathBuf> {

@@ -21,8 +21,9 @@
 
 use cobble_vk::{vk, Binding, BindingKind};
 
-/// The interface table (plain data, also read by `build.rs`).
-#[allow(missing_docs)]
+/// The interface table (plain data, also read by `build.rs`; parts of it
+/// only the generators and the tests below read).
+#[allow(missing_docs, dead_code)]
 pub mod table {
     include!("table.rs");
 }
@@ -119,6 +120,7 @@ pub fn spec_data(values: &[(u32, u32)]) -> Result<Vec<(u32, u32)>, String> {
 
 /// The AOV channels in the order the shader writes them (each output's
 /// components, unused ones skipped).
+#[cfg(test)]
 pub fn aov_channels() -> Vec<&'static str> {
     table::OUTPUTS
         .iter()
@@ -129,6 +131,7 @@ pub fn aov_channels() -> Vec<&'static str> {
 
 /// The Markdown tables generated from the interface (bindings, constants,
 /// limits, variants), as docs/architecture.md quotes them.
+#[cfg(test)]
 pub const MARKDOWN: &str = include_str!(concat!(env!("OUT_DIR"), "/interface.md"));
 
 #[cfg(test)]

@@ -155,12 +155,7 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
     v.push(TexelImage {
         label: "max pyramid",
         format: "R32F",
-        bytes: bytes(
-            cobble::texture::MAXMIP_FORMAT,
-            w,
-            h,
-            cobble::texture::maxmip_levels(w, h),
-        ),
+        bytes: bytes(cobble::MAXMIP_FORMAT, w, h, cobble::maxmip_levels(w, h)),
         size: (w, h),
     });
     (w as u64 * h as u64, v)

@@ -9,9 +9,9 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use cobble::renderer::View;
 use cobble::scene::Scene;
 use cobble::vk::{Device, InstanceDesc};
+use cobble::View;
 use cobble::{PreparedScene, RenderOptions, Renderer};
 
 use crate::args::{MethodArg, QualityArg};

@@ -13,8 +13,8 @@ use anyhow::Context;
 
 use super::sweep::median;
 use crate::output::Staged;
-use cobble::renderer::View;
 use cobble::scene::{Light, Scene};
+use cobble::View;
 use cobble::{Method, RenderOptions, Renderer};
 use glam::Vec3;
 

@@ -24,7 +24,7 @@ use anyhow::{bail, Context};
 
 use super::sweep::median;
 use crate::output::Staged;
-use cobble::renderer::View;
+use cobble::View;
 use cobble::{Method, RenderOptions, Renderer};
 
 /// Most objects one configuration may have.

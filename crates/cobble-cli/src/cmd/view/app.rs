@@ -11,9 +11,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context;
-use cobble::renderer::{Shading, View};
 use cobble::scene::Scene;
 use cobble::vk::{InstanceDesc, Surface};
+use cobble::{Shading, View};
 use glam::Vec3;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;

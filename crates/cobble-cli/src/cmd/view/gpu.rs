@@ -17,13 +17,13 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 use anyhow::{bail, Context};
-use cobble::offscreen::DEPTH_FORMAT;
-use cobble::renderer::{FrameInput, Shading, Targets, View};
 use cobble::scene::Scene;
 use cobble::vk::{
     vk, Access, Buffer, ColorTarget, CommandBuffer, Device, Image, ImageDesc, Memory, PresentMode,
     Surface, Swapchain, TimestampPool,
 };
+use cobble::DEPTH_FORMAT;
+use cobble::{FrameInput, Shading, Targets, View};
 use cobble::{PreparedScene, Renderer, TargetFormats, FRAMES_IN_FLIGHT};
 
 use super::panel::Params;
