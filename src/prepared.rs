@@ -115,7 +115,10 @@ pub struct PreparedScene {
     pub(crate) next_slot: usize,
     /// What the last recorded frame drew.
     pub(crate) stats: FrameStats,
-    /// Builds the max-height pyramids (`glsl/maxmip.comp`).
+    /// Builds the max-height pyramids (`glsl/maxmip.comp`; dynamic
+    /// materials hold their own reference, this one rebuilds them on
+    /// request for the tests).
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     maxmip: Arc<cobble_vk::Pipeline>,
     /// The shadow-map atlas's image (1×1 when no light has a map).
     pub(crate) atlas: ShadowAtlas,
@@ -336,9 +339,10 @@ impl PreparedScene {
         Ok(Some((ts[1] - ts[0]) / 1e6))
     }
 
-    /// The stamp state image of material `material` (tests and debugging:
-    /// read it back with `cobble_vk::transfer::read_image`), `None` for a
-    /// static material.
+    /// The stamp state image of material `material` (tests: read it back
+    /// with `cobble_vk::transfer::read_image`), `None` for a static
+    /// material. With the `testing` feature.
+    #[cfg(feature = "testing")]
     pub fn stamp_state(&self, material: usize) -> Option<&Image> {
         self.gpu_materials
             .get(material)?
@@ -359,7 +363,8 @@ impl PreparedScene {
     /// The max-height pyramid material `material` traverses with the exact
     /// methods (docs/material.md, "The exact tier"): level 0 holds the max
     /// of each bilinear cell's corners (read it back with
-    /// `cobble_vk::transfer::read_image`).
+    /// `cobble_vk::transfer::read_image`). With the `testing` feature.
+    #[cfg(feature = "testing")]
     pub fn maxmip_image(&self, material: usize) -> Option<&Image> {
         self.gpu_materials
             .get(material)
@@ -370,7 +375,9 @@ impl PreparedScene {
     /// current mip 0 (what a dynamic material's per-frame update records
     /// after its height; a static one builds it once at prepare). For
     /// measuring its cost (`tests/exact.rs`); frames never need it.
-    /// Each distinct pyramid once (materials share them by source).
+    /// Each distinct pyramid once (materials share them by source). With
+    /// the `testing` feature.
+    #[cfg(feature = "testing")]
     pub fn record_pyramid_rebuilds(&self, cmd: &mut cobble_vk::CommandBuffer) {
         let mut done: Vec<*const texture::MaxMip> = Vec::new();
         for (m, g) in self.layout.materials.iter().zip(&self.gpu_materials) {
