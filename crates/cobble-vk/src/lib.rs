@@ -59,7 +59,7 @@ pub use query::TimestampPool;
 pub use resource::{Buffer, Image, ImageDesc, ImageView, Memory, Sampler, SamplerDesc};
 pub use surface::Surface;
 pub use swapchain::{
-    Frame, PresentMode, PresentResult, PresentStatus, Swapchain, FRAMES_IN_FLIGHT,
+    PresentMode, PresentResult, PresentStatus, Swapchain, SwapchainFrame, FRAMES_IN_FLIGHT,
 };
 pub use sync::Semaphore;
 pub use types::ErrorKind;

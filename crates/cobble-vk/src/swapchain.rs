@@ -44,7 +44,7 @@ use crate::sync::create_binary;
 pub use crate::types::PresentMode;
 
 /// Frames that may be in flight at once (recorded and submitted, not yet
-/// completed on the GPU). [`Frame::slot`] is in `0..FRAMES_IN_FLIGHT`.
+/// completed on the GPU). [`SwapchainFrame::slot`] is in `0..FRAMES_IN_FLIGHT`.
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
 /// How long `acquire` waits for the presentation engine to hand back an
@@ -63,14 +63,14 @@ const IMAGE_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
 /// [`Swapchain::present`]. Not `Clone`: each acquire is presented once.
 #[derive(Debug)]
 #[must_use = "an acquired frame must be presented (or the swapchain recreated)"]
-pub struct Frame {
+pub struct SwapchainFrame {
     index: u32,
     slot: usize,
     suboptimal: bool,
     generation: u64,
 }
 
-impl Frame {
+impl SwapchainFrame {
     /// The swapchain image's index.
     pub fn index(&self) -> u32 {
         self.index
@@ -302,7 +302,7 @@ impl Swapchain {
     /// starts at [`Access::Acquired`]: move it to the state of its first
     /// use (e.g. `ColorAttachment`, `TransferWrite`) with a barrier.
     /// Panics for a frame of an earlier swapchain (before `recreate`).
-    pub fn image(&self, frame: &Frame) -> &Image {
+    pub fn image(&self, frame: &SwapchainFrame) -> &Image {
         assert_eq!(
             frame.generation, self.generation,
             "a frame acquired before the swapchain was recreated"
@@ -314,12 +314,12 @@ impl Swapchain {
     /// `FRAMES_IN_FLIGHT - 1` frames are in flight. `None` when there is
     /// nothing to present to: no images (zero size) or out of date (call
     /// [`Swapchain::recreate`] with the window's size). A suboptimal image
-    /// is returned, flagged ([`Frame::suboptimal`]).
+    /// is returned, flagged ([`SwapchainFrame::suboptimal`]).
     ///
     /// Fails with [`VkError::Invalid`] while the frame acquired before is
     /// not presented, and with [`VkError::Timeout`] when no image comes
     /// back within 10 s.
-    pub fn acquire(&mut self) -> Result<Option<Frame>> {
+    pub fn acquire(&mut self) -> Result<Option<SwapchainFrame>> {
         if self.raw == vk::SwapchainKHR::null() {
             return Ok(None);
         }
@@ -355,7 +355,7 @@ impl Swapchain {
         self.images[index as usize].assume_state(Access::Acquired);
         self.pending = Some(Pending { index, slot });
         self.frames += 1;
-        Ok(Some(Frame {
+        Ok(Some(SwapchainFrame {
             index,
             slot,
             suboptimal,
@@ -372,7 +372,11 @@ impl Swapchain {
     /// Fails with [`VkError::Invalid`], submitting nothing, for a frame
     /// that is not the one acquired last or for a `cmd` that is not
     /// recording (already submitted, or borrowed).
-    pub fn present(&mut self, cmd: &mut CommandBuffer, frame: Frame) -> Result<PresentResult> {
+    pub fn present(
+        &mut self,
+        cmd: &mut CommandBuffer,
+        frame: SwapchainFrame,
+    ) -> Result<PresentResult> {
         let current = matches!(
             &self.pending,
             Some(p) if p.index == frame.index && p.slot == frame.slot

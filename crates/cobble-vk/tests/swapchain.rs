@@ -232,7 +232,7 @@ fn assert_clean(log: &ValidationLog, part: &str) {
 }
 
 /// Acquires a frame, recreating at the window's size while there is none.
-fn acquire(harness: &mut Harness, swapchain: &mut Swapchain) -> cobble_vk::Frame {
+fn acquire(harness: &mut Harness, swapchain: &mut Swapchain) -> cobble_vk::SwapchainFrame {
     for _ in 0..20 {
         if let Some(frame) = swapchain.acquire().expect("acquire") {
             return frame;
