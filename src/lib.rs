@@ -31,7 +31,8 @@
 //! for the attachments' formats ([`TargetFormats`]); each frame,
 //! [`Recorder::record`] (or [`Recorder::record_with`] and
 //! [`Contents::Load`] to draw over what the engine drew) takes a
-//! [`FrameInput`] — the frame slot (`0..`[`FRAMES_IN_FLIGHT`]), the
+//! [`FrameInput`] — the frame slot (`0..`[`FRAMES_IN_FLIGHT`], or the
+//! count given to [`Recorder::prepare_async_with_slots`]), the
 //! [`View`] and the [`Shading`] — and records the shadow maps and the
 //! scene pass; the engine submits. The recording contract (states before
 //! and after, synchronisation, what is cleared) is on [`Targets`] and

@@ -200,11 +200,13 @@ impl Renderer {
     /// it needs to be rendered offscreen with `opts`.
     /// Every upload is waited for before it returns.
     pub fn prepare(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<PreparedScene> {
+        RenderOptions::check_frame_slots(opts.frame_slots)?;
         let settings = PrepareSettings {
             wait: true,
             chunk: opts.chunk_meshes,
             shadow_tile: opts.quality.shadow_map_size(),
             shadow_maps: opts.shadow_maps,
+            slots: opts.frame_slots,
         };
         let formats = Offscreen::formats(opts);
         let (prepared, _) = self.prepare_with(scene, &settings, &opts.shading(), formats)?;

@@ -286,6 +286,11 @@ pub struct RenderOptions {
     /// off, lights keep their self-shadow rays only. Read by
     /// [`crate::Renderer::prepare`]. Default on.
     pub shadow_maps: bool,
+    /// Frame slots (per-frame state) the prepared scene gets, 1 to
+    /// [`RenderOptions::MAX_FRAME_SLOTS`]; read by
+    /// [`crate::Renderer::prepare`] (the offscreen path uses them in turn).
+    /// Default [`crate::FRAMES_IN_FLIGHT`].
+    pub frame_slots: usize,
     /// Test-only switches (`cobble::testing::TestSwitches` with the
     /// `testing` feature), passed on to [`Shading`].
     #[doc(hidden)]
@@ -307,6 +312,7 @@ impl Default for RenderOptions {
             chunk_meshes: true,
             hdr: false,
             shadow_maps: true,
+            frame_slots: cobble_vk::FRAMES_IN_FLIGHT,
             test: TestSwitches::default(),
         }
     }
@@ -329,6 +335,20 @@ impl RenderOptions {
     /// Largest width or height accepted.
     pub const MAX_SIZE: u32 = 8192;
 
+    /// Most frame slots a prepared scene may have.
+    pub const MAX_FRAME_SLOTS: usize = 4;
+
+    /// Checks a frame-slot count (1 to [`RenderOptions::MAX_FRAME_SLOTS`]).
+    pub fn check_frame_slots(slots: usize) -> Result<()> {
+        if (1..=Self::MAX_FRAME_SLOTS).contains(&slots) {
+            return Ok(());
+        }
+        Err(RenderError::Option {
+            field: "frame_slots",
+            message: format!("must be in 1..={}, got {slots}", Self::MAX_FRAME_SLOTS),
+        })
+    }
+
     /// Checks sizes, sample counts and the debug view; the error names the
     /// field ([`RenderError::Option`]).
     pub fn validate(&self) -> Result<()> {
@@ -348,6 +368,7 @@ impl RenderOptions {
                 });
             }
         }
+        Self::check_frame_slots(self.frame_slots)?;
         if self.debug_view as usize >= DEBUG_VIEWS.len() {
             return Err(RenderError::Option {
                 field: "debug_view",

@@ -88,6 +88,9 @@ pub(crate) struct PrepareSettings {
     pub shadow_tile: u32,
     /// Shadow maps for the lights that cast shadows.
     pub shadow_maps: bool,
+    /// Frame slots (checked by the caller: 1 to
+    /// `RenderOptions::MAX_FRAME_SLOTS`).
+    pub slots: usize,
 }
 
 /// GPU memory of one material.
@@ -139,7 +142,7 @@ pub struct ShadowTile {
 
 impl PreparedScene {
     /// Uploads `scene` with `settings`: materials (textures shared by
-    /// source), meshes and the per-frame state of [`FRAMES_IN_FLIGHT`]
+    /// source), meshes and the per-frame state of `settings.slots`
     /// slots. With `settings.wait` every upload is waited for; without,
     /// the uploads are left in flight and the returned index is the last
     /// of them (timeline values complete in order, so it covers them all).
@@ -163,7 +166,7 @@ impl PreparedScene {
             prepare_materials(device, normals, &maxmip, scene, settings.wait, &mut last)?;
         let (objects, meshes) = prepare_objects(device, scene, &materials, settings, &mut last)?;
         let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
-        let frames = (0..FRAMES_IN_FLIGHT)
+        let frames = (0..settings.slots)
             .map(|slot| frame_slot(device, slot, &objects, atlas_layout.tiles, any_dynamic))
             .collect::<Result<Vec<_>>>()?;
         Ok((
@@ -307,8 +310,15 @@ impl PreparedScene {
     /// The slot the next offscreen frame uses (round robin).
     pub(crate) fn take_slot(&mut self) -> usize {
         let slot = self.next_slot;
-        self.next_slot = (self.next_slot + 1) % FRAMES_IN_FLIGHT;
+        self.next_slot = (self.next_slot + 1) % self.frames.len();
         slot
+    }
+
+    /// Its frame slots: a frame is recorded into slot `0..frame_slots()`
+    /// (chosen at prepare: [`crate::Recorder::prepare_async_with_slots`],
+    /// [`crate::RenderOptions::frame_slots`]).
+    pub fn frame_slots(&self) -> usize {
+        self.frames.len()
     }
 
     /// Whether any material has a dynamic height field (updated by every

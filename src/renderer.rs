@@ -33,7 +33,7 @@ use crate::batch::Pipe;
 use crate::error::{RenderError, Result};
 use crate::gpu::PassConstants;
 use crate::interface::{binding, AOV_TARGETS};
-use crate::options::Method;
+use crate::options::{Method, RenderOptions};
 use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
 use crate::plan::{color_key, plan_frame, FramePlan};
 use crate::prepared::{PrepareSettings, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
@@ -129,12 +129,13 @@ pub enum Contents {
 /// One frame to record: its slot of per-frame state, view (with the
 /// frame's time, [`View::time`]) and shading.
 pub struct FrameInput<'a> {
-    /// Frame-in-flight slot, `0..FRAMES_IN_FLIGHT`. `record` writes the
+    /// Frame-in-flight slot, `0..`[`PreparedScene::frame_slots`]
+    /// ([`FRAMES_IN_FLIGHT`] unless chosen at prepare). `record` writes the
     /// slot's buffers from the host and resets its timestamp
     /// pools, so the submission that last used slot k must have completed
     /// before slot k is recorded again (an engine with N frames in flight
-    /// uses slot `frame % FRAMES_IN_FLIGHT` and waits, as it does for its
-    /// own per-frame resources, for frame `frame - FRAMES_IN_FLIGHT`).
+    /// uses slot `frame % slots` and waits, as it does for its own
+    /// per-frame resources, for frame `frame - slots`).
     pub slot: usize,
     /// What the frame is seen from and lit by, and its time.
     pub view: &'a View,
@@ -212,11 +213,28 @@ impl Recorder {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<(PreparedScene, SubmitIndex)> {
+        self.prepare_async_with_slots(scene, shading, formats, FRAMES_IN_FLIGHT)
+    }
+
+    /// [`Recorder::prepare_async`] with `slots` frame slots (1 to
+    /// [`RenderOptions::MAX_FRAME_SLOTS`]; [`RenderError::Option`]
+    /// naming `frame_slots` otherwise): an engine that keeps three frames
+    /// in flight prepares three, and records frame `n` into slot `n %
+    /// slots` once frame `n - slots` has completed.
+    pub fn prepare_async_with_slots(
+        &mut self,
+        scene: &Scene,
+        shading: &Shading,
+        formats: TargetFormats,
+        slots: usize,
+    ) -> Result<(PreparedScene, SubmitIndex)> {
+        RenderOptions::check_frame_slots(slots)?;
         let settings = PrepareSettings {
             wait: false,
             chunk: true,
             shadow_tile: shading.quality.shadow_map_size(),
             shadow_maps: true,
+            slots,
         };
         self.prepare_with(scene, &settings, shading, formats)
     }
@@ -551,10 +569,11 @@ fn check_frame(
             ));
         }
     }
-    if frame.slot >= FRAMES_IN_FLIGHT {
+    if frame.slot >= scene.frame_slots() {
         return Err(RenderError::Targets(format!(
-            "frame slot {} of {FRAMES_IN_FLIGHT}",
-            frame.slot
+            "frame slot {} of {}",
+            frame.slot,
+            scene.frame_slots()
         )));
     }
     scene.layout.light_layout.check(&frame.view.lights)

@@ -464,3 +464,103 @@ fn batches_draw_what_objects_draw_one_by_one() {
     );
     common::assert_clean(&d);
 }
+
+/// The number of frame slots is chosen at prepare (1 to 4): with 4, four
+/// frames of different views are recorded into their own slots and
+/// submitted before any is waited for, and each gives the pixels of the
+/// offscreen path; slot 4 is refused before anything is recorded, and so
+/// are 0 and 5 slots at prepare. The offscreen path works with 1 slot.
+#[test]
+fn frame_slots_are_chosen_at_prepare() {
+    let d = common::device();
+    let scene = Scene::sidewalk();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let shading = opts().shading();
+    let formats = cobble::TargetFormats {
+        color: vk::Format::R8G8B8A8_SRGB,
+        depth: Some(DEPTH_FORMAT),
+        aov: false,
+    };
+    for bad in [0, 5] {
+        let e = r.prepare_async_with_slots(&scene, &shading, formats, bad);
+        assert!(
+            matches!(
+                &e,
+                Err(RenderError::Option {
+                    field: "frame_slots",
+                    ..
+                })
+            ),
+            "{bad} slots"
+        );
+    }
+    let (mut p, ready) = r
+        .prepare_async_with_slots(&scene, &shading, formats, 4)
+        .unwrap();
+    d.wait(ready).unwrap();
+    assert_eq!(p.frame_slots(), 4);
+    let views: Vec<View> = (0..4).map(|k| moved(&scene, k as f32 * 0.2)).collect();
+    let targets: Vec<(Image, Image)> = (0..4)
+        .map(|i| {
+            (
+                attachment(&d, &format!("colour {i}"), formats.color),
+                attachment(&d, &format!("depth {i}"), DEPTH_FORMAT),
+            )
+        })
+        .collect();
+    let mut cmds = Vec::new();
+    let mut done = Vec::new();
+    for (slot, (view, (color, depth))) in views.iter().zip(&targets).enumerate() {
+        let mut cmd = CommandBuffer::new(&d, &format!("slot {slot}")).unwrap();
+        let t = Targets {
+            color,
+            depth: Some(depth),
+            aov: &[],
+        };
+        let frame = FrameInput {
+            slot,
+            view,
+            shading: &shading,
+        };
+        r.record(&mut cmd, &mut p, &frame, &t).unwrap();
+        done.push(cmd.submit(&[]).unwrap());
+        cmds.push(cmd);
+    }
+    // A fifth slot does not exist.
+    let mut cmd = CommandBuffer::new(&d, "slot 4").unwrap();
+    let t = Targets {
+        color: &targets[0].0,
+        depth: Some(&targets[0].1),
+        aov: &[],
+    };
+    let frame = FrameInput {
+        slot: 4,
+        view: &views[0],
+        shading: &shading,
+    };
+    assert!(matches!(
+        r.record(&mut cmd, &mut p, &frame, &t),
+        Err(RenderError::Targets(_))
+    ));
+    drop(cmd);
+    let mut pixels = Vec::new();
+    for (k, (color, _)) in targets.iter().enumerate() {
+        d.wait(done[k]).unwrap();
+        pixels.push(read_image(&d, color).unwrap());
+    }
+    drop((cmds, targets, p));
+    // The same views offscreen, through one slot.
+    let one = RenderOptions {
+        frame_slots: 1,
+        ..opts()
+    };
+    let mut q = r.prepare(&scene, &one).unwrap();
+    assert_eq!(q.frame_slots(), 1);
+    for (k, view) in views.iter().enumerate() {
+        let f = r.render(&mut q, view, &one).unwrap();
+        assert!(f.rgba8 == pixels[k], "slot {k} differs from offscreen");
+    }
+    assert_ne!(pixels[0], pixels[3], "the views differ");
+    drop((q, r));
+    common::assert_clean(&d);
+}
