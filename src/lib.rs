@@ -82,11 +82,11 @@ pub use lights::{LightLayout, MAX_MAP_LIGHTS};
 pub use offscreen::{Frame, Renderer};
 pub use offscreen::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use options::SampleRule;
-pub use options::{Method, Quality, RenderOptions, Shading, DEBUG_VIEWS};
+pub use options::{Method, Quality, RenderOptions, Shading, DEBUG_VIEWS, SKY};
 pub use pipelines::TargetFormats;
 pub use plan::{FrameStats, View};
 pub use prepared::{MaterialMemory, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
-pub use renderer::{Contents, FrameInput, Recorder, Targets, SKY};
+pub use renderer::{Contents, FrameInput, Recorder, Targets};
 pub use texture::{maxmip_levels, MAXMIP_FORMAT};
 
 /// Hooks for cobble's own tests (the `testing` feature): switches that

@@ -260,7 +260,8 @@ impl Renderer {
             shading: &shading,
         };
         let started = std::time::Instant::now();
-        self.record(&mut cmd, scene, &frame, &targets)?;
+        let contents = crate::renderer::Contents::ClearTo(opts.background);
+        self.record_with(&mut cmd, scene, &frame, &targets, contents)?;
         let record_ms = started.elapsed().as_secs_f64() * 1e3;
         cmd.begin_label("readback");
         for r in [&off.color, &off.depth].into_iter().chain(&off.aovs) {

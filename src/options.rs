@@ -250,6 +250,10 @@ impl Default for Shading {
     }
 }
 
+/// Background colour (linear), cleared into colour attachment 0 by
+/// `Contents::Clear` and the default of [`RenderOptions::background`].
+pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
+
 /// What to render.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
@@ -286,6 +290,9 @@ pub struct RenderOptions {
     /// off, lights keep their self-shadow rays only. Read by
     /// [`crate::Renderer::prepare`]. Default on.
     pub shadow_maps: bool,
+    /// The background: linear RGBA the colour target is cleared to before
+    /// the scene is drawn. Default [`SKY`].
+    pub background: [f32; 4],
     /// Frame slots (per-frame state) the prepared scene gets, 1 to
     /// [`RenderOptions::MAX_FRAME_SLOTS`]; read by
     /// [`crate::Renderer::prepare`] (the offscreen path uses them in turn).
@@ -312,6 +319,7 @@ impl Default for RenderOptions {
             chunk_meshes: true,
             hdr: false,
             shadow_maps: true,
+            background: SKY,
             frame_slots: cobble_vk::FRAMES_IN_FLIGHT,
             test: TestSwitches::default(),
         }

@@ -43,8 +43,7 @@ use crate::texture::{self, MaterialTextures};
 pub use crate::options::Shading;
 pub use crate::plan::View;
 
-/// Background colour (linear), cleared into colour attachment 0.
-pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
+pub use crate::options::SKY;
 
 /// The attachments one frame is recorded into.
 ///
@@ -62,7 +61,8 @@ pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
 /// | AOVs | any state (always cleared to 0) | `ColorAttachment` |
 ///
 /// With [`Contents::Clear`] (what [`Recorder::record`] does) colour is
-/// cleared to [`SKY`] and depth to 1; with [`Contents::Load`] both keep
+/// cleared to [`SKY`] and depth to 1, with [`Contents::ClearTo`] colour to
+/// the caller's; with [`Contents::Load`] both keep
 /// what is there, and cobble's surfaces depth-test (`LESS`, 0 near, 1
 /// far) against the loaded depth and write theirs, displaced where the
 /// material writes pixel depth. Each image gets one barrier from its
@@ -113,11 +113,14 @@ impl Targets<'_> {
 
 /// What [`Recorder::record_with`] does with the colour and depth
 /// attachments' existing contents (see [`Targets`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Contents {
     /// Clear colour to [`SKY`] and depth to 1 (`VK_ATTACHMENT_LOAD_OP_CLEAR`).
     #[default]
     Clear,
+    /// Clear colour to this linear RGBA (the caller's background; encoded
+    /// by the attachment's format like any colour) and depth to 1.
+    ClearTo([f32; 4]),
     /// Keep them (`VK_ATTACHMENT_LOAD_OP_LOAD`): an engine's geometry drawn
     /// earlier in the frame stays, and cobble's surfaces depth-test
     /// against it. Both images must be in a defined state (their tracked
@@ -472,7 +475,11 @@ impl Recorder {
         contents: Contents,
     ) -> Result<()> {
         let load = contents == Contents::Load;
-        let clear = (!load).then_some(SKY);
+        let clear = match contents {
+            Contents::Clear => Some(SKY),
+            Contents::ClearTo(rgba) => Some(rgba),
+            Contents::Load => None,
+        };
         // Colour, then the AOVs (cleared to 0); on the stack.
         let colors: [ColorTarget; 1 + AOV_TARGETS] = std::array::from_fn(|i| match i {
             0 => ColorTarget {

@@ -564,3 +564,76 @@ fn frame_slots_are_chosen_at_prepare() {
     drop((q, r));
     common::assert_clean(&d);
 }
+
+/// The background is the caller's: offscreen (`RenderOptions::background`)
+/// and recording into an engine's targets (`Contents::ClearTo`) clear the
+/// colour target to it, so every pixel no surface covers (depth 1) is the
+/// colour encoded (linear 1, 0.5, 0 → sRGB 255, 188, 0), and every covered
+/// pixel is the default frame's.
+#[test]
+fn the_background_is_the_callers() {
+    let d = common::device();
+    let scene = Scene::sidewalk();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let base = RenderOptions {
+        read_depth: true,
+        ..opts()
+    };
+    let orange = [1.0, 0.5, 0.0, 1.0];
+    let with = RenderOptions {
+        background: orange,
+        ..base.clone()
+    };
+    let mut p = r.prepare(&scene, &base).unwrap();
+    let view = View::of(&scene);
+    let sky = r.render(&mut p, &view, &base).unwrap();
+    let mine = r.render(&mut p, &view, &with).unwrap();
+    let depth = mine.depth.as_ref().unwrap();
+    let empty = depth.iter().filter(|z| **z == 1.0).count();
+    assert!(
+        empty > 100,
+        "the view shows some background ({empty} pixels)"
+    );
+    for (k, z) in depth.iter().enumerate() {
+        let (a, b) = (&sky.rgba8[k * 4..k * 4 + 4], &mine.rgba8[k * 4..k * 4 + 4]);
+        if *z == 1.0 {
+            assert_eq!(b, &[255, 188, 0, 255], "background pixel {k}");
+            assert_ne!(a, b);
+        } else {
+            assert_eq!(a, b, "covered pixel {k}");
+        }
+    }
+    // The same through record_with into the caller's targets.
+    let formats = cobble::TargetFormats {
+        color: vk::Format::R8G8B8A8_SRGB,
+        depth: Some(DEPTH_FORMAT),
+        aov: false,
+    };
+    let shading = base.shading();
+    r.prepare_pipelines(&p, &shading, formats).unwrap();
+    let color = attachment(&d, "colour", formats.color);
+    let depth_image = attachment(&d, "depth", DEPTH_FORMAT);
+    let targets = Targets {
+        color: &color,
+        depth: Some(&depth_image),
+        aov: &[],
+    };
+    let mut cmd = CommandBuffer::new(&d, "caller's background").unwrap();
+    let frame = FrameInput {
+        slot: 0,
+        view: &view,
+        shading: &shading,
+    };
+    r.record_with(
+        &mut cmd,
+        &mut p,
+        &frame,
+        &targets,
+        cobble::Contents::ClearTo(orange),
+    )
+    .unwrap();
+    d.wait(cmd.submit(&[]).unwrap()).unwrap();
+    assert!(read_image(&d, &color).unwrap() == mine.rgba8);
+    drop((cmd, color, depth_image, p, r));
+    common::assert_clean(&d);
+}
