@@ -174,6 +174,7 @@ impl Cobble {
             color: &self.color,
             depth: Some(&self.depth),
             aov: &[],
+            area: None,
         };
         self.frame += 1;
         self.renderer

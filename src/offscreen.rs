@@ -242,6 +242,7 @@ impl Renderer {
             color: &off.color.image,
             depth: Some(&off.depth.image),
             aov: &aov_images,
+            area: None,
         };
         // One command buffer, reset and reused for every frame (the previous
         // frame was waited for); a new one only if the last recording was

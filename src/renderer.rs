@@ -81,6 +81,12 @@ pub struct Targets<'a> {
     /// The AOV attachments: [`AOV_TARGETS`] RGBA32F images (colour
     /// attachments 1 onwards), or empty for none.
     pub aov: &'a [&'a Image],
+    /// The rectangle `[x, y, width, height]` (pixels, y down) of the
+    /// attachments the frame is drawn into — its viewport, scissor and
+    /// render area: clears touch only it, and the frame's size (aspect,
+    /// LOD) is its size. `None`: the whole attachments. Split screen is
+    /// two frames (two slots) into two rectangles of the same images.
+    pub area: Option<[u32; 4]>,
 }
 
 impl Targets<'_> {
@@ -93,8 +99,23 @@ impl Targets<'_> {
         }
     }
 
+    /// The frame's rectangle: [`Targets::area`] or the whole attachments.
+    pub fn rect(&self) -> [u32; 4] {
+        self.area
+            .unwrap_or([0, 0, self.color.width(), self.color.height()])
+    }
+
     fn check(&self) -> Result<()> {
         let size = (self.color.width(), self.color.height());
+        let [x, y, w, h] = self.rect();
+        let inside = x.checked_add(w).is_some_and(|r| r <= size.0)
+            && y.checked_add(h).is_some_and(|b| b <= size.1);
+        if w == 0 || h == 0 || !inside {
+            return Err(RenderError::Targets(format!(
+                "area [{x}, {y}, {w}, {h}] is not a non-empty rectangle inside the {}×{} attachments",
+                size.0, size.1
+            )));
+        }
         let mut all = self.depth.into_iter().chain(self.aov.iter().copied());
         if all.any(|i| (i.width(), i.height()) != size) {
             return Err(RenderError::Targets(
@@ -310,7 +331,7 @@ impl Recorder {
     /// cobble records barriers, query resets, compute dispatches (dynamic
     /// height fields), a depth-only rendering into its own shadow atlas
     /// (lights with shadow maps, docs/lighting.md) and its own
-    /// `vkCmdBeginRendering` … `vkCmdEndRendering` over the full target
+    /// `vkCmdBeginRendering` … `vkCmdEndRendering` over the targets' area
     /// area, and sets viewport, scissor, front face, pipeline, push
     /// descriptors and push constants, which the
     /// caller must set again for its own later draws. States before and
@@ -326,7 +347,8 @@ impl Recorder {
     ) -> Result<()> {
         check_frame(scene, frame, targets, contents)?;
         let formats = targets.formats();
-        let size = (targets.color.width(), targets.color.height());
+        let [_, _, w, h] = targets.rect();
+        let size = (w, h);
         let slot = &mut scene.frames[frame.slot];
         plan_frame(
             &scene.layout,
@@ -492,7 +514,11 @@ impl Recorder {
             },
         });
         let colors = &colors[..1 + targets.aov.len()];
-        cmd.begin_rendering(colors, targets.depth.map(|d| (d, (!load).then_some(1.0))));
+        cmd.begin_rendering_in(
+            colors,
+            targets.depth.map(|d| (d, (!load).then_some(1.0))),
+            targets.rect(),
+        );
         let plan = &scene.frames[slot].plan;
         self.record_batches(cmd, scene, slot, 0, &plan.camera_pass, true)?;
         cmd.end_rendering();

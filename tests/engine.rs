@@ -226,6 +226,7 @@ fn loading_an_undeclared_attachment_is_an_error() {
         color: &color,
         depth: Some(&depth),
         aov: &[],
+        area: None,
     };
     let view = View::of(&scene);
     let shading = opts.shading();

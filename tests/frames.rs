@@ -166,6 +166,7 @@ fn steady_record_allocates_nothing_on_the_heap() {
             color: &color,
             depth: Some(&depth),
             aov: &aov_refs,
+            area: None,
         };
         let shading = opts.shading();
         r.prepare_pipelines(&p, &shading, targets.formats())
@@ -239,6 +240,7 @@ fn record_into_caller_targets_matches_offscreen() {
         color: &targets[0].0,
         depth: Some(&targets[0].1),
         aov: &[],
+        area: None,
     };
     // Pipelines for a new format must be prepared first: recording never
     // creates one.
@@ -263,6 +265,7 @@ fn record_into_caller_targets_matches_offscreen() {
             color,
             depth: Some(depth),
             aov: &[],
+            area: None,
         };
         let frame = FrameInput {
             slot,
@@ -516,6 +519,7 @@ fn frame_slots_are_chosen_at_prepare() {
             color,
             depth: Some(depth),
             aov: &[],
+            area: None,
         };
         let frame = FrameInput {
             slot,
@@ -532,6 +536,7 @@ fn frame_slots_are_chosen_at_prepare() {
         color: &targets[0].0,
         depth: Some(&targets[0].1),
         aov: &[],
+        area: None,
     };
     let frame = FrameInput {
         slot: 4,
@@ -617,6 +622,7 @@ fn the_background_is_the_callers() {
         color: &color,
         depth: Some(&depth_image),
         aov: &[],
+        area: None,
     };
     let mut cmd = CommandBuffer::new(&d, "caller's background").unwrap();
     let frame = FrameInput {
@@ -635,5 +641,125 @@ fn the_background_is_the_callers() {
     d.wait(cmd.submit(&[]).unwrap()).unwrap();
     assert!(read_image(&d, &color).unwrap() == mine.rgba8);
     drop((cmd, color, depth_image, p, r));
+    common::assert_clean(&d);
+}
+
+/// A frame drawn into a rectangle of the attachments (`Targets::area`):
+/// split screen, two views on two slots into the left and right halves of
+/// one 256 × 128 target, each half the 128² offscreen frame of its view
+/// (the frame's size, aspect and LOD are the rectangle's; the clear of
+/// the right half leaves the left one): the left half bit for bit, the
+/// right one within the rasteriser's rounding at an offset of 128 pixels;
+/// a rectangle outside the attachments is refused.
+#[test]
+fn frames_draw_into_a_rectangle() {
+    let d = common::device();
+    let scene = Scene::sidewalk();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let half = RenderOptions {
+        width: 128,
+        height: 128,
+        ..Default::default()
+    };
+    let mut p = r.prepare(&scene, &half).unwrap();
+    let views = [moved(&scene, 0.0), moved(&scene, 0.4)];
+    let expected: Vec<Vec<u8>> = views
+        .iter()
+        .map(|v| r.render(&mut p, v, &half).unwrap().rgba8)
+        .collect();
+    let image = |name: &str, format: vk::Format, usage: vk::ImageUsageFlags| {
+        Image::new(
+            &d,
+            &ImageDesc {
+                name,
+                width: 256,
+                height: 128,
+                mips: 1,
+                format,
+                usage: usage | vk::ImageUsageFlags::TRANSFER_SRC,
+            },
+        )
+        .unwrap()
+    };
+    let color = image(
+        "split colour",
+        vk::Format::R8G8B8A8_SRGB,
+        vk::ImageUsageFlags::COLOR_ATTACHMENT,
+    );
+    let depth = image(
+        "split depth",
+        DEPTH_FORMAT,
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+    );
+    let shading = half.shading();
+    let targets = |area| Targets {
+        color: &color,
+        depth: Some(&depth),
+        aov: &[],
+        area: Some(area),
+    };
+    r.prepare_pipelines(&p, &shading, targets([0, 0, 128, 128]).formats())
+        .unwrap();
+    for bad in [[200, 0, 128, 128], [0, 0, 0, 10], [0, 100, 10, 29]] {
+        let mut cmd = CommandBuffer::new(&d, "bad area").unwrap();
+        let frame = FrameInput {
+            slot: 0,
+            view: &views[0],
+            shading: &shading,
+        };
+        assert!(
+            matches!(
+                r.record(&mut cmd, &mut p, &frame, &targets(bad)),
+                Err(RenderError::Targets(_))
+            ),
+            "{bad:?}"
+        );
+    }
+    let mut cmd = CommandBuffer::new(&d, "split screen").unwrap();
+    for (slot, view) in views.iter().enumerate() {
+        let frame = FrameInput {
+            slot,
+            view,
+            shading: &shading,
+        };
+        let area = [slot as u32 * 128, 0, 128, 128];
+        r.record(&mut cmd, &mut p, &frame, &targets(area)).unwrap();
+    }
+    d.wait(cmd.submit(&[]).unwrap()).unwrap();
+    let pixels = read_image(&d, &color).unwrap();
+    for (k, want) in expected.iter().enumerate() {
+        let got: Vec<u8> = (0..128)
+            .flat_map(|y| {
+                let row = (y * 256 + k * 128) * 4;
+                pixels[row..row + 128 * 4].to_vec()
+            })
+            .collect();
+        let diffs: Vec<i32> = got
+            .chunks(4)
+            .zip(want.chunks(4))
+            .map(|(a, b)| {
+                (0..3)
+                    .map(|c| (a[c] as i32 - b[c] as i32).abs())
+                    .max()
+                    .unwrap()
+            })
+            .collect();
+        let differing = diffs.iter().filter(|d| **d > 0).count();
+        let max = *diffs.iter().max().unwrap();
+        eprintln!("half {k}: {differing} pixels differ, max {max}");
+        if k == 0 {
+            assert_eq!(differing, 0, "the left half (no offset) differs");
+        } else {
+            // 128 pixels to the right the rasteriser interpolates with f32
+            // positions one binary order larger: a step or two of rounding
+            // on a few pixels (measured: 57 of 16384, at most 2/255).
+            assert!(
+                max <= 2 && differing <= diffs.len() / 100,
+                "half {k}: {differing} pixels differ, by up to {max}"
+            );
+        }
+    }
+    assert_ne!(expected[0], expected[1], "the two views differ");
+    drop((cmd, color, depth, p, r));
     common::assert_clean(&d);
 }

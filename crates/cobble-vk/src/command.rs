@@ -344,6 +344,20 @@ impl CommandBuffer {
             .map(|c| (c.image.width(), c.image.height()))
             .or(depth.map(|(d, _)| (d.width(), d.height())))
             .unwrap_or((1, 1));
+        self.begin_rendering_in(colors, depth, [0, 0, w, h]);
+    }
+
+    /// [`CommandBuffer::begin_rendering`] restricted to the rectangle
+    /// `[x, y, w, h]` of the attachments (which must hold it): the render
+    /// area (clears touch only it), the viewport (y down, depth 0..1) and
+    /// the scissor.
+    pub fn begin_rendering_in(
+        &mut self,
+        colors: &[ColorTarget],
+        depth: Option<(&Image, Option<f32>)>,
+        rect: [u32; 4],
+    ) {
+        let [x, y, w, h] = rect;
         debug_assert!(
             colors.len() <= MAX_COLOR_TARGETS,
             "{} colour targets",
@@ -367,7 +381,10 @@ impl CommandBuffer {
             attachment(img, &allowed, "depth attachment", clear)
         });
         let area = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
+            offset: vk::Offset2D {
+                x: x as i32,
+                y: y as i32,
+            },
             extent: vk::Extent2D {
                 width: w,
                 height: h,
@@ -381,8 +398,8 @@ impl CommandBuffer {
             ri = ri.depth_attachment(d);
         }
         let viewport = [vk::Viewport {
-            x: 0.0,
-            y: 0.0,
+            x: x as f32,
+            y: y as f32,
             width: w as f32,
             height: h as f32,
             min_depth: 0.0,

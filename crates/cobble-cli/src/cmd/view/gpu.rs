@@ -279,6 +279,7 @@ impl ViewGpu {
             color: image,
             depth: self.depth.as_ref(),
             aov: &[],
+            area: None,
         };
         let input = FrameInput {
             slot,
