@@ -331,8 +331,8 @@ impl Recorder {
     /// cobble records barriers, query resets, compute dispatches (dynamic
     /// height fields), a depth-only rendering into its own shadow atlas
     /// (lights with shadow maps, docs/lighting.md) and its own
-    /// `vkCmdBeginRendering` … `vkCmdEndRendering` over the targets' area
-    /// area, and sets viewport, scissor, front face, pipeline, push
+    /// `vkCmdBeginRendering` … `vkCmdEndRendering` over the targets'
+    /// area ([`Targets::area`]), and sets viewport, scissor, front face, pipeline, push
     /// descriptors and push constants, which the
     /// caller must set again for its own later draws. States before and
     /// after, stages and accesses: see [`Targets`]. Sampled textures are
