@@ -405,14 +405,7 @@ pub(crate) fn plan_frame(
                 (lod >= band_end, lod == f32::INFINITY)
             }
         };
-        let pass = ObjectPass {
-            object: i as u32,
-            layout: o,
-            level,
-            template: run_of(o, mirrored),
-            pipes: [Pipe::Color, Pipe::Bump],
-            cull: shading.test.cull,
-        };
+        let pass = ObjectPass::new(i, o, level, mirrored, [Pipe::Color, Pipe::Bump], shading);
         let n = pass.push(
             &mut plan.batch,
             &mut plan.chunk_bump,
@@ -475,7 +468,27 @@ struct PassCounts {
     culled: u32,
 }
 
-impl ObjectPass<'_> {
+impl<'a> ObjectPass<'a> {
+    /// Object `i` (`o`) drawn with `level` (or its mesh), its runs with
+    /// `pipes` and culled as `shading` says.
+    fn new(
+        i: usize,
+        o: &'a ObjectLayout,
+        level: Option<&'a MeshLevel>,
+        mirrored: bool,
+        pipes: [Pipe; 2],
+        shading: &Shading,
+    ) -> Self {
+        ObjectPass {
+            object: i as u32,
+            layout: o,
+            level,
+            template: run_of(o, mirrored),
+            pipes,
+            cull: shading.test.cull,
+        }
+    }
+
     /// Classifies the object's chunks with `class` (→ alternative
     /// pipeline, outside the view) — with a coarser level, the level's one
     /// chunk for all of them — pushes each chunk's classes to `alt` and
@@ -571,14 +584,8 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
                 (whole_flat || flat_lod(c), outside)
             };
-            let pass = ObjectPass {
-                object: i as u32,
-                layout: o,
-                level,
-                template: run_of(o, mirrored),
-                pipes: [Pipe::Caster, Pipe::FlatCaster],
-                cull: shading.test.cull,
-            };
+            let pipes = [Pipe::Caster, Pipe::FlatCaster];
+            let pass = ObjectPass::new(i, o, level, mirrored, pipes, shading);
             let (flat, culled) = (&mut plan.caster_flat, &mut plan.caster_culled);
             let n = pass.push(&mut plan.batch, flat, culled, class);
             let stats = &mut plan.stats;

@@ -363,12 +363,7 @@ fn equal_meshes_share_gpu_buffers() {
     let mut counts = Vec::new();
     for extra in [1usize, 9] {
         let mut scene = base.clone();
-        let sphere = scene
-            .objects
-            .iter()
-            .find(|o| o.name == "sphere")
-            .cloned()
-            .expect("the default scene has a sphere");
+        let sphere = common::sidewalk_sphere(&scene);
         for k in 0..extra {
             let mut o = sphere.clone();
             o.name = format!("sphere {k}");
@@ -409,12 +404,7 @@ fn batches_draw_what_objects_draw_one_by_one() {
     for l in batched.lights.iter_mut() {
         l.shadows = true;
     }
-    let sphere = batched
-        .objects
-        .iter()
-        .find(|o| o.name == "sphere")
-        .cloned()
-        .unwrap();
+    let sphere = common::sidewalk_sphere(&batched);
     for k in 0..40 {
         let mut o = sphere.clone();
         o.name = format!("sphere {k}");

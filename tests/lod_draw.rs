@@ -451,12 +451,7 @@ fn mesh_levels_move_silhouettes_under_a_pixel() {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let mut scene = Scene::sidewalk();
-    let sphere = scene
-        .objects
-        .iter()
-        .find(|o| o.name == "sphere")
-        .cloned()
-        .unwrap();
+    let sphere = common::sidewalk_sphere(&scene);
     let torus = cobble::scene::Mesh::shape(cobble::scene::Shape::Torus { minor: 0.35 }, 2.0);
     for k in 0..16 {
         let mut o = sphere.clone();
@@ -553,12 +548,7 @@ fn objects_outside_the_view_cost_no_draw() {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let mut scene = Scene::sidewalk();
-    let sphere = scene
-        .objects
-        .iter()
-        .find(|o| o.name == "sphere")
-        .cloned()
-        .unwrap();
+    let sphere = common::sidewalk_sphere(&scene);
     scene.objects.clear();
     for k in 0..1000 {
         let mut o = sphere.clone();

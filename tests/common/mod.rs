@@ -226,3 +226,14 @@ pub fn assert_same_frame(a: &cobble::Frame, b: &cobble::Frame, what: &str) {
         );
     }
 }
+
+/// The default scene's sphere (an object to copy into larger scenes).
+#[allow(dead_code)]
+pub fn sidewalk_sphere(scene: &cobble::scene::Scene) -> cobble::scene::Object {
+    scene
+        .objects
+        .iter()
+        .find(|o| o.name == "sphere")
+        .cloned()
+        .expect("the default scene has a sphere")
+}
