@@ -204,7 +204,11 @@ fn resize_storm_and_minimise_are_clean() {
 }
 
 /// A scripted panel edit goes through the panel's model: the picture
-/// changes where the edit says, and the panel itself is drawn.
+/// changes where the edit says, and the panel itself is drawn, with the
+/// scene's viewport beside it: the part of the window right of the panel
+/// is the offscreen render of that rectangle's size (within the
+/// rasteriser's rounding at the rectangle's offset, and its first two
+/// columns left out for the panel's border).
 #[test]
 fn scripted_panel_edits_change_the_picture() {
     let x = Xvfb::start();
@@ -227,13 +231,14 @@ fn scripted_panel_edits_change_the_picture() {
         for s in sets {
             args.extend(["--set", s]);
         }
-        clean(&x.cobble(&args));
-        rgb(&shot)
+        let o = x.cobble(&args);
+        clean(&o);
+        (rgb(&shot), stderr(&o))
     };
-    let base = run("base.png", &["panel=off"]);
-    let flat = run("flat.png", &["panel=off", "depth_scale=0@2"]);
-    let steps = run("steps.png", &["panel=off", "debug_view=steps@1"]);
-    let panel = run("panel.png", &[]);
+    let (base, _) = run("base.png", &["panel=off"]);
+    let (flat, _) = run("flat.png", &["panel=off", "depth_scale=0@2"]);
+    let (steps, _) = run("steps.png", &["panel=off", "debug_view=steps@1"]);
+    let (panel, log) = run("panel.png", &[]);
     let f = mean_flip(&base, &flat);
     assert!(
         f > 0.02,
@@ -244,20 +249,53 @@ fn scripted_panel_edits_change_the_picture() {
         f > 0.05,
         "the steps view barely changed the picture: FLIP {f}"
     );
-    // The panel covers the left side; the right side is the scene.
-    let diff = |x0: u32, x1: u32| {
-        let mut n = 0u64;
-        for y in 0..256 {
-            for x in x0..x1 {
-                if base.get_pixel(x, y) != panel.get_pixel(x, y) {
-                    n += 1;
-                }
-            }
+    // The panel covers the left side: the scene's viewport starts after it.
+    let area: Vec<u32> = log
+        .lines()
+        .filter_map(|l| l.strip_prefix("viewer: scene viewport ["))
+        .last()
+        .and_then(|l| l.strip_suffix(']'))
+        .map(|l| l.split(", ").map(|v| v.parse().unwrap()).collect())
+        .unwrap_or_else(|| panic!("no scene viewport in:\n{log}"));
+    let [x0, y0, w, h] = [area[0], area[1], area[2], area[3]];
+    assert!(
+        x0 > 64 && x0 < 400 && y0 == 0 && x0 + w == 512 && h == 256,
+        "{area:?}"
+    );
+    let differs = (0..256)
+        .flat_map(|y| (0..64).map(move |x| (x, y)))
+        .filter(|(x, y)| base.get_pixel(*x, *y) != panel.get_pixel(*x, *y))
+        .count();
+    assert!(differs > 1000, "no panel drawn on the left");
+    let render = tmp("panel-area-render.png");
+    let r = x.cobble(&[
+        "render",
+        "--builtin",
+        "plane",
+        "--width",
+        &w.to_string(),
+        "--height",
+        &h.to_string(),
+        "--out",
+        render.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let render = rgb(&render);
+    let mut max = 0u8;
+    let mut differing = 0;
+    for y in 0..h {
+        for x in 2..w {
+            let (a, b) = (panel.get_pixel(x0 + x, y), render.get_pixel(x, y));
+            let d = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+            max = max.max(d);
+            differing += (d > 0) as u32;
         }
-        n
-    };
-    assert!(diff(0, 64) > 1000, "no panel drawn on the left");
-    assert_eq!(diff(400, 512), 0, "the scene changed beside the panel");
+    }
+    eprintln!("scene beside the panel vs render: {differing} pixels differ, by up to {max}");
+    assert!(
+        max <= 2 && differing <= w * h / 100,
+        "the scene beside the panel is not the render of its size: {differing} pixels, up to {max}"
+    );
 }
 
 #[test]

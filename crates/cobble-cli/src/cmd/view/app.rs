@@ -278,7 +278,9 @@ impl App<'_> {
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
         let want_shot = self.screenshot_now || (last_frame && self.args.screenshot.is_some());
-        let drawn = gpu.draw(size, &view, &shading, out, &self.egui_ctx, want_shot)?;
+        // The scene's viewport sits beside the panel.
+        let left = (self.params.panel_right * out.pixels_per_point).ceil() as u32;
+        let drawn = gpu.draw(size, left, &view, &shading, out, &self.egui_ctx, want_shot)?;
         let Some(super::gpu::Drawn {
             scene_ms,
             ui_ms,

@@ -71,6 +71,8 @@ pub struct ViewGpu {
     /// Set on resize, out-of-date or suboptimal: recreate before the next
     /// acquire.
     stale: bool,
+    /// The scene's viewport of the last frame (`None`: the whole image).
+    area: Option<[u32; 4]>,
 }
 
 fn present_mode(p: PresentArg) -> PresentMode {
@@ -159,6 +161,7 @@ impl ViewGpu {
             surface: ManuallyDrop::new(surface),
             frame: 0,
             stale: false,
+            area: None,
         };
         gpu.make_depth()?;
         Ok(gpu)
@@ -231,9 +234,11 @@ impl ViewGpu {
     /// and is recreated next time), else the previous use of this slot's
     /// timings and, when asked, the screenshot.
     #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
         size: (u32, u32),
+        left: u32,
         view: &View,
         shading: &Shading,
         ui: egui::FullOutput,
@@ -275,11 +280,19 @@ impl ViewGpu {
 
         let mut cmd = self.command_buffer(slot)?;
         let image = self.swapchain.image(&acquired);
+        // The scene beside the panel (`left` pixels wide; the whole image
+        // without it, or when it leaves no room).
+        let area = (left > 0 && left < size.0).then_some([left, 0, size.0 - left, size.1]);
+        if area != self.area {
+            let [x, y, w, h] = area.unwrap_or([0, 0, size.0, size.1]);
+            eprintln!("viewer: scene viewport [{x}, {y}, {w}, {h}]");
+            self.area = area;
+        }
         let targets = Targets {
             color: image,
             depth: self.depth.as_ref(),
             aov: &[],
-            area: None,
+            area,
         };
         let input = FrameInput {
             slot,

@@ -33,6 +33,9 @@ pub struct Params {
     /// Animation speed factor.
     pub speed: f32,
     pub show_panel: bool,
+    /// The panel's right edge in points after the last `ui` (0 without
+    /// the panel): the scene's viewport starts there.
+    pub panel_right: f32,
     /// One pass through the scene's animation (0: still).
     pub duration: f32,
     materials_dirty: bool,
@@ -85,6 +88,7 @@ impl Params {
             time: 0.0,
             speed: 1.0,
             show_panel: true,
+            panel_right: 0.0,
             duration,
             materials_dirty: false,
         }
@@ -217,10 +221,11 @@ impl Params {
     /// Draws the panel; returns whether anything changed.
     pub fn ui(&mut self, root: &mut egui::Ui, timings: &Timings, fps: f32) -> bool {
         if !self.show_panel {
+            self.panel_right = 0.0;
             return false;
         }
         let before = format!("{self:?}");
-        egui::Panel::left("cobble")
+        let shown = egui::Panel::left("cobble")
             .resizable(false)
             .default_size(250.0)
             .show(root, |ui| {
@@ -241,7 +246,9 @@ impl Params {
                 });
                 self.materials_dirty |= dirty;
             });
-        format!("{self:?}") != before
+        let changed = format!("{self:?}") != before;
+        self.panel_right = shown.response.rect.max.x;
+        changed
     }
 
     fn shading_ui(&mut self, ui: &mut egui::Ui) {
