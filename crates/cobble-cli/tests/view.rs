@@ -252,8 +252,8 @@ fn scripted_panel_edits_change_the_picture() {
     // The panel covers the left side: the scene's viewport starts after it.
     let area: Vec<u32> = log
         .lines()
-        .filter_map(|l| l.strip_prefix("viewer: scene viewport ["))
-        .last()
+        .rev()
+        .find_map(|l| l.strip_prefix("viewer: scene viewport ["))
         .and_then(|l| l.strip_suffix(']'))
         .map(|l| l.split(", ").map(|v| v.parse().unwrap()).collect())
         .unwrap_or_else(|| panic!("no scene viewport in:\n{log}"));
