@@ -293,6 +293,7 @@ fn uniforms(
         specular: p.specular,
         specular_power: p.specular_power,
         object_id: o.id,
+        emissive: [p.emissive[0], p.emissive[1], p.emissive[2], 0.0],
         ..MaterialUniforms::mats(o.transform)
     }
 }

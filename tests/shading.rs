@@ -416,6 +416,20 @@ fn sixteen_lights_match_the_model() {
     check_ldr("16 lights", &sixteen_lights(), 0);
 }
 
+/// One light and an emissive material (a warm glow added before
+/// exposure, docs/material.md): the 8-bit frame and HDR radiance follow
+/// the model with its emitted term.
+fn emissive() -> Scene {
+    let mut s = one_light();
+    s.materials[0].params.emissive = [0.3, 0.12, 0.02];
+    s
+}
+
+#[test]
+fn an_emissive_material_matches_the_model() {
+    check_ldr("emissive", &emissive(), 0);
+}
+
 /// `RenderOptions::hdr`: `Frame::hdr` holds the exposed linear radiance
 /// before the tone map. Every covered pixel's channels agree with the
 /// model within the model's per-pixel budget for the driver's texture
@@ -431,6 +445,7 @@ fn hdr_matches_the_model_before_the_tone_map() {
         ("1 light", one_light()),
         ("3 lights", three_lights()),
         ("16 lights", sixteen_lights()),
+        ("emissive", emissive()),
     ] {
         let f = render(&mut r, &s, &options(true));
         let hdr = f.hdr.as_ref().expect("HDR frame requested");

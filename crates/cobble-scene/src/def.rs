@@ -38,6 +38,8 @@ pub(crate) struct MaterialDef {
     pub specular: Option<f32>,
     pub specular_power: Option<f32>,
     pub packed: Option<bool>,
+    /// Emitted radiance, linear RGB.
+    pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
     pub dynamic: Option<toml::Value>,
 }
@@ -65,6 +67,7 @@ macro_rules! every_field {
             specular,
             specular_power,
             packed,
+            emissive,
             dynamic
         )
     };

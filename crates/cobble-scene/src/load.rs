@@ -1320,6 +1320,7 @@ fn material_params(
         specular: m.specular.unwrap_or(d.specular),
         specular_power: m.specular_power.unwrap_or(d.specular_power),
         packed: m.packed.unwrap_or(d.packed),
+        emissive: m.emissive.unwrap_or(d.emissive),
     };
     Ok(params)
 }

@@ -68,6 +68,11 @@ pub struct MaterialParams {
     /// in one RGBA8 texture, one fetch for both at the hit (static
     /// materials whose normal map, if given, has the height map's size).
     pub packed: bool,
+    /// Radiance the surface emits, linear RGB, each component from 0 to
+    /// [`MAX_RADIANCE`](crate::limits::MAX_RADIANCE): added to the lit
+    /// colour before exposure (glTF's `emissiveFactor` ×
+    /// `KHR_materials_emissive_strength`). Default black.
+    pub emissive: [f32; 3],
 }
 
 impl Default for MaterialParams {
@@ -88,6 +93,7 @@ impl Default for MaterialParams {
             specular: 0.15,
             specular_power: 32.0,
             packed: false,
+            emissive: [0.0; 3],
         }
     }
 }

@@ -406,6 +406,16 @@ pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, S
             return Err((name, format!("must be in [{lo}, {hi}]{unit}, got {v}")));
         }
     }
+    if let Some(e) = p
+        .emissive
+        .iter()
+        .find(|e| !(e.is_finite() && (0.0..=MAX_RADIANCE).contains(*e)))
+    {
+        return Err((
+            "emissive",
+            format!("each component must be in [0, {MAX_RADIANCE}], got {e}"),
+        ));
+    }
     if p.shadow_softening <= 0.0 {
         return Err((
             "shadow_softening",

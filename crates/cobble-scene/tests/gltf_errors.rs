@@ -449,7 +449,6 @@ fn ignored_features_are_notes() {
     let s = load_scene(&path).unwrap();
     let notes = s.notes.join("\n");
     for want in [
-        "extensionsUsed: ignored: KHR_materials_emissive_strength",
         "only the first animation is played (1 ignored)",
         "materials[0]: ignored: alphaMode",
         "normalTexture: scale 0.5 ignored",
@@ -606,4 +605,47 @@ fn wrapping_survives_overrides() {
             "the override's height has relief"
         );
     }
+}
+
+/// glTF emission: `emissiveFactor` × `KHR_materials_emissive_strength`
+/// is the material's emitted radiance; beyond cobble's limit it is
+/// lowered (a note); a negative strength is an error naming it.
+#[test]
+fn emissive_factor_and_strength() {
+    let (d, mut doc) = asset("emissive");
+    doc["materials"][0]["emissiveFactor"] = json!([1.0, 0.5, 0.0]);
+    doc["materials"][0]["extensions"] =
+        json!({ "KHR_materials_emissive_strength": { "emissiveStrength": 4.0 } });
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_materials_emissive_strength"]);
+    let path = d.join("glow.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    let name = doc["materials"][0]["name"].as_str().unwrap().to_string();
+    let m = s.materials.iter().find(|m| m.name == name).unwrap();
+    assert_eq!(m.params.emissive, [4.0, 2.0, 0.0]);
+    assert!(!s
+        .notes
+        .join("\n")
+        .contains("ignored: KHR_materials_emissive_strength"));
+    doc["materials"][0]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] =
+        json!(5000.0);
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    let m = s.materials.iter().find(|m| m.name == name).unwrap();
+    assert_eq!(m.params.emissive, [1000.0, 1000.0, 0.0]);
+    assert!(
+        s.notes.join("\n").contains("beyond cobble's limit"),
+        "{:?}",
+        s.notes
+    );
+    doc["materials"][0]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] =
+        json!(-1.0);
+    fails(
+        &d,
+        &doc,
+        &[
+            "materials[0].extensions.KHR_materials_emissive_strength",
+            "≥ 0",
+        ],
+    );
 }

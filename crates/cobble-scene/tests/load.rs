@@ -207,3 +207,25 @@ fn a_framing_camera_follows_the_animation() {
         assert!(in_front && most <= 0.9 + 1e-3, "t = {t}: {most}");
     }
 }
+
+/// A scene file's `emissive` key: linear RGB radiance, each component in
+/// [0, 1000]; outside, an error naming the key.
+#[test]
+fn emissive_materials() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/scenes");
+    let scene = |e: &str| {
+        let text = format!(
+            "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [materials.m]\nheight = \"builtin:cobblestone\"\nemissive = {e}\n\
+             [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n"
+        );
+        cobble_scene::parse_scene(&dir.join("inline.toml"), &text)
+    };
+    let s = scene("[0.5, 0.25, 0.0]").unwrap();
+    assert_eq!(s.materials[0].params.emissive, [0.5, 0.25, 0.0]);
+    for bad in ["[-0.1, 0.0, 0.0]", "[0.0, 2000.0, 0.0]"] {
+        let e = scene(bad).unwrap_err().to_string();
+        assert!(e.contains("materials.m.emissive"), "{bad}: {e}");
+    }
+    assert!(scene("[1.0, 2.0]").is_err(), "three components");
+}

@@ -179,7 +179,7 @@ impl Doc<'_> {
             None => Ok(()),
             Some((path, E::Unsupported)) => Err(self.unsupported(
                 path,
-                "a required extension cobble does not support (only KHR_lights_punctual is)",
+                "a required extension cobble does not support (only KHR_lights_punctual and KHR_materials_emissive_strength are)",
             )),
             Some((path, e)) => Err(self.err(
                 path,
@@ -274,7 +274,7 @@ impl Doc<'_> {
             .root
             .extensions_used
             .iter()
-            .filter(|e| *e != "KHR_lights_punctual")
+            .filter(|e| *e != "KHR_lights_punctual" && *e != "KHR_materials_emissive_strength")
             .cloned()
             .collect();
         if !ignored.is_empty() {

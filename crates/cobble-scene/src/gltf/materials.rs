@@ -119,6 +119,7 @@ impl Doc<'_> {
             }
             _ => None,
         };
+        params.emissive = self.emissive(&item, &m)?;
         self.note_ignored(&item, &m);
         Ok(Material {
             name,
@@ -131,6 +132,44 @@ impl Doc<'_> {
         })
     }
 
+    /// Material `item`'s emitted radiance: `emissiveFactor` ×
+    /// `KHR_materials_emissive_strength` (1 without it); a negative or
+    /// non-finite value is an error, a component above cobble's radiance
+    /// limit is lowered to it (a note).
+    fn emissive(&mut self, item: &str, m: &json::Material) -> Result<[f32; 3], SceneError> {
+        let strength = m
+            .extensions
+            .as_ref()
+            .and_then(|e| e.emissive_strength.as_ref())
+            .map_or(1.0, |s| s.emissive_strength.0);
+        let field = format!("{item}.extensions.KHR_materials_emissive_strength");
+        if !(strength.is_finite() && strength >= 0.0) {
+            return Err(self.err(
+                field,
+                format!("emissiveStrength {strength} must be finite and ≥ 0"),
+            ));
+        }
+        let factor = m.emissive_factor.0;
+        if factor
+            .iter()
+            .any(|x| !(x.is_finite() && (0.0..=1.0).contains(x)))
+        {
+            return Err(self.err(
+                format!("{item}.emissiveFactor"),
+                format!("{factor:?}: each component must be in [0, 1]"),
+            ));
+        }
+        let e = factor.map(|x| x * strength);
+        let max = crate::limits::MAX_RADIANCE;
+        if e.iter().any(|x| *x > max) {
+            self.note(
+                &field,
+                format!("emitted radiance {e:?} beyond cobble's limit: at most {max} is used"),
+            );
+        }
+        Ok(e.map(|x| x.min(max)))
+    }
+
     /// The note of what material `item` sets that cobble does not use.
     fn note_ignored(&mut self, item: &str, m: &json::Material) {
         let pbr = &m.pbr_metallic_roughness;
@@ -141,8 +180,8 @@ impl Doc<'_> {
         if m.occlusion_texture.is_some() {
             ignored.push("occlusionTexture");
         }
-        if m.emissive_texture.is_some() || m.emissive_factor.0 != [0.0; 3] {
-            ignored.push("emission");
+        if m.emissive_texture.is_some() {
+            ignored.push("emissiveTexture (the emissive factor is used)");
         }
         if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Opaque) {
             ignored.push("alphaMode (drawn opaque)");
