@@ -990,6 +990,7 @@ impl Source<'_> {
             Source::Mtl { mtl, overrides, .. } => {
                 let base = MaterialDef {
                     depth_scale: mtl.depth_scale.map(|(v, _)| v),
+                    emissive: mtl.emissive.map(|(v, _)| v),
                     ..Default::default()
                 };
                 match overrides {
@@ -1020,11 +1021,16 @@ impl Source<'_> {
                 if overrides.is_some_and(|d| d.sets(key)) {
                     return ctx.field(format!("objects[{object}].overrides.{key}"), message);
                 }
-                let error = match (key, mtl.depth_scale) {
-                    ("depth_scale", Some((bm, line))) => SceneError::Syntax {
+                let error = match (key, mtl.depth_scale, mtl.emissive) {
+                    ("depth_scale", Some((bm, line)), _) => SceneError::Syntax {
                         path: mtl.library.clone(),
                         line,
                         message: format!("`-bm {bm}`: depth_scale {message}"),
+                    },
+                    ("emissive", _, Some((_, line))) => SceneError::Syntax {
+                        path: mtl.library.clone(),
+                        line,
+                        message: format!("`Ke`: emissive {message}"),
                     },
                     _ => SceneError::Syntax {
                         path: mtl.library.clone(),

@@ -45,6 +45,8 @@ pub(crate) struct MtlMaterial {
     pub height: Option<MtlMap>,
     /// `-bm` of the height map statement, with that statement's line.
     pub depth_scale: Option<(f32, usize)>,
+    /// `Ke` (emitted radiance, linear RGB), with its line.
+    pub emissive: Option<([f32; 3], usize)>,
 }
 
 pub(crate) struct LoadedObj {
@@ -133,6 +135,27 @@ fn map_spec(s: &str) -> Result<(String, Option<f32>), String> {
 }
 
 /// The materials of an MTL file.
+/// The colour of an MTL `Ke` statement: three numbers (or one, grey),
+/// finite and not negative.
+fn emission(rest: &str) -> Result<[f32; 3], String> {
+    let v: Vec<f32> = rest
+        .split_whitespace()
+        .map(|w| {
+            w.parse::<f32>()
+                .map_err(|_| format!("`{w}` is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    let c = match v.as_slice() {
+        [g] => [*g; 3],
+        [r, g, b] => [*r, *g, *b],
+        _ => return Err(format!("{} numbers; one or three expected", v.len())),
+    };
+    if c.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+        return Err(format!("{c:?}: every component must be finite and ≥ 0"));
+    }
+    Ok(c)
+}
+
 fn read_mtl(path: &Path) -> Result<Vec<MtlMaterial>, SceneError> {
     let text = read_text(path)?;
     let dir = path.parent().unwrap_or(Path::new(""));
@@ -161,10 +184,21 @@ fn read_mtl(path: &Path) -> Result<Vec<MtlMaterial>, SceneError> {
                 normal: None,
                 height: None,
                 depth_scale: None,
+                emissive: None,
             });
             continue;
         }
         let lower = key.to_ascii_lowercase();
+        if lower == "ke" {
+            let Some(m) = out.last_mut() else {
+                return Err(at(line, format!("`{key}` before any `newmtl`")));
+            };
+            m.emissive = Some((
+                emission(rest).map_err(|e| at(line, format!("`{key}`: {e}")))?,
+                line,
+            ));
+            continue;
+        }
         let slot = match lower.as_str() {
             "map_kd" | "norm" | "disp" | "bump" | "map_bump" => lower.as_str(),
             _ => continue,

@@ -229,3 +229,46 @@ fn emissive_materials() {
     }
     assert!(scene("[1.0, 2.0]").is_err(), "three components");
 }
+
+/// An MTL material's `Ke` is its emitted radiance (one number is grey);
+/// a bad or out-of-range `Ke` is an error naming the MTL line.
+#[test]
+fn mtl_emission() {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mtl-ke");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(
+        d.join("q.obj"),
+        "mtllib q.mtl\nusemtl glow\nv 0 0 0\nv 1 0 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 3/3 2/2\n",
+    )
+    .unwrap();
+    let load = |ke: &str| {
+        std::fs::write(
+            d.join("q.mtl"),
+            format!("newmtl glow\nmap_Kd q.png\ndisp q.png\n{ke}\n"),
+        )
+        .unwrap();
+        let mut img = image::RgbaImage::new(2, 2);
+        img.fill(200);
+        img.save(d.join("q.png")).unwrap();
+        cobble_scene::load_scene(&d.join("q.obj"))
+    };
+    let s = load("Ke 0.5 0.25 0").unwrap();
+    assert_eq!(
+        s.materials[s.objects[0].material].params.emissive,
+        [0.5, 0.25, 0.0]
+    );
+    let s = load("Ke 0.2").unwrap();
+    assert_eq!(s.materials[s.objects[0].material].params.emissive, [0.2; 3]);
+    for (bad, want) in [
+        ("Ke -1 0 0", "q.mtl:4"),
+        ("Ke a b c", "q.mtl:4"),
+        ("Ke 1 2", "q.mtl:4"),
+        ("Ke 5000 0 0", "q.mtl:4"),
+    ] {
+        let e = match load(bad) {
+            Ok(_) => panic!("`{bad}` loaded"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(want) && e.contains("Ke"), "{bad}: {e}");
+    }
+}
