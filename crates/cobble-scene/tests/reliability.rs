@@ -171,6 +171,16 @@ fn colours_and_intensities_are_in_range() {
         ),
         (
             "depth_scale = 0.05",
+            "emissive = [0.0, inf, 0.0]",
+            "materials.m.emissive",
+        ),
+        (
+            "depth_scale = 0.05",
+            "emissive = [0.0, 0.0, -1e-3]",
+            "materials.m.emissive",
+        ),
+        (
+            "depth_scale = 0.05",
             "lod_band = -1",
             "materials.m.lod_band",
         ),
