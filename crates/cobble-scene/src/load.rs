@@ -370,7 +370,11 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mtl = crate::obj::has_material(path)?;
+    let loaded = crate::obj::load(path, 1.0)?;
+    if let Some(object) = loaded.untextured {
+        return Ok(untextured_obj_scene(path, &name, loaded.mesh, &object));
+    }
+    let mtl = loaded.material?.is_some();
     let mesh = toml::Value::String(name).to_string();
     let text = if mtl {
         format!("[camera]\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\n[[objects]]\nmesh = {mesh}\n")
@@ -402,6 +406,58 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
             .push(format!("{shown}: no light: a default sun is used"));
     }
     Ok(scene)
+}
+
+/// The scene of an OBJ file without texture coordinates (`object` the
+/// first such object): its mesh with a flat grey material (no maps, no
+/// relief: nothing needs a tangent frame), a framing camera and a default
+/// sun, each said in a note.
+fn untextured_obj_scene(path: &Path, name: &str, mut mesh: Mesh, object: &str) -> Scene {
+    let shown = path.display();
+    mesh.generate_tangents();
+    let objects = vec![Object {
+        name: name.to_string(),
+        mesh: Arc::new(mesh),
+        material: 0,
+        transform: glam::Mat4::IDENTITY,
+        uv_max: 1.0,
+        motion: None,
+    }];
+    let material = Material {
+        name: "untextured".into(),
+        height: HeightMap::flat(),
+        normal: None,
+        albedo: None,
+        params: MaterialParams {
+            depth_scale: 0.0,
+            ..MaterialParams::default()
+        },
+        dynamic: None,
+        sources: Default::default(),
+    };
+    let camera = Camera::framing(crate::scene::framing_bounds(&objects));
+    Scene {
+        camera,
+        lights: vec![Light::directional(
+            Vec3::new(-0.5, 0.8, 0.6).normalize(),
+            Vec3::new(1.0, 0.95, 0.85),
+            1.0,
+        )],
+        ambient: 0.1,
+        exposure: 1.0,
+        shadows: ShadowSettings::default(),
+        objects,
+        materials: vec![material],
+        notes: vec![
+            format!(
+                "{shown}: object `{object}` has no texture coordinates (vt): drawn with a flat \
+                 grey material (no maps, no relief)"
+            ),
+            format!("{shown}: no camera: one framing the mesh is used"),
+            format!("{shown}: no light: a default sun is used"),
+        ],
+        camera_path: None,
+    }
 }
 
 /// A TOML error as a scene error: its line and column, and the field at
@@ -862,6 +918,13 @@ fn built_or_obj(ctx: &Ctx, i: usize, o: &ObjectDef, tiling: f32) -> Result<Built
             }
             let loaded =
                 obj::load(&p, tiling).map_err(|e| e.referenced(ctx.path, field("mesh")))?;
+            if let Some(object) = &loaded.untextured {
+                let e = SceneError::Mesh {
+                    path: p.clone(),
+                    message: obj::no_uvs_message(object),
+                };
+                return Err(e.referenced(ctx.path, field("mesh")));
+            }
             (None, Some((loaded.mesh, p, loaded.material)))
         }
     })

@@ -51,6 +51,9 @@ pub(crate) struct MtlMaterial {
 
 pub(crate) struct LoadedObj {
     pub mesh: Mesh,
+    /// The first object without texture coordinates (its UVs are then
+    /// zero): a parallax material cannot draw it.
+    pub untextured: Option<String>,
     /// The first face's MTL material: `Ok(None)` when the OBJ names none,
     /// an error (naming the OBJ line, the MTL and its line) when the one it
     /// names cannot be found or read.
@@ -400,15 +403,6 @@ fn find_material(obj: &Path, scan: &Scan) -> Result<Option<MtlMaterial>, SceneEr
     })
 }
 
-/// Whether the OBJ at `path` names an MTL material its libraries hold
-/// (an error as [`LoadedObj::material`]'s when the one it names cannot be
-/// read).
-pub(crate) fn has_material(path: &Path) -> Result<bool, SceneError> {
-    let text = read_text(path)?;
-    let scan = scan(path, &text)?;
-    Ok(find_material(path, &scan)?.is_some())
-}
-
 pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
     let err = |m: String| SceneError::Mesh {
         path: path.to_path_buf(),
@@ -445,8 +439,11 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
         return Err(err("no geometry".into()));
     }
     let mut mesh = Mesh::default();
+    let mut untextured = None;
     for m in &models {
-        append_model(&mut mesh, m, tiling).map_err(err)?;
+        if append_model(&mut mesh, m, tiling).map_err(err)? == Uvs::Missing {
+            untextured.get_or_insert_with(|| m.name.clone());
+        }
     }
     if mesh.indices.is_empty() {
         return Err(err("no triangles".into()));
@@ -456,27 +453,50 @@ pub(crate) fn load(path: &Path, tiling: f32) -> Result<LoadedObj, SceneError> {
     }
     mesh.generate_tangents();
     let material = find_material(path, &scan);
-    Ok(LoadedObj { mesh, material })
+    Ok(LoadedObj {
+        mesh,
+        untextured,
+        material,
+    })
 }
 
-/// Model `m`'s vertices (UVs × `tiling`, `v` flipped to top-down) and
-/// triangles appended to `mesh`, smooth normals where it has none; the
-/// error is the OBJ's mesh error message.
-fn append_model(mesh: &mut Mesh, m: &tobj::Model, tiling: f32) -> Result<(), String> {
+/// Whether a model has texture coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Uvs {
+    Given,
+    /// None in the file: zero.
+    Missing,
+}
+
+/// The message for an OBJ object without texture coordinates drawn with
+/// a parallax material.
+pub(crate) fn no_uvs_message(object: &str) -> String {
+    format!("object `{object}` has no texture coordinates (vt); a parallax material needs a tangent frame")
+}
+
+/// Model `m`'s vertices (UVs × `tiling`, `v` flipped to top-down; zero
+/// where the model has none) and triangles appended to `mesh`, smooth
+/// normals where it has none; the error is the OBJ's mesh error message.
+fn append_model(mesh: &mut Mesh, m: &tobj::Model, tiling: f32) -> Result<Uvs, String> {
     let g = &m.mesh;
     let n = g.positions.len() / 3;
     if n == 0 {
-        return Ok(());
+        return Ok(Uvs::Given);
     }
-    if g.texcoords.len() / 2 != n {
-        return Err(format!(
-            "object `{}` has no texture coordinates (vt); a parallax material needs a tangent frame",
-            m.name
-        ));
-    }
+    let uvs = if g.texcoords.len() / 2 == n {
+        Uvs::Given
+    } else {
+        Uvs::Missing
+    };
+    let zeros = vec![0.0f32; 2 * n];
+    let texcoords = if uvs == Uvs::Given {
+        &g.texcoords
+    } else {
+        &zeros
+    };
     if g.positions
         .iter()
-        .chain(g.texcoords.iter())
+        .chain(texcoords.iter())
         .chain(g.normals.iter())
         .any(|x| !x.is_finite())
     {
@@ -486,14 +506,14 @@ fn append_model(mesh: &mut Mesh, m: &tobj::Model, tiling: f32) -> Result<(), Str
     let has_normals = g.normals.len() / 3 == n;
     for k in 0..n {
         let uv = [
-            g.texcoords[2 * k] * tiling,
-            (1.0 - g.texcoords[2 * k + 1]) * tiling,
+            texcoords[2 * k] * tiling,
+            (1.0 - texcoords[2 * k + 1]) * tiling,
         ];
         if uv.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORD) {
             return Err(format!(
                 "texture coordinate ({}, {}) times tiling {tiling} is outside ±{MAX_COORD:e}",
-                g.texcoords[2 * k],
-                g.texcoords[2 * k + 1]
+                texcoords[2 * k],
+                texcoords[2 * k + 1]
             ));
         }
         mesh.vertices.push(Vertex {
@@ -518,7 +538,7 @@ fn append_model(mesh: &mut Mesh, m: &tobj::Model, tiling: f32) -> Result<(), Str
     if !has_normals {
         smooth_normals(mesh, base as usize);
     }
-    Ok(())
+    Ok(uvs)
 }
 
 /// Area-weighted vertex normals for vertices from `first` on.

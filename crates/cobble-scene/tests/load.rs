@@ -173,9 +173,34 @@ fn an_obj_file_is_a_scene() {
         let (most, in_front) = extent_in_view(s, 0.0);
         assert!(in_front && most <= 0.9 + 1e-4 && most > 0.5, "{most}");
     }
-    // A broken OBJ is an error naming it.
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obj-scene");
     std::fs::create_dir_all(&d).unwrap();
+    // Without texture coordinates: drawn flat and grey (a note), framed;
+    // as a scene file's mesh with a parallax material it stays an error.
+    let nouv = d.join("nouv.obj");
+    std::fs::write(&nouv, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let s = cobble_scene::load_scene(&nouv).unwrap();
+    assert!(
+        s.notes.iter().any(|n| n.contains("no texture coordinates")),
+        "{:?}",
+        s.notes
+    );
+    let m = &s.materials[s.objects[0].material];
+    assert!(m.normal.is_none() && m.albedo.is_none() && m.params.depth_scale == 0.0);
+    s.validate().unwrap();
+    let (most, in_front) = extent_in_view(&s, 0.0);
+    assert!(in_front && most <= 0.9 + 1e-4 && most > 0.5, "{most}");
+    let text = "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                [materials.m]\nheight = \"builtin:cobblestone\"\n\
+                [[objects]]\nmesh = \"nouv.obj\"\nmaterial = \"m\"\n";
+    let e = cobble_scene::parse_scene(&d.join("s.toml"), text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nouv.obj") && e.contains("no texture coordinates"),
+        "{e}"
+    );
+    // A broken OBJ is an error naming it.
     let bad = d.join("bad.obj");
     std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
     let e = cobble_scene::load_scene(&bad).unwrap_err().to_string();
