@@ -104,6 +104,17 @@ pub(crate) struct MeshLevel {
     pub error: f32,
 }
 
+impl Chunk {
+    /// The eight corners of its local box.
+    pub fn corners(&self) -> [Vec3; 8] {
+        crate::shadows::Bounds {
+            min: self.min,
+            max: self.max,
+        }
+        .corners()
+    }
+}
+
 /// An object's transform with what the bounds of its chunks take from
 /// it, computed once per frame (not once per chunk and pass).
 #[derive(Clone, Copy, Debug)]
@@ -301,12 +312,7 @@ impl LodCamera {
     /// when the box reaches the near plane (nothing proved).
     pub fn pixels_per_unit(&self, chunk: &Chunk, transform: &Mat4) -> f32 {
         let mut z_min = f32::INFINITY;
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { chunk.min.x } else { chunk.max.x },
-                if k & 2 == 0 { chunk.min.y } else { chunk.max.y },
-                if k & 4 == 0 { chunk.min.z } else { chunk.max.z },
-            );
+        for c in chunk.corners() {
             let w = transform.transform_point3(c);
             z_min = z_min.min((w - self.position).dot(self.forward));
         }
@@ -326,15 +332,7 @@ impl LodCamera {
         if chunk.density <= 0.0 || stretch <= 0.0 || !stretch.is_finite() {
             return f32::NEG_INFINITY;
         }
-        let corner = |k: usize| {
-            let c = Vec3::new(
-                if k & 1 == 0 { chunk.min.x } else { chunk.max.x },
-                if k & 2 == 0 { chunk.min.y } else { chunk.max.y },
-                if k & 4 == 0 { chunk.min.z } else { chunk.max.z },
-            );
-            transform.transform_point3(c)
-        };
-        let w: [Vec3; 8] = std::array::from_fn(corner);
+        let w: [Vec3; 8] = chunk.corners().map(|c| transform.transform_point3(c));
         // The box's faces (corner indices of quads), clipped to the planes:
         // the vertices of (box ∩ frustum) are theirs, or near-plane corners.
         const FACES: [[usize; 4]; 6] = [

@@ -162,12 +162,7 @@ impl SceneLayout {
         let mut max = Vec3::splat(f32::NEG_INFINITY);
         for o in &self.objects {
             for c in o.chunks.iter() {
-                for i in 0..8 {
-                    let p = Vec3::new(
-                        if i & 1 == 0 { c.min.x } else { c.max.x },
-                        if i & 2 == 0 { c.min.y } else { c.max.y },
-                        if i & 4 == 0 { c.min.z } else { c.max.z },
-                    );
+                for p in c.corners() {
                     let w = o.transform.transform_point3(p);
                     min = min.min(w);
                     max = max.max(w);
@@ -607,12 +602,7 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
 /// beyond it (conservative: a box straddling the view is never culled).
 fn outside_clip_xy(chunk: &Chunk, to_clip: &Mat4) -> bool {
     let mut out = [true; 4];
-    for i in 0..8 {
-        let p = glam::Vec3::new(
-            if i & 1 == 0 { chunk.min.x } else { chunk.max.x },
-            if i & 2 == 0 { chunk.min.y } else { chunk.max.y },
-            if i & 4 == 0 { chunk.min.z } else { chunk.max.z },
-        );
+    for p in chunk.corners() {
         let c = *to_clip * p.extend(1.0);
         if !c.is_finite() {
             return false;

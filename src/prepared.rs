@@ -549,24 +549,24 @@ fn prepare_objects(
         // without hashing it; else equal contents are.
         let size_bits = m.tex_size.map(f32::to_bits);
         let by_pointer = (Arc::as_ptr(&o.mesh), size_bits);
-        let same = seen.get(&by_pointer).cloned().or_else(|| {
-            let hash = mesh_hash(&o.mesh);
-            shared.get(&hash).and_then(|list| {
-                list.iter()
-                    .find(|(j, size, ..)| {
-                        let other = &scene.objects[*j].mesh;
-                        *size == m.tex_size
-                            && other.indices == o.mesh.indices
-                            && Vertex::as_bytes(&other.vertices)
-                                == Vertex::as_bytes(&o.mesh.vertices)
-                    })
-                    .cloned()
-            })
+        if let Some((_, _, mesh, chunks, levels)) = seen.get(&by_pointer).cloned() {
+            objects.push(object_layout(index, o, mesh, chunks, levels));
+            continue;
+        }
+        let hash = mesh_hash(&o.mesh);
+        let same = shared.get(&hash).and_then(|list| {
+            list.iter()
+                .find(|(j, size, ..)| {
+                    let other = &scene.objects[*j].mesh;
+                    *size == m.tex_size
+                        && other.indices == o.mesh.indices
+                        && Vertex::as_bytes(&other.vertices) == Vertex::as_bytes(&o.mesh.vertices)
+                })
+                .cloned()
         });
-        let same = same.inspect(|entry| {
+        if let Some(entry) = same {
             seen.insert(by_pointer, entry.clone());
-        });
-        if let Some((_, _, mesh, chunks, levels)) = same {
+            let (_, _, mesh, chunks, levels) = entry;
             objects.push(object_layout(index, o, mesh, chunks, levels));
             continue;
         }
@@ -596,7 +596,7 @@ fn prepare_objects(
         let (chunks, levels): (Arc<[Chunk]>, Arc<[MeshLevel]>) = (chunks.into(), levels.into());
         let entry = (index, m.tex_size, mesh, chunks.clone(), levels.clone());
         seen.insert(by_pointer, entry.clone());
-        shared.entry(mesh_hash(&o.mesh)).or_default().push(entry);
+        shared.entry(hash).or_default().push(entry);
         objects.push(object_layout(index, o, mesh, chunks, levels));
     }
     Ok((objects, meshes))

@@ -178,7 +178,8 @@ pub struct Bounds {
 }
 
 impl Bounds {
-    fn corners(&self) -> [Vec3; 8] {
+    /// The box's eight corners (bit 0: x, bit 1: y, bit 2: z at `max`).
+    pub(crate) fn corners(&self) -> [Vec3; 8] {
         let (a, b) = (self.min, self.max);
         std::array::from_fn(|i| {
             Vec3::new(

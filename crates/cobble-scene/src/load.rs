@@ -385,27 +385,28 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
         )
     };
     let mut scene = parse_scene(path, &text)?;
-    let shown = path.display();
     if !mtl {
         scene.notes.push(format!(
-            "{shown}: no MTL material: the built-in cobblestone material is used"
+            "{}: no MTL material: the built-in cobblestone material is used",
+            path.display()
         ));
     }
+    Ok(framed_and_lit(path, scene))
+}
+
+/// `scene` (an OBJ file's) with a camera framing its objects and the
+/// default sun, each said in a note.
+fn framed_and_lit(path: &Path, mut scene: Scene) -> Scene {
+    let shown = path.display();
     scene.camera = Camera::framing(crate::scene::framing_bounds(&scene.objects));
     scene
         .notes
         .push(format!("{shown}: no camera: one framing the mesh is used"));
-    if scene.lights.is_empty() {
-        scene.lights.push(Light::directional(
-            Vec3::new(-0.5, 0.8, 0.6).normalize(),
-            Vec3::new(1.0, 0.95, 0.85),
-            1.0,
-        ));
-        scene
-            .notes
-            .push(format!("{shown}: no light: a default sun is used"));
-    }
-    Ok(scene)
+    scene.lights = vec![Light::default_sun()];
+    scene
+        .notes
+        .push(format!("{shown}: no light: a default sun is used"));
+    scene
 }
 
 /// The scene of an OBJ file without texture coordinates (`object` the
@@ -413,51 +414,38 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
 /// relief: nothing needs a tangent frame), a framing camera and a default
 /// sun, each said in a note.
 fn untextured_obj_scene(path: &Path, name: &str, mut mesh: Mesh, object: &str) -> Scene {
-    let shown = path.display();
     mesh.generate_tangents();
-    let objects = vec![Object {
-        name: name.to_string(),
-        mesh: Arc::new(mesh),
-        material: 0,
-        transform: glam::Mat4::IDENTITY,
-        uv_max: 1.0,
-        motion: None,
-    }];
-    let material = Material {
-        name: "untextured".into(),
-        height: HeightMap::flat(),
-        normal: None,
-        albedo: None,
-        params: MaterialParams {
-            depth_scale: 0.0,
-            ..MaterialParams::default()
+    let scene = Scene {
+        // Replaced by the framing camera (as the scene file's placeholder is).
+        camera: Camera {
+            position: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.05,
+            far: 100.0,
         },
-        dynamic: None,
-        sources: Default::default(),
-    };
-    let camera = Camera::framing(crate::scene::framing_bounds(&objects));
-    Scene {
-        camera,
-        lights: vec![Light::directional(
-            Vec3::new(-0.5, 0.8, 0.6).normalize(),
-            Vec3::new(1.0, 0.95, 0.85),
-            1.0,
-        )],
+        lights: Vec::new(),
         ambient: 0.1,
         exposure: 1.0,
         shadows: ShadowSettings::default(),
-        objects,
-        materials: vec![material],
-        notes: vec![
-            format!(
-                "{shown}: object `{object}` has no texture coordinates (vt): drawn with a flat \
-                 grey material (no maps, no relief)"
-            ),
-            format!("{shown}: no camera: one framing the mesh is used"),
-            format!("{shown}: no light: a default sun is used"),
-        ],
+        objects: vec![Object {
+            name: name.to_string(),
+            mesh: Arc::new(mesh),
+            material: 0,
+            transform: glam::Mat4::IDENTITY,
+            uv_max: 1.0,
+            motion: None,
+        }],
+        materials: vec![Material::flat("untextured")],
+        notes: vec![format!(
+            "{}: object `{object}` has no texture coordinates (vt): drawn with a flat grey \
+             material (no maps, no relief)",
+            path.display()
+        )],
         camera_path: None,
-    }
+    };
+    framed_and_lit(path, scene)
 }
 
 /// A TOML error as a scene error: its line and column, and the field at
@@ -1477,14 +1465,7 @@ fn gltf_objects(
         }
     }
     // The materials a table may name: not the untextured variants.
-    let untextured: Vec<usize> = included.untextured.iter().map(|(k, ..)| *k).collect();
-    let names: Vec<&str> = included
-        .materials
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| !untextured.contains(k))
-        .map(|(_, m)| m.name.as_str())
-        .collect();
+    let names = crate::gltf::textured_names(&included.materials, &included.untextured);
     if let Some(name) = tables.keys().find(|k| !names.contains(&k.as_str())) {
         return Err(ctx.field(
             field(&format!("overrides.{name}")),
@@ -1503,7 +1484,7 @@ fn gltf_objects(
     notes.extend(crate::gltf::flat_note(&path, &flat));
     let first = materials.len();
     for (k, base) in included.materials.into_iter().enumerate() {
-        let table = (!untextured.contains(&k))
+        let table = (!included.untextured.iter().any(|(u, ..)| *u == k))
             .then(|| tables.get(&base.name))
             .flatten();
         let material = match table {

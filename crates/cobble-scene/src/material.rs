@@ -174,6 +174,23 @@ impl ImageSources {
 }
 
 impl Material {
+    /// A material called `name` with no maps and no relief (flat height,
+    /// depth scale 0): cobble's grey, bump lighting of the polygon.
+    pub fn flat(name: &str) -> Material {
+        Material {
+            name: name.to_string(),
+            height: HeightMap::flat(),
+            normal: None,
+            albedo: None,
+            params: MaterialParams {
+                depth_scale: 0.0,
+                ..MaterialParams::default()
+            },
+            dynamic: None,
+            sources: ImageSources::default(),
+        }
+    }
+
     /// Mip-0 heights in [0, 1] (white = top) as the shader sees them, with
     /// the height convention applied; row-major, row 0 at v = 0.
     pub fn heights(&self) -> Vec<f64> {

@@ -56,12 +56,8 @@ impl Camera {
         // Corner c at view depth d + z (z along forward from the centre)
         // is inside when |x|, |y| ≤ slope (d + z).
         let mut dist = radius * 1.05;
-        for k in 0..8 {
-            let c = DVec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            ) - centre;
+        for corner in crate::validate::box_corners(lo, hi) {
+            let c = corner - centre;
             let (x, y, z) = (c.dot(right), c.dot(up), c.dot(forward));
             dist = dist.max(x.abs().max(y.abs()) / slope - z);
         }
@@ -194,6 +190,16 @@ pub struct Light {
 }
 
 impl Light {
+    /// The sun a scene file without lights (a glTF or OBJ file loaded as a
+    /// whole scene) is lit by: warm white from the upper left front.
+    pub fn default_sun() -> Light {
+        Light::directional(
+            Vec3::new(-0.5, 0.8, 0.6).normalize(),
+            Vec3::new(1.0, 0.95, 0.85),
+            1.0,
+        )
+    }
+
     /// A directional light toward unit `direction`, casting shadows.
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
         Light {
@@ -295,32 +301,18 @@ pub(crate) fn framing_bounds(objects: &[Object]) -> (glam::DVec3, glam::DVec3) {
     };
     for o in objects {
         let at_rest = o.transform.as_dmat4();
-        let local: Vec<DVec3> = o
-            .mesh
-            .vertices
-            .iter()
-            .map(|v| DVec3::from(v.position.map(f64::from)))
-            .collect();
-        local.iter().for_each(|p| add(at_rest.transform_point3(*p)));
-        let Some(m) = &o.motion else {
-            continue;
-        };
-        let Some((mlo, mhi)) = local.iter().fold(None, |b: Option<(DVec3, DVec3)>, p| {
-            Some(b.map_or((*p, *p), |(l, h)| (l.min(*p), h.max(*p))))
-        }) else {
+        for v in &o.mesh.vertices {
+            add(at_rest.transform_point3(DVec3::from(v.position.map(f64::from))));
+        }
+        let (Some(m), Some((mlo, mhi))) = (&o.motion, crate::validate::mesh_box(&o.mesh)) else {
             continue;
         };
         let end = m.end().max(0.0);
         for k in 0..=FRAMING_SAMPLES {
             let t = end * k as f32 / FRAMING_SAMPLES as f32;
             let w = m.transform_at(t).as_dmat4();
-            for c in 0..8 {
-                let p = DVec3::new(
-                    if c & 1 == 0 { mlo.x } else { mhi.x },
-                    if c & 2 == 0 { mlo.y } else { mhi.y },
-                    if c & 4 == 0 { mlo.z } else { mhi.z },
-                );
-                add(w.transform_point3(p));
+            for c in crate::validate::box_corners(mlo, mhi) {
+                add(w.transform_point3(c));
             }
         }
     }

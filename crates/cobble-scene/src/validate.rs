@@ -575,6 +575,17 @@ pub(crate) fn mesh_box(m: &Mesh) -> MeshBox {
     Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
 }
 
+/// The eight corners of the box `lo`–`hi`.
+pub(crate) fn box_corners(lo: glam::DVec3, hi: glam::DVec3) -> [glam::DVec3; 8] {
+    std::array::from_fn(|k| {
+        glam::DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// Whether `exact` places every vertex of `m` (and of its levels) within
 /// ±[`MAX_COORD`]; the first that it does not, (local, placed), if not.
 /// The box's eight corners first: each coordinate is affine in the
@@ -588,14 +599,11 @@ pub(crate) fn placed_in_range(
 ) -> Result<(), ([f32; 3], [f64; 3])> {
     let ok = |p: glam::DVec3| p.is_finite() && p.abs().max_element() <= MAX_COORD as f64;
     if let Some((lo, hi)) = bbox {
-        let corners = (0..8).map(|k| {
-            glam::DVec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            )
-        });
-        if corners.map(|c| exact.transform_point3(c)).all(ok) {
+        if box_corners(lo, hi)
+            .map(|c| exact.transform_point3(c))
+            .into_iter()
+            .all(ok)
+        {
             return Ok(());
         }
     }

@@ -55,15 +55,7 @@ impl Doc<'_> {
             ..MaterialParams::default()
         };
         let Some(k) = index else {
-            return Ok(Material {
-                name: "default".into(),
-                height: HeightMap::flat(),
-                normal: None,
-                albedo: None,
-                params: flat,
-                dynamic: None,
-                sources: ImageSources::default(),
-            });
+            return Ok(Material::flat("default"));
         };
         let item = format!("materials[{k}]");
         let Some(m) = self.root.materials.get(k) else {

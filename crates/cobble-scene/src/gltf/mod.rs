@@ -37,8 +37,6 @@ mod nodes;
 use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
-
 use self::container::Doc;
 use crate::anim::Trs;
 use crate::error::SceneError;
@@ -77,17 +75,9 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     }
     if l.lights.is_empty() {
         l.note("KHR_lights_punctual", "no light: a default sun is used");
-        l.lights.push(Light::directional(
-            Vec3::new(-0.5, 0.8, 0.6).normalize(),
-            Vec3::new(1.0, 0.95, 0.85),
-            1.0,
-        ));
+        l.lights.push(Light::default_sun());
     }
-    let untextured: Vec<usize> = l.untextured.iter().map(|(k, ..)| *k).collect();
-    let names: Vec<&str> = (l.materials.iter().enumerate())
-        .filter(|(k, _)| !untextured.contains(k))
-        .map(|(_, m)| m.name.as_str())
-        .collect();
+    let names = textured_names(&l.materials, &l.untextured);
     if let Some(n) = flat_note(path, &names) {
         l.notes.push(n);
     }
@@ -130,6 +120,19 @@ pub(crate) struct Included {
     /// first such primitive's item).
     pub untextured: Vec<(usize, String, String)>,
     pub notes: Vec<String>,
+}
+
+/// The names of `materials` but for the untextured variants listed in
+/// `untextured` (`Included::untextured`): the materials a scene file's
+/// override table may name.
+pub(crate) fn textured_names<'a>(
+    materials: &'a [Material],
+    untextured: &[(usize, String, String)],
+) -> Vec<&'a str> {
+    (materials.iter().enumerate())
+        .filter(|(k, _)| !untextured.iter().any(|(u, ..)| u == k))
+        .map(|(_, m)| m.name.as_str())
+        .collect()
 }
 
 /// The objects and materials of a glTF file for a scene file's object:
