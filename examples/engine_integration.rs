@@ -1,35 +1,49 @@
-//! cobble inside an engine's own frame.
+//! cobble inside an engine's own frame, as an engine would embed it.
 //!
 //! The host (`engine_host/host.rs`, raw `ash` only) owns the Vulkan
 //! instance, device, queue, colour and depth images and command buffer,
-//! and draws its own box half-sunk into the floor. cobble wraps the
-//! engine's objects (`Instance::borrowed`, `Device::borrowed`,
-//! `Image::borrowed`, `CommandBuffer::borrowed`), uploads a parallax-mapped
-//! floor without waiting (`Renderer::prepare_async`), and records its draws
-//! into the engine's command buffer after the box, loading colour and depth
-//! (`Renderer::record_with(.., Contents::Load)`): the relief's displaced
-//! depth cuts the box. The engine submits (waiting on cobble's upload on
-//! the device timeline), reads back and writes a PNG.
+//! its camera (its own view and projection matrices: a reverse-Z
+//! infinite perspective by default) and its depth convention, and draws
+//! its own box half-sunk into the floor. cobble wraps the engine's
+//! objects (`Instance::borrowed`, `Device::borrowed`, `Image::borrowed`,
+//! `CommandBuffer::borrowed`), uploads a floor the host built in memory —
+//! its mesh (vertex and index data) and its height and albedo pixels, no
+//! scene file — without waiting (`Recorder::prepare_async`), and records
+//! its draws into the engine's command buffer after the box, loading
+//! colour and depth (`Recorder::record_with(.., Contents::Load)`) with
+//! the host's matrices (`ViewCamera::Host`): the relief's displaced depth
+//! cuts the box. The engine submits (waiting on cobble's upload on the
+//! device timeline), reads back and writes a PNG.
 //!
 //! ```sh
 //! cargo run --example engine_integration -- --out engine.png
+//! cargo run --example engine_integration -- --depth standard --out engine.png
+//! cargo run --example engine_integration -- --projection off-axis --viewport 32,16,192,224 --out e.png
 //! COBBLE_VALIDATION=1 cargo run --example engine_integration -- --out engine.png
 //! ```
+//!
+//! Flags: `--depth reverse-z|standard` (default reverse-z: an infinite
+//! far plane), `--projection perspective|off-axis|orthographic` (default
+//! perspective), `--viewport X,Y,W,H` (the rectangle of the attachments
+//! both the engine and cobble draw into; default the whole image).
 //!
 //! With `COBBLE_VALIDATION=1` the engine enables the validation layer with
 //! synchronization validation on its instance and prints
 //! `validation: N errors, M warnings`, exiting 1 when there are any.
 //! See docs/engine-integration.md.
 
-use std::path::Path;
 use std::sync::Arc;
 
-use cobble::scene::{parse_scene, Scene};
+use cobble::scene::{
+    Camera, HeightData, HeightMap, Light, Material, MaterialParams, Mesh, Object, Rgba8Image,
+    Scene, ShadowSettings, Vertex,
+};
 use cobble::vk::{vk, Access, CommandBuffer, Device, Image, Instance, SubmitIndex};
 use cobble::{
-    Contents, FrameInput, PreparedScene, RenderOptions, Renderer, Shading, TargetFormats, Targets,
-    View, FRAMES_IN_FLIGHT,
+    CameraMatrices, Contents, DepthConvention, FrameInput, PreparedScene, RenderOptions, Renderer,
+    Shading, TargetFormats, Targets, View, ViewCamera, FRAMES_IN_FLIGHT,
 };
+use glam::{Mat4, Vec3};
 
 #[path = "engine_host/host.rs"]
 pub mod host;
@@ -39,51 +53,231 @@ use host::{Host, Output, COLOR_FORMAT, DEPTH_FORMAT};
 /// Size of the frame (square).
 pub const SIZE: u32 = 256;
 
-/// cobble's part of the frame: a parallax-mapped cobblestone floor whose
-/// displaced depth is written (`pixel_depth`), under the engine's camera.
-pub const FLOOR: &str = r#"
-[camera]
-position = [1.2, 1.05, 1.75]
-target = [0.0, -0.1, 0.0]
-fov = 38
-[[lights]]
-direction = [-0.3, 0.9, -0.2]
-[materials.stone]
-height = "builtin:cobblestone"
-albedo = "builtin:cobblestone"
-depth_scale = 0.06
-pixel_depth = true
-[[objects]]
-name = "floor"
-mesh = "plane"
-size = 4
-tiling = 2
-material = "stone"
-"#;
+/// The engine's projection kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Projection {
+    /// Centred perspective (infinite far plane under reverse-Z).
+    Perspective,
+    /// A perspective whose window is shifted off the view axis (one part
+    /// of a wider frustum, as a split screen or a stereo eye draws).
+    OffAxis,
+    /// Parallel rays (a map or an editor's side view).
+    Orthographic,
+}
+
+/// The engine's camera: its own matrices, in its depth convention, for
+/// the viewport it draws into.
+#[derive(Clone, Copy, Debug)]
+pub struct EngineCamera {
+    pub depth: DepthConvention,
+    pub projection: Projection,
+    /// `[x, y, width, height]` inside the attachments.
+    pub viewport: [u32; 4],
+}
+
+impl Default for EngineCamera {
+    fn default() -> Self {
+        EngineCamera {
+            depth: DepthConvention::ReverseZ,
+            projection: Projection::Perspective,
+            viewport: [0, 0, SIZE, SIZE],
+        }
+    }
+}
+
+impl EngineCamera {
+    /// World to view and view to Vulkan clip (y down), as the engine
+    /// computes them for its own draws.
+    pub fn matrices(&self) -> CameraMatrices {
+        let view = Mat4::look_at_rh(
+            Vec3::new(1.2, 1.05, 1.75),
+            Vec3::new(0.0, -0.1, 0.0),
+            Vec3::Y,
+        );
+        let [_, _, w, h] = self.viewport;
+        let aspect = w as f32 / h as f32;
+        let (fov, near, far) = (38f32.to_radians(), 0.05, 50.0);
+        let reverse = self.depth == DepthConvention::ReverseZ;
+        let proj = match self.projection {
+            Projection::Perspective => {
+                let mut p = if reverse {
+                    Mat4::perspective_infinite_reverse_rh(fov, aspect, near)
+                } else {
+                    Mat4::perspective_rh(fov, aspect, near, far)
+                };
+                p.y_axis.y = -p.y_axis.y; // Vulkan clip: y down
+                p
+            }
+            Projection::OffAxis => {
+                // The right part of a frustum 1.6 times as wide.
+                let t = (0.5 * fov).tan() * near;
+                let (l, r) = (-0.45 * t * aspect, 1.15 * t * aspect);
+                let far = if reverse { f32::INFINITY } else { far };
+                cobble::projection::off_axis(l, r, -t, t, near, far, self.depth)
+            }
+            Projection::Orthographic => {
+                let half = 0.95;
+                let (hx, hy) = (half * aspect, half);
+                cobble::projection::orthographic(-hx, hx, -hy, hy, 0.5, 8.0, self.depth)
+            }
+        };
+        CameraMatrices { view, proj }
+    }
+
+    /// The matrix the engine draws its own geometry with.
+    pub fn view_proj(&self) -> [f32; 16] {
+        let m = self.matrices();
+        (m.proj * m.view).to_cols_array()
+    }
+}
 
 /// The engine's box: 0.6 units wide, centred on the floor's plane (half of
-/// it below y = 0, where the relief spans y ∈ [-0.12, 0]), turned -0.2 rad.
+/// it below y = 0, where the relief spans y ∈ [-0.06, 0]), turned -0.2 rad.
 pub fn box_model() -> [f32; 16] {
     host::box_model([0.3, 0.3, 0.3], -0.2, [0.0, 0.0, 0.0])
 }
 
-/// The floor scene (`pixel_depth` as given: false draws the flat plane's
-/// depth, for comparison).
-pub fn floor(pixel_depth: bool) -> Scene {
-    let text = FLOOR.replace(
-        "pixel_depth = true",
-        &format!("pixel_depth = {pixel_depth}"),
-    );
-    parse_scene(Path::new("engine-floor.toml"), &text).expect("the floor scene parses")
+/// Texels per side of the floor's height and albedo images.
+const TEXELS: u32 = 256;
+
+/// The floor's height field, computed in memory: bevelled square stones
+/// (4 per texture) rising from their joints, 16-bit, white = top.
+fn stone_heights() -> HeightMap {
+    let n = TEXELS;
+    let data = (0..n * n)
+        .map(|k| {
+            let (u, v) = ((k % n) as f32 / n as f32, (k / n) as f32 / n as f32);
+            // Distance to the nearest joint of a 2×2 grid, 0 at a joint.
+            let edge = |x: f32| ((x * 2.0).fract() - 0.5).abs();
+            let d = 0.5 - edge(u).max(edge(v));
+            let h = (d / 0.3).clamp(0.0, 1.0);
+            let h = h * (2.0 - h);
+            (h * 65535.0).round() as u16
+        })
+        .collect();
+    HeightMap {
+        width: n,
+        height: n,
+        data: HeightData::U16(data),
+    }
 }
 
-/// cobble on the engine's device: its renderer, the uploaded floor, and
+/// The floor's albedo, sRGB: a warm grey per stone, darker mortar.
+fn stone_albedo() -> Rgba8Image {
+    let n = TEXELS;
+    let mut data = Vec::with_capacity((n * n * 4) as usize);
+    for k in 0..n * n {
+        let (u, v) = ((k % n) as f32 / n as f32, (k / n) as f32 / n as f32);
+        let stone = ((u * 2.0) as u32) * 2 + (v * 2.0) as u32;
+        let edge = |x: f32| ((x * 2.0).fract() - 0.5).abs();
+        let mortar = edge(u).max(edge(v)) > 0.44;
+        let shade = if mortar {
+            70.0
+        } else {
+            150.0 + 18.0 * stone as f32
+        };
+        data.extend([shade as u8, (shade * 0.94) as u8, (shade * 0.86) as u8, 255]);
+    }
+    Rgba8Image {
+        width: n,
+        height: n,
+        data,
+    }
+}
+
+/// The floor mesh, built from vertex and index data: a 4 × 4 grid of
+/// 16 × 16 quads on y = 0, facing +Y, texture tiled twice; tangents
+/// generated (MikkTSpace).
+fn floor_mesh() -> Mesh {
+    const N: u32 = 16;
+    let mut mesh = Mesh::default();
+    for j in 0..=N {
+        for i in 0..=N {
+            let (s, t) = (i as f32 / N as f32, j as f32 / N as f32);
+            mesh.vertices.push(Vertex {
+                position: [(s - 0.5) * 4.0, 0.0, (t - 0.5) * 4.0],
+                normal: [0.0, 1.0, 0.0],
+                tangent: [0.0; 4],
+                uv: [2.0 * s, 2.0 * t],
+            });
+        }
+    }
+    for j in 0..N {
+        for i in 0..N {
+            let a = j * (N + 1) + i;
+            let (b, c, d) = (a + 1, a + N + 1, a + N + 2);
+            mesh.indices.extend([a, c, b, b, c, d]);
+        }
+    }
+    mesh.generate_tangents();
+    mesh
+}
+
+/// cobble's part of the frame, built in code: the parallax floor (its
+/// displaced depth written when `pixel_depth`; false draws the flat
+/// plane's depth, for comparison) and a sun.
+pub fn floor(pixel_depth: bool) -> Scene {
+    let material = Material {
+        name: "stone".into(),
+        height: stone_heights(),
+        normal: None,
+        albedo: Some(stone_albedo()),
+        params: MaterialParams {
+            depth_scale: 0.06,
+            pixel_depth,
+            ..Default::default()
+        },
+        dynamic: None,
+        sources: Default::default(),
+    };
+    Scene {
+        // Unused: the engine's camera draws every frame.
+        camera: Camera {
+            position: Vec3::new(0.0, 2.0, 2.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+            near: 0.05,
+            far: 50.0,
+        },
+        lights: vec![Light::directional(
+            Vec3::new(-0.3, 0.9, -0.2).normalize(),
+            Vec3::ONE,
+            1.0,
+        )],
+        ambient: 0.15,
+        exposure: 1.0,
+        shadows: ShadowSettings::default(),
+        objects: vec![Object {
+            name: "floor".into(),
+            mesh: Arc::new(floor_mesh()),
+            material: 0,
+            transform: Mat4::IDENTITY,
+            uv_max: 2.0,
+            motion: None,
+        }],
+        materials: vec![material],
+        notes: Vec::new(),
+        camera_path: None,
+    }
+}
+
+/// The view cobble draws `scene` with under the engine's camera.
+pub fn engine_view(scene: &Scene, camera: &EngineCamera) -> View {
+    View {
+        camera: ViewCamera::Host(camera.matrices()),
+        ..View::of(scene)
+    }
+}
+
+/// cobble on the engine's device: its recorder, the uploaded floor, and
 /// wrappers of the engine's attachments.
 pub struct Cobble {
     pub renderer: Renderer,
     pub scene: PreparedScene,
     pub view: View,
     pub shading: Shading,
+    pub camera: EngineCamera,
     /// The floor's upload on the device timeline (the engine's first frame
     /// waits for it).
     pub uploaded: SubmitIndex,
@@ -94,8 +288,9 @@ pub struct Cobble {
 
 impl Cobble {
     /// Wraps the engine's instance, device and attachments, and uploads
-    /// `scene` without waiting.
-    pub fn new(host: &Host, scene: &Scene) -> Result<Cobble, String> {
+    /// `scene` without waiting, with pipelines for the engine's formats
+    /// and depth convention.
+    pub fn new(host: &Host, scene: &Scene, camera: EngineCamera) -> Result<Cobble, String> {
         let err = |e: cobble::vk::VkError| e.to_string();
         // SAFETY: the host created the instance from this entry with API
         // 1.3 (and debug utils when validating), the device with every
@@ -130,6 +325,7 @@ impl Cobble {
             color: COLOR_FORMAT,
             depth: Some(DEPTH_FORMAT),
             aov: false,
+            depth_convention: camera.depth,
         };
         let (prepared, uploaded) = renderer
             .prepare_async(scene, &shading, formats)
@@ -137,19 +333,14 @@ impl Cobble {
         Ok(Cobble {
             renderer,
             scene: prepared,
-            view: View::of(scene),
+            view: engine_view(scene, &camera),
             shading,
+            camera,
             uploaded,
             color,
             depth,
             frame: 0,
         })
-    }
-
-    /// The camera's view-projection for the engine's own draws (the same
-    /// matrix cobble draws with).
-    pub fn view_proj(&self) -> [f32; 16] {
-        self.view.camera.view_proj(1.0).to_cols_array()
     }
 
     /// Records cobble's draws into the engine's command buffer `cmd`
@@ -174,7 +365,8 @@ impl Cobble {
             color: &self.color,
             depth: Some(&self.depth),
             aov: &[],
-            area: None,
+            area: Some(self.camera.viewport),
+            depth_convention: self.camera.depth,
         };
         self.frame += 1;
         self.renderer
@@ -185,19 +377,21 @@ impl Cobble {
     }
 }
 
-/// One engine frame: the box, then cobble's floor over it (when `cobble`
-/// is given), waiting on cobble's upload on the device timeline.
-pub fn frame(host: &Host, cobble: Option<&mut Cobble>, draw_box: bool) -> Result<Output, String> {
+/// One engine frame: the box (when `draw_box`), then cobble's floor over
+/// it (when `cobble` is given), waiting on cobble's upload on the device
+/// timeline; the engine's camera is `camera` (cobble's, when given).
+pub fn frame(
+    host: &Host,
+    cobble: Option<&mut Cobble>,
+    camera: &EngineCamera,
+    draw_box: bool,
+) -> Result<Output, String> {
     let model = draw_box.then(box_model);
-    let view_proj = match &cobble {
-        Some(c) => c.view_proj(),
-        None => View::of(&floor(true)).camera.view_proj(1.0).to_cols_array(),
-    };
     let wait = cobble
         .as_ref()
         .map(|c| (c.renderer.device().timeline_semaphore(), c.uploaded.0));
     let mut recorded = Ok(());
-    let out = host.frame(view_proj, model, wait, |cmd| {
+    let out = host.frame(camera.view_proj(), model, wait, |cmd| {
         if let Some(c) = cobble {
             recorded = c.record(cmd);
         }
@@ -205,13 +399,68 @@ pub fn frame(host: &Host, cobble: Option<&mut Cobble>, draw_box: bool) -> Result
     recorded.map(|()| out)
 }
 
+/// The flags (see the header).
+fn parse_args(args: &[String]) -> Result<(String, EngineCamera), String> {
+    let mut out = None;
+    let mut camera = EngineCamera::default();
+    let mut it = args.iter().skip(1);
+    while let Some(a) = it.next() {
+        let mut value = || it.next().ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--out" => out = Some(value()?.clone()),
+            "--depth" => {
+                camera.depth = match value()?.as_str() {
+                    "reverse-z" => DepthConvention::ReverseZ,
+                    "standard" => DepthConvention::Standard,
+                    v => return Err(format!("--depth: reverse-z or standard, got {v}")),
+                }
+            }
+            "--projection" => {
+                camera.projection = match value()?.as_str() {
+                    "perspective" => Projection::Perspective,
+                    "off-axis" => Projection::OffAxis,
+                    "orthographic" => Projection::Orthographic,
+                    v => {
+                        return Err(format!(
+                            "--projection: perspective, off-axis or orthographic, got {v}"
+                        ))
+                    }
+                }
+            }
+            "--viewport" => {
+                let v = value()?;
+                let parts: Vec<u32> = v
+                    .split(',')
+                    .map(|p| p.trim().parse::<u32>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| format!("--viewport: X,Y,W,H in pixels, got {v}"))?;
+                let [x, y, w, h] = parts[..] else {
+                    return Err(format!("--viewport: X,Y,W,H in pixels, got {v}"));
+                };
+                if w == 0 || h == 0 || x + w > SIZE || y + h > SIZE {
+                    return Err(format!(
+                        "--viewport: {v} is not a non-empty rectangle inside {SIZE}×{SIZE}"
+                    ));
+                }
+                camera.viewport = [x, y, w, h];
+            }
+            _ => return Err(format!("unknown argument {a}")),
+        }
+    }
+    Ok((out.ok_or("--out FILE.png is required")?, camera))
+}
+
 #[allow(dead_code)]
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let out = match args.iter().position(|a| a == "--out") {
-        Some(i) if i + 1 < args.len() => args[i + 1].clone(),
-        _ => {
-            eprintln!("usage: engine_integration --out FILE.png");
+    let (out, camera) = match parse_args(&args) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!(
+                "engine_integration: {e}\nusage: engine_integration --out FILE.png \
+                 [--depth reverse-z|standard] [--projection perspective|off-axis|orthographic] \
+                 [--viewport X,Y,W,H]"
+            );
             std::process::exit(2);
         }
     };
@@ -219,10 +468,12 @@ fn main() {
         .map(|v| !v.is_empty() && v != "0")
         .unwrap_or(false);
     let run = || -> Result<Arc<host::HostLog>, String> {
-        let host = Host::new(SIZE, validation)?;
+        let mut host =
+            Host::with_depth(SIZE, validation, camera.depth == DepthConvention::ReverseZ)?;
+        host.viewport = camera.viewport;
         let log = host.log.clone();
-        let mut cobble = Cobble::new(&host, &floor(true))?;
-        let frame = frame(&host, Some(&mut cobble), true)?;
+        let mut cobble = Cobble::new(&host, &floor(true), camera)?;
+        let frame = frame(&host, Some(&mut cobble), &camera, true)?;
         // cobble's wrappers go first; the engine's device stays usable.
         drop(cobble);
         host.device_still_usable()?;

@@ -33,6 +33,7 @@ layout(location = 4) flat in uint v_object;
 // The colour output (not in a caster) and the AOV outputs with their
 // packing (`write_aovs`) come from the generated interface header.
 #if PIXEL_DEPTH
+// Reverse-Z pipelines rewrite this to depth_less (src/pipelines.rs).
 layout(depth_greater) out float gl_FragDepth;
 #endif
 
@@ -68,7 +69,10 @@ float pass_depth(vec3 P, float d_eff) {
     vec4 clip = pc.view_proj * vec4(P, 1.0);
     float z = clip.w > EPS ? clip.z / clip.w : gl_FragCoord.z;
     // Undisplaced (d_eff = 0): the rasterised depth, as the bump variant's.
-    return (d_eff > 0.0 && z == z) ? clamp(max(z, gl_FragCoord.z), 0.0, 1.0) : gl_FragCoord.z;
+    // Never nearer than the polygon (the declared conservative depth: the
+    // module's DepthGreater becomes DepthLess for reverse-Z pipelines).
+    float farther = REVERSED_DEPTH ? min(z, gl_FragCoord.z) : max(z, gl_FragCoord.z);
+    return (d_eff > 0.0 && z == z) ? clamp(farther, 0.0, 1.0) : gl_FragCoord.z;
 }
 
 // The method's self-shadow ray toward tangent-space L from the hit, faded

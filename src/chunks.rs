@@ -7,7 +7,9 @@
 use std::collections::BTreeMap;
 
 use cobble_scene::Mesh;
-use glam::{DVec3, Mat4, Vec3, Vec4};
+use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
+
+use crate::camera::Eye;
 
 /// Meshes with fewer triangles stay one chunk.
 const MIN_TRIANGLES: usize = 64;
@@ -253,53 +255,56 @@ pub(crate) struct LodCamera {
     position: Vec3,
     /// Unit view direction.
     forward: Vec3,
+    /// Orthographic: one pixel is `pixel` world units at every depth.
+    ortho: bool,
     /// The clip planes a covered pixel lies inside (world space, inside
     /// where `dot(plane, (p, 1)) >= 0`): near and the four sides, the sides
     /// widened by two pixels.
     planes: [Vec4; 5],
     /// The near plane's corners, widened as the sides.
     near_corners: [Vec3; 4],
-    /// View-slope step of one pixel, 2 tan(fov/2) / height.
+    /// Perspective: view-slope step of one pixel (the smaller of its
+    /// width and height, 2 tan(fov/2) / height for a centred square-pixel
+    /// frustum); orthographic: world units per pixel.
     pixel: f32,
-    /// 1 + the slope of the frustum's corner rays (widened as the sides):
-    /// how much more than `|δ| / z` a displacement δ at view depth z can
-    /// move in the image plane.
+    /// 1 + the largest slope of the frustum's corner rays (widened as the
+    /// sides): how much more than `|δ| / z` a displacement δ at view depth
+    /// z can move in the image plane.
     corner_slope: f32,
 }
 
 impl LodCamera {
-    /// The bound's camera for `camera` drawn at `width` × `height` with
-    /// `view_proj` (its [`cobble_scene::Camera::view_proj`]).
-    pub fn new(camera: &cobble_scene::Camera, view_proj: Mat4, width: u32, height: u32) -> Self {
-        let t = (camera.fov_y_deg.to_radians() * 0.5).tan();
-        let aspect = width as f32 / height as f32;
+    /// The bound's camera for `eye` drawn at `width` × `height`.
+    pub fn new(eye: &Eye, width: u32, height: u32) -> Self {
         let (kx, ky) = (1.0 + 4.0 / width as f32, 1.0 + 4.0 / height as f32);
-        let r = |i| view_proj.row(i);
+        let r = |i| eye.view_proj.row(i);
         let planes = [
-            r(2),
+            eye.near_plane(),
             r(3) * kx + r(0),
             r(3) * kx - r(0),
             r(3) * ky + r(1),
             r(3) * ky - r(1),
         ];
-        let forward = (camera.target - camera.position).normalize_or(Vec3::NEG_Z);
-        let right = forward.cross(camera.up).normalize_or(Vec3::X);
-        let up = right.cross(forward);
-        let c = camera.position + forward * camera.near;
-        let (hx, hy) = (camera.near * t * aspect * kx, camera.near * t * ky);
-        let near_corners = [
-            c - right * hx - up * hy,
-            c + right * hx - up * hy,
-            c - right * hx + up * hy,
-            c + right * hx + up * hy,
+        // The window widened about its centre as the side planes are.
+        let [lo, hi] = eye.window;
+        let (c, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5 * Vec2::new(kx, ky));
+        let corners = [
+            c - half,
+            Vec2::new(c.x + half.x, c.y - half.y),
+            Vec2::new(c.x - half.x, c.y + half.y),
+            c + half,
         ];
+        let near_corners = corners.map(|w| eye.point(eye.near, w));
+        let slope = corners.iter().map(|w| w.length()).fold(0.0f32, f32::max);
+        let extent = hi - lo;
         LodCamera {
-            position: camera.position,
-            forward,
+            position: eye.position,
+            forward: eye.forward,
+            ortho: eye.ortho,
             planes,
             near_corners,
-            pixel: 2.0 * t / height as f32,
-            corner_slope: 1.0 + t * ((aspect * kx).powi(2) + ky * ky).sqrt(),
+            pixel: (extent.x / width as f32).min(extent.y / height as f32),
+            corner_slope: 1.0 + slope,
         }
     }
 
@@ -319,6 +324,10 @@ impl LodCamera {
         let near = self.near_corners[0] - self.position;
         if z_min.is_nan() || z_min <= near.dot(self.forward) || !z_min.is_finite() {
             return f32::INFINITY;
+        }
+        if self.ortho {
+            // A displacement δ moves the projected point by at most |δ|.
+            return 1.0 / self.pixel;
         }
         self.corner_slope / (z_min * self.pixel)
     }
@@ -391,6 +400,10 @@ impl LodCamera {
         }
         if z_min == f32::INFINITY {
             return f32::INFINITY;
+        }
+        if self.ortho {
+            // Parallel rays: as a shadow tile's orthographic view.
+            return ortho_lod_lower_bound(chunk, placement, self.pixel);
         }
         if z_min.is_nan() || z_min <= 0.0 || !ray_max.is_finite() {
             return f32::NEG_INFINITY;

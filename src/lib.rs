@@ -50,11 +50,12 @@
 // Layers, bottom to top (docs/architecture.md, "Layers"); a module imports
 // only modules of its own layer listed before it or of layers below
 // (`tests/layers.rs` checks it):
-//   interface: error, shaders, interface, options, gpu, lights
+//   interface: error, shaders, interface, options, gpu, camera, lights
 //   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines
 //   frame: batch, plan, prepared, renderer
 //   offscreen (on top, optional): offscreen
 mod batch;
+mod camera;
 mod chunks;
 mod dynamic;
 mod error;
@@ -71,6 +72,7 @@ mod shaders;
 mod shadows;
 mod texture;
 
+pub use camera::{projection, CameraMatrices, DepthConvention, ViewCamera};
 pub use cobble_scene as scene;
 pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;

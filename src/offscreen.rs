@@ -46,7 +46,8 @@ pub struct Frame {
     /// With [`RenderOptions::hdr`]: the exposed linear radiance, RGBA32F,
     /// row 0 at the top (no tone map).
     pub hdr: Option<Vec<f32>>,
-    /// Depth buffer (0 near .. 1 far), when asked for.
+    /// Depth buffer, when asked for: 0 near .. 1 far, or 1 near .. 0 far
+    /// with [`RenderOptions::depth_convention`] reverse-Z.
     pub depth: Option<Vec<f32>>,
     /// The per-pixel AOVs, when the options asked for them.
     pub aov: Option<Aov>,
@@ -88,6 +89,7 @@ impl Offscreen {
             color: if opts.hdr { HDR_FORMAT } else { COLOR_FORMAT },
             depth: Some(DEPTH_FORMAT),
             aov: opts.aov,
+            depth_convention: opts.depth_convention,
         }
     }
 
@@ -243,6 +245,7 @@ impl Renderer {
             depth: Some(&off.depth.image),
             aov: &aov_images,
             area: None,
+            depth_convention: opts.depth_convention,
         };
         // One command buffer, reset and reused for every frame (the previous
         // frame was waited for); a new one only if the last recording was

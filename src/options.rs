@@ -250,6 +250,49 @@ impl Default for Shading {
     }
 }
 
+/// Which way a depth attachment's values run, and so the depth test, the
+/// depth clear and the conservative depth of the displaced-depth shaders.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthConvention {
+    /// 0 at the near plane, 1 at the far plane; test `LESS`, cleared to 1.
+    #[default]
+    Standard,
+    /// 1 at the near plane, 0 at the far plane (or at infinity); test
+    /// `GREATER`, cleared to 0. What Unreal, Godot 4 and Bevy render.
+    ReverseZ,
+}
+
+impl DepthConvention {
+    /// The value a cleared depth attachment holds (the far plane).
+    pub fn clear_depth(self) -> f32 {
+        match self {
+            DepthConvention::Standard => 1.0,
+            DepthConvention::ReverseZ => 0.0,
+        }
+    }
+
+    /// The depth test of the convention.
+    pub fn compare_op(self) -> cobble_vk::vk::CompareOp {
+        match self {
+            DepthConvention::Standard => cobble_vk::vk::CompareOp::LESS,
+            DepthConvention::ReverseZ => cobble_vk::vk::CompareOp::GREATER,
+        }
+    }
+
+    /// Whether depth decreases with distance.
+    pub fn reversed(self) -> bool {
+        self == DepthConvention::ReverseZ
+    }
+
+    /// The clip-space depth of the near and far planes.
+    pub(crate) fn near_far_depth(self) -> (f32, f32) {
+        match self {
+            DepthConvention::Standard => (0.0, 1.0),
+            DepthConvention::ReverseZ => (1.0, 0.0),
+        }
+    }
+}
+
 /// Background colour (linear), cleared into colour attachment 0 by
 /// `Contents::Clear` and the default of [`RenderOptions::background`].
 pub const SKY: [f32; 4] = [0.36, 0.5, 0.72, 1.0];
@@ -293,6 +336,10 @@ pub struct RenderOptions {
     /// The background: linear RGBA the colour target is cleared to before
     /// the scene is drawn. Default [`SKY`].
     pub background: [f32; 4],
+    /// Which way the offscreen depth buffer runs (the scene camera's
+    /// projection follows it): standard or reverse-Z. The picture is the
+    /// same either way up to depth precision.
+    pub depth_convention: DepthConvention,
     /// Frame slots (per-frame state) the prepared scene gets, 1 to
     /// [`RenderOptions::MAX_FRAME_SLOTS`]; read by
     /// [`crate::Renderer::prepare`] (the offscreen path uses them in turn).
@@ -320,6 +367,7 @@ impl Default for RenderOptions {
             hdr: false,
             shadow_maps: true,
             background: SKY,
+            depth_convention: DepthConvention::Standard,
             frame_slots: cobble_vk::FRAMES_IN_FLIGHT,
             test: TestSwitches::default(),
         }

@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use cobble_scene::{HeightConvention, MaterialParams, NormalConvention};
 use cobble_vk::{vk, Device, GraphicsDesc, Pipeline};
 
+use crate::camera::DepthConvention;
 use crate::error::{RenderError, Result};
 use crate::gpu::{VERTEX_ATTRIBUTES, VERTEX_STRIDE};
 use crate::interface::{self, spec, AOV_FORMAT, AOV_TARGETS};
@@ -27,6 +28,9 @@ pub struct TargetFormats {
     pub depth: Option<vk::Format>,
     /// Whether the AOV attachments (1..=4, RGBA32F) follow the colour.
     pub aov: bool,
+    /// Which way the depth attachment's values run (the depth test and
+    /// the displaced depth's direction); the default, standard.
+    pub depth_convention: DepthConvention,
 }
 
 /// The material features that select specialization constants.
@@ -129,6 +133,7 @@ impl PipelineKey {
                 color: vk::Format::UNDEFINED,
                 depth: Some(crate::shadows::ATLAS_FORMAT),
                 aov: false,
+                depth_convention: DepthConvention::Standard,
             },
             lights: LightLayout::default(),
             caster: true,
@@ -184,7 +189,11 @@ impl PipelineCache {
                 RenderError::Scene(format!("no shader variant for {}", key.method.name()))
             })?;
         let vs = shaders::words(shaders::MATERIAL_VERT);
-        let fs = shaders::words(frag);
+        let reversed = key.formats.depth.is_some() && key.formats.depth_convention.reversed();
+        let mut fs = shaders::words(frag);
+        if reversed {
+            reverse_conservative_depth(&mut fs);
+        }
         let mut values = vec![
             (spec::SHADOWS, f.shadows as u32),
             (spec::HAS_ALBEDO, f.albedo as u32),
@@ -198,6 +207,7 @@ impl PipelineCache {
             (spec::LINEAR_OUTPUT, key.linear_output() as u32),
             (spec::FLAT_RECEIVER, key.flat_receiver as u32),
             (spec::PACKED, f.packed as u32),
+            (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());
         let spec = interface::spec_data(&values).map_err(RenderError::Scene)?;
@@ -225,6 +235,7 @@ impl PipelineCache {
                 attributes: &VERTEX_ATTRIBUTES,
                 color_formats: &formats,
                 depth_format: key.formats.depth,
+                depth_compare: key.formats.depth_convention.compare_op(),
                 cull_back: true,
                 bindings: &interface::bindings("material"),
                 push_constant_bytes: interface::push_bytes("material"),
@@ -233,6 +244,38 @@ impl PipelineCache {
         self.pipelines.insert(key, p);
         Ok(())
     }
+}
+
+/// SPIR-V: `OpExecutionMode` (opcode 16) and the modes `DepthGreater`
+/// (14) and `DepthLess` (15).
+const OP_EXECUTION_MODE: u32 = 16;
+const DEPTH_GREATER: u32 = 14;
+const DEPTH_LESS: u32 = 15;
+
+/// Rewrites a fragment module's conservative depth `DepthGreater` (the
+/// displaced depth is never nearer than the polygon, standard depth) to
+/// `DepthLess` (the same promise under reverse-Z), so one compiled
+/// variant serves both conventions; the shader picks the nearer-or-equal
+/// side with `REVERSED_DEPTH`. Returns how many modes were rewritten.
+pub(crate) fn reverse_conservative_depth(words: &mut [u32]) -> usize {
+    let mut n = 0;
+    let mut i = 5; // after the header
+    while i < words.len() {
+        let (count, op) = ((words[i] >> 16) as usize, words[i] & 0xffff);
+        if count == 0 {
+            break;
+        }
+        if op == OP_EXECUTION_MODE
+            && count == 3
+            && i + 2 < words.len()
+            && words[i + 2] == DEPTH_GREATER
+        {
+            words[i + 2] = DEPTH_LESS;
+            n += 1;
+        }
+        i += count;
+    }
+    n
 }
 
 /// Whether `f` is a floating-point colour format.
@@ -261,5 +304,21 @@ mod tests {
             .sum::<usize>()
             + 1;
         assert_eq!(shaders::MATERIAL_VARIANTS.len(), expected);
+    }
+
+    /// Every displaced-depth colour variant declares DepthGreater once,
+    /// and the reverse-Z rewrite turns exactly that into DepthLess; the
+    /// others have nothing to rewrite.
+    #[test]
+    fn reverse_z_rewrites_the_conservative_depth_of_depth_variants() {
+        for v in shaders::MATERIAL_VARIANTS {
+            let mut w = shaders::words(v.spirv);
+            let before = w.clone();
+            let n = reverse_conservative_depth(&mut w);
+            assert_eq!(n, v.pixel_depth as usize, "method {}", v.method);
+            let changed = w.iter().zip(&before).filter(|(a, b)| a != b).count();
+            assert_eq!(changed, n);
+            assert_eq!(reverse_conservative_depth(&mut w), 0, "DepthLess stays");
+        }
     }
 }

@@ -22,6 +22,7 @@ use cobble_scene::{MaterialParams, ShadowSettings};
 use glam::{Mat4, Vec3};
 
 use crate::batch::{Batcher, Pipe, Run, PIPES};
+use crate::camera::{Eye, ViewCamera};
 use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel, Placement};
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
@@ -32,8 +33,10 @@ use crate::shadows::{AtlasLayout, Bounds, TileView};
 /// What a frame is seen from and lit by, and when.
 #[derive(Clone, Debug)]
 pub struct View {
-    /// The camera the frame is seen from (at the frame's time).
-    pub camera: cobble_scene::Camera,
+    /// The camera the frame is seen through: the scene's (at the frame's
+    /// time, made for the viewport's aspect) or the host's matrices
+    /// ([`crate::CameraMatrices`], docs/engine-integration.md).
+    pub camera: ViewCamera,
     /// Every light shading the frame, in scene order: the count and kinds
     /// the scene was prepared with ([`crate::lights::LightLayout`]), their
     /// directions, positions, colours and intensities free.
@@ -58,7 +61,7 @@ impl View {
     /// The scene's camera and lights at time `t` (seconds).
     pub fn at(scene: &cobble_scene::Scene, t: f32) -> View {
         View {
-            camera: scene.camera_at(t),
+            camera: ViewCamera::Scene(scene.camera_at(t)),
             lights: scene.lights_at(t),
             ambient: scene.ambient,
             exposure: scene.exposure,
@@ -306,7 +309,7 @@ fn band_end(p: &MaterialParams, shading: &Shading) -> f32 {
 fn plan_lights(
     scene: &SceneLayout,
     view: &View,
-    aspect: f32,
+    eye: &Eye,
     block: &mut LightUniforms,
     tiles: &mut Vec<TileView>,
 ) {
@@ -314,17 +317,14 @@ fn plan_lights(
     for (i, l) in view.lights.iter().enumerate() {
         block.light[i] = light_data(l);
     }
-    let cam = &view.camera;
-    let forward = (cam.target - cam.position).normalize_or(Vec3::NEG_Z);
-    block.camera = cam.position.extend(view.exposure).to_array();
-    block.forward = forward.extend(0.0).to_array();
+    block.camera = eye.position.extend(view.exposure).to_array();
+    block.forward = eye.forward.extend(0.0).to_array();
     tiles.clear();
     if scene.atlas.tiles > 0 {
         crate::shadows::plan(
             &scene.atlas,
             &view.lights,
-            cam,
-            aspect,
+            eye,
             &scene.shadow_settings,
             &scene.bounds(),
             block,
@@ -335,7 +335,9 @@ fn plan_lights(
 
 /// Plans one frame of `scene` seen by `view`, shaded by `shading`, into
 /// targets of `formats` and `size` (pixels): fills `plan` (see the module
-/// header). The light layout must have been checked against the view.
+/// header). The light layout must have been checked against the view;
+/// a camera that cannot be drawn is an error naming `view.camera`
+/// ([`Eye::new`]) and leaves `plan` as it was.
 pub(crate) fn plan_frame(
     scene: &SceneLayout,
     view: &View,
@@ -343,13 +345,13 @@ pub(crate) fn plan_frame(
     formats: TargetFormats,
     size: (u32, u32),
     plan: &mut FramePlan,
-) {
+) -> crate::error::Result<()> {
     let (w, h) = size;
-    let aspect = w as f32 / h as f32;
-    plan.view_proj = view.camera.view_proj(aspect);
-    plan.camera_pass = PassConstants::perspective(plan.view_proj, view.camera.position);
-    plan_lights(scene, view, aspect, &mut plan.lights, &mut plan.tiles);
-    let lod_camera = LodCamera::new(&view.camera, plan.view_proj, w, h);
+    let eye = Eye::new(&view.camera, w as f32 / h as f32, formats.depth_convention)?;
+    plan.view_proj = eye.view_proj;
+    plan.camera_pass = eye.pass_constants();
+    plan_lights(scene, view, &eye, &mut plan.lights, &mut plan.tiles);
+    let lod_camera = LodCamera::new(&eye, w, h);
     let lod_on = shading.draw_lod && shading.method != Method::Bump;
     plan.objects.clear();
     plan.uniforms.clear();
@@ -421,6 +423,7 @@ pub(crate) fn plan_frame(
     stats.draws = plan.batch.pass(0).len() as u32;
     plan.stats = stats;
     plan_casters(scene, shading, plan);
+    Ok(())
 }
 
 /// Largest error, in pixels (or shadow-map texels), of a coarser mesh
@@ -693,7 +696,7 @@ mod tests {
 
     fn view(camera: Camera, lights: Vec<Light>) -> View {
         View {
-            camera,
+            camera: ViewCamera::Scene(camera),
             lights,
             ambient: 0.1,
             exposure: 1.0,
@@ -706,6 +709,7 @@ mod tests {
             color: cobble_vk::vk::Format::R8G8B8A8_SRGB,
             depth: Some(cobble_vk::vk::Format::D32_SFLOAT),
             aov: false,
+            depth_convention: Default::default(),
         }
     }
 
@@ -725,7 +729,8 @@ mod tests {
             formats(),
             (256, 256),
             &mut plan,
-        );
+        )
+        .unwrap();
         let s = plan.stats;
         assert_eq!(s.chunks, 64 * 64);
         assert_eq!(plan.chunk_bump.len(), 64 * 64);
@@ -749,7 +754,8 @@ mod tests {
             formats(),
             (256, 256),
             &mut plan,
-        );
+        )
+        .unwrap();
         assert_eq!(plan.stats.bump_chunks, 0);
         assert_eq!(plan.stats.outside_chunks, 0);
         // Bump: every chunk counts as bump.
@@ -760,7 +766,8 @@ mod tests {
             formats(),
             (256, 256),
             &mut plan,
-        );
+        )
+        .unwrap();
         assert_eq!(plan.stats.bump_chunks, 64 * 64);
         assert_eq!(plan.pipelines[0][Pipe::Color as usize].method, Method::Bump);
         assert!(!plan.objects[0].mirrored);
@@ -778,7 +785,7 @@ mod tests {
         );
         let mut plan = FramePlan::default();
         let sh = shading(Method::Pom, true);
-        plan_frame(&scene, &v, &sh, formats(), (128, 64), &mut plan);
+        plan_frame(&scene, &v, &sh, formats(), (128, 64), &mut plan).unwrap();
         assert!(plan.objects[0].mirrored);
         let u = &plan.uniforms[0];
         assert_eq!(u.det_sign, -1.0);
@@ -788,7 +795,10 @@ mod tests {
             u.lod_threshold,
             scene.materials[0].params.lod_threshold + qoff
         );
-        assert_eq!(plan.view_proj, v.camera.view_proj(2.0));
+        let ViewCamera::Scene(c) = &v.camera else {
+            unreachable!()
+        };
+        assert_eq!(plan.view_proj, c.view_proj(2.0));
         assert_eq!(plan.lights.camera[3], v.exposure);
         assert!(plan.tiles.is_empty() && plan.caster_flat.is_empty());
     }
@@ -803,7 +813,7 @@ mod tests {
         let v = view(camera, lights);
         let mut plan = FramePlan::default();
         let sh = shading(Method::PomSecant, true);
-        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan);
+        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan).unwrap();
         let tiles = scene.atlas.tiles as usize;
         assert!(tiles > 0);
         assert_eq!(plan.tiles.len(), tiles);
@@ -813,7 +823,7 @@ mod tests {
             plan.chunk_bump.capacity(),
             plan.caster_flat.capacity(),
         );
-        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan);
+        plan_frame(&scene, &v, &sh, formats(), (256, 256), &mut plan).unwrap();
         let again = (
             plan.tiles.capacity(),
             plan.chunk_bump.capacity(),

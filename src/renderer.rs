@@ -30,6 +30,7 @@ use cobble_vk::{
 };
 
 use crate::batch::Pipe;
+use crate::camera::DepthConvention;
 use crate::error::{RenderError, Result};
 use crate::gpu::PassConstants;
 use crate::interface::{binding, AOV_TARGETS};
@@ -61,11 +62,12 @@ pub use crate::options::SKY;
 /// | AOVs | any state (always cleared to 0) | `ColorAttachment` |
 ///
 /// With [`Contents::Clear`] (what [`Recorder::record`] does) colour is
-/// cleared to [`SKY`] and depth to 1, with [`Contents::ClearTo`] colour to
-/// the caller's; with [`Contents::Load`] both keep
-/// what is there, and cobble's surfaces depth-test (`LESS`, 0 near, 1
-/// far) against the loaded depth and write theirs, displaced where the
-/// material writes pixel depth. Each image gets one barrier from its
+/// cleared to [`SKY`] and depth to the far plane of
+/// [`Targets::depth_convention`] (1 standard, 0 reverse-Z), with
+/// [`Contents::ClearTo`] colour to the caller's; with [`Contents::Load`]
+/// both keep what is there, and cobble's surfaces depth-test against the
+/// loaded depth (`LESS` standard, `GREATER` reverse-Z) and write theirs,
+/// displaced where the material writes pixel depth. Each image gets one barrier from its
 /// tracked state (source: that state's stages and accesses) to the
 /// attachment state: destination stages `COLOR_ATTACHMENT_OUTPUT`
 /// (accesses colour-attachment read and write) and
@@ -87,6 +89,11 @@ pub struct Targets<'a> {
     /// LOD) is its size. `None`: the whole attachments. Split screen is
     /// two frames (two slots) into two rectangles of the same images.
     pub area: Option<[u32; 4]>,
+    /// Which way the depth attachment's values run: the depth test, the
+    /// depth clear and how a host camera's projection is checked
+    /// ([`crate::CameraMatrices`]). Pipelines are created per convention
+    /// ([`TargetFormats::depth_convention`]).
+    pub depth_convention: DepthConvention,
 }
 
 impl Targets<'_> {
@@ -96,6 +103,7 @@ impl Targets<'_> {
             color: self.color.format(),
             depth: self.depth.map(|d| d.format()),
             aov: !self.aov.is_empty(),
+            depth_convention: self.depth_convention,
         }
     }
 
@@ -136,11 +144,13 @@ impl Targets<'_> {
 /// attachments' existing contents (see [`Targets`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Contents {
-    /// Clear colour to [`SKY`] and depth to 1 (`VK_ATTACHMENT_LOAD_OP_CLEAR`).
+    /// Clear colour to [`SKY`] and depth to the far plane
+    /// (`VK_ATTACHMENT_LOAD_OP_CLEAR`).
     #[default]
     Clear,
     /// Clear colour to this linear RGBA (the caller's background; encoded
-    /// by the attachment's format like any colour) and depth to 1.
+    /// by the attachment's format like any colour) and depth to the far
+    /// plane.
     ClearTo([f32; 4]),
     /// Keep them (`VK_ATTACHMENT_LOAD_OP_LOAD`): an engine's geometry drawn
     /// earlier in the frame stays, and cobble's surfaces depth-test
@@ -357,7 +367,7 @@ impl Recorder {
             formats,
             size,
             &mut slot.plan,
-        );
+        )?;
         let plan = &slot.plan;
         self.check_pipelines(plan)?;
         slot.objects.write(bytemuck::cast_slice(&plan.uniforms))?;
@@ -516,7 +526,10 @@ impl Recorder {
         let colors = &colors[..1 + targets.aov.len()];
         cmd.begin_rendering_in(
             colors,
-            targets.depth.map(|d| (d, (!load).then_some(1.0))),
+            targets.depth.map(|d| {
+                let far = targets.depth_convention.clear_depth();
+                (d, (!load).then_some(far))
+            }),
             targets.rect(),
         );
         let plan = &scene.frames[slot].plan;

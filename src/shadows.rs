@@ -16,9 +16,11 @@
 //! - A tile's depth range covers the whole scene's bounds along the light,
 //!   so casters outside the view frustum still cast into it.
 
-use cobble_scene::{Camera, Light, LightKind, ShadowSettings};
+use cobble_scene::{Light, LightKind, ShadowSettings};
 use cobble_vk::{vk, Device, Image, ImageDesc, Sampler};
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+use crate::camera::Eye;
 
 use crate::error::{RenderError, Result};
 use crate::lights::{LightLayout, LightUniforms, MAX_TILES};
@@ -224,31 +226,40 @@ fn up_for(dir: Vec3) -> Vec3 {
     }
 }
 
-/// The cascade covering view depths `[z0, z1]` of `camera` (aspect
-/// `aspect`) for the directional light toward `toward`, `size` texels.
-pub fn cascade_view(
-    camera: &Camera,
-    aspect: f32,
+/// The cascade covering view depths `[z0, z1]` of `eye` for the
+/// directional light toward `toward`, `size` texels.
+pub(crate) fn cascade_view(
+    eye: &Eye,
     z0: f32,
     z1: f32,
     toward: Vec3,
     size: u32,
     scene: &Bounds,
 ) -> TileView {
-    let fwd = (camera.target - camera.position).normalize_or(Vec3::NEG_Z);
-    let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
-    let tx = ty * aspect;
-    // The slice's bounding sphere: centred on the axis where it is
-    // smallest, so it depends only on the projection and the splits.
-    let h0 = (tx * tx + ty * ty) * z0 * z0;
-    let h1 = (tx * tx + ty * ty) * z1 * z1;
+    // The slice's bounding sphere, centred on the window's central ray
+    // where the rings of a centred frustum's slice are equally far (so it
+    // depends only on the projection and the splits), widened to every
+    // corner of the slice (an off-axis or orthographic window).
+    let [lo, hi] = eye.window;
+    let (mid, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+    let scale = |z: f32| if eye.ortho { 1.0 } else { z };
+    let h0 = half.length_squared() * scale(z0) * scale(z0);
+    let h1 = half.length_squared() * scale(z1) * scale(z1);
     let zc = ((z0 + z1) * 0.5 + (h1 - h0) / (2.0 * (z1 - z0).max(1e-6))).clamp(z0, z1);
-    let radius = ((zc - z0) * (zc - z0) + h0)
+    let mut radius = ((zc - z0) * (zc - z0) + h0)
         .max((z1 - zc) * (z1 - zc) + h1)
         .sqrt();
+    let centre = eye.point(zc, mid);
+    if mid != Vec2::ZERO {
+        for z in [z0, z1] {
+            for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+                let corner = eye.point(z, mid + half * Vec2::new(sx, sy));
+                radius = radius.max(corner.distance(centre));
+            }
+        }
+    }
     // Rounded up so the extent does not jitter with rounding.
     let radius = (radius * 16.0).ceil() / 16.0;
-    let centre = camera.position + fwd * zc;
 
     // Light basis from the direction only; the centre snapped to texels in it.
     let dir = toward.normalize_or(Vec3::Y);
@@ -311,15 +322,24 @@ pub fn spot_view(l: &Light, size: u32) -> TileView {
 pub(crate) fn plan(
     atlas: &AtlasLayout,
     lights: &[Light],
-    camera: &Camera,
-    aspect: f32,
+    eye: &Eye,
     settings: &ShadowSettings,
     scene: &Bounds,
     block: &mut LightUniforms,
     views: &mut Vec<TileView>,
 ) {
-    let far = settings.distance.unwrap_or(camera.far).min(camera.far);
-    let near = camera.near.min(far * 0.5);
+    let far = settings.distance.unwrap_or(eye.far).min(eye.far);
+    // An infinite far plane: the cascades end where the scene does.
+    let far = if far.is_finite() {
+        far
+    } else {
+        scene
+            .corners()
+            .iter()
+            .map(|c| (*c - eye.position).dot(eye.forward))
+            .fold(eye.near * 2.0, f32::max)
+    };
+    let near = eye.near.min(far * 0.5);
     let splits = cascade_splits(near, far, atlas.cascades);
     let splits = &splits[..atlas.cascades as usize];
     for (k, s) in splits.iter().enumerate() {
@@ -342,15 +362,7 @@ pub(crate) fn plan(
         for k in 0..n {
             let v = if l.kind == LightKind::Directional {
                 let z0 = if k == 0 { near } else { splits[k as usize - 1] };
-                cascade_view(
-                    camera,
-                    aspect,
-                    z0,
-                    splits[k as usize],
-                    l.direction,
-                    atlas.tile,
-                    scene,
-                )
+                cascade_view(eye, z0, splits[k as usize], l.direction, atlas.tile, scene)
             } else {
                 spot_view(l, atlas.tile)
             };
@@ -385,6 +397,17 @@ pub(crate) fn plan(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::{projection, CameraMatrices, DepthConvention, ViewCamera};
+    use cobble_scene::Camera;
+
+    fn eye(cam: &Camera) -> Eye {
+        Eye::new(
+            &ViewCamera::Scene(cam.clone()),
+            1.0,
+            DepthConvention::Standard,
+        )
+        .unwrap()
+    }
 
     fn camera() -> Camera {
         Camera {
@@ -418,7 +441,7 @@ mod tests {
             max: Vec3::splat(20.0),
         };
         let dir = Vec3::new(-0.7, 0.35, -0.45).normalize();
-        let v = cascade_view(&cam, 1.0, 0.05, 4.0, dir, 1024, &bounds);
+        let v = cascade_view(&eye(&cam), 0.05, 4.0, dir, 1024, &bounds);
         let fwd = (cam.target - cam.position).normalize();
         let right = fwd.cross(cam.up).normalize();
         let up = right.cross(fwd);
@@ -437,12 +460,58 @@ mod tests {
             let d = Vec3::new(0.0013 * k as f32, 0.0, -0.0007 * k as f32);
             moved.position += d;
             moved.target += d;
-            let w = cascade_view(&moved, 1.0, 0.05, 4.0, dir, 1024, &bounds);
+            let w = cascade_view(&eye(&moved), 0.05, 4.0, dir, 1024, &bounds);
             let o = w.view_proj * Vec4::new(0.0, 0.0, 0.0, 1.0);
             // NDC spans 2 over 1024 texels.
             let shift = (o.truncate() - origin.truncate()) * 512.0;
             assert!((shift.x - shift.x.round()).abs() < 1e-2, "x shift {shift}");
             assert!((shift.y - shift.y.round()).abs() < 1e-2, "y shift {shift}");
+        }
+    }
+
+    /// For off-axis and orthographic host cameras in both depth
+    /// conventions, every corner of a cascade's slice lies inside its
+    /// tile (x, y in the clip square, depth in [0, 1]).
+    #[test]
+    fn cascades_of_host_cameras_cover_their_slices() {
+        let bounds = Bounds {
+            min: Vec3::splat(-20.0),
+            max: Vec3::splat(20.0),
+        };
+        let dir = Vec3::new(-0.3, 0.8, 0.2).normalize();
+        let view = Mat4::look_at_rh(Vec3::new(1.0, 2.0, 4.0), Vec3::ZERO, Vec3::Y);
+        for depth in [DepthConvention::Standard, DepthConvention::ReverseZ] {
+            for proj in [
+                projection::off_axis(-0.02, 0.07, -0.05, 0.01, 0.05, 30.0, depth),
+                projection::orthographic(-3.0, 1.0, -1.0, 2.0, 0.1, 30.0, depth),
+            ] {
+                let e =
+                    Eye::new(&ViewCamera::Host(CameraMatrices { view, proj }), 1.0, depth).unwrap();
+                let (z0, z1) = (0.5, 6.0);
+                let v = cascade_view(&e, z0, z1, dir, 512, &bounds);
+                let inv = (proj * view).inverse();
+                let (dn, df) = if depth.reversed() {
+                    (1.0, 0.0)
+                } else {
+                    (0.0, 1.0)
+                };
+                for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+                    // The slice's corners: on the corner rays (or lines) of
+                    // the host's frustum, at view depths z0 and z1.
+                    let a = inv.project_point3(Vec3::new(sx, sy, dn));
+                    let b = inv.project_point3(Vec3::new(sx, sy, df));
+                    for z in [z0, z1] {
+                        let t = (z - (a - e.position).dot(e.forward)) / (b - a).dot(e.forward);
+                        let p = a + (b - a) * t;
+                        let c = v.view_proj * p.extend(1.0);
+                        assert!(
+                            c.x.abs() <= 1.0 && c.y.abs() <= 1.0,
+                            "{depth:?} {p} outside: {c}"
+                        );
+                        assert!((0.0..=1.0).contains(&c.z), "{p} depth {c}");
+                    }
+                }
+            }
         }
     }
 }

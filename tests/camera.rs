@@ -32,9 +32,9 @@ use std::path::Path;
 
 use cobble::scene::mesh::{Mesh, Shape};
 use cobble::scene::{Object, Scene};
-use cobble::View;
+use cobble::{projection, CameraMatrices, DepthConvention, View, ViewCamera};
 use cobble::{Aov, RenderOptions, Renderer};
-use glam::{DVec2, Mat4, Quat, Vec3};
+use glam::{DMat4, DVec2, Mat4, Quat, Vec2, Vec3};
 use rays::{Cam, Hit, Tri};
 
 /// Render size: not square, so an aspect error shows.
@@ -163,8 +163,7 @@ struct CpuRays {
 }
 
 impl CpuRays {
-    fn new(scene: &Scene) -> CpuRays {
-        let cam = Cam::new(&scene.camera, W, H);
+    fn new(scene: &Scene, cam: Cam) -> CpuRays {
         let tris = rays::world_triangles(scene);
         let centre = rays::cast(&cam, &tris, DVec2::ZERO);
         let moved = [(MARGIN, 0.0), (-MARGIN, 0.0), (0.0, MARGIN), (0.0, -MARGIN)]
@@ -239,8 +238,8 @@ impl<'a> Planes<'a> {
 }
 
 /// Compares the AOVs of one frame with the CPU rays; figures per object.
-fn compare(scene: &Scene, aov: &Aov) -> Vec<Figures> {
-    let cpu = CpuRays::new(scene);
+fn compare(scene: &Scene, aov: &Aov, eye: &Eye) -> Vec<Figures> {
+    let cpu = CpuRays::new(scene, eye.cam());
     let planes = Planes::of(aov);
     let mut figs: Vec<Figures> = scene.objects.iter().map(|_| Figures::default()).collect();
     for k in 0..(W * H) as usize {
@@ -251,7 +250,7 @@ fn compare(scene: &Scene, aov: &Aov) -> Vec<Figures> {
         match (gpu, cpu.object(k)) {
             (None, None) => {}
             (Some(g), Some(c)) if g == c && cpu.stable(k) => {
-                measure(scene, &cpu, &planes, k, &mut figs[g]);
+                measure(scene, &cpu, &planes, k, eye.view_proj, &mut figs[g]);
             }
             (g, c) => {
                 let f = &mut figs[g.or(c).unwrap()];
@@ -271,8 +270,16 @@ fn compare(scene: &Scene, aov: &Aov) -> Vec<Figures> {
 }
 
 /// Compares stable pixel `k` of object `f`: entry and ppd against the
-/// CPU ray's, and the CPU camera against `Camera::view_proj`.
-fn measure(scene: &Scene, cpu: &CpuRays, planes: &Planes, k: usize, f: &mut Figures) {
+/// CPU ray's, and the CPU camera against the renderer's world-to-clip
+/// matrix `view_proj`.
+fn measure(
+    scene: &Scene,
+    cpu: &CpuRays,
+    planes: &Planes,
+    k: usize,
+    view_proj: DMat4,
+    f: &mut Figures,
+) {
     let hit = cpu.centre[k].expect("a stable pixel has a hit");
     let tri = &cpu.tris[hit.tri];
     let material = &scene.materials[scene.objects[tri.object].material];
@@ -292,7 +299,7 @@ fn measure(scene: &Scene, cpu: &CpuRays, planes: &Planes, k: usize, f: &mut Figu
         f.negative_sign += 1;
     }
     let centre = DVec2::new((k as u32 % W) as f64 + 0.5, (k as u32 / W) as f64 + 0.5);
-    let q = rays::project_view_proj(&scene.camera, W, H, e.point);
+    let q = rays::project_clip(view_proj, W, H, e.point);
     f.proj_max = f.proj_max.max((q - centre).length());
 
     let tex = DVec2::new(material.height.width as f64, material.height.height as f64);
@@ -321,13 +328,83 @@ fn measure(scene: &Scene, cpu: &CpuRays, planes: &Planes, k: usize, f: &mut Figu
 /// left-handed somewhere (a mirrored transform or mirrored UVs), so the
 /// handedness is exercised.
 fn check(name: &str, scene: Scene, negative: &[usize]) {
+    check_from(name, scene, negative, None)
+}
+
+/// How a case is seen: the scene camera, or a host camera at its pose
+/// whose window spans the view slopes `lo..hi` (off-axis), given to the
+/// renderer as matrices (`cobble::projection::off_axis`, reverse-Z, an
+/// infinite far plane).
+struct Eye {
+    camera: cobble::scene::Camera,
+    window: Option<(Vec2, Vec2)>,
+    view_proj: DMat4,
+}
+
+impl Eye {
+    fn new(camera: cobble::scene::Camera, window: Option<(Vec2, Vec2)>) -> Eye {
+        let view_proj = match window {
+            None => camera.view_proj(W as f32 / H as f32).as_dmat4(),
+            Some(_) => {
+                let m = Eye::matrices(&camera, window.unwrap());
+                (m.proj * m.view).as_dmat4()
+            }
+        };
+        Eye {
+            camera,
+            window,
+            view_proj,
+        }
+    }
+
+    fn matrices(c: &cobble::scene::Camera, (lo, hi): (Vec2, Vec2)) -> CameraMatrices {
+        let n = c.near;
+        CameraMatrices {
+            view: Mat4::look_at_rh(c.position, c.target, c.up),
+            proj: projection::off_axis(
+                lo.x * n,
+                hi.x * n,
+                lo.y * n,
+                hi.y * n,
+                n,
+                f32::INFINITY,
+                DepthConvention::ReverseZ,
+            ),
+        }
+    }
+
+    /// The CPU camera: built from the pose and the window, not from any
+    /// matrix.
+    fn cam(&self) -> Cam {
+        match self.window {
+            None => Cam::new(&self.camera, W, H),
+            Some((lo, hi)) => Cam::with_window(&self.camera, lo.as_dvec2(), hi.as_dvec2(), W, H),
+        }
+    }
+
+    /// The view and options the renderer is given.
+    fn view(&self, scene: &Scene) -> (View, RenderOptions) {
+        let mut view = View::of(scene);
+        let mut o = opts();
+        if let Some(w) = self.window {
+            view.camera = ViewCamera::Host(Eye::matrices(&self.camera, w));
+            o.depth_convention = DepthConvention::ReverseZ;
+        }
+        (view, o)
+    }
+}
+
+/// [`check`] seen through `window` (see [`Eye`]).
+fn check_from(name: &str, scene: Scene, negative: &[usize], window: Option<(Vec2, Vec2)>) {
     let scene = without_shadows(scene);
+    let eye = Eye::new(scene.camera.clone(), window);
+    let (view, o) = eye.view(&scene);
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
-    let mut p = r.prepare(&scene, &opts()).unwrap();
-    let frame = r.render(&mut p, &View::of(&scene), &opts()).unwrap();
+    let mut p = r.prepare(&scene, &o).unwrap();
+    let frame = r.render(&mut p, &view, &o).unwrap();
     let aov = frame.aov.as_ref().expect("AOVs were asked for");
-    let figs = compare(&scene, aov);
+    let figs = compare(&scene, aov, &eye);
     for (o, f) in figs.iter().enumerate() {
         eprintln!("{name} object {o} ({}): {f:?}", scene.objects[o].name);
     }
@@ -354,7 +431,7 @@ fn check(name: &str, scene: Scene, negative: &[usize]) {
         );
         assert!(
             f.proj_max < 1e-3,
-            "{what}: the CPU camera disagrees with Camera::view_proj by {:.2e} px",
+            "{what}: the CPU camera disagrees with the renderer's view-projection by {:.2e} px",
             f.proj_max
         );
         assert_eq!(
@@ -394,6 +471,21 @@ fn check(name: &str, scene: Scene, negative: &[usize]) {
 /// negative determinant).
 #[test]
 fn plane_rays_match_the_camera() {
+    check("planes", planes(), &[0]);
+}
+
+/// The planes through an off-axis reverse-Z host camera with an infinite
+/// far plane: its window (view slopes) is shifted right and down of the
+/// axis, so a matrix built or read with a centred window, a wrong sign of
+/// the shift or the standard depth convention's near plane shows.
+#[test]
+fn plane_rays_match_an_off_axis_reverse_z_host_camera() {
+    let window = (Vec2::new(-0.4, -0.5), Vec2::new(0.62, 0.15));
+    check_from("planes, off-axis host camera", planes(), &[0], Some(window));
+}
+
+/// Two cobbled planes (see [`plane_rays_match_the_camera`]).
+fn planes() -> Scene {
     let mut scene = Scene::plane();
     scene.materials[0].params.depth_scale = 0.05;
     scene.camera.position = Vec3::new(0.3, 1.0, 1.6);
@@ -421,7 +513,7 @@ fn plane_rays_match_the_camera() {
             2.0,
         ),
     ];
-    check("planes", scene, &[0]);
+    scene
 }
 
 /// Two spheres seen from above the side: one scaled non-uniformly and
@@ -478,4 +570,69 @@ fn mirrored_uv_rays_match_the_camera() {
     scene.objects[0].transform =
         Mat4::from_scale(Vec3::new(1.0, 1.0, 0.7)) * scene.objects[0].transform;
     check("mirrored UVs", scene, &[0]);
+}
+
+/// The default scene drawn offscreen into a reverse-Z depth buffer is the
+/// standard picture: the same colours (up to depth-precision ties), and
+/// per covered pixel the same view distance, each buffer's value turned
+/// back into a distance by its convention's formula (standard `d = f (z −
+/// n) / (z (f − n))`, reverse `d = n (f − z) / (z (f − n))`), not by the
+/// renderer's matrices. Pixel depth, shadow maps and the LOD all run.
+#[test]
+fn reverse_z_draws_the_standard_picture() {
+    let scene = Scene::sidewalk();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let run = |r: &mut Renderer, depth| {
+        let o = RenderOptions {
+            width: W,
+            height: H,
+            read_depth: true,
+            depth_convention: depth,
+            ..Default::default()
+        };
+        let mut p = r.prepare(&scene, &o).unwrap();
+        r.render(&mut p, &View::of(&scene), &o).unwrap()
+    };
+    let std = run(&mut r, DepthConvention::Standard);
+    let rev = run(&mut r, DepthConvention::ReverseZ);
+    let (n, f) = (f64::from(scene.camera.near), f64::from(scene.camera.far));
+    let (ds, dr) = (std.depth.unwrap(), rev.depth.unwrap());
+    let (mut covered, mut far_off, mut colour_off, mut worst) = (0, 0, 0, 0.0f64);
+    for k in 0..(W * H) as usize {
+        let (a, b) = (f64::from(ds[k]), f64::from(dr[k]));
+        let close = (0..4).all(|c| std.rgba8[4 * k + c].abs_diff(rev.rgba8[4 * k + c]) <= 2);
+        colour_off += usize::from(!close);
+        if a >= 1.0 || b <= 0.0 {
+            far_off += usize::from((a >= 1.0) != (b <= 0.0));
+            continue;
+        }
+        covered += 1;
+        let z_std = n * f / (f - a * (f - n));
+        let z_rev = n * f / (n + b * (f - n));
+        worst = worst.max((z_std - z_rev).abs() / z_std);
+    }
+    eprintln!(
+        "{covered} covered pixels: view distances agree within {worst:.2e} relative; \
+         {far_off} background disagreements, {colour_off} colours off by more than 2"
+    );
+    assert!(
+        covered > (W * H) as usize / 2,
+        "only {covered} covered pixels"
+    );
+    assert_eq!(
+        far_off, 0,
+        "one buffer has background where the other has a surface"
+    );
+    // A standard buffer's f32 step near the far plane is ~6e-8 of the
+    // range: relative distance steps of ~6e-8 · z / n at distance z.
+    assert!(
+        worst < 2e-3,
+        "view distances differ by {worst:.2e} relative"
+    );
+    assert!(
+        colour_off * 1000 <= (W * H) as usize,
+        "{colour_off} pixels differ in colour"
+    );
+    common::assert_clean(&d);
 }

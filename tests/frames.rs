@@ -97,7 +97,7 @@ fn attachment(d: &Device, name: &str, format: vk::Format) -> Image {
 /// A view of the default scene with the camera moved sideways by `dx`.
 fn moved(scene: &Scene, dx: f32) -> View {
     let mut v = View::of(scene);
-    v.camera.position.x += dx;
+    v.camera.scene_mut().unwrap().position.x += dx;
     v
 }
 
@@ -167,6 +167,7 @@ fn steady_record_allocates_nothing_on_the_heap() {
             depth: Some(&depth),
             aov: &aov_refs,
             area: None,
+            depth_convention: Default::default(),
         };
         let shading = opts.shading();
         r.prepare_pipelines(&p, &shading, targets.formats())
@@ -178,7 +179,7 @@ fn steady_record_allocates_nothing_on_the_heap() {
         for frame in 0..8usize {
             let slot = frame % cobble::FRAMES_IN_FLIGHT;
             let mut view = View::at(&scene, frame as f32 * 0.1);
-            view.camera.position.x += frame as f32 * 0.05;
+            view.camera.scene_mut().unwrap().position.x += frame as f32 * 0.05;
             let input = FrameInput {
                 slot,
                 view: &view,
@@ -241,6 +242,7 @@ fn record_into_caller_targets_matches_offscreen() {
         depth: Some(&targets[0].1),
         aov: &[],
         area: None,
+        depth_convention: Default::default(),
     };
     // Pipelines for a new format must be prepared first: recording never
     // creates one.
@@ -266,6 +268,7 @@ fn record_into_caller_targets_matches_offscreen() {
             depth: Some(depth),
             aov: &[],
             area: None,
+            depth_convention: Default::default(),
         };
         let frame = FrameInput {
             slot,
@@ -473,6 +476,7 @@ fn frame_slots_are_chosen_at_prepare() {
         color: vk::Format::R8G8B8A8_SRGB,
         depth: Some(DEPTH_FORMAT),
         aov: false,
+        depth_convention: Default::default(),
     };
     for bad in [0, 5] {
         let e = r.prepare_async_with_slots(&scene, &shading, formats, bad);
@@ -510,6 +514,7 @@ fn frame_slots_are_chosen_at_prepare() {
             depth: Some(depth),
             aov: &[],
             area: None,
+            depth_convention: Default::default(),
         };
         let frame = FrameInput {
             slot,
@@ -527,6 +532,7 @@ fn frame_slots_are_chosen_at_prepare() {
         depth: Some(&targets[0].1),
         aov: &[],
         area: None,
+        depth_convention: Default::default(),
     };
     let frame = FrameInput {
         slot: 4,
@@ -603,6 +609,7 @@ fn the_background_is_the_callers() {
         color: vk::Format::R8G8B8A8_SRGB,
         depth: Some(DEPTH_FORMAT),
         aov: false,
+        depth_convention: Default::default(),
     };
     let shading = base.shading();
     r.prepare_pipelines(&p, &shading, formats).unwrap();
@@ -613,6 +620,7 @@ fn the_background_is_the_callers() {
         depth: Some(&depth_image),
         aov: &[],
         area: None,
+        depth_convention: Default::default(),
     };
     let mut cmd = CommandBuffer::new(&d, "caller's background").unwrap();
     let frame = FrameInput {
@@ -687,6 +695,7 @@ fn frames_draw_into_a_rectangle() {
         depth: Some(&depth),
         aov: &[],
         area: Some(area),
+        depth_convention: Default::default(),
     };
     r.prepare_pipelines(&p, &shading, targets([0, 0, 128, 128]).formats())
         .unwrap();

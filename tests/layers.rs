@@ -11,7 +11,15 @@ use std::path::Path;
 const ORDER: &[(&str, &[&str])] = &[
     (
         "interface",
-        &["error", "shaders", "interface", "options", "gpu", "lights"],
+        &[
+            "error",
+            "shaders",
+            "interface",
+            "options",
+            "gpu",
+            "camera",
+            "lights",
+        ],
     ),
     (
         "GPU passes and resources",

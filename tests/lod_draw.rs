@@ -111,8 +111,8 @@ fn dolly_through_the_band() {
     let mut fractions = Vec::new();
     for dist in [0.12f32, 0.25, 0.4, 0.6, 0.9, 1.3, 1.6, 2.2, 3.0] {
         let mut view = View::of(&scene);
-        view.camera.position = dir * dist;
-        view.camera.target = Vec3::ZERO;
+        view.camera.scene_mut().unwrap().position = dir * dist;
+        view.camera.scene_mut().unwrap().target = Vec3::ZERO;
         let (off, on, stats) = off_and_on(&mut r, &mut p, &view, Method::default_method());
         common::assert_same_frame(&off, &on, &format!("distance {dist}"));
         let seen = stats.chunks - stats.outside_chunks;
@@ -246,8 +246,8 @@ fn caster_lod_keeps_the_shadow_atlas() {
         assert!(p.shadow_tiles().0 > 0, "{name}: no shadow-map tiles");
         for dist in [0.5f32, 1.0, 2.0] {
             let mut view = View::of(&scene);
-            view.camera.position =
-                view.camera.target + (view.camera.position - view.camera.target) * dist;
+            let c = view.camera.scene_mut().unwrap();
+            c.position = c.target + (c.position - c.target) * dist;
             let (ray, off) = atlas(&mut r, &mut p, &view, false);
             assert_eq!(off.flat_casters, 0, "{name}: the switch is off");
             let (lod, on) = atlas(&mut r, &mut p, &view, true);
@@ -305,8 +305,8 @@ fn lod_blend_ends_where_the_band_says() {
     let (mut beyond, mut below, mut between) = (0usize, 0usize, 0usize);
     for dist in [0.03f32, 0.06, 0.25, 0.6, 1.3] {
         let mut view = View::of(&scene);
-        view.camera.position = dir * dist;
-        view.camera.target = Vec3::ZERO;
+        view.camera.scene_mut().unwrap().position = dir * dist;
+        view.camera.scene_mut().unwrap().target = Vec3::ZERO;
         let full = r.render(&mut p, &view, &o(method)).unwrap();
         let bump = r.render(&mut p, &view, &o(Method::Bump)).unwrap();
         let cast = r.render(&mut q, &view, &o(method)).unwrap();
@@ -397,8 +397,8 @@ fn culling_keeps_frame_and_atlas() {
         let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
         for dist in [0.3f32, 1.0, 2.0] {
             let mut view = View::of(&scene);
-            view.camera.position =
-                view.camera.target + (view.camera.position - view.camera.target) * dist;
+            let c = view.camera.scene_mut().unwrap();
+            c.position = c.target + (c.position - c.target) * dist;
             let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
                 let o = RenderOptions {
                     test: cobble::testing::TestSwitches {
@@ -564,7 +564,8 @@ fn objects_outside_the_view_cost_no_draw() {
         .unwrap();
     let toward = p.last_frame_stats();
     assert!(toward.draws > 0 && toward.draws <= 8, "{toward:?}");
-    view.camera.target = view.camera.position + (view.camera.position - view.camera.target);
+    view.camera.scene_mut().unwrap().target = view.camera.scene_mut().unwrap().position
+        + (view.camera.scene_mut().unwrap().position - view.camera.scene_mut().unwrap().target);
     let f = r
         .render(&mut p, &view, &opts(Method::default_method()))
         .unwrap();

@@ -230,8 +230,8 @@ fn lod_band_does_not_pop_during_a_dolly() {
             let mut v = View::of(&scene);
             let t = i as f32 / 59.0;
             let dz = -3.0 * t;
-            v.camera.position.z += dz;
-            v.camera.target.z += dz;
+            v.camera.scene_mut().unwrap().position.z += dz;
+            v.camera.scene_mut().unwrap().target.z += dz;
             v
         })
         .collect();

@@ -92,6 +92,12 @@ pub struct Host {
     pub queue_family: u32,
     pub queue: vk::Queue,
     pub size: u32,
+    /// Reverse-Z depth: the box is tested `GREATER` and depth cleared to
+    /// 0 (else `LESS`, cleared to 1).
+    pub reverse_z: bool,
+    /// Where the box is drawn: `[x, y, width, height]` inside the
+    /// attachments (the whole image unless set).
+    pub viewport: [u32; 4],
     /// Whether the instance has `VK_EXT_debug_utils` (with validation).
     pub validation: bool,
     pub log: Arc<HostLog>,
@@ -148,6 +154,12 @@ impl Host {
     /// queue, a device enabling what cobble requires, `size`² colour and
     /// depth images, and the box pipeline.
     pub fn new(size: u32, validation: bool) -> Result<Host, String> {
+        Host::with_depth(size, validation, false)
+    }
+
+    /// [`Host::new`] with the depth convention chosen: reverse-Z when
+    /// `reverse_z`.
+    pub fn with_depth(size: u32, validation: bool, reverse_z: bool) -> Result<Host, String> {
         // SAFETY: loading the system's Vulkan loader.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| format!("Vulkan loader: {e}"))?;
         let app = vk::ApplicationInfo::default()
@@ -343,7 +355,7 @@ impl Host {
                 device.create_fence(&vk::FenceCreateInfo::default(), None),
                 "vkCreateFence",
             )?;
-            let (layout, pipeline) = box_pipeline(&device)?;
+            let (layout, pipeline) = box_pipeline(&device, reverse_z)?;
             (buffer, memory, pool, cmd, fence, layout, pipeline)
         };
         Ok(Host {
@@ -354,6 +366,8 @@ impl Host {
             queue_family,
             queue,
             size,
+            reverse_z,
+            viewport: [0, 0, size, size],
             validation,
             log,
             utils,
@@ -463,7 +477,7 @@ impl Host {
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(vk::ClearValue {
                     depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
+                        depth: if self.reverse_z { 0.0 } else { 1.0 },
                         stencil: 0,
                     },
                 });
@@ -481,19 +495,30 @@ impl Host {
                 .depth_attachment(&depth_att);
             d.cmd_begin_rendering(cmd, &rendering);
             if let Some(model) = model {
+                let [x, y, w, h] = self.viewport;
                 d.cmd_set_viewport(
                     cmd,
                     0,
                     &[vk::Viewport {
-                        x: 0.0,
-                        y: 0.0,
-                        width: size as f32,
-                        height: size as f32,
+                        x: x as f32,
+                        y: y as f32,
+                        width: w as f32,
+                        height: h as f32,
                         min_depth: 0.0,
                         max_depth: 1.0,
                     }],
                 );
-                d.cmd_set_scissor(cmd, 0, &[area]);
+                let scissor = vk::Rect2D {
+                    offset: vk::Offset2D {
+                        x: x as i32,
+                        y: y as i32,
+                    },
+                    extent: vk::Extent2D {
+                        width: w,
+                        height: h,
+                    },
+                };
+                d.cmd_set_scissor(cmd, 0, &[scissor]);
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
                 let mut push = [0u8; 128];
                 for (k, v) in view_proj.iter().chain(model.iter()).enumerate() {
@@ -706,9 +731,12 @@ fn image_barrier(
 }
 
 /// The box pipeline: push constants (view-projection, model), no vertex
-/// input, no culling, depth test `LESS` with writes, dynamic rendering
-/// into `COLOR_FORMAT` + `DEPTH_FORMAT`.
-unsafe fn box_pipeline(d: &ash::Device) -> Result<(vk::PipelineLayout, vk::Pipeline), String> {
+/// input, no culling, depth test `LESS` (`GREATER` when `reverse_z`) with
+/// writes, dynamic rendering into `COLOR_FORMAT` + `DEPTH_FORMAT`.
+unsafe fn box_pipeline(
+    d: &ash::Device,
+    reverse_z: bool,
+) -> Result<(vk::PipelineLayout, vk::Pipeline), String> {
     let module = |bytes: &[u8]| {
         let words: Vec<u32> = bytes
             .chunks_exact(4)
@@ -756,7 +784,11 @@ unsafe fn box_pipeline(d: &ash::Device) -> Result<(vk::PipelineLayout, vk::Pipel
     let ds = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)
-        .depth_compare_op(vk::CompareOp::LESS);
+        .depth_compare_op(if reverse_z {
+            vk::CompareOp::GREATER
+        } else {
+            vk::CompareOp::LESS
+        });
     let blend_att = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);

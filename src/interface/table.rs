@@ -547,6 +547,9 @@ pub mod spec {
     pub const FLAT_RECEIVER: u32 = 15;
     /// The packed layout.
     pub const PACKED: u32 = 16;
+    /// Reverse-Z depth (the displaced depth is the nearer of the two
+    /// toward 0).
+    pub const REVERSED_DEPTH: u32 = 17;
 }
 
 /// A boolean specialization constant.
@@ -581,6 +584,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::LINEAR_OUTPUT, "LINEAR_OUTPUT", false, "the colour target stores linear HDR radiance (no tone map)"),
     flag(spec::FLAT_RECEIVER, "FLAT_RECEIVER", false, "test-only: shadow maps looked up at the flat polygon"),
     flag(spec::PACKED, "PACKED", false, "the packed layout: heights in the normal texture's alpha"),
+    flag(spec::REVERSED_DEPTH, "REVERSED_DEPTH", false, "reverse-Z targets: depth decreases with distance (GREATER test)"),
 ];
 
 // ---------------------------------------------------------------------------

@@ -17,20 +17,36 @@
 use cobble::scene::{Camera, Scene};
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
-/// A camera as geometry: eye, orthonormal basis and the image plane.
+/// A camera as geometry: eye, orthonormal basis and the image plane's
+/// window (view slopes x/z, y/z at the image's left/bottom and right/top
+/// edges, y up; symmetric for a scene camera, shifted for an off-axis one).
 pub struct Cam {
     pub eye: DVec3,
     right: DVec3,
     up: DVec3,
     fwd: DVec3,
-    tan_half: f64,
-    aspect: f64,
+    lo: DVec2,
+    hi: DVec2,
     pub width: u32,
     pub height: u32,
 }
 
 impl Cam {
     pub fn new(c: &Camera, width: u32, height: u32) -> Cam {
+        let t = (f64::from(c.fov_y_deg).to_radians() * 0.5).tan();
+        let a = f64::from(width) / f64::from(height);
+        Cam::with_window(
+            c,
+            DVec2::new(-t * a, -t),
+            DVec2::new(t * a, t),
+            width,
+            height,
+        )
+    }
+
+    /// The camera at `c`'s position and orientation whose image spans the
+    /// view slopes `lo..hi` (an off-axis window).
+    pub fn with_window(c: &Camera, lo: DVec2, hi: DVec2, width: u32, height: u32) -> Cam {
         let eye = c.position.as_dvec3();
         let fwd = (c.target.as_dvec3() - eye).normalize();
         let right = fwd.cross(c.up.as_dvec3()).normalize();
@@ -39,8 +55,8 @@ impl Cam {
             right,
             up: right.cross(fwd),
             fwd,
-            tan_half: (f64::from(c.fov_y_deg).to_radians() * 0.5).tan(),
-            aspect: f64::from(width) / f64::from(height),
+            lo,
+            hi,
             width,
             height,
         }
@@ -49,11 +65,9 @@ impl Cam {
     /// The unit direction through the framebuffer point (x, y) in pixels
     /// (pixel i's centre is x = i + 0.5; y grows downward).
     pub fn ray(&self, x: f64, y: f64) -> DVec3 {
-        let nx = 2.0 * x / f64::from(self.width) - 1.0;
-        let ny = 2.0 * y / f64::from(self.height) - 1.0;
-        (self.fwd + self.right * (nx * self.tan_half * self.aspect)
-            - self.up * (ny * self.tan_half))
-            .normalize()
+        let sx = self.lo.x + x / f64::from(self.width) * (self.hi.x - self.lo.x);
+        let sy = self.hi.y - y / f64::from(self.height) * (self.hi.y - self.lo.y);
+        (self.fwd + self.right * sx + self.up * sy).normalize()
     }
 
     /// The framebuffer point of world point `p` (None behind the eye).
@@ -63,11 +77,10 @@ impl Cam {
         if z <= 1e-9 {
             return None;
         }
-        let nx = q.dot(self.right) / (z * self.tan_half * self.aspect);
-        let ny = -q.dot(self.up) / (z * self.tan_half);
+        let (sx, sy) = (q.dot(self.right) / z, q.dot(self.up) / z);
         Some(DVec2::new(
-            (nx + 1.0) * 0.5 * f64::from(self.width),
-            (ny + 1.0) * 0.5 * f64::from(self.height),
+            (sx - self.lo.x) / (self.hi.x - self.lo.x) * f64::from(self.width),
+            (self.hi.y - sy) / (self.hi.y - self.lo.y) * f64::from(self.height),
         ))
     }
 }
@@ -252,12 +265,11 @@ pub fn expected(cam: &Cam, tris: &[Tri], hit: &Hit, depth_scale: f64) -> Option<
     })
 }
 
-/// The framebuffer point of world point `p` through the renderer's own
-/// world-to-clip matrix (`Camera::view_proj`, Vulkan: y down, depth 0..1),
-/// evaluated in f64: a check that [`Cam`] is the camera the renderer uses.
-pub fn project_view_proj(c: &Camera, width: u32, height: u32, p: DVec3) -> DVec2 {
-    let vp = c.view_proj(width as f32 / height as f32).as_dmat4();
-    let clip = vp * p.extend(1.0);
+/// The framebuffer point of world point `p` through a world-to-clip
+/// matrix (Vulkan: y down), evaluated in f64: a check that [`Cam`] is the
+/// camera the renderer uses.
+pub fn project_clip(view_proj: DMat4, width: u32, height: u32, p: DVec3) -> DVec2 {
+    let clip = view_proj * p.extend(1.0);
     DVec2::new(
         (clip.x / clip.w + 1.0) * 0.5 * f64::from(width),
         (clip.y / clip.w + 1.0) * 0.5 * f64::from(height),

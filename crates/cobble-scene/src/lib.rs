@@ -28,7 +28,7 @@ pub use self::gltf::load_gltf_scene;
 pub use aov::Aov;
 pub use dynamic::DynamicHeight;
 pub use error::{ErrorKind, SceneError};
-pub use images::{HeightMap, Rgba8Image};
+pub use images::{HeightData, HeightMap, Rgba8Image};
 pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{

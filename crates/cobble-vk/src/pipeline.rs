@@ -50,8 +50,12 @@ pub struct GraphicsDesc<'a> {
     pub attributes: &'a [VertexAttribute],
     /// Formats of the colour attachments, in attachment order.
     pub color_formats: &'a [vk::Format],
-    /// Depth attachment format; `Some` enables depth test and write with `LESS`.
+    /// Depth attachment format; `Some` enables depth test and write with
+    /// `depth_compare`.
     pub depth_format: Option<vk::Format>,
+    /// The depth test (`LESS` for standard depth, `GREATER` for
+    /// reverse-Z); unused without a depth attachment.
+    pub depth_compare: vk::CompareOp,
     /// Cull back faces. Which winding is front is dynamic state (core
     /// Vulkan 1.3): every draw sets it with `CommandBuffer::set_front_face`.
     pub cull_back: bool,
@@ -273,7 +277,7 @@ impl Pipeline {
         let ds = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_format.is_some())
             .depth_write_enable(desc.depth_format.is_some())
-            .depth_compare_op(vk::CompareOp::LESS);
+            .depth_compare_op(desc.depth_compare);
         let blend: Vec<_> = desc
             .color_formats
             .iter()

@@ -253,7 +253,7 @@ impl App<'_> {
         gpu.prepared.pose(self.scene, t);
         self.camera.follow(&self.scene.camera_at(t));
         let mut view = View::at(self.scene, t);
-        view.camera = self.camera.camera();
+        view.camera = self.camera.camera().into();
         view.exposure = self.params.exposure;
         // The drag steers the first directional light.
         let sun = view

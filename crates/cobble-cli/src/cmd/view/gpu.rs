@@ -210,6 +210,7 @@ impl ViewGpu {
             color: self.swapchain.format(),
             depth: Some(DEPTH_FORMAT),
             aov: false,
+            depth_convention: Default::default(),
         }
     }
 
@@ -293,6 +294,7 @@ impl ViewGpu {
             depth: self.depth.as_ref(),
             aov: &[],
             area,
+            depth_convention: Default::default(),
         };
         let input = FrameInput {
             slot,
