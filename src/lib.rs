@@ -52,12 +52,13 @@
 // (`tests/layers.rs` checks it):
 //   interface: error, shaders, interface, options, gpu, camera, lights
 //   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines
-//   frame: batch, plan, prepared, renderer
+//   frame: batch, plan, prepared, edit, renderer
 //   offscreen (on top, optional): offscreen
 mod batch;
 mod camera;
 mod chunks;
 mod dynamic;
+mod edit;
 mod error;
 mod gpu;
 mod interface;
@@ -77,6 +78,7 @@ pub use cobble_scene as scene;
 pub use cobble_scene::aov::{self, Aov};
 pub use cobble_vk as vk;
 pub use cobble_vk::ErrorKind;
+pub use edit::ObjectId;
 pub use error::RenderError;
 pub use error::Result;
 pub use interface::{AOV_FORMAT, AOV_TARGETS};

@@ -28,7 +28,7 @@ use crate::chunks::{Chunk, MeshLevel};
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::lights::{LightLayout, LIGHT_UNIFORM_BYTES};
-use crate::pipelines::Features;
+use crate::pipelines::{Features, TargetFormats};
 use crate::plan::{FramePlan, MaterialLayout, ObjectLayout, SceneLayout};
 use crate::shadows::{AtlasLayout, ShadowAtlas};
 use crate::texture::{self, image_bytes, MaterialTextures, TextureCache};
@@ -121,12 +121,38 @@ pub struct PreparedScene {
     /// Builds the max-height pyramids (`glsl/maxmip.comp`; dynamic
     /// materials hold their own reference, this one rebuilds them on
     /// request for the tests).
-    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
-    maxmip: Arc<cobble_vk::Pipeline>,
+    pub(crate) maxmip: Arc<cobble_vk::Pipeline>,
     /// The shadow-map atlas's image (1×1 when no light has a map).
     pub(crate) atlas: ShadowAtlas,
     /// The tiles' views of the last recorded frame.
     pub(crate) last_tiles: Vec<ShadowTile>,
+    /// The distinct meshes' sources (objects added later share them).
+    pub(crate) mesh_cache: MeshCache,
+    /// GPU resources replaced or removed while frames that use them may
+    /// still be in flight, with the slots not recorded since (see
+    /// [`Retired`]).
+    pub(crate) retired: Vec<Retired>,
+    /// The shadings and target formats pipelines were prepared for: a
+    /// change of the scene (a material or light layout added) creates the
+    /// pipelines it needs for each, before any frame records it.
+    pub(crate) prepared_for: Vec<(crate::options::Shading, TargetFormats)>,
+    /// The `object` AOV id the next added object gets.
+    pub(crate) next_id: u32,
+    /// How the scene was prepared (changes are prepared the same way).
+    pub(crate) settings: PrepareSettings,
+}
+
+/// A GPU resource no frame recorded from now on uses, kept until every
+/// frame that may still use it has completed: slot k's previous frame
+/// has completed once slot k is recorded again (the frame-slot rule), so
+/// once every slot has been recorded since the resource was retired it is
+/// dropped (its handles then wait for the device's own completed work).
+pub(crate) struct Retired {
+    /// What is kept alive (a mesh's buffers, a material's textures, an
+    /// atlas).
+    pub _keep: Box<dyn std::any::Any>,
+    /// Bit k: slot k not yet recorded since.
+    pub pending: u32,
 }
 
 /// One shadow-map tile as the last recorded frame drew it
@@ -164,7 +190,8 @@ impl PreparedScene {
         let maxmip = Arc::new(texture::maxmip_pipeline(device)?);
         let (materials, gpu_materials) =
             prepare_materials(device, normals, &maxmip, scene, settings.wait, &mut last)?;
-        let (objects, meshes) = prepare_objects(device, scene, &materials, settings, &mut last)?;
+        let (objects, meshes, mesh_cache) =
+            prepare_objects(device, scene, &materials, settings, &mut last)?;
         let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
         let frames = (0..settings.slots)
             .map(|slot| frame_slot(device, slot, &objects, atlas_layout.tiles, any_dynamic))
@@ -186,6 +213,11 @@ impl PreparedScene {
                 maxmip,
                 atlas,
                 last_tiles: Vec::new(),
+                mesh_cache,
+                retired: Vec::new(),
+                prepared_for: Vec::new(),
+                next_id: scene.objects.len() as u32 + 1,
+                settings: *settings,
             },
             last,
         ))
@@ -243,7 +275,8 @@ impl PreparedScene {
     /// Poses every object as it is at time `t` (seconds) of `scene`'s
     /// animation ([`cobble_scene::Object::transform_at`]); `scene` must be
     /// the scene this was prepared from. The next recorded frame uses the
-    /// new transforms.
+    /// new transforms. Objects added since ([`crate::Recorder::add_object`])
+    /// are not the scene's and keep theirs.
     pub fn pose(&mut self, scene: &Scene, t: f32) {
         for o in &mut self.layout.objects {
             if let Some(so) = scene.objects.get(o.scene_index) {
@@ -472,40 +505,153 @@ fn prepare_materials(
     let mut layouts = Vec::new();
     let mut gpu = Vec::new();
     for m in &scene.materials {
-        validate(&m.name, &m.params)?;
-        let (mut textures, done) =
-            texture::prepare_upload(device, normals, maxmip, m, &mut cache, wait)?;
-        *last = (*last).max(done);
-        let dynamic = match &m.dynamic {
-            Some(def) => {
-                let (d, done) =
-                    crate::dynamic::prepare(device, m, def, &mut textures, maxmip.clone(), wait)?;
-                *last = (*last).max(done);
-                Some(d)
-            }
-            None => None,
-        };
-        let ht = &textures.height;
-        layouts.push(MaterialLayout {
-            name: m.name.clone(),
-            params: m.params.clone(),
-            features: Features::of(&m.params, m.albedo.is_some()),
-            tex_size: [ht.width() as f32, ht.height() as f32],
-            label: format!("draw material {}", m.name),
-        });
-        gpu.push(GpuMaterial {
-            dynamic,
-            textures,
-            update_label: format!("update {}", m.name),
-        });
+        let (l, g) = prepare_material(device, normals, maxmip, m, &mut cache, wait, last)?;
+        layouts.push(l);
+        gpu.push(g);
     }
     Ok((layouts, gpu))
 }
 
-/// A mesh already uploaded for an earlier object: its scene object (whose
-/// mesh it is), the height map size its chunks were measured with, its
-/// index among the distinct meshes and its chunks.
-type SharedMesh = (usize, [f32; 2], usize, Arc<[Chunk]>, Arc<[MeshLevel]>);
+/// Uploads material `m` (its textures through `cache`, its dynamic state),
+/// raising `last` to the last submission.
+pub(crate) fn prepare_material(
+    device: &Device,
+    normals: &cobble_vk::Pipeline,
+    maxmip: &Arc<cobble_vk::Pipeline>,
+    m: &cobble_scene::Material,
+    cache: &mut TextureCache,
+    wait: bool,
+    last: &mut SubmitIndex,
+) -> Result<(MaterialLayout, GpuMaterial)> {
+    validate(&m.name, &m.params)?;
+    let (mut textures, done) = texture::prepare_upload(device, normals, maxmip, m, cache, wait)?;
+    *last = (*last).max(done);
+    let dynamic = match &m.dynamic {
+        Some(def) => {
+            let (d, done) =
+                crate::dynamic::prepare(device, m, def, &mut textures, maxmip.clone(), wait)?;
+            *last = (*last).max(done);
+            Some(d)
+        }
+        None => None,
+    };
+    let ht = &textures.height;
+    let layout = MaterialLayout {
+        name: m.name.clone(),
+        params: m.params.clone(),
+        features: Features::of(&m.params, m.albedo.is_some()),
+        tex_size: [ht.width() as f32, ht.height() as f32],
+        label: format!("draw material {}", m.name),
+    };
+    let gpu = GpuMaterial {
+        dynamic,
+        textures,
+        update_label: format!("update {}", m.name),
+    };
+    Ok((layout, gpu))
+}
+
+/// One distinct mesh uploaded: its source (kept to recognise the same
+/// mesh when an object is added later), the height map size its chunks
+/// were measured with, its index among the distinct meshes, its chunks
+/// and levels.
+struct MeshEntry {
+    source: Arc<cobble_scene::Mesh>,
+    size: [f32; 2],
+    mesh: usize,
+    chunks: Arc<[Chunk]>,
+    levels: Arc<[MeshLevel]>,
+}
+
+/// The distinct meshes of a prepared scene, found by `Arc` (the loaders
+/// share equal meshes) or by content (vertex for vertex, index for index)
+/// and height map size, so objects drawing the same mesh share one pair
+/// of buffers and one chunk list — at prepare and when objects are added.
+#[derive(Default)]
+pub(crate) struct MeshCache {
+    entries: Vec<MeshEntry>,
+    by_pointer: std::collections::HashMap<(*const cobble_scene::Mesh, [u32; 2]), usize>,
+    by_hash: std::collections::HashMap<u64, Vec<usize>>,
+}
+
+/// A distinct mesh as an object draws it: its index among the distinct
+/// meshes, its chunks and its coarser levels.
+pub(crate) type MeshRef = (usize, Arc<[Chunk]>, Arc<[MeshLevel]>);
+
+/// Where a mesh's upload goes and how.
+pub(crate) struct MeshUpload<'a> {
+    pub device: &'a Device,
+    /// Split large meshes into chunks.
+    pub chunk: bool,
+    /// Wait for each upload.
+    pub wait: bool,
+    /// Raised to the last submission.
+    pub last: &'a mut SubmitIndex,
+}
+
+impl MeshCache {
+    /// The GPU mesh of `mesh` (named after object `name`) for a height map
+    /// of `size` texels: a known one, or one uploaded into `meshes` now.
+    pub(crate) fn get(
+        &mut self,
+        up: &mut MeshUpload,
+        meshes: &mut Vec<GpuMesh>,
+        name: &str,
+        mesh: &Arc<cobble_scene::Mesh>,
+        size: [f32; 2],
+    ) -> Result<MeshRef> {
+        let found = |e: &MeshEntry| (e.mesh, e.chunks.clone(), e.levels.clone());
+        let by_pointer = (Arc::as_ptr(mesh), size.map(f32::to_bits));
+        if let Some(&k) = self.by_pointer.get(&by_pointer) {
+            return Ok(found(&self.entries[k]));
+        }
+        let hash = mesh_hash(mesh);
+        let same = self.by_hash.get(&hash).and_then(|list| {
+            list.iter().copied().find(|&k| {
+                let e = &self.entries[k];
+                e.size == size
+                    && e.source.indices == mesh.indices
+                    && Vertex::as_bytes(&e.source.vertices) == Vertex::as_bytes(&mesh.vertices)
+            })
+        });
+        if let Some(k) = same {
+            self.by_pointer.insert(by_pointer, k);
+            return Ok(found(&self.entries[k]));
+        }
+        let mut upload = |what: &str, bytes: &[u8], usage| {
+            let (buffer, done) =
+                upload_buffer_async(up.device, &format!("{name} {what}"), bytes, usage)?;
+            if up.wait {
+                up.device.wait(done)?;
+            }
+            *up.last = (*up.last).max(done);
+            Ok::<_, RenderError>(buffer)
+        };
+        let (chunks, levels, all_vertices, all_indices) = mesh_buffers(mesh, size, up.chunk);
+        let vertices = upload(
+            "vertices",
+            Vertex::as_bytes(&all_vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+        )?;
+        let indices = upload(
+            "indices",
+            bytemuck::cast_slice(&all_indices),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        )?;
+        meshes.push(GpuMesh { vertices, indices });
+        let k = self.entries.len();
+        self.entries.push(MeshEntry {
+            source: mesh.clone(),
+            size,
+            mesh: meshes.len() - 1,
+            chunks: chunks.into(),
+            levels: levels.into(),
+        });
+        self.by_pointer.insert(by_pointer, k);
+        self.by_hash.entry(hash).or_default().push(k);
+        Ok(found(&self.entries[k]))
+    }
+}
 
 /// The content hash of a mesh (vertices and indices).
 fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
@@ -517,22 +663,24 @@ fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
 }
 
 /// Uploads the mesh of every object of `scene` that has triangles (split
-/// into chunks with `settings.chunk`), once per distinct mesh: objects
-/// whose mesh is the same (vertex for vertex, index for index) and whose
-/// material's height map has the same size share one pair of buffers and
-/// one chunk list. Raises `last` to the last submission.
+/// into chunks with `settings.chunk`), once per distinct mesh (see
+/// [`MeshCache`]). Raises `last` to the last submission.
 fn prepare_objects(
     device: &Device,
     scene: &Scene,
     materials: &[MaterialLayout],
     settings: &PrepareSettings,
     last: &mut SubmitIndex,
-) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>)> {
+) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>, MeshCache)> {
     let mut objects = Vec::new();
     let mut meshes = Vec::new();
-    let mut shared: std::collections::HashMap<u64, Vec<SharedMesh>> = Default::default();
-    let mut seen: std::collections::HashMap<(*const cobble_scene::Mesh, [u32; 2]), SharedMesh> =
-        Default::default();
+    let mut cache = MeshCache::default();
+    let mut up = MeshUpload {
+        device,
+        chunk: settings.chunk,
+        wait: settings.wait,
+        last,
+    };
     for (index, o) in scene.objects.iter().enumerate() {
         let Some(m) = materials.get(o.material) else {
             return Err(RenderError::Scene(format!(
@@ -545,61 +693,18 @@ fn prepare_objects(
         if o.mesh.indices.is_empty() {
             continue;
         }
-        // The same `Arc` (the loaders share equal meshes) is the same mesh
-        // without hashing it; else equal contents are.
-        let size_bits = m.tex_size.map(f32::to_bits);
-        let by_pointer = (Arc::as_ptr(&o.mesh), size_bits);
-        if let Some((_, _, mesh, chunks, levels)) = seen.get(&by_pointer).cloned() {
-            objects.push(object_layout(index, o, mesh, chunks, levels));
-            continue;
-        }
-        let hash = mesh_hash(&o.mesh);
-        let same = shared.get(&hash).and_then(|list| {
-            list.iter()
-                .find(|(j, size, ..)| {
-                    let other = &scene.objects[*j].mesh;
-                    *size == m.tex_size
-                        && other.indices == o.mesh.indices
-                        && Vertex::as_bytes(&other.vertices) == Vertex::as_bytes(&o.mesh.vertices)
-                })
-                .cloned()
-        });
-        if let Some(entry) = same {
-            seen.insert(by_pointer, entry.clone());
-            let (_, _, mesh, chunks, levels) = entry;
-            objects.push(object_layout(index, o, mesh, chunks, levels));
-            continue;
-        }
-        let mut upload = |what: &str, bytes: &[u8], usage| {
-            let (buffer, done) =
-                upload_buffer_async(device, &format!("{} {what}", o.name), bytes, usage)?;
-            if settings.wait {
-                device.wait(done)?;
-            }
-            *last = (*last).max(done);
-            Ok::<_, RenderError>(buffer)
-        };
-        let (chunks, levels, all_vertices, all_indices) =
-            mesh_buffers(&o.mesh, m.tex_size, settings.chunk);
-        let vertices = upload(
-            "vertices",
-            Vertex::as_bytes(&all_vertices),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-        )?;
-        let indices = upload(
-            "indices",
-            bytemuck::cast_slice(&all_indices),
-            vk::BufferUsageFlags::INDEX_BUFFER,
-        )?;
-        let mesh = meshes.len();
-        meshes.push(GpuMesh { vertices, indices });
-        let (chunks, levels): (Arc<[Chunk]>, Arc<[MeshLevel]>) = (chunks.into(), levels.into());
-        let entry = (index, m.tex_size, mesh, chunks.clone(), levels.clone());
-        seen.insert(by_pointer, entry.clone());
-        shared.entry(hash).or_default().push(entry);
-        objects.push(object_layout(index, o, mesh, chunks, levels));
+        let (mesh, chunks, levels) =
+            cache.get(&mut up, &mut meshes, &o.name, &o.mesh, m.tex_size)?;
+        objects.push(object_layout(
+            index,
+            index as u32 + 1,
+            o,
+            mesh,
+            chunks,
+            levels,
+        ));
     }
-    Ok((objects, meshes))
+    Ok((objects, meshes, cache))
 }
 
 /// What one distinct mesh uploads: the full mesh's chunks (split with
@@ -633,8 +738,9 @@ fn mesh_buffers(
 
 /// The CPU side of scene object `index` drawing `chunks` (and coarser
 /// `levels`) of distinct mesh `mesh`.
-fn object_layout(
+pub(crate) fn object_layout(
     index: usize,
+    id: u32,
     o: &cobble_scene::Object,
     mesh: usize,
     chunks: Arc<[Chunk]>,
@@ -648,14 +754,14 @@ fn object_layout(
         material: o.material,
         transform: o.transform,
         uv_max: o.uv_max,
-        id: (index + 1) as f32,
+        id: id as f32,
         scene_index: index,
     }
 }
 
 /// Entries the instance list of one frame can hold: each pass (the colour
 /// pass and each of `tiles` tiles) lists an object at most once per chunk.
-fn instance_capacity(objects: &[ObjectLayout], tiles: u32) -> usize {
+pub(crate) fn instance_capacity(objects: &[ObjectLayout], tiles: u32) -> usize {
     let chunks: usize = objects.iter().map(|o| o.chunks.len()).sum();
     chunks * (1 + tiles as usize)
 }

@@ -31,6 +31,7 @@ use cobble_vk::{
 
 use crate::batch::Pipe;
 use crate::camera::DepthConvention;
+use crate::edit::ObjectId;
 use crate::error::{RenderError, Result};
 use crate::gpu::PassConstants;
 use crate::interface::{binding, AOV_TARGETS};
@@ -223,8 +224,9 @@ impl Recorder {
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<(PreparedScene, SubmitIndex)> {
-        let (prepared, done) = PreparedScene::new(&self.device, &self.normals, scene, settings)?;
-        self.prepare_pipelines(&prepared, shading, formats)?;
+        let (mut prepared, done) =
+            PreparedScene::new(&self.device, &self.normals, scene, settings)?;
+        self.prepare_pipelines(&mut prepared, shading, formats)?;
         Ok((prepared, done))
     }
 
@@ -277,13 +279,18 @@ impl Recorder {
     /// targets of `formats` (none if they exist): each material's pipeline
     /// of the method and, for the draw-level LOD, of `bump`, specialised
     /// for the scene's lights; and its shadow-map caster when a light has
-    /// a map.
+    /// a map. The scene remembers the pair: later changes
+    /// ([`Recorder::add_object`], [`Recorder::add_material`],
+    /// [`Recorder::set_lights`]) create what they need for it too.
     pub fn prepare_pipelines(
         &mut self,
-        scene: &PreparedScene,
+        scene: &mut PreparedScene,
         shading: &Shading,
         formats: TargetFormats,
     ) -> Result<()> {
+        if !scene.prepared_for.contains(&(*shading, formats)) {
+            scene.prepared_for.push((*shading, formats));
+        }
         let layout = &scene.layout;
         for o in &layout.objects {
             let m = &layout.materials[o.material];
@@ -299,6 +306,62 @@ impl Recorder {
             }
         }
         Ok(())
+    }
+
+    /// The pipelines of every shading and format set `scene` was
+    /// prepared for, after a change.
+    fn prepare_changed(&mut self, scene: &mut PreparedScene) -> Result<()> {
+        for (shading, formats) in scene.prepared_for.clone() {
+            self.prepare_pipelines(scene, &shading, formats)?;
+        }
+        Ok(())
+    }
+
+    /// Adds `object` to the prepared scene between frames (its `material`
+    /// an index of the prepared materials; validated as a scene file's
+    /// object, errors naming `object.…`): uploads its mesh unless an
+    /// object already prepared draws the same one, and creates any
+    /// pipeline it needs. Returns its id ([`PreparedScene::move_object`],
+    /// [`PreparedScene::remove_object`], the `object` AOV) and the last
+    /// upload's index, which the first frame drawing it must wait for as
+    /// for [`Recorder::prepare_async`]'s.
+    pub fn add_object(
+        &mut self,
+        scene: &mut PreparedScene,
+        object: &cobble_scene::Object,
+    ) -> Result<(ObjectId, SubmitIndex)> {
+        let added = scene.insert_object(&self.device, object)?;
+        self.prepare_changed(scene)?;
+        Ok(added)
+    }
+
+    /// Adds `material` to the prepared scene between frames (validated as a
+    /// scene file's material, errors naming `material.…`): uploads its
+    /// images and creates its pipelines. Returns its index (for objects
+    /// added after) and the last upload's index.
+    pub fn add_material(
+        &mut self,
+        scene: &mut PreparedScene,
+        material: &cobble_scene::Material,
+    ) -> Result<(usize, SubmitIndex)> {
+        let added = scene.insert_material(&self.device, &self.normals, material)?;
+        self.prepare_changed(scene)?;
+        Ok(added)
+    }
+
+    /// Replaces the prepared scene's lights between frames (validated as a
+    /// scene file's, errors naming `lights[i].…`): a new light layout
+    /// (count, kinds, which cast shadows) and shadow atlas, and the
+    /// pipelines specialised for them. Frames from now on take views
+    /// whose lights have the new layout. The old atlas is kept until every
+    /// frame slot has been recorded again (frames in flight may read it).
+    pub fn set_lights(
+        &mut self,
+        scene: &mut PreparedScene,
+        lights: &[cobble_scene::Light],
+    ) -> Result<()> {
+        scene.replace_lights(&self.device, lights)?;
+        self.prepare_changed(scene)
     }
 
     /// Number of material pipelines created so far.
@@ -356,6 +419,7 @@ impl Recorder {
         contents: Contents,
     ) -> Result<()> {
         check_frame(scene, frame, targets, contents)?;
+        scene.before_record(&self.device, frame.slot)?;
         let formats = targets.formats();
         let [_, _, w, h] = targets.rect();
         let size = (w, h);

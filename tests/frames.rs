@@ -170,7 +170,7 @@ fn steady_record_allocates_nothing_on_the_heap() {
             depth_convention: Default::default(),
         };
         let shading = opts.shading();
-        r.prepare_pipelines(&p, &shading, targets.formats())
+        r.prepare_pipelines(&mut p, &shading, targets.formats())
             .unwrap();
         let mut cmds: Vec<CommandBuffer> = (0..cobble::FRAMES_IN_FLIGHT)
             .map(|s| CommandBuffer::new(&d, &format!("frame slot {s}")).unwrap())
@@ -257,7 +257,7 @@ fn record_into_caller_targets_matches_offscreen() {
         Err(RenderError::NotPrepared(_))
     ));
     drop(cmd);
-    r.prepare_pipelines(&p, &shading, t0.formats()).unwrap();
+    r.prepare_pipelines(&mut p, &shading, t0.formats()).unwrap();
 
     // Both frames recorded and submitted before either is waited for.
     let mut done = Vec::new();
@@ -612,7 +612,7 @@ fn the_background_is_the_callers() {
         depth_convention: Default::default(),
     };
     let shading = base.shading();
-    r.prepare_pipelines(&p, &shading, formats).unwrap();
+    r.prepare_pipelines(&mut p, &shading, formats).unwrap();
     let color = attachment(&d, "colour", formats.color);
     let depth_image = attachment(&d, "depth", DEPTH_FORMAT);
     let targets = Targets {
@@ -697,7 +697,7 @@ fn frames_draw_into_a_rectangle() {
         area: Some(area),
         depth_convention: Default::default(),
     };
-    r.prepare_pipelines(&p, &shading, targets([0, 0, 128, 128]).formats())
+    r.prepare_pipelines(&mut p, &shading, targets([0, 0, 128, 128]).formats())
         .unwrap();
     for bad in [[200, 0, 128, 128], [0, 0, 0, 10], [0, 100, 10, 29]] {
         let mut cmd = CommandBuffer::new(&d, "bad area").unwrap();

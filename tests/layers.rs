@@ -25,7 +25,7 @@ const ORDER: &[(&str, &[&str])] = &[
         "GPU passes and resources",
         &["texture", "dynamic", "shadows", "chunks", "pipelines"],
     ),
-    ("frame", &["batch", "plan", "prepared", "renderer"]),
+    ("frame", &["batch", "plan", "prepared", "edit", "renderer"]),
     ("offscreen", &["offscreen"]),
 ];
 

@@ -407,6 +407,24 @@ impl Scene {
         crate::validate::scene(self)
     }
 
+    /// The rules of [`Scene::validate`] for one object added to a prepared
+    /// scene of `materials` materials; the field is `object.…`.
+    pub fn validate_object(o: &Object, materials: usize) -> Result<(), SceneError> {
+        crate::validate::lone_object(o, materials)
+    }
+
+    /// The rules of [`Scene::validate`] for one material added to a
+    /// prepared scene; the field is `material.…`.
+    pub fn validate_material(m: &Material) -> Result<(), SceneError> {
+        crate::validate::lone_material(m)
+    }
+
+    /// The rules of [`Scene::validate`] for a prepared scene's lights
+    /// replaced; the field is `lights[i].…`.
+    pub fn validate_lights(lights: &[Light]) -> Result<(), SceneError> {
+        crate::validate::lights(lights)
+    }
+
     /// The camera at time `t` (seconds). A scene file's camera path is
     /// checked at its keys; where, between them, it would bring the
     /// target onto the position or the view direction onto `up` (an

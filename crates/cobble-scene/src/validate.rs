@@ -523,10 +523,7 @@ fn fault(field: impl Into<String>, message: impl Into<String>) -> SceneError {
 /// Every rule over a whole scene (see [`Scene::validate`]).
 pub(crate) fn scene(s: &Scene) -> Result<(), SceneError> {
     camera(&s.camera)?;
-    light_count(s.lights.len()).map_err(|m| fault("lights", m))?;
-    for (i, l) in s.lights.iter().enumerate() {
-        light(l).map_err(|(k, m)| fault(format!("lights[{i}].{k}"), m))?;
-    }
+    lights(&s.lights)?;
     radiance(s.ambient).map_err(|m| fault("ambient", m))?;
     exposure(s.exposure).map_err(|m| fault("exposure", m))?;
     if let Some(size) = s.shadows.size {
@@ -564,6 +561,30 @@ pub(crate) fn scene(s: &Scene) -> Result<(), SceneError> {
 /// The box of every vertex of a mesh and its levels (f64), `None` for no
 /// vertex.
 pub(crate) type MeshBox = Option<(glam::DVec3, glam::DVec3)>;
+
+/// The rules of [`scene`] for one object added to a scene of `materials`
+/// materials (fields `object.…`).
+pub(crate) fn lone_object(o: &Object, materials: usize) -> Result<(), SceneError> {
+    let f = |(k, m): (&str, String)| fault(format!("object.{k}"), m);
+    mesh(&o.mesh).map_err(|m| f(("mesh", m)))?;
+    object(o, materials, mesh_box(&o.mesh)).map_err(f)
+}
+
+/// The rules of [`scene`] for one material added to a scene (fields
+/// `material.…`).
+pub(crate) fn lone_material(m: &Material) -> Result<(), SceneError> {
+    material(m).map_err(|(k, msg)| fault(format!("material.{k}"), msg))
+}
+
+/// The rules of [`scene`] for a scene's lights replaced (fields
+/// `lights[i].…`).
+pub(crate) fn lights(lights: &[Light]) -> Result<(), SceneError> {
+    light_count(lights.len()).map_err(|m| fault("lights", m))?;
+    for (i, l) in lights.iter().enumerate() {
+        light(l).map_err(|(k, m)| fault(format!("lights[{i}].{k}"), m))?;
+    }
+    Ok(())
+}
 
 /// The [`MeshBox`] of `m`.
 pub(crate) fn mesh_box(m: &Mesh) -> MeshBox {

@@ -273,7 +273,7 @@ impl ViewGpu {
         };
         let formats = self.formats();
         self.renderer
-            .prepare_pipelines(&self.prepared, shading, formats)?;
+            .prepare_pipelines(&mut self.prepared, shading, formats)?;
         self.apply_ui_textures()?;
         self.egui_free
             .extend(ui.textures_delta.free.iter().copied());
