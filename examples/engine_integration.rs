@@ -12,8 +12,13 @@
 //! its draws into the engine's command buffer after the box, loading
 //! colour and depth (`Recorder::record_with(.., Contents::Load)`) with
 //! the host's matrices (`ViewCamera::Host`): the relief's displaced depth
-//! cuts the box. The engine submits (waiting on cobble's upload on the
-//! device timeline), reads back and writes a PNG.
+//! cuts the box. It runs eight frames, two in flight (frame n records
+//! into cobble's slot n % 2 once the engine has waited for frame n − 2),
+//! adding a stepping stone to the prepared scene before each frame and
+//! removing the oldest beyond three (`Recorder::add_object`,
+//! `PreparedScene::remove_object`: the stones share the floor's uploaded
+//! mesh). The engine submits (waiting on cobble's last upload on the
+//! device timeline), reads the last frame back and writes a PNG.
 //!
 //! ```sh
 //! cargo run --example engine_integration -- --out engine.png
@@ -40,15 +45,15 @@ use cobble::scene::{
 };
 use cobble::vk::{vk, Access, CommandBuffer, Device, Image, Instance, SubmitIndex};
 use cobble::{
-    CameraMatrices, Contents, DepthConvention, FrameInput, PreparedScene, RenderOptions, Renderer,
-    Shading, TargetFormats, Targets, View, ViewCamera, FRAMES_IN_FLIGHT,
+    CameraMatrices, Contents, DepthConvention, FrameInput, ObjectId, PreparedScene, RenderOptions,
+    Renderer, Shading, TargetFormats, Targets, View, ViewCamera, FRAMES_IN_FLIGHT,
 };
 use glam::{Mat4, Vec3};
 
 #[path = "engine_host/host.rs"]
 pub mod host;
 
-use host::{Host, Output, COLOR_FORMAT, DEPTH_FORMAT};
+use host::{Host, Output, COLOR_FORMAT, DEPTH_FORMAT, HOST_FRAMES};
 
 /// Size of the frame (square).
 pub const SIZE: u32 = 256;
@@ -278,9 +283,13 @@ pub struct Cobble {
     pub view: View,
     pub shading: Shading,
     pub camera: EngineCamera,
-    /// The floor's upload on the device timeline (the engine's first frame
-    /// waits for it).
+    /// The last upload on the device timeline (the floor's, then any added
+    /// object's): the engine's next frame waits for it.
     pub uploaded: SubmitIndex,
+    /// The stepping stones added while running, oldest first.
+    pub stones: Vec<ObjectId>,
+    /// Their mesh (the floor's: uploaded once, shared by every stone).
+    stone_mesh: Arc<Mesh>,
     color: Image,
     depth: Image,
     frame: usize,
@@ -337,10 +346,43 @@ impl Cobble {
             shading,
             camera,
             uploaded,
+            stones: Vec::new(),
+            stone_mesh: scene.objects[0].mesh.clone(),
             color,
             depth,
             frame: 0,
         })
+    }
+
+    /// Adds stepping stone `n` (the floor's mesh, scaled down and raised,
+    /// drawn with the floor's material) and removes the oldest when more
+    /// than three are down: a scene changed while it runs.
+    pub fn step(&mut self, n: usize) -> Result<(), String> {
+        let err = |e: cobble::RenderError| e.to_string();
+        let a = n as f32 * 1.3;
+        let stone = Object {
+            name: format!("stepping stone {n}"),
+            mesh: self.stone_mesh.clone(),
+            material: 0,
+            transform: Mat4::from_scale_rotation_translation(
+                Vec3::new(0.07, 1.0, 0.07),
+                glam::Quat::from_rotation_y(a),
+                Vec3::new(0.55 * a.cos() - 0.2, 0.02, 0.55 * a.sin() + 0.45),
+            ),
+            uv_max: 2.0,
+            motion: None,
+        };
+        let (id, uploaded) = self
+            .renderer
+            .add_object(&mut self.scene, &stone)
+            .map_err(err)?;
+        self.uploaded = self.uploaded.max(uploaded);
+        self.stones.push(id);
+        if self.stones.len() > 3 {
+            let old = self.stones.remove(0);
+            self.scene.remove_object(old).map_err(err)?;
+        }
+        Ok(())
     }
 
     /// Records cobble's draws into the engine's command buffer `cmd`
@@ -354,8 +396,9 @@ impl Cobble {
         let mut cmd = unsafe { CommandBuffer::borrowed(self.renderer.device(), cmd) };
         self.color.assume_state(Access::ColorAttachment);
         self.depth.assume_state(Access::DepthAttachment);
-        // The engine waits for each frame before the next, so any slot is
-        // free; with frames in flight it would pass its frame index.
+        // Frame n uses slot n % FRAMES_IN_FLIGHT (the engine's own frames
+        // in flight are as many): the engine waited for frame n - 2, the
+        // slot's previous user, before recording this one.
         let frame = FrameInput {
             slot: self.frame % FRAMES_IN_FLIGHT,
             view: &self.view,
@@ -378,25 +421,56 @@ impl Cobble {
 }
 
 /// One engine frame: the box (when `draw_box`), then cobble's floor over
-/// it (when `cobble` is given), waiting on cobble's upload on the device
-/// timeline; the engine's camera is `camera` (cobble's, when given).
+/// it (when `cobble` is given), waiting on cobble's last upload on the
+/// device timeline; the engine's camera is `camera` (cobble's, when given).
 pub fn frame(
     host: &Host,
     cobble: Option<&mut Cobble>,
     camera: &EngineCamera,
     draw_box: bool,
 ) -> Result<Output, String> {
+    submit(host, 0, cobble, camera, draw_box)?;
+    host.finish(0)
+}
+
+/// [`frame`] submitted into the engine's frame slot `slot` without waiting
+/// for it (the engine waits for the slot's previous frame first).
+pub fn submit(
+    host: &Host,
+    slot: usize,
+    cobble: Option<&mut Cobble>,
+    camera: &EngineCamera,
+    draw_box: bool,
+) -> Result<(), String> {
     let model = draw_box.then(box_model);
     let wait = cobble
         .as_ref()
         .map(|c| (c.renderer.device().timeline_semaphore(), c.uploaded.0));
     let mut recorded = Ok(());
-    let out = host.frame(camera.view_proj(), model, wait, |cmd| {
+    host.submit(slot, camera.view_proj(), model, wait, |cmd| {
         if let Some(c) = cobble {
             recorded = c.record(cmd);
         }
     })?;
-    recorded.map(|()| out)
+    recorded
+}
+
+/// Frames the example runs, two in flight.
+pub const FRAMES: usize = 8;
+
+/// The example's run: [`FRAMES`] frames with [`HOST_FRAMES`] in flight,
+/// adding a stepping stone before each frame after the first (and
+/// removing the oldest beyond three); returns the last frame.
+pub fn run(host: &Host, cobble: &mut Cobble, camera: &EngineCamera) -> Result<Output, String> {
+    for n in 0..FRAMES {
+        if n > 0 {
+            cobble.step(n)?;
+        }
+        submit(host, n % HOST_FRAMES, Some(&mut *cobble), camera, true)?;
+    }
+    // The other slot's frame (the one before the last) completes first.
+    host.finish((FRAMES - 2) % HOST_FRAMES)?;
+    host.finish((FRAMES - 1) % HOST_FRAMES)
 }
 
 /// The flags (see the header).
@@ -473,7 +547,7 @@ fn main() {
         host.viewport = camera.viewport;
         let log = host.log.clone();
         let mut cobble = Cobble::new(&host, &floor(true), camera)?;
-        let frame = frame(&host, Some(&mut cobble), &camera, true)?;
+        let frame = run(&host, &mut cobble, &camera)?;
         // cobble's wrappers go first; the engine's device stays usable.
         drop(cobble);
         host.device_still_usable()?;

@@ -238,6 +238,55 @@ fn relief_cuts_the_engines_box_off_axis_and_orthographic_in_a_viewport() {
     });
 }
 
+/// The example's run: eight frames, two in flight, stepping stones added
+/// and removed between them. Validation stays clean (the layer checks
+/// every frame's synchronisation with the one still in flight), three
+/// stones are left, and where cobble drew outside the engine's box the
+/// last frame is cobble's offscreen frame of the same prepared scene,
+/// pixel for pixel.
+#[test]
+fn objects_change_while_two_frames_are_in_flight() {
+    let camera = EngineCamera::default();
+    let host = Host::with_depth(SIZE, true, true).unwrap();
+    let mut cobble = Cobble::new(&host, &example::floor(true), camera).unwrap();
+    let last = example::run(&host, &mut cobble, &camera).unwrap();
+    assert_eq!(cobble.stones.len(), 3);
+    assert_eq!(
+        cobble.scene.object_ids().count(),
+        4,
+        "the floor and three stones"
+    );
+    let boxed = frame(&host, None, &camera, true).unwrap();
+    let opts = RenderOptions {
+        width: SIZE,
+        height: SIZE,
+        read_depth: true,
+        depth_convention: camera.depth,
+        ..Default::default()
+    };
+    let alone = cobble
+        .renderer
+        .render(&mut cobble.scene, &cobble.view, &opts)
+        .unwrap();
+    // Where the box is not and cobble drew (not the engine's sky).
+    let drawn = alone.depth.as_ref().unwrap();
+    let outside_box: Vec<usize> = (0..(SIZE * SIZE) as usize)
+        .filter(|&k| boxed.depth[k] == 0.0 && drawn[k] != 0.0)
+        .collect();
+    let differ = outside_box
+        .iter()
+        .filter(|&&k| last.rgba[4 * k..4 * k + 4] != alone.rgba8[4 * k..4 * k + 4])
+        .count();
+    assert!(outside_box.len() > 1000);
+    assert_eq!(
+        differ, 0,
+        "{differ} pixels outside the box differ from the offscreen frame"
+    );
+    common::assert_clean(cobble.renderer.device());
+    drop(cobble);
+    assert_clean_through_teardown(host);
+}
+
 /// Wrapping the engine's device and dropping the wrappers destroys only
 /// what cobble created: the engine's device, queue and images stay
 /// usable (a buffer and a semaphore are created and destroyed on it, and

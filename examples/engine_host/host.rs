@@ -83,6 +83,21 @@ struct Attachment {
     view: vk::ImageView,
 }
 
+/// The engine's frames in flight: each has its own command buffer, fence
+/// and readback buffer; the attachments are shared (each frame's first
+/// barrier orders it after the previous frame's copies on the queue).
+pub const HOST_FRAMES: usize = 2;
+
+/// One frame in flight's resources.
+struct Slot {
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    /// Whether a submission on `fence` has not been waited for.
+    pending: std::cell::Cell<bool>,
+    readback: vk::Buffer,
+    readback_memory: vk::DeviceMemory,
+}
+
 /// The host engine.
 pub struct Host {
     pub entry: ash::Entry,
@@ -104,11 +119,9 @@ pub struct Host {
     utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     color: Attachment,
     depth: Attachment,
-    readback: vk::Buffer,
-    readback_memory: vk::DeviceMemory,
     pool: vk::CommandPool,
-    cmd: vk::CommandBuffer,
-    fence: vk::Fence,
+    /// Per frame in flight: command buffer, fence, readback buffer.
+    slots: Vec<Slot>,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
 }
@@ -319,23 +332,7 @@ impl Host {
         )?;
         let pixels = size as u64 * size as u64;
         // SAFETY: valid create infos on a live device.
-        let (readback, readback_memory, pool, cmd, fence, layout, pipeline) = unsafe {
-            let info = vk::BufferCreateInfo::default()
-                .size(pixels * 8)
-                .usage(vk::BufferUsageFlags::TRANSFER_DST);
-            let buffer = check(device.create_buffer(&info, None), "vkCreateBuffer")?;
-            let req = device.get_buffer_memory_requirements(buffer);
-            let alloc = vk::MemoryAllocateInfo::default()
-                .allocation_size(req.size)
-                .memory_type_index(memory_type(
-                    req.memory_type_bits,
-                    vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
-                )?);
-            let memory = check(device.allocate_memory(&alloc, None), "vkAllocateMemory")?;
-            check(
-                device.bind_buffer_memory(buffer, memory, 0),
-                "vkBindBufferMemory",
-            )?;
+        let (pool, slots, layout, pipeline) = unsafe {
             let pool_info = vk::CommandPoolCreateInfo::default()
                 .queue_family_index(queue_family)
                 .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
@@ -346,17 +343,44 @@ impl Host {
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            let cmd = check(
+                .command_buffer_count(HOST_FRAMES as u32);
+            let cmds = check(
                 device.allocate_command_buffers(&alloc),
                 "vkAllocateCommandBuffers",
-            )?[0];
-            let fence = check(
-                device.create_fence(&vk::FenceCreateInfo::default(), None),
-                "vkCreateFence",
             )?;
+            let mut slots = Vec::new();
+            for cmd in cmds {
+                let info = vk::BufferCreateInfo::default()
+                    .size(pixels * 8)
+                    .usage(vk::BufferUsageFlags::TRANSFER_DST);
+                let buffer = check(device.create_buffer(&info, None), "vkCreateBuffer")?;
+                let req = device.get_buffer_memory_requirements(buffer);
+                let alloc = vk::MemoryAllocateInfo::default()
+                    .allocation_size(req.size)
+                    .memory_type_index(memory_type(
+                        req.memory_type_bits,
+                        vk::MemoryPropertyFlags::HOST_VISIBLE
+                            | vk::MemoryPropertyFlags::HOST_COHERENT,
+                    )?);
+                let memory = check(device.allocate_memory(&alloc, None), "vkAllocateMemory")?;
+                check(
+                    device.bind_buffer_memory(buffer, memory, 0),
+                    "vkBindBufferMemory",
+                )?;
+                let fence = check(
+                    device.create_fence(&vk::FenceCreateInfo::default(), None),
+                    "vkCreateFence",
+                )?;
+                slots.push(Slot {
+                    cmd,
+                    fence,
+                    pending: std::cell::Cell::new(false),
+                    readback: buffer,
+                    readback_memory: memory,
+                });
+            }
             let (layout, pipeline) = box_pipeline(&device, reverse_z)?;
-            (buffer, memory, pool, cmd, fence, layout, pipeline)
+            (pool, slots, layout, pipeline)
         };
         Ok(Host {
             entry,
@@ -373,11 +397,8 @@ impl Host {
             utils,
             color,
             depth,
-            readback,
-            readback_memory,
             pool,
-            cmd,
-            fence,
+            slots,
             layout,
             pipeline,
         })
@@ -393,15 +414,8 @@ impl Host {
         self.depth.image
     }
 
-    /// One frame: clears colour to [`ENGINE_SKY`] and depth to 1, draws the
-    /// box (`model`) with depth when `model` is given, leaving colour in
-    /// `COLOR_ATTACHMENT_OPTIMAL` and depth in `DEPTH_ATTACHMENT_OPTIMAL`
-    /// with their writes done at the attachment stages; then calls
-    /// `between` with the command buffer (still recording, outside
-    /// rendering), which must leave both images in those layouts and
-    /// stages; then copies both into the readback buffer, submits (after
-    /// `wait`: a timeline semaphore and the value to wait for, at all
-    /// stages), waits on its fence and reads.
+    /// One frame, waited for and read back: [`Host::submit`] into slot 0,
+    /// then [`Host::finish`].
     pub fn frame(
         &self,
         view_proj: [f32; 16],
@@ -409,11 +423,37 @@ impl Host {
         wait: Option<(vk::Semaphore, u64)>,
         between: impl FnOnce(vk::CommandBuffer),
     ) -> Result<Output, String> {
+        self.submit(0, view_proj, model, wait, between)?;
+        self.finish(0)
+    }
+
+    /// Records and submits one frame into frame slot `slot` (0 to
+    /// [`HOST_FRAMES`]), waiting first for that slot's previous frame (so
+    /// up to [`HOST_FRAMES`] frames are in flight): clears colour to
+    /// [`ENGINE_SKY`] and depth to the far plane, draws the box (`model`)
+    /// with depth when `model` is given, leaving colour in
+    /// `COLOR_ATTACHMENT_OPTIMAL` and depth in `DEPTH_ATTACHMENT_OPTIMAL`
+    /// with their writes done at the attachment stages; then calls
+    /// `between` with the command buffer (still recording, outside
+    /// rendering), which must leave both images in those layouts and
+    /// stages; then copies both into the slot's readback buffer and
+    /// submits (after `wait`: a timeline semaphore and the value to wait
+    /// for, at all stages) without waiting.
+    pub fn submit(
+        &self,
+        slot: usize,
+        view_proj: [f32; 16],
+        model: Option<[f32; 16]>,
+        wait: Option<(vk::Semaphore, u64)>,
+        between: impl FnOnce(vk::CommandBuffer),
+    ) -> Result<(), String> {
+        self.wait_slot(slot)?;
         let d = &self.device;
-        let cmd = self.cmd;
+        let s = &self.slots[slot];
+        let cmd = s.cmd;
         let size = self.size;
-        // SAFETY: the command buffer is idle (the previous frame's fence
-        // was waited on); every handle is live.
+        // SAFETY: the command buffer is idle (the slot's previous frame's
+        // fence was waited on); every handle is live.
         unsafe {
             check(
                 d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty()),
@@ -589,14 +629,14 @@ impl Host {
                 cmd,
                 self.color.image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readback,
+                s.readback,
                 &[region(vk::ImageAspectFlags::COLOR, 0)],
             );
             d.cmd_copy_image_to_buffer(
                 cmd,
                 self.depth.image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readback,
+                s.readback,
                 &[region(vk::ImageAspectFlags::DEPTH, pixels * 4)],
             );
             let host = [vk::MemoryBarrier2::default()
@@ -620,17 +660,44 @@ impl Host {
                 .command_buffer_infos(&cmds)
                 .wait_semaphore_infos(&waits)];
             check(
-                d.queue_submit2(self.queue, &submit, self.fence),
+                d.queue_submit2(self.queue, &submit, s.fence),
                 "vkQueueSubmit2",
             )?;
-            check(
-                d.wait_for_fences(&[self.fence], true, 60_000_000_000),
-                "vkWaitForFences",
-            )?;
-            check(d.reset_fences(&[self.fence]), "vkResetFences")?;
+            s.pending.set(true);
+        }
+        Ok(())
+    }
+
+    /// Waits for slot `slot`'s last submission, if any.
+    fn wait_slot(&self, slot: usize) -> Result<(), String> {
+        let s = &self.slots[slot];
+        if s.pending.get() {
+            // SAFETY: the fence is live and was submitted.
+            unsafe {
+                check(
+                    self.device
+                        .wait_for_fences(&[s.fence], true, 60_000_000_000),
+                    "vkWaitForFences",
+                )?;
+                check(self.device.reset_fences(&[s.fence]), "vkResetFences")?;
+            }
+            s.pending.set(false);
+        }
+        Ok(())
+    }
+
+    /// Waits for slot `slot`'s frame and reads its colour and depth back.
+    pub fn finish(&self, slot: usize) -> Result<Output, String> {
+        self.wait_slot(slot)?;
+        let s = &self.slots[slot];
+        let d = &self.device;
+        let pixels = self.size as u64 * self.size as u64;
+        // SAFETY: the slot's copies completed (its fence); the memory is
+        // host-visible and coherent, mapped only here.
+        unsafe {
             let ptr = check(
                 d.map_memory(
-                    self.readback_memory,
+                    s.readback_memory,
                     0,
                     pixels * 8,
                     vk::MemoryMapFlags::empty(),
@@ -646,7 +713,7 @@ impl Host {
                     .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                     .collect(),
             };
-            d.unmap_memory(self.readback_memory);
+            d.unmap_memory(s.readback_memory);
             Ok(out)
         }
     }
@@ -684,10 +751,12 @@ impl Drop for Host {
             let _ = d.device_wait_idle();
             d.destroy_pipeline(self.pipeline, None);
             d.destroy_pipeline_layout(self.layout, None);
-            d.destroy_fence(self.fence, None);
+            for s in &self.slots {
+                d.destroy_fence(s.fence, None);
+                d.destroy_buffer(s.readback, None);
+                d.free_memory(s.readback_memory, None);
+            }
             d.destroy_command_pool(self.pool, None);
-            d.destroy_buffer(self.readback, None);
-            d.free_memory(self.readback_memory, None);
             for a in [&self.color, &self.depth] {
                 d.destroy_image_view(a.view, None);
                 d.destroy_image(a.image, None);
