@@ -38,6 +38,17 @@
 //! and after, synchronisation, what is cleared) is on [`Targets`] and
 //! [`Recorder::record_with`]; docs/engine-integration.md walks through it.
 //!
+//! The view is seen through the engine's own camera:
+//! [`View::camera`] is a [`ViewCamera::Host`] of its view and projection
+//! matrices ([`CameraMatrices`]; perspective, off-axis or orthographic),
+//! and [`Targets::depth_convention`] says whether its depth buffer is
+//! standard or reverse-Z ([`DepthConvention`]; [`projection`] builds
+//! matrices for either). Between frames the engine may change the
+//! prepared scene: [`Recorder::add_object`], [`Recorder::add_material`],
+//! [`Recorder::set_lights`], [`PreparedScene::move_object`],
+//! [`PreparedScene::remove_object`] ([`ObjectId`]). A C or C++ engine uses
+//! the same flow through the `cobble-c` crate's C API.
+//!
 //! # What a frame reports
 //!
 //! [`PreparedScene::last_frame_stats`] ([`FrameStats`]: chunks, draws,

@@ -230,11 +230,22 @@ impl ViewGpu {
         (scene, ui, update, shadow)
     }
 
+    /// The scene beside the panel (`left` pixels wide; the whole image
+    /// without it, or when it leaves no room); a change is logged.
+    fn scene_area(&mut self, size: (u32, u32), left: u32) -> Option<[u32; 4]> {
+        let area = (left > 0 && left < size.0).then_some([left, 0, size.0 - left, size.1]);
+        if area != self.area {
+            let [x, y, w, h] = area.unwrap_or([0, 0, size.0, size.1]);
+            eprintln!("viewer: scene viewport [{x}, {y}, {w}, {h}]");
+            self.area = area;
+        }
+        area
+    }
+
     /// Draws one frame of size `size` (the window's). Returns `Ok(None)`
     /// when nothing was drawn (zero size, or the swapchain was out of date
     /// and is recreated next time), else the previous use of this slot's
     /// timings and, when asked, the screenshot.
-    #[allow(clippy::too_many_arguments)]
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
@@ -280,15 +291,8 @@ impl ViewGpu {
         let primitives = egui_ctx.tessellate(ui.shapes.clone(), ui.pixels_per_point);
 
         let mut cmd = self.command_buffer(slot)?;
+        let area = self.scene_area(size, left);
         let image = self.swapchain.image(&acquired);
-        // The scene beside the panel (`left` pixels wide; the whole image
-        // without it, or when it leaves no room).
-        let area = (left > 0 && left < size.0).then_some([left, 0, size.0 - left, size.1]);
-        if area != self.area {
-            let [x, y, w, h] = area.unwrap_or([0, 0, size.0, size.1]);
-            eprintln!("viewer: scene viewport [{x}, {y}, {w}, {h}]");
-            self.area = area;
-        }
         let targets = Targets {
             color: image,
             depth: self.depth.as_ref(),
