@@ -7,8 +7,9 @@
  * infinite far plane, computed here. cobble borrows the device, loads the
  * scene file given on the command line, and records into the engine's
  * command buffer each frame over what the engine cleared. Between the two
- * frames the engine adds a quad of its own (vertex and index arrays) to the
- * prepared scene; the second frame is written as a PNG.
+ * frames the engine adds a material (its own height and albedo pixels) and
+ * a quad drawn with it (its own vertex and index arrays) to the prepared
+ * scene; the second frame is written as a PNG.
  *
  *   host SCENE OUT.png
  *
@@ -308,16 +309,40 @@ int main(int argc, char **argv) {
     for (uint32_t f = 0; f < 2; f++) {
         if (f == 1) {
             /* The engine's own quad, 0.6 wide, floating in front of the
-             * camera, drawn with the scene's first material. */
+             * camera. */
             CobbleVertex quad[4] = {{{-0.3f, 0, -0.3f}, {0, 1, 0}, {0, 0}},
                                     {{0.3f, 0, -0.3f}, {0, 1, 0}, {1, 0}},
                                     {{-0.3f, 0, 0.3f}, {0, 1, 0}, {0, 1}},
                                     {{0.3f, 0, 0.3f}, {0, 1, 0}, {1, 1}}};
             uint32_t idx[6] = {0, 2, 1, 1, 2, 3};
             float model[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0.4f, 0.35f, 1.6f, 1};
-            uint32_t id = 0;
+            /* Its material, from the engine's own pixels: 16 domes. */
+            static uint16_t heights[64 * 64];
+            static uint8_t albedo[64 * 64 * 4];
+            for (int j = 0; j < 64; j++) {
+                for (int i = 0; i < 64; i++) {
+                    int di = i % 16 - 8, dj = j % 16 - 8;
+                    int h = 65535 - (di * di + dj * dj) * 500;
+                    heights[j * 64 + i] = (uint16_t)(h < 0 ? 0 : h);
+                    uint8_t *a = &albedo[4 * (j * 64 + i)];
+                    a[0] = 180;
+                    a[1] = (uint8_t)(150 + (i / 16) * 10);
+                    a[2] = (uint8_t)(110 + (j / 16) * 10);
+                    a[3] = 255;
+                }
+            }
+            CobbleMaterialDesc md = {.name = "host domes",
+                                     .width = 64,
+                                     .height = 64,
+                                     .heights = heights,
+                                     .albedo = albedo,
+                                     .depth_scale = 0.04f,
+                                     .pixel_depth = 1};
+            uint32_t material = 0, id = 0;
             uint64_t done = 0;
-            COBBLE(cobble_scene_add_object(ctx, scene, quad, 4, idx, 6, 0, model, &id, &done));
+            COBBLE(cobble_scene_add_material(ctx, scene, &md, &material, &done));
+            if (done > upload) upload = done;
+            COBBLE(cobble_scene_add_object(ctx, scene, quad, 4, idx, 6, material, model, &id, &done));
             if (done > upload) upload = done;
         }
         frame.slot = f % 2;

@@ -77,6 +77,27 @@ typedef struct CobbleVertex {
   float uv[2];
 } CobbleVertex;
 
+// A material given from memory.
+typedef struct CobbleMaterialDesc {
+  // Its name (for messages), NUL-terminated; may be null.
+  const char *name;
+  // Size of the height map (and of the albedo, when given), 1 to
+  // 16384 texels a side.
+  uint32_t width;
+  // Height of the maps in texels.
+  uint32_t height;
+  // `width · height` 16-bit heights, row-major from v = 0, white
+  // (65535) = the reference plane, 0 = `depth_scale` below it.
+  const uint16_t *heights;
+  // `4 · width · height` bytes of sRGB RGBA8 albedo, or null for grey.
+  const uint8_t *albedo;
+  // Relief depth in UV units (0 to 0.5).
+  float depth_scale;
+  // Nonzero: write the displaced depth (the relief cuts the engine's
+  // geometry).
+  uint32_t pixel_depth;
+} CobbleMaterialDesc;
+
 // One frame recorded into the engine's command buffer.
 typedef struct CobbleFrame {
   // `VkCommandBuffer`, recording, outside any rendering.
@@ -177,6 +198,19 @@ enum CobbleStatus cobble_scene_add_object(struct CobbleContext *ctx,
                                           const float *transform,
                                           uint32_t *id,
                                           uint64_t *upload);
+
+// Adds a material given from memory (normals derived from the heights on
+// the GPU); `*index` gets its index (the `material` of objects added
+// after), `*upload` the timeline value a frame drawing it waits for.
+//
+// # Safety
+// `ctx` and `scene` are live; `desc` is readable and its pointers are
+// readable for the sizes it gives; `index` and `upload` are writable.
+enum CobbleStatus cobble_scene_add_material(struct CobbleContext *ctx,
+                                            struct CobbleScene *scene,
+                                            const struct CobbleMaterialDesc *desc,
+                                            uint32_t *index,
+                                            uint64_t *upload);
 
 // Moves object `id` (column-major `transform`).
 //

@@ -26,7 +26,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use ash::vk::{self, Handle};
-use cobble::scene::{Mesh, Object, Vertex};
+use cobble::scene::{
+    HeightData, HeightMap, Material, MaterialParams, Mesh, Object, Rgba8Image, Vertex,
+};
 use cobble::vk::{Access, CommandBuffer, Device, Image, Instance};
 use cobble::{
     CameraMatrices, Contents, DepthConvention, ErrorKind, FrameInput, ObjectId, PreparedScene,
@@ -449,6 +451,108 @@ pub unsafe extern "C" fn cobble_scene_add_object(
         // SAFETY: checked non-null, writable.
         unsafe {
             *id = added.0;
+            *upload = done.0;
+        }
+        Ok(())
+    })
+}
+
+/// A material given from memory.
+#[repr(C)]
+pub struct CobbleMaterialDesc {
+    /// Its name (for messages), NUL-terminated; may be null.
+    pub name: *const c_char,
+    /// Size of the height map (and of the albedo, when given), 1 to
+    /// 16384 texels a side.
+    pub width: u32,
+    /// Height of the maps in texels.
+    pub height: u32,
+    /// `width · height` 16-bit heights, row-major from v = 0, white
+    /// (65535) = the reference plane, 0 = `depth_scale` below it.
+    pub heights: *const u16,
+    /// `4 · width · height` bytes of sRGB RGBA8 albedo, or null for grey.
+    pub albedo: *const u8,
+    /// Relief depth in UV units (0 to 0.5).
+    pub depth_scale: f32,
+    /// Nonzero: write the displaced depth (the relief cuts the engine's
+    /// geometry).
+    pub pixel_depth: u32,
+}
+
+/// Adds a material given from memory (normals derived from the heights on
+/// the GPU); `*index` gets its index (the `material` of objects added
+/// after), `*upload` the timeline value a frame drawing it waits for.
+///
+/// # Safety
+/// `ctx` and `scene` are live; `desc` is readable and its pointers are
+/// readable for the sizes it gives; `index` and `upload` are writable.
+#[no_mangle]
+pub unsafe extern "C" fn cobble_scene_add_material(
+    ctx: *mut CobbleContext,
+    scene: *mut CobbleScene,
+    desc: *const CobbleMaterialDesc,
+    index: *mut u32,
+    upload: *mut u64,
+) -> CobbleStatus {
+    boundary(|| {
+        // SAFETY: live or null (caller's contract).
+        let (ctx, scene, d) = unsafe { (ctx.as_mut(), scene.as_mut(), desc.as_ref()) };
+        let ctx = ctx.ok_or_else(|| null("ctx"))?;
+        let scene = scene.ok_or_else(|| null("scene"))?;
+        let d = d.ok_or_else(|| null("desc"))?;
+        if d.heights.is_null() || index.is_null() || upload.is_null() {
+            return Err(null("desc.heights, index or upload"));
+        }
+        if !(1..=16384).contains(&d.width) || !(1..=16384).contains(&d.height) {
+            return Err(Failure(
+                CobbleStatus::Input,
+                format!(
+                    "material.size: {}×{} is not 1 to 16384 texels a side",
+                    d.width, d.height
+                ),
+            ));
+        }
+        let n = d.width as usize * d.height as usize;
+        let name = if d.name.is_null() {
+            format!("material {}", scene.prepared.materials().count())
+        } else {
+            // SAFETY: NUL-terminated (caller's contract).
+            unsafe { CStr::from_ptr(d.name) }
+                .to_string_lossy()
+                .into_owned()
+        };
+        // SAFETY: readable for the sizes given (caller's contract).
+        let (heights, albedo) = unsafe {
+            (
+                std::slice::from_raw_parts(d.heights, n).to_vec(),
+                (!d.albedo.is_null()).then(|| std::slice::from_raw_parts(d.albedo, 4 * n).to_vec()),
+            )
+        };
+        let material = Material {
+            name,
+            height: HeightMap {
+                width: d.width,
+                height: d.height,
+                data: HeightData::U16(heights),
+            },
+            normal: None,
+            albedo: albedo.map(|data| Rgba8Image {
+                width: d.width,
+                height: d.height,
+                data,
+            }),
+            params: MaterialParams {
+                depth_scale: d.depth_scale,
+                pixel_depth: d.pixel_depth != 0,
+                ..Default::default()
+            },
+            dynamic: None,
+            sources: Default::default(),
+        };
+        let (k, done) = ctx.renderer.add_material(&mut scene.prepared, &material)?;
+        // SAFETY: checked non-null, writable.
+        unsafe {
+            *index = k as u32;
             *upload = done.0;
         }
         Ok(())

@@ -2,14 +2,17 @@
 //! generates; the C host (`examples/c/host.c`, built by
 //! `tools/c-example.sh` with the system C compiler against this crate's
 //! shared library) renders validated; and its frame equals, pixel for
-//! pixel, the same scene, camera and added quad rendered through the Rust
-//! API offscreen. Misuse from C gets status codes and messages.
+//! pixel, the same scene, camera, added material and quad rendered
+//! through the Rust API offscreen. Misuse from C gets status codes and
+//! messages.
 
 use std::ffi::CStr;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use cobble::scene::{load_scene, Mesh, Object, Vertex};
+use cobble::scene::{
+    load_scene, HeightData, HeightMap, Material, MaterialParams, Mesh, Object, Rgba8Image, Vertex,
+};
 use cobble::{CameraMatrices, DepthConvention, RenderOptions, Renderer, View, ViewCamera};
 use cobble_c::*;
 use glam::{Mat4, Vec3};
@@ -55,8 +58,47 @@ fn host_camera() -> CameraMatrices {
     CameraMatrices { view, proj }
 }
 
+/// The C host's material, as `cobble_scene_add_material` builds it from
+/// the host's pixels (16 domes).
+fn host_material() -> Material {
+    let (mut heights, mut albedo) = (Vec::new(), Vec::new());
+    for j in 0..64i32 {
+        for i in 0..64i32 {
+            let (di, dj) = (i % 16 - 8, j % 16 - 8);
+            heights.push((65535 - (di * di + dj * dj) * 500).max(0) as u16);
+            albedo.extend([
+                180,
+                (150 + (i / 16) * 10) as u8,
+                (110 + (j / 16) * 10) as u8,
+                255,
+            ]);
+        }
+    }
+    Material {
+        name: "host domes".into(),
+        height: HeightMap {
+            width: 64,
+            height: 64,
+            data: HeightData::U16(heights),
+        },
+        normal: None,
+        albedo: Some(Rgba8Image {
+            width: 64,
+            height: 64,
+            data: albedo,
+        }),
+        params: MaterialParams {
+            depth_scale: 0.04,
+            pixel_depth: true,
+            ..Default::default()
+        },
+        dynamic: None,
+        sources: Default::default(),
+    }
+}
+
 /// The C host's quad, as `cobble_scene_add_object` builds it.
-fn host_quad() -> Object {
+fn host_quad(material: usize) -> Object {
     let v = |x: f32, z: f32, u: f32, w: f32| Vertex {
         position: [x, 0.0, z],
         normal: [0.0, 1.0, 0.0],
@@ -77,7 +119,7 @@ fn host_quad() -> Object {
     Object {
         name: "object 2".into(),
         mesh: mesh.into(),
-        material: 0,
+        material,
         transform: Mat4::from_translation(Vec3::new(0.4, 0.35, 1.6)),
         uv_max: 1.0,
         motion: None,
@@ -125,7 +167,8 @@ fn the_c_host_renders_what_the_rust_api_renders() {
         ..Default::default()
     };
     let mut p = r.prepare(&scene, &opts).unwrap();
-    r.add_object(&mut p, &host_quad()).unwrap();
+    let (material, _) = r.add_material(&mut p, &host_material()).unwrap();
+    r.add_object(&mut p, &host_quad(material)).unwrap();
     let view = View {
         camera: ViewCamera::Host(host_camera()),
         ..View::of(&scene)
