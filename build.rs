@@ -41,6 +41,8 @@ type MethodRow = (&'static str, &'static str, &'static str, bool);
 macro_rules! methods {
     ($(($v:ident, $name:literal, $define:literal, $refine:ident, $steps:literal, $samples:ident, $depth:literal, $doc:expr))*) => {
         const METHODS: &[MethodRow] = &[$(($name, $define, stringify!($refine), $depth)),*];
+        /// Refinement steps of each method (its `REFINE_STEPS`).
+        const METHOD_STEPS: &[u32] = &[$($steps),*];
     };
 }
 
@@ -128,6 +130,19 @@ fn main() {
         std::fs::write(header, generate::glsl_header(p)).expect("write interface header");
     }
     std::fs::write(out.join("interface.rs"), generate::rust_structs()).expect("write interface.rs");
+    // The ray-cast library's header (glsl/cobble.glsl); the committed copy
+    // in glsl/ is checked equal to it by the interface tests.
+    let library: Vec<generate::LibraryMethod> = METHODS
+        .iter()
+        .zip(METHOD_STEPS)
+        .enumerate()
+        .map(|(i, ((_, define, refine, _), steps))| (*define, i, *refine, *steps))
+        .collect();
+    std::fs::write(
+        out.join("interface_library.glsl"),
+        generate::glsl_library_header(&library),
+    )
+    .expect("write interface_library.glsl");
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut stages: Vec<String> = std::fs::read_dir(&glsl)
@@ -237,9 +252,10 @@ fn main() {
     compile_example_shaders(&compiler, &root, &out);
 }
 
-/// The engine-integration example's own shaders (`examples/shaders/*`,
-/// the host engine's box), compiled to `OUT_DIR/<stage>_<kind>.spv` for
-/// the example to `include_bytes!`; they are not part of the library.
+/// The examples' own shaders (`examples/shaders/*`: the host engine's box,
+/// the shader-library example's material), compiled to
+/// `OUT_DIR/<stage>_<kind>.spv` for the examples to `include_bytes!`; they
+/// are not part of the library.
 fn compile_example_shaders(compiler: &shaderc::Compiler, root: &Path, out: &Path) {
     let dir = root.join("examples/shaders");
     println!("cargo:rerun-if-changed={}", dir.display());
@@ -256,7 +272,9 @@ fn compile_example_shaders(compiler: &shaderc::Compiler, root: &Path, out: &Path
         let path = dir.join(&file);
         println!("cargo:rerun-if-changed={}", path.display());
         let source = std::fs::read_to_string(&path).expect("read example shader");
-        match compile(compiler, &dir, out, &file, &source, &[], true) {
+        // `#include` finds cobble's glsl/ (the shader-library example
+        // includes glsl/cobble.glsl) and the generated headers.
+        match compile(compiler, &root.join("glsl"), out, &file, &source, &[], true) {
             Ok(words) => {
                 let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
                 let name = format!("{}.spv", file.replace('.', "_"));

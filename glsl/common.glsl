@@ -12,7 +12,13 @@
 // set-0 binding and every specialization constant of the material
 // pipelines are declared by the header build.rs generates from
 // src/interface/table.rs; nothing here repeats a binding number or an id.
+// Included by an engine's own shader (glsl/cobble.glsl: COBBLE_LIBRARY),
+// the library's header instead: the block and the constants, no bindings.
+#ifdef COBBLE_LIBRARY
+#include "interface_library.glsl"
+#else
 #include "interface_material.glsl"
+#endif
 
 // Addressing of texel p of a level of `size` texels: wrapped (repeat) or
 // clamped to [0, size). Shared by every shader that fetches texels.

@@ -17,6 +17,7 @@
 #error "METHOD is set by build.rs from src/method_table.rs"
 #endif
 #include "pom.glsl"
+#include "cast.glsl"
 #include "lights.glsl"
 
 #ifndef SHADOW_CASTER
@@ -218,17 +219,10 @@ void main() {
     vec3 dpx = dFdx(v_world);
     vec3 dpy = dFdy(v_world);
 
-    // Per-pixel orthonormal frame (Gram-Schmidt), robust to degenerate input.
-    vec3 N = v_normal;
-    N = length(N) > EPS ? normalize(N) : vec3(0.0, 0.0, 1.0);
-    vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
-    if (length(T) < EPS) {
-        T = abs(N.x) < 0.9 ? cross(N, vec3(1, 0, 0)) : cross(N, vec3(0, 1, 0));
-    }
-    T = normalize(T);
-    float sgn = v_tangent.w < 0.0 ? -1.0 : 1.0;
-    vec3 B = sgn * cross(N, T);
-    mat3 to_ts = transpose(mat3(T, B, N));
+    // Per-pixel orthonormal frame (cast.glsl).
+    CobbleFrame frame = cobble_frame(v_normal, v_tangent);
+    vec3 N = frame.N;
+    mat3 to_ts = frame.to_ts;
 
     // Toward the eye of this pass: the camera, or the light of a shadow map
     // (a direction for an orthographic one).
@@ -236,66 +230,16 @@ void main() {
     vec3 Vw = length(to_eye) > EPS ? normalize(to_eye) : N;
     vec3 V = safe_dir(to_ts * Vw, 1e-3);
 
-    float lod = lod_level(dx, dy);
-#if METHOD == METHOD_BUMP
-    float w = 0.0;
-#elif METHOD == METHOD_POM_DXSDK
-    // The sample's LOD: a one-level blend just below the threshold, and
-    // shadows that stop abruptly at it.
-    float w = 1.0 - clamp(lod - (u.lod_threshold - 1.0), 0.0, 1.0);
-#else
-    float w = lod_weight(lod);
-#endif
-    vec2 ppd = -u.depth_scale * V.xy / V.z;
-
-#if METHOD == METHOD_POM_SECANT
-    // Heights for the intersection come from the mip of the footprint's
-    // minor axis: at grazing views the isotropic level (the major axis)
-    // blurs the profile the ray is intersected with; the minor axis keeps
-    // it close to mip 0 at the cost of some aliasing along the major axis,
-    // which the exact reference shows is the smaller error.
-    float lx = dot(dx, dx), ly = dot(dy, dy);
-    float k = sqrt(min(lx, ly) / max(max(lx, ly), 1e-30));
-    vec2 hdx = dx * k, hdy = dy * k;
-#else
-    vec2 hdx = dx, hdy = dy;
-#endif
-    float d_hit = 0.0;
-    vec2 off = vec2(0.0);   // UV offset of the hit at the full effect
-    float steps = 0.0;
-    if (w > 0.0) {
-#if METHOD == METHOD_PARALLAX
-        // Offset limiting: one fetch, offset by the height along V.xy
-        // without the 1/V.z (the hit is not on the view ray).
-        d_hit = surface_depth(uv0, dx, dy);
-        off = -u.depth_scale * V.xy * d_hit;
-        steps = 1.0;
-#elif defined(EXACT_TIER)
-        // The exact tier: max-pyramid traversal and exact patch solve on
-        // the mip-0 field, whatever the LOD below the band's end.
-        ExactHit hit = exact_cast(uv0, ppd);
-        d_hit = hit.depth;
-        off = ppd * d_hit;
-        steps = hit.steps;
-#else
-#if METHOD == METHOD_POM_SECANT
-        // Budget: one sample per texel the ray crosses at the LOD mip.
-        float texels = length(ppd * u.tex_size) * exp2(-max(lod, 0.0));
-        float n = clamp(ceil(texels), u.n_min, u.n_max);
-#else
-        // The paper's sample count, n = mix(n_max, n_min, N.V).
-        float n = mix(u.n_max, u.n_min, clamp(V.z, 0.0, 1.0));
-#endif
-#if METHOD != METHOD_POM_DXSDK
-        // Fewer samples toward the end of the LOD band.
-        n = mix(u.n_min, n, w);
-#endif
-        RayHit hit = ray_cast(uv0, ppd, n, hdx, hdy);
-        d_hit = hit.depth;
-        off = ppd * d_hit;
-        steps = hit.steps;
-#endif
-    }
+    // The method's cast (cast.glsl): LOD, sample count, search and
+    // refinement.
+    CobbleCast ray = cobble_cast(uv0, V, dx, dy);
+    float lod = ray.lod;
+    float w = ray.w;
+    vec2 ppd = ray.ppd;
+    vec2 hdx = ray.hdx, hdy = ray.hdy;
+    float d_hit = ray.depth;
+    vec2 off = ray.off;
+    float steps = ray.steps;
 #if SHADOW_CASTER
     // The shadow map holds the relief as the light sees it: the displaced
     // point of the ray cast from the light's side.

@@ -110,4 +110,9 @@ pub use texture::{maxmip_levels, MAXMIP_FORMAT};
 #[cfg(feature = "testing")]
 pub mod testing {
     pub use crate::options::TestSwitches;
+
+    /// The ray-cast library's header as build.rs generated it (the tests
+    /// compare the committed `glsl/interface_library.glsl` with it).
+    pub const LIBRARY_HEADER: &str =
+        include_str!(concat!(env!("OUT_DIR"), "/interface_library.glsl"));
 }
