@@ -29,6 +29,7 @@ use crate::gpu::MaterialUniforms;
 use crate::lights::LightLayout;
 use crate::prepared::{instance_capacity, object_layout, MeshUpload, PreparedScene, Retired};
 use crate::shadows::{AtlasLayout, ShadowAtlas};
+use crate::texture::LentImages;
 
 /// An object of a prepared scene: its `object` AOV value. Scene object
 /// `i` is `ObjectId::of_scene(i)`; [`crate::Recorder::add_object`] returns
@@ -120,13 +121,15 @@ impl PreparedScene {
     }
 
     /// Adds `material` (validated as a scene file's material), uploading
-    /// its images; returns its index (objects added later refer to it) and
-    /// the last upload's index.
+    /// its images, or sampling the engine's `lent` ones instead; returns
+    /// its index (objects added later refer to it) and the last upload's
+    /// index.
     pub(crate) fn insert_material(
         &mut self,
         device: &Device,
         normals: &cobble_vk::Pipeline,
         material: &Material,
+        lent: Option<&LentImages>,
     ) -> Result<(usize, SubmitIndex)> {
         Scene::validate_material(material)?;
         let mut last = device.last_submitted();
@@ -136,6 +139,7 @@ impl PreparedScene {
             normals,
             &self.maxmip,
             material,
+            lent,
             &mut cache,
             self.settings.wait,
             &mut last,

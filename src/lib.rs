@@ -102,7 +102,7 @@ pub use pipelines::TargetFormats;
 pub use plan::{FrameStats, View};
 pub use prepared::{MaterialMemory, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
 pub use renderer::{Contents, FrameInput, Recorder, Targets};
-pub use texture::{maxmip_levels, MAXMIP_FORMAT};
+pub use texture::{maxmip_levels, LentImages, MAXMIP_FORMAT};
 
 /// Hooks for cobble's own tests (the `testing` feature): switches that
 /// prove a frame's optimisations change nothing, and internals the tests

@@ -505,26 +505,30 @@ fn prepare_materials(
     let mut layouts = Vec::new();
     let mut gpu = Vec::new();
     for m in &scene.materials {
-        let (l, g) = prepare_material(device, normals, maxmip, m, &mut cache, wait, last)?;
+        let (l, g) = prepare_material(device, normals, maxmip, m, None, &mut cache, wait, last)?;
         layouts.push(l);
         gpu.push(g);
     }
     Ok((layouts, gpu))
 }
 
-/// Uploads material `m` (its textures through `cache`, its dynamic state),
-/// raising `last` to the last submission.
+/// Uploads material `m` (its textures through `cache`, or the engine's
+/// `lent` images; its dynamic state), raising `last` to the last
+/// submission.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn prepare_material(
     device: &Device,
     normals: &cobble_vk::Pipeline,
     maxmip: &Arc<cobble_vk::Pipeline>,
     m: &cobble_scene::Material,
+    lent: Option<&texture::LentImages>,
     cache: &mut TextureCache,
     wait: bool,
     last: &mut SubmitIndex,
 ) -> Result<(MaterialLayout, GpuMaterial)> {
     validate(&m.name, &m.params)?;
-    let (mut textures, done) = texture::prepare_upload(device, normals, maxmip, m, cache, wait)?;
+    let (mut textures, done) =
+        texture::prepare_upload(device, normals, maxmip, m, lent, cache, wait)?;
     *last = (*last).max(done);
     let dynamic = match &m.dynamic {
         Some(def) => {
@@ -539,7 +543,7 @@ pub(crate) fn prepare_material(
     let layout = MaterialLayout {
         name: m.name.clone(),
         params: m.params.clone(),
-        features: Features::of(&m.params, m.albedo.is_some()),
+        features: Features::of(&m.params, textures.albedo.is_some()),
         tex_size: [ht.width() as f32, ht.height() as f32],
         label: format!("draw material {}", m.name),
     };

@@ -40,6 +40,7 @@ use crate::pipelines::{PipelineCache, PipelineKey, TargetFormats};
 use crate::plan::{color_key, plan_frame, FramePlan};
 use crate::prepared::{PrepareSettings, PreparedScene, ShadowTile, FRAMES_IN_FLIGHT};
 use crate::shadows::ShadowAtlas;
+use crate::texture::LentImages;
 use crate::texture::{self, MaterialTextures};
 
 pub use crate::options::Shading;
@@ -344,7 +345,43 @@ impl Recorder {
         scene: &mut PreparedScene,
         material: &cobble_scene::Material,
     ) -> Result<(usize, SubmitIndex)> {
-        let added = scene.insert_material(&self.device, &self.normals, material)?;
+        let added = scene.insert_material(&self.device, &self.normals, material, None)?;
+        self.prepare_changed(scene)?;
+        Ok(added)
+    }
+
+    /// Adds a material named `name` with `params` that samples the
+    /// engine's own images instead of uploading pixels
+    /// ([`LentImages`]: the height map, and optionally a normal map
+    /// and an albedo; a missing normal map is derived from the height on
+    /// the GPU into cobble's own image, and the max pyramid is cobble's).
+    /// The images must stay alive and in `FragmentSampled` state (as
+    /// declared) while frames draw the material. Returns its index and the
+    /// last submission's index (the derivations).
+    pub fn add_lent_material(
+        &mut self,
+        scene: &mut PreparedScene,
+        name: &str,
+        params: &cobble_scene::MaterialParams,
+        images: &LentImages,
+    ) -> Result<(usize, SubmitIndex)> {
+        let h = &images.height;
+        // The material as the loaders would give it, its pixels the
+        // engine's images (only their size is read from it).
+        let material = cobble_scene::Material {
+            name: name.to_string(),
+            height: cobble_scene::HeightMap {
+                width: h.width(),
+                height: h.height(),
+                data: cobble_scene::HeightData::U8(Vec::new()),
+            },
+            normal: None,
+            albedo: None,
+            params: params.clone(),
+            dynamic: None,
+            sources: Default::default(),
+        };
+        let added = scene.insert_material(&self.device, &self.normals, &material, Some(images))?;
         self.prepare_changed(scene)?;
         Ok(added)
     }

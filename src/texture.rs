@@ -53,6 +53,48 @@ pub struct MaterialTextures {
     pub sampler: Sampler,
 }
 
+/// Images an engine lends a material instead of its pixels
+/// ([`crate::Recorder::add_lent_material`]): 2D images of the engine's,
+/// each with its full mip chain filled and in state `FragmentSampled`
+/// (`SHADER_READ_ONLY_OPTIMAL`, declared with `Image::assume_state`),
+/// created with `SAMPLED` usage, alive as long as the prepared scene. The
+/// height is `R8_UNORM`, `R16_UNORM` or `R32_SFLOAT` (white = the reference
+/// plane); without a normal map one is derived from it; without an albedo
+/// the material is grey.
+#[derive(Clone)]
+pub struct LentImages {
+    /// The height map.
+    pub height: Arc<Image>,
+    /// A tangent-space normal map (RGBA8 UNORM), or derived.
+    pub normal: Option<Arc<Image>>,
+    /// The albedo (RGBA8 sRGB), or none.
+    pub albedo: Option<Arc<Image>>,
+}
+
+impl LentImages {
+    /// Checks what [`LentImages`] requires of the height (format, mips).
+    fn check(&self) -> Result<()> {
+        let h = &self.height;
+        let formats = [
+            vk::Format::R8_UNORM,
+            vk::Format::R16_UNORM,
+            vk::Format::R32_SFLOAT,
+        ];
+        let full = ImageDesc::full_mips(h.width(), h.height());
+        if !formats.contains(&h.format()) || h.mips() != full {
+            return Err(RenderError::Option {
+                field: "height",
+                message: format!(
+                    "a lent height map must be R8_UNORM, R16_UNORM or R32_SFLOAT with {full} mip levels, got {:?} with {}",
+                    h.format(),
+                    h.mips()
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
 impl MaterialTextures {
     /// The material's images, each once (the packed layout's one texture
     /// is both height and normal).
@@ -595,9 +637,13 @@ pub(crate) fn prepare_upload(
     normals: &Pipeline,
     maxmip: &Pipeline,
     material: &Material,
+    lent: Option<&LentImages>,
     cache: &mut TextureCache,
     wait: bool,
 ) -> Result<(MaterialTextures, SubmitIndex)> {
+    if let Some(l) = lent {
+        l.check()?;
+    }
     let h = &material.height;
     let name = &material.name;
     let p = &material.params;
@@ -613,24 +659,30 @@ pub(crate) fn prepare_upload(
     let mut keep_view = None;
     let (c, st) = (&mut cmd, &mut staging);
 
-    let height = match cache.images.get(&height_key) {
-        Some(img) => img.clone(),
-        None => {
+    let height = match (lent, cache.images.get(&height_key)) {
+        (Some(l), _) => l.height.clone(),
+        (None, Some(img)) => img.clone(),
+        (None, None) => {
             let img = height_image(device, material, wide)?;
             upload(c, device, img, &height_bytes, st)?
         }
     };
 
-    let normal = match (cache.images.get(&normal_key), &material.normal) {
-        (Some(img), _) => img.clone(),
-        (None, Some(n)) => upload_color(c, device, material, n, ColorKind::Normal, st)?,
-        (None, None) => {
+    let lent_normal = lent.and_then(|l| l.normal.clone());
+    let normal = match (lent_normal, cache.images.get(&normal_key), &material.normal) {
+        (Some(img), ..) => img,
+        (None, Some(img), _) => img.clone(),
+        (None, None, Some(n)) => upload_color(c, device, material, n, ColorKind::Normal, st)?,
+        (None, None, None) => {
             let (img, level0) = derive_normals(device, c, normals, material, &height, &sampler)?;
             keep_view = Some(level0);
             img
         }
     };
-    let cached_albedo = albedo_key.and_then(|k| cache.images.get(&k)).cloned();
+    let cached_albedo = match lent {
+        Some(l) => l.albedo.clone(),
+        None => albedo_key.and_then(|k| cache.images.get(&k)).cloned(),
+    };
     let albedo = match (cached_albedo, &material.albedo) {
         (Some(img), _) => Some(img),
         (None, Some(a)) => Some(upload_color(c, device, material, a, ColorKind::Albedo, st)?),

@@ -211,3 +211,113 @@ fn bad_changes_are_refused_by_name() {
     r.render(&mut p, &View::of(&base), &opts()).unwrap();
     common::assert_clean(&d);
 }
+
+/// An engine's own image with its mips, as an engine makes it: level 0
+/// uploaded, the chain blitted down, left `FragmentSampled`.
+fn engine_image(
+    d: &cobble::vk::Device,
+    name: &str,
+    (w, h): (u32, u32),
+    format: cobble::vk::vk::Format,
+    pixels: &[u8],
+) -> Arc<cobble::vk::Image> {
+    use cobble::vk::{vk, Access, CommandBuffer, Image, ImageDesc};
+    let image = Image::new(
+        d,
+        &ImageDesc {
+            name,
+            width: w,
+            height: h,
+            mips: ImageDesc::full_mips(w, h),
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+        },
+    )
+    .unwrap();
+    let mut cmd = CommandBuffer::new(d, name).unwrap();
+    let staging = cobble::vk::transfer::upload_level0(&mut cmd, d, &image, pixels).unwrap();
+    let mips = image.mips();
+    cmd.barrier_levels(&image, Access::TransferWrite, 1, mips - 1);
+    cmd.barrier_levels(&image, Access::TransferRead, 0, 1);
+    for l in 1..mips {
+        cmd.blit_down(&image, l);
+        cmd.barrier_levels(&image, Access::TransferRead, l, 1);
+    }
+    cmd.barrier(&image, Access::FragmentSampled);
+    let done = cmd.submit(&[]).unwrap();
+    d.wait(done).unwrap();
+    drop(staging);
+    Arc::new(image)
+}
+
+/// A material sampling the engine's own height and albedo images (lent,
+/// not uploaded; its normals derived from the lent height) draws the
+/// picture the same pixels draw uploaded by cobble, pixel for pixel; a
+/// lent height of the wrong format is refused by name.
+#[test]
+fn lent_images_draw_what_their_pixels_draw() {
+    use cobble::vk::vk;
+    let base = Scene::plane();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut p = r.prepare(&base, &opts()).unwrap();
+    let uploaded = r.render(&mut p, &View::of(&base), &opts()).unwrap();
+    let m = &base.materials[0];
+    let height = engine_image(
+        &d,
+        "engine height",
+        (m.height.width, m.height.height),
+        vk::Format::R16_UNORM,
+        &m.height.bytes(),
+    );
+    let a = m.albedo.as_ref().expect("the plane's albedo");
+    let albedo = engine_image(
+        &d,
+        "engine albedo",
+        (a.width, a.height),
+        vk::Format::R8G8B8A8_SRGB,
+        &a.data,
+    );
+    let images = cobble::LentImages {
+        height,
+        normal: None,
+        albedo: Some(albedo.clone()),
+    };
+    let (k, _) = r
+        .add_lent_material(&mut p, "lent", &m.params, &images)
+        .unwrap();
+    let mut o = base.objects[0].clone();
+    o.material = k;
+    r.add_object(&mut p, &o).unwrap();
+    p.remove_object(ObjectId::of_scene(0)).unwrap();
+    let lent = r.render(&mut p, &View::of(&base), &opts()).unwrap();
+    let differ = (0..(SIZE * SIZE) as usize)
+        .filter(|&i| uploaded.rgba8[4 * i..4 * i + 4] != lent.rgba8[4 * i..4 * i + 4])
+        .count();
+    assert_eq!(
+        differ, 0,
+        "{differ} pixels differ from the uploaded material's"
+    );
+    let wrong = cobble::LentImages {
+        height: albedo,
+        normal: None,
+        albedo: None,
+    };
+    let e = r
+        .add_lent_material(&mut p, "wrong", &m.params, &wrong)
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RenderError::Option {
+                field: "height",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    drop((p, r, images));
+    common::assert_clean(&d);
+}
