@@ -67,13 +67,16 @@ const ATTRIBUTES: [VertexAttribute; 4] = [
     },
 ];
 
+/// Per pixel: the hit UV, depth and height samples (`None`: not drawn).
+pub type PixelHits = Vec<Option<[f32; 4]>>;
+
 /// Per pixel: the hit UV, its depth and the height samples of both
 /// pipelines (`None` where the plane is not drawn).
 pub struct Hits {
     /// The engine's pipeline (cobble's cast in the engine's shader).
-    pub engine: Vec<Option<[f32; 4]>>,
+    pub engine: PixelHits,
     /// cobble's own pipeline (the AOVs).
-    pub cobble: Vec<Option<[f32; 4]>>,
+    pub cobble: PixelHits,
     /// Height map size in texels.
     pub texels: f32,
 }
@@ -117,7 +120,6 @@ pub fn compare(h: &Hits) -> Difference {
 
 /// Renders the plane with the engine's pipeline and with cobble's.
 pub fn render(device: &Device) -> Result<Hits, String> {
-    let e = |e: cobble::vk::VkError| e.to_string();
     let scene = Scene::plane();
     let opts = RenderOptions {
         width: SIZE,
@@ -131,8 +133,25 @@ pub fn render(device: &Device) -> Result<Hits, String> {
     let mut renderer = Renderer::new(device.clone()).map_err(|e| e.to_string())?;
     let mut prepared = renderer.prepare(&scene, &opts).map_err(|e| e.to_string())?;
     let view = View::of(&scene);
+    let cobble = cobble_hits(&mut renderer, &mut prepared, &view, &opts)?;
+    let (engine, texels) = engine_hits(device, &scene, &prepared, &view, &opts)?;
+    Ok(Hits {
+        engine,
+        cobble,
+        texels,
+    })
+}
+
+/// cobble's own hits of `view` (its `hit.*` AOVs where it drew a parallax
+/// material).
+fn cobble_hits(
+    renderer: &mut Renderer,
+    prepared: &mut cobble::PreparedScene,
+    view: &View,
+    opts: &RenderOptions,
+) -> Result<PixelHits, String> {
     let frame = renderer
-        .render(&mut prepared, &view, &opts)
+        .render(prepared, view, opts)
         .map_err(|e| e.to_string())?;
     let aov = frame.aov.as_ref().ok_or("no AOVs")?;
     let ch = |n: &str| aov.channel(n).ok_or(format!("AOV channel {n}"));
@@ -143,10 +162,22 @@ pub fn render(device: &Device) -> Result<Hits, String> {
         ch("steps")?,
         ch("coverage")?,
     );
-    let cobble_hits = (0..(SIZE * SIZE) as usize)
+    Ok((0..(SIZE * SIZE) as usize)
         .map(|k| (cov[k] > 0.5).then(|| [hu[k], hv[k], hd[k], steps[k]]))
-        .collect();
+        .collect())
+}
 
+/// The engine's hits of the same view: the scene's mesh drawn with the
+/// engine's pipeline, sampling the prepared material's height map; and
+/// the map's width in texels.
+fn engine_hits(
+    device: &Device,
+    scene: &Scene,
+    prepared: &cobble::PreparedScene,
+    view: &View,
+    opts: &RenderOptions,
+) -> Result<(PixelHits, f32), String> {
+    let e = |e: cobble::vk::VkError| e.to_string();
     // The engine's side: its mesh buffers, the material's textures (the
     // engine samples cobble's prepared height map), its own sampler,
     // material block, pipeline and targets.
@@ -217,43 +248,7 @@ pub fn render(device: &Device) -> Result<Hits, String> {
                 .collect::<Vec<u8>>(),
         )
         .map_err(e)?;
-    let stages = vk::ShaderStageFlags::FRAGMENT;
-    let bindings = [
-        Binding {
-            binding: 0,
-            kind: BindingKind::SampledImage,
-            stages,
-        },
-        Binding {
-            binding: 1,
-            kind: BindingKind::SampledImage,
-            stages,
-        },
-        Binding {
-            binding: 2,
-            kind: BindingKind::UniformBuffer,
-            stages,
-        },
-    ];
-    let (vs, fs) = (words(VERT), words(FRAG));
-    let pipeline = Pipeline::graphics(
-        device,
-        &GraphicsDesc {
-            name: "engine material with cobble's cast",
-            vertex: &vs,
-            fragment: &fs,
-            specialization: &[],
-            vertex_stride: std::mem::size_of::<Vertex>() as u32,
-            attributes: &ATTRIBUTES,
-            color_formats: &[vk::Format::R32G32B32A32_SFLOAT],
-            depth_format: Some(vk::Format::D32_SFLOAT),
-            depth_compare: vk::CompareOp::LESS,
-            cull_back: true,
-            bindings: &bindings,
-            push_constant_bytes: 128,
-        },
-    )
-    .map_err(e)?;
+    let pipeline = engine_pipeline(device).map_err(e)?;
     let target = |name, format, usage| {
         Image::new(
             device,
@@ -344,11 +339,49 @@ pub fn render(device: &Device) -> Result<Hits, String> {
             (v[3] > 0.0).then_some(v)
         })
         .collect();
-    Ok(Hits {
-        engine,
-        cobble: cobble_hits,
-        texels: tex[0],
-    })
+    Ok((engine, tex[0]))
+}
+
+/// The engine's pipeline: its shaders (which include cobble's cast), its
+/// bindings (height map, pyramid, material block), its push constants
+/// (view-projection and model) and its RGBA32F + D32 targets.
+fn engine_pipeline(device: &Device) -> Result<Pipeline, cobble::vk::VkError> {
+    let stages = vk::ShaderStageFlags::FRAGMENT;
+    let bindings = [
+        Binding {
+            binding: 0,
+            kind: BindingKind::SampledImage,
+            stages,
+        },
+        Binding {
+            binding: 1,
+            kind: BindingKind::SampledImage,
+            stages,
+        },
+        Binding {
+            binding: 2,
+            kind: BindingKind::UniformBuffer,
+            stages,
+        },
+    ];
+    let (vs, fs) = (words(VERT), words(FRAG));
+    Pipeline::graphics(
+        device,
+        &GraphicsDesc {
+            name: "engine material with cobble's cast",
+            vertex: &vs,
+            fragment: &fs,
+            specialization: &[],
+            vertex_stride: std::mem::size_of::<Vertex>() as u32,
+            attributes: &ATTRIBUTES,
+            color_formats: &[vk::Format::R32G32B32A32_SFLOAT],
+            depth_format: Some(vk::Format::D32_SFLOAT),
+            depth_compare: vk::CompareOp::LESS,
+            cull_back: true,
+            bindings: &bindings,
+            push_constant_bytes: 128,
+        },
+    )
 }
 
 /// Indices as bytes.
