@@ -25,7 +25,6 @@ use cobble::vk::transfer::upload_buffer;
 use cobble::vk::{
     vk, Access, Binding, BindingKind, Buffer, ColorTarget, CommandBuffer, Descriptor, Device,
     GraphicsDesc, Image, ImageDesc, InstanceDesc, Memory, Pipeline, Sampler, SamplerDesc,
-    VertexAttribute,
 };
 use cobble::{Method, RenderOptions, Renderer, View, ViewCamera};
 
@@ -41,31 +40,6 @@ fn words(bytes: &[u8]) -> Vec<u32> {
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect()
 }
-
-/// The engine's vertex layout (the mesh's `Vertex`: position, normal,
-/// tangent, uv).
-const ATTRIBUTES: [VertexAttribute; 4] = [
-    VertexAttribute {
-        location: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: 0,
-    },
-    VertexAttribute {
-        location: 1,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: 12,
-    },
-    VertexAttribute {
-        location: 2,
-        format: vk::Format::R32G32B32A32_SFLOAT,
-        offset: 24,
-    },
-    VertexAttribute {
-        location: 3,
-        format: vk::Format::R32G32_SFLOAT,
-        offset: 40,
-    },
-];
 
 /// Per pixel: the hit UV, depth and height samples (`None`: not drawn).
 pub type PixelHits = Vec<Option<[f32; 4]>>;
@@ -192,7 +166,7 @@ fn engine_hits(
     let indices = upload_buffer(
         device,
         "engine plane indices",
-        bytemuck_u32(&mesh.indices),
+        bytemuck::cast_slice(&mesh.indices),
         vk::BufferUsageFlags::INDEX_BUFFER,
     )
     .map_err(e)?;
@@ -372,8 +346,8 @@ fn engine_pipeline(device: &Device) -> Result<Pipeline, cobble::vk::VkError> {
             vertex: &vs,
             fragment: &fs,
             specialization: &[],
-            vertex_stride: std::mem::size_of::<Vertex>() as u32,
-            attributes: &ATTRIBUTES,
+            vertex_stride: cobble::VERTEX_STRIDE,
+            attributes: &cobble::VERTEX_ATTRIBUTES,
             color_formats: &[vk::Format::R32G32B32A32_SFLOAT],
             depth_format: Some(vk::Format::D32_SFLOAT),
             depth_compare: vk::CompareOp::LESS,
@@ -382,12 +356,6 @@ fn engine_pipeline(device: &Device) -> Result<Pipeline, cobble::vk::VkError> {
             push_constant_bytes: 128,
         },
     )
-}
-
-/// Indices as bytes.
-fn bytemuck_u32(v: &[u32]) -> &[u8] {
-    // SAFETY: u32 has no padding; the slice is read only.
-    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, std::mem::size_of_val(v)) }
 }
 
 /// The engine's hit depth as grey (white: no hit, the deepest black).

@@ -48,7 +48,8 @@ impl PassConstants {
     }
 }
 
-/// Vertex attributes of [`Vertex`] at binding 0.
+/// Vertex attributes of [`Vertex`] at binding 0 (cobble's pipelines, and a
+/// host drawing the same meshes with its own).
 pub const VERTEX_ATTRIBUTES: [VertexAttribute; 4] = [
     VertexAttribute {
         location: 0,

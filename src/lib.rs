@@ -92,6 +92,7 @@ pub use cobble_vk::ErrorKind;
 pub use edit::ObjectId;
 pub use error::RenderError;
 pub use error::Result;
+pub use gpu::{VERTEX_ATTRIBUTES, VERTEX_STRIDE};
 pub use interface::{AOV_FORMAT, AOV_TARGETS};
 pub use lights::{LightLayout, MAX_MAP_LIGHTS};
 pub use offscreen::{Frame, Renderer};

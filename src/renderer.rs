@@ -456,21 +456,23 @@ impl Recorder {
         contents: Contents,
     ) -> Result<()> {
         check_frame(scene, frame, targets, contents)?;
-        scene.before_record(&self.device, frame.slot)?;
         let formats = targets.formats();
         let [_, _, w, h] = targets.rect();
         let size = (w, h);
-        let slot = &mut scene.frames[frame.slot];
         plan_frame(
             &scene.layout,
             frame.view,
             frame.shading,
             formats,
             size,
-            &mut slot.plan,
+            &mut scene.frames[frame.slot].plan,
         )?;
+        self.check_pipelines(&scene.frames[frame.slot].plan)?;
+        // Only a frame that is recorded grows the slot's buffers and
+        // releases what the slot's previous frame may have used.
+        scene.before_record(&self.device, frame.slot)?;
+        let slot = &mut scene.frames[frame.slot];
         let plan = &slot.plan;
-        self.check_pipelines(plan)?;
         slot.objects.write(bytemuck::cast_slice(&plan.uniforms))?;
         slot.instances
             .write(bytemuck::cast_slice(plan.batch.instances()))?;

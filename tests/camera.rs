@@ -345,8 +345,8 @@ impl Eye {
     fn new(camera: cobble::scene::Camera, window: Option<(Vec2, Vec2)>) -> Eye {
         let view_proj = match window {
             None => camera.view_proj(W as f32 / H as f32).as_dmat4(),
-            Some(_) => {
-                let m = Eye::matrices(&camera, window.unwrap());
+            Some(w) => {
+                let m = Eye::matrices(&camera, w);
                 (m.proj * m.view).as_dmat4()
             }
         };
