@@ -164,6 +164,11 @@
 #endif
 #define REVERSED_DEPTH_RANGE_MIN 0
 #define REVERSED_DEPTH_RANGE_MAX 1
+#ifndef NORMAL_RG
+#define NORMAL_RG false  // the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)
+#endif
+#define NORMAL_RG_RANGE_MIN 0
+#define NORMAL_RG_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {

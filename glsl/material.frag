@@ -43,6 +43,8 @@ layout(depth_greater) out float gl_FragDepth;
 
 vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     vec3 n = textureGrad(normal_tex, uv, dx, dy).xyz * 2.0 - 1.0;
+    // A two-channel (BC5) map: Z from the unit length, toward +Z.
+    if (NORMAL_RG) n.z = sqrt(max(1.0 - dot(n.xy, n.xy), 0.0));
     // Internal tangent space: +Y along +v (image down). OpenGL maps store
     // green toward image-up, DirectX maps toward image-down.
     n.y = NORMAL_DX ? n.y : -n.y;

@@ -68,6 +68,7 @@
 mod batch;
 mod camera;
 mod chunks;
+mod compressed;
 mod dynamic;
 mod edit;
 mod error;

@@ -52,6 +52,8 @@ pub struct Features {
     pub wrap: bool,
     /// The packed layout (heights in the normal texture's alpha).
     pub packed: bool,
+    /// The normal map holds X and Y only (BC5, `compression = "bc"`).
+    pub normal_rg: bool,
 }
 
 impl Features {
@@ -66,6 +68,7 @@ impl Features {
             discard: p.discard_outside,
             wrap: p.addressing == cobble_scene::Addressing::Repeat,
             packed: p.packed,
+            normal_rg: p.compression == cobble_scene::Compression::Bc,
         }
     }
 }
@@ -126,6 +129,7 @@ impl PipelineKey {
                 shadows: false,
                 albedo: false,
                 normal_dx: false,
+                normal_rg: false,
                 ..features
             },
             debug_view: 0,
@@ -207,6 +211,7 @@ impl PipelineCache {
             (spec::LINEAR_OUTPUT, key.linear_output() as u32),
             (spec::FLAT_RECEIVER, key.flat_receiver as u32),
             (spec::PACKED, f.packed as u32),
+            (spec::NORMAL_RG, f.normal_rg as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

@@ -21,13 +21,14 @@ use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use cobble_scene::images::HeightData;
-use cobble_scene::{Addressing, HeightConvention, ImageSlot as Slot, Material};
-use cobble_vk::transfer::upload_level0;
+use cobble_scene::{Addressing, Compression, HeightConvention, ImageSlot as Slot, Material};
+use cobble_vk::transfer::{upload_level0, upload_levels};
 use cobble_vk::{
     vk, Access, CommandBuffer, ComputeDesc, Descriptor, Device, Image, ImageDesc, Pipeline,
     Sampler, SamplerDesc, SubmitIndex,
 };
 
+use crate::compressed;
 use crate::error::{RenderError, Result};
 use crate::interface::{self, binding, MaxMipPush, NormalsPush};
 use crate::shaders;
@@ -230,13 +231,13 @@ impl MaxMip {
 /// parameters its preparation reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Source {
-    /// A height map: (width, height, 16-bit, content hash).
-    Height(u32, u32, bool, u64),
-    /// Normals given as an image: (width, height, content hash).
-    Normal(u32, u32, u64),
+    /// A height map: (width, height, 16-bit, content hash, BC4).
+    Height(u32, u32, bool, u64, bool),
+    /// Normals given as an image: (width, height, content hash, BC5).
+    Normal(u32, u32, u64, bool),
     /// Normals derived from a height source with (depth scale bits,
-    /// height is depth, wrap).
-    Derived(u32, u32, bool, u64, u32, bool, bool),
+    /// height is depth, wrap, BC5).
+    Derived(u32, u32, bool, u64, u32, bool, bool, bool),
     /// An albedo image: (width, height, content hash).
     Albedo(u32, u32, u64),
 }
@@ -428,6 +429,57 @@ fn upload(
     Ok(Arc::new(image))
 }
 
+/// Records the upload of every level of the block-compressed `image`
+/// (its staging buffer kept in `staging`); the image ends in
+/// `FragmentSampled`.
+fn upload_compressed(
+    cmd: &mut CommandBuffer,
+    device: &Device,
+    image: Image,
+    levels: &[Vec<u8>],
+    staging: &mut Vec<cobble_vk::Buffer>,
+) -> Result<Arc<Image>> {
+    staging.push(upload_levels(cmd, device, &image, levels)?);
+    cmd.barrier(&image, Access::FragmentSampled);
+    Ok(Arc::new(image))
+}
+
+/// The (empty) block-compressed height (BC4) or normal map (BC5, at the
+/// given map's size or the height's) of `material`, with the compressed
+/// chain's levels.
+fn compressed_image(device: &Device, material: &Material, slot: Slot) -> Result<Image> {
+    let h = &material.height;
+    let (label, format, (w, ht)) = match (slot, &material.normal) {
+        (Slot::Height, _) => (
+            "height (BC4)",
+            compressed::HEIGHT_FORMAT,
+            (h.width, h.height),
+        ),
+        (_, Some(n)) => (
+            "normal (BC5)",
+            compressed::NORMAL_FORMAT,
+            (n.width, n.height),
+        ),
+        (_, None) => (
+            "normal (derived, BC5)",
+            compressed::NORMAL_FORMAT,
+            (h.width, h.height),
+        ),
+    };
+    Image::new(
+        device,
+        &ImageDesc {
+            name: &format!("{} {label}", material.name),
+            width: w,
+            height: ht,
+            mips: cobble_scene::bc::bc_levels(w, ht),
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        },
+    )
+    .map_err(|e| texture_error(material, slot, e))
+}
+
 /// What an RGBA8 material image holds.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum ColorKind {
@@ -508,9 +560,10 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
     let p = &material.params;
     let wide = matches!(h.data, HeightData::U16(_));
     let height_hash = content_hash(height_bytes);
-    let height_key = Source::Height(h.width, h.height, wide, height_hash);
+    let bc = p.compression == Compression::Bc;
+    let height_key = Source::Height(h.width, h.height, wide, height_hash, bc);
     let normal_key = match &material.normal {
-        Some(n) => Source::Normal(n.width, n.height, content_hash(&n.data)),
+        Some(n) => Source::Normal(n.width, n.height, content_hash(&n.data), bc),
         None => Source::Derived(
             h.width,
             h.height,
@@ -519,6 +572,7 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
             p.depth_scale.to_bits(),
             p.height_convention == HeightConvention::Depth,
             p.addressing == Addressing::Repeat,
+            bc,
         ),
     };
     let albedo_key = material
@@ -641,8 +695,22 @@ pub(crate) fn prepare_upload(
     cache: &mut TextureCache,
     wait: bool,
 ) -> Result<(MaterialTextures, SubmitIndex)> {
+    let bc = material.params.compression == Compression::Bc;
     if let Some(l) = lent {
         l.check()?;
+        if bc {
+            return Err(RenderError::Option {
+                field: "compression",
+                message: format!(
+                    "material `{}`: a lent material samples the engine's images as they are: \
+                     compression = \"bc\" does not apply",
+                    material.name
+                ),
+            });
+        }
+    }
+    if bc {
+        compressed::check_support(device, material)?;
     }
     let h = &material.height;
     let name = &material.name;
@@ -662,6 +730,10 @@ pub(crate) fn prepare_upload(
     let height = match (lent, cache.images.get(&height_key)) {
         (Some(l), _) => l.height.clone(),
         (None, Some(img)) => img.clone(),
+        (None, None) if bc => {
+            let img = compressed_image(device, material, Slot::Height)?;
+            upload_compressed(c, device, img, &compressed::height_levels(material), st)?
+        }
         (None, None) => {
             let img = height_image(device, material, wide)?;
             upload(c, device, img, &height_bytes, st)?
@@ -672,6 +744,10 @@ pub(crate) fn prepare_upload(
     let normal = match (lent_normal, cache.images.get(&normal_key), &material.normal) {
         (Some(img), ..) => img,
         (None, Some(img), _) => img.clone(),
+        (None, None, _) if bc => {
+            let img = compressed_image(device, material, Slot::Normal)?;
+            upload_compressed(c, device, img, &compressed::normal_levels(material), st)?
+        }
         (None, None, Some(n)) => upload_color(c, device, material, n, ColorKind::Normal, st)?,
         (None, None, None) => {
             let (img, level0) = derive_normals(device, c, normals, material, &height, &sampler)?;

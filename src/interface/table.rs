@@ -550,6 +550,8 @@ pub mod spec {
     /// Reverse-Z depth (the displaced depth is the nearer of the two
     /// toward 0).
     pub const REVERSED_DEPTH: u32 = 17;
+    /// The normal map holds X and Y only (BC5); Z is reconstructed.
+    pub const NORMAL_RG: u32 = 18;
 }
 
 /// A boolean specialization constant.
@@ -585,6 +587,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::FLAT_RECEIVER, "FLAT_RECEIVER", false, "test-only: shadow maps looked up at the flat polygon"),
     flag(spec::PACKED, "PACKED", false, "the packed layout: heights in the normal texture's alpha"),
     flag(spec::REVERSED_DEPTH, "REVERSED_DEPTH", false, "reverse-Z targets: depth decreases with distance (GREATER test)"),
+    flag(spec::NORMAL_RG, "NORMAL_RG", false, "the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)"),
 ];
 
 // ---------------------------------------------------------------------------

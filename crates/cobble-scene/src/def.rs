@@ -38,6 +38,7 @@ pub(crate) struct MaterialDef {
     pub specular: Option<f32>,
     pub specular_power: Option<f32>,
     pub packed: Option<bool>,
+    pub compression: Option<String>,
     /// Emitted radiance, linear RGB.
     pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
@@ -67,6 +68,7 @@ macro_rules! every_field {
             specular,
             specular_power,
             packed,
+            compression,
             emissive,
             dynamic
         )

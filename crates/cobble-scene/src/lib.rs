@@ -7,6 +7,7 @@
 
 pub mod anim;
 pub mod aov;
+pub mod bc;
 mod def;
 pub mod dynamic;
 pub mod error;
@@ -32,8 +33,8 @@ pub use images::{HeightData, HeightMap, Rgba8Image};
 pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
-    Addressing, HeightConvention, ImageSlot, ImageSource, ImageSources, Material, MaterialParams,
-    NormalConvention,
+    Addressing, Compression, HeightConvention, ImageSlot, ImageSource, ImageSources, Material,
+    MaterialParams, NormalConvention,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

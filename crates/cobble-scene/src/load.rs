@@ -32,8 +32,8 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources, Material,
-    MaterialParams, NormalConvention,
+    Addressing, Compression, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources,
+    Material, MaterialParams, NormalConvention,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -1257,6 +1257,8 @@ fn build_material(
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
     validate::packed_static(params.packed, dynamic_def.is_some())
         .map_err(|m| source.param_error(ctx, "packed", m))?;
+    validate::compression(&params, dynamic_def.is_some())
+        .map_err(|m| source.param_error(ctx, "compression", m))?;
     let dynamic = match &dynamic_def {
         Some(v) => Some(dynamic_material(
             ctx,
@@ -1378,6 +1380,11 @@ fn material_params(
         specular_power: m.specular_power.unwrap_or(d.specular_power),
         packed: m.packed.unwrap_or(d.packed),
         emissive: m.emissive.unwrap_or(d.emissive),
+        compression: match choice("compression", &m.compression, &["none", "bc"])? {
+            Some(1) => Compression::Bc,
+            Some(_) => Compression::None,
+            None => d.compression,
+        },
     };
     Ok(params)
 }

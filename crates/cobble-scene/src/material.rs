@@ -31,6 +31,17 @@ pub enum Addressing {
     Clamp,
 }
 
+/// How a material's height and normal maps are held on the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// As the sources give them: height R8/R16, normal RGBA8.
+    None,
+    /// Block-compressed on the CPU at prepare: height BC4, normal BC5
+    /// (its Z reconstructed in the shader), mips to 4×4 (docs/material.md,
+    /// "Memory").
+    Bc,
+}
+
 pub use crate::limits::{MAX_LOD, MAX_SPECULAR, MAX_SPECULAR_POWER};
 
 /// Every tunable of a parallax material (the artist's). The ranges are
@@ -73,6 +84,9 @@ pub struct MaterialParams {
     /// colour before exposure (glTF's `emissiveFactor` ×
     /// `KHR_materials_emissive_strength`). Default black.
     pub emissive: [f32; 3],
+    /// How height and normal are held on the GPU (static materials, not
+    /// with `packed`). Default none.
+    pub compression: Compression,
 }
 
 impl Default for MaterialParams {
@@ -94,6 +108,7 @@ impl Default for MaterialParams {
             specular_power: 32.0,
             packed: false,
             emissive: [0.0; 3],
+            compression: Compression::None,
         }
     }
 }

@@ -33,7 +33,7 @@ use crate::limits::{
     MAX_RADIANCE, MAX_SAMPLES, MAX_SIZE, MAX_SPECULAR, MAX_SPOT_DEG, MIN_NEAR, SCALE,
     SHADOW_CASCADES, SHADOW_MAP_SIZE, SHADOW_SOFTENING, SPECULAR_POWER, SPOT_DOMAIN_DEG, TILING,
 };
-use crate::material::{HeightConvention, Material, MaterialParams};
+use crate::material::{Compression, HeightConvention, Material, MaterialParams};
 use crate::mesh::Mesh;
 use crate::scene::{view_fault, Camera, Light, LightKind, Object, Scene, ViewFault, BUILT_IN_CODE};
 
@@ -455,6 +455,29 @@ pub(crate) fn packed_static(packed: bool, dynamic: bool) -> Rule<()> {
     Ok(())
 }
 
+/// `compression = "bc"` is for static materials in the separate layout:
+/// a dynamic height is rewritten every frame (in R32F), and the packed
+/// layout's one RGBA8 texture has no block-compressed counterpart.
+pub(crate) fn compression(p: &MaterialParams, dynamic: bool) -> Rule<()> {
+    if p.compression == Compression::None {
+        return Ok(());
+    }
+    if dynamic {
+        return Err(
+            "a dynamic height field is rewritten every frame: `compression = \"bc\"` is for static materials"
+                .into(),
+        );
+    }
+    if p.packed {
+        return Err(
+            "the packed layout keeps normal and height in one RGBA8 texture: use `compression = \"bc\"` \
+             (BC4 height, BC5 normal) or `packed`, not both"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
 /// `packed` puts the height in the normal map's alpha: a normal map
 /// (width, height) must have the height map's size.
 pub(crate) fn packed_sizes(
@@ -503,6 +526,7 @@ pub(crate) fn material(m: &Material) -> Result<(), (&'static str, String)> {
     material_params(&m.params)?;
     let p = m.params.packed;
     packed_static(p, m.dynamic.is_some()).map_err(|e| ("packed", e))?;
+    compression(&m.params, m.dynamic.is_some()).map_err(|e| ("compression", e))?;
     let normal = m.normal.as_ref().map(|n| (n.width, n.height));
     packed_sizes(p, normal, (m.height.width, m.height.height)).map_err(|e| ("packed", e))?;
     if m.dynamic.is_some() {

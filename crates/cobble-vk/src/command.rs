@@ -612,6 +612,28 @@ impl CommandBuffer {
         };
     }
 
+    /// Copies every level of `image` from `buffer`, level l tightly packed
+    /// at `offsets[l]`; every level must be in state `TransferWrite` (or
+    /// `General`).
+    pub fn copy_buffer_to_levels(&mut self, buffer: &Buffer, image: &Image, offsets: &[u64]) {
+        let regions: Vec<_> = offsets
+            .iter()
+            .enumerate()
+            .map(|(l, o)| image_copy(image, l as u32).buffer_offset(*o))
+            .collect();
+        let layout = layout_in(image, 0, TRANSFER_DST, "copy destination");
+        debug_assert!(
+            (1..image.mips()).all(|l| image.state(l) == image.state(0)),
+            "copy: the levels of an image are in different states"
+        );
+        // SAFETY: the image is live and every level in its tracked layout;
+        // each region lies inside the buffer (the caller's offsets).
+        unsafe {
+            self.d()
+                .cmd_copy_buffer_to_image(self.raw, buffer.raw(), image.raw(), layout, &regions)
+        };
+    }
+
     /// Copies mip 0 of `image` into `buffer`, tightly packed. Level 0 must
     /// be in state `TransferRead` (or `General`): the barrier there, and
     /// any after, are the caller's.

@@ -45,15 +45,37 @@ pub fn texel_bytes(format: vk::Format) -> Result<usize> {
     })
 }
 
+/// Bytes of one 4×4 block of the block-compressed formats cobble
+/// uploads; `None` for every other format.
+pub fn block_bytes(format: vk::Format) -> Option<u64> {
+    match format {
+        vk::Format::BC4_UNORM_BLOCK => Some(8),
+        vk::Format::BC5_UNORM_BLOCK => Some(16),
+        _ => None,
+    }
+}
+
+/// Bytes of one `width`×`height` level of `format`, tightly packed (whole
+/// blocks for a block-compressed format); `None` for a format neither
+/// [`texel_bytes`] nor [`block_bytes`] knows, or on overflow.
+pub fn level_bytes(format: vk::Format, width: u32, height: u32) -> Option<u64> {
+    let (w, h) = (u64::from(width), u64::from(height));
+    match block_bytes(format) {
+        Some(b) => w.div_ceil(4).checked_mul(h.div_ceil(4))?.checked_mul(b),
+        None => w
+            .checked_mul(h)?
+            .checked_mul(texel_bytes(format).ok()? as u64),
+    }
+}
+
 /// Bytes of levels `0..mips` of a `width`×`height` image of `format`,
-/// tightly packed; `None` for a format [`texel_bytes`] does not know, or
+/// tightly packed (see [`level_bytes`]); `None` for an unknown format, or
 /// on overflow.
 pub fn image_bytes(format: vk::Format, width: u32, height: u32, mips: u32) -> Option<u64> {
-    let texel = texel_bytes(format).ok()? as u64;
     (0..mips).try_fold(0u64, |sum, l| {
-        let w = u64::from(width.checked_shr(l).unwrap_or(0).max(1));
-        let h = u64::from(height.checked_shr(l).unwrap_or(0).max(1));
-        sum.checked_add(w.checked_mul(h)?.checked_mul(texel)?)
+        let w = width.checked_shr(l).unwrap_or(0).max(1);
+        let h = height.checked_shr(l).unwrap_or(0).max(1);
+        sum.checked_add(level_bytes(format, w, h)?)
     })
 }
 

@@ -24,7 +24,7 @@
 //!   holds the submit lock (`DeviceShared::lock_queue`).
 
 use std::ffi::CString;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
@@ -76,6 +76,9 @@ pub(crate) struct DeviceShared {
     pub(crate) garbage: Mutex<Vec<(u64, Garbage)>>,
     /// Whether cobble created the `VkDevice` (and destroys it).
     pub(crate) owned: bool,
+    /// `textureCompressionBC` was enabled (by cobble, on its own device).
+    /// (Set once, right after creation.)
+    pub(crate) bc: AtomicBool,
 }
 
 /// A position on the device timeline: the value one submission signals.
@@ -252,7 +255,14 @@ impl Device {
             .dynamic_rendering(true)
             .synchronization2(true)
             .shader_demote_to_helper_invocation(true);
-        let base = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(true);
+        // Block-compressed textures where the device has them (materials
+        // with `compression = "bc"`; optional).
+        // SAFETY: `pd` belongs to `instance`.
+        let bc = unsafe { instance.raw.get_physical_device_features(pd) }.texture_compression_bc
+            == vk::TRUE;
+        let base = vk::PhysicalDeviceFeatures::default()
+            .sampler_anisotropy(true)
+            .texture_compression_bc(bc);
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&exts)
@@ -263,7 +273,9 @@ impl Device {
         let raw = unsafe { instance.raw.create_device(pd, &info, None) }.call("vkCreateDevice")?;
         // SAFETY: queue 0 of a family we created.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
-        Self::finish(instance, adapter, raw, queue, queue_family, surface, true)
+        let device = Self::finish(instance, adapter, raw, queue, queue_family, surface, true)?;
+        device.shared.bc.store(bc, Ordering::Relaxed);
+        Ok(device)
     }
 
     /// Creates cobble's timeline and allocator on `raw` and the device
@@ -331,11 +343,20 @@ impl Device {
                 submitted: AtomicU64::new(0),
                 garbage: Mutex::new(Vec::new()),
                 owned,
+                bc: AtomicBool::new(false),
             }),
         };
         device.set_name(device.shared.timeline, "device timeline");
         device.set_name(device.shared.queue, "main queue");
         Ok(device)
+    }
+
+    /// Whether block-compressed (BC1–BC7) textures may be used: cobble
+    /// enabled `textureCompressionBC` on its own device where the adapter
+    /// has it. A borrowed device answers false (whether the engine enabled
+    /// the feature cannot be queried).
+    pub fn texture_compression_bc(&self) -> bool {
+        self.shared.bc.load(Ordering::Relaxed)
     }
 
     /// Whether cobble created the `VkDevice` (and will destroy it).

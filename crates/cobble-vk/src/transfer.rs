@@ -96,6 +96,57 @@ pub fn upload_level0(
     Ok(staging)
 }
 
+/// Records a write of every level of `image` from `levels` (level l
+/// tightly packed, whole blocks for a block-compressed format; one slice
+/// per level): moves every level to `TransferWrite` (where they are left)
+/// and copies them from one staging buffer, returned to be kept until the
+/// submission completes (as [`upload_level0`]'s).
+pub fn upload_levels(
+    cmd: &mut CommandBuffer,
+    device: &Device,
+    image: &Image,
+    levels: &[Vec<u8>],
+) -> Result<Buffer> {
+    if levels.len() != image.mips() as usize {
+        return Err(VkError::Invalid(format!(
+            "upload of {} levels into an image of {}",
+            levels.len(),
+            image.mips()
+        )));
+    }
+    let mut offsets = Vec::with_capacity(levels.len());
+    let mut total = 0u64;
+    for (l, data) in levels.iter().enumerate() {
+        let (w, h) = ((image.width() >> l).max(1), (image.height() >> l).max(1));
+        let expect = crate::conv::level_bytes(image.format(), w, h);
+        if expect != Some(data.len() as u64) {
+            return Err(VkError::Invalid(format!(
+                "upload of {} bytes into level {l} ({w}x{h}) of a {:?} image (expects {expect:?})",
+                data.len(),
+                image.format()
+            )));
+        }
+        // Offsets of a block-compressed copy are multiples of the block
+        // size; 16 serves every format.
+        total = total.next_multiple_of(16);
+        offsets.push(total);
+        total += data.len() as u64;
+    }
+    let mut staging = Buffer::new(
+        device,
+        "image staging",
+        total.max(1),
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Memory::Upload,
+    )?;
+    for (data, o) in levels.iter().zip(&offsets) {
+        staging.write_at(*o as usize, data)?;
+    }
+    cmd.barrier(image, Access::TransferWrite);
+    cmd.copy_buffer_to_levels(&staging, image, &offsets);
+    Ok(staging)
+}
+
 /// Reads mip 0 of `image` into tightly packed bytes, in one submission
 /// waited on: moves level 0 from its tracked state to `TransferRead` (where
 /// it is left) and copies it; the other levels keep their states.

@@ -63,7 +63,9 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
 /// create it (formats documented there: height R8 or R16 UNORM from the
 /// source, R32F for a dynamic field; normal RGBA8 UNORM, derived at the
 /// height map's size when absent; albedo RGBA8 sRGB; all with full mip
-/// chains; the max pyramid R32F over the levels that halve exactly).
+/// chains; with `compression = "bc"` height BC4 and normal BC5 with mips
+/// to 4×4 (`cobble::scene::bc::bc_levels`); the max pyramid R32F over the
+/// levels that halve exactly).
 struct TexelImage {
     label: &'static str,
     format: &'static str,
@@ -117,7 +119,24 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
         (Some(n), None) => (n.width, n.height),
         _ => (w, h),
     };
-    let mut v = if m.params.packed {
+    let bc_chain = |format, w, h| bytes(format, w, h, cobble::scene::bc::bc_levels(w, h));
+    let mut v = if m.params.compression == cobble::scene::Compression::Bc {
+        // Block-compressed, mips to 4×4 (docs/material.md, "Memory").
+        vec![
+            TexelImage {
+                label: "height",
+                format: "BC4",
+                bytes: bc_chain(vk::Format::BC4_UNORM_BLOCK, w, h),
+                size: (w, h),
+            },
+            TexelImage {
+                label: "normal",
+                format: "BC5",
+                bytes: bc_chain(vk::Format::BC5_UNORM_BLOCK, nw, nh),
+                size: (nw, nh),
+            },
+        ]
+    } else if m.params.packed {
         // One RGBA8 texture holds both (docs/material.md, "Memory").
         vec![
             TexelImage {
