@@ -7,13 +7,13 @@
 # (and `minify` at 256²) that crates/cobble-cli/tests/accuracy.rs asserts, and the doc tables
 # generated from those two (tools/bench-doc-tables.sh).
 # Usage: tools/bench-docs.sh [OUT_DIR [STEP...]]   (default docs/bench, every step)
-# Steps: hardcases soft-ref exact scaling perf lights accuracy quick docs
+# Steps: hardcases soft-ref exact scaling perf compression lights accuracy quick docs
 # (`docs` rewrites docs/speed-vs-error.md's generated tables from OUT_DIR).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-docs/bench}
 shift || true
-steps=${*:-hardcases soft-ref exact scaling perf lights accuracy quick docs}
+steps=${*:-hardcases soft-ref exact scaling perf compression lights accuracy quick docs}
 cargo build -q -p cobble-cli
 cobble=${CARGO_TARGET_DIR:-target}/debug/cobble
 tmp=$(mktemp -d)
@@ -59,6 +59,16 @@ for step in $steps; do
     done
     cp "$tmp/perf-1/results.md" "$out/perf/results-run1.md"
     cp "$tmp"/perf-1/pareto-*.svg "$out/perf/" ;;
+  compression)
+    # Block compression: `typical` with and without `compression = "bc"`.
+    sc="$tmp/compression-scenes"
+    mkdir -p "$sc" "$out/compression"
+    cp data/perf/typical.toml data/perf/typical-bc.toml "$sc/"
+    for run in 1 2; do
+      $cobble bench --validation --scenes "$sc" --methods bump,pom-dxsdk,pom-secant,exact \
+        --samples 8,32 --size 512 --frames 5 --out "$tmp/compression-$run"
+      cp "$tmp/compression-$run/results.csv" "$out/compression/results-run$run.csv"
+    done ;;
   lights)
     mkdir -p "$out/perf"
     for run in 1 2; do
