@@ -13,7 +13,8 @@
 //! 3. Linear blits rebuild **every** mip level of both (the height changes
 //!    everywhere a wave runs; a partial update is not implemented).
 //! 4. `glsl/maxmip.comp` rebuilds the max-height pyramid of the new mip 0
-//!    (the exact method's traversal reads it), one dispatch per level.
+//!    (the exact method's traversal reads it), one dispatch per level,
+//!    where the material has one (a method reading it was prepared).
 //!
 //! Every barrier comes from the access table; the images end in
 //! `FragmentSampled`. A static material records nothing per frame, and a
@@ -42,7 +43,7 @@ use cobble_vk::{
 use crate::error::{RenderError, Result};
 use crate::interface::{self, binding, DynamicPush, Sources, MAX_PRESSES, MAX_RIPPLES, MAX_WAVES};
 use crate::shaders;
-use crate::texture::{self, MaterialTextures, MaxMip};
+use crate::texture::{self, MaterialTextures};
 
 /// Format of a dynamic height texture and of the stamp state.
 pub const HEIGHT_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -170,7 +171,6 @@ pub(crate) fn prepare(
         device.wait(done)?;
     }
 
-    let pyramid = MaxMip::new(device, name, n, n).map_err(|e| image_error(material, e))?;
     let height = Arc::new(height);
     let normal = Arc::new(normal);
     let gpu = DynamicGpu {
@@ -188,7 +188,7 @@ pub(crate) fn prepare(
     };
     textures.height = height;
     textures.normal = normal;
-    textures.maxmip = Arc::new(pyramid);
+    textures.maxmip = None;
     Ok((gpu, done))
 }
 
@@ -362,9 +362,15 @@ impl DynamicGpu {
         texture::build_mips(cmd, height, Access::FragmentSampled);
         texture::build_mips(cmd, normal, Access::FragmentSampled);
         cmd.end_label();
-        textures
-            .maxmip
-            .record(cmd, &self.maxmip, height, &textures.sampler, params);
-        cmd.barrier(height, Access::FragmentSampled);
+        if let Some(pyramid) = &textures.maxmip {
+            pyramid.record(cmd, &self.maxmip, height, &textures.sampler, params);
+            cmd.barrier(height, Access::FragmentSampled);
+        }
+    }
+
+    /// The material was given a max pyramid (unwritten): the next update
+    /// writes the field (and so the pyramid) whatever the time.
+    pub(crate) fn pyramid_added(&mut self) {
+        self.written_at = None;
     }
 }

@@ -94,6 +94,13 @@ impl Method {
         Method::ALL.iter().copied().find(|m| m.name() == s)
     }
 
+    /// Whether the method reads the max-height pyramid (the exact tier's
+    /// traversal): a material gets one only once such a method is
+    /// prepared (`Recorder::prepare_pipelines`).
+    pub fn reads_pyramid(self) -> bool {
+        self.refine() == Refine::Exact
+    }
+
     /// The method `RenderOptions::default()` and the CLI use.
     pub fn default_method() -> Method {
         Method::PomSecant

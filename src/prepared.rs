@@ -190,6 +190,8 @@ impl PreparedScene {
         let maxmip = Arc::new(texture::maxmip_pipeline(device)?);
         let (materials, gpu_materials) =
             prepare_materials(device, normals, &maxmip, scene, settings.wait, &mut last)?;
+        // (Pyramids come with the first method that reads them:
+        // `ensure_pyramids`.)
         let (objects, meshes, mesh_cache) =
             prepare_objects(device, scene, &materials, settings, &mut last)?;
         let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
@@ -411,7 +413,57 @@ impl PreparedScene {
     pub fn maxmip_image(&self, material: usize) -> Option<&Image> {
         self.gpu_materials
             .get(material)
-            .map(|m| &*m.textures.maxmip.image)
+            .and_then(|m| m.textures.maxmip.as_ref())
+            .map(|m| &*m.image)
+    }
+
+    /// Gives every material that has none its max-height pyramid (read by
+    /// the methods of `Method::reads_pyramid`): materials whose sampled
+    /// height, convention, addressing and layout are the same share one.
+    /// A static material's is built in one submission each (waited for
+    /// when the scene was prepared waiting), returning the last index; a
+    /// dynamic field's is written by its next update, which the frame
+    /// then records whatever the time. Nothing when every material has
+    /// one.
+    pub(crate) fn ensure_pyramids(&mut self, device: &Device) -> Result<Option<SubmitIndex>> {
+        let mut last = None;
+        // (sampled height, height is depth, wrap, packed) → its pyramid.
+        type Key = (*const Image, bool, bool, bool);
+        let mut made: Vec<(Key, Arc<texture::MaxMip>)> = Vec::new();
+        for (i, g) in self.gpu_materials.iter_mut().enumerate() {
+            if g.textures.maxmip.is_some() {
+                continue;
+            }
+            let l = &self.layout.materials[i];
+            let p = &l.params;
+            let key = (
+                Arc::as_ptr(&g.textures.height),
+                p.height_convention == cobble_scene::HeightConvention::Depth,
+                p.addressing == cobble_scene::Addressing::Repeat,
+                p.packed,
+            );
+            if let Some((_, m)) = made.iter().find(|(k, _)| *k == key) {
+                g.textures.maxmip = Some(m.clone());
+                continue;
+            }
+            let record = g.dynamic.is_none();
+            let (m, done) = texture::build_pyramid(
+                device,
+                &self.maxmip,
+                (&l.name, p),
+                &g.textures,
+                record,
+                self.settings.wait,
+            )?;
+            let m = Arc::new(m);
+            if let Some(d) = g.dynamic.as_mut() {
+                d.pyramid_added();
+            }
+            last = done.or(last);
+            g.textures.maxmip = Some(m.clone());
+            made.push((key, m));
+        }
+        Ok(last)
     }
 
     /// Records a rebuild of every material's max-height pyramid from its
@@ -425,12 +477,14 @@ impl PreparedScene {
         let mut done: Vec<*const texture::MaxMip> = Vec::new();
         for (m, g) in self.layout.materials.iter().zip(&self.gpu_materials) {
             let t = &g.textures;
-            if done.contains(&Arc::as_ptr(&t.maxmip)) {
+            let Some(pyramid) = &t.maxmip else {
+                continue;
+            };
+            if done.contains(&Arc::as_ptr(pyramid)) {
                 continue;
             }
-            done.push(Arc::as_ptr(&t.maxmip));
-            t.maxmip
-                .record(cmd, &self.maxmip, &t.height, &t.sampler, &m.params);
+            done.push(Arc::as_ptr(pyramid));
+            pyramid.record(cmd, &self.maxmip, &t.height, &t.sampler, &m.params);
             cmd.barrier(&t.height, cobble_vk::Access::FragmentSampled);
         }
     }
@@ -527,8 +581,7 @@ pub(crate) fn prepare_material(
     last: &mut SubmitIndex,
 ) -> Result<(MaterialLayout, GpuMaterial)> {
     validate(&m.name, &m.params)?;
-    let (mut textures, done) =
-        texture::prepare_upload(device, normals, maxmip, m, lent, cache, wait)?;
+    let (mut textures, done) = texture::prepare_upload(device, normals, m, lent, cache, wait)?;
     *last = (*last).max(done);
     let dynamic = match &m.dynamic {
         Some(def) => {

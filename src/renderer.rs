@@ -228,7 +228,8 @@ impl Recorder {
         let (mut prepared, done) =
             PreparedScene::new(&self.device, &self.normals, scene, settings)?;
         self.prepare_pipelines(&mut prepared, shading, formats)?;
-        Ok((prepared, done))
+        // The pyramids' builds, if the method reads them, come last.
+        Ok((prepared, done.max(self.device.last_submitted())))
     }
 
     /// Uploads `scene` for an engine and creates the pipelines to draw it
@@ -291,6 +292,9 @@ impl Recorder {
     ) -> Result<()> {
         if !scene.prepared_for.contains(&(*shading, formats)) {
             scene.prepared_for.push((*shading, formats));
+        }
+        if shading.method.reads_pyramid() {
+            scene.ensure_pyramids(&self.device)?;
         }
         let layout = &scene.layout;
         for o in &layout.objects {
@@ -467,7 +471,7 @@ impl Recorder {
             size,
             &mut scene.frames[frame.slot].plan,
         )?;
-        self.check_pipelines(&scene.frames[frame.slot].plan)?;
+        self.check_pipelines(scene, &scene.frames[frame.slot].plan)?;
         // Only a frame that is recorded grows the slot's buffers and
         // releases what the slot's previous frame may have used.
         scene.before_record(&self.device, frame.slot)?;
@@ -514,10 +518,22 @@ impl Recorder {
 
     /// Every pipeline `plan` draws with exists (so recording cannot fail
     /// half-way).
-    fn check_pipelines(&self, plan: &FramePlan) -> Result<()> {
+    fn check_pipelines(&self, scene: &PreparedScene, plan: &FramePlan) -> Result<()> {
         for d in plan.batch.draws() {
-            self.pipelines
-                .get(&plan.pipelines[d.run.material as usize][d.run.pipe as usize])?;
+            let m = d.run.material as usize;
+            let key = &plan.pipelines[m][d.run.pipe as usize];
+            self.pipelines.get(key)?;
+            if key.method.reads_pyramid() && scene.gpu_materials[m].textures.maxmip.is_none() {
+                return Err(RenderError::Option {
+                    field: "shading.method",
+                    message: format!(
+                        "{} reads the max pyramid, which this scene's material `{}` does not have yet: \
+                         call prepare_pipelines for this shading first",
+                        key.method.name(),
+                        scene.layout.materials[m].name
+                    ),
+                });
+            }
         }
         Ok(())
     }
@@ -677,6 +693,9 @@ impl Recorder {
                     instances: &s.instances,
                     textures,
                     albedo: textures.albedo.as_deref().unwrap_or(&self.white),
+                    // Read only by the exact tier, whose pipelines are not
+                    // drawn without it (`check_pipelines`).
+                    maxmip: textures.maxmip.as_ref().map_or(&self.white, |m| &*m.image),
                     shadow: shadow.then_some((&s.lights, &scene.atlas)),
                 };
                 binds.bind(cmd, pipe, constants);
@@ -736,6 +755,8 @@ struct Binds<'a> {
     instances: &'a Buffer,
     textures: &'a MaterialTextures,
     albedo: &'a Image,
+    /// The material's max pyramid, or a stand-in where it has none.
+    maxmip: &'a Image,
     /// The frame's lights and the shadow atlas (colour pass only).
     shadow: Option<(&'a Buffer, &'a ShadowAtlas)>,
 }
@@ -771,7 +792,7 @@ impl Binds<'_> {
             },
             Descriptor::Sampled {
                 binding: binding::material::MAXMIP,
-                view: t.maxmip.image.view(),
+                view: self.maxmip.view(),
                 sampler: t.sampler.raw(),
             },
         ];

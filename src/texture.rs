@@ -9,8 +9,10 @@
 //! parameters the derivation reads (depth scale, height convention,
 //! addressing). Shared images are `Arc`s; memory reports count each once.
 //!
-//! Every material also gets a max-height pyramid ([`MaxMip`],
-//! `glsl/maxmip.comp`), read by the exact method's hierarchical traversal.
+//! A material gets a max-height pyramid ([`MaxMip`], `glsl/maxmip.comp`),
+//! read by the exact tier's hierarchical traversal, only once a method that
+//! reads it is prepared ([`build_pyramid`], called by
+//! `PreparedScene::ensure_pyramids`).
 //!
 //! Memory: height is single-channel (R8 or R16, the source's precision);
 //! normals and albedo are RGBA8 with full mip chains; the max pyramid is
@@ -47,8 +49,9 @@ pub struct MaterialTextures {
     /// RGBA8 sRGB albedo with a full mip chain; `None` samples the
     /// renderer's white texture.
     pub albedo: Option<Arc<Image>>,
-    /// The max-height pyramid of `height` (mip 0).
-    pub maxmip: Arc<MaxMip>,
+    /// The max-height pyramid of `height` (mip 0); `None` until a method
+    /// that reads it (`Method::reads_pyramid`) is prepared for the scene.
+    pub maxmip: Option<Arc<MaxMip>>,
     /// Trilinear sampler with the material's addressing (repeat or clamp
     /// to edge), no anisotropy.
     pub sampler: Sampler,
@@ -104,7 +107,7 @@ impl MaterialTextures {
         [&self.height]
             .into_iter()
             .chain(normal)
-            .chain([&self.maxmip.image])
+            .chain(self.maxmip.as_ref().map(|m| &m.image))
             .chain(self.albedo.as_ref())
     }
 }
@@ -242,11 +245,6 @@ enum Source {
     Albedo(u32, u32, u64),
 }
 
-/// What identifies a max pyramid: its height source, height is depth,
-/// wrap, packed (built from the 8-bit heights of the packed texture).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PyramidSource(Source, bool, bool, bool);
-
 fn content_hash(bytes: &[u8]) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     bytes.hash(&mut h);
@@ -257,7 +255,6 @@ fn content_hash(bytes: &[u8]) -> u64 {
 #[derive(Default)]
 pub struct TextureCache {
     images: HashMap<Source, Arc<Image>>,
-    pyramids: HashMap<PyramidSource, Arc<MaxMip>>,
 }
 
 /// Bytes of GPU memory an image uses (all levels).
@@ -582,17 +579,6 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
     (height_key, normal_key, albedo_key)
 }
 
-/// The cache key of the max pyramid of the height `height_key` read with
-/// `p`'s convention, addressing and layout.
-fn pyramid_key(height_key: Source, p: &cobble_scene::MaterialParams) -> PyramidSource {
-    PyramidSource(
-        height_key,
-        p.height_convention == HeightConvention::Depth,
-        p.addressing == Addressing::Repeat,
-        p.packed,
-    )
-}
-
 /// The trilinear sampler of `material`, with its addressing.
 fn material_sampler(device: &Device, material: &Material) -> Result<Sampler> {
     let address = match material.params.addressing {
@@ -664,22 +650,40 @@ fn derive_normals(
     Ok((Arc::new(img), level0))
 }
 
-/// Records the max pyramid of `height` (the material's sampled height,
-/// packed or not); `height` is left `FragmentSampled`.
-fn record_pyramid(
+/// The max pyramid of `textures.height` (the material's sampled height:
+/// packed, block-compressed or a dynamic field's), created at its size.
+/// Static heights: built in one submission (waited for if `wait`), whose
+/// index is returned; the height is left `FragmentSampled`. A dynamic
+/// field's (`record` false) is only created: its per-frame update writes
+/// it.
+pub(crate) fn build_pyramid(
     device: &Device,
-    cmd: &mut CommandBuffer,
     maxmip: &Pipeline,
-    material: &Material,
-    height: &Image,
-    sampler: &Sampler,
-) -> Result<MaxMip> {
-    let h = &material.height;
-    let m = MaxMip::new(device, &material.name, h.width, h.height)
-        .map_err(|e| texture_error(material, Slot::Height, e))?;
-    m.record(cmd, maxmip, height, sampler, &material.params);
+    (name, params): (&str, &cobble_scene::MaterialParams),
+    textures: &MaterialTextures,
+    record: bool,
+    wait: bool,
+) -> Result<(MaxMip, Option<SubmitIndex>)> {
+    let height = &*textures.height;
+    let m = MaxMip::new(device, name, height.width(), height.height()).map_err(|e| {
+        RenderError::Texture {
+            material: name.to_string(),
+            field: format!("materials.{name}.height (its max pyramid)"),
+            file: None,
+            error: Box::new(e),
+        }
+    })?;
+    if !record {
+        return Ok((m, None));
+    }
+    let mut cmd = CommandBuffer::new(device, &format!("pyramid {name}"))?;
+    m.record(&mut cmd, maxmip, height, &textures.sampler, params);
     cmd.barrier(height, Access::FragmentSampled);
-    Ok(m)
+    let done = cmd.submit(&[])?;
+    if wait {
+        device.wait(done)?;
+    }
+    Ok((m, Some(done)))
 }
 
 /// [`prepare`], waiting for the submission only if `wait`; returns the
@@ -689,7 +693,6 @@ fn record_pyramid(
 pub(crate) fn prepare_upload(
     device: &Device,
     normals: &Pipeline,
-    maxmip: &Pipeline,
     material: &Material,
     lent: Option<&LentImages>,
     cache: &mut TextureCache,
@@ -775,13 +778,6 @@ pub(crate) fn prepare_upload(
     } else {
         (height, normal)
     };
-    let pyramid_key = pyramid_key(height_key, p);
-    let pyramid = match cache.pyramids.get(&pyramid_key) {
-        Some(m) => m.clone(),
-        None => Arc::new(record_pyramid(
-            device, c, maxmip, material, &height, &sampler,
-        )?),
-    };
     cmd.end_label();
     let done = cmd.submit(&[])?;
     drop((staging, keep_view, keep_packed));
@@ -792,26 +788,20 @@ pub(crate) fn prepare_upload(
         height,
         normal,
         albedo,
-        maxmip: pyramid,
+        maxmip: None,
         sampler,
     };
-    cache.remember(
-        (height_key, normal_key, albedo_key),
-        pyramid_key,
-        &textures,
-        p.packed,
-    );
+    cache.remember((height_key, normal_key, albedo_key), &textures, p.packed);
     Ok((textures, done))
 }
 
 impl TextureCache {
     /// Keeps the images of `t` under their sources' keys (height, normal,
-    /// albedo) and its pyramid under `pyramid`; a packed texture is the
-    /// material's own (its separate sources are not cached as it).
+    /// albedo); a packed texture is the material's own (its separate
+    /// sources are not cached as it).
     fn remember(
         &mut self,
         keys: (Source, Source, Option<Source>),
-        pyramid: PyramidSource,
         t: &MaterialTextures,
         packed: bool,
     ) {
@@ -823,6 +813,5 @@ impl TextureCache {
         if let (Some(k), Some(img)) = (albedo, &t.albedo) {
             self.images.insert(k, img.clone());
         }
-        self.pyramids.insert(pyramid, t.maxmip.clone());
     }
 }

@@ -258,7 +258,11 @@ fn pyramid_level0_is_the_max_of_each_cells_corners() {
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("data/hardcases/{case}.toml"));
         let scene = load_scene(&path).unwrap();
         let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
-        let p = r.prepare(&scene, &RenderOptions::default()).unwrap();
+        let exact = RenderOptions {
+            method: Method::Exact,
+            ..Default::default()
+        };
+        let p = r.prepare(&scene, &exact).unwrap();
         let gpu: Vec<f32> =
             bytemuck::pod_collect_to_vec(&read_image(&d, p.maxmip_image(0).unwrap()).unwrap());
         let (w, h) = (field.width as i64, field.height as i64);
@@ -335,5 +339,61 @@ fn pyramid_rebuild_cost_against_the_default_frame() {
         100.0 * rebuild / frame
     );
     drop((p, r));
+    common::assert_clean(&d);
+}
+
+/// The max pyramid is made only for the methods that read it: a scene
+/// prepared for `pom-secant` has none (its memory is the images alone);
+/// drawing it with `exact` makes one pyramid per distinct height (the
+/// sidewalk's two materials share theirs) and draws what a scene prepared
+/// for `exact` from the start draws, bit for bit. A dynamic field gets its
+/// pyramid written by the next update, whatever the time.
+#[test]
+fn pyramids_come_with_the_first_method_that_reads_them() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let opts = |method| RenderOptions {
+        width: 128,
+        height: 96,
+        method,
+        aov: true,
+        read_depth: true,
+        ..Default::default()
+    };
+    let scenes = [
+        Scene::sidewalk(),
+        load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/puddle-ripples.toml"))
+            .unwrap(),
+    ];
+    for scene in &scenes {
+        let mut p = r.prepare(scene, &opts(Method::PomSecant)).unwrap();
+        assert!(p.maxmip_image(0).is_none(), "a pyramid before exact");
+        let before = p.texture_bytes();
+        let view = View::of(scene);
+        r.render(&mut p, &view, &opts(Method::PomSecant)).unwrap();
+        let late = r.render(&mut p, &view, &opts(Method::Exact)).unwrap();
+        // Each distinct pyramid once: the sidewalk's two materials share
+        // one height, the puddle scene's stone and dynamic puddle do not.
+        let mut distinct: Vec<&cobble::vk::Image> = Vec::new();
+        for m in 0..scene.materials.len() {
+            let pyramid = p.maxmip_image(m).expect("a pyramid once exact is drawn");
+            if !distinct.iter().any(|q| std::ptr::eq(*q, pyramid)) {
+                distinct.push(pyramid);
+            }
+        }
+        let dynamic = scene.materials.iter().any(|m| m.dynamic.is_some());
+        assert_eq!(distinct.len(), if dynamic { 2 } else { 1 });
+        let added: u64 = distinct
+            .iter()
+            .map(|i| {
+                cobble::vk::conv::image_bytes(i.format(), i.width(), i.height(), i.mips()).unwrap()
+            })
+            .sum();
+        assert_eq!(p.texture_bytes(), before + added);
+        let mut fresh = r.prepare(scene, &opts(Method::Exact)).unwrap();
+        let first = r.render(&mut fresh, &view, &opts(Method::Exact)).unwrap();
+        common::assert_same_frame(&late, &first, "exact after pom-secant");
+    }
+    drop(r);
     common::assert_clean(&d);
 }

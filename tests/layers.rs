@@ -23,7 +23,14 @@ const ORDER: &[(&str, &[&str])] = &[
     ),
     (
         "GPU passes and resources",
-        &["texture", "dynamic", "shadows", "chunks", "pipelines"],
+        &[
+            "compressed",
+            "texture",
+            "dynamic",
+            "shadows",
+            "chunks",
+            "pipelines",
+        ],
     ),
     ("frame", &["batch", "plan", "prepared", "edit", "renderer"]),
     ("offscreen", &["offscreen"]),

@@ -223,21 +223,21 @@ fn info_with_a_scene_reports_memory_per_material() {
             .find(|l| l.contains(m))
             .unwrap_or_else(|| panic!("no {m}: {text}"));
         let mib: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
-        // 512² R16 height + RGBA8 normal + RGBA8 albedo + R32F max
-        // pyramid, full mip chains: (2 + 4 + 4 + 4) bytes × 512² × 4/3 = 4.67 MiB.
-        assert!((mib - 4.67).abs() < 0.01, "{line}");
+        // 512² R16 height + RGBA8 normal + RGBA8 albedo, full mip chains
+        // (no max pyramid: the default method does not read one):
+        // (2 + 4 + 4) bytes × 512² × 4/3 = 3.33 MiB.
+        assert!((mib - 3.33).abs() < 0.01, "{line}");
     }
-    // Both materials use the same height, albedo and pyramid (shared,
-    // 3.33 MiB); their derived normals differ with the depth scale:
-    // 4.67 + 1.33.
+    // Both materials use the same height and albedo (shared, 2.00 MiB);
+    // their derived normals differ with the depth scale: 3.33 + 1.33.
     let shared: Vec<&str> = text.lines().filter(|l| l.contains("shared with")).collect();
     assert_eq!(shared.len(), 1, "{text}");
-    assert!(shared[0].contains("3.33 MiB shared with"), "{text}");
+    assert!(shared[0].contains("2.00 MiB shared with"), "{text}");
     let total = text
         .lines()
         .find(|l| l.contains("textures in all:"))
         .unwrap_or_else(|| panic!("no total: {text}"));
-    assert!(total.contains("6.00 MiB"), "{total}");
+    assert!(total.contains("4.67 MiB"), "{total}");
 }
 
 /// `cobble evaluate` reads an AOV EXR and reports the exact-reference

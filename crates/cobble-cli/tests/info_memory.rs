@@ -1,7 +1,8 @@
 //! `cobble info SCENE`: bytes per texel of each material's images, checked
 //! against the formats of `src/texture.rs` (height R8 or R16 UNORM from the
-//! source, normal RGBA8, albedo RGBA8 sRGB, all with full mip chains; the
-//! max pyramid R32F over the levels that halve exactly).
+//! source, normal RGBA8, albedo RGBA8 sRGB, all with full mip chains; no
+//! max pyramid, which only the exact tier reads and `info` prepares for
+//! the default method).
 
 use std::process::Command;
 
@@ -39,10 +40,9 @@ fn info_reports_bytes_per_texel_of_the_default_scene() {
     assert!(err.contains("validation: 0 errors, 0 warnings"), "{err}");
     // The default scene: both materials use `builtin:cobblestone`, a 512²
     // 16-bit height map (R16, 2 B), a derived RGBA8 normal (4 B) and an
-    // RGBA8 albedo (4 B), each with 10 levels; the R32F max pyramid (4 B)
-    // has all 10 levels of a 512² map.
+    // RGBA8 albedo (4 B), each with 10 levels; no max pyramid.
     let chain = full_chain(512);
-    let (height, normal, albedo, pyramid) = (2.0 * chain, 4.0 * chain, 4.0 * chain, 4.0 * chain);
+    let (height, normal, albedo) = (2.0 * chain, 4.0 * chain, 4.0 * chain);
     let lines: Vec<&str> = text
         .lines()
         .filter(|l| l.contains("bytes per texel"))
@@ -62,9 +62,43 @@ fn info_reports_bytes_per_texel_of_the_default_scene() {
         // Height + normal: (2 + 4) × 4/3 ≈ 8.00 B/texel.
         close("=", height + normal);
         close("albedo RGBA8 sRGB", albedo);
-        close("max pyramid R32F", pyramid);
-        close("total", height + normal + albedo + pyramid);
+        assert!(line.contains("no max pyramid"), "{line}");
+        close("total", height + normal + albedo);
         // The figures add up to the renderer's own byte count.
         assert!(!line.contains("renderer reports"), "{line}");
     }
+}
+
+/// `compression = "bc"`: BC4 height (8 bytes per 4×4 block) and BC5
+/// normal (16) with mips down to 4×4, 2.00 B/texel for both.
+#[test]
+fn info_reports_two_bytes_per_texel_with_block_compression() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/perf/typical-bc.toml"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args(["info", scene, "--validation"])
+        .output()
+        .expect("run cobble");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = text
+        .lines()
+        .find(|l| l.contains("bytes per texel"))
+        .unwrap_or_else(|| panic!("{text}"));
+    // Levels 512² … 4²: 128² + 64² + … + 1² blocks per 512² texels.
+    let blocks: f64 = (0..8).map(|l| 0.25f64.powi(l) / 16.0).sum();
+    let close = |key: &str, want: f64| {
+        let got = figure(line, key);
+        assert!(
+            (got - want).abs() < 0.005,
+            "{key} {got} ≠ {want:.3}: {line}"
+        );
+    };
+    close("height BC4", 8.0 * blocks);
+    close("normal BC5", 16.0 * blocks);
+    close("=", 24.0 * blocks);
+    assert!(figure(line, "=") <= 2.0, "{line}");
+    assert!(!line.contains("renderer reports"), "{line}");
 }

@@ -65,7 +65,7 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
 /// height map's size when absent; albedo RGBA8 sRGB; all with full mip
 /// chains; with `compression = "bc"` height BC4 and normal BC5 with mips
 /// to 4×4 (`cobble::scene::bc::bc_levels`); the max pyramid R32F over the
-/// levels that halve exactly).
+/// levels that halve exactly, made only for the methods that read it).
 struct TexelImage {
     label: &'static str,
     format: &'static str,
@@ -171,12 +171,16 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             size: (a.width, a.height),
         });
     }
-    v.push(TexelImage {
-        label: "max pyramid",
-        format: "R32F",
-        bytes: bytes(cobble::MAXMIP_FORMAT, w, h, cobble::maxmip_levels(w, h)),
-        size: (w, h),
-    });
+    // The pyramid exists only once a method that reads it is prepared;
+    // `run` prepares with the default method.
+    if RenderOptions::default().method.reads_pyramid() {
+        v.push(TexelImage {
+            label: "max pyramid",
+            format: "R32F",
+            bytes: bytes(cobble::MAXMIP_FORMAT, w, h, cobble::maxmip_levels(w, h)),
+            size: (w, h),
+        });
+    }
     (w as u64 * h as u64, v)
 }
 
@@ -214,6 +218,9 @@ fn print_texel_memory(m: &cobble::scene::Material, renderer_bytes: u64) {
         if let Some(i) = find(l) {
             line.push_str(&format!("; {}", part(i)));
         }
+    }
+    if find("max pyramid").is_none() {
+        line.push_str("; no max pyramid (made once exact or exact-soft is prepared)");
     }
     let total: u64 = images.iter().map(|i| i.bytes).sum();
     line.push_str(&format!("; total {:.2} B/texel", per(total)));
