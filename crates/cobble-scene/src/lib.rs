@@ -20,6 +20,7 @@ mod locate;
 pub mod material;
 pub mod mesh;
 mod obj;
+pub mod photometric;
 pub mod scene;
 mod tracks;
 mod validate;

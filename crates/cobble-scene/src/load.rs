@@ -81,6 +81,11 @@ struct SceneFile {
     /// Exposure multiplier, in (0, [`MAX_EXPOSURE`]].
     #[serde(default = "default_exposure")]
     exposure: f32,
+    /// `relative` (default) or `photometric` (lux, candela).
+    light_units: Option<String>,
+    /// Photometric units only: the camera's exposure value; absent, the
+    /// brightest light's.
+    ev100: Option<f32>,
     /// Shadow-map settings.
     #[serde(default)]
     shadows: Option<ShadowsDef>,
@@ -496,11 +501,27 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
         None => None,
     };
     ctx.rule("lights", validate::light_count(def.lights.len()))?;
-    let lights = def
+    let photometric = match def.light_units.as_deref() {
+        None | Some("relative") => false,
+        Some("photometric") => true,
+        Some(other) => {
+            return Err(ctx.field(
+                "light_units",
+                format!("must be one of [\"relative\", \"photometric\"], got `{other}`"),
+            ))
+        }
+    };
+    if def.ev100.is_some() && !photometric {
+        return Err(ctx.field(
+            "ev100",
+            "an exposure value is for photometric lights: set `light_units = \"photometric\"`",
+        ));
+    }
+    let mut lights = def
         .lights
         .iter()
         .enumerate()
-        .map(|(i, l)| light(&ctx, i, l))
+        .map(|(i, l)| light(&ctx, i, l, photometric))
         .collect::<Result<Vec<_>, _>>()?;
     let ambient = ctx.rule("ambient", validate::radiance(def.ambient))?;
     let exposure = ctx.rule("exposure", validate::exposure(def.exposure))?;
@@ -539,6 +560,9 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<Scene, SceneError> {
     if objects.is_empty() {
         return Err(ctx.field("objects", "a scene needs at least one object"));
     }
+    if photometric {
+        expose_lights(&ctx, def.ev100, &mut lights, &objects)?;
+    }
     notes.splice(0..0, ctx.notes.take());
     Ok(Scene {
         camera,
@@ -575,7 +599,52 @@ fn shadow_settings(ctx: &Ctx, d: &ShadowsDef) -> Result<ShadowSettings, SceneErr
 }
 
 /// Light `i`: its kind, the keys that kind takes and their ranges.
-fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
+/// Photometric `lights` (lux, candela) mapped to relative intensities at
+/// `ev100`, or without one at the EV100 that brings the brightest to 1 at
+/// the objects' centre (a note; `crate::photometric`); each result then
+/// obeys the relative rule (above 1000 lowered, a note).
+fn expose_lights(
+    ctx: &Ctx,
+    ev100: Option<f32>,
+    lights: &mut [Light],
+    objects: &[Object],
+) -> Result<(), SceneError> {
+    use crate::photometric;
+    let ev = match ev100 {
+        Some(v) => ctx.rule("ev100", validate::ev100(v))?,
+        None => {
+            let centre = photometric::centre(crate::scene::framing_bounds(objects));
+            match photometric::auto_ev100(lights, centre) {
+                Some((ev, i, e)) => {
+                    ctx.note(
+                        "ev100",
+                        format!(
+                            "none given: {ev:.2}, where the brightest light (lights[{i}], {e:.4} lux \
+                             at the objects' centre) brings 1"
+                        ),
+                    );
+                    ev
+                }
+                None => 0.0,
+            }
+        }
+    };
+    photometric::to_relative(lights, ev);
+    for (i, l) in lights.iter_mut().enumerate() {
+        let field = format!("lights[{i}].intensity");
+        let (v, adjust) = validate::intensity(l.intensity).map_err(|m| ctx.field(&field, m))?;
+        if let Some(a) = adjust {
+            ctx.note(
+                &field,
+                format!("{} (relative, after the exposure)", a.note()),
+            );
+        }
+        l.intensity = v;
+    }
+    Ok(())
+}
+
+fn light(ctx: &Ctx, i: usize, l: &LightDef, photometric: bool) -> Result<Light, SceneError> {
     let f = |k: &str| format!("lights[{i}].{k}");
     let kind = match &l.kind {
         None => LightKind::Directional,
@@ -611,7 +680,14 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         ));
     }
     let color = ctx.fit(&f("color"), validate::color(Vec3::from(l.color.0)))?;
-    let intensity = ctx.fit(&f("intensity"), validate::intensity(l.intensity))?;
+    let intensity = if photometric {
+        ctx.fit(
+            &f("intensity"),
+            validate::photometric_intensity(l.intensity),
+        )?
+    } else {
+        ctx.fit(&f("intensity"), validate::intensity(l.intensity))?
+    };
     let missing = |key: &str, what: &str| {
         ctx.field(
             f(key),

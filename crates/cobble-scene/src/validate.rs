@@ -231,6 +231,24 @@ pub(crate) fn intensity(v: f32) -> Fit<f32> {
     fit_if(v, v.min(MAX_RADIANCE), || format!("at most {MAX_RADIANCE}"))
 }
 
+/// A photometric light intensity (lux or candela): finite and at least
+/// 0; above [`MAX_PHOTOMETRIC`](crate::photometric::MAX_PHOTOMETRIC) it
+/// is lowered to it.
+pub(crate) fn photometric_intensity(v: f32) -> Fit<f32> {
+    use crate::photometric::MAX_PHOTOMETRIC;
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(format!("must be finite and at least 0, got {v:?}"));
+    }
+    fit_if(v, v.min(MAX_PHOTOMETRIC), || {
+        format!("at most {MAX_PHOTOMETRIC:e} (lux or candela)")
+    })
+}
+
+/// A camera exposure value (EV100) in [`EV100`](crate::photometric::EV100).
+pub(crate) fn ev100(v: f32) -> Rule<f32> {
+    closed(v, crate::photometric::EV100, "")
+}
+
 /// The ambient level: in [0, [`MAX_RADIANCE`]].
 pub(crate) fn radiance(v: f32) -> Rule<f32> {
     closed(v, [0.0, MAX_RADIANCE], "")

@@ -221,23 +221,27 @@ fn the_asset_loads_as_a_whole_scene() {
     assert_eq!((c.near, c.far), (0.05, 50.0));
 
     // The sun, and the point lamp at its node's (1, 1, 1); the lamp has
-    // no range, so one is derived from its intensity (a note).
+    // no range, so one is derived from its exposed intensity (a note).
+    // Intensities are lux and candela, exposed together: their ratio is
+    // the file's (docs/lighting.md, "Units").
     assert_eq!(scene.lights.len(), 2);
     let sun = &scene.lights[0];
     assert_eq!(sun.kind, LightKind::Directional);
     assert!(sun.direction.dot(Vec3::new(-0.5, 0.8, 0.6).normalize()) > 1.0 - 1e-5);
     assert_eq!(
-        (sun.color, sun.intensity, sun.range, sun.shadows),
-        (Vec3::new(1.0, 0.95, 0.85), 1.1, f32::INFINITY, true)
+        (sun.color, sun.range, sun.shadows),
+        (Vec3::new(1.0, 0.95, 0.85), f32::INFINITY, true)
     );
     let lamp = &scene.lights[1];
     assert_eq!(lamp.kind, LightKind::Point);
-    assert_eq!(
-        (lamp.position, lamp.color, lamp.intensity),
-        (Vec3::ONE, Vec3::ONE, 5.0)
-    );
-    close(lamp.range, (5.0f32 / 0.005).sqrt(), "lamp range");
+    assert_eq!((lamp.position, lamp.color), (Vec3::ONE, Vec3::ONE));
+    close(sun.intensity / lamp.intensity, 1.1 / 5.0, "sun / lamp");
+    close(lamp.range, (lamp.intensity / 0.005).sqrt(), "lamp range");
     let notes = scene.notes.join("\n");
+    assert!(
+        notes.contains("intensities in lux and candela, exposed at EV100"),
+        "{notes}"
+    );
     assert!(notes.contains("no range (infinite)"), "{notes}");
     assert!(notes.contains("slab.gltf"), "{notes}");
     assert!(

@@ -725,22 +725,28 @@ fn gltf_point_and_spot_lights_load() {
     use LightKind::*;
     assert_eq!(kinds, [Directional, Point, Point, Spot, Spot]);
 
+    // Lux and candela exposed together: every light keeps its ratio to
+    // the asset's 1.1 lux sun.
+    let k = s.lights[0].intensity / 1.1;
     let p = &s.lights[2];
     assert!(
         near(p.position, Vec3::new(2.0, 3.0, -1.0)),
         "{}",
         p.position
     );
-    assert_eq!(
-        (p.range, p.color, p.intensity),
-        (6.0, Vec3::new(1.0, 0.5, 0.25), 2.0)
-    );
+    assert_eq!((p.range, p.color), (6.0, Vec3::new(1.0, 0.5, 0.25)));
+    assert!((p.intensity / k - 2.0).abs() < 1e-4, "{}", p.intensity / k);
     assert_eq!((p.inner_deg, p.outer_deg, p.shadows), (0.0, 0.0, true));
 
     let spot = &s.lights[3];
     assert!(near(spot.position, Vec3::new(0.0, 4.0, 0.0)));
     assert!(near(spot.direction, Vec3::NEG_Y), "{}", spot.direction);
-    assert_eq!((spot.range, spot.intensity), (8.0, 3.0));
+    assert_eq!(spot.range, 8.0);
+    assert!(
+        (spot.intensity / k - 3.0).abs() < 1e-4,
+        "{}",
+        spot.intensity / k
+    );
     assert!((spot.inner_deg - 0.2f32.to_degrees()).abs() < 1e-4);
     assert!((spot.outer_deg - 0.5f32.to_degrees()).abs() < 1e-4);
 
@@ -775,8 +781,14 @@ fn gltf_cone_and_range_defaults_are_notes() {
     let def = &s.lights[2];
     assert!((def.outer_deg - 45.0).abs() < 1e-4);
     assert_eq!(def.inner_deg, 0.0);
-    // No range: intensity / distance² reaches 0.005 at sqrt(0.5 / 0.005) = 10.
-    assert!((def.range - 10.0).abs() < 1e-4, "{}", def.range);
+    // No range: the exposed intensity / distance² reaches 0.005 at
+    // sqrt(intensity / 0.005).
+    let want = (def.intensity / 0.005).sqrt();
+    assert!(
+        (def.range - want).abs() < 1e-4 * want,
+        "{} vs {want}",
+        def.range
+    );
     assert!(
         notes.contains(&format!("lights[{default}]: no range (infinite)")),
         "{notes}"
@@ -881,14 +893,15 @@ fn included_gltf_lights_stay_unused() {
 
 /// Values glTF allows and exporters write that are only beyond cobble's
 /// limits load, lowered to them with a note naming the value: an
-/// intensity of thousands (candela, lux), a colour component above 1000,
+/// intensity above 1e9 (candela, lux), a colour component above 1000,
 /// a range above 1e6, a cone of up to 90°.
 #[test]
 fn gltf_values_beyond_cobbles_limits_are_notes() {
     let cases: Vec<(Value, &str, &str)> = vec![
         (
-            json!({"type": "point", "range": 1.0, "intensity": 2000.0}),
-            "].intensity: 2000.0 is beyond cobble's limit (at most 1000): 1000.0 is used",
+            json!({"type": "point", "range": 1.0, "intensity": 2e9}),
+            "].intensity: 2000000000.0 is beyond cobble's limit (at most 1e9 (lux or candela)): \
+             1000000000.0 is used",
             "intensity",
         ),
         (
@@ -927,7 +940,9 @@ fn gltf_values_beyond_cobbles_limits_are_notes() {
         assert!(notes.contains(want), "{want}:\n{notes}");
         let l = &s.lights[2];
         match what {
-            "intensity" => assert_eq!(l.intensity, 1000.0),
+            // The brightest light, exposed to 1 at the scene's centre
+            // (1e9 cd at the origin, 1e-2 from it at the least).
+            "intensity" => assert!(l.intensity > 0.0 && l.intensity <= 1000.0, "{l:?}"),
             "color" => assert_eq!(l.color, Vec3::new(1.0, 1000.0, 0.0)),
             "range" => assert_eq!(l.range, 1e6),
             "outer" => assert_eq!(l.outer_deg, 89.0),
@@ -938,15 +953,16 @@ fn gltf_values_beyond_cobbles_limits_are_notes() {
 }
 
 /// The same values in a glTF file and a scene file: a 90° spot, a zero
-/// scale, an intensity of 5000 (candela in glTF) and a near plane of
-/// 1e-5 load in both, each with a note of the same text; invalid values
+/// scale, an intensity of 2e9 candela (glTF's unit; a scene file with
+/// `light_units = "photometric"`) and a near plane of 1e-5 load in both,
+/// each with a note of the same text; invalid values
 /// (a NaN intensity, a negative range, a 100° cone) are errors in both.
 #[test]
 fn both_formats_fit_and_refuse_alike() {
     let (d, mut doc) = asset("gltf-both");
     add_light(
         &mut doc,
-        json!({"type": "spot", "intensity": 5000.0, "range": 4.0,
+        json!({"type": "spot", "intensity": 2e9, "range": 4.0,
                "spot": {"outerConeAngle": std::f32::consts::FRAC_PI_2}}),
         json!({"translation": [0.0, 2.0, 0.0]}),
     );
@@ -1005,7 +1021,7 @@ fn both_formats_fit_and_refuse_alike() {
     let spot = "KHR_lights_punctual.lights[2]";
     let gltf_wants = [
         format!("{spot}.spot.outerConeAngle: 90.0 is beyond cobble's limit (at most 89 degrees): 89.0 is used"),
-        format!("{spot}.intensity: 5000.0 is beyond cobble's limit (at most 1000): 1000.0 is used"),
+        format!("{spot}.intensity: 2000000000.0 is beyond cobble's limit (at most 1e9 (lux or candela)): 1000000000.0 is used"),
         "nodes[1].scale: [0.0, 0.0, 0.0] has a factor below 1e-6: used as given".into(),
         "cameras[0].perspective.znear: 1e-5 is beyond cobble's limit (at least 1e-4): 0.0001 is used".into(),
     ];
@@ -1013,7 +1029,7 @@ fn both_formats_fit_and_refuse_alike() {
         assert!(gnotes.contains(w.as_str()), "{w}:\n{gnotes}");
     }
     assert_eq!(g.lights[2].outer_deg, 89.0);
-    assert_eq!(g.lights[2].intensity, 1000.0);
+    assert!(g.lights[2].intensity > 0.0);
     assert_eq!(g.camera.near, 1e-4);
     let slab = g.objects.iter().find(|o| o.name == "Slab/0").unwrap();
     assert_eq!(slab.transform.x_axis.x, 0.0);
@@ -1023,9 +1039,9 @@ fn both_formats_fit_and_refuse_alike() {
 
     // The scene file.
     let spot_toml = "[[lights]]\nkind = \"spot\"\nposition = [0.0, 2.0, 0.0]\n\
-                     target = [0.0, 0.0, 0.0]\nrange = 4.0\nintensity = 5000\nouter_angle = 90\n";
+                     target = [0.0, 0.0, 0.0]\nrange = 4.0\nintensity = 2e9\nouter_angle = 90\n";
     let text = format!(
-        "{spot_toml}[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+        "light_units = \"photometric\"\n{spot_toml}[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
          near = 1e-5\n[materials.m]\nheight = \"builtin:cobblestone\"\n[[objects]]\n\
          mesh = \"plane\"\nmaterial = \"m\"\nscale = 0\n"
     );
@@ -1044,7 +1060,15 @@ fn both_formats_fit_and_refuse_alike() {
         assert!(tnotes.contains(&want), "{want}:\n{tnotes}");
     }
     assert_eq!(t.lights[0].outer_deg, 89.0);
-    assert_eq!(t.lights[0].intensity, 1000.0);
+    // The one light sets the exposure: 1e9 cd at 2 from the plane's
+    // centre would bring relative 1 there at EV100 26, beyond the range's
+    // top, 24, where it is taken.
+    use cobble_scene::photometric;
+    let ev = ((1e9f64 / 4.0) / (std::f64::consts::PI * 1.2)).log2() as f32;
+    assert!(ev > photometric::EV100[1]);
+    let want = 1e9 * photometric::scale(photometric::EV100[1]);
+    let got = t.lights[0].intensity;
+    assert!((got / want - 1.0).abs() < 1e-4, "{got} vs {want}");
     assert_eq!(t.camera.near, 1e-4);
     assert_eq!(t.objects[0].transform, Mat4::from_scale(Vec3::ZERO));
 
@@ -1093,8 +1117,115 @@ fn both_formats_fit_and_refuse_alike() {
     let e = load_scene(&path).expect_err("NaN");
     assert_eq!(e.kind(), cobble_scene::ErrorKind::Input, "{e}");
     fails(
-        &scene(&spot_toml.replacen("intensity = 5000", "intensity = nan", 1)),
+        &scene(&spot_toml.replacen("intensity = 2e9", "intensity = nan", 1)),
         "lights[0].intensity",
         &["must be finite and at least 0, got NaN"],
+    );
+}
+
+/// Relative intensity per lux (candela at unit distance) at `ev100`, by
+/// the formula of docs/lighting.md ("Units"), in f64.
+fn per_lux(ev100: f64) -> f64 {
+    1.0 / (std::f64::consts::PI * 1.2 * 2f64.powf(ev100))
+}
+
+/// `light_units = "photometric"`: lux and candela become relative
+/// intensities at the given EV100 by the documented formula, and without
+/// one at the EV100 where the brightest light brings 1 at the objects'
+/// centre, whatever the absolute level (every intensity × 10 gives the
+/// same scene).
+#[test]
+fn photometric_scene_files_expose_lux_and_candela() {
+    let lights = |sun: f64, lamp: f64, ev: &str| {
+        format!(
+            "light_units = \"photometric\"\n{ev}\n[[lights]]\ndirection = [0, 1, 0]\nintensity = {sun}\n\
+             [[lights]]\nkind = \"point\"\nposition = [0.0, 2.0, 0.0]\nrange = 10.0\nintensity = {lamp}\n"
+        )
+    };
+    let s = parse(&scene(&lights(100_000.0, 800.0, "ev100 = 15")));
+    for (l, phys) in s.lights.iter().zip([100_000.0, 800.0]) {
+        let want = phys * per_lux(15.0);
+        assert!(
+            (f64::from(l.intensity) / want - 1.0).abs() < 1e-6,
+            "{} vs {want}",
+            l.intensity
+        );
+    }
+    // Sunlight at EV100 15 is a little under the knee: 0.81.
+    assert!((s.lights[0].intensity - 0.8095).abs() < 1e-3);
+    let auto = parse(&scene(&lights(100_000.0, 800.0, "")));
+    // The sun (100 000 lux) outshines the lamp (800 cd at 2: 200 lux).
+    assert!(
+        (auto.lights[0].intensity - 1.0).abs() < 1e-5,
+        "{:?}",
+        auto.lights
+    );
+    let ratio = auto.lights[1].intensity / auto.lights[0].intensity;
+    assert!((ratio - 800.0 / 100_000.0).abs() < 1e-7, "{ratio}");
+    assert!(
+        auto.notes.iter().any(|n| n.contains("`ev100`: none given")),
+        "{:?}",
+        auto.notes
+    );
+    let brighter = parse(&scene(&lights(1_000_000.0, 8000.0, "")));
+    for (a, b) in auto.lights.iter().zip(&brighter.lights) {
+        assert!((a.intensity / b.intensity - 1.0).abs() < 1e-5);
+    }
+    // Relative units (the default) take intensities as they are.
+    let rel = parse(&scene(
+        "[[lights]]\ndirection = [0, 1, 0]\nintensity = 0.5\n",
+    ));
+    assert_eq!(rel.lights[0].intensity, 0.5);
+}
+
+/// A glTF file's lights are photometric: a 100 000 lux sun added to the
+/// asset becomes the brightest light and brings relative 1, the others
+/// keep their ratios to it.
+#[test]
+fn gltf_lux_and_candela_are_exposed_by_the_brightest_light() {
+    let (d, mut doc) = asset("gltf-lux");
+    let sun = add_light(
+        &mut doc,
+        json!({"type": "directional", "intensity": 100000.0}),
+        json!({}),
+    );
+    let s = load_scene(&write(&d, &doc)).unwrap();
+    assert!(
+        (s.lights[sun].intensity - 1.0).abs() < 1e-5,
+        "{:?}",
+        s.lights
+    );
+    // The asset's own sun is 1.1 lux.
+    let ratio = s.lights[0].intensity / s.lights[sun].intensity;
+    assert!((ratio - 1.1 / 100_000.0).abs() < 1e-9, "{ratio}");
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains(&format!(
+            "exposed at EV100 {:.2}",
+            (100_000.0 / (std::f64::consts::PI * 1.2)).log2()
+        )),
+        "{notes}"
+    );
+    s.validate().unwrap();
+}
+
+/// `light_units` names one of two units; `ev100` is for photometric
+/// lights only and lies in [-10, 24].
+#[test]
+fn light_units_and_ev100_are_checked() {
+    fails(
+        &scene("light_units = \"lumens\"\n"),
+        "light_units",
+        &["\"relative\", \"photometric\"", "lumens"],
+    );
+    fails(
+        &scene("ev100 = 12\n"),
+        "ev100",
+        &["light_units = \"photometric\""],
+    );
+    fails(
+        &scene("light_units = \"photometric\"\nev100 = 40\n"),
+        "ev100",
+        &["must be in [-10, 24]", "40"],
     );
 }

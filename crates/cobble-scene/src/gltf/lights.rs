@@ -7,13 +7,15 @@
 //! negative, a cone beyond 90°, an inner angle not below the outer) is an
 //! error naming the glTF value by its JSON path
 //! (`extensions.KHR_lights_punctual.lights[0].intensity`); one only
-//! beyond cobble's limit (an intensity above 1000 — lux and candela make
-//! thousands common —, a range above 1e6, a cone above 89°) is brought to
-//! it with a note naming the value, as in a scene file; a position
-//! outside ±[`MAX_COORD`] is an error naming the node. What
-//! glTF lets a light leave unsaid (no range: infinite; no spot cone) is
-//! filled in with a note, and a light its node gives no direction is
-//! ignored (a note).
+//! beyond cobble's limit (a range above 1e6, a cone above 89°, an
+//! intensity above [`MAX_PHOTOMETRIC`](crate::photometric::MAX_PHOTOMETRIC)
+//! lux or candela) is brought to it with a note naming the value, as in a
+//! scene file; a position outside ±[`MAX_COORD`] is an error naming the
+//! node. Intensities are returned as the file gives them, in lux and
+//! candela, and an undefined range as infinite: `load_gltf_scene` exposes
+//! them (`crate::photometric`) and then fills the ranges in. A spot
+//! without a cone gets glTF's default (a note), and a light its node gives
+//! no direction is ignored (a note).
 
 use ::gltf::json;
 use glam::{Mat4, Vec3};
@@ -38,7 +40,7 @@ impl Doc<'_> {
         l: usize,
         world: Mat4,
         animated: bool,
-    ) -> Result<Option<Light>, SceneError> {
+    ) -> Result<Option<(Light, String)>, SceneError> {
         use json::extensions::scene::khr_lights_punctual::Type as L;
         let litem = format!("extensions.KHR_lights_punctual.lights[{l}]");
         let light = self
@@ -62,7 +64,11 @@ impl Doc<'_> {
         };
         let at = |key: &str| format!("{litem}.{key}");
         let color = self.fit(&at("color"), validate::color(Vec3::from(light.color)), id)?;
-        let intensity = self.fit(&at("intensity"), validate::intensity(light.intensity), id)?;
+        let intensity = self.fit(
+            &at("intensity"),
+            validate::photometric_intensity(light.intensity),
+            id,
+        )?;
         // +z toward a directional light; a spot's cone along -z.
         let z = world.z_axis.truncate().normalize_or_zero();
         let position = world.w_axis.truncate();
@@ -81,41 +87,26 @@ impl Doc<'_> {
             self.note(&litem, "its node's animation is not applied to the light");
         }
         if kind == LightKind::Directional {
-            return Ok(Some(Light::directional(z, color, intensity)));
+            return Ok(Some((Light::directional(z, color, intensity), litem)));
         }
-        let range = self.light_range(&litem, light.range, intensity)?;
+        let range = match light.range {
+            Some(r) => self.fit(&at("range"), validate::light_range(r), id)?,
+            // Filled in once the intensity is exposed (`range_for`).
+            None => f32::INFINITY,
+        };
         let point = Light::point(position, range, color, intensity);
         if kind == LightKind::Point {
-            return Ok(Some(point));
+            return Ok(Some((point, litem)));
         }
         let (inner_deg, outer_deg) = self.cone(&litem, &light)?;
-        Ok(Some(Light {
+        let spot = Light {
             kind,
             direction: -z,
             inner_deg,
             outer_deg,
             ..point
-        }))
-    }
-
-    /// A point or spot light's range, by the rule of a scene file's
-    /// `range`; glTF's infinite range (none given) is replaced by the
-    /// distance where `intensity` / distance² falls to 0.005 (a note).
-    fn light_range(
-        &mut self,
-        litem: &str,
-        range: Option<f32>,
-        intensity: f32,
-    ) -> Result<f32, SceneError> {
-        if let Some(r) = range {
-            return self.fit(&format!("{litem}.range"), validate::light_range(r), id);
-        }
-        let r = (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD);
-        self.note(
-            litem,
-            format!("no range (infinite): {r} is used, where intensity / distance² falls to 0.005"),
-        );
-        Ok(r)
+        };
+        Ok(Some((spot, litem)))
     }
 
     /// A spot light's cone half-angles in degrees (inner, outer), by the
@@ -148,4 +139,11 @@ impl Doc<'_> {
 /// A message as it is (for [`Doc::fit`]).
 pub(super) fn id(m: String) -> String {
     m
+}
+
+/// The range cobble gives a point or spot light of relative `intensity`
+/// whose glTF range is undefined (infinite): the distance where
+/// intensity / distance² falls to 0.005, within [0.01, [`MAX_COORD`]].
+pub(super) fn range_for(intensity: f32) -> f32 {
+    (intensity / 0.005).sqrt().clamp(0.01, MAX_COORD)
 }

@@ -73,6 +73,7 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
             message: format!("{m} (one per node that places a light)"),
         });
     }
+    l.expose()?;
     if l.lights.is_empty() {
         l.note("KHR_lights_punctual", "no light: a default sun is used");
         l.lights.push(Light::default_sun());
@@ -161,12 +162,75 @@ struct Loaded {
     objects: Vec<Object>,
     materials: Vec<Material>,
     camera: Option<Camera>,
+    /// Intensities in lux and candela, undefined ranges infinite (see
+    /// `expose`).
     lights: Vec<Light>,
+    light_items: Vec<String>,
     untextured: Vec<(usize, String, String)>,
     notes: Vec<String>,
 }
 
 impl Loaded {
+    /// Maps the lights' photometric intensities to relative ones at the
+    /// EV100 that brings the brightest to 1 at the objects' centre
+    /// (`crate::photometric`; glTF gives no exposure), with a note; then
+    /// each intensity obeys a scene file's rule (above 1000 lowered, a
+    /// note) and each undefined range is filled in (a note).
+    fn expose(&mut self) -> Result<(), SceneError> {
+        use crate::photometric;
+        let centre = photometric::centre(crate::scene::framing_bounds(&self.objects));
+        let ev = match photometric::auto_ev100(&self.lights, centre) {
+            Some((ev, i, e)) => {
+                let item = self.light_items[i].clone();
+                self.note(
+                    "KHR_lights_punctual",
+                    format!(
+                        "intensities in lux and candela, exposed at EV100 {ev:.2}: the brightest \
+                         light ({item}, {e:.4} lux at the scene's centre) brings 1 there \
+                         (docs/lighting.md, \"Units\")"
+                    ),
+                );
+                ev
+            }
+            None => 0.0,
+        };
+        photometric::to_relative(&mut self.lights, ev);
+        for k in 0..self.lights.len() {
+            let item = format!("{}.intensity", self.light_items[k]);
+            let (v, adjust) = crate::validate::intensity(self.lights[k].intensity)
+                .map_err(|m| self.error(&item, m))?;
+            if let Some(a) = adjust {
+                self.note(
+                    &item,
+                    format!("{} (relative, after the exposure)", a.note()),
+                );
+            }
+            self.lights[k].intensity = v;
+            if self.lights[k].kind != crate::scene::LightKind::Directional
+                && self.lights[k].range.is_infinite()
+            {
+                let r = lights::range_for(v);
+                let litem = self.light_items[k].clone();
+                self.note(
+                    &litem,
+                    format!(
+                        "no range (infinite): {r} is used, where the exposed intensity / distance² falls to 0.005"
+                    ),
+                );
+                self.lights[k].range = r;
+            }
+        }
+        Ok(())
+    }
+
+    fn error(&self, item: &str, message: String) -> SceneError {
+        SceneError::Gltf {
+            path: self.path.clone(),
+            item: item.to_string(),
+            message,
+        }
+    }
+
     fn note(&mut self, item: &str, message: impl Display) {
         self.notes
             .push(format!("{}: {item}: {message}", self.path.display()));
@@ -185,6 +249,7 @@ fn load(path: &Path, tiling: f32, placement: Option<Trs>) -> Result<Loaded, Scen
         materials: doc.materials,
         camera: walked.camera,
         lights: walked.lights,
+        light_items: walked.light_items,
         untextured: doc.untextured,
         notes: doc.notes,
     })

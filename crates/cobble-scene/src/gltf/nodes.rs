@@ -233,6 +233,8 @@ pub(super) struct Walked {
     pub(super) objects: Vec<Object>,
     pub(super) camera: Option<Camera>,
     pub(super) lights: Vec<Light>,
+    /// Each light's JSON path (`extensions.KHR_lights_punctual.lights[i]`).
+    pub(super) light_items: Vec<String>,
     /// Vertices and indices of the objects so far.
     counted: (usize, usize),
 }
@@ -291,6 +293,7 @@ impl Doc<'_> {
             objects: Vec::new(),
             camera: None,
             lights: Vec::new(),
+            light_items: Vec::new(),
             counted: (0, 0),
         };
         let mut stack: Vec<(usize, Vec<usize>)> =
@@ -338,8 +341,9 @@ impl Doc<'_> {
                 }
             }
             if let Some(l) = light {
-                if let Some(light) = self.light(&item, l, world, animated)? {
+                if let Some((light, litem)) = self.light(&item, l, world, animated)? {
                     w.lights.push(light);
+                    w.light_items.push(litem);
                 }
             }
             for c in children.iter().rev() {
