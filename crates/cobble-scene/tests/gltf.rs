@@ -676,3 +676,113 @@ fn file_tangents_are_the_generated_frame() {
         assert_eq!(v.tangent[3], m.tangent[3], "handedness at {:?}", v.position);
     }
 }
+
+/// The asset's glTF JSON in a fresh directory with its buffer and images,
+/// changed by `edit`, loaded as a whole scene.
+fn edited_asset(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> Result<Scene, String> {
+    let d = dir(name);
+    for f in ["slab.bin", "slab_albedo.png", "slab_normal.png"] {
+        std::fs::copy(data(&format!("gltf/{f}")), d.join(f)).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data("gltf/slab.gltf")).unwrap()).unwrap();
+    edit(&mut doc);
+    let path = d.join("t.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    load_scene(&path).map_err(|e| e.to_string())
+}
+
+/// KHR_texture_transform's T · R · S on a UV, in f64 (the specification's
+/// matrix, independent of the loader's).
+fn transformed(uv: [f32; 2], offset: [f64; 2], rotation: f64, scale: [f64; 2]) -> [f64; 2] {
+    let (s, c) = rotation.sin_cos();
+    let (u, v) = (uv[0] as f64 * scale[0], uv[1] as f64 * scale[1]);
+    [c * u + s * v + offset[0], -s * u + c * v + offset[1]]
+}
+
+/// `KHR_texture_transform` on both of Stone's textures maps the slab
+/// top's UVs (offset, rotation, scale; `texCoord` picks the set), and the
+/// tangents become MikkTSpace's of the mapped UVs (the file's follow the
+/// unmapped ones); textures that disagree keep the base colour's mapping
+/// with a note; a set the primitive lacks draws it untextured.
+#[test]
+fn texture_transform_and_tex_coord_map_the_uvs() {
+    let plain = load_scene(&data("gltf/slab.gltf")).unwrap();
+    let (top, _) = slab(&plain);
+    let xf = serde_json::json!({"offset": [0.1, 0.2], "rotation": 0.3, "scale": [2.0, 0.5]});
+    let both = |doc: &mut serde_json::Value, a: serde_json::Value, b: serde_json::Value| {
+        let m = &mut doc["materials"][0];
+        m["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
+            serde_json::json!({"KHR_texture_transform": a});
+        m["normalTexture"]["extensions"] = serde_json::json!({"KHR_texture_transform": b});
+        doc["extensionsUsed"]
+            .as_array_mut()
+            .unwrap()
+            .push("KHR_texture_transform".into());
+    };
+    let s = edited_asset("uv-transform", |d| both(d, xf.clone(), xf.clone())).unwrap();
+    let (t, _) = slab(&s);
+    // (Generating tangents may order the vertices differently: matched
+    // by position.)
+    let maps_to = |f: &dyn Fn([f32; 2]) -> [f64; 2], t: &cobble_scene::Object| {
+        assert_eq!(t.mesh.vertices.len(), top.mesh.vertices.len());
+        for b in &t.mesh.vertices {
+            let ok = top.mesh.vertices.iter().any(|a| {
+                let want = f(a.uv);
+                a.position == b.position && (0..2).all(|k| (b.uv[k] as f64 - want[k]).abs() < 1e-5)
+            });
+            assert!(ok, "{:?} at {:?}", b.uv, b.position);
+        }
+    };
+    maps_to(&|uv| transformed(uv, [0.1, 0.2], 0.3, [2.0, 0.5]), t);
+    let mut mikk = (*t.mesh).clone();
+    mikk.generate_tangents();
+    assert_eq!(mikk.vertices, t.mesh.vertices, "tangents of the mapped UVs");
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("KHR_texture_transform turns the texture axes"),
+        "{notes}"
+    );
+    assert!(!notes.contains("extensionsUsed: ignored"), "{notes}");
+
+    // Different mappings: the base colour's is used, with a note.
+    let other = serde_json::json!({"offset": [0.5, 0.0]});
+    let s = edited_asset("uv-differ", |d| both(d, other.clone(), xf.clone())).unwrap();
+    let (t, _) = slab(&s);
+    maps_to(&|uv| [uv[0] as f64 + 0.5, uv[1] as f64], t);
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("materials[0].normalTexture: its texture coordinates"),
+        "{notes}"
+    );
+
+    // texCoord 1 (set by the extension over the reference's 0) reads
+    // TEXCOORD_1, here the same accessor as TEXCOORD_0.
+    let set1 = serde_json::json!({"texCoord": 1, "offset": [0.0, 0.25]});
+    let s = edited_asset("uv-set1", |d| {
+        both(d, set1.clone(), set1.clone());
+        let attrs = &mut d["meshes"][0]["primitives"][0]["attributes"];
+        attrs["TEXCOORD_1"] = attrs["TEXCOORD_0"].clone();
+        attrs.as_object_mut().unwrap().remove("TEXCOORD_0");
+    })
+    .unwrap();
+    let (t, _) = slab(&s);
+    maps_to(&|uv| [uv[0] as f64, uv[1] as f64 + 0.25], t);
+    // Without TEXCOORD_1 the primitive has no texture coordinates.
+    let s = edited_asset("uv-set1-missing", |d| both(d, set1.clone(), set1.clone())).unwrap();
+    let notes = s.notes.join("\n");
+    assert!(notes.contains("has no TEXCOORD_1"), "{notes}");
+    assert!(s.materials.iter().any(|m| m.name == "Stone (untextured)"));
+
+    // A malformed transform is an error naming it.
+    let e = edited_asset("uv-bad", |d| {
+        both(d, serde_json::json!({"rotation": "x"}), xf.clone())
+    })
+    .expect_err("refused");
+    assert!(
+        e.contains(
+            "materials[0].pbrMetallicRoughness.baseColorTexture.extensions.KHR_texture_transform"
+        ),
+        "{e}"
+    );
+}

@@ -45,6 +45,8 @@ pub(super) struct Doc<'a> {
     /// glTF material (None: the default) → index into `materials`.
     /// Built materials by (glTF material, textured).
     pub(super) material_index: HashMap<(Option<usize>, bool), usize>,
+    /// The UV mapping of each glTF material read so far (`uvmap`).
+    pub(super) uv_mappings: HashMap<usize, super::uvmap::UvMapping>,
     /// Materials built without textures for primitives without
     /// TEXCOORD_0: (index among the built, the glTF material's name, the
     /// first primitive's item).
@@ -130,6 +132,7 @@ impl<'a> Doc<'a> {
             primitives: HashMap::new(),
             images: HashMap::new(),
             material_index: HashMap::new(),
+            uv_mappings: HashMap::new(),
             untextured: Vec::new(),
             materials: Vec::new(),
         })
@@ -274,7 +277,14 @@ impl Doc<'_> {
             .root
             .extensions_used
             .iter()
-            .filter(|e| *e != "KHR_lights_punctual" && *e != "KHR_materials_emissive_strength")
+            .filter(|e| {
+                ![
+                    "KHR_lights_punctual",
+                    "KHR_materials_emissive_strength",
+                    "KHR_texture_transform",
+                ]
+                .contains(&e.as_str())
+            })
             .cloned()
             .collect();
         if !ignored.is_empty() {

@@ -7,7 +7,8 @@
 //! Invariants: a material's parameters are [`MaterialParams`]' defaults
 //! but for depth scale 0 and the addressing, so they pass
 //! [`MaterialParams::validate`]; what is not used (metallic-roughness, occlusion,
-//! emission, alpha, texCoord other than 0) is said in a note.
+//! emission, alpha) is said in a note. The texture coordinates the
+//! textures read (set, `KHR_texture_transform`) are the mesh's: `uvmap`.
 
 use std::path::Path;
 
@@ -195,12 +196,9 @@ impl Doc<'_> {
         tex_coord: u32,
     ) -> Result<(Rgba8Image, String, bool), SceneError> {
         use json::texture::WrappingMode as W;
-        if tex_coord != 0 {
-            self.note(
-                field,
-                format!("texCoord {tex_coord} not read: TEXCOORD_0 is used"),
-            );
-        }
+        // The set (and KHR_texture_transform) is applied to the mesh's
+        // UVs (`uvmap`).
+        let _ = tex_coord;
         let Some(tex) = self.root.textures.get(t) else {
             return Err(self.err(field, format!("texture {t} does not exist")));
         };

@@ -20,10 +20,17 @@ use crate::mesh::{unit_normal, Mesh, Vertex};
 /// A primitive's vertex attributes as read, each as long as `positions`.
 struct Attributes {
     positions: Vec<[f32; 3]>,
-    /// TEXCOORD_0, or zeros where the primitive has none (`textured`).
+    /// The material's texture coordinates (TEXCOORD_n, mapped by
+    /// `KHR_texture_transform`: `uvmap`), or zeros where the primitive
+    /// has none (`textured`).
     uvs: Vec<[f32; 2]>,
-    /// Whether the primitive has TEXCOORD_0.
+    /// The name of the set read (`TEXCOORD_0`, …), for messages.
+    uv_set: String,
+    /// Whether the primitive has the set.
     textured: bool,
+    /// Whether the mapping turns the UV axes (the file's tangents then do
+    /// not follow the mapped UVs).
+    turned: bool,
     normals: Option<Vec<[f32; 3]>>,
     tangents: Option<Vec<[f32; 4]>>,
 }
@@ -102,6 +109,7 @@ impl Doc<'_> {
         prim: &json::mesh::Primitive,
     ) -> Result<Option<Attributes>, SceneError> {
         use json::mesh::Semantic;
+        let mapping = self.uv_mapping(prim.material.map(|m| m.value()))?;
         let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value());
         let attr_item = |s: &str| format!("{item}.attributes.{s}");
         let Some(pos) = attr(Semantic::Positions) else {
@@ -127,12 +135,13 @@ impl Doc<'_> {
                 ))
             }
         };
-        let uv = attr(Semantic::TexCoords(0));
+        let set = format!("TEXCOORD_{}", mapping.set);
+        let uv = attr(Semantic::TexCoords(mapping.set));
         let uvs: Vec<[f32; 2]> = match uv {
             Some(uv) => {
-                let v = self.vectors(&attr_item("TEXCOORD_0"), uv, Components::Unsigned)?;
-                same("TEXCOORD_0", v.len())?;
-                v
+                let v: Vec<[f32; 2]> = self.vectors(&attr_item(&set), uv, Components::Unsigned)?;
+                same(&set, v.len())?;
+                v.into_iter().map(|t| mapping.apply(t)).collect()
             }
             None => vec![[0.0; 2]; n],
         };
@@ -163,15 +172,17 @@ impl Doc<'_> {
             self.note(
                 &format!("{item}.attributes"),
                 format!(
-                    "mesh `{name}` has no TEXCOORD_0: drawn with its material's factors \
-                     only (no texture, no relief)"
+                    "mesh `{name}` has no {set} (its material's texture coordinates): drawn \
+                     with its material's factors only (no texture, no relief)"
                 ),
             );
         }
         Ok(Some(Attributes {
             positions,
             uvs,
+            uv_set: set,
             textured: uv.is_some(),
+            turned: mapping.turns_axes(),
             normals,
             tangents,
         }))
@@ -234,8 +245,11 @@ impl Doc<'_> {
                 .any(|x| !(x * tiling).is_finite() || (x * tiling).abs() > MAX_COORD)
             {
                 return Err(self.err(
-                    format!("{item}.attributes.TEXCOORD_0"),
-                    format!("element {k} ({t:?}) times tiling {tiling} is outside ±{MAX_COORD:e}"),
+                    format!("{item}.attributes.{}", attrs.uv_set),
+                    format!(
+                        "element {k} ({t:?}, after any KHR_texture_transform) times tiling \
+                         {tiling} is outside ±{MAX_COORD:e}"
+                    ),
                 ));
             }
         }
@@ -275,7 +289,15 @@ impl Doc<'_> {
                 }
             }
         }
-        let usable = attrs.tangents.as_ref().and_then(|ts| {
+        if attrs.turned && attrs.tangents.is_some() {
+            self.note(
+                &format!("{item}.attributes.TANGENT"),
+                "KHR_texture_transform turns the texture axes: MikkTSpace tangents of the \
+                 mapped UVs are computed instead",
+            );
+        }
+        let given = attrs.tangents.as_ref().filter(|_| !attrs.turned);
+        let usable = given.and_then(|ts| {
             ts.iter()
                 .map(|t| {
                     let v = Vec3::new(t[0], t[1], t[2]);
@@ -294,7 +316,7 @@ impl Doc<'_> {
                 }
             }
             None => {
-                if attrs.tangents.is_some() {
+                if given.is_some() {
                     self.note(
                         &format!("{item}.attributes.TANGENT"),
                         "a tangent of zero length: MikkTSpace tangents are computed instead",

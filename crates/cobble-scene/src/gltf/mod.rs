@@ -33,6 +33,7 @@ mod lights;
 mod materials;
 mod meshes;
 mod nodes;
+mod uvmap;
 
 use std::fmt::Display;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,219 @@
+//! Which texture coordinates a glTF material's textures read, and how:
+//! the set (`texCoord`, or `KHR_texture_transform`'s `texCoord` over it)
+//! and the extension's affine transform (offset, rotation, scale), both
+//! applied to the primitive's UVs when its mesh is read (cobble has one UV
+//! set per material, which every map and the parallax search share).
+//!
+//! Invariants: the transform's values are finite (else an error naming
+//! the JSON path); a material whose textures disagree gets the mapping of
+//! the first of `baseColorTexture`, `normalTexture` that has one, with a
+//! note naming the other; a material without textures maps nothing
+//! (TEXCOORD_0, identity).
+
+use ::gltf::json;
+use serde::Deserialize;
+
+use super::container::Doc;
+use crate::error::SceneError;
+
+/// `KHR_texture_transform` as written (defaults of the extension).
+#[derive(Deserialize, Clone, Copy, PartialEq, Debug)]
+#[serde(rename_all = "camelCase")]
+struct Transform {
+    #[serde(default)]
+    offset: [f32; 2],
+    #[serde(default)]
+    rotation: f32,
+    #[serde(default = "unit_scale")]
+    scale: [f32; 2],
+    tex_coord: Option<u32>,
+}
+
+fn unit_scale() -> [f32; 2] {
+    [1.0, 1.0]
+}
+
+/// The UVs a material's textures read.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub(super) struct UvMapping {
+    /// The TEXCOORD_n set.
+    pub set: u32,
+    /// `uv' = [a b; c d] uv + (e, f)` as `[a, b, c, d, e, f]`; `None` for
+    /// the identity.
+    pub affine: Option<[f32; 6]>,
+}
+
+impl UvMapping {
+    const PLAIN: UvMapping = UvMapping {
+        set: 0,
+        affine: None,
+    };
+
+    /// `uv` mapped.
+    pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        match self.affine {
+            None => uv,
+            Some([a, b, c, d, e, f]) => [a * uv[0] + b * uv[1] + e, c * uv[0] + d * uv[1] + f],
+        }
+    }
+
+    /// Whether the transform turns or mirrors the UV axes or scales them
+    /// unequally (tangents given for the untransformed UVs then no longer
+    /// follow the mapped ones).
+    pub fn turns_axes(&self) -> bool {
+        self.affine
+            .is_some_and(|[a, b, c, d, ..]| b != 0.0 || c != 0.0 || a != d || a <= 0.0)
+    }
+}
+
+/// The extension's matrix T · R · S (the specification's order): for
+/// rotation r, u' = cos r · sx · u + sin r · sy · v + ox and
+/// v' = −sin r · sx · u + cos r · sy · v + oy.
+fn affine(t: &Transform) -> Option<[f32; 6]> {
+    let identity = t.offset == [0.0, 0.0] && t.rotation == 0.0 && t.scale == [1.0, 1.0];
+    if identity {
+        return None;
+    }
+    let (s, c) = t.rotation.sin_cos();
+    let [sx, sy] = t.scale;
+    Some([c * sx, s * sy, -s * sx, c * sy, t.offset[0], t.offset[1]])
+}
+
+impl Doc<'_> {
+    /// The mapping of the textures of glTF material `index` (see the
+    /// module doc); errors name the JSON path of a non-finite value.
+    pub(super) fn uv_mapping(&mut self, index: Option<usize>) -> Result<UvMapping, SceneError> {
+        let Some(k) = index else {
+            return Ok(UvMapping::PLAIN);
+        };
+        if let Some(done) = self.uv_mappings.get(&k) {
+            return Ok(*done);
+        }
+        let mapping = self.build_uv_mapping(k)?;
+        self.uv_mappings.insert(k, mapping);
+        Ok(mapping)
+    }
+
+    fn build_uv_mapping(&mut self, k: usize) -> Result<UvMapping, SceneError> {
+        let Some(m) = self.root.materials.get(k).cloned() else {
+            return Ok(UvMapping::PLAIN);
+        };
+        let item = format!("materials[{k}]");
+        let pbr = &m.pbr_metallic_roughness;
+        let key = "KHR_texture_transform";
+        let base = pbr.base_color_texture.as_ref().map(|i| {
+            let ext = i.extensions.as_ref().and_then(|e| e.others.get(key));
+            (
+                format!("{item}.pbrMetallicRoughness.baseColorTexture"),
+                i.tex_coord,
+                ext.cloned(),
+            )
+        });
+        let normal = m.normal_texture.as_ref().map(|i| {
+            let ext = i.extensions.as_ref().and_then(|e| e.others.get(key));
+            (format!("{item}.normalTexture"), i.tex_coord, ext.cloned())
+        });
+        let mut chosen: Option<(String, UvMapping)> = None;
+        for (field, tex_coord, ext) in [base, normal].into_iter().flatten() {
+            let mapping = self.texture_mapping(&field, tex_coord, ext.as_ref())?;
+            match &chosen {
+                None => chosen = Some((field, mapping)),
+                Some((first, used)) if *used != mapping => {
+                    let first = first.clone();
+                    self.note(
+                        &field,
+                        format!(
+                            "its texture coordinates (set or KHR_texture_transform) differ from \
+                             {first}'s: drawn with those (one UV mapping per material)"
+                        ),
+                    );
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(chosen.map_or(UvMapping::PLAIN, |(_, m)| m))
+    }
+
+    /// One texture reference's mapping: its `texCoord` and its
+    /// `KHR_texture_transform` (`ext`, the extension's object).
+    fn texture_mapping(
+        &mut self,
+        field: &str,
+        tex_coord: u32,
+        ext: Option<&json::Value>,
+    ) -> Result<UvMapping, SceneError> {
+        let key = "KHR_texture_transform";
+        let Some(v) = ext else {
+            return Ok(UvMapping {
+                set: tex_coord,
+                affine: None,
+            });
+        };
+        let path = format!("{field}.extensions.{key}");
+        let t: Transform =
+            json::deserialize::from_value(v.clone()).map_err(|e| self.err(&path, e.to_string()))?;
+        let values = [t.offset[0], t.offset[1], t.rotation, t.scale[0], t.scale[1]];
+        if values.iter().any(|x| !x.is_finite()) {
+            return Err(self.err(
+                &path,
+                format!(
+                    "not finite: offset {:?}, rotation {}, scale {:?}",
+                    t.offset, t.rotation, t.scale
+                ),
+            ));
+        }
+        Ok(UvMapping {
+            set: t.tex_coord.unwrap_or(tex_coord),
+            affine: affine(&t),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_transform_is_translation_rotation_scale() {
+        // A quarter turn with scale (2, 3) and offset (0.5, 0.25): u axis
+        // (1, 0) → (0, -2) + offset, v axis (0, 1) → (3, 0) + offset.
+        let t = Transform {
+            offset: [0.5, 0.25],
+            rotation: std::f32::consts::FRAC_PI_2,
+            scale: [2.0, 3.0],
+            tex_coord: None,
+        };
+        let m = UvMapping {
+            set: 0,
+            affine: affine(&t),
+        };
+        let close =
+            |a: [f32; 2], b: [f32; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
+        assert!(
+            close(m.apply([1.0, 0.0]), [0.5, -1.75]),
+            "{:?}",
+            m.apply([1.0, 0.0])
+        );
+        assert!(
+            close(m.apply([0.0, 1.0]), [3.5, 0.25]),
+            "{:?}",
+            m.apply([0.0, 1.0])
+        );
+        assert!(m.turns_axes());
+        let plain = Transform {
+            offset: [0.0; 2],
+            rotation: 0.0,
+            scale: [1.0; 2],
+            tex_coord: None,
+        };
+        assert_eq!(affine(&plain), None);
+        let uniform = UvMapping {
+            set: 0,
+            affine: affine(&Transform {
+                scale: [2.0, 2.0],
+                ..plain
+            }),
+        };
+        assert!(!uniform.turns_axes());
+    }
+}
