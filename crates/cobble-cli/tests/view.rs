@@ -383,3 +383,133 @@ fn animated_viewer_frame_is_the_render_at_that_time() {
         "the scene did not move between 0.25 and 0.5 s"
     );
 }
+
+/// A scene file of the plane with depth scale `depth` (the camera and
+/// lights the same whatever `depth`).
+fn plane_scene(path: &Path, depth: f32) {
+    let text = format!(
+        "[camera]\nposition = [0.0, 1.2, 1.4]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[lights]]\ndirection = [-0.5, 0.7, 0.4]\n\
+         [materials.m]\nheight = \"builtin:cobblestone\"\ndepth_scale = {depth}\n\
+         [[objects]]\nmesh = \"plane\"\nsize = 2\nmaterial = \"m\"\n"
+    );
+    // Written beside and renamed: the viewer never reads half a file.
+    let part = path.with_extension("part");
+    std::fs::write(&part, text).unwrap();
+    std::fs::rename(&part, path).unwrap();
+}
+
+/// Opening a file (what a drop on the window does; `--set open=`) shows
+/// that scene as the viewer started on it shows it, and a change of the
+/// scene file on disk is reloaded (the camera kept) into the picture of
+/// the changed file; a file that does not load leaves the scene as it was.
+#[test]
+fn opened_and_changed_files_are_shown() {
+    let x = Xvfb::start();
+    let dir = tmp("reload");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (a, b) = (dir.join("a.toml"), dir.join("b.toml"));
+    plane_scene(&a, 0.02);
+    plane_scene(&b, 0.1);
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[camera]\nposition = 1\n").unwrap();
+    let view = |scene: &Path, shot: &Path, sets: &[String]| {
+        let mut args = vec![
+            "view".to_string(),
+            scene.display().to_string(),
+            "--validation".into(),
+            "--frames".into(),
+            "12".into(),
+            "--width".into(),
+            "256".into(),
+            "--height".into(),
+            "192".into(),
+            "--set".into(),
+            "panel=off".into(),
+            "--screenshot".into(),
+            shot.display().to_string(),
+        ];
+        for s in sets {
+            args.extend(["--set".to_string(), s.clone()]);
+        }
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = x.cobble(&refs);
+        clean(&o);
+        stderr(&o)
+    };
+    let direct = tmp("reload-b.png");
+    view(&b, &direct, &[]);
+    let opened = tmp("reload-opened.png");
+    let log = view(
+        &a,
+        &opened,
+        &[
+            format!("open={}@3", bad.display()),
+            format!("open={}@5", b.display()),
+        ],
+    );
+    assert!(log.contains("bad.toml not loaded"), "{log}");
+    assert!(log.contains("viewer: opened"), "{log}");
+    assert_eq!(rgb(&opened), rgb(&direct), "the opened file's picture");
+    let a_shot = tmp("reload-a.png");
+    view(&a, &a_shot, &[]);
+    assert!(
+        mean_flip(&rgb(&a_shot), &rgb(&direct)) > 0.01,
+        "a and b look alike"
+    );
+
+    // A change on disk while the viewer runs: a long run, the file
+    // rewritten once the viewer says it watches it.
+    let live = dir.join("live.toml");
+    plane_scene(&live, 0.02);
+    let shot = tmp("reload-live.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args([
+            "view",
+            live.to_str().unwrap(),
+            "--validation",
+            "--frames",
+            "400",
+        ])
+        .args(["--width", "256", "--height", "192", "--set", "panel=off"])
+        .args(["--screenshot", shot.to_str().unwrap()])
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut log = String::new();
+    let mut line = String::new();
+    use std::io::BufRead;
+    while err.read_line(&mut line).unwrap() > 0 {
+        log.push_str(&line);
+        if line.contains("viewer: watching") {
+            // Watched: change the file.
+            plane_scene(&live, 0.1);
+        }
+        line.clear();
+    }
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{log}");
+    assert!(log.contains("validation: 0 errors, 0 warnings"), "{log}");
+    assert!(log.contains("viewer: reloaded"), "{log}");
+    // Frame 400 of b's content from live's (equal) camera.
+    let at_400 = tmp("reload-b-400.png");
+    let o = x.cobble(&[
+        "view",
+        b.to_str().unwrap(),
+        "--frames",
+        "400",
+        "--width",
+        "256",
+        "--height",
+        "192",
+        "--set",
+        "panel=off",
+        "--screenshot",
+        at_400.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(rgb(&shot), rgb(&at_400), "the reloaded file's picture");
+}

@@ -4,11 +4,16 @@
 //! Invariants: nothing is drawn while the window has a zero extent, and
 //! the loop then waits for events (no redraw requests, no spinning); any
 //! error ends the loop and is returned by [`run`] after the GPU state is
-//! dropped (idle first), so teardown is the same on every exit path.
+//! dropped (idle first), so teardown is the same on every exit path. A
+//! scene file dropped on the window (or `--set open=`) replaces the scene
+//! with its own camera; a change on disk of the scene's files (polled:
+//! `watch`) reloads it keeping the camera; a file that fails to load or
+//! prepare is reported and the current scene stays.
 
 use std::collections::HashSet;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use cobble::scene::Scene;
@@ -26,6 +31,7 @@ use winit::window::{Window, WindowId};
 use super::camera::{CameraControl, LightControl};
 use super::gpu::{write_png, ViewGpu};
 use super::panel::{Params, Timings};
+use super::watch::Watch;
 use super::ViewArgs;
 use crate::gpu::{Gpu, LogSlot};
 
@@ -55,7 +61,11 @@ struct App<'a> {
     args: &'a ViewArgs,
     desc: &'a InstanceDesc,
     log: LogSlot<'a>,
-    scene: &'a Scene,
+    scene: Scene,
+    /// The scene's file (`None`: a built-in scene) and its watched files.
+    scene_path: Option<PathBuf>,
+    watch: Option<Watch>,
+    last_poll: Instant,
     window: Option<Arc<Window>>,
     gpu: Option<ViewGpu>,
     egui_ctx: egui::Context,
@@ -116,7 +126,7 @@ impl App<'_> {
         let gpu = ViewGpu::new(
             opened,
             surface,
-            self.scene,
+            &self.scene,
             &self.params,
             (size.width, size.height),
             self.args.present,
@@ -222,13 +232,89 @@ impl App<'_> {
         }
     }
 
-    fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
-        let frame_no = self.drawn;
-        for (at, k, v) in &self.args.script {
-            if *at == frame_no {
-                self.params.set(k, v).map_err(crate::error::input)?;
+    /// Loads `path` and makes it the scene: its own camera and light when
+    /// `fresh` (an opened file), the current ones otherwise (a reload).
+    /// A file that fails to load or prepare is reported on stderr and the
+    /// current scene stays.
+    fn load(&mut self, path: &Path, fresh: bool) {
+        let loaded = cobble::scene::load_scene(path)
+            .map_err(anyhow::Error::from)
+            .and_then(|scene| {
+                let mut params = super::probe_params(self.args, &scene);
+                // The viewer's own state carries over; the materials and
+                // the exposure are the file's.
+                params.method = self.params.method;
+                params.quality = self.params.quality;
+                params.debug_view = self.params.debug_view;
+                params.show_panel = self.params.show_panel;
+                params.paused = self.params.paused;
+                params.speed = self.params.speed;
+                params.time = self.params.time;
+                if let Some(gpu) = self.gpu.as_mut() {
+                    gpu.replace_scene(&scene, &params)?;
+                }
+                Ok((scene, params))
+            });
+        let (scene, params) = match loaded {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("viewer: {} not loaded: {e:#}", path.display());
+                return;
+            }
+        };
+        super::super::print_notes(&scene);
+        self.watch = Some(Watch::of_scene(path, &scene));
+        if fresh {
+            self.camera = CameraControl::new(&scene.camera_at(0.0));
+            self.light_user = false;
+            if let Some(w) = &self.window {
+                w.set_title(&format!("cobble — {}", path.display()));
             }
         }
+        eprintln!(
+            "viewer: {} {} ({} files watched)",
+            if fresh { "opened" } else { "reloaded" },
+            path.display(),
+            self.watch.as_ref().map_or(0, Watch::count)
+        );
+        self.scene = scene;
+        self.scene_path = Some(path.to_path_buf());
+        self.params = params;
+    }
+
+    /// Reloads the scene when its files changed on disk: polled every
+    /// frame with `--frames` (deterministic runs), else twice a second.
+    fn poll_files(&mut self) {
+        let due =
+            self.args.frames.is_some() || self.last_poll.elapsed() >= Duration::from_millis(500);
+        if !due {
+            return;
+        }
+        self.last_poll = Instant::now();
+        let changed = self.watch.as_mut().is_some_and(Watch::changed);
+        if let (true, Some(p)) = (changed, self.scene_path.clone()) {
+            self.load(&p, false);
+        }
+    }
+
+    fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let frame_no = self.drawn;
+        let edits: Vec<(String, String)> = (self.args.script.iter())
+            .filter(|(at, ..)| *at == frame_no)
+            .map(|(_, k, v)| (k.clone(), v.clone()))
+            .collect();
+        for (k, v) in edits {
+            match k.as_str() {
+                "open" => self.load(Path::new(&v), true),
+                "reload" => {
+                    if let Some(p) = self.scene_path.clone() {
+                        self.load(&p, false);
+                    }
+                }
+                _ => self.params.set(&k, &v).map_err(crate::error::input)?,
+            }
+        }
+        self.poll_files();
         self.advance_clock();
         let t = self.params.time;
         let (Some(window), Some(state)) = (self.window.clone(), self.egui_state.as_mut()) else {
@@ -250,9 +336,9 @@ impl App<'_> {
                 gpu.prepared.set_params(i, p.clone())?;
             }
         }
-        gpu.prepared.pose(self.scene, t);
+        gpu.prepared.pose(&self.scene, t);
         self.camera.follow(&self.scene.camera_at(t));
-        let mut view = View::at(self.scene, t);
+        let mut view = View::at(&self.scene, t);
         view.camera = self.camera.camera().into();
         view.exposure = self.params.exposure;
         // The drag steers the first directional light.
@@ -360,6 +446,7 @@ impl ApplicationHandler for App<'_> {
             .is_some_and(|s| s.on_window_event(&window, &event).consumed);
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::DroppedFile(path) => self.load(&path, true),
             WindowEvent::Resized(_) => {
                 if let Some(g) = self.gpu.as_mut() {
                     g.resized();
@@ -434,11 +521,13 @@ impl ApplicationHandler for App<'_> {
     }
 }
 
-/// Opens the viewer on `scene` and runs until the window closes, Escape,
-/// or `--frames` frames were drawn.
+/// Opens the viewer on `scene` (loaded from `path`, if any: its files are
+/// watched) and runs until the window closes, Escape, or `--frames`
+/// frames were drawn.
 pub fn run(
     args: &ViewArgs,
-    scene: &Scene,
+    scene: Scene,
+    path: Option<PathBuf>,
     desc: &InstanceDesc,
     log: LogSlot,
 ) -> anyhow::Result<()> {
@@ -448,23 +537,31 @@ pub fn run(
              Headless: run under xvfb-run (./tools/setup-debian.sh installs it)"
         ))
     })?;
-    let params = super::probe_params(args, scene);
+    let params = super::probe_params(args, &scene);
     let light = scene
         .lights_at(0.0)
         .iter()
         .find(|l| l.kind == cobble::scene::LightKind::Directional)
         .map_or(Vec3::Y, |l| l.direction);
+    let watch = path.as_deref().map(|p| Watch::of_scene(p, &scene));
+    if let (Some(w), Some(p)) = (&watch, &path) {
+        eprintln!("viewer: watching {} files of {}", w.count(), p.display());
+    }
+    let camera = CameraControl::new(&scene.camera_at(0.0));
     let mut app = App {
         args,
         desc,
         log,
         scene,
+        scene_path: path,
+        watch,
+        last_poll: Instant::now(),
         window: None,
         gpu: None,
         egui_ctx: egui::Context::default(),
         egui_state: None,
         params,
-        camera: CameraControl::new(&scene.camera_at(0.0)),
+        camera,
         light: LightControl::from_direction(light),
         light_user: false,
         timings: Timings::default(),

@@ -384,6 +384,21 @@ impl ViewGpu {
     pub fn idle(&self) -> anyhow::Result<()> {
         Ok(self.device().wait_idle()?)
     }
+
+    /// Prepares `scene` in place of the current one (an opened or reloaded
+    /// file) for `params`' method and quality, after every frame in flight
+    /// has finished; on an error the current scene stays.
+    pub fn replace_scene(&mut self, scene: &Scene, params: &Params) -> anyhow::Result<()> {
+        let opts = cobble::RenderOptions {
+            method: params.method,
+            quality: params.quality,
+            ..Default::default()
+        };
+        self.idle()?;
+        let prepared = self.renderer.prepare(scene, &opts)?;
+        self.prepared = prepared;
+        Ok(())
+    }
 }
 
 /// Records the UI pass over `image`, timed by `timer` when there is one.

@@ -15,6 +15,7 @@ mod app;
 mod camera;
 mod gpu;
 mod panel;
+mod watch;
 
 use std::path::PathBuf;
 
@@ -63,7 +64,8 @@ pub struct Args {
     screenshot: Option<PathBuf>,
     /// A panel edit, applied before frame FRAME (default 0):
     /// `[MATERIAL.]KEY=VALUE[@FRAME]`, e.g. `depth_scale=0.1@10`,
-    /// `method=pom`, `panel=off`. Repeatable.
+    /// `method=pom`, `panel=off`; `open=FILE` opens a scene file as a drop
+    /// on the window does, `reload=1` reloads the current one. Repeatable.
     #[arg(long = "set", value_parser = parse_set)]
     set: Vec<(u64, String, String)>,
     /// Resize (and minimise) the window through 20+ sizes, one per
@@ -125,9 +127,20 @@ pub fn run(cli: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()> 
     // Check the script against the scene before opening a window.
     let mut probe = probe_params(&args, &scene);
     for (_, k, v) in &args.script {
-        probe.set(k, v).map_err(input)?;
+        match k.as_str() {
+            "open" if !std::path::Path::new(v).is_file() => {
+                bail!(input(format!("--set open={v}: no such file")))
+            }
+            "reload" if scene_path.is_none() => {
+                bail!(input(
+                    "--set reload: the built-in scene has no file to reload"
+                ))
+            }
+            "open" | "reload" => {}
+            _ => probe.set(k, v).map_err(input)?,
+        }
     }
-    app::run(&args, &scene, desc, log)
+    app::run(&args, scene, scene_path.clone(), desc, log)
 }
 
 /// Presentation modes `--present` accepts.
@@ -156,7 +169,9 @@ pub struct ViewArgs {
     pub fps: f64,
     /// Write the last frame (or an F12 frame) here.
     pub screenshot: Option<PathBuf>,
-    /// `(frame, key, value)` panel edits applied before that frame.
+    /// `(frame, key, value)` panel edits applied before that frame; the
+    /// keys `open` (a file, as if dropped on the window) and `reload` (the
+    /// current file, as when it changes on disk) act on the scene.
     pub script: Vec<(u64, String, String)>,
     /// Resize the window programmatically through a list of sizes.
     pub resize_storm: bool,
