@@ -176,7 +176,7 @@ fn engine_hits(
         device,
         "engine height sampler",
         &SamplerDesc {
-            address: vk::SamplerAddressMode::REPEAT,
+            address: [vk::SamplerAddressMode::REPEAT; 2],
             linear: true,
             mipmaps: true,
             anisotropy: 1.0,

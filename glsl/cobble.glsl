@@ -5,11 +5,11 @@
 //
 // Contract. Before `#include "cobble.glsl"` (include paths: cobble's glsl/):
 //   - declare `uniform sampler2D height_tex;` (the height map with its
-//     mips, r = height, white = the reference plane; trilinear, repeat or
-//     clamp as WRAP says) and `uniform sampler2D maxmip_tex;` (the exact
+//     mips, r = height, white = the reference plane; trilinear, addressed
+//     per axis as ADDRESSING says) and `uniform sampler2D maxmip_tex;` (the exact
 //     methods' max pyramid; any sampler for the others);
 //   - optionally define METHOD (METHOD_POM_SECANT by default) and any of the
-//     material pipelines' constants (HEIGHT_IS_DEPTH, PACKED, WRAP, ...) to
+//     material pipelines' constants (HEIGHT_IS_DEPTH, PACKED, ADDRESSING, ...) to
 //     a constant expression.
 // Then, per pixel: fill the global `u` (depth_scale, n_min, n_max,
 // lod_threshold, lod_band, tex_size, shadow_softening), take the UV

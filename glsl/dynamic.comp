@@ -18,7 +18,7 @@ const float TAU = 6.28318530717958647692;
 vec2 torus(vec2 d) { return d - floor(d + 0.5); }
 
 float fetch(sampler2D t, ivec2 p, ivec2 size, bool wrap) {
-    p = texel_address(p, size, wrap);
+    p = texel_address(p, size, wrap ? 5 : 0);
     return texelFetch(t, p, 0).r;
 }
 

@@ -114,11 +114,11 @@
 #endif
 #define DEBUG_VIEW_RANGE_MIN 0
 #define DEBUG_VIEW_RANGE_MAX 4
-#ifndef WRAP
-#define WRAP true  // addressing: repeat (true) or clamp
+#ifndef ADDRESSING
+#define ADDRESSING 5  // addressing per axis: u + 4 v, each 0 clamp, 1 repeat, 2 mirror
 #endif
-#define WRAP_RANGE_MIN 0
-#define WRAP_RANGE_MAX 1
+#define ADDRESSING_RANGE_MIN 0
+#define ADDRESSING_RANGE_MAX 10
 #ifndef LIGHT_COUNT
 #define LIGHT_COUNT 1  // lights shaded
 #endif

@@ -2,8 +2,8 @@
 // maxmip.comp: one level of the max-height pyramid of a parallax material
 // (docs/material.md, "Exact tier"). Level 0 holds, per bilinear cell (i, j)
 // of mip 0 — the square between texel centres i..i+1, j..j+1 — the max of
-// its four corner heights under the material's addressing (repeat wraps,
-// clamp clamps) and height convention (stored as height, white = top): the
+// its four corner heights under the material's addressing (per axis: repeat
+// wraps, clamp clamps, mirror flips) and height convention (stored as height, white = top): the
 // bilinear surface of a cell never rises above its corners, so the value is
 // conservative. Each level above holds the max of its four children.
 #extension GL_GOOGLE_include_directive : require
@@ -13,7 +13,7 @@ layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
 
 float height_at(ivec2 p, ivec2 size) {
-    p = texel_address(p, size, pc.wrap != 0);
+    p = texel_address(p, size, pc.wrap);
     float t = texelFetch(src_tex, p, 0)[pc.channel];
     return pc.height_is_depth != 0 ? 1.0 - t : t;
 }

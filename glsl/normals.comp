@@ -2,7 +2,7 @@
 // normals.comp: tangent-space normal map from the height map, with the
 // material's depth scale, written in the OpenGL convention (green toward
 // image-up) so it decodes like an artist's GL map. Central differences of
-// mip 0 with the material's addressing (wrap or clamp).
+// mip 0 with the material's addressing per axis (repeat, clamp, mirror).
 #extension GL_GOOGLE_include_directive : require
 #include "interface_normals.glsl"
 #include "texel.glsl"
@@ -10,7 +10,7 @@ layout(local_size_x = WORKGROUP_SIZE, local_size_y = WORKGROUP_SIZE) in;
 
 
 float h_at(ivec2 p, ivec2 size) {
-    p = texel_address(p, size, pc.wrap != 0);
+    p = texel_address(p, size, pc.wrap);
     float t = texelFetch(height_tex, p, 0).r;
     return pc.height_is_depth != 0 ? 1.0 - t : t;
 }

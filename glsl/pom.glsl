@@ -208,9 +208,10 @@ float soft_shadow(vec2 uv_hit, vec3 L, float lod, vec2 dx, vec2 dy, inout float 
 // defined fallback (see exact_cast), counted in `steps`.
 const int EXACT_MAX_ITERS = 1024;
 
-// p wrapped (repeat) or clamped to [0, size) by the material's addressing.
+// p in [0, size) by the material's addressing per axis (repeat, clamp,
+// mirror).
 ivec2 address(ivec2 p, ivec2 size) {
-    return texel_address(p, size, WRAP);
+    return texel_address(p, size, ADDRESSING);
 }
 
 // Height (white = top) of texel p of mip 0 under the material's addressing.
@@ -257,6 +258,12 @@ float node_max(ivec2 node, int level) {
     // (Derived from level 0: lavapipe's textureSize with a non-constant
     // lod answered level 0's size.)
     ivec2 n = max(textureSize(maxmip_tex, 0) >> level, ivec2(1));
+    // A mirrored copy's cells are not the pyramid's nodes (the cell at
+    // each seam is new): beyond the domain on a mirrored axis no node is
+    // skipped, the cells there are solved from their mirrored texels.
+    bvec2 mirrored = bvec2(((ADDRESSING & 3) == 2), (((ADDRESSING >> 2) & 3) == 2));
+    bvec2 outside = bvec2(node.x < 0 || node.x >= n.x, node.y < 0 || node.y >= n.y);
+    if (any(bvec2(mirrored.x && outside.x, mirrored.y && outside.y))) return 1.0;
     return texelFetch(maxmip_tex, address(node, n), level).r;
 }
 

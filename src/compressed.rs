@@ -16,7 +16,7 @@
 
 use cobble_scene::bc::{self, Channel};
 use cobble_scene::images::HeightData;
-use cobble_scene::{Addressing, HeightConvention, Material};
+use cobble_scene::{HeightConvention, Material};
 use cobble_vk::{vk, Device};
 
 use crate::error::{RenderError, Result};
@@ -90,13 +90,8 @@ fn derived_xy(material: &Material) -> (Channel, Channel) {
     let src = height_channel(material);
     let p = &material.params;
     let (w, h) = (src.width as i64, src.height as i64);
-    let wrap = p.addressing == Addressing::Repeat;
     let at = |x: i64, y: i64| {
-        let (x, y) = if wrap {
-            (x.rem_euclid(w), y.rem_euclid(h))
-        } else {
-            (x.clamp(0, w - 1), y.clamp(0, h - 1))
-        };
+        let (x, y) = p.addressing.texel(x, y, w, h);
         let t = src.values[(y * w + x) as usize];
         if p.height_convention == HeightConvention::Depth {
             1.0 - t
@@ -153,7 +148,7 @@ pub fn normal_levels(material: &Material) -> Vec<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cobble_scene::HeightMap;
+    use cobble_scene::{Addressing, HeightMap};
 
     /// Derived normals of a ramp tilt against it by the depth scale's
     /// slope, and a flat field's are straight up (0.5, 0.5).
@@ -168,7 +163,7 @@ mod tests {
             data: HeightData::U16(data),
         };
         m.params.depth_scale = 0.1;
-        m.params.addressing = Addressing::Clamp;
+        m.params.addressing = Addressing::CLAMP;
         let (x, y) = derived_xy(&m);
         // Inside: dh/du = 1000/65535 per texel × 8 texels per UV unit.
         let s = 0.1 * 1000.0 / 65535.0 * 8.0;

@@ -48,8 +48,9 @@ pub struct Features {
     pub height_is_depth: bool,
     /// Discard rays whose hit leaves the UV domain.
     pub discard: bool,
-    /// Repeat addressing (the exact methods address texels themselves).
-    pub wrap: bool,
+    /// The addressing per axis as `Addressing::code` (the exact methods
+    /// address texels themselves).
+    pub addressing: u32,
     /// The packed layout (heights in the normal texture's alpha).
     pub packed: bool,
     /// The normal map holds X and Y only (BC5, `compression = "bc"`).
@@ -66,7 +67,7 @@ impl Features {
             normal_dx: p.normal_convention == NormalConvention::Dx,
             height_is_depth: p.height_convention == HeightConvention::Depth,
             discard: p.discard_outside,
-            wrap: p.addressing == cobble_scene::Addressing::Repeat,
+            addressing: p.addressing.code(),
             packed: p.packed,
             normal_rg: p.compression == cobble_scene::Compression::Bc,
         }
@@ -207,7 +208,7 @@ impl PipelineCache {
             (spec::REFINE_STEPS, key.method.refine_steps()),
             (spec::SHADOW_TAPS_MAX, SHADOW_TAPS),
             (spec::DEBUG_VIEW, key.debug_view),
-            (spec::WRAP, f.wrap as u32),
+            (spec::ADDRESSING, f.addressing),
             (spec::LINEAR_OUTPUT, key.linear_output() as u32),
             (spec::FLAT_RECEIVER, key.flat_receiver as u32),
             (spec::PACKED, f.packed as u32),

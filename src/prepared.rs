@@ -427,8 +427,8 @@ impl PreparedScene {
     /// one.
     pub(crate) fn ensure_pyramids(&mut self, device: &Device) -> Result<Option<SubmitIndex>> {
         let mut last = None;
-        // (sampled height, height is depth, wrap, packed) → its pyramid.
-        type Key = (*const Image, bool, bool, bool);
+        // (sampled height, height is depth, addressing, packed) → its pyramid.
+        type Key = (*const Image, bool, u32, bool);
         let mut made: Vec<(Key, Arc<texture::MaxMip>)> = Vec::new();
         for (i, g) in self.gpu_materials.iter_mut().enumerate() {
             if g.textures.maxmip.is_some() {
@@ -439,7 +439,7 @@ impl PreparedScene {
             let key = (
                 Arc::as_ptr(&g.textures.height),
                 p.height_convention == cobble_scene::HeightConvention::Depth,
-                p.addressing == cobble_scene::Addressing::Repeat,
+                p.addressing.code(),
                 p.packed,
             );
             if let Some((_, m)) = made.iter().find(|(k, _)| *k == key) {

@@ -23,7 +23,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use cobble_scene::images::HeightData;
-use cobble_scene::{Addressing, Compression, HeightConvention, ImageSlot as Slot, Material};
+use cobble_scene::{Compression, HeightConvention, ImageSlot as Slot, Material, Wrap};
 use cobble_vk::transfer::{upload_level0, upload_levels};
 use cobble_vk::{
     vk, Access, CommandBuffer, ComputeDesc, Descriptor, Device, Image, ImageDesc, Pipeline,
@@ -217,7 +217,7 @@ impl MaxMip {
             let push = MaxMipPush {
                 from_height: (l == 0) as i32,
                 height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
-                wrap: (p.addressing == Addressing::Repeat) as i32,
+                wrap: p.addressing.code() as i32,
                 channel: if p.packed { 3 } else { 0 },
             };
             cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
@@ -239,8 +239,8 @@ enum Source {
     /// Normals given as an image: (width, height, content hash, BC5).
     Normal(u32, u32, u64, bool),
     /// Normals derived from a height source with (depth scale bits,
-    /// height is depth, wrap, BC5).
-    Derived(u32, u32, bool, u64, u32, bool, bool, bool),
+    /// height is depth, addressing code, BC5).
+    Derived(u32, u32, bool, u64, u32, bool, u32, bool),
     /// An albedo image: (width, height, content hash).
     Albedo(u32, u32, u64),
 }
@@ -314,7 +314,7 @@ pub(crate) fn record_normals(
     let push = NormalsPush {
         depth_scale: p.depth_scale,
         height_is_depth: (p.height_convention == HeightConvention::Depth) as i32,
-        wrap: (p.addressing == Addressing::Repeat) as i32,
+        wrap: p.addressing.code() as i32,
         pad: 0,
     };
     cmd.push_constants(normals, bytemuck::bytes_of(&push));
@@ -568,7 +568,7 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
             height_hash,
             p.depth_scale.to_bits(),
             p.height_convention == HeightConvention::Depth,
-            p.addressing == Addressing::Repeat,
+            p.addressing.code(),
             bc,
         ),
     };
@@ -581,10 +581,13 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
 
 /// The trilinear sampler of `material`, with its addressing.
 fn material_sampler(device: &Device, material: &Material) -> Result<Sampler> {
-    let address = match material.params.addressing {
-        Addressing::Repeat => vk::SamplerAddressMode::REPEAT,
-        Addressing::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    let mode = |w: Wrap| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        Wrap::Mirror => vk::SamplerAddressMode::MIRRORED_REPEAT,
     };
+    let a = material.params.addressing;
+    let address = [mode(a.u), mode(a.v)];
     Ok(Sampler::new(
         device,
         &format!("{} sampler", material.name),

@@ -179,7 +179,7 @@ fn aov_hits_satisfy_the_height_equation_on_the_dynamic_field() {
             width: n,
             height: n,
             data: height(&d, &p).iter().map(|h| *h as f64).collect(),
-            wrap: true,
+            addressing: cobble::scene::Addressing::REPEAT,
         };
         let checked = common::check_height_equation_field(&s, f.aov.as_ref().unwrap(), 0, field);
         eprintln!("{name} t={t}: {checked} pixels checked");

@@ -92,6 +92,32 @@ fn check(
     }
 }
 
+/// `scene` drawn with `exact` at 256² from its own view against the
+/// reference on its first material's field: `Some(message)` when p99 is
+/// above 0.05 texel or any pixel is on the wrong layer.
+fn exact_failure(r: &mut Renderer, scene: &Scene, name: &str) -> Option<String> {
+    let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
+    let mut p = r.prepare(scene, &RenderOptions::default()).unwrap();
+    let c = check(
+        r,
+        &mut p,
+        scene,
+        &View::of(scene),
+        &field,
+        (256, Method::Exact),
+        name,
+    );
+    assert!(c.pixels > 1000, "{name}: {} pixels", c.pixels);
+    (c.p99 > 0.05 || c.wrong > 0.0).then(|| {
+        format!(
+            "{name}: p99 {:.4} texel, wrong layer {:.4}%, max steps {}",
+            c.p99,
+            100.0 * c.wrong,
+            c.max_steps
+        )
+    })
+}
+
 #[test]
 fn exact_agrees_with_the_reference_on_every_hard_case() {
     let cases = hardcases();
@@ -101,27 +127,8 @@ fn exact_agrees_with_the_reference_on_every_hard_case() {
     let mut failures = Vec::new();
     for case in &cases {
         let scene = load_scene(case).unwrap();
-        let field = cobble_truth::HeightField::of_material(&scene.materials[0]);
-        let mut p = r.prepare(&scene, &RenderOptions::default()).unwrap();
         let name = case.file_stem().unwrap().to_string_lossy().into_owned();
-        let c = check(
-            &mut r,
-            &mut p,
-            &scene,
-            &View::of(&scene),
-            &field,
-            (256, Method::Exact),
-            &name,
-        );
-        assert!(c.pixels > 1000, "{name}: {} pixels", c.pixels);
-        if c.p99 > 0.05 || c.wrong > 0.0 {
-            failures.push(format!(
-                "{name}: p99 {:.4} texel, wrong layer {:.4}%, max steps {}",
-                c.p99,
-                100.0 * c.wrong,
-                c.max_steps
-            ));
-        }
+        failures.extend(exact_failure(&mut r, &scene, &name));
     }
     drop(r);
     common::assert_clean(&d);
@@ -215,7 +222,7 @@ material = "m"
                 width: n,
                 height: n,
                 data: heights.iter().map(|h| *h as f64).collect(),
-                wrap: true,
+                addressing: cobble::scene::Addressing::REPEAT,
             };
             let c = check(
                 &mut r,
@@ -267,11 +274,7 @@ fn pyramid_level0_is_the_max_of_each_cells_corners() {
             bytemuck::pod_collect_to_vec(&read_image(&d, p.maxmip_image(0).unwrap()).unwrap());
         let (w, h) = (field.width as i64, field.height as i64);
         let at = |i: i64, j: i64| {
-            let (i, j) = if field.wrap {
-                (i.rem_euclid(w), j.rem_euclid(h))
-            } else {
-                (i.clamp(0, w - 1), j.clamp(0, h - 1))
-            };
+            let (i, j) = field.addressing.texel(i, j, w, h);
             field.data[(j * w + i) as usize]
         };
         let mut worst = 0f64;
@@ -396,4 +399,44 @@ fn pyramids_come_with_the_first_method_that_reads_them() {
     }
     drop(r);
     common::assert_clean(&d);
+}
+
+/// Per-axis addressing, mirror included: the cobblestone plane tiled 3 ×
+/// 3 (so every ray crosses seams of the mirrored copies) with each mix of
+/// repeat, clamp and mirror on u and v agrees with the CPU reference,
+/// which addresses texels by the same rule (`Wrap::texel`), at p99 within
+/// 0.05 texel and no wrong layer.
+#[test]
+fn exact_follows_every_addressing_per_axis() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hardcases/outside-uv.toml"),
+    )
+    .unwrap();
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut failures = Vec::new();
+    for (u, v) in [
+        ("mirror", "mirror"),
+        ("mirror", "clamp"),
+        ("repeat", "mirror"),
+        ("clamp", "repeat"),
+    ] {
+        let t = text
+            .replace(
+                "addressing = \"clamp\"",
+                &format!("addressing = [\"{u}\", \"{v}\"]"),
+            )
+            .replace("discard_outside = true", "discard_outside = false")
+            .replace("tiling = 1", "tiling = 3");
+        let scene = parse_scene(Path::new("mixed.toml"), &t).unwrap();
+        assert_eq!(scene.materials[0].params.addressing.u.name(), u);
+        failures.extend(exact_failure(
+            &mut r,
+            &scene,
+            &format!("addressing [{u}, {v}]"),
+        ));
+    }
+    drop(r);
+    common::assert_clean(&d);
+    assert!(failures.is_empty(), "{failures:#?}");
 }

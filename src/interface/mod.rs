@@ -303,7 +303,11 @@ mod tests {
         }
         assert!(spec_data(&[(spec::SHADOW_TAPS_MAX, 65)]).is_err());
         assert!(spec_data(&[(99, 0)]).is_err());
-        assert_eq!(spec_data(&[(spec::WRAP, 1)]), Ok(vec![(spec::WRAP, 1)]));
+        assert_eq!(
+            spec_data(&[(spec::ADDRESSING, 6)]),
+            Ok(vec![(spec::ADDRESSING, 6)])
+        );
+        assert!(spec_data(&[(spec::ADDRESSING, 11)]).is_err());
     }
 
     /// The AOV outputs are the scene crate's channels, in its order.

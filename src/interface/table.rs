@@ -459,7 +459,7 @@ pub const BLOCKS: &[Block] = &[
         members: &[
             m("depth_scale", "float", "UV units per unit of depth."),
             m("height_is_depth", "int", "1: the texel stores depth (black = top)."),
-            m("wrap", "int", "1: repeat, 0: clamp."),
+            m("wrap", "int", "Addressing per axis: u + 4 v, each 0 clamp, 1 repeat, 2 mirror."),
             m("pad", "int", "Padding to 16 bytes."),
         ],
         doc: "Push constants of `normals.comp`.",
@@ -471,7 +471,7 @@ pub const BLOCKS: &[Block] = &[
         members: &[
             m("from_height", "int", "1: level 0 from the height map; 0: reduce the level below."),
             m("height_is_depth", "int", "1: the texel stores depth (black = top)."),
-            m("wrap", "int", "1: repeat, 0: clamp."),
+            m("wrap", "int", "Addressing per axis: u + 4 v, each 0 clamp, 1 repeat, 2 mirror."),
             m("channel", "int", "Level 0: the channel holding the height (0 r, 3 a: packed)."),
         ],
         doc: "Push constants of `maxmip.comp`.",
@@ -530,7 +530,7 @@ pub mod spec {
     /// The debug view.
     pub const DEBUG_VIEW: u32 = 7;
     /// Repeat addressing.
-    pub const WRAP: u32 = 8;
+    pub const ADDRESSING: u32 = 8;
     /// Lights shaded.
     pub const LIGHT_COUNT: u32 = 9;
     /// Point lights (bit i).
@@ -577,7 +577,7 @@ pub const SPECS: &[SpecDef] = &[
     int(spec::REFINE_STEPS, "REFINE_STEPS", 0, 0, 16, "refinement steps of the method (method table)"),
     int(spec::SHADOW_TAPS_MAX, "SHADOW_TAPS_MAX", 24, 4, 64, "most soft-shadow taps (the loop bound is the range's max)"),
     int(spec::DEBUG_VIEW, "DEBUG_VIEW", 0, 0, 4, "0 shaded, 1 lod, 2 steps, 3 depth, 4 visibility"),
-    flag(spec::WRAP, "WRAP", true, "addressing: repeat (true) or clamp"),
+    int(spec::ADDRESSING, "ADDRESSING", 5, 0, 10, "addressing per axis: u + 4 v, each 0 clamp, 1 repeat, 2 mirror"),
     int(spec::LIGHT_COUNT, "LIGHT_COUNT", 1, 0, MAX_LIGHTS as i32, "lights shaded"),
     int(spec::POINT_MASK, "POINT_MASK", 0, 0, MASK_MAX, "bit i: light i is a point light"),
     int(spec::SPOT_MASK, "SPOT_MASK", 0, 0, MASK_MAX, "bit i: light i is a spot light"),

@@ -32,7 +32,7 @@ pub(crate) struct MaterialDef {
     pub shadow_softening: Option<f32>,
     pub height_convention: Option<String>,
     pub normal_convention: Option<String>,
-    pub addressing: Option<String>,
+    pub addressing: Option<AddressingDef>,
     pub pixel_depth: Option<bool>,
     pub discard_outside: Option<bool>,
     pub specular: Option<f32>,
@@ -43,6 +43,14 @@ pub(crate) struct MaterialDef {
     pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
     pub dynamic: Option<toml::Value>,
+}
+
+/// `addressing`: one mode for both axes, or `[u, v]`.
+#[derive(Deserialize, Clone)]
+#[serde(untagged)]
+pub(crate) enum AddressingDef {
+    Both(String),
+    Axes([String; 2]),
 }
 
 /// Calls the macro `$m!` with every field of [`MaterialDef`], in order

@@ -35,7 +35,7 @@ pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
     Addressing, Compression, HeightConvention, ImageSlot, ImageSource, ImageSources, Material,
-    MaterialParams, NormalConvention,
+    MaterialParams, NormalConvention, Wrap,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

@@ -26,14 +26,14 @@ use glam::{DMat4, DQuat, Vec3};
 use serde::Deserialize;
 
 use crate::anim::Trs;
-use crate::def::{MaterialDef, Overrides};
+use crate::def::{AddressingDef, MaterialDef, Overrides};
 use crate::error::SceneError;
 use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
     Addressing, Compression, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources,
-    Material, MaterialParams, NormalConvention,
+    Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -1445,10 +1445,22 @@ fn material_params(
             Some(_) => NormalConvention::Gl,
             None => d.normal_convention,
         },
-        addressing: match choice("addressing", &m.addressing, &["repeat", "clamp"])? {
-            Some(1) => Addressing::Clamp,
-            Some(_) => Addressing::Repeat,
+        addressing: match &m.addressing {
             None => d.addressing,
+            Some(a) => {
+                let names = ["repeat", "clamp", "mirror"];
+                let wraps = [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror];
+                let one = |s: &String| -> Result<Wrap, SceneError> {
+                    Ok(wraps[choice("addressing", &Some(s.clone()), &names)?.unwrap_or(0)])
+                };
+                match a {
+                    AddressingDef::Both(s) => Addressing::both(one(s)?),
+                    AddressingDef::Axes([u, v]) => Addressing {
+                        u: one(u)?,
+                        v: one(v)?,
+                    },
+                }
+            }
         },
         pixel_depth: m.pixel_depth.unwrap_or(d.pixel_depth),
         discard_outside: m.discard_outside.unwrap_or(d.discard_outside),
@@ -1627,7 +1639,16 @@ fn dynamic_material(
     };
     validate::dynamic_inputs(has_normal, params.height_convention)
         .map_err(|(key, m)| ctx.field(format!("{prefix}.{key}"), m))?;
-    let wrap = params.addressing == Addressing::Repeat;
+    let wrap = match params.addressing {
+        Addressing::REPEAT => true,
+        Addressing::CLAMP => false,
+        _ => {
+            return Err(ctx.field(
+                format!("{prefix}.addressing"),
+                "a dynamic height field repeats or clamps on both axes: `repeat` or `clamp`",
+            ))
+        }
+    };
     crate::dynamic::parse(
         &DynamicLoader { ctx },
         &format!("{prefix}.dynamic"),

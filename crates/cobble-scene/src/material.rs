@@ -24,11 +24,80 @@ pub enum NormalConvention {
     Dx,
 }
 
-/// Texture addressing outside [0, 1].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Addressing {
+/// Texture addressing of one axis outside [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Wrap {
     Repeat,
     Clamp,
+    /// Repeat, every other copy mirrored (glTF's MIRRORED_REPEAT).
+    Mirror,
+}
+
+impl Wrap {
+    /// The axis's code in [`Addressing::code`].
+    pub fn code(self) -> u32 {
+        match self {
+            Wrap::Clamp => 0,
+            Wrap::Repeat => 1,
+            Wrap::Mirror => 2,
+        }
+    }
+
+    /// Texel `i` of an axis of `n` texels under this addressing (the rule
+    /// of `glsl/texel.glsl`, which the GPU passes share).
+    pub fn texel(self, i: i64, n: i64) -> i64 {
+        match self {
+            Wrap::Repeat => i.rem_euclid(n),
+            Wrap::Clamp => i.clamp(0, n - 1),
+            Wrap::Mirror => {
+                let m = i.rem_euclid(2 * n);
+                if m < n {
+                    m
+                } else {
+                    2 * n - 1 - m
+                }
+            }
+        }
+    }
+
+    /// The name a scene file gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wrap::Repeat => "repeat",
+            Wrap::Clamp => "clamp",
+            Wrap::Mirror => "mirror",
+        }
+    }
+}
+
+/// Texture addressing outside [0, 1], per axis (u, v).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Addressing {
+    pub u: Wrap,
+    pub v: Wrap,
+}
+
+impl Addressing {
+    /// Repeat on both axes (the default).
+    pub const REPEAT: Addressing = Addressing::both(Wrap::Repeat);
+    /// Clamp to the edge on both axes.
+    pub const CLAMP: Addressing = Addressing::both(Wrap::Clamp);
+
+    /// `w` on both axes.
+    pub const fn both(w: Wrap) -> Addressing {
+        Addressing { u: w, v: w }
+    }
+
+    /// The code the shaders read (specialization constant `ADDRESSING`,
+    /// the compute passes' `wrap`): u's [`Wrap::code`] | v's << 2.
+    pub fn code(self) -> u32 {
+        self.u.code() | self.v.code() << 2
+    }
+
+    /// Texel (i, j) of a `w × h` map under this addressing.
+    pub fn texel(self, i: i64, j: i64, w: i64, h: i64) -> (i64, i64) {
+        (self.u.texel(i, w), self.v.texel(j, h))
+    }
 }
 
 /// How a material's height and normal maps are held on the GPU.
@@ -101,7 +170,7 @@ impl Default for MaterialParams {
             shadow_softening: 0.08,
             height_convention: HeightConvention::Height,
             normal_convention: NormalConvention::Gl,
-            addressing: Addressing::Repeat,
+            addressing: Addressing::REPEAT,
             pixel_depth: true,
             discard_outside: false,
             specular: 0.15,

@@ -549,6 +549,13 @@ pub(crate) fn material(m: &Material) -> Result<(), (&'static str, String)> {
     packed_sizes(p, normal, (m.height.width, m.height.height)).map_err(|e| ("packed", e))?;
     if m.dynamic.is_some() {
         dynamic_inputs(m.normal.is_some(), m.params.height_convention)?;
+        let a = m.params.addressing;
+        if a != crate::material::Addressing::REPEAT && a != crate::material::Addressing::CLAMP {
+            return Err((
+                "addressing",
+                "a dynamic height field repeats or clamps on both axes: `repeat` or `clamp`".into(),
+            ));
+        }
     }
     Ok(())
 }

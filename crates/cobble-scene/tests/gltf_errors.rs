@@ -457,9 +457,13 @@ fn ignored_features_are_notes() {
     ] {
         assert!(notes.contains(want), "`{want}` not in:\n{notes}");
     }
+    // wrapS CLAMP_TO_EDGE, wrapT REPEAT (unset): per axis.
     assert_eq!(
         s.materials[0].params.addressing,
-        cobble_scene::Addressing::Clamp
+        cobble_scene::Addressing {
+            u: cobble_scene::Wrap::Clamp,
+            v: cobble_scene::Wrap::Repeat
+        }
     );
     // The framing camera looks at the slab (over its animation: see
     // tests/load.rs, `a_framing_camera_follows_the_animation`).
@@ -559,25 +563,27 @@ fn primitives_without_uvs_draw_untextured() {
     }
 }
 
-/// A sampler's wrapping holds through a scene file's override table (the
-/// override sets a height, not the addressing), and mixed wrap modes are
-/// said as what is used.
+/// A sampler's wrapping, per axis (MIRRORED_REPEAT on S, CLAMP_TO_EDGE on
+/// T), is the material's addressing, and holds through a scene file's
+/// override table (the override sets a height, not the addressing).
 #[test]
 fn wrapping_survives_overrides() {
+    use cobble_scene::{Addressing, Wrap};
+    let mixed = Addressing {
+        u: Wrap::Mirror,
+        v: Wrap::Clamp,
+    };
     let (d, mut doc) = asset("wrap");
     doc["samplers"][0]["wrapS"] = json!(33648); // MIRRORED_REPEAT
     doc["samplers"][0]["wrapT"] = json!(33071); // CLAMP_TO_EDGE
     std::fs::write(d.join("wrap.gltf"), doc.to_string()).unwrap();
     let s = load_scene(&d.join("wrap.gltf")).unwrap();
     let notes = s.notes.join("\n");
-    assert!(
-        notes.contains("MIRRORED_REPEAT not supported: CLAMP_TO_EDGE is used on both axes"),
-        "{notes}"
-    );
+    assert!(!notes.contains("not supported"), "{notes}");
     let clamped: Vec<&str> = s
         .materials
         .iter()
-        .filter(|m| m.params.addressing == cobble_scene::Addressing::Clamp)
+        .filter(|m| m.params.addressing == mixed)
         .map(|m| m.name.as_str())
         .collect();
     assert!(!clamped.is_empty(), "a clamped material");
@@ -596,9 +602,8 @@ fn wrapping_survives_overrides() {
     for name in &clamped {
         let m = with.materials.iter().find(|m| m.name == *name).unwrap();
         assert_eq!(
-            m.params.addressing,
-            cobble_scene::Addressing::Clamp,
-            "`{name}` keeps the sampler's clamp under an override"
+            m.params.addressing, mixed,
+            "`{name}` keeps the sampler's wrapping under an override"
         );
         assert!(
             m.params.depth_scale > 0.0,

@@ -1229,3 +1229,42 @@ fn light_units_and_ev100_are_checked() {
         &["must be in [-10, 24]", "40"],
     );
 }
+
+/// `addressing`: one mode for both axes or `[u, v]`, each `repeat`,
+/// `clamp` or `mirror`; another name is an error listing them, and a
+/// dynamic height field takes only `repeat` or `clamp` on both axes.
+#[test]
+fn addressing_is_read_per_axis() {
+    use cobble_scene::{Addressing, Wrap};
+    let with = |a: &str| {
+        format!(
+            "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [materials.m]\nheight = \"builtin:cobblestone\"\naddressing = {a}\n\
+             [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n"
+        )
+    };
+    let s = parse(&with("[\"mirror\", \"clamp\"]"));
+    assert_eq!(
+        s.materials[0].params.addressing,
+        Addressing {
+            u: Wrap::Mirror,
+            v: Wrap::Clamp
+        }
+    );
+    let s = parse(&with("\"mirror\""));
+    assert_eq!(
+        s.materials[0].params.addressing,
+        Addressing::both(Wrap::Mirror)
+    );
+    fails(
+        &with("\"mirrored\""),
+        "materials.m.addressing",
+        &["\"repeat\", \"clamp\", \"mirror\"", "mirrored"],
+    );
+    let dynamic = with("\"mirror\"").replace(
+        "[[objects]]",
+        "[materials.m.dynamic]\nsize = 64\n[[materials.m.dynamic.waves]]\namplitude = 0.1\n\
+         wavelength = 0.5\ndirection = [1, 0]\nspeed = 1\n[[objects]]",
+    );
+    fails(&dynamic, "materials.m.addressing", &["repeat` or `clamp"]);
+}

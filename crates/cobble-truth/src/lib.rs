@@ -25,8 +25,9 @@ pub struct HeightField {
     pub height: usize,
     /// Row-major heights in [0, 1], row 0 at v = 0.
     pub data: Vec<f64>,
-    /// true: repeat; false: clamp to edge.
-    pub wrap: bool,
+    /// Per axis: repeat, clamp to the edge or mirror (as the shaders
+    /// address texels).
+    pub addressing: cobble_scene::Addressing,
 }
 
 impl HeightField {
@@ -37,27 +38,23 @@ impl HeightField {
             width: m.height.width as usize,
             height: m.height.height as usize,
             data: m.heights(),
-            wrap: m.params.addressing == cobble_scene::Addressing::Repeat,
+            addressing: m.params.addressing,
         }
     }
 
     /// Texel (i, j) under the field's addressing; NaN for a field whose
     /// data does not cover `width × height` (never a panic).
     fn texel(&self, i: i64, j: i64) -> f64 {
-        self.texel_with(i, j, self.wrap)
+        self.texel_with(i, j, self.addressing)
     }
 
-    /// Texel (i, j), repeating when `wrap`, else clamped to the edge.
-    fn texel_with(&self, i: i64, j: i64, wrap: bool) -> f64 {
+    /// Texel (i, j) under addressing `a`.
+    fn texel_with(&self, i: i64, j: i64, a: cobble_scene::Addressing) -> f64 {
         let (w, h) = (self.width as i64, self.height as i64);
         if w <= 0 || h <= 0 {
             return f64::NAN;
         }
-        let (i, j) = if wrap {
-            (i.rem_euclid(w), j.rem_euclid(h))
-        } else {
-            (i.clamp(0, w - 1), j.clamp(0, h - 1))
-        };
+        let (i, j) = a.texel(i, j, w, h);
         self.data
             .get((j * w + i) as usize)
             .copied()
@@ -98,7 +95,7 @@ impl HeightField {
         for j in 0..h {
             for i in 0..w {
                 let (x, y) = ((2 * i) as i64, (2 * j) as i64);
-                let t = |a: i64, b: i64| self.texel_with(a, b, false);
+                let t = |a: i64, b: i64| self.texel_with(a, b, cobble_scene::Addressing::CLAMP);
                 data.push(0.25 * (t(x, y) + t(x + 1, y) + t(x, y + 1) + t(x + 1, y + 1)));
             }
         }
@@ -106,7 +103,7 @@ impl HeightField {
             width: w,
             height: h,
             data,
-            wrap: self.wrap,
+            addressing: self.addressing,
         }
     }
 }
@@ -159,14 +156,17 @@ mod tests {
             width: 2,
             height: 1,
             data: vec![0.0, 1.0],
-            wrap: false,
+            addressing: cobble_scene::Addressing::CLAMP,
         };
         assert_eq!(f.bilinear(0.25, 0.5), 0.0);
         assert_eq!(f.bilinear(0.75, 0.5), 1.0);
         assert!((f.bilinear(0.5, 0.5) - 0.5).abs() < 1e-12);
         // Clamp: beyond the last centre the edge value holds.
         assert_eq!(f.bilinear(0.9, 0.5), 1.0);
-        let r = HeightField { wrap: true, ..f };
+        let r = HeightField {
+            addressing: cobble_scene::Addressing::REPEAT,
+            ..f
+        };
         // Repeat: between the last centre and the first (wrapped) one.
         assert!((r.bilinear(1.0, 0.5) - 0.5).abs() < 1e-12);
     }
@@ -177,7 +177,7 @@ mod tests {
             width: 2,
             height: 2,
             data: vec![0.0, 1.0, 1.0, 0.0],
-            wrap: true,
+            addressing: cobble_scene::Addressing::REPEAT,
         };
         let c = MipChain::new(f);
         assert_eq!(c.levels.len(), 2);

@@ -288,7 +288,7 @@ mod tests {
             width: n,
             height: n,
             data: vec![0.0; n * n],
-            wrap: true,
+            addressing: cobble_scene::Addressing::REPEAT,
         }
     }
 

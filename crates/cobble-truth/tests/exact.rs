@@ -2,6 +2,7 @@
 
 use std::time::{Duration, Instant};
 
+use cobble_scene::{Addressing, Wrap};
 use cobble_truth::metrics::{compare, evaluate, exact, PixelSample, Stats};
 use cobble_truth::HeightField;
 use proptest::prelude::*;
@@ -14,7 +15,11 @@ fn field(w: usize, h: usize, wrap: bool, f: impl Fn(usize, usize) -> f64) -> Hei
             .flat_map(|j| (0..w).map(move |i| (i, j)))
             .map(|(i, j)| f(i, j))
             .collect(),
-        wrap,
+        addressing: if wrap {
+            Addressing::REPEAT
+        } else {
+            Addressing::CLAMP
+        },
     }
 }
 
@@ -255,9 +260,12 @@ proptest! {
         data in proptest::collection::vec(0.0f64..=1.0, 64),
         u0 in 0.0f64..1.0, v0 in 0.0f64..1.0,
         ang in 0.0f64..std::f64::consts::TAU, theta in 0.0f64..89.7,
-        wrap in any::<bool>(),
+        modes in (0usize..3, 0usize..3),
     ) {
-        let f = HeightField { width: 8, height: 8, data, wrap };
+        // Every addressing per axis: repeat, clamp, mirror.
+        let wraps = [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror];
+        let addressing = Addressing { u: wraps[modes.0], v: wraps[modes.1] };
+        let f = HeightField { width: 8, height: 8, data, addressing };
         let r = 0.05 * theta.to_radians().tan();
         let p = [r * ang.cos(), r * ang.sin()];
         let t = f.intersect([u0, v0], p);

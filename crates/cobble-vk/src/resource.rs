@@ -512,8 +512,8 @@ impl Drop for ImageView {
 /// Sampler settings cobble uses.
 #[derive(Clone, Copy, Debug)]
 pub struct SamplerDesc {
-    /// Address mode for u, v and w.
-    pub address: vk::SamplerAddressMode,
+    /// Address modes for u and v (w takes u's).
+    pub address: [vk::SamplerAddressMode; 2],
     /// Linear filtering (and linear mip blending); `false` for nearest.
     pub linear: bool,
     /// Sample the whole mip chain; `false` clamps to level 0.
@@ -536,9 +536,9 @@ impl Sampler {
             .mag_filter(filter)
             .min_filter(filter)
             .mipmap_mode(mipmap_mode)
-            .address_mode_u(desc.address)
-            .address_mode_v(desc.address)
-            .address_mode_w(desc.address)
+            .address_mode_u(desc.address[0])
+            .address_mode_v(desc.address[1])
+            .address_mode_w(desc.address[0])
             .anisotropy_enable(desc.anisotropy > 1.0)
             .max_anisotropy(desc.anisotropy.max(1.0))
             .min_lod(0.0)

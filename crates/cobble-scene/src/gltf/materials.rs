@@ -1,7 +1,7 @@
 //! Materials, textures, samplers and images: a glTF material as a cobble
 //! [`Material`] (base colour texture × factor → albedo, normal texture →
 //! normal map, a flat height and depth scale 0 for the scene file to
-//! override; a CLAMP_TO_EDGE sampler → clamp addressing), each built once
+//! override; the sampler's wrapS/wrapT → the addressing of u and v), each built once
 //! and each image decoded once.
 //!
 //! Invariants: a material's parameters are [`MaterialParams`]' defaults
@@ -18,7 +18,7 @@ use json::validation::Checked;
 use super::container::Doc;
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
-use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams};
+use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams, Wrap};
 
 impl Doc<'_> {
     /// The cobble material for glTF material `index` (None: the default),
@@ -75,14 +75,15 @@ impl Doc<'_> {
         let factor = factor.map(|x| x.clamp(0.0, 1.0));
         let mut sources = ImageSources::default();
         let mut params = flat;
+        // The texture whose sampler set the addressing.
+        let mut wrapping: Option<(String, Addressing)> = None;
         let albedo = match &pbr.base_color_texture {
             Some(info) if textured => {
                 let field = format!("{item}.pbrMetallicRoughness.baseColorTexture");
-                let (img, file, clamp) =
+                let (img, file, addressing) =
                     self.texture(&field, info.index.value(), info.tex_coord)?;
-                if clamp {
-                    params.addressing = Addressing::Clamp;
-                }
+                wrapping = Some((field.clone(), addressing));
+                params.addressing = addressing;
                 sources.albedo = Some(ImageSource { field, file });
                 Some(tint(img, factor))
             }
@@ -102,10 +103,21 @@ impl Doc<'_> {
                 if info.scale != 1.0 {
                     self.note(&field, format!("scale {} ignored (1 is used)", info.scale));
                 }
-                let (img, file, clamp) =
+                let (img, file, addressing) =
                     self.texture(&field, info.index.value(), info.tex_coord)?;
-                if clamp {
-                    params.addressing = Addressing::Clamp;
+                match &wrapping {
+                    Some((first, a)) if *a != addressing => {
+                        let first = first.clone();
+                        self.note(
+                            &field,
+                            format!(
+                                "its sampler's wrapping differs from {first}'s: drawn with that \
+                                 (one addressing per material)"
+                            ),
+                        );
+                    }
+                    Some(_) => {}
+                    None => params.addressing = addressing,
                 }
                 sources.normal = Some(ImageSource { field, file });
                 Some(img)
@@ -187,14 +199,14 @@ impl Doc<'_> {
         }
     }
 
-    /// Texture `t`'s image, its file (for messages) and whether its sampler
-    /// clamps.
+    /// Texture `t`'s image, its file (for messages) and its sampler's
+    /// wrapping per axis (`wrapS` u, `wrapT` v; REPEAT without a sampler).
     pub(super) fn texture(
         &mut self,
         field: &str,
         t: usize,
         tex_coord: u32,
-    ) -> Result<(Rgba8Image, String, bool), SceneError> {
+    ) -> Result<(Rgba8Image, String, Addressing), SceneError> {
         use json::texture::WrappingMode as W;
         // The set (and KHR_texture_transform) is applied to the mesh's
         // UVs (`uvmap`).
@@ -203,39 +215,23 @@ impl Doc<'_> {
             return Err(self.err(field, format!("texture {t} does not exist")));
         };
         let source = tex.source.value();
-        let (mut clamp, mut mirrored) = (false, false);
+        let wrap = |w: Checked<W>| match w {
+            Checked::Valid(W::ClampToEdge) => Wrap::Clamp,
+            Checked::Valid(W::MirroredRepeat) => Wrap::Mirror,
+            _ => Wrap::Repeat,
+        };
+        let mut addressing = Addressing::REPEAT;
         if let Some(s) = tex.sampler {
             let Some(s) = self.root.samplers.get(s.value()) else {
                 return Err(self.err(format!("textures[{t}].sampler"), "does not exist"));
             };
-            for w in [s.wrap_s, s.wrap_t] {
-                clamp |= w == Checked::Valid(W::ClampToEdge);
-                mirrored |= w == Checked::Valid(W::MirroredRepeat);
-            }
-        }
-        if mirrored {
-            let used = if clamp { "CLAMP_TO_EDGE" } else { "REPEAT" };
-            self.note(
-                &format!("textures[{t}].sampler"),
-                format!(
-                    "MIRRORED_REPEAT not supported: {used} is used on both axes (one \
-                     addressing mode per material)"
-                ),
-            );
-        } else if clamp
-            && tex.sampler.is_some_and(|s| {
-                let s = &self.root.samplers[s.value()];
-                s.wrap_s != s.wrap_t
-            })
-        {
-            self.note(
-                &format!("textures[{t}].sampler"),
-                "wrapS and wrapT differ: CLAMP_TO_EDGE is used on both axes (one addressing \
-                 mode per material)",
-            );
+            addressing = Addressing {
+                u: wrap(s.wrap_s),
+                v: wrap(s.wrap_t),
+            };
         }
         let (img, file) = self.image(source)?;
-        Ok((img, file, clamp))
+        Ok((img, file, addressing))
     }
 
     /// Image `i` decoded (once), with its file for messages.

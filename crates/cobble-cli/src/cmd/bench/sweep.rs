@@ -511,7 +511,7 @@ impl SceneTruth {
                 width: d.size as usize,
                 height: d.size as usize,
                 data: d.field(view.time).iter().map(|h| *h as f64).collect(),
-                wrap: material.params.addressing == cobble::scene::Addressing::Repeat,
+                addressing: material.params.addressing,
             },
             None => HeightField::of_material(material),
         };
