@@ -178,6 +178,7 @@ fn engine_hits(
         &SamplerDesc {
             address: [vk::SamplerAddressMode::REPEAT; 2],
             linear: true,
+            magnify_nearest: false,
             mipmaps: true,
             anisotropy: 1.0,
         },

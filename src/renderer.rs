@@ -765,6 +765,7 @@ impl Binds<'_> {
     /// Binds `pipe`, pushes set 0 and the pass's push constants.
     fn bind(&self, cmd: &mut CommandBuffer, pipe: &Pipeline, constants: &PassConstants) {
         let t = self.textures;
+        let colour = t.colour_sampler.as_ref().unwrap_or(&t.sampler);
         cmd.bind_pipeline(pipe);
         let d = [
             Descriptor::StorageBuffer {
@@ -783,12 +784,12 @@ impl Binds<'_> {
             Descriptor::Sampled {
                 binding: binding::material::NORMAL,
                 view: t.normal.view(),
-                sampler: t.sampler.raw(),
+                sampler: colour.raw(),
             },
             Descriptor::Sampled {
                 binding: binding::material::ALBEDO,
                 view: self.albedo.view(),
-                sampler: t.sampler.raw(),
+                sampler: colour.raw(),
             },
             Descriptor::Sampled {
                 binding: binding::material::MAXMIP,

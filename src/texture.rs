@@ -23,7 +23,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use cobble_scene::images::HeightData;
-use cobble_scene::{Compression, HeightConvention, ImageSlot as Slot, Material, Wrap};
+use cobble_scene::{Compression, Filter, HeightConvention, ImageSlot as Slot, Material, Wrap};
 use cobble_vk::transfer::{upload_level0, upload_levels};
 use cobble_vk::{
     vk, Access, CommandBuffer, ComputeDesc, Descriptor, Device, Image, ImageDesc, Pipeline,
@@ -52,9 +52,12 @@ pub struct MaterialTextures {
     /// The max-height pyramid of `height` (mip 0); `None` until a method
     /// that reads it (`Method::reads_pyramid`) is prepared for the scene.
     pub maxmip: Option<Arc<MaxMip>>,
-    /// Trilinear sampler with the material's addressing (repeat or clamp
-    /// to edge), no anisotropy.
+    /// Trilinear sampler with the material's addressing, no anisotropy
+    /// (the height, the pyramid).
     pub sampler: Sampler,
+    /// The albedo and normal maps' sampler where it magnifies otherwise
+    /// (`magnify = "nearest"`); `None`: `sampler`.
+    pub colour_sampler: Option<Sampler>,
 }
 
 /// Images an engine lends a material instead of its pixels
@@ -579,8 +582,10 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
     (height_key, normal_key, albedo_key)
 }
 
-/// The trilinear sampler of `material`, with its addressing.
-fn material_sampler(device: &Device, material: &Material) -> Result<Sampler> {
+/// The trilinear sampler of `material`, with its addressing; with
+/// `colour`, magnifying as its `magnify` says (the albedo and normal maps'
+/// sampler).
+fn material_sampler(device: &Device, material: &Material, colour: bool) -> Result<Sampler> {
     let mode = |w: Wrap| match w {
         Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
         Wrap::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
@@ -590,10 +595,15 @@ fn material_sampler(device: &Device, material: &Material) -> Result<Sampler> {
     let address = [mode(a.u), mode(a.v)];
     Ok(Sampler::new(
         device,
-        &format!("{} sampler", material.name),
+        &format!(
+            "{} {}sampler",
+            material.name,
+            if colour { "colour " } else { "" }
+        ),
         &SamplerDesc {
             address,
             linear: true,
+            magnify_nearest: colour && material.params.magnify == Filter::Nearest,
             mipmaps: true,
             anisotropy: 1.0,
         },
@@ -724,7 +734,11 @@ pub(crate) fn prepare_upload(
     let height_bytes = h.bytes();
     let wide = matches!(h.data, HeightData::U16(_));
     let (height_key, normal_key, albedo_key) = source_keys(material, &height_bytes);
-    let sampler = material_sampler(device, material)?;
+    let sampler = material_sampler(device, material, false)?;
+    let colour_sampler = match material.params.magnify {
+        Filter::Nearest => Some(material_sampler(device, material, true)?),
+        Filter::Linear => None,
+    };
     let mut cmd = CommandBuffer::new(device, &format!("prepare {name}"))?;
     cmd.begin_label(&format!("prepare material {name}"));
     // Views and staging buffers used by this submission live until it is
@@ -793,6 +807,7 @@ pub(crate) fn prepare_upload(
         albedo,
         maxmip: None,
         sampler,
+        colour_sampler,
     };
     cache.remember((height_key, normal_key, albedo_key), &textures, p.packed);
     Ok((textures, done))

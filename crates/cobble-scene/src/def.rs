@@ -39,6 +39,7 @@ pub(crate) struct MaterialDef {
     pub specular_power: Option<f32>,
     pub packed: Option<bool>,
     pub compression: Option<String>,
+    pub magnify: Option<String>,
     /// Emitted radiance, linear RGB.
     pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
@@ -77,6 +78,7 @@ macro_rules! every_field {
             specular_power,
             packed,
             compression,
+            magnify,
             emissive,
             dynamic
         )

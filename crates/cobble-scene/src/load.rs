@@ -32,8 +32,8 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, Compression, HeightConvention, ImageSlot as Slot, ImageSource, ImageSources,
-    Material, MaterialParams, NormalConvention, Wrap,
+    Addressing, Compression, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
+    ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -1327,7 +1327,7 @@ fn build_material(
         m.depth_scale = Some(source.scene_depth_scale().unwrap_or(0.0));
     }
     // A glTF base's sampler wrapping holds unless `source` sets one.
-    let params = material_params(ctx, source, &m, base.params.addressing)?;
+    let params = material_params(ctx, source, &m, &base.params)?;
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
@@ -1389,16 +1389,18 @@ fn missing_height(ctx: &Ctx, source: &Source) -> SceneError {
 }
 
 /// The parameters `m` sets (from `source`), cobble's defaults for the
-/// others (`addressing` for the addressing: a glTF material's wrapping);
+/// others (`base`'s addressing and magnification: a glTF material's
+/// sampler);
 /// integers and names checked, the ranges checked by the caller.
 fn material_params(
     ctx: &Ctx,
     source: &Source,
     m: &MaterialDef,
-    addressing: Addressing,
+    base: &MaterialParams,
 ) -> Result<MaterialParams, SceneError> {
     let d = MaterialParams {
-        addressing,
+        addressing: base.addressing,
+        magnify: base.magnify,
         ..MaterialParams::default()
     };
     let count = |k: &str, v: Option<i64>, dv: u32| -> Result<u32, SceneError> {
@@ -1472,6 +1474,11 @@ fn material_params(
             Some(1) => Compression::Bc,
             Some(_) => Compression::None,
             None => d.compression,
+        },
+        magnify: match choice("magnify", &m.magnify, &["linear", "nearest"])? {
+            Some(1) => Filter::Nearest,
+            Some(_) => Filter::Linear,
+            None => d.magnify,
         },
     };
     Ok(params)

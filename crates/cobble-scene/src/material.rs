@@ -100,6 +100,16 @@ impl Addressing {
     }
 }
 
+/// How the colour maps (albedo, normal) are magnified.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    /// Bilinear between texels (trilinear with the mips).
+    Linear,
+    /// The nearest texel when magnified (pixel art; glTF's NEAREST
+    /// `magFilter`); minified trilinearly all the same.
+    Nearest,
+}
+
 /// How a material's height and normal maps are held on the GPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Compression {
@@ -156,6 +166,10 @@ pub struct MaterialParams {
     /// How height and normal are held on the GPU (static materials, not
     /// with `packed`). Default none.
     pub compression: Compression,
+    /// Magnification of the albedo and normal maps; the height is always
+    /// sampled bilinearly (the surface the parallax search and the exact
+    /// tier intersect). Default linear.
+    pub magnify: Filter,
 }
 
 impl Default for MaterialParams {
@@ -178,6 +192,7 @@ impl Default for MaterialParams {
             packed: false,
             emissive: [0.0; 3],
             compression: Compression::None,
+            magnify: Filter::Linear,
         }
     }
 }

@@ -720,7 +720,12 @@ fn texture_transform_and_tex_coord_map_the_uvs() {
             .unwrap()
             .push("KHR_texture_transform".into());
     };
-    let s = edited_asset("uv-transform", |d| both(d, xf.clone(), xf.clone())).unwrap();
+    // Required by the file: cobble reads it, so it loads.
+    let s = edited_asset("uv-transform", |d| {
+        both(d, xf.clone(), xf.clone());
+        d["extensionsRequired"] = serde_json::json!(["KHR_texture_transform"]);
+    })
+    .unwrap();
     let (t, _) = slab(&s);
     // (Generating tangents may order the vertices differently: matched
     // by position.)

@@ -654,3 +654,33 @@ fn emissive_factor_and_strength() {
         ],
     );
 }
+
+/// A sampler's `magFilter` NEAREST magnifies the colour maps by the
+/// nearest texel; a `minFilter` other than LINEAR_MIPMAP_LINEAR is noted
+/// (minification stays trilinear); a scene file's `magnify` sets the same.
+#[test]
+fn sampler_filters_are_read() {
+    let (d, mut doc) = asset("filters");
+    doc["samplers"][0]["magFilter"] = json!(9728); // NEAREST
+    doc["samplers"][0]["minFilter"] = json!(9984); // NEAREST_MIPMAP_NEAREST
+    std::fs::write(d.join("f.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("f.gltf")).unwrap();
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("samplers[0].minFilter: NearestMipmapNearest: minified trilinearly"),
+        "{notes}"
+    );
+    let nearest: Vec<&str> = (s.materials.iter())
+        .filter(|m| m.params.magnify == cobble_scene::Filter::Nearest)
+        .map(|m| m.name.as_str())
+        .collect();
+    assert_eq!(nearest, ["Stone"], "the textured material");
+    let toml = "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                [materials.m]\nheight = \"builtin:cobblestone\"\nmagnify = \"nearest\"\n\
+                [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n";
+    let t = cobble_scene::parse_scene(&d.join("s.toml"), toml).unwrap();
+    assert_eq!(t.materials[0].params.magnify, cobble_scene::Filter::Nearest);
+    let e = cobble_scene::parse_scene(&d.join("s.toml"), &toml.replace("\"nearest\"", "\"cubic\""))
+        .expect_err("cubic");
+    assert!(e.to_string().contains("materials.m.magnify"), "{e}");
+}

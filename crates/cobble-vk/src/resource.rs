@@ -516,6 +516,9 @@ pub struct SamplerDesc {
     pub address: [vk::SamplerAddressMode; 2],
     /// Linear filtering (and linear mip blending); `false` for nearest.
     pub linear: bool,
+    /// The nearest texel when magnified whatever `linear` says
+    /// (minification keeps `linear`'s filter).
+    pub magnify_nearest: bool,
     /// Sample the whole mip chain; `false` clamps to level 0.
     pub mipmaps: bool,
     /// 1.0 disables anisotropic filtering.
@@ -532,8 +535,13 @@ impl Sampler {
     /// Creates a sampler from `desc`.
     pub fn new(device: &Device, name: &str, desc: &SamplerDesc) -> Result<Self> {
         let (filter, mipmap_mode) = filter(desc.linear);
+        let mag = if desc.magnify_nearest {
+            vk::Filter::NEAREST
+        } else {
+            filter
+        };
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(filter)
+            .mag_filter(mag)
             .min_filter(filter)
             .mipmap_mode(mipmap_mode)
             .address_mode_u(desc.address[0])

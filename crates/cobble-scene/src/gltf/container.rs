@@ -171,18 +171,23 @@ impl Doc<'_> {
             }
         }
         let mut first = None;
-        self.root
-            .validate(&self.root, json::Path::new, &mut |path, error| {
-                if first.is_none() {
-                    first = Some((path().to_string(), error));
-                }
-            });
+        // Extensions cobble reads itself (from the JSON, `uvmap`) are not
+        // the crate's to refuse when a file requires them.
+        let mut root = self.root.clone();
+        root.extensions_required
+            .retain(|e| !READ_HERE.contains(&e.as_str()));
+        root.validate(&root, json::Path::new, &mut |path, error| {
+            if first.is_none() {
+                first = Some((path().to_string(), error));
+            }
+        });
         use json::validation::Error as E;
         match first {
             None => Ok(()),
             Some((path, E::Unsupported)) => Err(self.unsupported(
                 path,
-                "a required extension cobble does not support (only KHR_lights_punctual and KHR_materials_emissive_strength are)",
+                "a required extension cobble does not support (only KHR_lights_punctual, \
+                 KHR_materials_emissive_strength and KHR_texture_transform are)",
             )),
             Some((path, e)) => Err(self.err(
                 path,
@@ -293,6 +298,10 @@ impl Doc<'_> {
         }
     }
 }
+
+/// Extensions cobble reads from the JSON itself (not through the `gltf`
+/// crate's typed extensions).
+const READ_HERE: &[&str] = &["KHR_texture_transform"];
 
 pub(super) fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
     let b = bytes.get(at..at.checked_add(4)?)?;

@@ -18,7 +18,9 @@ use json::validation::Checked;
 use super::container::Doc;
 use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
-use crate::material::{Addressing, ImageSource, ImageSources, Material, MaterialParams, Wrap};
+use crate::material::{
+    Addressing, Filter, ImageSource, ImageSources, Material, MaterialParams, Wrap,
+};
 
 impl Doc<'_> {
     /// The cobble material for glTF material `index` (None: the default),
@@ -75,15 +77,15 @@ impl Doc<'_> {
         let factor = factor.map(|x| x.clamp(0.0, 1.0));
         let mut sources = ImageSources::default();
         let mut params = flat;
-        // The texture whose sampler set the addressing.
-        let mut wrapping: Option<(String, Addressing)> = None;
+        // The texture whose sampler set the addressing and magnification.
+        let mut wrapping: Option<(String, (Addressing, Filter))> = None;
         let albedo = match &pbr.base_color_texture {
             Some(info) if textured => {
                 let field = format!("{item}.pbrMetallicRoughness.baseColorTexture");
-                let (img, file, addressing) =
+                let (img, file, sampling) =
                     self.texture(&field, info.index.value(), info.tex_coord)?;
-                wrapping = Some((field.clone(), addressing));
-                params.addressing = addressing;
+                wrapping = Some((field.clone(), sampling));
+                (params.addressing, params.magnify) = sampling;
                 sources.albedo = Some(ImageSource { field, file });
                 Some(tint(img, factor))
             }
@@ -103,21 +105,21 @@ impl Doc<'_> {
                 if info.scale != 1.0 {
                     self.note(&field, format!("scale {} ignored (1 is used)", info.scale));
                 }
-                let (img, file, addressing) =
+                let (img, file, sampling) =
                     self.texture(&field, info.index.value(), info.tex_coord)?;
                 match &wrapping {
-                    Some((first, a)) if *a != addressing => {
+                    Some((first, a)) if *a != sampling => {
                         let first = first.clone();
                         self.note(
                             &field,
                             format!(
-                                "its sampler's wrapping differs from {first}'s: drawn with that \
-                                 (one addressing per material)"
+                                "its sampler (wrapping, magFilter) differs from {first}'s: drawn \
+                                 with that (one sampler per material)"
                             ),
                         );
                     }
                     Some(_) => {}
-                    None => params.addressing = addressing,
+                    None => (params.addressing, params.magnify) = sampling,
                 }
                 sources.normal = Some(ImageSource { field, file });
                 Some(img)
@@ -200,13 +202,15 @@ impl Doc<'_> {
     }
 
     /// Texture `t`'s image, its file (for messages) and its sampler's
-    /// wrapping per axis (`wrapS` u, `wrapT` v; REPEAT without a sampler).
+    /// wrapping per axis (`wrapS` u, `wrapT` v; REPEAT without a sampler)
+    /// and magnification (`magFilter`; minification is trilinear, with a
+    /// note where the file asks for another).
     pub(super) fn texture(
         &mut self,
         field: &str,
         t: usize,
         tex_coord: u32,
-    ) -> Result<(Rgba8Image, String, Addressing), SceneError> {
+    ) -> Result<(Rgba8Image, String, (Addressing, Filter)), SceneError> {
         use json::texture::WrappingMode as W;
         // The set (and KHR_texture_transform) is applied to the mesh's
         // UVs (`uvmap`).
@@ -221,17 +225,35 @@ impl Doc<'_> {
             _ => Wrap::Repeat,
         };
         let mut addressing = Addressing::REPEAT;
-        if let Some(s) = tex.sampler {
-            let Some(s) = self.root.samplers.get(s.value()) else {
+        let mut magnify = Filter::Linear;
+        if let Some(si) = tex.sampler {
+            let Some(s) = self.root.samplers.get(si.value()).cloned() else {
                 return Err(self.err(format!("textures[{t}].sampler"), "does not exist"));
             };
             addressing = Addressing {
                 u: wrap(s.wrap_s),
                 v: wrap(s.wrap_t),
             };
+            if s.mag_filter == Some(Checked::Valid(json::texture::MagFilter::Nearest)) {
+                magnify = Filter::Nearest;
+            }
+            let trilinear = Checked::Valid(json::texture::MinFilter::LinearMipmapLinear);
+            if let Some(m) = s.min_filter.filter(|m| *m != trilinear) {
+                let m = match m {
+                    Checked::Valid(f) => format!("{f:?}"),
+                    Checked::Invalid => "an unknown filter".into(),
+                };
+                self.note(
+                    &format!("samplers[{}].minFilter", si.value()),
+                    format!(
+                        "{m}: minified trilinearly (LINEAR_MIPMAP_LINEAR: the LOD and the \
+                         parallax search read the mip chain)"
+                    ),
+                );
+            }
         }
         let (img, file) = self.image(source)?;
-        Ok((img, file, addressing))
+        Ok((img, file, (addressing, magnify)))
     }
 
     /// Image `i` decoded (once), with its file for messages.
