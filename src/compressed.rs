@@ -15,7 +15,6 @@
 //! created, naming the material and `compression`.
 
 use cobble_scene::bc::{self, Channel};
-use cobble_scene::images::HeightData;
 use cobble_scene::{HeightConvention, Material};
 use cobble_vk::{vk, Device};
 
@@ -57,26 +56,20 @@ pub fn check_support(device: &Device, material: &Material) -> Result<()> {
 /// before any height convention).
 fn height_channel(material: &Material) -> Channel {
     let h = &material.height;
-    let values = match &h.data {
-        HeightData::U8(v) => v.iter().map(|x| f32::from(*x) / 255.0).collect(),
-        HeightData::U16(v) => v.iter().map(|x| f32::from(*x) / 65535.0).collect(),
-    };
     Channel {
         width: h.width,
         height: h.height,
-        values,
+        values: (0..h.height)
+            .flat_map(|j| (0..h.width).map(move |i| h.get(i, j)))
+            .collect(),
     }
-}
-
-/// Levels of `material`'s compressed chain (its height map's size).
-pub fn levels(material: &Material) -> u32 {
-    bc::bc_levels(material.height.width, material.height.height)
 }
 
 /// The BC4 levels of `material`'s height.
 pub fn height_levels(material: &Material) -> Vec<Vec<u8>> {
+    let h = &material.height;
     height_channel(material)
-        .chain(levels(material))
+        .chain(bc::bc_levels(h.width, h.height))
         .iter()
         .map(bc::bc4_encode)
         .collect()
@@ -148,6 +141,7 @@ pub fn normal_levels(material: &Material) -> Vec<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cobble_scene::images::HeightData;
     use cobble_scene::{Addressing, HeightMap};
 
     /// Derived normals of a ramp tilt against it by the depth scale's

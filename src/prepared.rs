@@ -421,12 +421,11 @@ impl PreparedScene {
     /// the methods of `Method::reads_pyramid`): materials whose sampled
     /// height, convention, addressing and layout are the same share one.
     /// A static material's is built in one submission each (waited for
-    /// when the scene was prepared waiting), returning the last index; a
-    /// dynamic field's is written by its next update, which the frame
-    /// then records whatever the time. Nothing when every material has
-    /// one.
-    pub(crate) fn ensure_pyramids(&mut self, device: &Device) -> Result<Option<SubmitIndex>> {
-        let mut last = None;
+    /// when the scene was prepared waiting; `Device::last_submitted`
+    /// covers them otherwise); a dynamic field's is written by its next
+    /// update, which the frame then records whatever the time. Nothing
+    /// when every material has one.
+    pub(crate) fn ensure_pyramids(&mut self, device: &Device) -> Result<()> {
         // (sampled height, height is depth, addressing, packed) → its pyramid.
         type Key = (*const Image, bool, u32, bool);
         let mut made: Vec<(Key, Arc<texture::MaxMip>)> = Vec::new();
@@ -447,7 +446,7 @@ impl PreparedScene {
                 continue;
             }
             let record = g.dynamic.is_none();
-            let (m, done) = texture::build_pyramid(
+            let m = texture::build_pyramid(
                 device,
                 &self.maxmip,
                 (&l.name, p),
@@ -459,11 +458,10 @@ impl PreparedScene {
             if let Some(d) = g.dynamic.as_mut() {
                 d.pyramid_added();
             }
-            last = done.or(last);
             g.textures.maxmip = Some(m.clone());
             made.push((key, m));
         }
-        Ok(last)
+        Ok(())
     }
 
     /// Records a rebuild of every material's max-height pyramid from its

@@ -665,8 +665,9 @@ fn derive_normals(
 
 /// The max pyramid of `textures.height` (the material's sampled height:
 /// packed, block-compressed or a dynamic field's), created at its size.
-/// Static heights: built in one submission (waited for if `wait`), whose
-/// index is returned; the height is left `FragmentSampled`. A dynamic
+/// Static heights: built in one submission (waited for if `wait`; the
+/// device's last submission otherwise); the height is left
+/// `FragmentSampled`. A dynamic
 /// field's (`record` false) is only created: its per-frame update writes
 /// it.
 pub(crate) fn build_pyramid(
@@ -676,7 +677,7 @@ pub(crate) fn build_pyramid(
     textures: &MaterialTextures,
     record: bool,
     wait: bool,
-) -> Result<(MaxMip, Option<SubmitIndex>)> {
+) -> Result<MaxMip> {
     let height = &*textures.height;
     let m = MaxMip::new(device, name, height.width(), height.height()).map_err(|e| {
         RenderError::Texture {
@@ -687,7 +688,7 @@ pub(crate) fn build_pyramid(
         }
     })?;
     if !record {
-        return Ok((m, None));
+        return Ok(m);
     }
     let mut cmd = CommandBuffer::new(device, &format!("pyramid {name}"))?;
     m.record(&mut cmd, maxmip, height, &textures.sampler, params);
@@ -696,7 +697,7 @@ pub(crate) fn build_pyramid(
     if wait {
         device.wait(done)?;
     }
-    Ok((m, Some(done)))
+    Ok(m)
 }
 
 /// [`prepare`], waiting for the submission only if `wait`; returns the

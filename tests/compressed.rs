@@ -11,8 +11,7 @@ mod common;
 use cobble::scene::bc;
 use cobble::scene::load::load_scene;
 use cobble::scene::{Compression, Scene};
-use cobble::View;
-use cobble::{Frame, Method, RenderOptions, Renderer};
+use cobble::{Frame, Method, Renderer};
 use cobble_truth::metrics::{evaluate, samples};
 use cobble_truth::HeightField;
 
@@ -22,31 +21,6 @@ fn compressed(scene: &Scene) -> Scene {
         m.params.compression = Compression::Bc;
     }
     s
-}
-
-fn opts(method: Method) -> RenderOptions {
-    RenderOptions {
-        width: 192,
-        height: 192,
-        method,
-        aov: true,
-        read_depth: true,
-        ..Default::default()
-    }
-}
-
-fn render(r: &mut Renderer, scene: &Scene, o: &RenderOptions) -> (Frame, u64) {
-    let mut p = r.prepare(scene, o).unwrap();
-    let f = r.render(&mut p, &View::of(scene), o).unwrap();
-    (f, p.texture_bytes())
-}
-
-/// Texels of a `w × h` image with its full mip chain.
-fn mip_texels(w: u32, h: u32) -> u64 {
-    let levels = 32 - w.max(h).leading_zeros();
-    (0..levels)
-        .map(|l| (w >> l).max(1) as u64 * (h >> l).max(1) as u64)
-        .sum()
 }
 
 /// Bytes of a chain of 4×4 blocks of `block` bytes down to the last level
@@ -88,9 +62,14 @@ fn bc_height_and_normal_take_two_bytes_per_texel() {
         scene.materials[0].height.width,
         scene.materials[0].height.height,
     );
-    let (_, separate) = render(&mut r, &scene, &opts(Method::Bump));
-    let (_, bc_bytes) = render(&mut r, &compressed(&scene), &opts(Method::Bump));
-    let uncompressed = 6 * mip_texels(w, h);
+    let (_, separate) =
+        common::render_with_bytes(&mut r, &scene, &common::layout_options(Method::Bump));
+    let (_, bc_bytes) = common::render_with_bytes(
+        &mut r,
+        &compressed(&scene),
+        &common::layout_options(Method::Bump),
+    );
+    let uncompressed = 6 * common::mip_texels(w, h);
     let blocks = block_chain(w, h, 8) + block_chain(w, h, 16);
     assert_eq!(
         separate - bc_bytes,
@@ -124,8 +103,9 @@ fn bc_hits_satisfy_the_decoded_height_equation() {
     let decoded = decoded_field(m);
     let lod = m.params.lod_threshold - 1.0;
     for method in [Method::PomSecant, Method::Exact] {
-        let (a, _) = render(&mut r, &scene, &opts(method));
-        let (b, _) = render(&mut r, &compressed(&scene), &opts(method));
+        let (a, _) = common::render_with_bytes(&mut r, &scene, &common::layout_options(method));
+        let (b, _) =
+            common::render_with_bytes(&mut r, &compressed(&scene), &common::layout_options(method));
         let ra = evaluate(&field, ds, &samples(a.aov.as_ref().unwrap(), 1.0, lod));
         let rb = evaluate(&decoded, ds, &samples(b.aov.as_ref().unwrap(), 1.0, lod));
         let rc = evaluate(&field, ds, &samples(b.aov.as_ref().unwrap(), 1.0, lod));
@@ -185,8 +165,12 @@ fn bc_normals_shade_like_the_uncompressed() {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
     let scene = Scene::plane();
-    let (a, _) = render(&mut r, &scene, &opts(Method::Bump));
-    let (b, _) = render(&mut r, &compressed(&scene), &opts(Method::Bump));
+    let (a, _) = common::render_with_bytes(&mut r, &scene, &common::layout_options(Method::Bump));
+    let (b, _) = common::render_with_bytes(
+        &mut r,
+        &compressed(&scene),
+        &common::layout_options(Method::Bump),
+    );
     let (mean, max) = colour_difference(&a, &b);
     eprintln!("bump colour: mean difference {mean:.3}, largest {max}");
     assert!(mean < 2.0, "mean colour difference {mean}");

@@ -11,8 +11,7 @@ use std::path::Path;
 
 use cobble::scene::load::load_scene;
 use cobble::scene::Scene;
-use cobble::View;
-use cobble::{Frame, Method, RenderOptions, Renderer};
+use cobble::{Method, Renderer};
 use cobble_truth::metrics::{evaluate, samples};
 use cobble_truth::HeightField;
 
@@ -29,37 +28,12 @@ fn packed(scene: &Scene) -> Scene {
     s
 }
 
-fn opts(method: Method) -> RenderOptions {
-    RenderOptions {
-        width: 192,
-        height: 192,
-        method,
-        aov: true,
-        read_depth: true,
-        ..Default::default()
-    }
-}
-
-/// Texels of a `w × h` image with its full mip chain.
-fn mip_texels(w: u32, h: u32) -> u64 {
-    let levels = 32 - w.max(h).leading_zeros();
-    (0..levels)
-        .map(|l| (w >> l).max(1) as u64 * (h >> l).max(1) as u64)
-        .sum()
-}
-
 /// Bytes per texel of the source height map of the scene's first material
 /// (1 for 8-bit, 2 for 16-bit) and its size.
 fn height_source(scene: &Scene) -> (u64, u32, u32) {
     let h = &scene.materials[0].height;
     let wide = matches!(h.data, cobble::scene::images::HeightData::U16(_));
     (if wide { 2 } else { 1 }, h.width, h.height)
-}
-
-fn render(r: &mut Renderer, scene: &Scene, o: &RenderOptions) -> (Frame, u64) {
-    let mut p = r.prepare(scene, o).unwrap();
-    let f = r.render(&mut p, &View::of(scene), o).unwrap();
-    (f, p.texture_bytes())
 }
 
 /// An 8-bit height map packed is the separate layout bit for bit, for a
@@ -70,8 +44,10 @@ fn packed_8_bit_equals_separate() {
     let mut r = Renderer::new(d.clone()).unwrap();
     let scene = hardcase("bits-8");
     for method in [Method::PomSecant, Method::Exact] {
-        let (a, bytes_a) = render(&mut r, &scene, &opts(method));
-        let (b, bytes_b) = render(&mut r, &packed(&scene), &opts(method));
+        let (a, bytes_a) =
+            common::render_with_bytes(&mut r, &scene, &common::layout_options(method));
+        let (b, bytes_b) =
+            common::render_with_bytes(&mut r, &packed(&scene), &common::layout_options(method));
         common::assert_same_frame(&a, &b, method.name());
         // R8 height + RGBA8 normal (5 B/texel) against one RGBA8 (4): the
         // packed scene holds exactly the separate height's bytes less.
@@ -79,7 +55,7 @@ fn packed_8_bit_equals_separate() {
         assert_eq!(bpp, 1, "bits-8 has an 8-bit height");
         assert_eq!(
             bytes_a - bytes_b,
-            mip_texels(w, h),
+            common::mip_texels(w, h),
             "{bytes_b} B packed, {bytes_a} B separate: not 4 of 5 bytes per texel"
         );
     }
@@ -108,14 +84,16 @@ fn packed_16_bit_hits_satisfy_the_height_equation() {
     };
     let lod = m.params.lod_threshold - 1.0;
     for method in [Method::PomSecant, Method::Exact] {
-        let (a, bytes_a) = render(&mut r, &scene, &opts(method));
-        let (b, bytes_b) = render(&mut r, &packed(&scene), &opts(method));
+        let (a, bytes_a) =
+            common::render_with_bytes(&mut r, &scene, &common::layout_options(method));
+        let (b, bytes_b) =
+            common::render_with_bytes(&mut r, &packed(&scene), &common::layout_options(method));
         // R16 height + RGBA8 normal (6 B/texel) against one RGBA8 (4).
         let (bpp, w, h) = height_source(&scene);
         assert_eq!(bpp, 2, "the built-in cobblestone is 16-bit");
         assert_eq!(
             bytes_a - bytes_b,
-            2 * mip_texels(w, h),
+            2 * common::mip_texels(w, h),
             "{bytes_b} B packed, {bytes_a} B separate: not 4 of 6 bytes per texel"
         );
         let ra = evaluate(&field, ds, &samples(a.aov.as_ref().unwrap(), 1.0, lod));

@@ -237,3 +237,36 @@ pub fn sidewalk_sphere(scene: &cobble::scene::Scene) -> cobble::scene::Object {
         .cloned()
         .expect("the default scene has a sphere")
 }
+
+/// Options of the memory-layout tests (packed, compressed): `method` at
+/// 192², with AOVs and depth read back.
+pub fn layout_options(method: cobble::Method) -> cobble::RenderOptions {
+    cobble::RenderOptions {
+        width: 192,
+        height: 192,
+        method,
+        aov: true,
+        read_depth: true,
+        ..Default::default()
+    }
+}
+
+/// `scene` prepared and rendered from its own view with `o`: the frame
+/// and the prepared scene's texture bytes.
+pub fn render_with_bytes(
+    r: &mut cobble::Renderer,
+    scene: &Scene,
+    o: &cobble::RenderOptions,
+) -> (cobble::Frame, u64) {
+    let mut p = r.prepare(scene, o).unwrap();
+    let f = r.render(&mut p, &cobble::View::of(scene), o).unwrap();
+    (f, p.texture_bytes())
+}
+
+/// Texels of a `w × h` image with its full mip chain.
+pub fn mip_texels(w: u32, h: u32) -> u64 {
+    let levels = 32 - w.max(h).leading_zeros();
+    (0..levels)
+        .map(|l| (w >> l).max(1) as u64 * (h >> l).max(1) as u64)
+        .sum()
+}

@@ -609,37 +609,24 @@ fn expose_lights(
     lights: &mut [Light],
     objects: &[Object],
 ) -> Result<(), SceneError> {
-    use crate::photometric;
-    let ev = match ev100 {
-        Some(v) => ctx.rule("ev100", validate::ev100(v))?,
-        None => {
-            let centre = photometric::centre(crate::scene::framing_bounds(objects));
-            match photometric::auto_ev100(lights, centre) {
-                Some((ev, i, e)) => {
-                    ctx.note(
-                        "ev100",
-                        format!(
-                            "none given: {ev:.2}, where the brightest light (lights[{i}], {e:.4} lux \
-                             at the objects' centre) brings 1"
-                        ),
-                    );
-                    ev
-                }
-                None => 0.0,
-            }
-        }
-    };
-    photometric::to_relative(lights, ev);
-    for (i, l) in lights.iter_mut().enumerate() {
-        let field = format!("lights[{i}].intensity");
-        let (v, adjust) = validate::intensity(l.intensity).map_err(|m| ctx.field(&field, m))?;
-        if let Some(a) = adjust {
-            ctx.note(
-                &field,
-                format!("{} (relative, after the exposure)", a.note()),
-            );
-        }
-        l.intensity = v;
+    let ev100 = ev100
+        .map(|v| ctx.rule("ev100", validate::ev100(v)))
+        .transpose()?;
+    let field = |i: usize| format!("lights[{i}].intensity");
+    let done = crate::photometric::expose(lights, ev100, objects)
+        .map_err(|(i, m)| ctx.field(field(i), m))?;
+    if let Some((i, e)) = done.brightest {
+        let ev = done.ev100;
+        ctx.note(
+            "ev100",
+            format!(
+                "none given: {ev:.2}, where the brightest light (lights[{i}], {e:.4} lux \
+                 at the objects' centre) brings 1"
+            ),
+        );
+    }
+    for (i, note) in done.lowered {
+        ctx.note(&field(i), note);
     }
     Ok(())
 }

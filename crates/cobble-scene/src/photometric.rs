@@ -1,7 +1,7 @@
 //! Photometric light units: lux (directional) and candela (point, spot),
 //! as glTF's `KHR_lights_punctual` and a scene file with
 //! `light_units = "photometric"` give them, mapped to cobble's relative
-//! radiance by a camera exposure in EV100 (docs/lighting.md, "Units").
+//! radiance by a camera exposure in EV100 (docs/lighting.md, "Photometric units").
 //!
 //! A white Lambertian surface lit head-on by E lux has luminance E / π
 //! (cd/m²); a camera at exposure value EV100 (ISO 100) maps the luminance
@@ -74,6 +74,54 @@ pub fn to_relative(lights: &mut [Light], ev100: f32) {
     for l in lights {
         l.intensity *= k;
     }
+}
+
+/// What [`expose`] did.
+pub(crate) struct Exposed {
+    /// The EV100 used.
+    pub ev100: f32,
+    /// Without a given EV100: the light that set it and the lux it brings
+    /// to the objects' centre (`None`: no light brings any; EV100 0).
+    pub brightest: Option<(usize, f64)>,
+    /// Lights whose relative intensity was lowered to the relative rule's
+    /// limit, with the note's text.
+    pub lowered: Vec<(usize, String)>,
+}
+
+/// `lights` (photometric intensities) mapped to relative ones at `ev100`,
+/// or without one at [`auto_ev100`] of the objects' centre; each result
+/// then obeys the relative rule (`crate::validate::intensity`: above the
+/// limit lowered, said in `lowered`). The error is a light's index and
+/// the rule's message.
+pub(crate) fn expose(
+    lights: &mut [Light],
+    ev100: Option<f32>,
+    objects: &[crate::scene::Object],
+) -> Result<Exposed, (usize, String)> {
+    let (ev, brightest) = match ev100 {
+        Some(v) => (v, None),
+        None => {
+            let c = centre(crate::scene::framing_bounds(objects));
+            match auto_ev100(lights, c) {
+                Some((ev, i, e)) => (ev, Some((i, e))),
+                None => (0.0, None),
+            }
+        }
+    };
+    to_relative(lights, ev);
+    let mut lowered = Vec::new();
+    for (i, l) in lights.iter_mut().enumerate() {
+        let (v, adjust) = crate::validate::intensity(l.intensity).map_err(|m| (i, m))?;
+        if let Some(a) = adjust {
+            lowered.push((i, format!("{} (relative, after the exposure)", a.note())));
+        }
+        l.intensity = v;
+    }
+    Ok(Exposed {
+        ev100: ev,
+        brightest,
+        lowered,
+    })
 }
 
 /// The centre of the box `(lo, hi)`, or the origin for an empty one.

@@ -223,7 +223,7 @@ fn the_asset_loads_as_a_whole_scene() {
     // The sun, and the point lamp at its node's (1, 1, 1); the lamp has
     // no range, so one is derived from its exposed intensity (a note).
     // Intensities are lux and candela, exposed together: their ratio is
-    // the file's (docs/lighting.md, "Units").
+    // the file's (docs/lighting.md, "Photometric units").
     assert_eq!(scene.lights.len(), 2);
     let sun = &scene.lights[0];
     assert_eq!(sun.kind, LightKind::Directional);

@@ -1124,7 +1124,7 @@ fn both_formats_fit_and_refuse_alike() {
 }
 
 /// Relative intensity per lux (candela at unit distance) at `ev100`, by
-/// the formula of docs/lighting.md ("Units"), in f64.
+/// the formula of docs/lighting.md ("Photometric units"), in f64.
 fn per_lux(ev100: f64) -> f64 {
     1.0 / (std::f64::consts::PI * 1.2 * 2f64.powf(ev100))
 }

@@ -178,35 +178,26 @@ impl Loaded {
     /// each intensity obeys a scene file's rule (above 1000 lowered, a
     /// note) and each undefined range is filled in (a note).
     fn expose(&mut self) -> Result<(), SceneError> {
-        use crate::photometric;
-        let centre = photometric::centre(crate::scene::framing_bounds(&self.objects));
-        let ev = match photometric::auto_ev100(&self.lights, centre) {
-            Some((ev, i, e)) => {
-                let item = self.light_items[i].clone();
-                self.note(
-                    "KHR_lights_punctual",
-                    format!(
-                        "intensities in lux and candela, exposed at EV100 {ev:.2}: the brightest \
-                         light ({item}, {e:.4} lux at the scene's centre) brings 1 there \
-                         (docs/lighting.md, \"Units\")"
-                    ),
-                );
-                ev
-            }
-            None => 0.0,
-        };
-        photometric::to_relative(&mut self.lights, ev);
+        let intensity = |items: &[String], k: usize| format!("{}.intensity", items[k]);
+        let done = crate::photometric::expose(&mut self.lights, None, &self.objects)
+            .map_err(|(k, m)| self.error(&intensity(&self.light_items, k), m))?;
+        if let Some((i, e)) = done.brightest {
+            let (ev, item) = (done.ev100, self.light_items[i].clone());
+            self.note(
+                "KHR_lights_punctual",
+                format!(
+                    "intensities in lux and candela, exposed at EV100 {ev:.2}: the brightest \
+                     light ({item}, {e:.4} lux at the scene's centre) brings 1 there \
+                     (docs/lighting.md, \"Photometric units\")"
+                ),
+            );
+        }
+        for (k, note) in done.lowered {
+            let item = intensity(&self.light_items, k);
+            self.note(&item, note);
+        }
         for k in 0..self.lights.len() {
-            let item = format!("{}.intensity", self.light_items[k]);
-            let (v, adjust) = crate::validate::intensity(self.lights[k].intensity)
-                .map_err(|m| self.error(&item, m))?;
-            if let Some(a) = adjust {
-                self.note(
-                    &item,
-                    format!("{} (relative, after the exposure)", a.note()),
-                );
-            }
-            self.lights[k].intensity = v;
+            let v = self.lights[k].intensity;
             if self.lights[k].kind != crate::scene::LightKind::Directional
                 && self.lights[k].range.is_infinite()
             {
