@@ -20,6 +20,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+// Loaded for its link lines only: the static libraries a distribution's
+// libshaderc_combined.a needs beside it (crates/cobble-shaderc-link).
+use cobble_shaderc_link as _;
+
 /// The interface table (plain data; see its header).
 #[allow(dead_code)]
 mod table {
@@ -310,6 +314,13 @@ fn compile(
         shaderc::TargetEnv::Vulkan,
         shaderc::EnvVersion::Vulkan1_3 as u32,
     );
+    if kind == shaderc::ShaderKind::Compute {
+        // SPIR-V 1.5 for compute: glslang 12 (Debian 12's, which the build
+        // links where it can) writes the workgroup size as LocalSizeId in
+        // SPIR-V 1.6 even when it is a literal, which needs maintenance4 on
+        // the device, and a borrowed device may not have it enabled.
+        opts.set_target_spirv(shaderc::SpirvVersion::V1_5);
+    }
     opts.set_warnings_as_errors();
     opts.set_optimization_level(if optimize {
         shaderc::OptimizationLevel::Performance

@@ -2,13 +2,15 @@
 # Installs what cobble needs on Debian 12 that a fresh machine lacks:
 # the Vulkan loader (and its C headers, for the C API's example host),
 # lavapipe (Mesa's CPU Vulkan driver), the validation layers and tools,
-# the toolchain shaderc's source build needs, and for the viewer the X11
+# Debian's shaderc with the glslang and SPIRV-Tools static libraries it
+# links with (so the shader compiler is not built from source; see
+# .cargo/config.toml), g++ for nv-flip's C++, and for the viewer the X11
 # client libraries winit loads at run time plus Xvfb
 # (its tests open real windows on a private X server), and `time`.
 # Idempotent: installs only missing packages. Needs root or sudo.
 set -euo pipefail
 packages=(libvulkan1 libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools spirv-tools
-          cmake ninja-build g++ python3 pkg-config time
+          libshaderc-dev glslang-dev g++ python3 pkg-config time
           xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxi6 libxcb1 libxkbcommon0 libxkbcommon-x11-0)
 missing=()
 for p in "${packages[@]}"; do
