@@ -7,6 +7,10 @@
 //! height (so the compressed normals do not inherit the height's block
 //! error).
 //!
+//! A DDS or KTX2 file's BC4 height or BC5 normal levels
+//! (`Material::sources`) are uploaded as they are, the chain continued on
+//! the CPU where the file's is shorter.
+//!
 //! Invariants: chains stop at the last level at least one block wide and
 //! high ([`cobble_scene::bc::bc_levels`]), so height + normal take at most
 //! (0.5 + 1) × 4/3 = 2 bytes per texel; the max pyramid is built from the
@@ -65,9 +69,36 @@ fn height_channel(material: &Material) -> Channel {
     }
 }
 
-/// The BC4 levels of `material`'s height.
+/// The first `count` levels of a `w × h` chain a file held (`two`: BC5,
+/// else BC4); where the file's chain is shorter, it is continued from its
+/// last level, decoded, box-filtered and encoded as `compression = "bc"`
+/// encodes.
+fn file_levels(blocks: &[Vec<u8>], (w, h): (u32, u32), count: u32, two: bool) -> Vec<Vec<u8>> {
+    let mut levels: Vec<Vec<u8>> = blocks.iter().take(count as usize).cloned().collect();
+    while levels.len() < count as usize {
+        let l = levels.len() as u32 - 1;
+        let (lw, lh) = ((w >> l).max(1), (h >> l).max(1));
+        let last = &levels[levels.len() - 1];
+        let next = if two {
+            let x = bc::bc4_decode(last, lw, lh, 16, 0).half();
+            let y = bc::bc4_decode(last, lw, lh, 16, 8).half();
+            bc::bc5_encode(&x, &y)
+        } else {
+            bc::bc4_encode(&bc::bc4_decode(last, lw, lh, 8, 0).half())
+        };
+        levels.push(next);
+    }
+    levels
+}
+
+/// The BC4 levels of `material`'s height: a DDS or KTX2 file's blocks as
+/// they are, or encoded from the height.
 pub fn height_levels(material: &Material) -> Vec<Vec<u8>> {
     let h = &material.height;
+    if let Some(blocks) = &material.sources.height_blocks {
+        let count = bc::bc_levels(h.width, h.height);
+        return file_levels(blocks, (h.width, h.height), count, false);
+    }
     height_channel(material)
         .chain(bc::bc_levels(h.width, h.height))
         .iter()
@@ -112,9 +143,14 @@ fn derived_xy(material: &Material) -> (Channel, Channel) {
     (c(xs), c(ys))
 }
 
-/// The BC5 levels of `material`'s normal map (given, or derived from the
-/// height), at the given map's size or the height's.
+/// The BC5 levels of `material`'s normal map (a DDS or KTX2 file's blocks
+/// as they are, encoded from the given map, or derived from the height),
+/// at the given map's size or the height's.
 pub fn normal_levels(material: &Material) -> Vec<Vec<u8>> {
+    if let (Some(blocks), Some(n)) = (&material.sources.normal_blocks, &material.normal) {
+        let count = bc::bc_levels(n.width, n.height);
+        return file_levels(blocks, (n.width, n.height), count, true);
+    }
     let (x, y) = match &material.normal {
         Some(n) => {
             let channel = |c: usize| Channel {

@@ -14,6 +14,7 @@
 use std::path::Path;
 
 use crate::error::SceneError;
+use crate::texfile::{TexFile, TexFormat};
 
 /// Height samples, row-major, row 0 at v = 0 (the top of the image file).
 #[derive(Clone, Debug, PartialEq)]
@@ -125,6 +126,85 @@ impl HeightMap {
 }
 
 const EXR_MAGIC: &[u8] = &[0x76, 0x2f, 0x31, 0x01];
+
+impl HeightMap {
+    /// The height of a DDS or KTX2 texture's level 0: R8 and R16 as they
+    /// are, BC4 decoded as the format specifies (to 16 bits).
+    pub fn from_texfile(t: &TexFile) -> Result<Self, String> {
+        let level = &t.levels[0];
+        let data = match t.format {
+            TexFormat::R8 => HeightData::U8(level.clone()),
+            TexFormat::R16 => HeightData::U16(
+                level
+                    .chunks_exact(2)
+                    .map(|b| u16::from_le_bytes([b[0], b[1]]))
+                    .collect(),
+            ),
+            TexFormat::Bc4 => HeightData::U16(
+                crate::bc::bc4_decode(level, t.width, t.height, 8, 0)
+                    .values
+                    .iter()
+                    .map(|v| (v * 65535.0).round() as u16)
+                    .collect(),
+            ),
+            other => {
+                return Err(format!(
+                    "{} holds {}: a height map needs one channel (BC4, R8 or R16)",
+                    t.container,
+                    other.name()
+                ))
+            }
+        };
+        Ok(HeightMap {
+            width: t.width,
+            height: t.height,
+            data,
+        })
+    }
+}
+
+impl Rgba8Image {
+    /// The colour or normal map of a DDS or KTX2 texture's level 0: RGBA8
+    /// as it is; for a normal map (`normal`) also BC5, decoded as the
+    /// format specifies with Z rebuilt from X and Y, alpha 1.
+    pub fn from_texfile(t: &TexFile, normal: bool) -> Result<Self, String> {
+        let level = &t.levels[0];
+        let data = match t.format {
+            TexFormat::Rgba8 { .. } => level.clone(),
+            TexFormat::Bc5 if normal => {
+                let x = crate::bc::bc4_decode(level, t.width, t.height, 16, 0);
+                let y = crate::bc::bc4_decode(level, t.width, t.height, 16, 8);
+                let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+                x.values
+                    .iter()
+                    .zip(&y.values)
+                    .flat_map(|(&u, &v)| {
+                        let (nx, ny) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+                        let nz = (1.0 - nx * nx - ny * ny).max(0.0).sqrt();
+                        [byte(u), byte(v), byte(nz * 0.5 + 0.5), 255]
+                    })
+                    .collect()
+            }
+            other => {
+                return Err(format!(
+                    "{} holds {}: {}",
+                    t.container,
+                    other.name(),
+                    if normal {
+                        "a normal map is read from BC5 or R8G8B8A8"
+                    } else {
+                        "an albedo is read from R8G8B8A8 (block-compressed albedo is not read)"
+                    }
+                ))
+            }
+        };
+        Ok(Rgba8Image {
+            width: t.width,
+            height: t.height,
+            data,
+        })
+    }
+}
 
 /// What an MTL `bump` map turned out to be.
 #[derive(Debug)]

@@ -22,6 +22,7 @@ pub mod mesh;
 mod obj;
 pub mod photometric;
 pub mod scene;
+pub mod texfile;
 mod tracks;
 mod validate;
 mod vector;
@@ -34,8 +35,8 @@ pub use images::{HeightData, HeightMap, Rgba8Image};
 pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
-    Addressing, Compression, Filter, HeightConvention, ImageSlot, ImageSource, ImageSources,
-    Material, MaterialParams, NormalConvention, Wrap,
+    Addressing, Compression, FileBlocks, Filter, HeightConvention, ImageSlot, ImageSource,
+    ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

@@ -32,12 +32,13 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, Compression, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
+    Addressing, Compression, FileBlocks, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
     ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
 use crate::scene::{cobblestone_material, Camera, Light, LightKind, Object, Scene, ShadowSettings};
+use crate::texfile::TexFormat;
 use crate::tracks::{self, AnimationDef, CameraPathDef, FieldError, LightMotionDef, EULER};
 use crate::validate;
 use crate::vector::{Scale, Vector};
@@ -1162,12 +1163,15 @@ impl Source<'_> {
 /// decoded; errors name the field (and the MTL statement) and the file.
 /// An MTL `bump`/`map_Bump` image that looks like a normal map
 /// ([`crate::images::looks_like_normal_map`]) comes back as the normal
-/// map (the second part) with no height, and a note.
+/// map (the second part) with no height, and a note. A DDS or KTX2 file
+/// is read by [`crate::texfile`]; its BC4 height or BC5 normal levels are
+/// put in `blocks`.
 fn load_map(
     ctx: &Ctx,
     slot: Slot,
     r: &MapRef,
     notes: &mut Vec<String>,
+    blocks: &mut Option<FileBlocks>,
 ) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
     let (field, path) = match r {
         MapRef::Scene { field, spec } => {
@@ -1192,6 +1196,9 @@ fn load_map(
         .referenced(ctx.path, field.as_str()),
     };
     let bytes = read(&path).map_err(wrap)?;
+    if crate::texfile::is_container(&bytes) {
+        return container_map(slot, &path, &bytes, blocks).map_err(wrap);
+    }
     match slot {
         Slot::Height => {
             if let MapRef::Mtl { map, library, .. } = r {
@@ -1222,6 +1229,35 @@ fn load_map(
             let img = Rgba8Image::decode(&path, &bytes).map_err(wrap)?;
             Ok((None, Some(img)))
         }
+    }
+}
+
+/// The image of `slot` from a DDS or KTX2 file's bytes (see
+/// [`load_map`]).
+fn container_map(
+    slot: Slot,
+    path: &Path,
+    bytes: &[u8],
+    blocks: &mut Option<FileBlocks>,
+) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
+    let err = |message: String| SceneError::Image {
+        path: path.to_path_buf(),
+        message,
+    };
+    let t = crate::texfile::parse(bytes).map_err(err)?;
+    let wanted = match slot {
+        Slot::Height => TexFormat::Bc4,
+        _ => TexFormat::Bc5,
+    };
+    if t.format == wanted {
+        *blocks = Some(t.levels.clone().into());
+    }
+    match slot {
+        Slot::Height => Ok((Some(HeightMap::from_texfile(&t).map_err(err)?), None)),
+        Slot::Normal | Slot::Albedo => Ok((
+            None,
+            Some(Rgba8Image::from_texfile(&t, slot == Slot::Normal).map_err(err)?),
+        )),
     }
 }
 
@@ -1263,8 +1299,9 @@ fn build_material(
     base: Option<Material>,
     notes: &mut Vec<String>,
 ) -> Result<Material, SceneError> {
+    let (mut height_blocks, mut normal_blocks) = (None, None);
     let (height, bump_normal) = match source.map(Slot::Height) {
-        Some(r) => load_map(ctx, Slot::Height, &r, notes)?,
+        Some(r) => load_map(ctx, Slot::Height, &r, notes, &mut height_blocks)?,
         None => (None, None),
     };
     let flat = height.is_none();
@@ -1300,13 +1337,14 @@ fn build_material(
                     r.origin().field
                 ));
             }
-            (load_map(ctx, Slot::Normal, &r, notes)?.1, Some(r.origin()))
+            let map = load_map(ctx, Slot::Normal, &r, notes, &mut normal_blocks)?.1;
+            (map, Some(r.origin()))
         }
         (None, Some(bump)) => (Some(bump), source.map(Slot::Height).map(|r| r.origin())),
         (None, None) => (base.normal, base.sources.normal),
     };
     let albedo = match source.map(Slot::Albedo) {
-        Some(r) => load_map(ctx, Slot::Albedo, &r, notes)?.1,
+        Some(r) => load_map(ctx, Slot::Albedo, &r, notes, &mut None)?.1,
         None => base.albedo,
     };
     let mut m = source.def();
@@ -1314,7 +1352,30 @@ fn build_material(
         m.depth_scale = Some(source.scene_depth_scale().unwrap_or(0.0));
     }
     // A glTF base's sampler wrapping holds unless `source` sets one.
-    let params = material_params(ctx, source, &m, &base.params)?;
+    let mut params = material_params(ctx, source, &m, &base.params)?;
+    let files_blocks = [
+        (Slot::Height, &height_blocks),
+        (Slot::Normal, &normal_blocks),
+    ];
+    if let Some((slot, _)) = files_blocks.iter().find(|(_, b)| b.is_some()) {
+        let file = source
+            .map(*slot)
+            .map(|r| r.origin().file)
+            .unwrap_or_default();
+        let format = if *slot == Slot::Height { "BC4" } else { "BC5" };
+        if params.compression == Compression::None && m.compression.is_some() {
+            return Err(source.param_error(
+                ctx,
+                "compression",
+                format!(
+                    "`{}` ({file}) holds {format} blocks, which are uploaded as they are: \
+                     remove `compression = \"none\"`, or give an uncompressed image",
+                    slot.key()
+                ),
+            ));
+        }
+        params.compression = Compression::Bc;
+    }
     params
         .validate()
         .map_err(|(field, message)| source.param_error(ctx, field, message))?;
@@ -1352,6 +1413,8 @@ fn build_material(
             },
             normal: normal_origin,
             albedo: origin(Slot::Albedo).or(base.sources.albedo),
+            height_blocks,
+            normal_blocks,
         },
     })
 }

@@ -259,7 +259,17 @@ pub struct ImageSources {
     pub height: Option<ImageSource>,
     pub normal: Option<ImageSource>,
     pub albedo: Option<ImageSource>,
+    /// The BC4 levels (level 0 first) a DDS or KTX2 height file held,
+    /// uploaded as they are; `height` is their decoded level 0. A material
+    /// with file blocks is block-compressed (`compression = "bc"`).
+    pub height_blocks: Option<FileBlocks>,
+    /// The BC5 levels a DDS or KTX2 normal map file held; `normal` is
+    /// their decoded level 0 (Z rebuilt).
+    pub normal_blocks: Option<FileBlocks>,
 }
+
+/// Block-compressed mip levels as a file held them, level 0 first.
+pub type FileBlocks = std::sync::Arc<[Vec<u8>]>;
 
 impl ImageSources {
     /// The source of one slot's image.
