@@ -7,13 +7,13 @@
 # (and `minify` at 256²) that crates/cobble-cli/tests/accuracy.rs asserts, and the doc tables
 # generated from those two (tools/bench-doc-tables.sh).
 # Usage: tools/bench-docs.sh [OUT_DIR [STEP...]]   (default docs/bench, every step)
-# Steps: hardcases soft-ref exact scaling perf compression lights accuracy quick docs
+# Steps: hardcases soft-ref exact scaling perf goals compression lights accuracy quick docs
 # (`docs` rewrites docs/speed-vs-error.md's generated tables from OUT_DIR).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-docs/bench}
 shift || true
-steps=${*:-hardcases soft-ref exact scaling perf compression lights accuracy quick docs}
+steps=${*:-hardcases soft-ref exact scaling perf goals compression lights accuracy quick docs}
 cargo build -q -p cobble-cli
 cobble=${CARGO_TARGET_DIR:-target}/debug/cobble
 tmp=$(mktemp -d)
@@ -59,6 +59,15 @@ for step in $steps; do
     done
     cp "$tmp/perf-1/results.md" "$out/perf/results-run1.md"
     cp "$tmp"/perf-1/pareto-*.svg "$out/perf/" ;;
+  goals)
+    # The command of docs/speed-vs-error.md's "Speed and memory goals" (no
+    # --frames: the bench's default), two runs.
+    mkdir -p "$out/goals"
+    for run in 1 2; do
+      $cobble bench --validation --scenes data/perf --methods bump,pom-dxsdk,pom-secant,exact \
+        --samples 8,32 --size 512 --out "$tmp/goals-$run"
+      cp "$tmp/goals-$run/results.csv" "$out/goals/results-run$run.csv"
+    done ;;
   compression)
     # Block compression: `typical` with and without `compression = "bc"`.
     sc="$tmp/compression-scenes"
