@@ -480,6 +480,67 @@ fn compressed_image(device: &Device, material: &Material, slot: Slot) -> Result<
     .map_err(|e| texture_error(material, slot, e))
 }
 
+/// The Vulkan format an albedo in colour blocks is sampled as: the
+/// format's sRGB variant (an albedo is sRGB colour, whatever the file's
+/// tag says).
+fn albedo_block_format(format: cobble_scene::texfile::TexFormat) -> Option<vk::Format> {
+    use cobble_scene::texfile::TexFormat as T;
+    match format {
+        T::Bc1 { .. } => Some(vk::Format::BC1_RGBA_SRGB_BLOCK),
+        T::Bc2 { .. } => Some(vk::Format::BC2_SRGB_BLOCK),
+        T::Bc3 { .. } => Some(vk::Format::BC3_SRGB_BLOCK),
+        T::Bc7 { .. } => Some(vk::Format::BC7_SRGB_BLOCK),
+        _ => None,
+    }
+}
+
+/// Uploads a file's colour-block albedo levels as they are (see
+/// [`albedo_block_format`]); refused, naming the scene field and the
+/// file, where the device cannot sample the format with linear filtering.
+fn block_albedo(
+    cmd: &mut CommandBuffer,
+    device: &Device,
+    material: &Material,
+    b: &cobble_scene::BlockLevels,
+    staging: &mut Vec<cobble_vk::Buffer>,
+) -> Result<Arc<Image>> {
+    let source = material.sources.get(Slot::Albedo);
+    let field = source.map_or_else(|| "albedo".to_string(), |s| s.field.clone());
+    let file = source.map_or_else(String::new, |s| format!(" ({})", s.file));
+    let format = albedo_block_format(b.format).ok_or_else(|| RenderError::Limit {
+        field: field.clone(),
+        message: format!("{}{file} is not a colour block format", b.format.name()),
+    })?;
+    let need = vk::FormatFeatureFlags::SAMPLED_IMAGE
+        | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR
+        | vk::FormatFeatureFlags::TRANSFER_DST;
+    if !device.texture_compression_bc() || !device.format_features(format).contains(need) {
+        return Err(RenderError::Limit {
+            field,
+            message: format!(
+                "material `{}`: the albedo{file} holds {}, which this device cannot sample \
+                 (no block-compressed textures enabled, or {format:?} without linear \
+                 filtering); store it as PNG or RGBA8",
+                material.name,
+                b.format.name()
+            ),
+        });
+    }
+    let img = Image::new(
+        device,
+        &ImageDesc {
+            name: &format!("{} albedo ({})", material.name, b.format.name()),
+            width: b.width,
+            height: b.height,
+            mips: b.levels.len() as u32,
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        },
+    )
+    .map_err(|e| texture_error(material, Slot::Albedo, e))?;
+    upload_compressed(cmd, device, img, &b.levels, staging)
+}
+
 /// What an RGBA8 material image holds.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum ColorKind {
@@ -578,7 +639,15 @@ fn source_keys(material: &Material, height_bytes: &[u8]) -> (Source, Source, Opt
     let albedo_key = material
         .albedo
         .as_ref()
-        .map(|a| Source::Albedo(a.width, a.height, content_hash(&a.data)));
+        .map(|a| Source::Albedo(a.width, a.height, content_hash(&a.data)))
+        .or_else(|| {
+            material.sources.albedo_blocks.as_ref().map(|b| {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                b.format.name().hash(&mut h);
+                b.levels.hash(&mut h);
+                Source::Albedo(b.width, b.height, h.finish())
+            })
+        });
     (height_key, normal_key, albedo_key)
 }
 
@@ -780,10 +849,15 @@ pub(crate) fn prepare_upload(
         Some(l) => l.albedo.clone(),
         None => albedo_key.and_then(|k| cache.images.get(&k)).cloned(),
     };
-    let albedo = match (cached_albedo, &material.albedo) {
-        (Some(img), _) => Some(img),
-        (None, Some(a)) => Some(upload_color(c, device, material, a, ColorKind::Albedo, st)?),
-        (None, None) => None,
+    let albedo = match (
+        cached_albedo,
+        &material.albedo,
+        &material.sources.albedo_blocks,
+    ) {
+        (Some(img), _, _) => Some(img),
+        (None, Some(a), _) => Some(upload_color(c, device, material, a, ColorKind::Albedo, st)?),
+        (None, None, Some(b)) => Some(block_albedo(c, device, material, b, st)?),
+        (None, None, None) => None,
     };
     // The packed layout: normal and height in one RGBA8 texture, which
     // then serves as both (the separate images are dropped unless another

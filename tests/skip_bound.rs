@@ -146,8 +146,14 @@ fn ceiling(scene_file: &str) -> Ceiling {
                 break;
             }
         }
-        assert!(g <= t + 1e-9, "{scene_file}: global bound {g} past the hit {t}");
-        assert!(start <= t + 1e-9, "{scene_file}: segment bound {start} past the hit {t}");
+        assert!(
+            g <= t + 1e-9,
+            "{scene_file}: global bound {g} past the hit {t}"
+        );
+        assert!(
+            start <= t + 1e-9,
+            "{scene_file}: segment bound {start} past the hit {t}"
+        );
         n += 1;
         hit += t;
         global += g.max(0.0);
@@ -209,6 +215,10 @@ fn skip_ceilings_on_real_views() {
         100.0 * c.global,
         100.0 * c.segments
     );
-    assert!(c.global > 0.5 / c.hit_depth - 0.01 && c.global <= 1.0, "{}", c.global);
+    assert!(
+        c.global > 0.5 / c.hit_depth - 0.01 && c.global <= 1.0,
+        "{}",
+        c.global
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -228,9 +228,11 @@ fn unreadable_texture_files_are_refused_by_name() {
         "r16.ktx2",
         &write_ktx2(TexFormat::R16, 8, 8, &levels(TexFormat::R16)),
     );
-    let mut bc7 = write_dds(TexFormat::Bc4, 8, 8, &levels(TexFormat::Bc4));
-    bc7[128..132].copy_from_slice(&98u32.to_le_bytes());
-    dir.write("bc7.dds", &bc7);
+    let bc7 = TexFormat::Bc7 { srgb: true };
+    dir.write("bc7.dds", &write_dds(bc7, 8, 8, &levels(bc7)));
+    let mut bc6 = write_dds(bc7, 8, 8, &levels(bc7));
+    bc6[128..132].copy_from_slice(&95u32.to_le_bytes());
+    dir.write("bc6.dds", &bc6);
     let mut basis = write_ktx2(TexFormat::Bc4, 8, 8, &levels(TexFormat::Bc4));
     basis[44..48].copy_from_slice(&1u32.to_le_bytes());
     dir.write("basis.ktx2", &basis);
@@ -247,7 +249,17 @@ fn unreadable_texture_files_are_refused_by_name() {
         (
             "height = \"bc7.dds\"",
             "materials.m.height",
-            vec!["bc7.dds", "BC7"],
+            vec!["bc7.dds", "BC7_SRGB", "one channel"],
+        ),
+        (
+            "height = \"bc6.dds\"",
+            "materials.m.height",
+            vec!["bc6.dds", "BC6H"],
+        ),
+        (
+            "height = \"builtin:cobblestone\"\nnormal = \"bc7.dds\"",
+            "materials.m.normal",
+            vec!["bc7.dds", "BC7_SRGB", "BC5"],
         ),
         (
             "height = \"basis.ktx2\"",
@@ -267,7 +279,7 @@ fn unreadable_texture_files_are_refused_by_name() {
         (
             "height = \"builtin:cobblestone\"\nalbedo = \"bc4.ktx2\"",
             "materials.m.albedo",
-            vec!["bc4.ktx2", "block-compressed albedo"],
+            vec!["bc4.ktx2", "BC4_UNORM", "an albedo is read from BC1"],
         ),
         (
             "height = \"bc4.ktx2\"\ncompression = \"none\"",
@@ -294,4 +306,140 @@ fn unreadable_texture_files_are_refused_by_name() {
         (8, Compression::None)
     );
     assert!((m.height.get(1, 0) - f32::from(u16::from_le_bytes([2, 3])) / 65535.0).abs() < 1e-7);
+}
+
+/// A 16×16 albedo of 4×4 blocks, each one colour, as RGBA8 and as BC1
+/// blocks (both endpoints the colour in RGB565) and BC7 mode-6 blocks
+/// (both endpoints the colour in 7 bits plus a shared odd bit).
+fn block_albedo() -> (Vec<u8>, Vec<u8>, Vec<u8>, Vec<u8>) {
+    let (mut rgba_bc1, mut rgba_bc7) = (vec![0u8; 16 * 16 * 4], vec![0u8; 16 * 16 * 4]);
+    let (mut bc1, mut bc7) = (Vec::new(), Vec::new());
+    for b in 0..16u32 {
+        let (r, g, bl) = (
+            (b * 53 + 17) % 256,
+            (b * 97 + 80) % 256,
+            (b * 29 + 200) % 256,
+        );
+        // BC1: 565, expanded by bit replication.
+        let (r5, g6, b5) = (r >> 3, g >> 2, bl >> 3);
+        let c = ((r5 << 11) | (g6 << 5) | b5) as u16;
+        bc1.extend_from_slice(&c.to_le_bytes());
+        bc1.extend_from_slice(&c.to_le_bytes());
+        bc1.extend_from_slice(&[0; 4]);
+        let e1 = [
+            (r5 << 3) | (r5 >> 2),
+            (g6 << 2) | (g6 >> 4),
+            (b5 << 3) | (b5 >> 2),
+        ];
+        // BC7 mode 6: 7-bit endpoints and p bit 1, so each channel is odd.
+        let q = [r >> 1, g >> 1, bl >> 1, 127];
+        let mut bits: u128 = 1 << 6;
+        let mut at = 7;
+        for ch in q {
+            for _ in 0..2 {
+                bits |= (ch as u128) << at;
+                at += 7;
+            }
+        }
+        bits |= 0b11 << at; // p0 = p1 = 1; the 63 index bits stay 0
+        bc7.extend_from_slice(&bits.to_le_bytes());
+        let e7 = [q[0] * 2 + 1, q[1] * 2 + 1, q[2] * 2 + 1];
+        let (bx, by) = (b % 4, b / 4);
+        for y in 0..4 {
+            for x in 0..4 {
+                let k = (((by * 4 + y) * 16 + bx * 4 + x) * 4) as usize;
+                for c in 0..3 {
+                    rgba_bc1[k + c] = e1[c] as u8;
+                    rgba_bc7[k + c] = e7[c] as u8;
+                }
+                rgba_bc1[k + 3] = 255;
+                rgba_bc7[k + 3] = 255;
+            }
+        }
+    }
+    (rgba_bc1, bc1, rgba_bc7, bc7)
+}
+
+/// An albedo in BC1 (DDS) or BC7 (KTX2) blocks is uploaded as it is and
+/// renders as the PNG of the colours the blocks decode to (the view
+/// magnifies the 16×16 map, so only its base level is sampled); the
+/// missing mip levels are noted; `cobble info`'s arithmetic counts the
+/// blocks.
+#[test]
+fn colour_block_albedo_renders_as_its_decoded_png() {
+    let dir = Dir::new("albedo");
+    let (rgba1, bc1, rgba7, bc7) = block_albedo();
+    dir.write(
+        "a1.dds",
+        &write_dds(TexFormat::Bc1 { srgb: true }, 16, 16, &[bc1]),
+    );
+    dir.write(
+        "a7.ktx2",
+        &write_ktx2(TexFormat::Bc7 { srgb: false }, 16, 16, &[bc7]),
+    );
+    for (name, rgba) in [("a1.png", &rgba1), ("a7.png", &rgba7)] {
+        image::RgbaImage::from_raw(16, 16, rgba.clone())
+            .unwrap()
+            .save(dir.0.join(name))
+            .unwrap();
+    }
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let o = common::layout_options(Method::PomSecant);
+    let load = |material: &str| {
+        load_scene(&dir.scene(
+            "s.toml",
+            &format!("height = \"builtin:cobblestone\"\n{material}"),
+        ))
+        .unwrap()
+    };
+    let (plain, _) = common::render_with_bytes(&mut r, &load(""), &o);
+    for (file, png) in [("a1.dds", "a1.png"), ("a7.ktx2", "a7.png")] {
+        let blocks = load(&format!("albedo = \"{file}\""));
+        let m = &blocks.materials[0];
+        assert!(
+            m.albedo.is_none() && m.sources.albedo_blocks.is_some(),
+            "{file}"
+        );
+        assert!(
+            blocks
+                .notes
+                .iter()
+                .any(|n| n.contains(file) && n.contains("1 of 5 mip levels")),
+            "{file}: {:?}",
+            blocks.notes
+        );
+        let (a, bytes_a) = common::render_with_bytes(&mut r, &blocks, &o);
+        let (b, bytes_b) =
+            common::render_with_bytes(&mut r, &load(&format!("albedo = \"{png}\"")), &o);
+        let diffs: Vec<u8> = a
+            .rgba8
+            .iter()
+            .zip(&b.rgba8)
+            .map(|(x, y)| x.abs_diff(*y))
+            .collect();
+        let worst = diffs.iter().copied().max().unwrap();
+        let mean = diffs.iter().map(|&v| f64::from(v)).sum::<f64>() / diffs.len() as f64;
+        let from_plain = a
+            .rgba8
+            .iter()
+            .zip(&plain.rgba8)
+            .filter(|(x, y)| x != y)
+            .count();
+        eprintln!(
+            "{file}: against the PNG mean {mean:.4}, largest {worst}; {from_plain} bytes differ \
+             from the material without albedo; texture bytes {bytes_a} vs {bytes_b}"
+        );
+        assert!(worst <= 1, "{file}: a colour differs by {worst}");
+        assert!(
+            from_plain > a.rgba8.len() / 4,
+            "{file}: the albedo is not applied"
+        );
+        // The blocks (8 or 16 bytes per 4×4, one level) replace an RGBA8
+        // full chain (16×16 down to 1×1).
+        let rgba_chain: u64 = (0..5).map(|l| (16u64 >> l).pow(2) * 4).sum();
+        let block = if file.ends_with("dds") { 8 } else { 16 };
+        assert_eq!(bytes_b - bytes_a, rgba_chain - 16 * block, "{file}");
+    }
+    common::assert_clean(&d);
 }

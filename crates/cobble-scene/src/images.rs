@@ -166,7 +166,8 @@ impl HeightMap {
 impl Rgba8Image {
     /// The colour or normal map of a DDS or KTX2 texture's level 0: RGBA8
     /// as it is; for a normal map (`normal`) also BC5, decoded as the
-    /// format specifies with Z rebuilt from X and Y, alpha 1.
+    /// format specifies with Z rebuilt from X and Y, alpha 1. (An albedo in
+    /// colour blocks is not decoded: the loader keeps its blocks.)
     pub fn from_texfile(t: &TexFile, normal: bool) -> Result<Self, String> {
         let level = &t.levels[0];
         let data = match t.format {
@@ -193,7 +194,7 @@ impl Rgba8Image {
                     if normal {
                         "a normal map is read from BC5 or R8G8B8A8"
                     } else {
-                        "an albedo is read from R8G8B8A8 (block-compressed albedo is not read)"
+                        "an albedo is read from BC1, BC2, BC3, BC7 or R8G8B8A8"
                     }
                 ))
             }

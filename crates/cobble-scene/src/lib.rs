@@ -35,8 +35,8 @@ pub use images::{HeightData, HeightMap, Rgba8Image};
 pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
-    Addressing, Compression, FileBlocks, Filter, HeightConvention, ImageSlot, ImageSource,
-    ImageSources, Material, MaterialParams, NormalConvention, Wrap,
+    Addressing, BlockLevels, Compression, FileBlocks, Filter, HeightConvention, ImageSlot,
+    ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

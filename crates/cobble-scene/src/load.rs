@@ -32,7 +32,7 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, Compression, FileBlocks, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
+    Addressing, BlockLevels, Compression, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
     ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
@@ -1164,14 +1164,15 @@ impl Source<'_> {
 /// An MTL `bump`/`map_Bump` image that looks like a normal map
 /// ([`crate::images::looks_like_normal_map`]) comes back as the normal
 /// map (the second part) with no height, and a note. A DDS or KTX2 file
-/// is read by [`crate::texfile`]; its BC4 height or BC5 normal levels are
-/// put in `blocks`.
+/// is read by [`crate::texfile`]; its BC4 height, BC5 normal or BC1/2/3/7
+/// albedo levels are put in `blocks` (an albedo in blocks comes back as no
+/// image).
 fn load_map(
     ctx: &Ctx,
     slot: Slot,
     r: &MapRef,
     notes: &mut Vec<String>,
-    blocks: &mut Option<FileBlocks>,
+    blocks: &mut Option<BlockLevels>,
 ) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
     let (field, path) = match r {
         MapRef::Scene { field, spec } => {
@@ -1197,7 +1198,7 @@ fn load_map(
     };
     let bytes = read(&path).map_err(wrap)?;
     if crate::texfile::is_container(&bytes) {
-        return container_map(slot, &path, &bytes, blocks).map_err(wrap);
+        return container_map(slot, &path, &bytes, field, blocks, notes).map_err(wrap);
     }
     match slot {
         Slot::Height => {
@@ -1238,19 +1239,48 @@ fn container_map(
     slot: Slot,
     path: &Path,
     bytes: &[u8],
-    blocks: &mut Option<FileBlocks>,
+    field: &str,
+    blocks: &mut Option<BlockLevels>,
+    notes: &mut Vec<String>,
 ) -> Result<(Option<HeightMap>, Option<Rgba8Image>), SceneError> {
     let err = |message: String| SceneError::Image {
         path: path.to_path_buf(),
         message,
     };
     let t = crate::texfile::parse(bytes).map_err(err)?;
-    let wanted = match slot {
-        Slot::Height => TexFormat::Bc4,
-        _ => TexFormat::Bc5,
+    let uploaded = match slot {
+        Slot::Height => t.format == TexFormat::Bc4,
+        Slot::Normal => t.format == TexFormat::Bc5,
+        Slot::Albedo => t.format.is_colour_blocks(),
     };
-    if t.format == wanted {
-        *blocks = Some(t.levels.clone().into());
+    if uploaded {
+        *blocks = Some(BlockLevels {
+            format: t.format,
+            width: t.width,
+            height: t.height,
+            levels: t.levels.clone().into(),
+        });
+    }
+    if slot == Slot::Albedo && uploaded {
+        let full = 32 - t.width.max(t.height).leading_zeros();
+        if !t.format.is_srgb() || (t.levels.len() as u32) < full {
+            notes.push(format!(
+                "{}: `{field}`: {} {}: sampled as sRGB colour{}",
+                path.display(),
+                t.container,
+                t.format.name(),
+                if (t.levels.len() as u32) < full {
+                    format!(
+                        ", with the file's {} of {full} mip levels (no further levels are made \
+                         from colour blocks: minified beyond them, it aliases)",
+                        t.levels.len()
+                    )
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        return Ok((None, None));
     }
     match slot {
         Slot::Height => Ok((Some(HeightMap::from_texfile(&t).map_err(err)?), None)),
@@ -1299,7 +1329,7 @@ fn build_material(
     base: Option<Material>,
     notes: &mut Vec<String>,
 ) -> Result<Material, SceneError> {
-    let (mut height_blocks, mut normal_blocks) = (None, None);
+    let (mut height_blocks, mut normal_blocks, mut albedo_blocks) = (None, None, None);
     let (height, bump_normal) = match source.map(Slot::Height) {
         Some(r) => load_map(ctx, Slot::Height, &r, notes, &mut height_blocks)?,
         None => (None, None),
@@ -1344,7 +1374,7 @@ fn build_material(
         (None, None) => (base.normal, base.sources.normal),
     };
     let albedo = match source.map(Slot::Albedo) {
-        Some(r) => load_map(ctx, Slot::Albedo, &r, notes, &mut None)?.1,
+        Some(r) => load_map(ctx, Slot::Albedo, &r, notes, &mut albedo_blocks)?.1,
         None => base.albedo,
     };
     let mut m = source.def();
@@ -1353,6 +1383,10 @@ fn build_material(
     }
     // A glTF base's sampler wrapping holds unless `source` sets one.
     let mut params = material_params(ctx, source, &m, &base.params)?;
+    let (height_blocks, normal_blocks) = (
+        height_blocks.map(|b: BlockLevels| b.levels),
+        normal_blocks.map(|b: BlockLevels| b.levels),
+    );
     let files_blocks = [
         (Slot::Height, &height_blocks),
         (Slot::Normal, &normal_blocks),
@@ -1415,6 +1449,7 @@ fn build_material(
             albedo: origin(Slot::Albedo).or(base.sources.albedo),
             height_blocks,
             normal_blocks,
+            albedo_blocks,
         },
     })
 }

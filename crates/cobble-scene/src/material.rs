@@ -266,10 +266,23 @@ pub struct ImageSources {
     /// The BC5 levels a DDS or KTX2 normal map file held; `normal` is
     /// their decoded level 0 (Z rebuilt).
     pub normal_blocks: Option<FileBlocks>,
+    /// The BC1, BC2, BC3 or BC7 levels a DDS or KTX2 albedo file held,
+    /// uploaded as they are in the format's sRGB variant; the material's
+    /// `albedo` is then `None` (cobble keeps no CPU copy of colour blocks).
+    pub albedo_blocks: Option<BlockLevels>,
 }
 
 /// Block-compressed mip levels as a file held them, level 0 first.
 pub type FileBlocks = std::sync::Arc<[Vec<u8>]>;
+
+/// A file's block-compressed levels with their format and base size.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BlockLevels {
+    pub format: crate::texfile::TexFormat,
+    pub width: u32,
+    pub height: u32,
+    pub levels: FileBlocks,
+}
 
 impl ImageSources {
     /// The source of one slot's image.

@@ -3,9 +3,10 @@
 //! uploaded as they are; and writers for the formats cobble reads (test
 //! files and `texgen`'s art-pipeline output).
 //!
-//! Read: BC4 and BC5 UNORM (a height and a normal map as blocks), R8 and
-//! R16 UNORM (heights) and RGBA8 (UNORM or sRGB), 2D only (no arrays,
-//! cube maps or volumes), no supercompression. Everything else is refused
+//! Read: BC4 and BC5 UNORM (a height and a normal map as blocks), BC1,
+//! BC2, BC3 and BC7 (an albedo as blocks), R8 and R16 UNORM (heights) and
+//! RGBA8 (UNORM or sRGB), 2D only (no arrays, cube maps or volumes), no
+//! supercompression. Everything else is refused
 //! with a message that names the format (Basis Universal and zstd
 //! supercompression by name).
 //!
@@ -30,6 +31,14 @@ pub enum TexFormat {
     R16,
     /// Four 8-bit channels (`srgb`: the colour is sRGB-encoded).
     Rgba8 { srgb: bool },
+    /// Colour in BC1 blocks (8 bytes per 4×4; RGB and RGBA files alike).
+    Bc1 { srgb: bool },
+    /// Colour in BC2 blocks (16 bytes per 4×4).
+    Bc2 { srgb: bool },
+    /// Colour in BC3 blocks (16 bytes per 4×4).
+    Bc3 { srgb: bool },
+    /// Colour in BC7 blocks (16 bytes per 4×4).
+    Bc7 { srgb: bool },
 }
 
 impl TexFormat {
@@ -38,8 +47,11 @@ impl TexFormat {
         let blocks = (w.div_ceil(4) as usize) * (h.div_ceil(4) as usize);
         let texels = w as usize * h as usize;
         match self {
-            TexFormat::Bc4 => blocks * 8,
-            TexFormat::Bc5 => blocks * 16,
+            TexFormat::Bc4 | TexFormat::Bc1 { .. } => blocks * 8,
+            TexFormat::Bc5
+            | TexFormat::Bc2 { .. }
+            | TexFormat::Bc3 { .. }
+            | TexFormat::Bc7 { .. } => blocks * 16,
             TexFormat::R8 => texels,
             TexFormat::R16 => texels * 2,
             TexFormat::Rgba8 { .. } => texels * 4,
@@ -55,12 +67,43 @@ impl TexFormat {
             TexFormat::R16 => "R16_UNORM",
             TexFormat::Rgba8 { srgb: false } => "R8G8B8A8_UNORM",
             TexFormat::Rgba8 { srgb: true } => "R8G8B8A8_SRGB",
+            TexFormat::Bc1 { srgb: false } => "BC1_RGBA_UNORM",
+            TexFormat::Bc1 { srgb: true } => "BC1_RGBA_SRGB",
+            TexFormat::Bc2 { srgb: false } => "BC2_UNORM",
+            TexFormat::Bc2 { srgb: true } => "BC2_SRGB",
+            TexFormat::Bc3 { srgb: false } => "BC3_UNORM",
+            TexFormat::Bc3 { srgb: true } => "BC3_SRGB",
+            TexFormat::Bc7 { srgb: false } => "BC7_UNORM",
+            TexFormat::Bc7 { srgb: true } => "BC7_SRGB",
         }
+    }
+
+    /// Whether this is a colour format in blocks (BC1, BC2, BC3, BC7).
+    pub fn is_colour_blocks(self) -> bool {
+        matches!(
+            self,
+            TexFormat::Bc1 { .. }
+                | TexFormat::Bc2 { .. }
+                | TexFormat::Bc3 { .. }
+                | TexFormat::Bc7 { .. }
+        )
+    }
+
+    /// Whether the file marks the colour as sRGB-encoded.
+    pub fn is_srgb(self) -> bool {
+        matches!(
+            self,
+            TexFormat::Rgba8 { srgb: true }
+                | TexFormat::Bc1 { srgb: true }
+                | TexFormat::Bc2 { srgb: true }
+                | TexFormat::Bc3 { srgb: true }
+                | TexFormat::Bc7 { srgb: true }
+        )
     }
 
     /// Whether levels are 4×4 blocks.
     pub fn is_block_compressed(self) -> bool {
-        matches!(self, TexFormat::Bc4 | TexFormat::Bc5)
+        matches!(self, TexFormat::Bc4 | TexFormat::Bc5) || self.is_colour_blocks()
     }
 
     fn vk_format(self) -> u32 {
@@ -71,6 +114,10 @@ impl TexFormat {
             TexFormat::R16 => 70,
             TexFormat::Rgba8 { srgb: false } => 37,
             TexFormat::Rgba8 { srgb: true } => 43,
+            TexFormat::Bc1 { srgb } => 133 + u32::from(srgb),
+            TexFormat::Bc2 { srgb } => 135 + u32::from(srgb),
+            TexFormat::Bc3 { srgb } => 137 + u32::from(srgb),
+            TexFormat::Bc7 { srgb } => 145 + u32::from(srgb),
         }
     }
 
@@ -82,6 +129,10 @@ impl TexFormat {
             TexFormat::R16 => 56,
             TexFormat::Rgba8 { srgb: false } => 28,
             TexFormat::Rgba8 { srgb: true } => 29,
+            TexFormat::Bc1 { srgb } => 71 + u32::from(srgb),
+            TexFormat::Bc2 { srgb } => 74 + u32::from(srgb),
+            TexFormat::Bc3 { srgb } => 77 + u32::from(srgb),
+            TexFormat::Bc7 { srgb } => 98 + u32::from(srgb),
         }
     }
 }
@@ -156,13 +207,9 @@ fn level_size(w: u32, h: u32, l: u32) -> (u32, u32) {
 /// not read.
 fn dxgi_name(f: u32) -> String {
     let name = match f {
-        71 | 72 => "BC1",
-        74 | 75 => "BC2",
-        77 | 78 => "BC3",
         81 => "BC4_SNORM",
         84 => "BC5_SNORM",
         95 | 96 => "BC6H",
-        98 | 99 => "BC7",
         2 => "R32G32B32A32_FLOAT",
         10 => "R16G16B16A16_FLOAT",
         41 => "R32_FLOAT",
@@ -178,13 +225,9 @@ fn dxgi_name(f: u32) -> String {
 /// not read.
 fn vk_name(f: u32) -> String {
     let name = match f {
-        131..=134 => "BC1",
-        135 | 136 => "BC2",
-        137 | 138 => "BC3",
         140 => "BC4_SNORM",
         142 => "BC5_SNORM",
         143 | 144 => "BC6H",
-        145 | 146 => "BC7",
         147..=156 => "ETC2/EAC",
         157..=184 => "ASTC",
         16 => "R8G8_UNORM",
@@ -199,7 +242,8 @@ fn vk_name(f: u32) -> String {
     name.to_string()
 }
 
-const READS: &str = "cobble reads BC4 and BC5 UNORM, R8 and R16 UNORM and R8G8B8A8";
+const READS: &str =
+    "cobble reads BC1, BC2, BC3, BC4, BC5 (UNORM) and BC7, R8 and R16 UNORM and R8G8B8A8";
 
 /// The levels of a `w × h` `format` texture at `spans` (byte offset and
 /// length, level 0 first), each checked against its expected size.
@@ -279,16 +323,20 @@ fn parse_dds(b: &[u8]) -> Result<TexFile, String> {
                     56 => TexFormat::R16,
                     28 => TexFormat::Rgba8 { srgb: false },
                     29 => TexFormat::Rgba8 { srgb: true },
+                    71 | 72 => TexFormat::Bc1 { srgb: dxgi == 72 },
+                    74 | 75 => TexFormat::Bc2 { srgb: dxgi == 75 },
+                    77 | 78 => TexFormat::Bc3 { srgb: dxgi == 78 },
+                    98 | 99 => TexFormat::Bc7 { srgb: dxgi == 99 },
                     other => return Err(format!("holds {}: {READS}", dxgi_name(other))),
                 }
             }
             b"ATI1" | b"BC4U" => TexFormat::Bc4,
             b"ATI2" | b"BC5U" => TexFormat::Bc5,
+            b"DXT1" => TexFormat::Bc1 { srgb: false },
+            b"DXT2" | b"DXT3" => TexFormat::Bc2 { srgb: false },
+            b"DXT4" | b"DXT5" => TexFormat::Bc3 { srgb: false },
             other => {
                 let name = match other {
-                    b"DXT1" => "BC1 (DXT1)".to_string(),
-                    b"DXT2" | b"DXT3" => "BC2 (DXT3)".to_string(),
-                    b"DXT4" | b"DXT5" => "BC3 (DXT5)".to_string(),
                     b"BC4S" => "BC4_SNORM".to_string(),
                     b"BC5S" => "BC5_SNORM".to_string(),
                     _ => format!("FourCC {:?}", String::from_utf8_lossy(other)),
@@ -372,6 +420,10 @@ fn parse_ktx2(b: &[u8]) -> Result<TexFile, String> {
         70 => TexFormat::R16,
         37 => TexFormat::Rgba8 { srgb: false },
         43 => TexFormat::Rgba8 { srgb: true },
+        131..=134 => TexFormat::Bc1 { srgb: vk % 2 == 0 },
+        135 | 136 => TexFormat::Bc2 { srgb: vk == 136 },
+        137 | 138 => TexFormat::Bc3 { srgb: vk == 138 },
+        145 | 146 => TexFormat::Bc7 { srgb: vk == 146 },
         other => return Err(format!("holds {}: {READS}", vk_name(other))),
     };
     check_size(w, h)?;
@@ -488,13 +540,21 @@ mod tests {
             .collect()
     }
 
-    const FORMATS: [TexFormat; 6] = [
+    const FORMATS: [TexFormat; 14] = [
         TexFormat::Bc4,
         TexFormat::Bc5,
         TexFormat::R8,
         TexFormat::R16,
         TexFormat::Rgba8 { srgb: false },
         TexFormat::Rgba8 { srgb: true },
+        TexFormat::Bc1 { srgb: false },
+        TexFormat::Bc1 { srgb: true },
+        TexFormat::Bc2 { srgb: false },
+        TexFormat::Bc2 { srgb: true },
+        TexFormat::Bc3 { srgb: false },
+        TexFormat::Bc3 { srgb: true },
+        TexFormat::Bc7 { srgb: false },
+        TexFormat::Bc7 { srgb: true },
     ];
 
     /// Every format, written to either container with full and partial
@@ -531,6 +591,17 @@ mod tests {
         bytes.drain(128..148);
         bytes[84..88].copy_from_slice(b"ATI2");
         assert_eq!(parse(&bytes).unwrap().levels, levels);
+        for (cc, format) in [
+            (b"DXT1", TexFormat::Bc1 { srgb: false }),
+            (b"DXT3", TexFormat::Bc2 { srgb: false }),
+            (b"DXT5", TexFormat::Bc3 { srgb: false }),
+        ] {
+            let levels = sample_levels(format, 8, 8, 1);
+            let mut bytes = write_dds(format, 8, 8, &levels);
+            bytes.drain(128..148);
+            bytes[84..88].copy_from_slice(cc);
+            assert_eq!(parse(&bytes).unwrap().format, format);
+        }
         let levels = sample_levels(TexFormat::R8, 8, 8, 1);
         let mut bytes = write_dds(TexFormat::R8, 8, 8, &levels);
         bytes.drain(128..148);
@@ -546,19 +617,19 @@ mod tests {
         let levels = sample_levels(TexFormat::Bc4, 8, 8, 1);
         let msg = |bytes: &[u8]| parse(bytes).unwrap_err();
         let mut dds = write_dds(TexFormat::Bc4, 8, 8, &levels);
-        dds[128..132].copy_from_slice(&98u32.to_le_bytes());
-        assert!(msg(&dds).contains("BC7"), "{}", msg(&dds));
+        dds[128..132].copy_from_slice(&95u32.to_le_bytes());
+        assert!(msg(&dds).contains("BC6H"), "{}", msg(&dds));
         let mut dds = write_dds(TexFormat::Bc4, 8, 8, &levels);
         dds.drain(128..148);
-        dds[84..88].copy_from_slice(b"DXT5");
-        assert!(msg(&dds).contains("BC3 (DXT5)"));
+        dds[84..88].copy_from_slice(b"BC5S");
+        assert!(msg(&dds).contains("BC5_SNORM"));
         let mut dds = write_dds(TexFormat::Bc4, 8, 8, &levels);
         dds[112..116].copy_from_slice(&0x200u32.to_le_bytes());
         assert!(msg(&dds).contains("cube map"));
         let ktx = write_ktx2(TexFormat::Bc4, 8, 8, &levels);
         let mut k = ktx.clone();
-        k[12..16].copy_from_slice(&145u32.to_le_bytes());
-        assert!(msg(&k).contains("BC7"));
+        k[12..16].copy_from_slice(&147u32.to_le_bytes());
+        assert!(msg(&k).contains("ETC2"));
         let mut k = ktx.clone();
         k[44..48].copy_from_slice(&1u32.to_le_bytes());
         assert!(msg(&k).contains("Basis Universal"));

@@ -49,8 +49,16 @@ pub fn texel_bytes(format: vk::Format) -> Result<usize> {
 /// uploads; `None` for every other format.
 pub fn block_bytes(format: vk::Format) -> Option<u64> {
     match format {
-        vk::Format::BC4_UNORM_BLOCK => Some(8),
-        vk::Format::BC5_UNORM_BLOCK => Some(16),
+        vk::Format::BC1_RGBA_UNORM_BLOCK
+        | vk::Format::BC1_RGBA_SRGB_BLOCK
+        | vk::Format::BC4_UNORM_BLOCK => Some(8),
+        vk::Format::BC2_UNORM_BLOCK
+        | vk::Format::BC2_SRGB_BLOCK
+        | vk::Format::BC3_UNORM_BLOCK
+        | vk::Format::BC3_SRGB_BLOCK
+        | vk::Format::BC5_UNORM_BLOCK
+        | vk::Format::BC7_UNORM_BLOCK
+        | vk::Format::BC7_SRGB_BLOCK => Some(16),
         _ => None,
     }
 }

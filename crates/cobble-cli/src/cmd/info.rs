@@ -170,6 +170,13 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             bytes: full(vk::Format::R8G8B8A8_SRGB, a.width, a.height),
             size: (a.width, a.height),
         });
+    } else if let Some(b) = &m.sources.albedo_blocks {
+        v.push(TexelImage {
+            label: "albedo",
+            format: b.format.name(),
+            bytes: b.levels.iter().map(|l| l.len() as u64).sum(),
+            size: (b.width, b.height),
+        });
     }
     // The pyramid exists only once a method that reads it is prepared;
     // `run` prepares with the default method.
