@@ -169,6 +169,11 @@
 #endif
 #define NORMAL_RG_RANGE_MIN 0
 #define NORMAL_RG_RANGE_MAX 1
+#ifndef METALLIC_ROUGHNESS
+#define METALLIC_ROUGHNESS false  // glTF's metallic-roughness BRDF (GGX, Smith, Schlick) instead of Lambert + Blinn-Phong
+#endif
+#define METALLIC_ROUGHNESS_RANGE_MIN 0
+#define METALLIC_ROUGHNESS_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {
@@ -189,7 +194,8 @@ struct Uniforms {
     float specular_power;  // Specular exponent.
     float det_sign;  // Sign of the model matrix's determinant (mirroring flips handedness).
     float object_id;  // Object index + 1 (written to the `object` AOV).
-    vec2 _pad1;  // Padding before the `vec4` member.
+    float metallic;  // Metalness (the metallic-roughness BRDF).
+    float roughness;  // Perceptual roughness (the metallic-roughness BRDF; alpha = roughness squared).
     vec4 emissive;  // rgb: emitted radiance (linear), added before exposure; w unused.
 };
 // What the cast reads (depth_scale, n_min, n_max, lod_threshold,

@@ -119,6 +119,10 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
     vec3 diffuse = vec3(u.ambient);
     vec3 specular = vec3(0.0);
+    // glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):
+    // F0 from the base colour by metalness, alpha = roughness squared.
+    vec3 f0 = mix(vec3(0.04), albedo, u.metallic);
+    float a2 = max(u.roughness * u.roughness * u.roughness * u.roughness, 1e-6);
     float vis0 = 1.0;          // light 0's self-shadow (the visibility AOV)
     float map0 = 1.0;          // light 0's combined visibility (the debug view)
     vec3 L0 = vec3(0.0, 0.0, 1.0);
@@ -134,6 +138,23 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
         float ndl = max(dot(n, L), 0.0) * horizon;
         vec3 H = safe_dir(L + V, -1.0);
         float spec = u.specular * pow(max(dot(n, H), 0.0), max(u.specular_power, 1.0)) * horizon * step(0.0, ndl);
+        vec3 diff_w = vec3(ndl);
+        vec3 spec_w = vec3(spec);
+        if (METALLIC_ROUGHNESS) {
+            // π (f_diffuse + f_specular) n·L: the π keeps a rough
+            // dielectric as bright as the Lambert term of the other model.
+            float nl = max(dot(n, L), 0.0);
+            float nv = max(dot(n, V), 1e-4);
+            float nh = max(dot(n, H), 0.0);
+            float vh = max(dot(V, H), 0.0);
+            vec3 F = f0 + (1.0 - f0) * pow(1.0 - vh, 5.0);
+            float dd = nh * nh * (a2 - 1.0) + 1.0;
+            float D = a2 / (3.14159265 * dd * dd);
+            float vis = 0.5 / max(nl * sqrt(nv * nv * (1.0 - a2) + a2) + nv * sqrt(nl * nl * (1.0 - a2) + a2), 1e-6);
+            diff_w = (1.0 - F) * ((1.0 - u.metallic) * ndl);
+            spec_w = F * (3.14159265 * D * vis * ndl);
+            spec = max(spec_w.r, max(spec_w.g, spec_w.b));
+        }
         // Skipped where the light brings nothing: out of range, outside the
         // cone, behind the polygon, or (except for the visibility AOV and
         // view) where neither its diffuse nor its specular term is lit.
@@ -162,8 +183,8 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             map = map_visibility(i, R, transpose(to_ts)[2], Lw);
         }
         float v = vis * map;
-        diffuse += radiance * (ndl * v);
-        specular += radiance * (spec * v);
+        diffuse += radiance * (diff_w * v);
+        specular += radiance * (spec_w * v);
         if (i == 0) {
             vis0 = vis;
             map0 = v;

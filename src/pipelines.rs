@@ -55,6 +55,8 @@ pub struct Features {
     pub packed: bool,
     /// The normal map holds X and Y only (BC5, `compression = "bc"`).
     pub normal_rg: bool,
+    /// glTF's metallic-roughness BRDF (`brdf = "metallic-roughness"`).
+    pub metallic_roughness: bool,
 }
 
 impl Features {
@@ -70,6 +72,7 @@ impl Features {
             addressing: p.addressing.code(),
             packed: p.packed,
             normal_rg: p.compression == cobble_scene::Compression::Bc,
+            metallic_roughness: p.brdf == cobble_scene::Brdf::MetallicRoughness,
         }
     }
 }
@@ -131,6 +134,7 @@ impl PipelineKey {
                 albedo: false,
                 normal_dx: false,
                 normal_rg: false,
+                metallic_roughness: false,
                 ..features
             },
             debug_view: 0,
@@ -213,6 +217,7 @@ impl PipelineCache {
             (spec::FLAT_RECEIVER, key.flat_receiver as u32),
             (spec::PACKED, f.packed as u32),
             (spec::NORMAL_RG, f.normal_rg as u32),
+            (spec::METALLIC_ROUGHNESS, f.metallic_roughness as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

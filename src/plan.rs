@@ -290,6 +290,8 @@ fn uniforms(
         uv_max: [o.uv_max, o.uv_max],
         specular: p.specular,
         specular_power: p.specular_power,
+        metallic: p.metallic,
+        roughness: p.roughness,
         object_id: o.id,
         emissive: [p.emissive[0], p.emissive[1], p.emissive[2], 0.0],
         ..MaterialUniforms::mats(o.transform)

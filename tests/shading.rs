@@ -430,12 +430,45 @@ fn an_emissive_material_matches_the_model() {
     check_ldr("emissive", &emissive(), 0);
 }
 
+/// glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):
+/// a dielectric and a half-metal under one sun, and a rough metal under
+/// the three lights, follow the model's GGX, Smith and Schlick terms.
+fn metallic_roughness(mut s: Scene, metallic: f32, roughness: f32) -> Scene {
+    let p = &mut s.materials[0].params;
+    p.brdf = cobble::scene::Brdf::MetallicRoughness;
+    p.metallic = metallic;
+    p.roughness = roughness;
+    s
+}
+
+#[test]
+fn the_metallic_roughness_brdf_matches_the_model() {
+    check_ldr(
+        "dielectric r 0.5",
+        &metallic_roughness(one_light(), 0.0, 0.5),
+        0,
+    );
+    check_ldr(
+        "metal 0.6 r 0.7",
+        &metallic_roughness(one_light(), 0.6, 0.7),
+        0,
+    );
+    check_ldr(
+        "metal r 0.8, 3 lights",
+        &metallic_roughness(three_lights(), 1.0, 0.8),
+        0,
+    );
+}
+
 /// `RenderOptions::hdr`: `Frame::hdr` holds the exposed linear radiance
 /// before the tone map. Every covered pixel's channels agree with the
 /// model within the model's per-pixel budget for the driver's texture
 /// precision (`shade::Shaded::hdr_tol`: 0.6 % of the albedo-weighted
 /// diffuse term plus a normal off by 10⁻² (about one 8-bit step) carried through both terms),
-/// for the three scenes above; the test prints the error as a fraction of
+/// for the scenes above (the metallic-roughness ones with sharper lobes
+/// than the 8-bit check allows: a normal one step off moves a highlight of
+/// roughness 0.4 by several 8-bit steps, which the budget's derivative of
+/// the BRDF carries); the test prints the error as a fraction of
 /// the value and of the budget.
 #[test]
 fn hdr_matches_the_model_before_the_tone_map() {
@@ -446,6 +479,14 @@ fn hdr_matches_the_model_before_the_tone_map() {
         ("3 lights", three_lights()),
         ("16 lights", sixteen_lights()),
         ("emissive", emissive()),
+        (
+            "metallic-roughness, metal 0.6 r 0.4",
+            metallic_roughness(one_light(), 0.6, 0.4),
+        ),
+        (
+            "metallic-roughness, 3 lights",
+            metallic_roughness(three_lights(), 0.3, 0.35),
+        ),
     ] {
         let f = render(&mut r, &s, &options(true));
         let hdr = f.hdr.as_ref().expect("HDR frame requested");

@@ -431,7 +431,8 @@ pub const BLOCKS: &[Block] = &[
             m("specular_power", "float", "Specular exponent."),
             m("det_sign", "float", "Sign of the model matrix's determinant (mirroring flips handedness)."),
             m("object_id", "float", "Object index + 1 (written to the `object` AOV)."),
-            m("_pad1", "vec2", "Padding before the `vec4` member."),
+            m("metallic", "float", "Metalness (the metallic-roughness BRDF)."),
+            m("roughness", "float", "Perceptual roughness (the metallic-roughness BRDF; alpha = roughness squared)."),
             m("emissive", "vec4", "rgb: emitted radiance (linear), added before exposure; w unused."),
         ],
         doc: "One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.",
@@ -552,6 +553,8 @@ pub mod spec {
     pub const REVERSED_DEPTH: u32 = 17;
     /// The normal map holds X and Y only (BC5); Z is reconstructed.
     pub const NORMAL_RG: u32 = 18;
+    /// glTF's metallic-roughness BRDF instead of Lambert + Blinn–Phong.
+    pub const METALLIC_ROUGHNESS: u32 = 19;
 }
 
 /// A boolean specialization constant.
@@ -588,6 +591,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::PACKED, "PACKED", false, "the packed layout: heights in the normal texture's alpha"),
     flag(spec::REVERSED_DEPTH, "REVERSED_DEPTH", false, "reverse-Z targets: depth decreases with distance (GREATER test)"),
     flag(spec::NORMAL_RG, "NORMAL_RG", false, "the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)"),
+    flag(spec::METALLIC_ROUGHNESS, "METALLIC_ROUGHNESS", false, "glTF's metallic-roughness BRDF (GGX, Smith, Schlick) instead of Lambert + Blinn-Phong"),
 ];
 
 // ---------------------------------------------------------------------------

@@ -36,7 +36,7 @@
 
 #![allow(dead_code)]
 
-use cobble::scene::{Light, LightKind, Rgba8Image, Scene};
+use cobble::scene::{Brdf, Light, LightKind, Rgba8Image, Scene};
 use glam::DVec3;
 
 /// The tone map's knee (docs/lighting.md): identity below it.
@@ -217,6 +217,40 @@ pub struct PixelInput {
     pub depth: f64,
 }
 
+/// glTF 2.0's metallic-roughness BRDF (the specification's appendix B) for
+/// base colour `base`: π (f_diffuse + f_specular) n·L as (the weight of
+/// the base colour in the diffuse term, the specular term), with the
+/// horizon fade on n·L. The π keeps a rough dielectric as bright as the
+/// Lambert term of cobble's other model (docs/lighting.md).
+pub fn metallic_roughness(
+    p: &cobble::scene::MaterialParams,
+    base: DVec3,
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    horizon: f64,
+) -> (DVec3, DVec3) {
+    let (metal, rough) = (p.metallic as f64, p.roughness as f64);
+    let a2 = rough.powi(4).max(1e-6);
+    let h = (l + v).normalize();
+    let nl = n.dot(l).max(0.0);
+    let nv = n.dot(v).max(1e-4);
+    let nh = n.dot(h).max(0.0);
+    let vh = v.dot(h).max(0.0);
+    let f0 = DVec3::splat(0.04) * (1.0 - metal) + base * metal;
+    let f = f0 + (DVec3::ONE - f0) * (1.0 - vh).powi(5);
+    let dd = nh * nh * (a2 - 1.0) + 1.0;
+    let d = a2 / (std::f64::consts::PI * dd * dd);
+    let vis = 0.5
+        / (nl * (nv * nv * (1.0 - a2) + a2).sqrt() + nv * (nl * nl * (1.0 - a2) + a2).sqrt())
+            .max(1e-6);
+    let ndl = nl * horizon;
+    (
+        (DVec3::ONE - f) * ((1.0 - metal) * ndl),
+        f * (std::f64::consts::PI * d * vis * ndl),
+    )
+}
+
 /// Shades one pixel of object 0 (a [`Plane`]) of `scene` by the documented
 /// model, with every visibility 1 (no shadows).
 pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
@@ -254,6 +288,24 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
         let horizon = (l.z * 8.0 + 0.5).clamp(0.0, 1.0);
         let ndl = n.dot(l).max(0.0) * horizon;
         let h = (l + v).normalize();
+        if params.brdf == Brdf::MetallicRoughness {
+            let (d, s) = metallic_roughness(params, a, n, l, v, horizon);
+            diffuse += radiance * d;
+            specular += radiance * s;
+            // First order in the normal, by central differences of the
+            // terms along n·L and n·H.
+            let e = 1e-4;
+            let bent =
+                |t: DVec3| metallic_roughness(params, a, (n + t * e).normalize(), l, v, horizon);
+            let mut grad = DVec3::ZERO;
+            for t in [l - n * n.dot(l), h - n * n.dot(h)] {
+                let t = t.normalize_or_zero();
+                let ((d1, s1), (d0, s0)) = (bent(t), bent(-t));
+                grad += ((a * (d1 - d0)).abs() + (s1 - s0).abs()) / (2.0 * e);
+            }
+            sensitivity += radiance * grad;
+            continue;
+        }
         let spec =
             params.specular as f64 * n.dot(h).max(0.0).powf(params.specular_power as f64) * horizon;
         diffuse += radiance * ndl;

@@ -40,6 +40,9 @@ pub(crate) struct MaterialDef {
     pub packed: Option<bool>,
     pub compression: Option<String>,
     pub magnify: Option<String>,
+    pub brdf: Option<String>,
+    pub metallic: Option<f32>,
+    pub roughness: Option<f32>,
     /// Emitted radiance, linear RGB.
     pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
@@ -79,6 +82,9 @@ macro_rules! every_field {
             packed,
             compression,
             magnify,
+            brdf,
+            metallic,
+            roughness,
             emissive,
             dynamic
         )

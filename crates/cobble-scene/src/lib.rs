@@ -35,7 +35,7 @@ pub use images::{HeightData, HeightMap, Rgba8Image};
 pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
-    Addressing, BlockLevels, Compression, FileBlocks, Filter, HeightConvention, ImageSlot,
+    Addressing, BlockLevels, Brdf, Compression, FileBlocks, Filter, HeightConvention, ImageSlot,
     ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};

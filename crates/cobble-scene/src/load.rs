@@ -32,8 +32,8 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, BlockLevels, Compression, Filter, HeightConvention, ImageSlot as Slot, ImageSource,
-    ImageSources, Material, MaterialParams, NormalConvention, Wrap,
+    Addressing, BlockLevels, Brdf, Compression, Filter, HeightConvention, ImageSlot as Slot,
+    ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -1565,6 +1565,13 @@ fn material_params(
             Some(_) => Filter::Linear,
             None => d.magnify,
         },
+        brdf: match choice("brdf", &m.brdf, &["blinn-phong", "metallic-roughness"])? {
+            Some(1) => Brdf::MetallicRoughness,
+            Some(_) => Brdf::BlinnPhong,
+            None => d.brdf,
+        },
+        metallic: m.metallic.unwrap_or(d.metallic),
+        roughness: m.roughness.unwrap_or(d.roughness),
     };
     Ok(params)
 }

@@ -170,6 +170,27 @@ pub struct MaterialParams {
     /// sampled bilinearly (the surface the parallax search and the exact
     /// tier intersect). Default linear.
     pub magnify: Filter,
+    /// The shading model (docs/lighting.md, "Shading models"): the paper's
+    /// Lambert + Blinn–Phong (default for scene files), or glTF's
+    /// metallic-roughness BRDF (glTF materials).
+    pub brdf: Brdf,
+    /// Metalness for [`Brdf::MetallicRoughness`], in [0, 1]. Default 0.
+    pub metallic: f32,
+    /// Perceptual roughness for [`Brdf::MetallicRoughness`], in [0, 1]
+    /// (α = roughness²). Default 0.5.
+    pub roughness: f32,
+}
+
+/// A material's shading model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Brdf {
+    /// Lambert diffuse + Blinn–Phong specular (`specular`, `specular_power`).
+    #[default]
+    BlinnPhong,
+    /// glTF 2.0's metallic-roughness BRDF (`metallic`, `roughness`): GGX
+    /// distribution, height-correlated Smith visibility, Schlick Fresnel
+    /// from F0 = mix(0.04, base colour, metallic).
+    MetallicRoughness,
 }
 
 impl Default for MaterialParams {
@@ -193,6 +214,9 @@ impl Default for MaterialParams {
             emissive: [0.0; 3],
             compression: Compression::None,
             magnify: Filter::Linear,
+            brdf: Brdf::BlinnPhong,
+            metallic: 0.0,
+            roughness: 0.5,
         }
     }
 }

@@ -415,6 +415,8 @@ pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, S
         ),
         ("specular", p.specular, [0.0, MAX_SPECULAR], ""),
         ("specular_power", p.specular_power, SPECULAR_POWER, ""),
+        ("metallic", p.metallic, [0.0, 1.0], ""),
+        ("roughness", p.roughness, [0.0, 1.0], ""),
     ];
     for (name, v, [lo, hi], unit) in ranges {
         if !v.is_finite() {

@@ -6,8 +6,10 @@
 //!
 //! Invariants: a material's parameters are [`MaterialParams`]' defaults
 //! but for depth scale 0 and the addressing, so they pass
-//! [`MaterialParams::validate`]; what is not used (metallic-roughness, occlusion,
-//! emission, alpha) is said in a note. The texture coordinates the
+//! [`MaterialParams::validate`]; glTF's metallic-roughness BRDF with the
+//! file's factors (clamped to [0, 1]); what is not used (the
+//! metallic-roughness, occlusion and emissive textures, alpha) is said in a
+//! note. The texture coordinates the
 //! textures read (set, `KHR_texture_transform`) are the mesh's: `uvmap`.
 
 use std::path::Path;
@@ -127,6 +129,16 @@ impl Doc<'_> {
             _ => None,
         };
         params.emissive = self.emissive(&item, &m)?;
+        // glTF's BRDF with the file's factors (the scene file may override).
+        let (metallic, roughness) = (pbr.metallic_factor.0, pbr.roughness_factor.0);
+        for (key, v) in [("metallicFactor", metallic), ("roughnessFactor", roughness)] {
+            if !v.is_finite() {
+                return Err(self.err(format!("{item}.pbrMetallicRoughness.{key}"), "not finite"));
+            }
+        }
+        params.brdf = crate::material::Brdf::MetallicRoughness;
+        params.metallic = metallic.clamp(0.0, 1.0);
+        params.roughness = roughness.clamp(0.0, 1.0);
         self.note_ignored(&item, &m);
         Ok(Material {
             name,
@@ -182,7 +194,7 @@ impl Doc<'_> {
         let pbr = &m.pbr_metallic_roughness;
         let mut ignored = Vec::new();
         if pbr.metallic_roughness_texture.is_some() {
-            ignored.push("metallicRoughnessTexture");
+            ignored.push("metallicRoughnessTexture (the factors are used)");
         }
         if m.occlusion_texture.is_some() {
             ignored.push("occlusionTexture");
