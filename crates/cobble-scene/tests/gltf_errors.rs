@@ -684,3 +684,50 @@ fn sampler_filters_are_read() {
         .expect_err("cubic");
     assert!(e.to_string().contains("materials.m.magnify"), "{e}");
 }
+
+/// glTF materials are shaded with the metallic-roughness BRDF and the
+/// file's factors (clamped to [0, 1]; glTF's defaults 1 and 1 where
+/// absent); a non-finite factor is an error naming it; a scene file picks
+/// the model with `brdf` and checks `metallic`/`roughness` ranges.
+#[test]
+fn metallic_roughness_factors_are_read() {
+    let (d, mut doc) = asset("pbr");
+    doc["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = json!(0.25);
+    doc["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.6);
+    doc["materials"][1]["pbrMetallicRoughness"]
+        .as_object_mut()
+        .unwrap()
+        .remove("metallicFactor");
+    std::fs::write(d.join("p.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("p.gltf")).unwrap();
+    let by_name = |n: &str| {
+        let m = s.materials.iter().find(|m| m.name == n).unwrap();
+        (m.params.brdf, m.params.metallic, m.params.roughness)
+    };
+    use cobble_scene::Brdf::MetallicRoughness as Mr;
+    assert_eq!(by_name("Stone"), (Mr, 0.25, 0.6));
+    assert_eq!(by_name("Rim"), (Mr, 1.0, 1.0));
+    let toml = "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                [materials.m]\nheight = \"builtin:cobblestone\"\nbrdf = \"metallic-roughness\"\n\
+                metallic = 0.5\nroughness = 0.2\n[[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n";
+    let t = cobble_scene::parse_scene(&d.join("s.toml"), toml).unwrap();
+    let p = &t.materials[0].params;
+    assert_eq!((p.brdf, p.metallic, p.roughness), (Mr, 0.5, 0.2));
+    for (src, field) in [
+        (
+            toml.replace("\"metallic-roughness\"", "\"ggx\""),
+            "materials.m.brdf",
+        ),
+        (
+            toml.replace("metallic = 0.5", "metallic = 1.5"),
+            "materials.m.metallic",
+        ),
+        (
+            toml.replace("roughness = 0.2", "roughness = -0.1"),
+            "materials.m.roughness",
+        ),
+    ] {
+        let e = cobble_scene::parse_scene(&d.join("s.toml"), &src).expect_err(field);
+        assert!(e.to_string().contains(field), "{e}");
+    }
+}
