@@ -233,6 +233,7 @@ pub fn floor(pixel_depth: bool) -> Scene {
             ..Default::default()
         },
         dynamic: None,
+        surface: None,
         sources: Default::default(),
     };
     Scene {

@@ -174,6 +174,11 @@
 #endif
 #define METALLIC_ROUGHNESS_RANGE_MIN 0
 #define METALLIC_ROUGHNESS_RANGE_MAX 1
+#ifndef HAS_SURFACE
+#define HAS_SURFACE false  // the material has a surface map: occlusion (R), roughness (G), metalness (B)
+#endif
+#define HAS_SURFACE_RANGE_MIN 0
+#define HAS_SURFACE_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {
@@ -196,7 +201,7 @@ struct Uniforms {
     float object_id;  // Object index + 1 (written to the `object` AOV).
     float metallic;  // Metalness (the metallic-roughness BRDF).
     float roughness;  // Perceptual roughness (the metallic-roughness BRDF; alpha = roughness squared).
-    vec4 emissive;  // rgb: emitted radiance (linear), added before exposure; w unused.
+    vec4 emissive;  // rgb: emitted radiance (linear), added before exposure; w: the surface map's occlusion strength.
 };
 // What the cast reads (depth_scale, n_min, n_max, lod_threshold,
 // lod_band, tex_size, shadow_softening): the host fills it first.

@@ -117,12 +117,22 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     vec3 P = displaced_point(d_eff, V, Vw, wpu);
     vec3 n = decode_normal(uv, dx, dy);
     vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
-    vec3 diffuse = vec3(u.ambient);
-    vec3 specular = vec3(0.0);
     // glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):
-    // F0 from the base colour by metalness, alpha = roughness squared.
-    vec3 f0 = mix(vec3(0.04), albedo, u.metallic);
-    float a2 = max(u.roughness * u.roughness * u.roughness * u.roughness, 1e-6);
+    // F0 from the base colour by metalness, alpha = roughness squared; the
+    // surface map scales roughness and metalness and occludes the ambient.
+    float metallic = u.metallic;
+    float roughness = u.roughness;
+    float occlusion = 1.0;
+    if (METALLIC_ROUGHNESS && HAS_SURFACE) {
+        vec3 s = textureGrad(surface_tex, uv, dx, dy).rgb;
+        occlusion = mix(1.0, s.r, u.emissive.w);
+        roughness *= s.g;
+        metallic *= s.b;
+    }
+    vec3 diffuse = vec3(u.ambient * occlusion);
+    vec3 specular = vec3(0.0);
+    vec3 f0 = mix(vec3(0.04), albedo, metallic);
+    float a2 = max(roughness * roughness * roughness * roughness, 1e-6);
     float vis0 = 1.0;          // light 0's self-shadow (the visibility AOV)
     float map0 = 1.0;          // light 0's combined visibility (the debug view)
     vec3 L0 = vec3(0.0, 0.0, 1.0);
@@ -151,7 +161,7 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             float dd = nh * nh * (a2 - 1.0) + 1.0;
             float D = a2 / (3.14159265 * dd * dd);
             float vis = 0.5 / max(nl * sqrt(nv * nv * (1.0 - a2) + a2) + nv * sqrt(nl * nl * (1.0 - a2) + a2), 1e-6);
-            diff_w = (1.0 - F) * ((1.0 - u.metallic) * ndl);
+            diff_w = (1.0 - F) * ((1.0 - metallic) * ndl);
             spec_w = F * (3.14159265 * D * vis * ndl);
             spec = max(spec_w.r, max(spec_w.g, spec_w.b));
         }

@@ -57,11 +57,13 @@ pub struct Features {
     pub normal_rg: bool,
     /// glTF's metallic-roughness BRDF (`brdf = "metallic-roughness"`).
     pub metallic_roughness: bool,
+    /// The material has a surface map (`Material::surface`).
+    pub surface: bool,
 }
 
 impl Features {
     /// The features of a material's parameters.
-    pub fn of(p: &MaterialParams, has_albedo: bool) -> Features {
+    pub fn of(p: &MaterialParams, has_albedo: bool, has_surface: bool) -> Features {
         Features {
             pixel_depth: p.pixel_depth,
             shadows: p.shadows,
@@ -73,6 +75,7 @@ impl Features {
             packed: p.packed,
             normal_rg: p.compression == cobble_scene::Compression::Bc,
             metallic_roughness: p.brdf == cobble_scene::Brdf::MetallicRoughness,
+            surface: has_surface && p.brdf == cobble_scene::Brdf::MetallicRoughness,
         }
     }
 }
@@ -135,6 +138,7 @@ impl PipelineKey {
                 normal_dx: false,
                 normal_rg: false,
                 metallic_roughness: false,
+                surface: false,
                 ..features
             },
             debug_view: 0,
@@ -218,6 +222,7 @@ impl PipelineCache {
             (spec::PACKED, f.packed as u32),
             (spec::NORMAL_RG, f.normal_rg as u32),
             (spec::METALLIC_ROUGHNESS, f.metallic_roughness as u32),
+            (spec::HAS_SURFACE, f.surface as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

@@ -293,7 +293,12 @@ fn uniforms(
         metallic: p.metallic,
         roughness: p.roughness,
         object_id: o.id,
-        emissive: [p.emissive[0], p.emissive[1], p.emissive[2], 0.0],
+        emissive: [
+            p.emissive[0],
+            p.emissive[1],
+            p.emissive[2],
+            p.occlusion_strength,
+        ],
         ..MaterialUniforms::mats(o.transform)
     }
 }
@@ -673,7 +678,7 @@ mod tests {
             }],
             materials: vec![MaterialLayout {
                 name: "m".into(),
-                features: Features::of(&params, false),
+                features: Features::of(&params, false, false),
                 params,
                 tex_size: [512.0, 512.0],
                 label: "draw material m".into(),

@@ -383,6 +383,7 @@ impl Recorder {
             albedo: None,
             params: params.clone(),
             dynamic: None,
+            surface: None,
             sources: Default::default(),
         };
         let added = scene.insert_material(&self.device, &self.normals, &material, Some(images))?;
@@ -693,6 +694,7 @@ impl Recorder {
                     instances: &s.instances,
                     textures,
                     albedo: textures.albedo.as_deref().unwrap_or(&self.white),
+                    surface: textures.surface.as_deref().unwrap_or(&self.white),
                     // Read only by the exact tier, whose pipelines are not
                     // drawn without it (`check_pipelines`).
                     maxmip: textures.maxmip.as_ref().map_or(&self.white, |m| &*m.image),
@@ -755,6 +757,8 @@ struct Binds<'a> {
     instances: &'a Buffer,
     textures: &'a MaterialTextures,
     albedo: &'a Image,
+    /// The surface map, or white (the factors alone).
+    surface: &'a Image,
     /// The material's max pyramid, or a stand-in where it has none.
     maxmip: &'a Image,
     /// The frame's lights and the shadow atlas (colour pass only).
@@ -796,6 +800,11 @@ impl Binds<'_> {
                 view: self.maxmip.view(),
                 sampler: t.sampler.raw(),
             },
+            Descriptor::Sampled {
+                binding: binding::material::SURFACE,
+                view: self.surface.view(),
+                sampler: colour.raw(),
+            },
         ];
         match self.shadow {
             Some((lights, atlas)) => {
@@ -810,9 +819,9 @@ impl Binds<'_> {
                         sampler: atlas.sampler.raw(),
                     },
                 ];
-                let [a, b, c, e, f, g] = d;
+                let [a, b, c, e, f, g, k] = d;
                 let [h, i] = shadow;
-                cmd.push_descriptors(pipe, &[a, b, c, e, f, g, h, i]);
+                cmd.push_descriptors(pipe, &[a, b, c, e, f, g, k, h, i]);
             }
             None => cmd.push_descriptors(pipe, &d),
         }

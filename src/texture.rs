@@ -49,6 +49,10 @@ pub struct MaterialTextures {
     /// RGBA8 sRGB albedo with a full mip chain; `None` samples the
     /// renderer's white texture.
     pub albedo: Option<Arc<Image>>,
+    /// RGBA8 UNORM surface map (occlusion, roughness, metalness) with a
+    /// full mip chain, for the metallic-roughness BRDF; `None` samples the
+    /// renderer's white texture (the factors alone).
+    pub surface: Option<Arc<Image>>,
     /// The max-height pyramid of `height` (mip 0); `None` until a method
     /// that reads it (`Method::reads_pyramid`) is prepared for the scene.
     pub maxmip: Option<Arc<MaxMip>>,
@@ -112,6 +116,7 @@ impl MaterialTextures {
             .chain(normal)
             .chain(self.maxmip.as_ref().map(|m| &m.image))
             .chain(self.albedo.as_ref())
+            .chain(self.surface.as_ref())
     }
 }
 
@@ -551,6 +556,8 @@ enum ColorKind {
     Derived,
     /// Albedo (sRGB).
     Albedo,
+    /// The surface map (UNORM; the albedo's coordinates).
+    Surface,
 }
 
 /// Uploads the RGBA8 source `src` of `material` as a new `kind` image with
@@ -586,6 +593,7 @@ fn color_image(
         ColorKind::Normal => ("normal", Slot::Normal, vk::Format::R8G8B8A8_UNORM),
         ColorKind::Derived => ("normal (derived)", Slot::Height, vk::Format::R8G8B8A8_UNORM),
         ColorKind::Albedo => ("albedo", Slot::Albedo, vk::Format::R8G8B8A8_SRGB),
+        ColorKind::Surface => ("surface", Slot::Albedo, vk::Format::R8G8B8A8_UNORM),
     };
     Image::new(
         device,
@@ -859,6 +867,18 @@ pub(crate) fn prepare_upload(
         (None, None, Some(b)) => Some(block_albedo(c, device, material, b, st)?),
         (None, None, None) => None,
     };
+    // The surface map only where the BRDF reads it.
+    let surface = match &material.surface {
+        Some(s) if p.brdf == cobble_scene::Brdf::MetallicRoughness => Some(upload_color(
+            c,
+            device,
+            material,
+            s,
+            ColorKind::Surface,
+            st,
+        )?),
+        _ => None,
+    };
     // The packed layout: normal and height in one RGBA8 texture, which
     // then serves as both (the separate images are dropped unless another
     // material uses them).
@@ -880,6 +900,7 @@ pub(crate) fn prepare_upload(
         height,
         normal,
         albedo,
+        surface,
         maxmip: None,
         sampler,
         colour_sampler,

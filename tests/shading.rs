@@ -120,6 +120,7 @@ fn material(convention: NormalConvention) -> Material {
             ..MaterialParams::default()
         },
         dynamic: None,
+        surface: None,
         sources: Default::default(),
     }
 }
@@ -441,6 +442,36 @@ fn metallic_roughness(mut s: Scene, metallic: f32, roughness: f32) -> Scene {
     s
 }
 
+/// A smooth periodic surface map over `s`'s material: occlusion 0.3–1
+/// (red), roughness 0.6–1 (green), metalness 0–1 (blue), with occlusion
+/// strength 0.8.
+fn with_surface(mut s: Scene) -> Scene {
+    let n = TEX as usize;
+    let t = |i: usize| (i as f64 + 0.5) / TEX as f64;
+    let mut data = Vec::with_capacity(4 * n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (t(i), t(j));
+            for c in [
+                0.3 + 0.7 * (0.5 + 0.5 * tau(x).cos()),
+                0.6 + 0.4 * (0.5 + 0.5 * tau(y).sin()),
+                0.5 + 0.5 * tau(x + y).sin(),
+            ] {
+                data.push((c * 255.0).round() as u8);
+            }
+            data.push(255);
+        }
+    }
+    let m = &mut s.materials[0];
+    m.surface = Some(Rgba8Image {
+        width: TEX,
+        height: TEX,
+        data,
+    });
+    m.params.occlusion_strength = 0.8;
+    s
+}
+
 #[test]
 fn the_metallic_roughness_brdf_matches_the_model() {
     check_ldr(
@@ -456,6 +487,11 @@ fn the_metallic_roughness_brdf_matches_the_model() {
     check_ldr(
         "metal r 0.8, 3 lights",
         &metallic_roughness(three_lights(), 1.0, 0.8),
+        0,
+    );
+    check_ldr(
+        "surface map, 3 lights",
+        &with_surface(metallic_roughness(three_lights(), 1.0, 0.9)),
         0,
     );
 }
@@ -486,6 +522,10 @@ fn hdr_matches_the_model_before_the_tone_map() {
         (
             "metallic-roughness, 3 lights",
             metallic_roughness(three_lights(), 0.3, 0.35),
+        ),
+        (
+            "metallic-roughness, surface map",
+            with_surface(metallic_roughness(one_light(), 1.0, 0.7)),
         ),
     ] {
         let f = render(&mut r, &s, &options(true));

@@ -222,6 +222,9 @@ pub mod binding {
         /// The object drawn by each instance: `instances[gl_InstanceIndex]`
         /// indexes `OBJECTS`.
         pub const INSTANCES: u32 = 7;
+        /// Surface map of the metallic-roughness BRDF (occlusion,
+        /// roughness, metalness).
+        pub const SURFACE: u32 = 8;
     }
     /// `normals.comp`: normals derived from height.
     pub mod normals {
@@ -320,6 +323,7 @@ pub const PIPELINES: &[PipelineDef] = &[
                 doc: "shadow-map atlas (comparison sampler)",
             },
             buffer(binding::material::INSTANCES, "instances", "uint", stage::VERTEX, "the object of each instance"),
+            sampled(binding::material::SURFACE, "surface_tex", F, "surface map: occlusion, roughness, metalness (UNORM)"),
         ],
         push: "Pass",
         specialized: true,
@@ -433,7 +437,7 @@ pub const BLOCKS: &[Block] = &[
             m("object_id", "float", "Object index + 1 (written to the `object` AOV)."),
             m("metallic", "float", "Metalness (the metallic-roughness BRDF)."),
             m("roughness", "float", "Perceptual roughness (the metallic-roughness BRDF; alpha = roughness squared)."),
-            m("emissive", "vec4", "rgb: emitted radiance (linear), added before exposure; w unused."),
+            m("emissive", "vec4", "rgb: emitted radiance (linear), added before exposure; w: the surface map's occlusion strength."),
         ],
         doc: "One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.",
     },
@@ -555,6 +559,8 @@ pub mod spec {
     pub const NORMAL_RG: u32 = 18;
     /// glTF's metallic-roughness BRDF instead of Lambert + Blinn–Phong.
     pub const METALLIC_ROUGHNESS: u32 = 19;
+    /// The material has a surface map (occlusion, roughness, metalness).
+    pub const HAS_SURFACE: u32 = 20;
 }
 
 /// A boolean specialization constant.
@@ -592,6 +598,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::REVERSED_DEPTH, "REVERSED_DEPTH", false, "reverse-Z targets: depth decreases with distance (GREATER test)"),
     flag(spec::NORMAL_RG, "NORMAL_RG", false, "the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)"),
     flag(spec::METALLIC_ROUGHNESS, "METALLIC_ROUGHNESS", false, "glTF's metallic-roughness BRDF (GGX, Smith, Schlick) instead of Lambert + Blinn-Phong"),
+    flag(spec::HAS_SURFACE, "HAS_SURFACE", false, "the material has a surface map: occlusion (R), roughness (G), metalness (B)"),
 ];
 
 // ---------------------------------------------------------------------------

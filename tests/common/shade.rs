@@ -193,6 +193,11 @@ pub const ALBEDO_REL: f64 = 6e-3;
 /// most 8.3·10⁻³ (p99 4.8·10⁻³). The bound is a little above that step.
 pub const NORMAL_ABS: f64 = 1e-2;
 
+/// Absolute error of a filtered surface-map component (as `NORMAL_ABS`
+/// for the normal map: UNORM8 filtered in 8-bit fixed point, about one
+/// step), as a fraction of the factor it scales.
+pub const SURFACE_ABS: f64 = 1.5 / 255.0;
+
 /// What the model predicts for one pixel.
 #[derive(Clone, Copy, Debug)]
 pub struct Shaded {
@@ -255,7 +260,20 @@ pub fn metallic_roughness(
 /// model, with every visibility 1 (no shadows).
 pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
     let m = &scene.materials[scene.objects[0].material];
-    let params = &m.params;
+    // The surface map (metallic-roughness only) scales roughness and
+    // metalness and occludes the ambient term, filtered as UNORM.
+    let mut own = m.params.clone();
+    let mut occlusion = 1.0;
+    if let (Brdf::MetallicRoughness, Some(s)) = (own.brdf, &m.surface) {
+        let t = bilinear(s.width, s.height, px.hit.0, px.hit.1, |i, j| {
+            let t = texel(s, i, j);
+            DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64) / 255.0
+        });
+        occlusion = 1.0 + (t.x - 1.0) * own.occlusion_strength as f64;
+        own.roughness = (own.roughness as f64 * t.y) as f32;
+        own.metallic = (own.metallic as f64 * t.z) as f32;
+    }
+    let params = &own;
     let n = normal(
         m.normal.as_ref().expect("the model needs a normal map"),
         px.hit.0,
@@ -273,10 +291,11 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
     let eye = scene.camera.position.as_dvec3();
     let v = plane.to_tangent((eye - surface).normalize());
     let v = DVec3::new(v.x, v.y, v.z.max(1e-3)).normalize();
-    let mut diffuse = DVec3::splat(scene.ambient as f64);
+    let mut diffuse = DVec3::splat(scene.ambient as f64 * occlusion);
     let mut specular = DVec3::ZERO;
     let mut l0 = DVec3::Z;
     let mut sensitivity = DVec3::ZERO;
+    let mut surface_tol = DVec3::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
         let (lw, radiance) = light_at(light, p);
         let l = plane.to_tangent(lw);
@@ -304,6 +323,22 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
                 grad += ((a * (d1 - d0)).abs() + (s1 - s0).abs()) / (2.0 * e);
             }
             sensitivity += radiance * grad;
+            // The surface map filtered in 8-bit fixed point: roughness and
+            // metalness up to about one step off (SURFACE_ABS of each
+            // factor), carried through both terms.
+            if m.surface.is_some() {
+                let mut worst = DVec3::ZERO;
+                for (dr, dm) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                    let mut q = params.clone();
+                    q.roughness =
+                        (q.roughness as f64 + dr * SURFACE_ABS * m.params.roughness as f64) as f32;
+                    q.metallic =
+                        (q.metallic as f64 + dm * SURFACE_ABS * m.params.metallic as f64) as f32;
+                    let (d1, s1) = metallic_roughness(&q, a, n, l, v, horizon);
+                    worst = worst.max((a * (d1 - d) + (s1 - s)).abs());
+                }
+                surface_tol += radiance * worst;
+            }
             continue;
         }
         let spec =
@@ -317,7 +352,8 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
     // Emitted radiance adds before exposure (docs/material.md).
     let emissive = DVec3::from(params.emissive.map(f64::from));
     let exposed = ((a * diffuse + specular + emissive) * scene.exposure as f64).max(DVec3::ZERO);
-    let hdr_tol = (a * diffuse * ALBEDO_REL + sensitivity * NORMAL_ABS) * scene.exposure as f64
+    let hdr_tol = (a * diffuse * ALBEDO_REL + sensitivity * NORMAL_ABS + surface_tol)
+        * scene.exposure as f64
         + DVec3::splat(1e-5);
     let enc = |x: f64| (linear_to_srgb(tone_map(x)) * 255.0).round() as u8;
     Shaded {

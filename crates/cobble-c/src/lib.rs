@@ -547,6 +547,7 @@ pub unsafe extern "C" fn cobble_scene_add_material(
                 ..Default::default()
             },
             dynamic: None,
+            surface: None,
             sources: Default::default(),
         };
         let (k, done) = ctx.renderer.add_material(&mut scene.prepared, &material)?;

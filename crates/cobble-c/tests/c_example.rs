@@ -93,6 +93,7 @@ fn host_material() -> Material {
             ..Default::default()
         },
         dynamic: None,
+        surface: None,
         sources: Default::default(),
     }
 }

@@ -1355,6 +1355,7 @@ fn build_material(
         albedo: None,
         params: MaterialParams::default(),
         dynamic: None,
+        surface: None,
         sources: ImageSources::default(),
     });
     let (normal, normal_origin) = match (source.map(Slot::Normal), bump_normal) {
@@ -1439,6 +1440,7 @@ fn build_material(
         albedo,
         params,
         dynamic,
+        surface: base.surface,
         sources: ImageSources {
             height: if flat {
                 base.sources.height
@@ -1572,6 +1574,7 @@ fn material_params(
         },
         metallic: m.metallic.unwrap_or(d.metallic),
         roughness: m.roughness.unwrap_or(d.roughness),
+        occlusion_strength: d.occlusion_strength,
     };
     Ok(params)
 }

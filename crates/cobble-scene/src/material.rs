@@ -179,6 +179,9 @@ pub struct MaterialParams {
     /// Perceptual roughness for [`Brdf::MetallicRoughness`], in [0, 1]
     /// (α = roughness²). Default 0.5.
     pub roughness: f32,
+    /// How much the surface map's occlusion darkens the ambient term, in
+    /// [0, 1] (glTF's `occlusionTexture.strength`). Default 1.
+    pub occlusion_strength: f32,
 }
 
 /// A material's shading model.
@@ -217,6 +220,7 @@ impl Default for MaterialParams {
             brdf: Brdf::BlinnPhong,
             metallic: 0.0,
             roughness: 0.5,
+            occlusion_strength: 1.0,
         }
     }
 }
@@ -239,6 +243,13 @@ pub struct Material {
     pub normal: Option<Rgba8Image>,
     /// Albedo in sRGB.
     pub albedo: Option<Rgba8Image>,
+    /// Per-texel factors of the metallic-roughness BRDF (RGBA8 UNORM, the
+    /// albedo's texture coordinates): occlusion in red, roughness in green,
+    /// metalness in blue, multiplying `params.roughness` and
+    /// `params.metallic`, and the ambient term by `occlusion_strength`
+    /// (glTF's `metallicRoughnessTexture` and `occlusionTexture`); `None`:
+    /// the factors alone.
+    pub surface: Option<Rgba8Image>,
     pub params: MaterialParams,
     /// The height field that changes over time (docs/dynamic.md); `None`
     /// for a static material. When set, `height` is its rest field (or a
@@ -333,6 +344,7 @@ impl Material {
                 ..MaterialParams::default()
             },
             dynamic: None,
+            surface: None,
             sources: ImageSources::default(),
         }
     }

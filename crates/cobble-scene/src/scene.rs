@@ -367,6 +367,7 @@ pub fn cobblestone_material() -> Material {
         albedo: Some(albedo),
         params: MaterialParams::default(),
         dynamic: None,
+        surface: None,
         sources: Default::default(),
     }
 }

@@ -417,6 +417,7 @@ pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, S
         ("specular_power", p.specular_power, SPECULAR_POWER, ""),
         ("metallic", p.metallic, [0.0, 1.0], ""),
         ("roughness", p.roughness, [0.0, 1.0], ""),
+        ("occlusion_strength", p.occlusion_strength, [0.0, 1.0], ""),
     ];
     for (name, v, [lo, hi], unit) in ranges {
         if !v.is_finite() {

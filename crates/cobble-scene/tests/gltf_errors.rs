@@ -707,6 +707,42 @@ fn metallic_roughness_factors_are_read() {
     use cobble_scene::Brdf::MetallicRoughness as Mr;
     assert_eq!(by_name("Stone"), (Mr, 0.25, 0.6));
     assert_eq!(by_name("Rim"), (Mr, 1.0, 1.0));
+    assert!(s.materials.iter().all(|m| m.surface.is_none()));
+
+    // The metallic-roughness texture (here the normal map's image: green
+    // roughness, blue metalness) and the occlusion texture (the albedo's:
+    // red) become one surface map; the strength is read.
+    doc["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] = json!({"index": 1});
+    doc["materials"][0]["occlusionTexture"] = json!({"index": 0, "strength": 0.7});
+    std::fs::write(d.join("q.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("q.gltf")).unwrap();
+    let m = s.materials.iter().find(|m| m.name == "Stone").unwrap();
+    let surface = m.surface.as_ref().expect("a surface map");
+    let decode = |f: &str| {
+        let p = d.join(f);
+        cobble_scene::Rgba8Image::decode(&p, &std::fs::read(&p).unwrap()).unwrap()
+    };
+    let (albedo, normal) = (decode("slab_albedo.png"), decode("slab_normal.png"));
+    assert_eq!(
+        (surface.width, surface.height),
+        (normal.width, normal.height)
+    );
+    for k in (0..surface.data.len() / 4).step_by(97) {
+        let t = &surface.data[4 * k..4 * k + 4];
+        assert_eq!(
+            t,
+            [
+                albedo.data[4 * k],
+                normal.data[4 * k + 1],
+                normal.data[4 * k + 2],
+                255
+            ],
+            "texel {k}"
+        );
+    }
+    assert_eq!(m.params.occlusion_strength, 0.7);
+    let notes = s.notes.join("\n");
+    assert!(!notes.contains("metallicRoughnessTexture"), "{notes}");
     let toml = "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
                 [materials.m]\nheight = \"builtin:cobblestone\"\nbrdf = \"metallic-roughness\"\n\
                 metallic = 0.5\nroughness = 0.2\n[[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n";

@@ -178,6 +178,14 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             size: (b.width, b.height),
         });
     }
+    if let (Some(sm), cobble_scene::Brdf::MetallicRoughness) = (&m.surface, m.params.brdf) {
+        v.push(TexelImage {
+            label: "surface",
+            format: "RGBA8",
+            bytes: full(vk::Format::R8G8B8A8_UNORM, sm.width, sm.height),
+            size: (sm.width, sm.height),
+        });
+    }
     // The pyramid exists only once a method that reads it is prepared;
     // `run` prepares with the default method.
     if RenderOptions::default().method.reads_pyramid() {

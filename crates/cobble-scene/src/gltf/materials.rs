@@ -139,6 +139,39 @@ impl Doc<'_> {
         params.brdf = crate::material::Brdf::MetallicRoughness;
         params.metallic = metallic.clamp(0.0, 1.0);
         params.roughness = roughness.clamp(0.0, 1.0);
+        // The metallic-roughness (G, B) and occlusion (R) textures as one
+        // surface map, read with the material's texture coordinates.
+        let mr = match &pbr.metallic_roughness_texture {
+            Some(info) if textured => {
+                let field = format!("{item}.pbrMetallicRoughness.metallicRoughnessTexture");
+                Some(self.texture(&field, info.index.value(), info.tex_coord)?.0)
+            }
+            _ => None,
+        };
+        let occlusion = match &m.occlusion_texture {
+            Some(info) if textured => {
+                let field = format!("{item}.occlusionTexture");
+                let strength = info.strength.0;
+                if !strength.is_finite() {
+                    return Err(self.err(format!("{field}.strength"), "not finite"));
+                }
+                params.occlusion_strength = strength.clamp(0.0, 1.0);
+                Some(self.texture(&field, info.index.value(), info.tex_coord)?.0)
+            }
+            _ => None,
+        };
+        let surface = surface_map(mr.as_ref(), occlusion.as_ref());
+        if let (Some(a), Some(b)) = (&mr, &occlusion) {
+            if (a.width, a.height) != (b.width, b.height) {
+                self.note(
+                    &format!("{item}.occlusionTexture"),
+                    format!(
+                        "{}×{} resampled (nearest) to the metallicRoughnessTexture's {}×{}",
+                        b.width, b.height, a.width, a.height
+                    ),
+                );
+            }
+        }
         self.note_ignored(&item, &m);
         Ok(Material {
             name,
@@ -147,6 +180,7 @@ impl Doc<'_> {
             albedo,
             params,
             dynamic: None,
+            surface,
             sources,
         })
     }
@@ -191,14 +225,7 @@ impl Doc<'_> {
 
     /// The note of what material `item` sets that cobble does not use.
     fn note_ignored(&mut self, item: &str, m: &json::Material) {
-        let pbr = &m.pbr_metallic_roughness;
         let mut ignored = Vec::new();
-        if pbr.metallic_roughness_texture.is_some() {
-            ignored.push("metallicRoughnessTexture (the factors are used)");
-        }
-        if m.occlusion_texture.is_some() {
-            ignored.push("occlusionTexture");
-        }
         if m.emissive_texture.is_some() {
             ignored.push("emissiveTexture (the emissive factor is used)");
         }
@@ -322,4 +349,35 @@ pub(super) fn tint(mut img: Rgba8Image, factor: [f32; 4]) -> Rgba8Image {
         p[3] = (p[3] as f32 * factor[3]).round().clamp(0.0, 255.0) as u8;
     }
     img
+}
+
+/// The surface map of a metallic-roughness texture (green roughness, blue
+/// metalness) and an occlusion texture (red), at the former's size (the
+/// occlusion resampled to it, nearest, where they differ): occlusion in
+/// red, roughness in green, metalness in blue, 255 where a texture is
+/// absent; `None` without either.
+fn surface_map(mr: Option<&Rgba8Image>, occlusion: Option<&Rgba8Image>) -> Option<Rgba8Image> {
+    let base = mr.or(occlusion)?;
+    let (w, h) = (base.width, base.height);
+    let at = |img: &Rgba8Image, x: u32, y: u32, c: usize| {
+        let (sx, sy) = (
+            (x as u64 * img.width as u64 / w as u64) as u32,
+            (y as u64 * img.height as u64 / h as u64) as u32,
+        );
+        img.data[4 * (sy * img.width + sx) as usize + c]
+    };
+    let mut data = Vec::with_capacity(4 * (w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            data.push(occlusion.map_or(255, |o| at(o, x, y, 0)));
+            data.push(mr.map_or(255, |m| at(m, x, y, 1)));
+            data.push(mr.map_or(255, |m| at(m, x, y, 2)));
+            data.push(255);
+        }
+    }
+    Some(Rgba8Image {
+        width: w,
+        height: h,
+        data,
+    })
 }
