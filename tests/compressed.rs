@@ -11,7 +11,7 @@ mod common;
 use cobble::scene::bc;
 use cobble::scene::load::load_scene;
 use cobble::scene::{Compression, Scene};
-use cobble::{Frame, Method, Renderer};
+use cobble::{Method, Renderer};
 use cobble_truth::metrics::{evaluate, samples};
 use cobble_truth::HeightField;
 
@@ -145,18 +145,6 @@ fn bc_hits_satisfy_the_decoded_height_equation() {
     common::assert_clean(&d);
 }
 
-/// Mean and largest absolute difference of two frames' colours (0..255).
-fn colour_difference(a: &Frame, b: &Frame) -> (f64, u8) {
-    let diffs: Vec<u8> = a
-        .rgba8
-        .iter()
-        .zip(&b.rgba8)
-        .map(|(x, y)| x.abs_diff(*y))
-        .collect();
-    let mean = diffs.iter().map(|d| f64::from(*d)).sum::<f64>() / diffs.len() as f64;
-    (mean, diffs.iter().copied().max().unwrap_or(0))
-}
-
 /// The BC5 normal map (two channels, Z rebuilt) shades the bump picture
 /// as the RGBA8 one does: mean colour difference under 2 levels of 255.
 /// Read as three channels (Z = 0), the same normals would face sideways.
@@ -171,7 +159,7 @@ fn bc_normals_shade_like_the_uncompressed() {
         &compressed(&scene),
         &common::layout_options(Method::Bump),
     );
-    let (mean, max) = colour_difference(&a, &b);
+    let (mean, max) = common::colour_difference(&a, &b);
     eprintln!("bump colour: mean difference {mean:.3}, largest {max}");
     assert!(mean < 2.0, "mean colour difference {mean}");
     // The lit plane is not black anywhere a flipped Z would make it so.

@@ -173,13 +173,7 @@ fn dds_and_ktx2_blocks_render_as_compression_bc() {
         common::assert_same_frame(&a, &b, method.name());
         assert_eq!(bytes_a, bytes_b, "{}: texture bytes", method.name());
         let (c, _) = common::render_with_bytes(&mut r, &base, &o);
-        let diff: u64 = a
-            .rgba8
-            .iter()
-            .zip(&c.rgba8)
-            .map(|(x, y)| u64::from(x.abs_diff(*y)))
-            .sum();
-        let mean = diff as f64 / a.rgba8.len() as f64;
+        let (mean, _) = common::colour_difference(&a, &c);
         eprintln!(
             "{}: the full chain and the base level only differ by {mean:.3}/255 on average",
             method.name()
@@ -412,14 +406,7 @@ fn colour_block_albedo_renders_as_its_decoded_png() {
         let (a, bytes_a) = common::render_with_bytes(&mut r, &blocks, &o);
         let (b, bytes_b) =
             common::render_with_bytes(&mut r, &load(&format!("albedo = \"{png}\"")), &o);
-        let diffs: Vec<u8> = a
-            .rgba8
-            .iter()
-            .zip(&b.rgba8)
-            .map(|(x, y)| x.abs_diff(*y))
-            .collect();
-        let worst = diffs.iter().copied().max().unwrap();
-        let mean = diffs.iter().map(|&v| f64::from(v)).sum::<f64>() / diffs.len() as f64;
+        let (mean, worst) = common::colour_difference(&a, &b);
         let from_plain = a
             .rgba8
             .iter()

@@ -263,6 +263,18 @@ pub fn render_with_bytes(
     (f, p.texture_bytes())
 }
 
+/// Mean and largest absolute difference of two frames' colours (0..255).
+pub fn colour_difference(a: &cobble::Frame, b: &cobble::Frame) -> (f64, u8) {
+    let diffs: Vec<u8> = a
+        .rgba8
+        .iter()
+        .zip(&b.rgba8)
+        .map(|(x, y)| x.abs_diff(*y))
+        .collect();
+    let mean = diffs.iter().map(|d| f64::from(*d)).sum::<f64>() / diffs.len() as f64;
+    (mean, diffs.iter().copied().max().unwrap_or(0))
+}
+
 /// Texels of a `w × h` image with its full mip chain.
 pub fn mip_texels(w: u32, h: u32) -> u64 {
     let levels = 32 - w.max(h).leading_zeros();
