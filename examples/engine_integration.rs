@@ -234,6 +234,7 @@ pub fn floor(pixel_depth: bool) -> Scene {
         },
         dynamic: None,
         surface: None,
+        emissive_map: None,
         sources: Default::default(),
     };
     Scene {

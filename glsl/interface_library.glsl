@@ -179,6 +179,11 @@
 #endif
 #define HAS_SURFACE_RANGE_MIN 0
 #define HAS_SURFACE_RANGE_MAX 1
+#ifndef HAS_EMISSIVE_MAP
+#define HAS_EMISSIVE_MAP false  // the material has an emission map (sRGB) multiplying its emissive factor
+#endif
+#define HAS_EMISSIVE_MAP_RANGE_MIN 0
+#define HAS_EMISSIVE_MAP_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {

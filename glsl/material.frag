@@ -201,7 +201,11 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             L0 = L;
         }
     }
-    vec3 color = tone_map(albedo * diffuse + specular + u.emissive.rgb);
+    vec3 emitted = u.emissive.rgb;
+    if (HAS_EMISSIVE_MAP) {
+        emitted *= textureGrad(emissive_tex, uv, dx, dy).rgb;
+    }
+    vec3 color = tone_map(albedo * diffuse + specular + emitted);
 
     if (DEBUG_VIEW == 1) {
         color = mix(vec3(0.1, 0.2, 1.0), vec3(1.0, 0.3, 0.1), w) * (0.5 + 0.5 * fract(lod));

@@ -59,11 +59,14 @@ pub struct Features {
     pub metallic_roughness: bool,
     /// The material has a surface map (`Material::surface`).
     pub surface: bool,
+    /// The material has an emission map (`Material::emissive_map`).
+    pub emissive_map: bool,
 }
 
 impl Features {
     /// The features of a material's parameters.
-    pub fn of(p: &MaterialParams, has_albedo: bool, has_surface: bool) -> Features {
+    pub fn of(p: &MaterialParams, has_albedo: bool, maps: (bool, bool)) -> Features {
+        let (has_surface, has_emissive_map) = maps;
         Features {
             pixel_depth: p.pixel_depth,
             shadows: p.shadows,
@@ -76,6 +79,7 @@ impl Features {
             normal_rg: p.compression == cobble_scene::Compression::Bc,
             metallic_roughness: p.brdf == cobble_scene::Brdf::MetallicRoughness,
             surface: has_surface && p.brdf == cobble_scene::Brdf::MetallicRoughness,
+            emissive_map: has_emissive_map,
         }
     }
 }
@@ -139,6 +143,7 @@ impl PipelineKey {
                 normal_rg: false,
                 metallic_roughness: false,
                 surface: false,
+                emissive_map: false,
                 ..features
             },
             debug_view: 0,
@@ -223,6 +228,7 @@ impl PipelineCache {
             (spec::NORMAL_RG, f.normal_rg as u32),
             (spec::METALLIC_ROUGHNESS, f.metallic_roughness as u32),
             (spec::HAS_SURFACE, f.surface as u32),
+            (spec::HAS_EMISSIVE_MAP, f.emissive_map as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

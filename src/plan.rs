@@ -678,7 +678,7 @@ mod tests {
             }],
             materials: vec![MaterialLayout {
                 name: "m".into(),
-                features: Features::of(&params, false, false),
+                features: Features::of(&params, false, (false, false)),
                 params,
                 tex_size: [512.0, 512.0],
                 label: "draw material m".into(),

@@ -337,11 +337,7 @@ impl PreparedScene {
             return Err(RenderError::Scene(format!("no material {material}")));
         };
         validate(&m.name, &params)?;
-        m.features = Features::of(
-            &params,
-            g.textures.albedo.is_some(),
-            g.textures.surface.is_some(),
-        );
+        m.features = Features::of(&params, g.textures.albedo.is_some(), g.textures.maps());
         m.params = params;
         Ok(())
     }
@@ -598,11 +594,7 @@ pub(crate) fn prepare_material(
     let layout = MaterialLayout {
         name: m.name.clone(),
         params: m.params.clone(),
-        features: Features::of(
-            &m.params,
-            textures.albedo.is_some(),
-            textures.surface.is_some(),
-        ),
+        features: Features::of(&m.params, textures.albedo.is_some(), textures.maps()),
         tex_size: [ht.width() as f32, ht.height() as f32],
         label: format!("draw material {}", m.name),
     };

@@ -384,6 +384,7 @@ impl Recorder {
             params: params.clone(),
             dynamic: None,
             surface: None,
+            emissive_map: None,
             sources: Default::default(),
         };
         let added = scene.insert_material(&self.device, &self.normals, &material, Some(images))?;
@@ -695,6 +696,7 @@ impl Recorder {
                     textures,
                     albedo: textures.albedo.as_deref().unwrap_or(&self.white),
                     surface: textures.surface.as_deref().unwrap_or(&self.white),
+                    emissive: textures.emissive.as_deref().unwrap_or(&self.white),
                     // Read only by the exact tier, whose pipelines are not
                     // drawn without it (`check_pipelines`).
                     maxmip: textures.maxmip.as_ref().map_or(&self.white, |m| &*m.image),
@@ -759,6 +761,8 @@ struct Binds<'a> {
     albedo: &'a Image,
     /// The surface map, or white (the factors alone).
     surface: &'a Image,
+    /// The emission map, or white (the factor alone).
+    emissive: &'a Image,
     /// The material's max pyramid, or a stand-in where it has none.
     maxmip: &'a Image,
     /// The frame's lights and the shadow atlas (colour pass only).
@@ -805,6 +809,11 @@ impl Binds<'_> {
                 view: self.surface.view(),
                 sampler: colour.raw(),
             },
+            Descriptor::Sampled {
+                binding: binding::material::EMISSIVE,
+                view: self.emissive.view(),
+                sampler: colour.raw(),
+            },
         ];
         match self.shadow {
             Some((lights, atlas)) => {
@@ -819,9 +828,9 @@ impl Binds<'_> {
                         sampler: atlas.sampler.raw(),
                     },
                 ];
-                let [a, b, c, e, f, g, k] = d;
+                let [a, b, c, e, f, g, k, l] = d;
                 let [h, i] = shadow;
-                cmd.push_descriptors(pipe, &[a, b, c, e, f, g, k, h, i]);
+                cmd.push_descriptors(pipe, &[a, b, c, e, f, g, k, l, h, i]);
             }
             None => cmd.push_descriptors(pipe, &d),
         }

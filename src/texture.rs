@@ -53,6 +53,9 @@ pub struct MaterialTextures {
     /// full mip chain, for the metallic-roughness BRDF; `None` samples the
     /// renderer's white texture (the factors alone).
     pub surface: Option<Arc<Image>>,
+    /// RGBA8 sRGB emission map with a full mip chain; `None` samples the
+    /// renderer's white texture (the factor alone).
+    pub emissive: Option<Arc<Image>>,
     /// The max-height pyramid of `height` (mip 0); `None` until a method
     /// that reads it (`Method::reads_pyramid`) is prepared for the scene.
     pub maxmip: Option<Arc<MaxMip>>,
@@ -117,6 +120,13 @@ impl MaterialTextures {
             .chain(self.maxmip.as_ref().map(|m| &m.image))
             .chain(self.albedo.as_ref())
             .chain(self.surface.as_ref())
+            .chain(self.emissive.as_ref())
+    }
+
+    /// Whether the surface and emission maps exist (the features they
+    /// switch on).
+    pub fn maps(&self) -> (bool, bool) {
+        (self.surface.is_some(), self.emissive.is_some())
     }
 }
 
@@ -558,6 +568,8 @@ enum ColorKind {
     Albedo,
     /// The surface map (UNORM; the albedo's coordinates).
     Surface,
+    /// The emission map (sRGB).
+    Emissive,
 }
 
 /// Uploads the RGBA8 source `src` of `material` as a new `kind` image with
@@ -594,6 +606,7 @@ fn color_image(
         ColorKind::Derived => ("normal (derived)", Slot::Height, vk::Format::R8G8B8A8_UNORM),
         ColorKind::Albedo => ("albedo", Slot::Albedo, vk::Format::R8G8B8A8_SRGB),
         ColorKind::Surface => ("surface", Slot::Albedo, vk::Format::R8G8B8A8_UNORM),
+        ColorKind::Emissive => ("emission", Slot::Albedo, vk::Format::R8G8B8A8_SRGB),
     };
     Image::new(
         device,
@@ -879,6 +892,17 @@ pub(crate) fn prepare_upload(
         )?),
         _ => None,
     };
+    let emissive = match &material.emissive_map {
+        Some(e) => Some(upload_color(
+            c,
+            device,
+            material,
+            e,
+            ColorKind::Emissive,
+            st,
+        )?),
+        None => None,
+    };
     // The packed layout: normal and height in one RGBA8 texture, which
     // then serves as both (the separate images are dropped unless another
     // material uses them).
@@ -901,6 +925,7 @@ pub(crate) fn prepare_upload(
         normal,
         albedo,
         surface,
+        emissive,
         maxmip: None,
         sampler,
         colour_sampler,

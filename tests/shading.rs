@@ -121,6 +121,7 @@ fn material(convention: NormalConvention) -> Material {
         },
         dynamic: None,
         surface: None,
+        emissive_map: None,
         sources: Default::default(),
     }
 }
@@ -426,9 +427,39 @@ fn emissive() -> Scene {
     s
 }
 
+/// The emissive material with an emission map (sRGB, smooth and
+/// periodic): the emitted term is the factor times the filtered map.
+fn emission_mapped() -> Scene {
+    let mut s = emissive();
+    s.materials[0].params.emissive = [0.6, 0.5, 0.3];
+    let n = TEX as usize;
+    let t = |i: usize| (i as f64 + 0.5) / TEX as f64;
+    let mut data = Vec::with_capacity(4 * n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (t(i), t(j));
+            for c in [
+                40.0 + 200.0 * (0.5 + 0.5 * tau(y).sin()),
+                30.0 + 150.0 * (0.5 + 0.5 * tau(x).cos()),
+                20.0 + 100.0 * (0.5 + 0.5 * tau(x - y).sin()),
+            ] {
+                data.push(c.round() as u8);
+            }
+            data.push(255);
+        }
+    }
+    s.materials[0].emissive_map = Some(Rgba8Image {
+        width: TEX,
+        height: TEX,
+        data,
+    });
+    s
+}
+
 #[test]
 fn an_emissive_material_matches_the_model() {
     check_ldr("emissive", &emissive(), 0);
+    check_ldr("emission map", &emission_mapped(), 0);
 }
 
 /// glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):
@@ -515,6 +546,7 @@ fn hdr_matches_the_model_before_the_tone_map() {
         ("3 lights", three_lights()),
         ("16 lights", sixteen_lights()),
         ("emissive", emissive()),
+        ("emission map", emission_mapped()),
         (
             "metallic-roughness, metal 0.6 r 0.4",
             metallic_roughness(one_light(), 0.6, 0.4),

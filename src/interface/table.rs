@@ -225,6 +225,8 @@ pub mod binding {
         /// Surface map of the metallic-roughness BRDF (occlusion,
         /// roughness, metalness).
         pub const SURFACE: u32 = 8;
+        /// Emission map (sRGB).
+        pub const EMISSIVE: u32 = 9;
     }
     /// `normals.comp`: normals derived from height.
     pub mod normals {
@@ -324,6 +326,7 @@ pub const PIPELINES: &[PipelineDef] = &[
             },
             buffer(binding::material::INSTANCES, "instances", "uint", stage::VERTEX, "the object of each instance"),
             sampled(binding::material::SURFACE, "surface_tex", F, "surface map: occlusion, roughness, metalness (UNORM)"),
+            sampled(binding::material::EMISSIVE, "emissive_tex", F, "emission map (sRGB), times the emissive factor"),
         ],
         push: "Pass",
         specialized: true,
@@ -561,6 +564,8 @@ pub mod spec {
     pub const METALLIC_ROUGHNESS: u32 = 19;
     /// The material has a surface map (occlusion, roughness, metalness).
     pub const HAS_SURFACE: u32 = 20;
+    /// The material has an emission map.
+    pub const HAS_EMISSIVE_MAP: u32 = 21;
 }
 
 /// A boolean specialization constant.
@@ -599,6 +604,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::NORMAL_RG, "NORMAL_RG", false, "the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)"),
     flag(spec::METALLIC_ROUGHNESS, "METALLIC_ROUGHNESS", false, "glTF's metallic-roughness BRDF (GGX, Smith, Schlick) instead of Lambert + Blinn-Phong"),
     flag(spec::HAS_SURFACE, "HAS_SURFACE", false, "the material has a surface map: occlusion (R), roughness (G), metalness (B)"),
+    flag(spec::HAS_EMISSIVE_MAP, "HAS_EMISSIVE_MAP", false, "the material has an emission map (sRGB) multiplying its emissive factor"),
 ];
 
 // ---------------------------------------------------------------------------

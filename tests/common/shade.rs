@@ -349,12 +349,17 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
         let dspec = params.specular as f64 * s * n.dot(h).max(0.0).powf(s - 1.0) * horizon;
         sensitivity += radiance * (a * horizon + DVec3::splat(dspec));
     }
-    // Emitted radiance adds before exposure (docs/material.md).
-    let emissive = DVec3::from(params.emissive.map(f64::from));
+    // Emitted radiance adds before exposure (docs/material.md), times the
+    // emission map (sRGB, filtered in linear) where there is one.
+    let mut emissive = DVec3::from(params.emissive.map(f64::from));
+    if let Some(e) = &m.emissive_map {
+        emissive *= albedo(e, px.hit.0, px.hit.1);
+    }
     let exposed = ((a * diffuse + specular + emissive) * scene.exposure as f64).max(DVec3::ZERO);
-    let hdr_tol = (a * diffuse * ALBEDO_REL + sensitivity * NORMAL_ABS + surface_tol)
-        * scene.exposure as f64
-        + DVec3::splat(1e-5);
+    let hdr_tol =
+        (a * diffuse * ALBEDO_REL + emissive * ALBEDO_REL + sensitivity * NORMAL_ABS + surface_tol)
+            * scene.exposure as f64
+            + DVec3::splat(1e-5);
     let enc = |x: f64| (linear_to_srgb(tone_map(x)) * 255.0).round() as u8;
     Shaded {
         hdr: exposed,

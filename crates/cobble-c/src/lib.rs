@@ -548,6 +548,7 @@ pub unsafe extern "C" fn cobble_scene_add_material(
             },
             dynamic: None,
             surface: None,
+            emissive_map: None,
             sources: Default::default(),
         };
         let (k, done) = ctx.renderer.add_material(&mut scene.prepared, &material)?;

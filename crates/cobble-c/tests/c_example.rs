@@ -94,6 +94,7 @@ fn host_material() -> Material {
         },
         dynamic: None,
         surface: None,
+        emissive_map: None,
         sources: Default::default(),
     }
 }

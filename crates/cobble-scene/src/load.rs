@@ -1356,6 +1356,7 @@ fn build_material(
         params: MaterialParams::default(),
         dynamic: None,
         surface: None,
+        emissive_map: None,
         sources: ImageSources::default(),
     });
     let (normal, normal_origin) = match (source.map(Slot::Normal), bump_normal) {
@@ -1441,6 +1442,7 @@ fn build_material(
         params,
         dynamic,
         surface: base.surface,
+        emissive_map: base.emissive_map,
         sources: ImageSources {
             height: if flat {
                 base.sources.height

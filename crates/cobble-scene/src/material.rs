@@ -250,6 +250,10 @@ pub struct Material {
     /// (glTF's `metallicRoughnessTexture` and `occlusionTexture`); `None`:
     /// the factors alone.
     pub surface: Option<Rgba8Image>,
+    /// Emission per texel (RGBA8 sRGB, the albedo's texture coordinates),
+    /// multiplying `params.emissive` (glTF's `emissiveTexture`); `None`:
+    /// the factor alone.
+    pub emissive_map: Option<Rgba8Image>,
     pub params: MaterialParams,
     /// The height field that changes over time (docs/dynamic.md); `None`
     /// for a static material. When set, `height` is its rest field (or a
@@ -345,6 +349,7 @@ impl Material {
             },
             dynamic: None,
             surface: None,
+            emissive_map: None,
             sources: ImageSources::default(),
         }
     }

@@ -368,6 +368,7 @@ pub fn cobblestone_material() -> Material {
         params: MaterialParams::default(),
         dynamic: None,
         surface: None,
+        emissive_map: None,
         sources: Default::default(),
     }
 }

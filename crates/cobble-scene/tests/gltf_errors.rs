@@ -741,6 +741,20 @@ fn metallic_roughness_factors_are_read() {
         );
     }
     assert_eq!(m.params.occlusion_strength, 0.7);
+    // An emissive texture is read where the factor makes it count.
+    assert!(m.emissive_map.is_none());
+    doc["materials"][0]["emissiveTexture"] = json!({"index": 0});
+    std::fs::write(d.join("e.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("e.gltf")).unwrap();
+    let m = s.materials.iter().find(|m| m.name == "Stone").unwrap();
+    assert!(m.emissive_map.is_none(), "a black emissiveFactor: no map");
+    doc["materials"][0]["emissiveFactor"] = json!([1.0, 0.5, 0.25]);
+    std::fs::write(d.join("e.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("e.gltf")).unwrap();
+    let m = s.materials.iter().find(|m| m.name == "Stone").unwrap();
+    assert_eq!(m.emissive_map.as_ref().map(|e| &e.data), Some(&albedo.data));
+    assert_eq!(m.params.emissive, [1.0, 0.5, 0.25]);
+    assert!(!s.notes.join("\n").contains("emissiveTexture"));
     let notes = s.notes.join("\n");
     assert!(!notes.contains("metallicRoughnessTexture"), "{notes}");
     let toml = "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\

@@ -186,6 +186,14 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             size: (sm.width, sm.height),
         });
     }
+    if let Some(e) = &m.emissive_map {
+        v.push(TexelImage {
+            label: "emission",
+            format: "RGBA8 sRGB",
+            bytes: full(vk::Format::R8G8B8A8_SRGB, e.width, e.height),
+            size: (e.width, e.height),
+        });
+    }
     // The pyramid exists only once a method that reads it is prepared;
     // `run` prepares with the default method.
     if RenderOptions::default().method.reads_pyramid() {

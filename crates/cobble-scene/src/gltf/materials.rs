@@ -161,6 +161,13 @@ impl Doc<'_> {
             _ => None,
         };
         let surface = surface_map(mr.as_ref(), occlusion.as_ref());
+        let emissive_map = match &m.emissive_texture {
+            Some(info) if textured && params.emissive != [0.0; 3] => {
+                let field = format!("{item}.emissiveTexture");
+                Some(self.texture(&field, info.index.value(), info.tex_coord)?.0)
+            }
+            _ => None,
+        };
         if let (Some(a), Some(b)) = (&mr, &occlusion) {
             if (a.width, a.height) != (b.width, b.height) {
                 self.note(
@@ -181,6 +188,7 @@ impl Doc<'_> {
             params,
             dynamic: None,
             surface,
+            emissive_map,
             sources,
         })
     }
@@ -226,9 +234,6 @@ impl Doc<'_> {
     /// The note of what material `item` sets that cobble does not use.
     fn note_ignored(&mut self, item: &str, m: &json::Material) {
         let mut ignored = Vec::new();
-        if m.emissive_texture.is_some() {
-            ignored.push("emissiveTexture (the emissive factor is used)");
-        }
         if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Opaque) {
             ignored.push("alphaMode (drawn opaque)");
         }
