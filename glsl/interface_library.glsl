@@ -184,6 +184,11 @@
 #endif
 #define HAS_EMISSIVE_MAP_RANGE_MIN 0
 #define HAS_EMISSIVE_MAP_RANGE_MAX 1
+#ifndef ALPHA_MASK
+#define ALPHA_MASK false  // discard pixels whose albedo alpha is below alpha_cutoff (glTF MASK)
+#endif
+#define ALPHA_MASK_RANGE_MIN 0
+#define ALPHA_MASK_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {
@@ -196,7 +201,7 @@ struct Uniforms {
     float lod_threshold;  // Mip level where the fade to bump mapping starts.
     float lod_band;  // Width of the fade in mip levels.
     float shadow_softening;  // Angular radius of the lights (radians).
-    float _pad0;  // Padding before the `vec2` members.
+    float alpha_cutoff;  // Albedo alpha below which a pixel is discarded (`ALPHA_MASK`).
     vec2 tex_size;  // Height map size in texels.
     vec2 uv_min;  // UV domain the ray may not leave when the material discards.
     vec2 uv_max;  // Upper corner of that UV domain.

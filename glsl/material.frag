@@ -116,7 +116,11 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     float wpu = world_per_uv(dx, dy, dpx, dpy);
     vec3 P = displaced_point(d_eff, V, Vw, wpu);
     vec3 n = decode_normal(uv, dx, dy);
-    vec3 albedo = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy).rgb : vec3(0.7);
+    vec4 albedo4 = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy) : vec4(0.7, 0.7, 0.7, 1.0);
+    if (ALPHA_MASK && albedo4.a < u.alpha_cutoff) {
+        discard;
+    }
+    vec3 albedo = albedo4.rgb;
     // glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):
     // F0 from the base colour by metalness, alpha = roughness squared; the
     // surface map scales roughness and metalness and occludes the ambient.

@@ -61,6 +61,8 @@ pub struct Features {
     pub surface: bool,
     /// The material has an emission map (`Material::emissive_map`).
     pub emissive_map: bool,
+    /// Alpha testing (`alpha_cutoff`, with an albedo map).
+    pub alpha_mask: bool,
 }
 
 impl Features {
@@ -80,6 +82,7 @@ impl Features {
             metallic_roughness: p.brdf == cobble_scene::Brdf::MetallicRoughness,
             surface: has_surface && p.brdf == cobble_scene::Brdf::MetallicRoughness,
             emissive_map: has_emissive_map,
+            alpha_mask: p.alpha_cutoff.is_some() && has_albedo,
         }
     }
 }
@@ -144,6 +147,7 @@ impl PipelineKey {
                 metallic_roughness: false,
                 surface: false,
                 emissive_map: false,
+                alpha_mask: false,
                 ..features
             },
             debug_view: 0,
@@ -229,6 +233,7 @@ impl PipelineCache {
             (spec::METALLIC_ROUGHNESS, f.metallic_roughness as u32),
             (spec::HAS_SURFACE, f.surface as u32),
             (spec::HAS_EMISSIVE_MAP, f.emissive_map as u32),
+            (spec::ALPHA_MASK, f.alpha_mask as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

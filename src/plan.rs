@@ -291,6 +291,7 @@ fn uniforms(
         specular: p.specular,
         specular_power: p.specular_power,
         metallic: p.metallic,
+        alpha_cutoff: p.alpha_cutoff.unwrap_or(0.0),
         roughness: p.roughness,
         object_id: o.id,
         emissive: [

@@ -430,7 +430,7 @@ pub const BLOCKS: &[Block] = &[
             m("lod_threshold", "float", "Mip level where the fade to bump mapping starts."),
             m("lod_band", "float", "Width of the fade in mip levels."),
             m("shadow_softening", "float", "Angular radius of the lights (radians)."),
-            m("_pad0", "float", "Padding before the `vec2` members."),
+            m("alpha_cutoff", "float", "Albedo alpha below which a pixel is discarded (`ALPHA_MASK`)."),
             m("tex_size", "vec2", "Height map size in texels."),
             m("uv_min", "vec2", "UV domain the ray may not leave when the material discards."),
             m("uv_max", "vec2", "Upper corner of that UV domain."),
@@ -566,6 +566,8 @@ pub mod spec {
     pub const HAS_SURFACE: u32 = 20;
     /// The material has an emission map.
     pub const HAS_EMISSIVE_MAP: u32 = 21;
+    /// Alpha testing against `alpha_cutoff`.
+    pub const ALPHA_MASK: u32 = 22;
 }
 
 /// A boolean specialization constant.
@@ -605,6 +607,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::METALLIC_ROUGHNESS, "METALLIC_ROUGHNESS", false, "glTF's metallic-roughness BRDF (GGX, Smith, Schlick) instead of Lambert + Blinn-Phong"),
     flag(spec::HAS_SURFACE, "HAS_SURFACE", false, "the material has a surface map: occlusion (R), roughness (G), metalness (B)"),
     flag(spec::HAS_EMISSIVE_MAP, "HAS_EMISSIVE_MAP", false, "the material has an emission map (sRGB) multiplying its emissive factor"),
+    flag(spec::ALPHA_MASK, "ALPHA_MASK", false, "discard pixels whose albedo alpha is below alpha_cutoff (glTF MASK)"),
 ];
 
 // ---------------------------------------------------------------------------

@@ -43,6 +43,7 @@ pub(crate) struct MaterialDef {
     pub brdf: Option<String>,
     pub metallic: Option<f32>,
     pub roughness: Option<f32>,
+    pub alpha_cutoff: Option<f32>,
     /// Emitted radiance, linear RGB.
     pub emissive: Option<[f32; 3]>,
     /// The `dynamic` table, parsed and checked by `crate::dynamic`.
@@ -85,6 +86,7 @@ macro_rules! every_field {
             brdf,
             metallic,
             roughness,
+            alpha_cutoff,
             emissive,
             dynamic
         )

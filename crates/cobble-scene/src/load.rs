@@ -1577,6 +1577,7 @@ fn material_params(
         metallic: m.metallic.unwrap_or(d.metallic),
         roughness: m.roughness.unwrap_or(d.roughness),
         occlusion_strength: d.occlusion_strength,
+        alpha_cutoff: m.alpha_cutoff.or(d.alpha_cutoff),
     };
     Ok(params)
 }

@@ -182,6 +182,10 @@ pub struct MaterialParams {
     /// How much the surface map's occlusion darkens the ambient term, in
     /// [0, 1] (glTF's `occlusionTexture.strength`). Default 1.
     pub occlusion_strength: f32,
+    /// Alpha testing: pixels whose albedo alpha is below the cutoff are
+    /// not drawn (glTF's `alphaMode` MASK with its `alphaCutoff`); `None`
+    /// draws the material opaque. In [0, 1].
+    pub alpha_cutoff: Option<f32>,
 }
 
 /// A material's shading model.
@@ -221,6 +225,7 @@ impl Default for MaterialParams {
             metallic: 0.0,
             roughness: 0.5,
             occlusion_strength: 1.0,
+            alpha_cutoff: None,
         }
     }
 }

@@ -418,6 +418,12 @@ pub(crate) fn material_params(p: &MaterialParams) -> Result<(), (&'static str, S
         ("metallic", p.metallic, [0.0, 1.0], ""),
         ("roughness", p.roughness, [0.0, 1.0], ""),
         ("occlusion_strength", p.occlusion_strength, [0.0, 1.0], ""),
+        (
+            "alpha_cutoff",
+            p.alpha_cutoff.unwrap_or(0.0),
+            [0.0, 1.0],
+            "",
+        ),
     ];
     for (name, v, [lo, hi], unit) in ranges {
         if !v.is_finite() {

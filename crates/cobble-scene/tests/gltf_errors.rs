@@ -755,6 +755,37 @@ fn metallic_roughness_factors_are_read() {
     assert_eq!(m.emissive_map.as_ref().map(|e| &e.data), Some(&albedo.data));
     assert_eq!(m.params.emissive, [1.0, 0.5, 0.25]);
     assert!(!s.notes.join("\n").contains("emissiveTexture"));
+    // alphaMode MASK is alpha testing at its cutoff (0.5 by default);
+    // BLEND is drawn opaque, with a note.
+    doc["materials"][0]["alphaMode"] = json!("MASK");
+    doc["materials"][1]["alphaMode"] = json!("BLEND");
+    std::fs::write(d.join("a.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("a.gltf")).unwrap();
+    let cutoff = |n: &str| {
+        s.materials
+            .iter()
+            .find(|m| m.name == n)
+            .unwrap()
+            .params
+            .alpha_cutoff
+    };
+    assert_eq!((cutoff("Stone"), cutoff("Rim")), (Some(0.5), None));
+    assert!(s
+        .notes
+        .join("\n")
+        .contains("alphaMode BLEND (drawn opaque)"));
+    doc["materials"][0]["alphaCutoff"] = json!(0.3);
+    std::fs::write(d.join("a.gltf"), doc.to_string()).unwrap();
+    let s = load_scene(&d.join("a.gltf")).unwrap();
+    assert_eq!(
+        s.materials
+            .iter()
+            .find(|m| m.name == "Stone")
+            .unwrap()
+            .params
+            .alpha_cutoff,
+        Some(0.3)
+    );
     let notes = s.notes.join("\n");
     assert!(!notes.contains("metallicRoughnessTexture"), "{notes}");
     let toml = "[camera]\nposition = [0.0, 1.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\

@@ -179,6 +179,13 @@ impl Doc<'_> {
                 );
             }
         }
+        if m.alpha_mode == Checked::Valid(json::material::AlphaMode::Mask) {
+            let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+            if !cutoff.is_finite() {
+                return Err(self.err(format!("{item}.alphaCutoff"), "not finite"));
+            }
+            params.alpha_cutoff = Some(cutoff.clamp(0.0, 1.0));
+        }
         self.note_ignored(&item, &m);
         Ok(Material {
             name,
@@ -234,8 +241,8 @@ impl Doc<'_> {
     /// The note of what material `item` sets that cobble does not use.
     fn note_ignored(&mut self, item: &str, m: &json::Material) {
         let mut ignored = Vec::new();
-        if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Opaque) {
-            ignored.push("alphaMode (drawn opaque)");
+        if m.alpha_mode == Checked::Valid(json::material::AlphaMode::Blend) {
+            ignored.push("alphaMode BLEND (drawn opaque)");
         }
         if m.double_sided {
             ignored.push("doubleSided");
