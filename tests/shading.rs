@@ -432,28 +432,35 @@ fn emissive() -> Scene {
 fn emission_mapped() -> Scene {
     let mut s = emissive();
     s.materials[0].params.emissive = [0.6, 0.5, 0.3];
+    s.materials[0].emissive_map = Some(periodic_map(|x, y| {
+        [
+            (40.0 + 200.0 * (0.5 + 0.5 * tau(y).sin())) / 255.0,
+            (30.0 + 150.0 * (0.5 + 0.5 * tau(x).cos())) / 255.0,
+            (20.0 + 100.0 * (0.5 + 0.5 * tau(x - y).sin())) / 255.0,
+        ]
+    }));
+    s
+}
+
+/// A `TEX × TEX` RGBA8 map of `f(u, v)` (channels in [0, 1]) at texel
+/// centres, alpha 1.
+fn periodic_map(f: impl Fn(f64, f64) -> [f64; 3]) -> Rgba8Image {
     let n = TEX as usize;
     let t = |i: usize| (i as f64 + 0.5) / TEX as f64;
     let mut data = Vec::with_capacity(4 * n * n);
     for j in 0..n {
         for i in 0..n {
-            let (x, y) = (t(i), t(j));
-            for c in [
-                40.0 + 200.0 * (0.5 + 0.5 * tau(y).sin()),
-                30.0 + 150.0 * (0.5 + 0.5 * tau(x).cos()),
-                20.0 + 100.0 * (0.5 + 0.5 * tau(x - y).sin()),
-            ] {
-                data.push(c.round() as u8);
+            for c in f(t(i), t(j)) {
+                data.push((c * 255.0).round() as u8);
             }
             data.push(255);
         }
     }
-    s.materials[0].emissive_map = Some(Rgba8Image {
+    Rgba8Image {
         width: TEX,
         height: TEX,
         data,
-    });
-    s
+    }
 }
 
 #[test]
@@ -477,28 +484,14 @@ fn metallic_roughness(mut s: Scene, metallic: f32, roughness: f32) -> Scene {
 /// (red), roughness 0.6–1 (green), metalness 0–1 (blue), with occlusion
 /// strength 0.8.
 fn with_surface(mut s: Scene) -> Scene {
-    let n = TEX as usize;
-    let t = |i: usize| (i as f64 + 0.5) / TEX as f64;
-    let mut data = Vec::with_capacity(4 * n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let (x, y) = (t(i), t(j));
-            for c in [
-                0.3 + 0.7 * (0.5 + 0.5 * tau(x).cos()),
-                0.6 + 0.4 * (0.5 + 0.5 * tau(y).sin()),
-                0.5 + 0.5 * tau(x + y).sin(),
-            ] {
-                data.push((c * 255.0).round() as u8);
-            }
-            data.push(255);
-        }
-    }
     let m = &mut s.materials[0];
-    m.surface = Some(Rgba8Image {
-        width: TEX,
-        height: TEX,
-        data,
-    });
+    m.surface = Some(periodic_map(|x, y| {
+        [
+            0.3 + 0.7 * (0.5 + 0.5 * tau(x).cos()),
+            0.6 + 0.4 * (0.5 + 0.5 * tau(y).sin()),
+            0.5 + 0.5 * tau(x + y).sin(),
+        ]
+    }));
     m.params.occlusion_strength = 0.8;
     s
 }
