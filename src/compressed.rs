@@ -11,6 +11,9 @@
 //! (`Material::sources`) are uploaded as they are, the chain continued on
 //! the CPU where the file's is shorter.
 //!
+//! [`missing_support`] is the one device check of block-compressed
+//! material images (these and a file's colour-block albedo).
+//!
 //! Invariants: chains stop at the last level at least one block wide and
 //! high ([`cobble_scene::bc::bc_levels`]), so height + normal take at most
 //! (0.5 + 1) × 4/3 = 2 bytes per texel; the max pyramid is built from the
@@ -32,18 +35,7 @@ pub const NORMAL_FORMAT: vk::Format = vk::Format::BC5_UNORM_BLOCK;
 /// Refuses `material` where the device cannot sample BC4 and BC5 with
 /// linear filtering (or cobble could not enable block compression on it).
 pub fn check_support(device: &Device, material: &Material) -> Result<()> {
-    let need = vk::FormatFeatureFlags::SAMPLED_IMAGE
-        | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR
-        | vk::FormatFeatureFlags::TRANSFER_DST;
-    let missing = [HEIGHT_FORMAT, NORMAL_FORMAT]
-        .into_iter()
-        .find(|f| !device.format_features(*f).contains(need));
-    let reason = if !device.texture_compression_bc() {
-        Some("the device has no block-compressed textures enabled (textureCompressionBC)".into())
-    } else {
-        missing.map(|f| format!("the device cannot sample {f:?} with linear filtering"))
-    };
-    match reason {
+    match missing_support(device, &[HEIGHT_FORMAT, NORMAL_FORMAT]) {
         None => Ok(()),
         Some(why) => Err(RenderError::Option {
             field: "compression",
@@ -54,6 +46,24 @@ pub fn check_support(device: &Device, material: &Material) -> Result<()> {
             ),
         }),
     }
+}
+
+/// Why `device` cannot hold `formats` as material images (uploaded,
+/// sampled with linear filtering, block compression enabled), or `None`
+/// where it can.
+pub fn missing_support(device: &Device, formats: &[vk::Format]) -> Option<String> {
+    let need = vk::FormatFeatureFlags::SAMPLED_IMAGE
+        | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR
+        | vk::FormatFeatureFlags::TRANSFER_DST;
+    if !device.texture_compression_bc() {
+        return Some(
+            "the device has no block-compressed textures enabled (textureCompressionBC)".into(),
+        );
+    }
+    formats
+        .iter()
+        .find(|f| !device.format_features(**f).contains(need))
+        .map(|f| format!("the device cannot sample {f:?} with linear filtering"))
 }
 
 /// The height of `material` as a channel in [0, 1] (the stored values,

@@ -526,16 +526,11 @@ fn block_albedo(
         field: field.clone(),
         message: format!("{}{file} is not a colour block format", b.format.name()),
     })?;
-    let need = vk::FormatFeatureFlags::SAMPLED_IMAGE
-        | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR
-        | vk::FormatFeatureFlags::TRANSFER_DST;
-    if !device.texture_compression_bc() || !device.format_features(format).contains(need) {
+    if let Some(why) = compressed::missing_support(device, &[format]) {
         return Err(RenderError::Limit {
             field,
             message: format!(
-                "material `{}`: the albedo{file} holds {}, which this device cannot sample \
-                 (no block-compressed textures enabled, or {format:?} without linear \
-                 filtering); store it as PNG or RGBA8",
+                "material `{}`: the albedo{file} holds {}: {why}; store it as PNG or RGBA8",
                 material.name,
                 b.format.name()
             ),

@@ -1262,7 +1262,7 @@ fn container_map(
         });
     }
     if slot == Slot::Albedo && uploaded {
-        let full = 32 - t.width.max(t.height).leading_zeros();
+        let full = crate::texfile::full_chain(t.width, t.height);
         if !t.format.is_srgb() || (t.levels.len() as u32) < full {
             notes.push(format!(
                 "{}: `{field}`: {} {}: sampled as sRGB colour{}",

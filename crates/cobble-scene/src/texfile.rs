@@ -106,6 +106,38 @@ impl TexFormat {
         matches!(self, TexFormat::Bc4 | TexFormat::Bc5) || self.is_colour_blocks()
     }
 
+    /// Every format cobble reads, the one list the readers look codes up
+    /// in (each format's codes are [`TexFormat::vk_format`] and
+    /// [`TexFormat::dxgi_format`]).
+    const ALL: [TexFormat; 14] = [
+        TexFormat::Bc4,
+        TexFormat::Bc5,
+        TexFormat::R8,
+        TexFormat::R16,
+        TexFormat::Rgba8 { srgb: false },
+        TexFormat::Rgba8 { srgb: true },
+        TexFormat::Bc1 { srgb: false },
+        TexFormat::Bc1 { srgb: true },
+        TexFormat::Bc2 { srgb: false },
+        TexFormat::Bc2 { srgb: true },
+        TexFormat::Bc3 { srgb: false },
+        TexFormat::Bc3 { srgb: true },
+        TexFormat::Bc7 { srgb: false },
+        TexFormat::Bc7 { srgb: true },
+    ];
+
+    /// The format of a KTX2 `vkFormat` (BC1's RGB variants, 131 and 132,
+    /// read as BC1: an albedo's alpha is not used).
+    fn of_vk(vk: u32) -> Option<TexFormat> {
+        let vk = if matches!(vk, 131 | 132) { vk + 2 } else { vk };
+        Self::ALL.into_iter().find(|f| f.vk_format() == vk)
+    }
+
+    /// The format of a DDS DX10 header's `dxgiFormat`.
+    fn of_dxgi(dxgi: u32) -> Option<TexFormat> {
+        Self::ALL.into_iter().find(|f| f.dxgi_format() == dxgi)
+    }
+
     fn vk_format(self) -> u32 {
         match self {
             TexFormat::Bc4 => 139,
@@ -195,7 +227,7 @@ fn check_size(w: u32, h: u32) -> Result<(), String> {
 }
 
 /// Level count of a full chain down to 1×1.
-fn full_chain(w: u32, h: u32) -> u32 {
+pub fn full_chain(w: u32, h: u32) -> u32 {
     32 - w.max(h).leading_zeros()
 }
 
@@ -316,19 +348,8 @@ fn parse_dds(b: &[u8]) -> Result<TexFile, String> {
                         if misc & 0x4 != 0 { ", a cube map" } else { "" }
                     ));
                 }
-                match dxgi {
-                    80 => TexFormat::Bc4,
-                    83 => TexFormat::Bc5,
-                    61 => TexFormat::R8,
-                    56 => TexFormat::R16,
-                    28 => TexFormat::Rgba8 { srgb: false },
-                    29 => TexFormat::Rgba8 { srgb: true },
-                    71 | 72 => TexFormat::Bc1 { srgb: dxgi == 72 },
-                    74 | 75 => TexFormat::Bc2 { srgb: dxgi == 75 },
-                    77 | 78 => TexFormat::Bc3 { srgb: dxgi == 78 },
-                    98 | 99 => TexFormat::Bc7 { srgb: dxgi == 99 },
-                    other => return Err(format!("holds {}: {READS}", dxgi_name(other))),
-                }
+                TexFormat::of_dxgi(dxgi)
+                    .ok_or_else(|| format!("holds {}: {READS}", dxgi_name(dxgi)))?
             }
             b"ATI1" | b"BC4U" => TexFormat::Bc4,
             b"ATI2" | b"BC5U" => TexFormat::Bc5,
@@ -413,19 +434,7 @@ fn parse_ktx2(b: &[u8]) -> Result<TexFile, String> {
             "{w}×{h}×{depth}, {layers} layer(s), {faces} face(s): cobble reads single 2D textures"
         ));
     }
-    let format = match vk {
-        139 => TexFormat::Bc4,
-        141 => TexFormat::Bc5,
-        9 => TexFormat::R8,
-        70 => TexFormat::R16,
-        37 => TexFormat::Rgba8 { srgb: false },
-        43 => TexFormat::Rgba8 { srgb: true },
-        131..=134 => TexFormat::Bc1 { srgb: vk % 2 == 0 },
-        135 | 136 => TexFormat::Bc2 { srgb: vk == 136 },
-        137 | 138 => TexFormat::Bc3 { srgb: vk == 138 },
-        145 | 146 => TexFormat::Bc7 { srgb: vk == 146 },
-        other => return Err(format!("holds {}: {READS}", vk_name(other))),
-    };
+    let format = TexFormat::of_vk(vk).ok_or_else(|| format!("holds {}: {READS}", vk_name(vk)))?;
     check_size(w, h)?;
     let count = level_count.max(1);
     if count > full_chain(w, h) {
@@ -540,28 +549,11 @@ mod tests {
             .collect()
     }
 
-    const FORMATS: [TexFormat; 14] = [
-        TexFormat::Bc4,
-        TexFormat::Bc5,
-        TexFormat::R8,
-        TexFormat::R16,
-        TexFormat::Rgba8 { srgb: false },
-        TexFormat::Rgba8 { srgb: true },
-        TexFormat::Bc1 { srgb: false },
-        TexFormat::Bc1 { srgb: true },
-        TexFormat::Bc2 { srgb: false },
-        TexFormat::Bc2 { srgb: true },
-        TexFormat::Bc3 { srgb: false },
-        TexFormat::Bc3 { srgb: true },
-        TexFormat::Bc7 { srgb: false },
-        TexFormat::Bc7 { srgb: true },
-    ];
-
     /// Every format, written to either container with full and partial
     /// chains (sides not multiples of 4 included), reads back unchanged.
     #[test]
     fn both_containers_round_trip_every_format() {
-        for format in FORMATS {
+        for format in TexFormat::ALL {
             for (w, h, count) in [(16, 8, 5), (13, 6, 3), (4, 4, 1), (1, 1, 1)] {
                 let levels = sample_levels(format, w, h, count);
                 for bytes in [
@@ -574,6 +566,18 @@ mod tests {
                     assert_eq!(t.levels, levels, "{format:?} {w}×{h}");
                 }
             }
+        }
+    }
+
+    /// KTX2's BC1 RGB variants read as BC1, keeping the sRGB tag.
+    #[test]
+    fn ktx2_bc1_rgb_reads_as_bc1() {
+        let format = TexFormat::Bc1 { srgb: false };
+        let levels = sample_levels(format, 8, 8, 1);
+        for (vk, srgb) in [(131u32, false), (132, true)] {
+            let mut k = write_ktx2(format, 8, 8, &levels);
+            k[12..16].copy_from_slice(&vk.to_le_bytes());
+            assert_eq!(parse(&k).unwrap().format, TexFormat::Bc1 { srgb });
         }
     }
 

@@ -163,13 +163,22 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             },
         ]
     };
+    // An RGBA8 image with its full chain (`srgb`: the sRGB format).
+    let rgba8 = |label, img: &cobble::scene::Rgba8Image, srgb: bool| {
+        let (format, name) = if srgb {
+            (vk::Format::R8G8B8A8_SRGB, "RGBA8 sRGB")
+        } else {
+            (vk::Format::R8G8B8A8_UNORM, "RGBA8")
+        };
+        TexelImage {
+            label,
+            format: name,
+            bytes: full(format, img.width, img.height),
+            size: (img.width, img.height),
+        }
+    };
     if let Some(a) = &m.albedo {
-        v.push(TexelImage {
-            label: "albedo",
-            format: "RGBA8 sRGB",
-            bytes: full(vk::Format::R8G8B8A8_SRGB, a.width, a.height),
-            size: (a.width, a.height),
-        });
+        v.push(rgba8("albedo", a, true));
     } else if let Some(b) = &m.sources.albedo_blocks {
         v.push(TexelImage {
             label: "albedo",
@@ -179,20 +188,10 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
         });
     }
     if let (Some(sm), cobble_scene::Brdf::MetallicRoughness) = (&m.surface, m.params.brdf) {
-        v.push(TexelImage {
-            label: "surface",
-            format: "RGBA8",
-            bytes: full(vk::Format::R8G8B8A8_UNORM, sm.width, sm.height),
-            size: (sm.width, sm.height),
-        });
+        v.push(rgba8("surface", sm, false));
     }
     if let Some(e) = &m.emissive_map {
-        v.push(TexelImage {
-            label: "emission",
-            format: "RGBA8 sRGB",
-            bytes: full(vk::Format::R8G8B8A8_SRGB, e.width, e.height),
-            size: (e.width, e.height),
-        });
+        v.push(rgba8("emission", e, true));
     }
     // The pyramid exists only once a method that reads it is prepared;
     // `run` prepares with the default method.
