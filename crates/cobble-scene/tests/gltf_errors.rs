@@ -741,6 +741,20 @@ fn metallic_roughness_factors_are_read() {
         );
     }
     assert_eq!(m.params.occlusion_strength, 0.7);
+    // The surface map shares the material's one UV mapping: a texture
+    // whose coordinates differ from the base colour's is drawn with the
+    // base colour's, and said so.
+    doc["materials"][0]["occlusionTexture"]["texCoord"] = json!(1);
+    std::fs::write(d.join("t.gltf"), doc.to_string()).unwrap();
+    let t = load_scene(&d.join("t.gltf")).unwrap();
+    let notes = t.notes.join("\n");
+    assert!(
+        notes.contains(
+            "occlusionTexture: its texture coordinates (set or KHR_texture_transform) differ"
+        ),
+        "{notes}"
+    );
+    doc["materials"][0]["occlusionTexture"]["texCoord"] = json!(0);
     // An emissive texture is read where the factor makes it count.
     assert!(m.emissive_map.is_none());
     doc["materials"][0]["emissiveTexture"] = json!({"index": 0});

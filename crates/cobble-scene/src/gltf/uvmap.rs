@@ -6,7 +6,8 @@
 //!
 //! Invariants: the transform's values are finite (else an error naming
 //! the JSON path); a material whose textures disagree gets the mapping of
-//! the first of `baseColorTexture`, `normalTexture` that has one, with a
+//! the first of `baseColorTexture`, `normalTexture`, `metallicRoughnessTexture`,
+//! `occlusionTexture`, `emissiveTexture` that has one, with a
 //! note naming the other; a material without textures maps nothing
 //! (TEXCOORD_0, identity).
 
@@ -101,20 +102,37 @@ impl Doc<'_> {
         let item = format!("materials[{k}]");
         let pbr = &m.pbr_metallic_roughness;
         let key = "KHR_texture_transform";
-        let base = pbr.base_color_texture.as_ref().map(|i| {
+        let info = |field: String, i: &json::texture::Info| {
             let ext = i.extensions.as_ref().and_then(|e| e.others.get(key));
-            (
-                format!("{item}.pbrMetallicRoughness.baseColorTexture"),
-                i.tex_coord,
-                ext.cloned(),
-            )
-        });
+            (field, i.tex_coord, ext.cloned())
+        };
+        let base = (pbr.base_color_texture.as_ref())
+            .map(|i| info(format!("{item}.pbrMetallicRoughness.baseColorTexture"), i));
         let normal = m.normal_texture.as_ref().map(|i| {
             let ext = i.extensions.as_ref().and_then(|e| e.others.get(key));
             (format!("{item}.normalTexture"), i.tex_coord, ext.cloned())
         });
+        let surface = pbr.metallic_roughness_texture.as_ref().map(|i| {
+            info(
+                format!("{item}.pbrMetallicRoughness.metallicRoughnessTexture"),
+                i,
+            )
+        });
+        let occlusion = m.occlusion_texture.as_ref().map(|i| {
+            let ext = i.extensions.as_ref().and_then(|e| e.others.get(key));
+            (
+                format!("{item}.occlusionTexture"),
+                i.tex_coord,
+                ext.cloned(),
+            )
+        });
+        let emissive =
+            (m.emissive_texture.as_ref()).map(|i| info(format!("{item}.emissiveTexture"), i));
+        // Every texture the material draws with shares one mapping: the
+        // first one's (the base colour's where it has one).
         let mut chosen: Option<(String, UvMapping)> = None;
-        for (field, tex_coord, ext) in [base, normal].into_iter().flatten() {
+        let textures = [base, normal, surface, occlusion, emissive];
+        for (field, tex_coord, ext) in textures.into_iter().flatten() {
             let mapping = self.texture_mapping(&field, tex_coord, ext.as_ref())?;
             match &chosen {
                 None => chosen = Some((field, mapping)),
