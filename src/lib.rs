@@ -69,6 +69,7 @@ mod batch;
 mod camera;
 mod chunks;
 mod compressed;
+mod coverage;
 mod dynamic;
 mod edit;
 mod error;

@@ -24,6 +24,7 @@ use glam::{Mat4, Vec3};
 use crate::batch::{Batcher, Pipe, Run, PIPES};
 use crate::camera::{Eye, ViewCamera};
 use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel, Placement};
+use crate::coverage::SampleGrid;
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
 use crate::options::{Method, Shading};
@@ -83,12 +84,19 @@ pub struct FrameStats {
     /// the view frustum), which the colour pass does not draw; 0 with the
     /// switch off or the `bump` method.
     pub outside_chunks: u32,
+    /// Chunks the colour pass skips (culling on, any method) because
+    /// their box, not proved outside the view, is proved to cover no pixel
+    /// centre (`src/coverage.rs`): drawing them could produce no fragment.
+    pub empty_chunks: u32,
     /// (chunk, shadow-map tile) pairs the caster pass draws: every chunk in
     /// every tile.
     pub caster_draws: u32,
     /// Of those, pairs not drawn: the chunk's box lies outside the tile's
     /// view.
     pub culled_casters: u32,
+    /// Of those not drawn, pairs whose box is inside the tile's view
+    /// but proved to cover no texel centre of the tile (`coverage`).
+    pub empty_casters: u32,
     /// Of those drawn, pairs drawn with the flat caster (the chunk proved
     /// beyond the LOD band in an orthographic tile).
     pub flat_casters: u32,
@@ -403,13 +411,26 @@ pub(crate) fn plan_frame(
         let whole = (lod_on && level.is_none() && o.chunks.len() > 1)
             .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
             .filter(|lod| *lod >= band_end);
-        let class = |c: &Chunk| match (lod_on, whole) {
+        let lod_class = |c: &Chunk| match (lod_on, whole) {
             (false, _) => (false, false),
             (true, Some(lod)) => (true, lod == f32::INFINITY),
             (true, None) => {
                 let lod = lod_camera.lod_lower_bound(c, &placed);
                 (lod >= band_end, lod == f32::INFINITY)
             }
+        };
+        // Culling also skips what is proved to cover no pixel centre.
+        let grid = shading
+            .test
+            .cull
+            .then(|| SampleGrid::new(&plan.view_proj, &o.transform, size));
+        let whole_empty = level.is_none()
+            && o.chunks.len() > 1
+            && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
+        let class = |c: &Chunk| {
+            let (alt, outside) = lod_class(c);
+            let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
+            (alt, Cover::of(outside, empty))
         };
         let pass = ObjectPass::new(i, o, level, mirrored, [Pipe::Color, Pipe::Bump], shading);
         let n = pass.push(
@@ -420,6 +441,7 @@ pub(crate) fn plan_frame(
         );
         stats.chunks += o.chunks.len() as u32;
         stats.outside_chunks += n.outside;
+        stats.empty_chunks += n.empty;
         stats.bump_chunks += if shading.method == Method::Bump {
             o.chunks.len() as u32
         } else {
@@ -463,6 +485,31 @@ struct ObjectPass<'a> {
     cull: bool,
 }
 
+/// What a chunk is proved to cover in a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Cover {
+    /// Nothing proved: it is drawn.
+    Seen,
+    /// Outside the pass's view.
+    Outside,
+    /// Inside the view, but no pixel (or texel) centre of it.
+    NoSample,
+}
+
+impl Cover {
+    /// Outside first; else no sample (`empty`, asked only then); else
+    /// seen.
+    fn of(outside: bool, empty: impl FnOnce() -> bool) -> Cover {
+        if outside {
+            Cover::Outside
+        } else if empty() {
+            Cover::NoSample
+        } else {
+            Cover::Seen
+        }
+    }
+}
+
 /// What [`ObjectPass::push`] classified, counted per chunk of the mesh.
 struct PassCounts {
     /// Chunks of the alternative pipeline.
@@ -471,7 +518,9 @@ struct PassCounts {
     alt_drawn: u32,
     /// Chunks proved outside the pass's view.
     outside: u32,
-    /// Chunks skipped (outside, with culling on).
+    /// Chunks proved to cover no sample (inside the view).
+    empty: u32,
+    /// Chunks skipped (outside or covering no sample, with culling on).
     culled: u32,
 }
 
@@ -497,7 +546,7 @@ impl<'a> ObjectPass<'a> {
     }
 
     /// Classifies the object's chunks with `class` (→ alternative
-    /// pipeline, outside the view) — with a coarser level, the level's one
+    /// pipeline, what it covers) — with a coarser level, the level's one
     /// chunk for all of them — pushes each chunk's classes to `alt` and
     /// `culled`, and the runs it draws to `batch`.
     fn push(
@@ -505,7 +554,7 @@ impl<'a> ObjectPass<'a> {
         batch: &mut Batcher,
         alt: &mut Vec<bool>,
         culled: &mut Vec<bool>,
-        class: impl Fn(&Chunk) -> (bool, bool),
+        class: impl Fn(&Chunk) -> (bool, Cover),
     ) -> PassCounts {
         let chunks = &self.layout.chunks;
         let first = alt.len();
@@ -514,16 +563,18 @@ impl<'a> ObjectPass<'a> {
             alt: 0,
             alt_drawn: 0,
             outside: 0,
+            empty: 0,
             culled: 0,
         };
         for c in chunks.iter() {
-            let (a, outside) = level.map_or_else(|| class(c), |(_, k)| k);
-            let skip = outside && self.cull;
+            let (a, cover) = level.map_or_else(|| class(c), |(_, k)| k);
+            let skip = cover != Cover::Seen && self.cull;
             alt.push(a);
             culled.push(skip);
             n.alt += a as u32;
             n.alt_drawn += (a && !skip) as u32;
-            n.outside += outside as u32;
+            n.outside += (cover == Cover::Outside) as u32;
+            n.empty += (cover == Cover::NoSample) as u32;
             n.culled += skip as u32;
         }
         let pipe = |a: bool, skip: bool| (!skip).then_some(self.pipes[a as usize]);
@@ -564,6 +615,7 @@ fn run_of(o: &ObjectLayout, mirrored: bool) -> Run {
 /// tile a chunk proved beyond the band casts its flat polygon, which is
 /// what the ray cast writes there.
 fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
+    let side = scene.atlas.tile;
     plan.caster_flat.clear();
     plan.caster_culled.clear();
     for tv in &plan.tiles {
@@ -587,9 +639,15 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let split = level.is_none() && o.chunks.len() > 1;
             let whole_outside = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
             let whole_flat = split && flat_lod(&o.bound);
+            let grid = shading
+                .test
+                .cull
+                .then(|| SampleGrid::new(&tv.view_proj, &o.transform, (side, side)));
+            let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
             let class = |c: &Chunk| {
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
-                (whole_flat || flat_lod(c), outside)
+                let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
+                (whole_flat || flat_lod(c), Cover::of(outside, empty))
             };
             let pipes = [Pipe::Caster, Pipe::FlatCaster];
             let pass = ObjectPass::new(i, o, level, mirrored, pipes, shading);
@@ -598,6 +656,7 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let stats = &mut plan.stats;
             stats.caster_draws += o.chunks.len() as u32;
             stats.culled_casters += n.culled;
+            stats.empty_casters += n.empty;
             stats.flat_casters += n.alt_drawn;
             stats.coarse_casters += level.is_some() as u32;
         }

@@ -29,6 +29,7 @@ const ORDER: &[(&str, &[&str])] = &[
             "dynamic",
             "shadows",
             "chunks",
+            "coverage",
             "pipelines",
         ],
     ),

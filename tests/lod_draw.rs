@@ -435,6 +435,85 @@ fn culling_keeps_frame_and_atlas() {
     common::assert_clean(&d);
 }
 
+/// Specks smaller than a pixel: a cloud of tiny spheres at scattered
+/// sub-pixel positions, lit by the sun and a spot light with shadow
+/// maps. Culling skips every box proved to cover no pixel centre (colour
+/// pass) or texel centre (tiles, orthographic and perspective), and the
+/// frame (colour, depth, AOVs) and the atlas are bit for bit those of
+/// drawing everything — the rasterizer itself is the check that no
+/// skipped speck would have produced a fragment; both passes did skip
+/// specks, and others were drawn.
+#[test]
+fn specks_covering_no_pixel_centre_are_skipped() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut scene = Scene::sidewalk();
+    let sphere = common::sidewalk_sphere(&scene);
+    scene.objects.clear();
+    let mut seed = 0x2545_f491_u32;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 17;
+        seed ^= seed << 5;
+        seed as f32 / u32::MAX as f32
+    };
+    for k in 0..600 {
+        let mut o = sphere.clone();
+        o.name = format!("speck {k}");
+        let at = Vec3::new(next() * 4.0 - 2.0, next() * 0.6, next() * -3.0);
+        let radius = 0.002 + 0.02 * next() * next();
+        o.transform =
+            glam::Mat4::from_translation(at) * glam::Mat4::from_scale(Vec3::splat(radius));
+        scene.objects.push(o);
+    }
+    for l in scene.lights.iter_mut() {
+        l.shadows = true;
+    }
+    let mut spot = cobble::scene::Light::point(Vec3::new(0.3, 2.5, -1.0), 6.0, Vec3::ONE, 2.0);
+    spot.kind = cobble::scene::LightKind::Spot;
+    spot.direction = Vec3::new(0.0, -1.0, -0.2).normalize();
+    spot.inner_deg = 30.0;
+    spot.outer_deg = 45.0;
+    scene.lights.push(spot);
+    let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
+    let view = View::of(&scene);
+    let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
+        let o = RenderOptions {
+            test: cobble::testing::TestSwitches {
+                cull,
+                ..Default::default()
+            },
+            ..opts(Method::default_method())
+        };
+        let f = r.render(p, &view, &o).unwrap();
+        let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
+        (f, atlas, p.last_frame_stats())
+    };
+    let (all, all_atlas, s_all) = render(&mut r, &mut p, false);
+    assert_eq!(
+        s_all.empty_chunks + s_all.empty_casters,
+        0,
+        "culling is off"
+    );
+    let (culled, culled_atlas, s) = render(&mut r, &mut p, true);
+    eprintln!("specks: {s:?}");
+    common::assert_same_frame(&all, &culled, "specks");
+    assert!(
+        all_atlas == culled_atlas,
+        "the shadow atlas differs with culling ({} of {} casters skipped as covering no texel centre)",
+        s.empty_casters,
+        s.caster_draws
+    );
+    assert!(
+        s.empty_chunks > 0 && s.empty_chunks < s.chunks,
+        "some specks cover no pixel centre, others do: {s:?}"
+    );
+    assert!(s.empty_casters > 0, "{s:?}");
+    let covered = culled.depth.unwrap().iter().filter(|z| **z < 1.0).count();
+    assert!(covered > 0, "some specks are drawn");
+    common::assert_clean(&d);
+}
+
 /// Coarser mesh levels (docs/material.md, "Mesh levels") move the
 /// picture only as much as their bound says, checked against the full
 /// meshes' own picture: two rows of spheres and tori from near to far

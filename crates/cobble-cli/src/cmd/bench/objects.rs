@@ -46,6 +46,11 @@ pub struct ObjectsRow {
     pub draws: u32,
     pub caster_calls: u32,
     pub coarse: u32,
+    /// Chunks the colour pass skips as covering no pixel centre.
+    pub empty: u32,
+    /// (chunk, tile) pairs the shadow pass skips as covering no texel
+    /// centre.
+    pub empty_casters: u32,
     /// Fraction of the pixels the spheres cover.
     pub coverage: f64,
     /// Peak resident memory of the whole process, MB.
@@ -53,12 +58,12 @@ pub struct ObjectsRow {
 }
 
 /// The CSV header (and the order of [`ObjectsRow::csv`]).
-const HEADER: &str = "objects,prepare_ms,first_frame_ms,first_scene_ms,first_shadow_ms,scene_ms,shadow_ms,record_ms,draws,caster_calls,coarse_objects,coverage,peak_rss_mb";
+const HEADER: &str = "objects,prepare_ms,first_frame_ms,first_scene_ms,first_shadow_ms,scene_ms,shadow_ms,record_ms,draws,caster_calls,coarse_objects,empty_chunks,empty_casters,coverage,peak_rss_mb";
 
 impl ObjectsRow {
     fn csv(&self) -> String {
         format!(
-            "{},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{:.5},{:.1}",
+            "{},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{:.5},{:.1}",
             self.objects,
             self.prepare_ms,
             self.first_frame_ms,
@@ -70,6 +75,8 @@ impl ObjectsRow {
             self.draws,
             self.caster_calls,
             self.coarse,
+            self.empty,
+            self.empty_casters,
             self.coverage,
             self.peak_mb
         )
@@ -77,7 +84,7 @@ impl ObjectsRow {
 
     fn parse(line: &str) -> Option<ObjectsRow> {
         let f: Vec<&str> = line.trim().split(',').collect();
-        if f.len() != 13 {
+        if f.len() != 15 {
             return None;
         }
         let n = |i: usize| f[i].parse::<f64>().ok();
@@ -94,8 +101,10 @@ impl ObjectsRow {
             draws: u(8)?,
             caster_calls: u(9)?,
             coarse: u(10)?,
-            coverage: n(11)?,
-            peak_mb: n(12)?,
+            empty: u(11)?,
+            empty_casters: u(12)?,
+            coverage: n(13)?,
+            peak_mb: n(14)?,
         })
     }
 }
@@ -177,6 +186,8 @@ pub fn run_one(renderer: &mut Renderer, n: u32, size: u32, frames: usize) -> any
         draws: stats.draws,
         caster_calls: stats.caster_calls,
         coarse: stats.coarse_objects,
+        empty: stats.empty_chunks,
+        empty_casters: stats.empty_casters,
         coverage: covered as f64 / depth.len().max(1) as f64,
         peak_mb: peak_rss_mb(),
     };
@@ -264,8 +275,8 @@ fn ratio(x: f64, base: f64) -> String {
 fn table(rows: &[ObjectsRow], size: u32) -> String {
     let mut t = format!(
         "{} spheres of radius 0.1 at {size}², {}, one sun with shadow maps; times as ratios to the first row\n\n\
-         | objects | covered | scene pass | shadow maps | first frame: scene pass | shadow maps | record (CPU) | prepare + first frame | draws (shadow) | coarse | peak RSS |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | objects | covered | scene pass | shadow maps | first frame: scene pass | shadow maps | record (CPU) | prepare + first frame | draws (shadow) | coarse | no sample (shadow) | peak RSS |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         rows.iter().map(|r| r.objects.to_string()).collect::<Vec<_>>().join(", "),
         Method::default_method().name()
     );
@@ -274,7 +285,7 @@ fn table(rows: &[ObjectsRow], size: u32) -> String {
     };
     for r in rows {
         t.push_str(&format!(
-            "| {} | {:.1}% | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {:.0} MB |\n",
+            "| {} | {:.1}% | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} ({}) | {:.0} MB |\n",
             r.objects,
             r.coverage * 100.0,
             ratio(r.scene_ms, b.scene_ms),
@@ -289,6 +300,8 @@ fn table(rows: &[ObjectsRow], size: u32) -> String {
             r.draws,
             r.caster_calls,
             r.coarse,
+            r.empty,
+            r.empty_casters,
             r.peak_mb
         ));
     }
@@ -406,6 +419,8 @@ mod tests {
             draws: 2,
             caster_calls: 3,
             coarse: 100,
+            empty: 40,
+            empty_casters: 250,
             coverage: 0.0125,
             peak_mb: 120.0,
         };
