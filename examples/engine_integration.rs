@@ -262,6 +262,7 @@ pub fn floor(pixel_depth: bool) -> Scene {
             transform: Mat4::IDENTITY,
             uv_max: 2.0,
             motion: None,
+            skin: None,
         }],
         materials: vec![material],
         notes: Vec::new(),
@@ -373,6 +374,7 @@ impl Cobble {
             ),
             uv_max: 2.0,
             motion: None,
+            skin: None,
         };
         let (id, uploaded) = self
             .renderer

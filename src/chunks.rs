@@ -28,7 +28,7 @@ const GRAZING_MAX: f32 = 89.0 * std::f32::consts::PI / 180.0;
 const ROUNDING_MARGIN: f32 = 0.01;
 
 /// One contiguous range of an object's reordered index buffer.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Chunk {
     /// First index.
     pub first: u32,

@@ -27,7 +27,9 @@ use glam::Mat4;
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::lights::LightLayout;
-use crate::prepared::{instance_capacity, object_layout, MeshUpload, PreparedScene, Retired};
+use crate::prepared::{
+    instance_capacity, joint_capacity, prepare_object, MeshUpload, PreparedScene, Retired,
+};
 use crate::shadows::{AtlasLayout, ShadowAtlas};
 use crate::texture::LentImages;
 
@@ -72,13 +74,19 @@ impl PreparedScene {
             wait: self.settings.wait,
             last: &mut last,
         };
-        let (mesh, chunks, levels) =
-            self.mesh_cache
-                .get(&mut up, &mut self.meshes, &object.name, &object.mesh, size)?;
         let id = ObjectId(self.next_id);
-        self.next_id += 1;
         // Not a scene object: `pose` and `set_transform` leave it alone.
-        let layout = object_layout(usize::MAX, id.0, object, mesh, chunks, levels);
+        let layout = prepare_object(
+            &mut up,
+            &mut self.meshes,
+            &mut self.mesh_cache,
+            &mut self.skinning,
+            self.frames.len(),
+            (usize::MAX, id.0),
+            object,
+            size,
+        )?;
+        self.next_id += 1;
         self.layout.objects.push(layout);
         Ok((id, last))
     }
@@ -187,10 +195,12 @@ impl PreparedScene {
         self.retired.retain(|r| r.pending != 0);
         let objects = self.layout.objects.len() * std::mem::size_of::<MaterialUniforms>();
         let instances = instance_capacity(&self.layout.objects, self.layout.atlas.tiles) * 4;
+        let joints = joint_capacity(&self.layout.objects) * 64;
         let s = &mut self.frames[slot];
         for (buffer, bytes, what) in [
             (&mut s.objects, objects, "objects"),
             (&mut s.instances, instances, "instances"),
+            (&mut s.joints, joints, "joints"),
         ] {
             if (bytes as u64) > buffer.size() {
                 // Room for growth, so adding one object at a time does not

@@ -84,6 +84,7 @@ mod prepared;
 mod renderer;
 mod shaders;
 mod shadows;
+mod skinning;
 mod texture;
 
 pub use camera::{projection, CameraMatrices, DepthConvention, ViewCamera};

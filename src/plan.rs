@@ -136,6 +136,20 @@ pub(crate) struct ObjectLayout {
     pub id: f32,
     /// Index of the object in the scene.
     pub scene_index: usize,
+    /// A skinned object's skeleton and pose (then `transform` is not
+    /// applied: the joints place its vertices in the world).
+    pub skin: Option<ObjectSkin>,
+}
+
+/// What planning reads of a skinned object.
+pub(crate) struct ObjectSkin {
+    /// The skeleton.
+    pub skin: std::sync::Arc<cobble_scene::skin::Skin>,
+    /// The time it is posed at ([`crate::PreparedScene::pose`]).
+    pub time: f32,
+    /// Per joint, the rest box of the vertices it influences
+    /// (`cobble_scene::skin::joint_boxes`).
+    pub boxes: std::sync::Arc<[Option<(Vec3, Vec3)>]>,
 }
 
 /// The CPU side of one prepared material.
@@ -167,11 +181,17 @@ pub(crate) struct SceneLayout {
 }
 
 impl SceneLayout {
-    /// World bounds of every object as posed now (zero when there is none).
-    pub fn bounds(&self) -> Bounds {
+    /// World bounds of every object as posed now (zero when there is
+    /// none); `posed[i]` is object `i`'s world box when it is skinned.
+    pub fn bounds(&self, posed: &[Option<Chunk>]) -> Bounds {
         let mut min = Vec3::splat(f32::INFINITY);
         let mut max = Vec3::splat(f32::NEG_INFINITY);
-        for o in &self.objects {
+        for (i, o) in self.objects.iter().enumerate() {
+            if let Some(Some(b)) = posed.get(i) {
+                min = min.min(b.min);
+                max = max.max(b.max);
+                continue;
+            }
             for c in o.chunks.iter() {
                 for p in c.corners() {
                     let w = o.transform.transform_point3(p);
@@ -213,6 +233,14 @@ pub(crate) struct FramePlan {
     pub objects: Vec<ObjectPlan>,
     /// Per object (same order): its element of the `objects` buffer.
     pub uniforms: Vec<MaterialUniforms>,
+    /// Per object (same order): a skinned object's world box as posed
+    /// (one chunk covering all its indices, density 0: never proved
+    /// beyond the LOD band); `None` for a rigid object.
+    pub posed: Vec<Option<Chunk>>,
+    /// The frame's joint matrices, column-major (the `joints` buffer).
+    pub joints: Vec<[f32; 16]>,
+    /// Per skinned object: its index and its first matrix in `joints`.
+    pub skins: Vec<(u32, u32)>,
     /// Per material, its pipelines (indexed by `Pipe as usize`).
     pub pipelines: Vec<[PipelineKey; PIPES]>,
     /// The draws of the colour pass (pass 0) and of each tile (pass
@@ -244,6 +272,9 @@ impl Default for FramePlan {
             tiles: Vec::new(),
             objects: Vec::new(),
             uniforms: Vec::new(),
+            posed: Vec::new(),
+            joints: Vec::new(),
+            skins: Vec::new(),
             pipelines: Vec::new(),
             batch: Batcher::default(),
             chunk_bump: Vec::new(),
@@ -269,11 +300,12 @@ pub(crate) fn color_key(
     key
 }
 
-/// The uniform block of object `o` (material `m`) for one frame.
+/// The uniform block of object `o` (material `m`) drawn with `model` for
+/// one frame.
 fn uniforms(
     view: &View,
     shading: &Shading,
-    o: &ObjectLayout,
+    (o, model): (&ObjectLayout, Mat4),
     m: &MaterialLayout,
 ) -> MaterialUniforms {
     let p = &m.params;
@@ -308,7 +340,46 @@ fn uniforms(
             p.emissive[2],
             p.occlusion_strength,
         ],
-        ..MaterialUniforms::mats(o.transform)
+        ..MaterialUniforms::mats(model)
+    }
+}
+
+/// The joint matrices of every skinned object at its time into
+/// `plan.joints`, with `plan.skins` and each object's posed world box in
+/// `plan.posed`: the union of every joint's matrix applied to the box of
+/// the vertices it influences, which holds every posed vertex (a convex
+/// combination of those; `cobble_scene::skin`).
+fn plan_skins(scene: &SceneLayout, plan: &mut FramePlan) {
+    plan.posed.clear();
+    plan.joints.clear();
+    plan.skins.clear();
+    for (i, o) in scene.objects.iter().enumerate() {
+        let Some(s) = &o.skin else {
+            plan.posed.push(None);
+            continue;
+        };
+        let base = plan.joints.len();
+        plan.skins.push((i as u32, base as u32));
+        let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for (j, b) in s.skin.joints.iter().zip(s.boxes.iter()) {
+            let m = j.motion.transform_at(s.time) * j.inverse_bind;
+            plan.joints.push(m.to_cols_array());
+            if let Some((lo, hi)) = b {
+                let corners = crate::shadows::Bounds { min: *lo, max: *hi }.corners();
+                for c in corners {
+                    let w = m.transform_point3(c);
+                    min = min.min(w);
+                    max = max.max(w);
+                }
+            }
+        }
+        let whole = crate::chunks::union(&o.chunks);
+        plan.posed.push(Some(Chunk {
+            min,
+            max,
+            density: 0.0,
+            ..whole
+        }));
     }
 }
 
@@ -326,6 +397,7 @@ fn plan_lights(
     scene: &SceneLayout,
     view: &View,
     eye: &Eye,
+    posed: &[Option<Chunk>],
     block: &mut LightUniforms,
     tiles: &mut Vec<TileView>,
 ) {
@@ -342,7 +414,7 @@ fn plan_lights(
             &view.lights,
             eye,
             &scene.shadow_settings,
-            &scene.bounds(),
+            &scene.bounds(posed),
             block,
             tiles,
         );
@@ -366,7 +438,8 @@ pub(crate) fn plan_frame(
     let eye = Eye::new(&view.camera, w as f32 / h as f32, formats.depth_convention)?;
     plan.view_proj = eye.view_proj;
     plan.camera_pass = eye.pass_constants();
-    plan_lights(scene, view, &eye, &mut plan.lights, &mut plan.tiles);
+    plan_skins(scene, plan);
+    plan_lights(scene, view, &eye, &mut plan.posed, &mut plan.lights, &mut plan.tiles);
     let lod_camera = LodCamera::new(&eye, w, h);
     let lod_on = shading.draw_lod && shading.method != Method::Bump;
     plan.objects.clear();
@@ -390,9 +463,16 @@ pub(crate) fn plan_frame(
     let mut stats = FrameStats::default();
     for (i, o) in scene.objects.iter().enumerate() {
         let m = &scene.materials[o.material];
-        plan.uniforms.push(uniforms(view, shading, o, m));
-        let mirrored = glam::Mat3::from_mat4(o.transform).determinant() < 0.0;
-        let placed = Placement::new(o.transform);
+        // A skinned object is drawn in world space, judged by its posed box.
+        let posed = plan.posed[i];
+        let transform = if posed.is_some() {
+            Mat4::IDENTITY
+        } else {
+            o.transform
+        };
+        plan.uniforms.push(uniforms(view, shading, (o, transform), m));
+        let mirrored = glam::Mat3::from_mat4(transform).determinant() < 0.0;
+        let placed = Placement::new(transform);
         plan.objects.push(ObjectPlan { mirrored, placed });
         // Draw-level LOD: a chunk whose every pixel is proved at or
         // beyond the band's end is drawn with the bump pipeline, which
@@ -412,6 +492,8 @@ pub(crate) fn plan_frame(
             .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
             .filter(|lod| *lod >= band_end);
         let lod_class = |c: &Chunk| match (lod_on, whole) {
+            // Density 0: never beyond the band; outside when its box is.
+            _ if posed.is_some() => (false, outside_clip_xy(c, &plan.view_proj)),
             (false, _) => (false, false),
             (true, Some(lod)) => (true, lod == f32::INFINITY),
             (true, None) => {
@@ -423,11 +505,12 @@ pub(crate) fn plan_frame(
         let grid = shading
             .test
             .cull
-            .then(|| SampleGrid::new(&plan.view_proj, &o.transform, size));
+            .then(|| SampleGrid::new(&plan.view_proj, &transform, size));
         let whole_empty = level.is_none()
             && o.chunks.len() > 1
             && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
         let class = |c: &Chunk| {
+            let c = posed.as_ref().unwrap_or(c);
             let (alt, outside) = lod_class(c);
             let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
             (alt, Cover::of(outside, empty))
@@ -621,9 +704,11 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
     for tv in &plan.tiles {
         for (i, o) in scene.objects.iter().enumerate() {
             let band_end = band_end(&scene.materials[o.material].params, shading);
-            let to_clip = tv.view_proj * o.transform;
             let ObjectPlan { mirrored, placed } = &plan.objects[i];
             let (mirrored, placed) = (*mirrored, *placed);
+            // A skinned object: world space, judged by its posed box.
+            let posed = plan.posed[i];
+            let to_clip = tv.view_proj * placed.transform;
             let flat_lod = |c: &Chunk| {
                 shading.test.caster_lod
                     && !tv.perspective
@@ -642,9 +727,10 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let grid = shading
                 .test
                 .cull
-                .then(|| SampleGrid::new(&tv.view_proj, &o.transform, (side, side)));
+                .then(|| SampleGrid::new(&tv.view_proj, &placed.transform, (side, side)));
             let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
             let class = |c: &Chunk| {
+                let c = posed.as_ref().unwrap_or(c);
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
                 let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
                 (whole_flat || flat_lod(c), Cover::of(outside, empty))

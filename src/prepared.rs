@@ -39,11 +39,22 @@ pub use crate::plan::FrameStats;
 /// swapchain's, so a swapchain frame's slot indexes this state directly.
 pub const FRAMES_IN_FLIGHT: usize = cobble_vk::FRAMES_IN_FLIGHT;
 
-/// The vertex and index buffers of one distinct mesh.
+/// The vertex and index buffers of one distinct mesh (or of one skinned
+/// object).
 pub(crate) struct GpuMesh {
     pub vertices: Buffer,
     /// Indices reordered so each chunk is a contiguous range.
     pub indices: Buffer,
+    /// A skinned object's influences and posed vertices (drawn instead of
+    /// `vertices`, which holds the rest pose).
+    pub skin: Option<crate::skinning::SkinGpu>,
+}
+
+impl GpuMesh {
+    /// The vertices a frame recorded in `slot` draws.
+    pub fn drawn(&self, slot: usize) -> &Buffer {
+        self.skin.as_ref().map_or(&self.vertices, |s| s.posed(slot))
+    }
 }
 
 /// The GPU side of one material.
@@ -63,6 +74,9 @@ pub(crate) struct FrameSlot {
     pub instances: Buffer,
     /// The frame's lights (`glsl/lights.glsl`).
     pub lights: Buffer,
+    /// The joint matrices of the slot's frame, every skinned object's
+    /// after the other's (`glsl/skin.comp`).
+    pub joints: Buffer,
     /// Start and end of the shadow-map pass, when the scene has shadow
     /// maps and the device has timestamps.
     pub shadow_timer: Option<TimestampPool>,
@@ -140,6 +154,8 @@ pub struct PreparedScene {
     pub(crate) next_id: u32,
     /// How the scene was prepared (changes are prepared the same way).
     pub(crate) settings: PrepareSettings,
+    /// The skinning pipeline, made with the first skinned object.
+    pub(crate) skinning: Option<Arc<cobble_vk::Pipeline>>,
 }
 
 /// A GPU resource no frame recorded from now on uses, kept until every
@@ -192,7 +208,7 @@ impl PreparedScene {
             prepare_materials(device, normals, &maxmip, scene, settings.wait, &mut last)?;
         // (Pyramids come with the first method that reads them:
         // `ensure_pyramids`.)
-        let (objects, meshes, mesh_cache) =
+        let (objects, meshes, mesh_cache, skinning) =
             prepare_objects(device, scene, &materials, settings, &mut last)?;
         let any_dynamic = gpu_materials.iter().any(|m| m.dynamic.is_some());
         let frames = (0..settings.slots)
@@ -220,6 +236,7 @@ impl PreparedScene {
                 prepared_for: Vec::new(),
                 next_id: scene.objects.len() as u32 + 1,
                 settings: *settings,
+                skinning,
             },
             last,
         ))
@@ -283,12 +300,16 @@ impl PreparedScene {
         for o in &mut self.layout.objects {
             if let Some(so) = scene.objects.get(o.scene_index) {
                 o.transform = so.transform_at(t);
+                if let Some(skin) = o.skin.as_mut() {
+                    skin.time = t;
+                }
             }
         }
     }
 
     /// Sets the model matrix of the scene's object `object` (an engine
-    /// driving its own animation); objects without triangles are ignored.
+    /// driving its own animation); objects without triangles are ignored,
+    /// and so are skinned ones (their joints place them: [`Self::pose`]).
     pub fn set_transform(&mut self, object: usize, transform: Mat4) {
         for o in self
             .layout
@@ -644,6 +665,96 @@ pub(crate) struct MeshUpload<'a> {
     pub last: &'a mut SubmitIndex,
 }
 
+impl MeshUpload<'_> {
+    /// Uploads one buffer named after object `name`.
+    fn buffer(&mut self, name: &str, what: &str, bytes: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
+        let (buffer, done) = upload_buffer_async(self.device, &format!("{name} {what}"), bytes, usage)?;
+        if self.wait {
+            self.device.wait(done)?;
+        }
+        *self.last = (*self.last).max(done);
+        Ok(buffer)
+    }
+
+    /// Uploads a vertex buffer (with `extra` usage besides vertex input)
+    /// and an index buffer.
+    fn mesh(
+        &mut self,
+        name: &str,
+        vertices: &[Vertex],
+        indices: &[u32],
+        extra: vk::BufferUsageFlags,
+    ) -> Result<(Buffer, Buffer)> {
+        let v = self.buffer(
+            name,
+            "vertices",
+            Vertex::as_bytes(vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER | extra,
+        )?;
+        let i = self.buffer(
+            name,
+            "indices",
+            bytemuck::cast_slice(indices),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        )?;
+        Ok((v, i))
+    }
+}
+
+/// Object `o` prepared as scene object `index` with AOV id `id`, for a
+/// height map of `size` texels and `slots` frame slots: a rigid object
+/// draws its distinct mesh (`cache`); a skinned one gets buffers of its
+/// own — its rest vertices (also read by the skinning pass), its
+/// influences and a posed buffer per slot — drawn as one chunk, without
+/// coarser levels (`skinning` is made with the first).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn prepare_object(
+    up: &mut MeshUpload,
+    meshes: &mut Vec<GpuMesh>,
+    cache: &mut MeshCache,
+    skinning: &mut Option<Arc<cobble_vk::Pipeline>>,
+    slots: usize,
+    (index, id): (usize, u32),
+    o: &cobble_scene::Object,
+    size: [f32; 2],
+) -> Result<ObjectLayout> {
+    let (Some(skin), Some(weights)) = (&o.skin, &o.mesh.skin_weights) else {
+        let (mesh, chunks, levels) = cache.get(up, meshes, &o.name, &o.mesh, size)?;
+        return Ok(object_layout(index, id, o, mesh, chunks, levels));
+    };
+    if skinning.is_none() {
+        *skinning = Some(Arc::new(crate::skinning::pipeline(up.device)?));
+    }
+    let (chunks, indices) = crate::chunks::split(&o.mesh, size, false);
+    let (vertices, indices) = up.mesh(
+        &o.name,
+        &o.mesh.vertices,
+        &indices,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )?;
+    let joints = skin.joints.len();
+    let gpu = crate::skinning::SkinGpu::new(
+        up.device,
+        &o.name,
+        &o.mesh,
+        weights,
+        joints,
+        (slots, up.wait, &mut *up.last),
+    )?;
+    meshes.push(GpuMesh {
+        vertices,
+        indices,
+        skin: Some(gpu),
+    });
+    let mut layout = object_layout(index, id, o, meshes.len() - 1, chunks.into(), Vec::new().into());
+    layout.skin = Some(crate::plan::ObjectSkin {
+        skin: skin.clone(),
+        time: 0.0,
+        boxes: cobble_scene::skin::joint_boxes(&o.mesh, weights, joints),
+    });
+    Ok(layout)
+}
+
 impl MeshCache {
     /// The GPU mesh of `mesh` (named after object `name`) for a height map
     /// of `size` texels: a known one, or one uploaded into `meshes` now.
@@ -673,27 +784,18 @@ impl MeshCache {
             self.by_pointer.insert(by_pointer, k);
             return Ok(found(&self.entries[k]));
         }
-        let mut upload = |what: &str, bytes: &[u8], usage| {
-            let (buffer, done) =
-                upload_buffer_async(up.device, &format!("{name} {what}"), bytes, usage)?;
-            if up.wait {
-                up.device.wait(done)?;
-            }
-            *up.last = (*up.last).max(done);
-            Ok::<_, RenderError>(buffer)
-        };
         let (chunks, levels, all_vertices, all_indices) = mesh_buffers(mesh, size, up.chunk);
-        let vertices = upload(
-            "vertices",
-            Vertex::as_bytes(&all_vertices),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
+        let (vertices, indices) = up.mesh(
+            name,
+            &all_vertices,
+            &all_indices,
+            vk::BufferUsageFlags::empty(),
         )?;
-        let indices = upload(
-            "indices",
-            bytemuck::cast_slice(&all_indices),
-            vk::BufferUsageFlags::INDEX_BUFFER,
-        )?;
-        meshes.push(GpuMesh { vertices, indices });
+        meshes.push(GpuMesh {
+            vertices,
+            indices,
+            skin: None,
+        });
         let k = self.entries.len();
         self.entries.push(MeshEntry {
             source: mesh.clone(),
@@ -717,19 +819,30 @@ fn mesh_hash(mesh: &cobble_scene::Mesh) -> u64 {
     h.finish()
 }
 
+/// The objects of a prepared scene, their GPU meshes, the distinct
+/// meshes' cache and the skinning pipeline (with a skinned object).
+type PreparedObjects = (
+    Vec<ObjectLayout>,
+    Vec<GpuMesh>,
+    MeshCache,
+    Option<Arc<cobble_vk::Pipeline>>,
+);
+
 /// Uploads the mesh of every object of `scene` that has triangles (split
 /// into chunks with `settings.chunk`), once per distinct mesh (see
-/// [`MeshCache`]). Raises `last` to the last submission.
+/// [`MeshCache`]; a skinned object's its own: [`prepare_object`]). Raises
+/// `last` to the last submission.
 fn prepare_objects(
     device: &Device,
     scene: &Scene,
     materials: &[MaterialLayout],
     settings: &PrepareSettings,
     last: &mut SubmitIndex,
-) -> Result<(Vec<ObjectLayout>, Vec<GpuMesh>, MeshCache)> {
+) -> Result<PreparedObjects> {
     let mut objects = Vec::new();
     let mut meshes = Vec::new();
     let mut cache = MeshCache::default();
+    let mut skinning = None;
     let mut up = MeshUpload {
         device,
         chunk: settings.chunk,
@@ -748,18 +861,18 @@ fn prepare_objects(
         if o.mesh.indices.is_empty() {
             continue;
         }
-        let (mesh, chunks, levels) =
-            cache.get(&mut up, &mut meshes, &o.name, &o.mesh, m.tex_size)?;
-        objects.push(object_layout(
-            index,
-            index as u32 + 1,
+        objects.push(prepare_object(
+            &mut up,
+            &mut meshes,
+            &mut cache,
+            &mut skinning,
+            settings.slots,
+            (index, index as u32 + 1),
             o,
-            mesh,
-            chunks,
-            levels,
-        ));
+            m.tex_size,
+        )?);
     }
-    Ok((objects, meshes, cache))
+    Ok((objects, meshes, cache, skinning))
 }
 
 /// What one distinct mesh uploads: the full mesh's chunks (split with
@@ -811,7 +924,18 @@ pub(crate) fn object_layout(
         uv_max: o.uv_max,
         id: id as f32,
         scene_index: index,
+        skin: None,
     }
+}
+
+/// Joint matrices the joints buffer of one frame holds: every skinned
+/// object's.
+pub(crate) fn joint_capacity(objects: &[ObjectLayout]) -> usize {
+    objects
+        .iter()
+        .filter_map(|o| o.skin.as_ref())
+        .map(|s| s.skin.joints.len())
+        .sum()
 }
 
 /// Entries the instance list of one frame can hold: each pass (the colour
@@ -850,6 +974,7 @@ fn frame_slot(
         "instances",
         instance_capacity(objects, tiles) * std::mem::size_of::<u32>(),
     )?;
+    let joints = storage("joints", joint_capacity(objects) * 64)?;
     let timestamps = device.adapter().timestamps_on_graphics;
     let pool = |on: bool, what: &str| {
         (timestamps && on)
@@ -859,6 +984,7 @@ fn frame_slot(
     Ok(FrameSlot {
         objects: objects_buffer,
         instances,
+        joints,
         lights: Buffer::new(
             device,
             &format!("lights (frame {slot})"),

@@ -483,6 +483,9 @@ impl Recorder {
         slot.instances
             .write(bytemuck::cast_slice(plan.batch.instances()))?;
         slot.lights.write(bytemuck::bytes_of(&*plan.lights))?;
+        if !plan.joints.is_empty() {
+            slot.joints.write(bytemuck::cast_slice(&plan.joints))?;
+        }
         scene.stats = plan.stats;
         scene.last_tiles.clear();
         let atlas = &scene.layout.atlas;
@@ -495,6 +498,7 @@ impl Recorder {
 
         cmd.begin_label("frame");
         self.record_updates(cmd, scene, frame);
+        record_skinning(cmd, scene, frame.slot);
         let slot = &scene.frames[frame.slot];
         self.record_shadows(cmd, scene, frame.slot)?;
         if let Some(timer) = &slot.timer {
@@ -707,7 +711,7 @@ impl Recorder {
             }
             if mesh != Some(r.mesh) {
                 let m = &scene.meshes[r.mesh as usize];
-                cmd.bind_mesh(&m.vertices, &m.indices);
+                cmd.bind_mesh(m.drawn(slot), &m.indices);
                 mesh = Some(r.mesh);
             }
             if mirrored != Some(r.mirrored) {
@@ -721,6 +725,26 @@ impl Recorder {
         }
         Ok(())
     }
+}
+
+/// The skinning pass of the frame recorded in `slot`: every skinned
+/// object's posed vertices from the slot's joint matrices, between the
+/// barriers of `crate::skinning`; nothing without a skinned object.
+fn record_skinning(cmd: &mut CommandBuffer, scene: &PreparedScene, slot: usize) {
+    let s = &scene.frames[slot];
+    let (Some(pipeline), false) = (&scene.skinning, s.plan.skins.is_empty()) else {
+        return;
+    };
+    cmd.begin_label("skinning");
+    crate::skinning::barrier_before(cmd);
+    for &(object, base) in &s.plan.skins {
+        let m = &scene.meshes[scene.layout.objects[object as usize].mesh];
+        if let Some(skin) = &m.skin {
+            skin.record(cmd, pipeline, &m.vertices, &s.joints, (slot, base));
+        }
+    }
+    crate::skinning::barrier_after(cmd);
+    cmd.end_label();
 }
 
 /// The checks of [`Recorder::record_with`] before anything is planned.

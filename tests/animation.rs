@@ -62,6 +62,7 @@ fn spinning_scene() -> Scene {
         transform: motion.transform_at(0.0),
         uv_max: 1.0,
         motion: Some(motion),
+        skin: None,
     });
     scene
 }

@@ -114,6 +114,7 @@ fn object(name: &str, mesh: Mesh, transform: Mat4, uv_max: f32) -> Object {
         transform,
         uv_max,
         motion: None,
+        skin: None,
     }
 }
 

@@ -36,6 +36,7 @@ fn ball(scene: &Scene, k: usize, material: usize, x: f32, z: f32) -> Object {
         transform: place(x, z),
         uv_max: 2.0,
         motion: None,
+        skin: None,
     }
 }
 

@@ -27,6 +27,7 @@ const ORDER: &[(&str, &[&str])] = &[
             "compressed",
             "texture",
             "dynamic",
+            "skinning",
             "shadows",
             "chunks",
             "coverage",

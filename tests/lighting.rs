@@ -306,6 +306,7 @@ fn floor_and_box(depth_scale: f32, toward: Vec3, box_at: Vec3, half: f32) -> Sce
         ),
         uv_max: 1.0,
         motion: None,
+        skin: None,
     });
     s
 }
@@ -684,6 +685,7 @@ fn relief_casts_its_profile_onto_a_sunk_sphere() {
         ),
         uv_max: 1.0,
         motion: None,
+        skin: None,
     });
     let opts = RenderOptions {
         aov: true,

@@ -146,6 +146,7 @@ fn scene(lights: Vec<Light>, exposure: f32, convention: NormalConvention) -> Sce
         transform: Mat4::IDENTITY,
         uv_max: PLANE.tiling as f32,
         motion: None,
+        skin: None,
     }];
     s.validate().expect("test scene is valid");
     s

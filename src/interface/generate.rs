@@ -38,17 +38,25 @@ fn glsl_body(b: &Block) -> String {
 
 /// Whether `b` is a storage buffer of a block's elements (not of scalars).
 fn is_block_array(b: &table::BindingDef) -> bool {
-    b.kind == Kind::StorageBuffer && b.ty != "uint"
+    b.kind == Kind::StorageBuffer && !PLAIN_ELEMENTS.contains(&b.ty)
 }
+
+/// Element types of storage buffers that are not a block's struct.
+const PLAIN_ELEMENTS: [&str; 3] = ["uint", "float", "mat4"];
 
 /// The declaration of a storage-buffer binding: for a block's elements
 /// the element struct, the buffer and (when the block has an instance
 /// name) the global the stages copy the drawn element into.
 fn glsl_storage_buffer(b: &table::BindingDef) -> String {
     if !is_block_array(b) {
+        let access = if b.kind == Kind::OutputBuffer {
+            "writeonly"
+        } else {
+            "readonly"
+        };
         return format!(
             "// {}
-layout(set = 0, binding = {}, std430) readonly buffer {}_buffer {{ {} {}[]; }};
+layout(set = 0, binding = {}, std430) {access} buffer {}_buffer {{ {} {}[]; }};
 ",
             b.doc, b.binding, b.name, b.ty, b.name
         );
@@ -177,7 +185,7 @@ pub fn glsl_header(p: &PipelineDef) -> String {
                 b.binding, b.format, b.ty, b.name, b.doc
             )
             .unwrap(),
-            Kind::StorageBuffer => s.push_str(&glsl_storage_buffer(b)),
+            Kind::StorageBuffer | Kind::OutputBuffer => s.push_str(&glsl_storage_buffer(b)),
         }
     }
     if p.name == "material" {
@@ -429,6 +437,7 @@ pub fn markdown(variants: &[String]) -> String {
                 Kind::Storage => "storage image",
                 Kind::Uniform => "uniform buffer",
                 Kind::StorageBuffer => "storage buffer",
+                Kind::OutputBuffer => "storage buffer (written)",
             };
             writeln!(
                 s,

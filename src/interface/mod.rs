@@ -30,7 +30,7 @@ pub mod table {
 
 pub use table::{
     binding, spec, AOV_TARGETS, MAX_LIGHTS, MAX_PRESSES, MAX_RIPPLES, MAX_TILES, MAX_WAVES,
-    WORKGROUP_SIZE,
+    SKIN_GROUP, VERTEX_FLOATS, WORKGROUP_SIZE,
 };
 
 mod generated {
@@ -40,10 +40,12 @@ mod generated {
 
 pub use generated::{
     block_layout, DynamicPush, LightData, LightUniforms, MaterialUniforms, MaxMipPush, NormalsPush,
-    PassConstants, Sources,
+    PassConstants, SkinPush, Sources,
 };
 
 const _: () = assert!(MAX_LIGHTS == cobble_scene::MAX_LIGHTS);
+const _: () =
+    assert!(VERTEX_FLOATS * 4 == std::mem::size_of::<cobble_scene::Vertex>());
 const _: () = assert!(MAX_WAVES == cobble_scene::dynamic::MAX_WAVES);
 const _: () = assert!(MAX_RIPPLES == cobble_scene::dynamic::MAX_RIPPLES);
 const _: () = assert!(MAX_PRESSES == cobble_scene::dynamic::MAX_PRESSES);
@@ -71,7 +73,9 @@ pub fn bindings(name: &str) -> Vec<Binding> {
                 table::Kind::Sampled => BindingKind::SampledImage,
                 table::Kind::Storage => BindingKind::StorageImage,
                 table::Kind::Uniform => BindingKind::UniformBuffer,
-                table::Kind::StorageBuffer => BindingKind::StorageBuffer,
+                table::Kind::StorageBuffer | table::Kind::OutputBuffer => {
+                    BindingKind::StorageBuffer
+                }
             },
             stages: vk::ShaderStageFlags::from_raw(b.stages),
         })
@@ -144,7 +148,8 @@ mod tests {
             table::Kind::Sampled => 0,
             table::Kind::Storage => 1,
             table::Kind::Uniform => 2,
-            table::Kind::StorageBuffer => 3,
+            // Reflection sees a storage buffer either way.
+            table::Kind::StorageBuffer | table::Kind::OutputBuffer => 3,
         }
     }
 
@@ -250,12 +255,19 @@ mod tests {
                 let def = p
                     .bindings
                     .iter()
-                    .find(|b| b.binding == *key && b.kind == table::Kind::StorageBuffer)
+                    .find(|b| {
+                        b.binding == *key
+                            && matches!(
+                                b.kind,
+                                table::Kind::StorageBuffer | table::Kind::OutputBuffer
+                            )
+                    })
                     .unwrap_or_else(|| {
                         panic!("{}: buffer at binding {key} not in the table", m.name)
                     });
                 let bytes = match def.ty {
-                    "uint" => 4,
+                    "uint" | "float" => 4,
+                    "mat4" => 64,
                     glsl => block_layout(glsl).expect("generated struct").0,
                 };
                 assert_eq!(

@@ -37,8 +37,11 @@ pub enum Kind {
     /// A uniform buffer holding one [`Block`].
     Uniform,
     /// A read-only storage buffer holding a runtime array (std430) of a
-    /// [`Block`]'s struct or of a scalar (`uint`).
+    /// [`Block`]'s struct or of a plain type (`uint`, `float`, `mat4`).
     StorageBuffer,
+    /// A write-only storage buffer holding a runtime array (std430) of a
+    /// plain type (`float`).
+    OutputBuffer,
 }
 
 /// Shader stages, as Vulkan's `VkShaderStageFlagBits`.
@@ -183,6 +186,11 @@ pub const MAX_RIPPLES: usize = 16;
 pub const MAX_PRESSES: usize = 512;
 /// Side of a compute workgroup (every compute stage is 2D, this square).
 pub const WORKGROUP_SIZE: usize = 8;
+/// Vertices one workgroup of `skin.comp` poses (a 1D stage).
+pub const SKIN_GROUP: usize = 64;
+/// Floats of one vertex (`cobble_scene::Vertex`: position, normal,
+/// tangent with its sign, uv).
+pub const VERTEX_FLOATS: usize = 12;
 /// Colour attachments holding the AOVs (1 onwards).
 pub const AOV_TARGETS: usize = 4;
 
@@ -194,6 +202,8 @@ pub const LIMITS: &[Limit] = &[
     Limit { name: "MAX_RIPPLES", value: MAX_RIPPLES, doc: "ripples of a dynamic height field" },
     Limit { name: "MAX_PRESSES", value: MAX_PRESSES, doc: "presses one dynamic update applies" },
     Limit { name: "WORKGROUP_SIZE", value: WORKGROUP_SIZE, doc: "side of a compute workgroup" },
+    Limit { name: "SKIN_GROUP", value: SKIN_GROUP, doc: "vertices one workgroup of skin.comp poses" },
+    Limit { name: "VERTEX_FLOATS", value: VERTEX_FLOATS, doc: "floats of one vertex: position, normal, tangent (xyz, sign), uv" },
     Limit { name: "AOV_TARGETS", value: AOV_TARGETS, doc: "colour attachments holding the AOVs" },
 ];
 
@@ -252,6 +262,16 @@ pub mod binding {
         pub const PACKED_OUT: u32 = 2;
     }
     /// `dynamic.comp`: one frame of a dynamic height field.
+    pub mod skin {
+        /// The mesh's vertices at rest.
+        pub const SOURCE: u32 = 0;
+        /// Joint indices and weights per vertex.
+        pub const INFLUENCES: u32 = 1;
+        /// The frame's joint matrices.
+        pub const JOINTS: u32 = 2;
+        /// The posed vertices.
+        pub const SKINNED_OUT: u32 = 3;
+    }
     pub mod dynamic {
         /// The rest height field.
         pub const REST: u32 = 0;
@@ -304,6 +324,10 @@ const fn buffer(
 }
 
 /// Every pipeline's interface.
+const fn output(binding: u32, name: &'static str, element: &'static str, doc: &'static str) -> BindingDef {
+    BindingDef { binding, name, kind: Kind::OutputBuffer, stages: C, ty: element, format: "", doc }
+}
+
 pub const PIPELINES: &[PipelineDef] = &[
     PipelineDef {
         name: "material",
@@ -360,6 +384,18 @@ pub const PIPELINES: &[PipelineDef] = &[
             storage(binding::pack::PACKED_OUT, "packed_out", "writeonly image2D", "rgba8", "packed level 0"),
         ],
         push: "",
+        specialized: false,
+    },
+    PipelineDef {
+        name: "skin",
+        stages: &["skin.comp"],
+        bindings: &[
+            buffer(binding::skin::SOURCE, "source", "float", C, "the mesh's vertices at rest (VERTEX_FLOATS floats each)"),
+            buffer(binding::skin::INFLUENCES, "influences", "float", C, "per vertex: four joint indices, then four weights"),
+            buffer(binding::skin::JOINTS, "joints", "mat4", C, "the frame's joint matrices (world at the time × inverse bind)"),
+            output(binding::skin::SKINNED_OUT, "skinned", "float", "the posed vertices, world space (VERTEX_FLOATS floats each)"),
+        ],
+        push: "SkinPush",
         specialized: false,
     },
     PipelineDef {
@@ -483,6 +519,18 @@ pub const BLOCKS: &[Block] = &[
             m("channel", "int", "Level 0: the channel holding the height (0 r, 3 a: packed)."),
         ],
         doc: "Push constants of `maxmip.comp`.",
+    },
+    Block {
+        glsl: "SkinPush",
+        rust: "SkinPush",
+        instance: "pc",
+        members: &[
+            m("vertex_count", "int", "Vertices posed."),
+            m("joint_base", "int", "The object's first matrix in `joints`."),
+            m("joint_count", "int", "The skin's joints (an index beyond reads the first)."),
+            m("pad", "int", "Padding to 16 bytes."),
+        ],
+        doc: "Push constants of `skin.comp`.",
     },
     Block {
         glsl: "DynamicPush",

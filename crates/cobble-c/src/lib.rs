@@ -431,6 +431,7 @@ pub unsafe extern "C" fn cobble_scene_add_object(
                 .collect(),
             indices: i.to_vec(),
             lods: Vec::new(),
+            skin_weights: None,
         };
         if i.iter().any(|&k| k >= vertex_count) || i.len() % 3 != 0 {
             return Err(Failure(
@@ -446,6 +447,7 @@ pub unsafe extern "C" fn cobble_scene_add_object(
             transform: Mat4::from_cols_slice(t),
             uv_max: 1.0,
             motion: None,
+            skin: None,
         };
         let (added, done) = ctx.renderer.add_object(&mut scene.prepared, &object)?;
         // SAFETY: checked non-null, writable.

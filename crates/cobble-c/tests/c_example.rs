@@ -116,6 +116,7 @@ fn host_quad(material: usize) -> Object {
         ],
         indices: vec![0, 2, 1, 1, 2, 3],
         lods: Vec::new(),
+        skin_weights: None,
     };
     mesh.generate_tangents();
     Object {
@@ -125,6 +126,7 @@ fn host_quad(material: usize) -> Object {
         transform: Mat4::from_translation(Vec3::new(0.4, 0.35, 1.6)),
         uv_max: 1.0,
         motion: None,
+        skin: None,
     }
 }
 

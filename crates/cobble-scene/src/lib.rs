@@ -22,6 +22,7 @@ pub mod mesh;
 mod obj;
 pub mod photometric;
 pub mod scene;
+pub mod skin;
 pub mod texfile;
 mod tracks;
 mod validate;

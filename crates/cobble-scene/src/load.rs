@@ -442,6 +442,7 @@ fn untextured_obj_scene(path: &Path, name: &str, mut mesh: Mesh, object: &str) -
             transform: glam::Mat4::IDENTITY,
             uv_max: 1.0,
             motion: None,
+            skin: None,
         }],
         materials: vec![Material::flat("untextured")],
         notes: vec![format!(
@@ -825,6 +826,7 @@ fn object(
         transform,
         uv_max: tiling,
         motion,
+        skin: None,
     };
     Ok((object, material))
 }

@@ -36,6 +36,9 @@ pub struct Mesh {
     /// surface on coarser grids); meshes from files have none. A renderer
     /// may draw one where its [`Lod::error`] is invisible.
     pub lods: Vec<Lod>,
+    /// Joint influences per vertex, for an object with a skin
+    /// ([`crate::skin`]); `None`: a rigid mesh.
+    pub skin_weights: Option<std::sync::Arc<crate::skin::SkinWeights>>,
 }
 
 /// A coarser version of a [`Mesh`] (a geometric level of detail).
@@ -119,20 +122,31 @@ impl Mesh {
             }
             v.tangent[3] = if v.tangent[3] < 0.0 { -1.0 } else { 1.0 };
         }
-        // Re-weld identical vertices.
-        let mut map: HashMap<[u32; 12], u32> = HashMap::new();
+        // Re-weld identical vertices (with identical joint influences).
+        let skin = self.skin_weights.take();
+        let influence = |s: u32| {
+            skin.as_ref().map_or(([0u16; 4], [0u32; 4]), |w| {
+                (w.joints[s as usize], w.weights[s as usize].map(f32::to_bits))
+            })
+        };
+        type Key = ([u32; 12], [u16; 4], [u32; 4]);
+        let mut map: HashMap<Key, u32> = HashMap::new();
         let mut vertices = Vec::new();
+        let mut welded = crate::skin::SkinWeights::default();
         let mut indices = Vec::with_capacity(tri.len());
-        for v in tri {
-            let key = bits(&v);
-            let idx = *map.entry(key).or_insert_with(|| {
+        for (v, &s) in tri.into_iter().zip(&self.indices) {
+            let (j, w) = influence(s);
+            let idx = *map.entry((bits(&v), j, w)).or_insert_with(|| {
                 vertices.push(v);
+                welded.joints.push(j);
+                welded.weights.push(w.map(f32::from_bits));
                 (vertices.len() - 1) as u32
             });
             indices.push(idx);
         }
         self.vertices = vertices;
         self.indices = indices;
+        self.skin_weights = skin.map(|_| std::sync::Arc::new(welded));
     }
 
     /// A built-in shape with UVs scaled by `tiling`, tangents generated;

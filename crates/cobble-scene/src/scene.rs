@@ -281,13 +281,18 @@ pub struct Object {
     /// Keyframed motion; `transform` is the still pose without it (and
     /// the pose at time 0 with it).
     pub motion: Option<Motion>,
+    /// The skeleton posing a skinned mesh (its `skin_weights` name the
+    /// joints; [`crate::skin`]); then `transform` and `motion` are not
+    /// applied: the joints place every vertex in the world.
+    pub skin: Option<std::sync::Arc<crate::skin::Skin>>,
 }
 
 /// Times at which a moving object's box is sampled for a framing camera.
 const FRAMING_SAMPLES: u32 = 64;
 
 /// The world box of `objects` for a framing camera: every vertex at rest
-/// and, for a moving object, its mesh's box (eight corners) at
+/// (a skinned object: every vertex posed at each sample time) and, for a
+/// moving object, its mesh's box (eight corners) at
 /// [`FRAMING_SAMPLES`] times evenly over its motion (and at its end), so
 /// animated parts stay in view (sampled: motion between samples is not
 /// bounded).
@@ -300,6 +305,18 @@ pub(crate) fn framing_bounds(objects: &[Object]) -> (glam::DVec3, glam::DVec3) {
         hi = hi.max(p);
     };
     for o in objects {
+        if let (Some(skin), Some(weights)) = (&o.skin, &o.mesh.skin_weights) {
+            // Posed on the CPU at each sample time.
+            let end = skin.end().max(0.0);
+            let mut palette = Vec::new();
+            for k in 0..=FRAMING_SAMPLES {
+                skin.matrices_at(end * k as f32 / FRAMING_SAMPLES as f32, &mut palette);
+                for v in crate::skin::skin_mesh(&o.mesh, weights, &palette).vertices {
+                    add(DVec3::from(v.position.map(f64::from)));
+                }
+            }
+            continue;
+        }
         let at_rest = o.transform.as_dmat4();
         for v in &o.mesh.vertices {
             add(at_rest.transform_point3(DVec3::from(v.position.map(f64::from))));
@@ -467,7 +484,10 @@ impl Scene {
     pub fn is_animated(&self) -> bool {
         self.camera_path.is_some()
             || self.lights.iter().any(|l| l.direction_track.is_some())
-            || self.objects.iter().any(|o| o.motion.is_some())
+            || self
+                .objects
+                .iter()
+                .any(|o| o.motion.is_some() || o.skin.as_ref().is_some_and(|s| s.end() > 0.0))
     }
 
     /// The time of the last key of any track (0 for a still scene): one
@@ -476,7 +496,8 @@ impl Scene {
         let objects = self
             .objects
             .iter()
-            .filter_map(|o| o.motion.as_ref().map(Motion::end));
+            .flat_map(|o| [o.motion.as_ref().map(Motion::end), o.skin.as_ref().map(|s| s.end())])
+            .flatten();
         let lights = self
             .lights
             .iter()
@@ -511,6 +532,7 @@ impl Scene {
                 transform: Mat4::IDENTITY,
                 uv_max: 2.0,
                 motion: None,
+                skin: None,
             }],
             materials: vec![cobblestone_material()],
             notes: Vec::new(),
@@ -562,6 +584,7 @@ impl Scene {
                     transform: Mat4::from_translation(Vec3::new(0.0, 0.0, -16.0)),
                     uv_max: 20.0,
                     motion: None,
+                    skin: None,
                 },
                 Object {
                     name: "sphere".into(),
@@ -574,6 +597,7 @@ impl Scene {
                     ),
                     uv_max: 2.0,
                     motion: None,
+                    skin: None,
                 },
             ],
             materials: vec![stone, ball],

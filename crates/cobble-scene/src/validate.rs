@@ -752,6 +752,20 @@ fn object(o: &Object, materials: usize, bbox: MeshBox) -> Result<(), (&'static s
         ));
     }
     tiling(o.uv_max).map_err(|m| ("uv_max", m))?;
+    if let Some(skin) = &o.skin {
+        let Some(w) = &o.mesh.skin_weights else {
+            return Err(("skin", "the mesh has no joint weights".into()));
+        };
+        skin.check(&o.mesh, w).map_err(|m| ("skin", m))?;
+        for (k, j) in skin.joints.iter().enumerate() {
+            if !j.inverse_bind.is_finite() {
+                return Err((
+                    "skin",
+                    format!("joint {k} (`{}`): its inverse bind matrix is not finite", j.name),
+                ));
+            }
+        }
+    }
     // A zero determinant (a zero scale) is accepted: the object is flat
     // or invisible; nothing here inverts the transform.
     let t = o.transform;

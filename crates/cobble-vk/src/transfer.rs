@@ -55,7 +55,8 @@ pub fn upload_buffer_async(
     let mut cmd = CommandBuffer::new(device, &format!("upload {name}"))?;
     cmd.copy_buffer(&staging, &buffer);
     cmd.memory_barrier(Access::TransferWrite, Access::VertexInput);
-    if usage.contains(vk::BufferUsageFlags::UNIFORM_BUFFER) {
+    if usage.intersects(vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER)
+    {
         cmd.memory_barrier(Access::TransferWrite, Access::General);
     }
     let done = cmd.submit(&[])?;

@@ -570,6 +570,242 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
     (text, bin.bytes)
 }
 
+/// Length of the bar of [`bar`] (along +y).
+const BAR_LENGTH: f32 = 2.0;
+/// Half its square cross-section's side.
+const BAR_HALF: f32 = 0.15;
+/// Rings of vertices along it, minus one.
+const BAR_SEGMENTS: usize = 16;
+/// Joints of its skin, evenly up the bar from its foot.
+const BAR_JOINTS: usize = 3;
+
+/// The skinned bar (`bar.gltf` + `bar.bin`): a square bar standing on the
+/// origin, four sides of [`BAR_SEGMENTS`] quads each and a top cap, with
+/// normals, tangents (glTF's convention), UVs (texels square, `v` running
+/// down the bar), and JOINTS_0/WEIGHTS_0 blending linearly between the
+/// nearest two of [`BAR_JOINTS`] chained joints (the top third on the last
+/// alone); the upper two joints bend about z, ±35° over 4 s (LINEAR,
+/// keys at whole seconds). Material `Stone` uses the slab's images.
+fn bar() -> (String, Vec<u8>) {
+    let (h, l) = (BAR_HALF, BAR_LENGTH);
+    let step = l / BAR_JOINTS as f32;
+    let (mut pos, mut nrm, mut tan, mut uv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut joints, mut weights, mut idx) = (Vec::<u16>::new(), Vec::<f32>::new(), Vec::<u16>::new());
+    let influence = |y: f32, joints: &mut Vec<u16>, weights: &mut Vec<f32>| {
+        let t = (y / step).min(BAR_JOINTS as f32 - 1.0);
+        let k = (t.floor() as usize).min(BAR_JOINTS - 1);
+        let f = t - k as f32;
+        let next = (k + 1).min(BAR_JOINTS - 1);
+        joints.extend([k as u16, next as u16, 0, 0]);
+        weights.extend([1.0 - f, f, 0.0, 0.0]);
+    };
+    // (outward normal, u direction): u runs right seen from outside.
+    let faces = [
+        (Vec3::Z, Vec3::X),
+        (Vec3::X, -Vec3::Z),
+        (-Vec3::Z, -Vec3::X),
+        (-Vec3::X, Vec3::Z),
+    ];
+    for (n, a) in faces {
+        let base = pos.len() as u16;
+        for r in 0..=BAR_SEGMENTS {
+            let y = l * r as f32 / BAR_SEGMENTS as f32;
+            for c in 0..2 {
+                let p = n * h + a * h * (2.0 * c as f32 - 1.0) + Vec3::Y * y;
+                pos.push(p.to_array());
+                nrm.push(n.to_array());
+                // B = cross(N, T) w is image-up, -dP/dv = +y.
+                let w = n.cross(a).dot(Vec3::Y).signum();
+                tan.push([a.x, a.y, a.z, w]);
+                uv.push([c as f32, (l - y) / (2.0 * h)]);
+                influence(y, &mut joints, &mut weights);
+            }
+        }
+        for r in 0..BAR_SEGMENTS as u16 {
+            let at = |r: u16, c: u16| base + r * 2 + c;
+            idx.extend([at(r, 0), at(r, 1), at(r + 1, 0)]);
+            idx.extend([at(r, 1), at(r + 1, 1), at(r + 1, 0)]);
+        }
+    }
+    // The top cap, seen from above: u along +x, v along +z.
+    let base = pos.len() as u16;
+    for (x, z) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
+        pos.push([x, l, z]);
+        nrm.push([0.0, 1.0, 0.0]);
+        tan.push([1.0, 0.0, 0.0, 1.0]);
+        uv.push([(x + h) / (2.0 * h), (z + h) / (2.0 * h)]);
+        influence(l, &mut joints, &mut weights);
+    }
+    idx.extend([base, base + 2, base + 1, base + 1, base + 2, base + 3]);
+    let mut bin = Bin::default();
+    let v_pos = bin.view(&floats(pos.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_nrm = bin.view(&floats(nrm.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_tan = bin.view(&floats(tan.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_uv = bin.view(&floats(uv.as_flattened()), None, Some(ARRAY_BUFFER));
+    let shorts = |xs: &[u16]| -> Vec<u8> { xs.iter().flat_map(|i| i.to_le_bytes()).collect() };
+    let v_joints = bin.view(&shorts(&joints), None, Some(ARRAY_BUFFER));
+    let v_weights = bin.view(&floats(&weights), None, Some(ARRAY_BUFFER));
+    let v_idx = bin.view(&shorts(&idx), None, Some(ELEMENT_ARRAY_BUFFER));
+    let ibm: Vec<f32> = (0..BAR_JOINTS)
+        .flat_map(|k| glam::Mat4::from_translation(-Vec3::Y * step * k as f32).to_cols_array())
+        .collect();
+    let v_ibm = bin.view(&floats(&ibm), None, None);
+    let times = [0.0f32, 1.0, 2.0, 3.0, 4.0];
+    let v_times = bin.view(&floats(&times), None, None);
+    let bend = |deg: f32| quat(Quat::from_rotation_z(deg.to_radians()));
+    let swing = |a: f32| -> Vec<f32> { [0.0, a, 0.0, -a, 0.0].iter().flat_map(|d| bend(*d)).collect() };
+    let v_rot1 = bin.view(&floats(&swing(35.0)), None, None);
+    let v_rot2 = bin.view(&floats(&swing(35.0)), None, None);
+    let nv = pos.len();
+    let accessors = vec![
+        accessor(v_pos, 0, "VEC3", FLOAT, nv, Some(min_max(&pos))),
+        accessor(v_nrm, 0, "VEC3", FLOAT, nv, None),
+        accessor(v_tan, 0, "VEC4", FLOAT, nv, None),
+        accessor(v_uv, 0, "VEC2", FLOAT, nv, None),
+        accessor(v_joints, 0, "VEC4", UNSIGNED_SHORT, nv, None),
+        accessor(v_weights, 0, "VEC4", FLOAT, nv, None),
+        accessor(v_idx, 0, "SCALAR", UNSIGNED_SHORT, idx.len(), None),
+        accessor(v_ibm, 0, "MAT4", FLOAT, BAR_JOINTS, None),
+        accessor(v_times, 0, "SCALAR", FLOAT, times.len(), Some((vec![0.0], vec![4.0]))),
+        accessor(v_rot1, 0, "VEC4", FLOAT, times.len(), None),
+        accessor(v_rot2, 0, "VEC4", FLOAT, times.len(), None),
+    ];
+    bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
+    let joint_node = |k: usize| {
+        let mut f = vec![("name", s(&format!("Joint{k}")))];
+        if k > 0 {
+            f.push(("translation", nums(&[0.0, step, 0.0])));
+        }
+        if k + 1 < BAR_JOINTS {
+            f.push(("children", J::Arr(vec![u(2 + k)])));
+        }
+        obj(f)
+    };
+    let mut nodes = vec![
+        obj(vec![
+            ("name", s("Bar")),
+            ("mesh", u(0)),
+            ("skin", u(0)),
+        ]),
+    ];
+    nodes.extend((0..BAR_JOINTS).map(joint_node));
+    let sampler = |output: usize| {
+        obj(vec![
+            ("input", u(8)),
+            ("output", u(output)),
+            ("interpolation", s("LINEAR")),
+        ])
+    };
+    let channel = |sampler: usize, node: usize| {
+        obj(vec![
+            ("sampler", u(sampler)),
+            ("target", obj(vec![("node", u(node)), ("path", s("rotation"))])),
+        ])
+    };
+    let root = obj(vec![
+        (
+            "asset",
+            obj(vec![
+                ("version", s("2.0")),
+                ("generator", s("cobble tools/gltfgen")),
+            ]),
+        ),
+        ("scene", u(0)),
+        ("scenes", J::Arr(vec![obj(vec![("nodes", J::Arr(vec![u(0), u(1)]))])])),
+        ("nodes", J::Arr(nodes)),
+        (
+            "skins",
+            J::Arr(vec![obj(vec![
+                ("inverseBindMatrices", u(7)),
+                ("joints", J::Arr((0..BAR_JOINTS).map(|k| u(1 + k)).collect())),
+            ])]),
+        ),
+        (
+            "meshes",
+            J::Arr(vec![obj(vec![
+                ("name", s("Bar")),
+                (
+                    "primitives",
+                    J::Arr(vec![obj(vec![
+                        (
+                            "attributes",
+                            obj(vec![
+                                ("POSITION", u(0)),
+                                ("NORMAL", u(1)),
+                                ("TANGENT", u(2)),
+                                ("TEXCOORD_0", u(3)),
+                                ("JOINTS_0", u(4)),
+                                ("WEIGHTS_0", u(5)),
+                            ]),
+                        ),
+                        ("indices", u(6)),
+                        ("material", u(0)),
+                    ])]),
+                ),
+            ])]),
+        ),
+        (
+            "materials",
+            J::Arr(vec![obj(vec![
+                ("name", s("Stone")),
+                (
+                    "pbrMetallicRoughness",
+                    obj(vec![
+                        ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
+                        ("baseColorTexture", obj(vec![("index", u(0))])),
+                        ("metallicFactor", n(0.0)),
+                    ]),
+                ),
+                ("normalTexture", obj(vec![("index", u(1))])),
+            ])]),
+        ),
+        (
+            "textures",
+            J::Arr(vec![
+                obj(vec![("sampler", u(0)), ("source", u(0))]),
+                obj(vec![("sampler", u(0)), ("source", u(1))]),
+            ]),
+        ),
+        (
+            "samplers",
+            J::Arr(vec![obj(vec![
+                ("magFilter", u(9729)),
+                ("minFilter", u(9987)),
+                ("wrapS", u(10497)),
+                ("wrapT", u(10497)),
+            ])]),
+        ),
+        (
+            "images",
+            J::Arr(vec![
+                obj(vec![("name", s("albedo")), ("uri", s("slab_albedo.png"))]),
+                obj(vec![("name", s("normal")), ("uri", s("slab_normal.png"))]),
+            ]),
+        ),
+        (
+            "animations",
+            J::Arr(vec![obj(vec![
+                ("name", s("Bend")),
+                ("samplers", J::Arr(vec![sampler(9), sampler(10)])),
+                ("channels", J::Arr(vec![channel(0, 2), channel(1, 3)])),
+            ])]),
+        ),
+        ("accessors", J::Arr(accessors)),
+        ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
+        (
+            "buffers",
+            J::Arr(vec![obj(vec![
+                ("byteLength", u(bin.bytes.len())),
+                ("uri", s("bar.bin")),
+            ])]),
+        ),
+    ]);
+    let mut text = String::new();
+    root.write(&mut text, 0);
+    text.push('\n');
+    (text, bin.bytes)
+}
+
 /// A GLB file: header, JSON chunk (padded with spaces), BIN chunk.
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
@@ -600,12 +836,15 @@ fn main() -> anyhow::Result<()> {
     let (albedo, normal) = images()?;
     let (text, bin) = scene(false, &albedo, &normal);
     let (glb_text, glb_bin) = scene(true, &albedo, &normal);
-    let files: [(&str, Vec<u8>); 5] = [
+    let (bar_text, bar_bin) = bar();
+    let files: [(&str, Vec<u8>); 7] = [
         ("slab.gltf", text.into_bytes()),
         ("slab.bin", bin),
         ("slab.glb", glb(&glb_text, &glb_bin)),
         ("slab_albedo.png", albedo),
         ("slab_normal.png", normal),
+        ("bar.gltf", bar_text.into_bytes()),
+        ("bar.bin", bar_bin),
     ];
     for (name, bytes) in &files {
         std::fs::write(dir.join(name), bytes)?;

@@ -33,6 +33,8 @@ struct Attributes {
     turned: bool,
     normals: Option<Vec<[f32; 3]>>,
     tangents: Option<Vec<[f32; 4]>>,
+    /// JOINTS_0 and WEIGHTS_0 (weights normalised), when both are there.
+    skin: Option<(Vec<[u16; 4]>, Vec<[f32; 4]>)>,
 }
 
 /// A primitive's mesh, its glTF material (None: the default) and whether
@@ -168,6 +170,7 @@ impl Doc<'_> {
             }
             (None, _) => None,
         };
+        let skin = self.influences(item, prim, n)?;
         if uv.is_none() {
             self.note(
                 &format!("{item}.attributes"),
@@ -185,7 +188,69 @@ impl Doc<'_> {
             turned: mapping.turns_axes(),
             normals,
             tangents,
+            skin,
         }))
+    }
+
+    /// The primitive's JOINTS_0 and WEIGHTS_0 over `n` vertices, weights
+    /// normalised to sum 1 (`None` without them; further sets are noted
+    /// and ignored). A joint index beyond 16 bits, or weights that sum
+    /// to zero, are errors naming the attribute and the vertex.
+    fn influences(
+        &mut self,
+        item: &str,
+        prim: &json::mesh::Primitive,
+        n: usize,
+    ) -> Result<Option<(Vec<[u16; 4]>, Vec<[f32; 4]>)>, SceneError> {
+        use json::mesh::Semantic;
+        let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value());
+        let (joints, weights) = match (attr(Semantic::Joints(0)), attr(Semantic::Weights(0))) {
+            (Some(j), Some(w)) => (j, w),
+            (None, None) => return Ok(None),
+            (j, _) => {
+                let (has, lacks) = match j {
+                    Some(_) => ("JOINTS_0", "WEIGHTS_0"),
+                    None => ("WEIGHTS_0", "JOINTS_0"),
+                };
+                return Err(self.err(
+                    format!("{item}.attributes.{has}"),
+                    format!("{has} without {lacks}"),
+                ));
+            }
+        };
+        if attr(Semantic::Joints(1)).is_some() || attr(Semantic::Weights(1)).is_some() {
+            self.note(
+                &format!("{item}.attributes"),
+                "JOINTS_1/WEIGHTS_1 ignored: the first four influences of each vertex are used",
+            );
+        }
+        let at = |s: &str| format!("{item}.attributes.{s}");
+        let j: Vec<[f32; 4]> = self.vectors(&at("JOINTS_0"), joints, Components::Index)?;
+        let w: Vec<[f32; 4]> = self.vectors(&at("WEIGHTS_0"), weights, Components::Unsigned)?;
+        for (name, len) in [("JOINTS_0", j.len()), ("WEIGHTS_0", w.len())] {
+            if len != n {
+                return Err(self.err(at(name), format!("{len} elements, but POSITION has {n}")));
+            }
+        }
+        let mut out_j = Vec::with_capacity(n);
+        let mut out_w = Vec::with_capacity(n);
+        for (k, (j, w)) in j.iter().zip(&w).enumerate() {
+            if let Some(x) = j.iter().find(|x| **x > u16::MAX as f32) {
+                return Err(self.err(
+                    at("JOINTS_0"),
+                    format!("element {k}: joint {x} beyond 65535"),
+                ));
+            }
+            let Some(w) = crate::skin::normalised(*w) else {
+                return Err(self.err(
+                    at("WEIGHTS_0"),
+                    format!("element {k}: weights {w:?} sum to zero"),
+                ));
+            };
+            out_j.push(j.map(|x| x as u16));
+            out_w.push(w);
+        }
+        Ok(Some((out_j, out_w)))
     }
 
     /// The primitive's triangle list over `n` vertices (its indices, or
@@ -269,11 +334,14 @@ impl Doc<'_> {
             uv: [uvs[k][0] * tiling, uvs[k][1] * tiling],
         };
         let mut out = Mesh::default();
+        // Which source vertex each vertex of the mesh is.
+        let mut source: Vec<u32> = Vec::new();
         match &attrs.normals {
             Some(ns) => {
                 out.vertices = (0..positions.len())
                     .map(|k| vertex(k, unit_normal(ns[k])))
                     .collect();
+                source = (0..positions.len() as u32).collect();
                 out.indices = indices;
             }
             None => {
@@ -285,9 +353,16 @@ impl Doc<'_> {
                     for &i in t {
                         out.indices.push(out.vertices.len() as u32);
                         out.vertices.push(vertex(i as usize, face));
+                        source.push(i);
                     }
                 }
             }
+        }
+        if let Some((j, w)) = &attrs.skin {
+            out.skin_weights = Some(std::sync::Arc::new(crate::skin::SkinWeights {
+                joints: source.iter().map(|&k| j[k as usize]).collect(),
+                weights: source.iter().map(|&k| w[k as usize]).collect(),
+            }));
         }
         if attrs.turned && attrs.tangents.is_some() {
             self.note(

@@ -25,6 +25,9 @@ use crate::anim::{Motion, NodeMotion, Trs};
 use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES};
 use crate::scene::{Camera, Light, Object};
+use crate::skin::{Joint, Skin, MAX_JOINTS};
+use super::accessors::Components;
+use ::gltf::json;
 use crate::validate;
 
 impl Doc<'_> {
@@ -299,6 +302,7 @@ impl Doc<'_> {
         let mut stack: Vec<(usize, Vec<usize>)> =
             roots.iter().rev().map(|&r| (r, vec![])).collect();
         let mut cameras_seen = 0usize;
+        let mut skins: HashMap<usize, std::sync::Arc<Skin>> = HashMap::new();
         while let Some((n, mut chain)) = stack.pop() {
             chain.push(n);
             let item = format!("nodes[{n}]");
@@ -312,14 +316,14 @@ impl Doc<'_> {
                 return Err(self.err(item, "does not exist"));
             };
             let node_name = node.name.clone().unwrap_or_else(|| item.clone());
-            let (mesh, cam, light, skin, children) = (
+            let (mesh, cam, light, skin_index, children) = (
                 node.mesh.map(|m| m.value()),
                 node.camera.map(|c| c.value()),
                 node.extensions
                     .as_ref()
                     .and_then(|e| e.khr_lights_punctual.as_ref())
                     .map(|l| l.light.value()),
-                node.skin.is_some(),
+                node.skin.map(|s| s.value()),
                 node.children.clone().unwrap_or_default(),
             );
             let (nodes, animated) = poses.motion_of(&chain);
@@ -328,11 +332,19 @@ impl Doc<'_> {
                 local: Mat4::IDENTITY,
             };
             let world = motion.transform_at(0.0);
-            if skin {
-                self.note(&item, "skin ignored: the mesh is drawn unskinned");
-            }
+            let skin = match (skin_index, mesh) {
+                (Some(k), Some(_)) => Some(match skins.get(&k) {
+                    Some(s) => s.clone(),
+                    None => {
+                        let s = std::sync::Arc::new(self.skin(k, &parents, &poses)?);
+                        skins.insert(k, s.clone());
+                        s
+                    }
+                }),
+                _ => None,
+            };
             if let Some(m) = mesh {
-                self.node_objects(&mut w, &item, &node_name, m, (&motion, animated))?;
+                self.node_objects(&mut w, &item, &node_name, m, (&motion, animated), skin)?;
             }
             if let Some(c) = cam {
                 cameras_seen += 1;
@@ -359,9 +371,81 @@ impl Doc<'_> {
         Ok(w)
     }
 
+    /// Skin `k`: each joint's world motion (its node chain from its root,
+    /// after the placement) and inverse bind matrix (identity without
+    /// `inverseBindMatrices`).
+    fn skin(
+        &mut self,
+        k: usize,
+        parents: &[Option<usize>],
+        poses: &Poses,
+    ) -> Result<Skin, SceneError> {
+        let item = format!("skins[{k}]");
+        let Some(def) = self.root.skins.get(k) else {
+            return Err(self.err(item, "does not exist"));
+        };
+        let def = def.clone();
+        let joints: Vec<usize> = def.joints.iter().map(|j| j.value()).collect();
+        if joints.is_empty() || joints.len() > MAX_JOINTS {
+            return Err(self.err(
+                format!("{item}.joints"),
+                format!("{} joints (1 to {MAX_JOINTS})", joints.len()),
+            ));
+        }
+        let inverse_binds = match def.inverse_bind_matrices {
+            Some(a) => {
+                let user = format!("{item}.inverseBindMatrices");
+                let f = self.floats(&user, a.value(), json::accessor::Type::Mat4, Components::Float)?;
+                if f.len() < 16 * joints.len() {
+                    return Err(self.err(
+                        user,
+                        format!("{} matrices for {} joints", f.len() / 16, joints.len()),
+                    ));
+                }
+                f.chunks_exact(16)
+                    .map(|c| Mat4::from_cols_slice(c))
+                    .collect()
+            }
+            None => vec![Mat4::IDENTITY; joints.len()],
+        };
+        let mut out = Skin::default();
+        for (i, &n) in joints.iter().enumerate() {
+            let jitem = format!("{item}.joints[{i}]");
+            if n >= parents.len() {
+                return Err(self.err(jitem, format!("node {n} does not exist")));
+            }
+            let mut chain = vec![n];
+            while let Some(p) = parents[*chain.last().unwrap_or(&n)] {
+                chain.push(p);
+            }
+            if chain.len() > MAX_NODE_DEPTH {
+                return Err(self.err(
+                    jitem,
+                    format!("node {n} is deeper than {MAX_NODE_DEPTH} nodes below its root"),
+                ));
+            }
+            chain.reverse();
+            let (nodes, _) = poses.motion_of(&chain);
+            let name = self.root.nodes[n]
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("nodes[{n}]"));
+            out.joints.push(Joint {
+                name,
+                motion: Motion {
+                    nodes,
+                    local: Mat4::IDENTITY,
+                },
+                inverse_bind: inverse_binds[i],
+            });
+        }
+        Ok(out)
+    }
+
     /// The objects of node `item` (named `node_name`) drawing mesh `m`, one
     /// per triangle primitive, with the node chain's motion (and whether
-    /// it is animated).
+    /// it is animated), posed by `skin` where the primitive has joint
+    /// weights.
     fn node_objects(
         &mut self,
         w: &mut Walked,
@@ -369,6 +453,7 @@ impl Doc<'_> {
         node_name: &str,
         m: usize,
         (motion, animated): (&Motion, bool),
+        skin: Option<std::sync::Arc<Skin>>,
     ) -> Result<(), SceneError> {
         let world = motion.transform_at(0.0);
         let Some(count) = self.root.meshes.get(m).map(|x| x.primitives.len()) else {
@@ -389,8 +474,37 @@ impl Doc<'_> {
                     ),
                 ));
             }
-            let exact = world.as_dmat4();
-            for v in &mesh.vertices {
+            let skin = match (&skin, &mesh.skin_weights) {
+                (Some(s), Some(weights)) => {
+                    s.check(&mesh, weights).map_err(|e| {
+                        self.err(format!("meshes[{m}].primitives[{p}].attributes"), e)
+                    })?;
+                    Some((s.clone(), weights.clone()))
+                }
+                (Some(_), None) => {
+                    self.note(
+                        item,
+                        format!(
+                            "meshes[{m}].primitives[{p}] has no JOINTS_0/WEIGHTS_0: drawn \
+                             unskinned at the node's transform"
+                        ),
+                    );
+                    None
+                }
+                (None, _) => None,
+            };
+            // The positions at t = 0: posed by the skin's joints, or placed
+            // by the node's transform.
+            let posed = skin.as_ref().map(|(s, weights)| {
+                let mut palette = Vec::new();
+                s.matrices_at(0.0, &mut palette);
+                crate::skin::skin_mesh(&mesh, weights, &palette)
+            });
+            let (exact, checked) = match &posed {
+                Some(p) => (glam::DMat4::IDENTITY, &p.vertices),
+                None => (world.as_dmat4(), &mesh.vertices),
+            };
+            for v in checked {
                 let q = exact.transform_point3(DVec3::from(v.position.map(f64::from)));
                 if !q.is_finite() || q.abs().max_element() > MAX_COORD as f64 {
                     return Err(self.err(
@@ -411,13 +525,15 @@ impl Doc<'_> {
             } else {
                 node_name.to_string()
             };
+            let skinned = skin.is_some();
             w.objects.push(Object {
                 name,
                 mesh,
                 material,
-                transform: world,
+                transform: if skinned { Mat4::IDENTITY } else { world },
                 uv_max: self.tiling,
-                motion: animated.then(|| motion.clone()),
+                motion: (animated && !skinned).then(|| motion.clone()),
+                skin: skin.map(|(s, _)| s),
             });
         }
         Ok(())
