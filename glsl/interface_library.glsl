@@ -10,6 +10,8 @@
 #define MAX_RIPPLES 16  // ripples of a dynamic height field
 #define MAX_PRESSES 512  // presses one dynamic update applies
 #define WORKGROUP_SIZE 8  // side of a compute workgroup
+#define SKIN_GROUP 64  // vertices one workgroup of skin.comp poses
+#define VERTEX_FLOATS 12  // floats of one vertex: position, normal, tangent (xyz, sign), uv
 #define AOV_TARGETS 4  // colour attachments holding the AOVs
 
 // Methods (src/method_table.rs); the host may define METHOD first.

@@ -439,7 +439,14 @@ pub(crate) fn plan_frame(
     plan.view_proj = eye.view_proj;
     plan.camera_pass = eye.pass_constants();
     plan_skins(scene, plan);
-    plan_lights(scene, view, &eye, &mut plan.posed, &mut plan.lights, &mut plan.tiles);
+    plan_lights(
+        scene,
+        view,
+        &eye,
+        &mut plan.posed,
+        &mut plan.lights,
+        &mut plan.tiles,
+    );
     let lod_camera = LodCamera::new(&eye, w, h);
     let lod_on = shading.draw_lod && shading.method != Method::Bump;
     plan.objects.clear();
@@ -470,7 +477,8 @@ pub(crate) fn plan_frame(
         } else {
             o.transform
         };
-        plan.uniforms.push(uniforms(view, shading, (o, transform), m));
+        plan.uniforms
+            .push(uniforms(view, shading, (o, transform), m));
         let mirrored = glam::Mat3::from_mat4(transform).determinant() < 0.0;
         let placed = Placement::new(transform);
         plan.objects.push(ObjectPlan { mirrored, placed });
@@ -821,6 +829,7 @@ mod tests {
                 uv_max: 1.0,
                 id: 1.0,
                 scene_index: 0,
+                skin: None,
             }],
             materials: vec![MaterialLayout {
                 name: "m".into(),
@@ -863,6 +872,56 @@ mod tests {
             depth: Some(cobble_vk::vk::Format::D32_SFLOAT),
             aov: false,
             depth_convention: Default::default(),
+        }
+    }
+
+    /// A skinned object's posed box (the joints' boxes through their
+    /// matrices) holds every vertex of its pose baked on the CPU, at every
+    /// time of the bend of `data/gltf/bar.gltf`, and is not much larger.
+    #[test]
+    fn posed_box_holds_the_pose() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/gltf/bar.gltf");
+        let scene = cobble_scene::load_scene(&path).unwrap();
+        let o = scene.objects.iter().find(|o| o.skin.is_some()).unwrap();
+        let (skin, weights) = (
+            o.skin.clone().unwrap(),
+            o.mesh.skin_weights.clone().unwrap(),
+        );
+        let (mut layout, _) = grid(1, false);
+        let (chunks, _) = crate::chunks::split(&o.mesh, [512.0, 512.0], false);
+        let l = &mut layout.objects[0];
+        l.chunks = chunks.into();
+        l.skin = Some(ObjectSkin {
+            boxes: cobble_scene::skin::joint_boxes(&o.mesh, &weights, skin.joints.len()),
+            skin: skin.clone(),
+            time: 0.0,
+        });
+        let mut plan = FramePlan::default();
+        let mut palette = Vec::new();
+        for k in 0..=40 {
+            let t = k as f32 * 0.1;
+            layout.objects[0].skin.as_mut().unwrap().time = t;
+            plan_skins(&layout, &mut plan);
+            let b = plan.posed[0].unwrap();
+            assert_eq!(plan.skins, vec![(0, 0)]);
+            assert_eq!(plan.joints.len(), skin.joints.len());
+            skin.matrices_at(t, &mut palette);
+            let posed = cobble_scene::skin::skin_mesh(&o.mesh, &weights, &palette);
+            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for v in &posed.vertices {
+                let p = Vec3::from(v.position);
+                assert!(
+                    p.cmpge(b.min - 1e-5).all() && p.cmple(b.max + 1e-5).all(),
+                    "t {t}: {p} outside {:?}..{:?}",
+                    b.min,
+                    b.max
+                );
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+            // Conservative, not vacuous: within the bar's width of the pose.
+            assert!((b.min - lo).max_element() < 0.5 && (hi - b.max).max_element() < 0.5);
+            assert_eq!(b.density, 0.0);
         }
     }
 

@@ -667,8 +667,15 @@ pub(crate) struct MeshUpload<'a> {
 
 impl MeshUpload<'_> {
     /// Uploads one buffer named after object `name`.
-    fn buffer(&mut self, name: &str, what: &str, bytes: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
-        let (buffer, done) = upload_buffer_async(self.device, &format!("{name} {what}"), bytes, usage)?;
+    fn buffer(
+        &mut self,
+        name: &str,
+        what: &str,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let (buffer, done) =
+            upload_buffer_async(self.device, &format!("{name} {what}"), bytes, usage)?;
         if self.wait {
             self.device.wait(done)?;
         }
@@ -746,7 +753,14 @@ pub(crate) fn prepare_object(
         indices,
         skin: Some(gpu),
     });
-    let mut layout = object_layout(index, id, o, meshes.len() - 1, chunks.into(), Vec::new().into());
+    let mut layout = object_layout(
+        index,
+        id,
+        o,
+        meshes.len() - 1,
+        chunks.into(),
+        Vec::new().into(),
+    );
     layout.skin = Some(crate::plan::ObjectSkin {
         skin: skin.clone(),
         time: 0.0,

@@ -16,7 +16,10 @@
 use cobble_scene::skin::SkinWeights;
 use cobble_scene::{Mesh, Vertex};
 use cobble_vk::transfer::upload_buffer_async;
-use cobble_vk::{vk, Access, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device, Memory, Pipeline, SubmitIndex};
+use cobble_vk::{
+    vk, Access, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device, Memory, Pipeline,
+    SubmitIndex,
+};
 
 use crate::error::Result;
 use crate::interface::{self, binding, SkinPush, SKIN_GROUP};
@@ -89,7 +92,8 @@ impl SkinGpu {
             device.wait(done)?;
         }
         *last = (*last).max(done);
-        let bytes = std::mem::size_of_val(mesh.vertices.as_slice()).max(std::mem::size_of::<Vertex>());
+        let bytes =
+            std::mem::size_of_val(mesh.vertices.as_slice()).max(std::mem::size_of::<Vertex>());
         let posed = (0..slots)
             .map(|s| {
                 Buffer::new(

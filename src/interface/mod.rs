@@ -44,8 +44,7 @@ pub use generated::{
 };
 
 const _: () = assert!(MAX_LIGHTS == cobble_scene::MAX_LIGHTS);
-const _: () =
-    assert!(VERTEX_FLOATS * 4 == std::mem::size_of::<cobble_scene::Vertex>());
+const _: () = assert!(VERTEX_FLOATS * 4 == std::mem::size_of::<cobble_scene::Vertex>());
 const _: () = assert!(MAX_WAVES == cobble_scene::dynamic::MAX_WAVES);
 const _: () = assert!(MAX_RIPPLES == cobble_scene::dynamic::MAX_RIPPLES);
 const _: () = assert!(MAX_PRESSES == cobble_scene::dynamic::MAX_PRESSES);

@@ -328,18 +328,42 @@ fn bad_view_arguments_exit_2_before_a_window() {
 /// the window is the offscreen frame at that time.
 #[test]
 fn animated_viewer_frame_is_the_render_at_that_time() {
+    viewer_frame_is_the_render(
+        "data/scenes/animated-sidewalk.toml",
+        ("13", "24"),
+        "0.5",
+        "0.25",
+    );
+}
+
+/// A skinned glTF character (the bending bar of `tools/gltfgen`) animates
+/// in the window: its frame at 1 s is the offscreen render at 1 s, and
+/// differs from the one at 0.5 s.
+#[test]
+fn skinned_gltf_animates_in_the_viewer() {
+    viewer_frame_is_the_render("data/gltf/bar.gltf", ("25", "24"), "1", "0.5");
+}
+
+/// `scene` viewed for `frames` frames at `fps` (validation on) ends on the
+/// picture `render --time same` draws, and not on the one at `other`.
+fn viewer_frame_is_the_render(scene: &str, (frames, fps): (&str, &str), same: &str, other: &str) {
     let x = Xvfb::start();
-    let scene = root().join("data/scenes/animated-sidewalk.toml");
+    let scene = root().join(scene);
     let scene = scene.to_str().unwrap();
-    let shot = tmp("animated-view.png");
+    let tag = Path::new(scene)
+        .file_stem()
+        .unwrap()
+        .to_string_lossy()
+        .to_string();
+    let shot = tmp(&format!("{tag}-view.png"));
     clean(&x.cobble(&[
         "view",
         scene,
         "--validation",
         "--frames",
-        "13",
+        frames,
         "--fps",
-        "24",
+        fps,
         "--width",
         "192",
         "--height",
@@ -349,8 +373,8 @@ fn animated_viewer_frame_is_the_render_at_that_time() {
         "--screenshot",
         shot.to_str().unwrap(),
     ]));
-    let at = |t: &str, name: &str| {
-        let out = tmp(name);
+    let at = |t: &str| {
+        let out = tmp(&format!("{tag}-{t}.png"));
         let o = x.cobble(&[
             "render",
             scene,
@@ -375,12 +399,15 @@ fn animated_viewer_frame_is_the_render_at_that_time() {
             .max()
             .unwrap()
     };
-    let same = at("0.5", "animated-0.5.png");
-    assert!(max(&view, &same) <= 1, "frame 12 at 24 fps is not t = 0.5");
-    let other = at("0.25", "animated-0.25.png");
+    let same_frame = at(same);
     assert!(
-        max(&view, &other) > 16,
-        "the scene did not move between 0.25 and 0.5 s"
+        max(&view, &same_frame) <= 1,
+        "{tag}: frame {frames} at {fps} fps is not t = {same}"
+    );
+    let other_frame = at(other);
+    assert!(
+        max(&view, &other_frame) > 16,
+        "{tag}: the scene did not move between {other} and {same} s"
     );
 }
 

@@ -126,7 +126,10 @@ impl Mesh {
         let skin = self.skin_weights.take();
         let influence = |s: u32| {
             skin.as_ref().map_or(([0u16; 4], [0u32; 4]), |w| {
-                (w.joints[s as usize], w.weights[s as usize].map(f32::to_bits))
+                (
+                    w.joints[s as usize],
+                    w.weights[s as usize].map(f32::to_bits),
+                )
             })
         };
         type Key = ([u32; 12], [u16; 4], [u32; 4]);

@@ -496,7 +496,12 @@ impl Scene {
         let objects = self
             .objects
             .iter()
-            .flat_map(|o| [o.motion.as_ref().map(Motion::end), o.skin.as_ref().map(|s| s.end())])
+            .flat_map(|o| {
+                [
+                    o.motion.as_ref().map(Motion::end),
+                    o.skin.as_ref().map(|s| s.end()),
+                ]
+            })
             .flatten();
         let lights = self
             .lights

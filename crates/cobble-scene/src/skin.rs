@@ -91,14 +91,13 @@ impl Skin {
             ));
         }
         if self.joints.is_empty() || self.joints.len() > MAX_JOINTS {
-            return Err(format!(
-                "{} joints (1 to {MAX_JOINTS})",
-                self.joints.len()
-            ));
+            return Err(format!("{} joints (1 to {MAX_JOINTS})", self.joints.len()));
         }
         for (k, (j, w)) in weights.joints.iter().zip(&weights.weights).enumerate() {
             if w.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(format!("vertex {k}: weights {w:?} are not finite and non-negative"));
+                return Err(format!(
+                    "vertex {k}: weights {w:?} are not finite and non-negative"
+                ));
             }
             let sum: f32 = w.iter().sum();
             if (sum - 1.0).abs() > 1e-3 {
@@ -191,7 +190,11 @@ pub fn skin_mesh(mesh: &Mesh, weights: &SkinWeights, palette: &[Mat4]) -> Mesh {
 /// influences with a weight above zero (`None` for a joint that
 /// influences none): a posed vertex lies in the union of the joints'
 /// matrices applied to these boxes (see the module header).
-pub fn joint_boxes(mesh: &Mesh, weights: &SkinWeights, joints: usize) -> Arc<[Option<(Vec3, Vec3)>]> {
+pub fn joint_boxes(
+    mesh: &Mesh,
+    weights: &SkinWeights,
+    joints: usize,
+) -> Arc<[Option<(Vec3, Vec3)>]> {
     let mut boxes: Vec<Option<(Vec3, Vec3)>> = vec![None; joints];
     for (v, (j, w)) in mesh
         .vertices
@@ -276,7 +279,10 @@ mod tests {
         };
         skin.check(&mesh, &w).unwrap();
         w.joints[3] = [1, 0, 0, 0];
-        assert!(skin.check(&mesh, &w).unwrap_err().contains("vertex 3: joint 1"));
+        assert!(skin
+            .check(&mesh, &w)
+            .unwrap_err()
+            .contains("vertex 3: joint 1"));
         w.joints[3] = [0, 0, 0, 0];
         w.weights[5] = [0.5, 0.0, 0.0, 0.0];
         assert!(skin.check(&mesh, &w).unwrap_err().contains("vertex 5"));

@@ -761,7 +761,10 @@ fn object(o: &Object, materials: usize, bbox: MeshBox) -> Result<(), (&'static s
             if !j.inverse_bind.is_finite() {
                 return Err((
                     "skin",
-                    format!("joint {k} (`{}`): its inverse bind matrix is not finite", j.name),
+                    format!(
+                        "joint {k} (`{}`): its inverse bind matrix is not finite",
+                        j.name
+                    ),
                 ));
             }
         }

@@ -5,7 +5,9 @@
 //! - `slab_albedo.png`, `slab_normal.png`: 128² albedo and tangent-space
 //!   normal map (OpenGL convention) made from the cobblestone textures of
 //!   `tools/texgen`, the normals at depth scale [`DEPTH_SCALE`] as cobble
-//!   derives them, so a scene can add the matching height map.
+//!   derives them, so a scene can add the matching height map;
+//! - `bar.gltf` + `bar.bin`: a skinned bar of three joints that bends
+//!   (see [`bar`]), using the slab's images.
 //!
 //! The scene: node `Root` (translation animated, LINEAR, two keys) with
 //! child `Slab` (rotation and translation CUBICSPLINE, scale STEP), whose
@@ -590,7 +592,8 @@ fn bar() -> (String, Vec<u8>) {
     let (h, l) = (BAR_HALF, BAR_LENGTH);
     let step = l / BAR_JOINTS as f32;
     let (mut pos, mut nrm, mut tan, mut uv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut joints, mut weights, mut idx) = (Vec::<u16>::new(), Vec::<f32>::new(), Vec::<u16>::new());
+    let (mut joints, mut weights, mut idx) =
+        (Vec::<u16>::new(), Vec::<f32>::new(), Vec::<u16>::new());
     let influence = |y: f32, joints: &mut Vec<u16>, weights: &mut Vec<f32>| {
         let t = (y / step).min(BAR_JOINTS as f32 - 1.0);
         let k = (t.floor() as usize).min(BAR_JOINTS - 1);
@@ -653,7 +656,12 @@ fn bar() -> (String, Vec<u8>) {
     let times = [0.0f32, 1.0, 2.0, 3.0, 4.0];
     let v_times = bin.view(&floats(&times), None, None);
     let bend = |deg: f32| quat(Quat::from_rotation_z(deg.to_radians()));
-    let swing = |a: f32| -> Vec<f32> { [0.0, a, 0.0, -a, 0.0].iter().flat_map(|d| bend(*d)).collect() };
+    let swing = |a: f32| -> Vec<f32> {
+        [0.0, a, 0.0, -a, 0.0]
+            .iter()
+            .flat_map(|d| bend(*d))
+            .collect()
+    };
     let v_rot1 = bin.view(&floats(&swing(35.0)), None, None);
     let v_rot2 = bin.view(&floats(&swing(35.0)), None, None);
     let nv = pos.len();
@@ -666,7 +674,14 @@ fn bar() -> (String, Vec<u8>) {
         accessor(v_weights, 0, "VEC4", FLOAT, nv, None),
         accessor(v_idx, 0, "SCALAR", UNSIGNED_SHORT, idx.len(), None),
         accessor(v_ibm, 0, "MAT4", FLOAT, BAR_JOINTS, None),
-        accessor(v_times, 0, "SCALAR", FLOAT, times.len(), Some((vec![0.0], vec![4.0]))),
+        accessor(
+            v_times,
+            0,
+            "SCALAR",
+            FLOAT,
+            times.len(),
+            Some((vec![0.0], vec![4.0])),
+        ),
         accessor(v_rot1, 0, "VEC4", FLOAT, times.len(), None),
         accessor(v_rot2, 0, "VEC4", FLOAT, times.len(), None),
     ];
@@ -681,13 +696,11 @@ fn bar() -> (String, Vec<u8>) {
         }
         obj(f)
     };
-    let mut nodes = vec![
-        obj(vec![
-            ("name", s("Bar")),
-            ("mesh", u(0)),
-            ("skin", u(0)),
-        ]),
-    ];
+    let mut nodes = vec![obj(vec![
+        ("name", s("Bar")),
+        ("mesh", u(0)),
+        ("skin", u(0)),
+    ])];
     nodes.extend((0..BAR_JOINTS).map(joint_node));
     let sampler = |output: usize| {
         obj(vec![
@@ -699,7 +712,10 @@ fn bar() -> (String, Vec<u8>) {
     let channel = |sampler: usize, node: usize| {
         obj(vec![
             ("sampler", u(sampler)),
-            ("target", obj(vec![("node", u(node)), ("path", s("rotation"))])),
+            (
+                "target",
+                obj(vec![("node", u(node)), ("path", s("rotation"))]),
+            ),
         ])
     };
     let root = obj(vec![
@@ -711,13 +727,19 @@ fn bar() -> (String, Vec<u8>) {
             ]),
         ),
         ("scene", u(0)),
-        ("scenes", J::Arr(vec![obj(vec![("nodes", J::Arr(vec![u(0), u(1)]))])])),
+        (
+            "scenes",
+            J::Arr(vec![obj(vec![("nodes", J::Arr(vec![u(0), u(1)]))])]),
+        ),
         ("nodes", J::Arr(nodes)),
         (
             "skins",
             J::Arr(vec![obj(vec![
                 ("inverseBindMatrices", u(7)),
-                ("joints", J::Arr((0..BAR_JOINTS).map(|k| u(1 + k)).collect())),
+                (
+                    "joints",
+                    J::Arr((0..BAR_JOINTS).map(|k| u(1 + k)).collect()),
+                ),
             ])]),
         ),
         (

@@ -19,6 +19,7 @@ use std::collections::HashMap;
 
 use glam::{DVec3, Mat3, Mat4, Quat, Vec3, Vec4};
 
+use super::accessors::Components;
 use super::animation::NodeTracks;
 use super::container::Doc;
 use crate::anim::{Motion, NodeMotion, Trs};
@@ -26,9 +27,8 @@ use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES};
 use crate::scene::{Camera, Light, Object};
 use crate::skin::{Joint, Skin, MAX_JOINTS};
-use super::accessors::Components;
-use ::gltf::json;
 use crate::validate;
+use ::gltf::json;
 
 impl Doc<'_> {
     /// Each node's parent; refuses nodes with two parents and cycles.
@@ -395,7 +395,12 @@ impl Doc<'_> {
         let inverse_binds = match def.inverse_bind_matrices {
             Some(a) => {
                 let user = format!("{item}.inverseBindMatrices");
-                let f = self.floats(&user, a.value(), json::accessor::Type::Mat4, Components::Float)?;
+                let f = self.floats(
+                    &user,
+                    a.value(),
+                    json::accessor::Type::Mat4,
+                    Components::Float,
+                )?;
                 if f.len() < 16 * joints.len() {
                     return Err(self.err(
                         user,

@@ -1,0 +1,188 @@
+//! Skinned meshes (docs/gltf.md, "Skins") on the real driver, validation
+//! on, with the bending bar of `tools/gltfgen` (`data/scenes/gltf-bar.toml`):
+//! - the GPU's skinning draws what the same pose baked on the CPU
+//!   (`cobble_scene::skin::skin_mesh`, an independent f64-free reference
+//!   of the same formulas) draws: per pixel of the bar, the entry point,
+//!   the parallax offset vector (the tangent frame in the view) and the
+//!   hit agree to rounding, and so does the colour, at several times of
+//!   the bend;
+//! - the hits of the paper's method stay on the height equation on the
+//!   deforming bar at every time checked;
+//! - the bar does bend: its pixels move between the times.
+
+mod common;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use cobble::scene::Scene;
+use cobble::{Frame, Method, RenderOptions, Renderer, View};
+
+fn bar_scene() -> Scene {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/gltf-bar.toml");
+    cobble::scene::load::load_scene(&p).unwrap()
+}
+
+/// The index of the scene's skinned object.
+fn skinned(scene: &Scene) -> usize {
+    scene
+        .objects
+        .iter()
+        .position(|o| o.skin.is_some())
+        .expect("the bar is skinned")
+}
+
+/// `scene` with its skinned object replaced by its pose at `t` baked on
+/// the CPU (a rigid mesh in world space).
+fn baked(scene: &Scene, t: f32) -> Scene {
+    let mut b = scene.clone();
+    let k = skinned(&b);
+    let o = &mut b.objects[k];
+    let skin = o.skin.take().unwrap();
+    let weights = o.mesh.skin_weights.clone().unwrap();
+    let mut palette = Vec::new();
+    skin.matrices_at(t, &mut palette);
+    o.mesh = Arc::new(cobble::scene::skin::skin_mesh(&o.mesh, &weights, &palette));
+    o.transform = glam::Mat4::IDENTITY;
+    o.motion = None;
+    b
+}
+
+fn opts(method: Method) -> RenderOptions {
+    RenderOptions {
+        width: 192,
+        height: 192,
+        method,
+        aov: true,
+        read_depth: true,
+        ..Default::default()
+    }
+}
+
+fn render_at(r: &mut Renderer, scene: &Scene, t: f32, o: &RenderOptions) -> Frame {
+    let mut p = r.prepare(scene, o).unwrap();
+    p.pose(scene, t);
+    r.render(&mut p, &View::at(scene, t), o).unwrap()
+}
+
+/// The pixels whose `object` AOV is object `k`, fully covered.
+fn mask(f: &Frame, k: usize) -> Vec<bool> {
+    let aov = f.aov.as_ref().unwrap();
+    let (obj, cov) = (
+        aov.channel("object").unwrap(),
+        aov.channel("coverage").unwrap(),
+    );
+    obj.iter()
+        .zip(cov)
+        .map(|(o, c)| *o == (k + 1) as f32 && *c == 1.0)
+        .collect()
+}
+
+#[test]
+fn skinned_frames_match_the_pose_baked_on_the_cpu() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut scene = bar_scene();
+    // Shadow maps fit their tiles to the scene's bounds, which a posed
+    // box bounds more loosely than a baked mesh: compare without them.
+    for l in scene.lights.iter_mut() {
+        l.shadows = false;
+    }
+    let k = skinned(&scene);
+    let o = opts(Method::default_method());
+    let mut masks = Vec::new();
+    for t in [0.0f32, 0.6, 1.0, 2.5, 3.0] {
+        let gpu = render_at(&mut r, &scene, t, &o);
+        let b = baked(&scene, t);
+        let cpu = render_at(&mut r, &b, t, &o);
+        let (mg, mc) = (mask(&gpu, k), mask(&cpu, k));
+        let both: Vec<usize> = (0..mg.len()).filter(|&i| mg[i] && mc[i]).collect();
+        let either = (0..mg.len()).filter(|&i| mg[i] || mc[i]).count();
+        assert!(
+            both.len() > 800,
+            "t {t}: the bar covers {} pixels",
+            both.len()
+        );
+        // Silhouette pixels may flip with the rounding of the positions.
+        let flipped = either - both.len();
+        assert!(
+            flipped * 100 <= both.len(),
+            "t {t}: {flipped} pixels are the bar in one picture only ({} in both)",
+            both.len()
+        );
+        let (ag, ac) = (gpu.aov.as_ref().unwrap(), cpu.aov.as_ref().unwrap());
+        let mut worst = [0.0f32; 3];
+        for (slot, names) in [
+            (0, ["entry.u", "entry.v"]),
+            (1, ["ppd.u", "ppd.v"]),
+            (2, ["hit.u", "hit.v"]),
+        ] {
+            for n in names {
+                let (x, y) = (ag.channel(n).unwrap(), ac.channel(n).unwrap());
+                for &i in &both {
+                    worst[slot] = worst[slot].max((x[i] - y[i]).abs());
+                }
+            }
+        }
+        eprintln!(
+            "t {t}: {} pixels, largest |Δ| entry {:.2e}, ppd {:.2e}, hit {:.2e}; {flipped} flipped",
+            both.len(),
+            worst[0],
+            worst[1],
+            worst[2]
+        );
+        // The entry point moves with the rasterised position; the offset
+        // vector follows the tangent frame and the view.
+        assert!(
+            worst[0] < 1e-3,
+            "t {t}: entry points differ by {}",
+            worst[0]
+        );
+        assert!(
+            worst[1] < 1e-3,
+            "t {t}: parallax offsets differ by {}",
+            worst[1]
+        );
+        assert!(worst[2] < 2e-3, "t {t}: hits differ by {}", worst[2]);
+        // And so does the shading (normal, tangent frame, lights).
+        let colour = both
+            .iter()
+            .flat_map(|&i| (0..3).map(move |c| 4 * i + c))
+            .map(|j| gpu.rgba8[j].abs_diff(cpu.rgba8[j]))
+            .max()
+            .unwrap_or(0);
+        assert!(
+            colour <= 2,
+            "t {t}: the bar's colour differs by {colour}/255"
+        );
+        masks.push(mg);
+    }
+    // It bends: the bar's pixels at 1 s and 3 s are not those at rest.
+    for (t, m) in [(1.0, &masks[2]), (3.0, &masks[4])] {
+        let moved = m.iter().zip(&masks[0]).filter(|(a, b)| a != b).count();
+        assert!(moved > 400, "t {t}: only {moved} pixels changed");
+    }
+    common::assert_clean(&d);
+}
+
+#[test]
+fn skinned_hits_stay_on_the_height_equation() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let mut scene = bar_scene();
+    // Close enough that the bar's pixels are below the LOD threshold.
+    scene.camera.position = glam::Vec3::new(0.3, 1.3, 1.1);
+    scene.camera.target = glam::Vec3::new(0.0, 1.1, 0.0);
+    let k = skinned(&scene);
+    let o = RenderOptions {
+        width: 256,
+        height: 256,
+        ..opts(Method::Pom)
+    };
+    for t in [0.0f32, 1.0, 3.0] {
+        let f = render_at(&mut r, &scene, t, &o);
+        let checked = common::check_height_equation(&scene, f.aov.as_ref().unwrap(), k);
+        assert!(checked > 500, "t {t}: {checked} pixels checked");
+    }
+    common::assert_clean(&d);
+}
