@@ -99,6 +99,26 @@ impl PreparedScene {
         Ok(())
     }
 
+    /// Poses skinned object `id` at time `t` (seconds, finite) of its
+    /// joints' animation; the next recorded frame draws that pose. An
+    /// error for an object without a skin.
+    pub fn pose_object(&mut self, id: ObjectId, t: f32) -> Result<()> {
+        let k = self.object_index(id)?;
+        match (self.layout.objects[k].skin.as_mut(), t.is_finite()) {
+            (Some(skin), true) => {
+                skin.time = t;
+                Ok(())
+            }
+            (skin, _) => Err(RenderError::Option {
+                field: "time",
+                message: match skin {
+                    None => format!("object {} has no skin to pose", id.0),
+                    Some(_) => format!("object {}: time {t} is not finite", id.0),
+                },
+            }),
+        }
+    }
+
     /// Sets the model matrix of object `id` (finite, its 3×3 part
     /// invertible); the next recorded frame draws it there.
     pub fn move_object(&mut self, id: ObjectId, transform: Mat4) -> Result<()> {

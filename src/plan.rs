@@ -443,7 +443,7 @@ pub(crate) fn plan_frame(
         scene,
         view,
         &eye,
-        &mut plan.posed,
+        &plan.posed,
         &mut plan.lights,
         &mut plan.tiles,
     );

@@ -186,3 +186,31 @@ fn skinned_hits_stay_on_the_height_equation() {
     }
     common::assert_clean(&d);
 }
+
+/// A skinned object added to a prepared scene (an engine's character
+/// spawned later) is posed like a scene's: the ground alone plus the bar
+/// added and posed at 1 s gives the colour of the whole scene at 1 s, bit
+/// for bit; posing an object without a skin is an error.
+#[test]
+fn an_added_skinned_object_is_posed() {
+    let d = common::device();
+    let mut r = Renderer::new(d.clone()).unwrap();
+    let scene = bar_scene();
+    let k = skinned(&scene);
+    let o = opts(Method::default_method());
+    let whole = render_at(&mut r, &scene, 1.0, &o);
+    let mut ground = scene.clone();
+    let bar = ground.objects.remove(k);
+    let mut p = r.prepare(&ground, &o).unwrap();
+    let (id, _) = r.add_object(&mut p, &bar).unwrap();
+    p.pose_object(id, 1.0).unwrap();
+    let f = r.render(&mut p, &View::at(&scene, 1.0), &o).unwrap();
+    assert!(f.rgba8 == whole.rgba8, "the added bar's frame differs");
+    p.pose_object(id, 0.0).unwrap();
+    let rest = r.render(&mut p, &View::at(&scene, 1.0), &o).unwrap();
+    assert!(rest.rgba8 != whole.rgba8, "posing it again changed nothing");
+    let (rigid, _) = r.add_object(&mut p, &ground.objects[0]).unwrap();
+    let e = p.pose_object(rigid, 1.0).unwrap_err().to_string();
+    assert!(e.contains("has no skin"), "{e}");
+    common::assert_clean(&d);
+}

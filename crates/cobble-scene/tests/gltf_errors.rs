@@ -826,3 +826,125 @@ fn metallic_roughness_factors_are_read() {
         assert!(e.to_string().contains(field), "{e}");
     }
 }
+
+/// The skinned bar's JSON (`data/gltf/bar.gltf`), and a directory holding
+/// its buffer and images.
+fn bar_asset(name: &str) -> (PathBuf, Value) {
+    let d = dir(name);
+    for f in ["bar.bin", "slab_albedo.png", "slab_normal.png"] {
+        std::fs::copy(data(f), d.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(data("bar.gltf")).unwrap();
+    (d, serde_json::from_str(&text).unwrap())
+}
+
+/// The skinned bar loads as one skinned object: the node's transform is
+/// not applied, its three joints follow their node chains (the bend at
+/// 1 s is 35° at each upper joint), the weights are normalised and posed
+/// on the CPU the bar's top moves sideways; a framing camera sees it at
+/// every time of the bend.
+#[test]
+fn skins_are_read() {
+    let s = load_scene(&data("bar.gltf")).unwrap();
+    assert_eq!(s.objects.len(), 1);
+    let o = &s.objects[0];
+    let skin = o.skin.as_ref().expect("skinned");
+    let w = o.mesh.skin_weights.as_ref().expect("weights");
+    assert_eq!(skin.joints.len(), 3);
+    assert_eq!(o.transform, glam::Mat4::IDENTITY);
+    assert!(o.motion.is_none());
+    skin.check(&o.mesh, w).unwrap();
+    assert!((s.duration() - 4.0).abs() < 1e-6, "{}", s.duration());
+    let mut palette = Vec::new();
+    let top = |t: f32, palette: &mut Vec<glam::Mat4>| {
+        skin.matrices_at(t, palette);
+        let posed = cobble_scene::skin::skin_mesh(&o.mesh, w, palette);
+        posed
+            .vertices
+            .iter()
+            .map(|v| glam::Vec3::from(v.position))
+            .fold(
+                glam::Vec3::splat(f32::MIN),
+                |a, p| if p.y > a.y { p } else { a },
+            )
+    };
+    let rest = top(0.0, &mut palette);
+    assert!((rest.y - 2.0).abs() < 1e-5, "{rest}");
+    // At rest every joint matrix is the identity (bind pose).
+    for m in &palette {
+        assert!(m.abs_diff_eq(glam::Mat4::IDENTITY, 1e-6), "{m}");
+    }
+    let bent = top(1.0, &mut palette);
+    // Two joints of 35° bend the top third by 70° about z: toward -x.
+    assert!(bent.x < -0.5 && bent.y < 1.9, "{bent}");
+    let other = top(3.0, &mut palette);
+    assert!(other.x > 0.5, "{other}");
+    assert!(s.is_animated());
+}
+
+/// Broken skins are errors naming the glTF item; a skinned node whose
+/// primitive has no weights is drawn rigid with a note.
+#[test]
+fn broken_skins() {
+    let (d, mut doc) = bar_asset("skin-joint");
+    doc["skins"][0]["joints"] = json!([1, 2]);
+    // Vertices name joint 2 of a skin of two.
+    fails(
+        &d,
+        &doc,
+        &[
+            "meshes[0].primitives[0].attributes",
+            "joint 2 of a skin of 2 joints",
+        ],
+    );
+
+    let (d, mut doc) = bar_asset("skin-node");
+    doc["skins"][0]["joints"] = json!([1, 2, 99]);
+    fails(&d, &doc, &["skins[0].joints[2]", "does not exist"]);
+
+    let (d, mut doc) = bar_asset("skin-missing");
+    doc["nodes"][0]["skin"] = json!(3);
+    fails(&d, &doc, &["nodes[0].skin", "does not exist"]);
+
+    let (d, mut doc) = bar_asset("skin-ibm");
+    // Two matrices for three joints.
+    doc["accessors"][7]["count"] = json!(2);
+    fails(
+        &d,
+        &doc,
+        &["skins[0].inverseBindMatrices", "2 matrices for 3 joints"],
+    );
+
+    let (d, mut doc) = bar_asset("skin-weights");
+    doc["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("WEIGHTS_0");
+    fails(
+        &d,
+        &doc,
+        &["attributes.JOINTS_0", "JOINTS_0 without WEIGHTS_0"],
+    );
+
+    let (d, mut doc) = bar_asset("skin-type");
+    // Weights as signed bytes are not among glTF's types.
+    doc["accessors"][5]["componentType"] = json!(5120);
+    doc["accessors"][5]["normalized"] = json!(true);
+    fails(&d, &doc, &["attributes.WEIGHTS_0"]);
+
+    let (d, mut doc) = bar_asset("skin-rigid");
+    let attrs = doc["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap();
+    attrs.remove("WEIGHTS_0");
+    attrs.remove("JOINTS_0");
+    let path = d.join("rigid.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let s = load_scene(&path).unwrap();
+    assert!(s.objects[0].skin.is_none());
+    let notes = s.notes.join("\n");
+    assert!(
+        notes.contains("has no JOINTS_0/WEIGHTS_0: drawn unskinned"),
+        "{notes}"
+    );
+}

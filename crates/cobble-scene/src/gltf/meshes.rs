@@ -34,8 +34,11 @@ struct Attributes {
     normals: Option<Vec<[f32; 3]>>,
     tangents: Option<Vec<[f32; 4]>>,
     /// JOINTS_0 and WEIGHTS_0 (weights normalised), when both are there.
-    skin: Option<(Vec<[u16; 4]>, Vec<[f32; 4]>)>,
+    skin: Option<Influences>,
 }
+
+/// Four joint indices and four weights per vertex.
+type Influences = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 
 /// A primitive's mesh, its glTF material (None: the default) and whether
 /// it has texture coordinates (without, its material is drawn without
@@ -201,7 +204,7 @@ impl Doc<'_> {
         item: &str,
         prim: &json::mesh::Primitive,
         n: usize,
-    ) -> Result<Option<(Vec<[u16; 4]>, Vec<[f32; 4]>)>, SceneError> {
+    ) -> Result<Option<Influences>, SceneError> {
         use json::mesh::Semantic;
         let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value());
         let (joints, weights) = match (attr(Semantic::Joints(0)), attr(Semantic::Weights(0))) {

@@ -407,9 +407,7 @@ impl Doc<'_> {
                         format!("{} matrices for {} joints", f.len() / 16, joints.len()),
                     ));
                 }
-                f.chunks_exact(16)
-                    .map(|c| Mat4::from_cols_slice(c))
-                    .collect()
+                f.chunks_exact(16).map(Mat4::from_cols_slice).collect()
             }
             None => vec![Mat4::IDENTITY; joints.len()],
         };
