@@ -1,7 +1,9 @@
 #version 460
-// skin.comp: linear blend skinning of one object's vertices for the
-// frame (docs/gltf.md, "Skins"), the GPU side of
-// `cobble_scene::skin::skin_vertex`. Each vertex's blended matrix is the
+// skin.comp: morphing then linear blend skinning of one object's vertices
+// for the frame (docs/gltf.md, "Skins", "Morph targets"), the GPU side of
+// `cobble_scene::skin::pose`. First the morph targets' displacements,
+// times the frame's weights, are added to position, normal and tangent;
+// then each vertex's blended matrix is the
 // weighted sum of its joints' matrices; the position goes through it, the
 // normal through the cofactor of its 3×3 part (the inverse transpose up
 // to a positive factor), the tangent through the part itself, both
@@ -23,6 +25,15 @@ void main() {
     vec3 p = vec3(source[b], source[b + 1], source[b + 2]);
     vec3 n = vec3(source[b + 3], source[b + 4], source[b + 5]);
     vec4 t = vec4(source[b + 6], source[b + 7], source[b + 8], source[b + 9]);
+    for (int k = 0; k < pc.target_count; k++) {
+        float w = joints[pc.weight_base + k / 16][(k % 16) / 4][k % 4];
+        if (w != 0.0) {
+            int o = (k * pc.vertex_count + v) * 9;
+            p += w * vec3(targets[o], targets[o + 1], targets[o + 2]);
+            n += w * vec3(targets[o + 3], targets[o + 4], targets[o + 5]);
+            t.xyz += w * vec3(targets[o + 6], targets[o + 7], targets[o + 8]);
+        }
+    }
     int k = v * 8;
     mat4 m = mat4(0.0);
     for (int i = 0; i < 4; i++) {

@@ -150,6 +150,17 @@ pub(crate) struct ObjectSkin {
     /// Per joint, the rest box of the vertices it influences
     /// (`cobble_scene::skin::joint_boxes`).
     pub boxes: std::sync::Arc<[Option<(Vec3, Vec3)>]>,
+    /// Per morph target, the largest displacement per axis
+    /// (`cobble_scene::skin::Morph::extents`); empty without targets.
+    pub extents: std::sync::Arc<[Vec3]>,
+}
+
+impl ObjectSkin {
+    /// Matrices of the joints buffer the object takes: its joints', then
+    /// its morph weights, 16 per matrix.
+    pub fn matrices(&self) -> usize {
+        self.skin.joints.len() + self.extents.len().div_ceil(16)
+    }
 }
 
 /// The CPU side of one prepared material.
@@ -239,8 +250,11 @@ pub(crate) struct FramePlan {
     pub posed: Vec<Option<Chunk>>,
     /// The frame's joint matrices, column-major (the `joints` buffer).
     pub joints: Vec<[f32; 16]>,
-    /// Per skinned object: its index and its first matrix in `joints`.
-    pub skins: Vec<(u32, u32)>,
+    /// Per skinned object: its index, its first matrix in `joints` and
+    /// the first holding its morph weights.
+    pub skins: Vec<(u32, u32, u32)>,
+    /// Scratch: the morph weights of one object.
+    pub weights: Vec<f32>,
     /// Per material, its pipelines (indexed by `Pipe as usize`).
     pub pipelines: Vec<[PipelineKey; PIPES]>,
     /// The draws of the colour pass (pass 0) and of each tile (pass
@@ -275,6 +289,7 @@ impl Default for FramePlan {
             posed: Vec::new(),
             joints: Vec::new(),
             skins: Vec::new(),
+            weights: Vec::new(),
             pipelines: Vec::new(),
             batch: Batcher::default(),
             chunk_bump: Vec::new(),
@@ -359,19 +374,38 @@ fn plan_skins(scene: &SceneLayout, plan: &mut FramePlan) {
             continue;
         };
         let base = plan.joints.len();
-        plan.skins.push((i as u32, base as u32));
+        let weight_base = base + s.skin.joints.len();
+        plan.skins.push((i as u32, base as u32, weight_base as u32));
+        // A morphed vertex moves at most Σ |wₖ| extentₖ from rest.
+        let mut reach = Vec3::ZERO;
+        plan.weights.clear();
+        if let Some(m) = &s.skin.morph {
+            m.at(s.time, &mut plan.weights);
+            for (w, e) in plan.weights.iter().zip(s.extents.iter()) {
+                reach += *e * w.abs();
+            }
+        }
         let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for (j, b) in s.skin.joints.iter().zip(s.boxes.iter()) {
             let m = j.motion.transform_at(s.time) * j.inverse_bind;
             plan.joints.push(m.to_cols_array());
             if let Some((lo, hi)) = b {
-                let corners = crate::shadows::Bounds { min: *lo, max: *hi }.corners();
+                let corners = crate::shadows::Bounds {
+                    min: *lo - reach,
+                    max: *hi + reach,
+                }
+                .corners();
                 for c in corners {
                     let w = m.transform_point3(c);
                     min = min.min(w);
                     max = max.max(w);
                 }
             }
+        }
+        for w in plan.weights.chunks(16) {
+            let mut m = [0.0f32; 16];
+            m[..w.len()].copy_from_slice(w);
+            plan.joints.push(m);
         }
         let whole = crate::chunks::union(&o.chunks);
         plan.posed.push(Some(Chunk {
@@ -895,6 +929,7 @@ mod tests {
             boxes: cobble_scene::skin::joint_boxes(&o.mesh, &weights, skin.joints.len()),
             skin: skin.clone(),
             time: 0.0,
+            extents: Vec::new().into(),
         });
         let mut plan = FramePlan::default();
         let mut palette = Vec::new();
@@ -903,7 +938,7 @@ mod tests {
             layout.objects[0].skin.as_mut().unwrap().time = t;
             plan_skins(&layout, &mut plan);
             let b = plan.posed[0].unwrap();
-            assert_eq!(plan.skins, vec![(0, 0)]);
+            assert_eq!(plan.skins, vec![(0, 0, 3)]);
             assert_eq!(plan.joints.len(), skin.joints.len());
             skin.matrices_at(t, &mut palette);
             let posed = cobble_scene::skin::skin_mesh(&o.mesh, &weights, &palette);

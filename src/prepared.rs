@@ -740,12 +740,13 @@ pub(crate) fn prepare_object(
         vk::BufferUsageFlags::STORAGE_BUFFER,
     )?;
     let joints = skin.joints.len();
+    let morph = o.mesh.morph.as_ref().filter(|_| skin.morph.is_some());
     let gpu = crate::skinning::SkinGpu::new(
         up.device,
         &o.name,
         &o.mesh,
         weights,
-        joints,
+        (joints, morph.is_some()),
         (slots, up.wait, &mut *up.last),
     )?;
     meshes.push(GpuMesh {
@@ -765,6 +766,7 @@ pub(crate) fn prepare_object(
         skin: skin.clone(),
         time: 0.0,
         boxes: cobble_scene::skin::joint_boxes(&o.mesh, weights, joints),
+        extents: morph.map_or_else(Vec::new, |m| m.extents()).into(),
     });
     Ok(layout)
 }
@@ -948,7 +950,7 @@ pub(crate) fn joint_capacity(objects: &[ObjectLayout]) -> usize {
     objects
         .iter()
         .filter_map(|o| o.skin.as_ref())
-        .map(|s| s.skin.joints.len())
+        .map(|s| s.matrices())
         .sum()
 }
 

@@ -737,10 +737,10 @@ fn record_skinning(cmd: &mut CommandBuffer, scene: &PreparedScene, slot: usize) 
     };
     cmd.begin_label("skinning");
     crate::skinning::barrier_before(cmd);
-    for &(object, base) in &s.plan.skins {
+    for &(object, base, weights) in &s.plan.skins {
         let m = &scene.meshes[scene.layout.objects[object as usize].mesh];
         if let Some(skin) = &m.skin {
-            skin.record(cmd, pipeline, &m.vertices, &s.joints, (slot, base));
+            skin.record(cmd, pipeline, &m.vertices, &s.joints, (slot, base, weights));
         }
     }
     crate::skinning::barrier_after(cmd);

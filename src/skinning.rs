@@ -46,6 +46,10 @@ pub(crate) struct SkinGpu {
     influences: Buffer,
     /// Per frame slot: the posed vertices (vertex input and storage).
     posed: Vec<Buffer>,
+    /// The morph targets' displacements (`None`: not morphed).
+    targets: Option<Buffer>,
+    /// Morph targets.
+    pub target_count: u32,
     /// Vertices of the mesh.
     vertices: u32,
     /// Joints of the object's skin.
@@ -69,16 +73,32 @@ fn influence_floats(weights: &SkinWeights) -> Vec<f32> {
         .collect()
 }
 
+/// The morph targets' displacements as `skin.comp` reads them: per
+/// target, per vertex of `n`, position, normal and tangent (zeros where a
+/// target has none).
+fn target_floats(morph: &cobble_scene::skin::Morph, n: usize) -> Vec<f32> {
+    let mut out = Vec::with_capacity(morph.targets.len() * n * 9);
+    for t in &morph.targets {
+        for v in 0..n {
+            for d in [&t.position, &t.normal, &t.tangent] {
+                out.extend_from_slice(&d.get(v).copied().unwrap_or([0.0; 3]));
+            }
+        }
+    }
+    out
+}
+
 impl SkinGpu {
     /// Uploads `mesh`'s influences (named after object `name`) for a skin
-    /// of `joints` joints, and creates `slots` posed buffers. With `wait`
+    /// of `joints` joints, its morph targets where `morphed` (the skin has
+    /// morph weights), and creates `slots` posed buffers. With `wait`
     /// waits for the upload; raises `last` to it either way.
     pub fn new(
         device: &Device,
         name: &str,
         mesh: &Mesh,
         weights: &SkinWeights,
-        joints: usize,
+        (joints, morphed): (usize, bool),
         (slots, wait, last): (usize, bool, &mut SubmitIndex),
     ) -> Result<SkinGpu> {
         let floats = influence_floats(weights);
@@ -92,6 +112,25 @@ impl SkinGpu {
             device.wait(done)?;
         }
         *last = (*last).max(done);
+        let mut target_count = 0;
+        let targets = match (&mesh.morph, morphed) {
+            (Some(m), true) if !m.targets.is_empty() => {
+                target_count = m.targets.len() as u32;
+                let floats = target_floats(m, mesh.vertices.len());
+                let (b, done) = upload_buffer_async(
+                    device,
+                    &format!("{name} morph targets"),
+                    bytemuck::cast_slice(&floats),
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                )?;
+                if wait {
+                    device.wait(done)?;
+                }
+                *last = (*last).max(done);
+                Some(b)
+            }
+            _ => None,
+        };
         let bytes =
             std::mem::size_of_val(mesh.vertices.as_slice()).max(std::mem::size_of::<Vertex>());
         let posed = (0..slots)
@@ -108,6 +147,8 @@ impl SkinGpu {
         Ok(SkinGpu {
             influences,
             posed,
+            targets,
+            target_count,
             vertices: mesh.vertices.len() as u32,
             joints: joints as u32,
         })
@@ -119,15 +160,16 @@ impl SkinGpu {
     }
 
     /// Records the posing of slot `slot`'s buffer from `rest` (the mesh's
-    /// vertex buffer) and the object's matrices, `joints[base..]`. The
-    /// caller records the barrier before the draws.
+    /// vertex buffer) and the object's matrices, `joints[base..]`, its
+    /// morph weights in `joints[weights..]`. The caller records the
+    /// barrier before the draws.
     pub fn record(
         &self,
         cmd: &mut CommandBuffer,
         pipeline: &Pipeline,
         rest: &Buffer,
         joints: &Buffer,
-        (slot, base): (usize, u32),
+        (slot, base, weights): (usize, u32, u32),
     ) {
         cmd.bind_pipeline(pipeline);
         cmd.push_descriptors(
@@ -149,13 +191,20 @@ impl SkinGpu {
                     binding: binding::skin::SKINNED_OUT,
                     buffer: &self.posed[slot],
                 },
+                Descriptor::StorageBuffer {
+                    binding: binding::skin::TARGETS,
+                    // Not read without targets; any buffer binds.
+                    buffer: self.targets.as_ref().unwrap_or(&self.influences),
+                },
             ],
         );
         let push = SkinPush {
             vertex_count: self.vertices as i32,
             joint_base: base as i32,
             joint_count: self.joints as i32,
-            pad: 0,
+            target_count: self.target_count as i32,
+            weight_base: weights as i32,
+            ..Default::default()
         };
         cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
         cmd.dispatch(self.vertices.div_ceil(SKIN_GROUP as u32), 1, 1);

@@ -1,5 +1,6 @@
-//! Skinned meshes (docs/gltf.md, "Skins") on the real driver, validation
-//! on, with the bending bar of `tools/gltfgen` (`data/scenes/gltf-bar.toml`):
+//! Skinned and morphed meshes (docs/gltf.md, "Skins", "Morph targets") on
+//! the real driver, validation on, with the bending bar and the swelling
+//! sheet of `tools/gltfgen` (`data/scenes/gltf-bar.toml`, `gltf-morph.toml`):
 //! - the GPU's skinning draws what the same pose baked on the CPU
 //!   (`cobble_scene::skin::skin_mesh`, an independent f64-free reference
 //!   of the same formulas) draws: per pixel of the bar, the entry point,
@@ -8,7 +9,7 @@
 //!   the bend;
 //! - the hits of the paper's method stay on the height equation on the
 //!   deforming bar at every time checked;
-//! - the bar does bend: its pixels move between the times.
+//! - they do move: their pixels change between the times.
 
 mod common;
 
@@ -18,9 +19,13 @@ use std::sync::Arc;
 use cobble::scene::Scene;
 use cobble::{Frame, Method, RenderOptions, Renderer, View};
 
-fn bar_scene() -> Scene {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/gltf-bar.toml");
+fn load(name: &str) -> Scene {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("data/scenes/{name}.toml"));
     cobble::scene::load::load_scene(&p).unwrap()
+}
+
+fn bar_scene() -> Scene {
+    load("gltf-bar")
 }
 
 /// The index of the scene's skinned object.
@@ -33,16 +38,14 @@ fn skinned(scene: &Scene) -> usize {
 }
 
 /// `scene` with its skinned object replaced by its pose at `t` baked on
-/// the CPU (a rigid mesh in world space).
+/// the CPU (morphed, skinned: a rigid mesh in world space).
 fn baked(scene: &Scene, t: f32) -> Scene {
     let mut b = scene.clone();
     let k = skinned(&b);
     let o = &mut b.objects[k];
     let skin = o.skin.take().unwrap();
     let weights = o.mesh.skin_weights.clone().unwrap();
-    let mut palette = Vec::new();
-    skin.matrices_at(t, &mut palette);
-    o.mesh = Arc::new(cobble::scene::skin::skin_mesh(&o.mesh, &weights, &palette));
+    o.mesh = Arc::new(cobble::scene::skin::pose(&o.mesh, &weights, &skin, t));
     o.transform = glam::Mat4::IDENTITY;
     o.motion = None;
     b
@@ -80,9 +83,24 @@ fn mask(f: &Frame, k: usize) -> Vec<bool> {
 
 #[test]
 fn skinned_frames_match_the_pose_baked_on_the_cpu() {
+    matches_the_baked_pose("gltf-bar", &[0.0, 0.6, 1.0, 2.5, 3.0]);
+}
+
+/// The same for morph targets (`data/scenes/gltf-morph.toml`: a sheet
+/// whose dome and shear targets are animated by a `weights` channel,
+/// drawn as a skin of one joint).
+#[test]
+fn morphed_frames_match_the_pose_baked_on_the_cpu() {
+    matches_the_baked_pose("gltf-morph", &[0.0, 0.5, 1.0, 1.7, 2.0]);
+}
+
+/// Scene `name` at each of `times` (the first a rest pose): the GPU-posed
+/// object against its pose baked on the CPU, per pixel of it; and the
+/// pose moves the picture.
+fn matches_the_baked_pose(name: &str, times: &[f32]) {
     let d = common::device();
     let mut r = Renderer::new(d.clone()).unwrap();
-    let mut scene = bar_scene();
+    let mut scene = load(name);
     // Shadow maps fit their tiles to the scene's bounds, which a posed
     // box bounds more loosely than a baked mesh: compare without them.
     for l in scene.lights.iter_mut() {
@@ -90,8 +108,8 @@ fn skinned_frames_match_the_pose_baked_on_the_cpu() {
     }
     let k = skinned(&scene);
     let o = opts(Method::default_method());
-    let mut masks = Vec::new();
-    for t in [0.0f32, 0.6, 1.0, 2.5, 3.0] {
+    let mut entries = Vec::new();
+    for &t in times {
         let gpu = render_at(&mut r, &scene, t, &o);
         let b = baked(&scene, t);
         let cpu = render_at(&mut r, &b, t, &o);
@@ -100,14 +118,14 @@ fn skinned_frames_match_the_pose_baked_on_the_cpu() {
         let either = (0..mg.len()).filter(|&i| mg[i] || mc[i]).count();
         assert!(
             both.len() > 800,
-            "t {t}: the bar covers {} pixels",
+            "{name} t {t}: the object covers {} pixels",
             both.len()
         );
         // Silhouette pixels may flip with the rounding of the positions.
         let flipped = either - both.len();
         assert!(
             flipped * 100 <= both.len(),
-            "t {t}: {flipped} pixels are the bar in one picture only ({} in both)",
+            "{name} t {t}: {flipped} pixels are the object in one picture only ({} in both)",
             both.len()
         );
         let (ag, ac) = (gpu.aov.as_ref().unwrap(), cpu.aov.as_ref().unwrap());
@@ -125,7 +143,7 @@ fn skinned_frames_match_the_pose_baked_on_the_cpu() {
             }
         }
         eprintln!(
-            "t {t}: {} pixels, largest |Δ| entry {:.2e}, ppd {:.2e}, hit {:.2e}; {flipped} flipped",
+            "{name} t {t}: {} pixels, largest |Δ| entry {:.2e}, ppd {:.2e}, hit {:.2e}; {flipped} flipped",
             both.len(),
             worst[0],
             worst[1],
@@ -135,15 +153,15 @@ fn skinned_frames_match_the_pose_baked_on_the_cpu() {
         // vector follows the tangent frame and the view.
         assert!(
             worst[0] < 1e-3,
-            "t {t}: entry points differ by {}",
+            "{name} t {t}: entry points differ by {}",
             worst[0]
         );
         assert!(
             worst[1] < 1e-3,
-            "t {t}: parallax offsets differ by {}",
+            "{name} t {t}: parallax offsets differ by {}",
             worst[1]
         );
-        assert!(worst[2] < 2e-3, "t {t}: hits differ by {}", worst[2]);
+        assert!(worst[2] < 2e-3, "{name} t {t}: hits differ by {}", worst[2]);
         // And so does the shading (normal, tangent frame, lights).
         let colour = both
             .iter()
@@ -153,14 +171,19 @@ fn skinned_frames_match_the_pose_baked_on_the_cpu() {
             .unwrap_or(0);
         assert!(
             colour <= 2,
-            "t {t}: the bar's colour differs by {colour}/255"
+            "{name} t {t}: the colour differs by {colour}/255"
         );
-        masks.push(mg);
+        let entry = ag.channel("entry.u").unwrap().to_vec();
+        entries.push((mg, entry));
     }
-    // It bends: the bar's pixels at 1 s and 3 s are not those at rest.
-    for (t, m) in [(1.0, &masks[2]), (3.0, &masks[4])] {
-        let moved = m.iter().zip(&masks[0]).filter(|(a, b)| a != b).count();
-        assert!(moved > 400, "t {t}: only {moved} pixels changed");
+    // It moves: at every later time many pixels show another object or
+    // another point of it than at rest.
+    let (rest_mask, rest_entry) = &entries[0];
+    for (t, (m, e)) in times.iter().zip(&entries).skip(1) {
+        let moved = (0..m.len())
+            .filter(|&i| m[i] != rest_mask[i] || (m[i] && (e[i] - rest_entry[i]).abs() > 1e-2))
+            .count();
+        assert!(moved > 400, "{name} t {t}: only {moved} pixels changed");
     }
     common::assert_clean(&d);
 }

@@ -271,6 +271,8 @@ pub mod binding {
         pub const JOINTS: u32 = 2;
         /// The posed vertices.
         pub const SKINNED_OUT: u32 = 3;
+        /// The mesh's morph targets.
+        pub const TARGETS: u32 = 4;
     }
     pub mod dynamic {
         /// The rest height field.
@@ -394,6 +396,7 @@ pub const PIPELINES: &[PipelineDef] = &[
             buffer(binding::skin::INFLUENCES, "influences", "float", C, "per vertex: four joint indices, then four weights"),
             buffer(binding::skin::JOINTS, "joints", "mat4", C, "the frame's joint matrices (world at the time × inverse bind)"),
             output(binding::skin::SKINNED_OUT, "skinned", "float", "the posed vertices, world space (VERTEX_FLOATS floats each)"),
+            buffer(binding::skin::TARGETS, "targets", "float", C, "per morph target, per vertex: position, normal, tangent displacements (9 floats)"),
         ],
         push: "SkinPush",
         specialized: false,
@@ -527,8 +530,12 @@ pub const BLOCKS: &[Block] = &[
         members: &[
             m("vertex_count", "int", "Vertices posed."),
             m("joint_base", "int", "The object's first matrix in `joints`."),
-            m("joint_count", "int", "The skin's joints (an index beyond reads the first)."),
-            m("pad", "int", "Padding to 16 bytes."),
+            m("joint_count", "int", "The skin's joints (an index beyond is not read)."),
+            m("target_count", "int", "The mesh's morph targets (0: not morphed)."),
+            m("weight_base", "int", "The matrix of `joints` whose 16 floats hold the first 16 morph weights (column-major), the next one the next 16, and so on."),
+            m("pad0", "int", "Padding to 16 bytes."),
+            m("pad1", "int", "Padding to 16 bytes."),
+            m("pad2", "int", "Padding to 16 bytes."),
         ],
         doc: "Push constants of `skin.comp`.",
     },

@@ -432,6 +432,7 @@ pub unsafe extern "C" fn cobble_scene_add_object(
             indices: i.to_vec(),
             lods: Vec::new(),
             skin_weights: None,
+            morph: None,
         };
         if i.iter().any(|&k| k >= vertex_count) || i.len() % 3 != 0 {
             return Err(Failure(

@@ -117,6 +117,7 @@ fn host_quad(material: usize) -> Object {
         indices: vec![0, 2, 1, 1, 2, 3],
         lods: Vec::new(),
         skin_weights: None,
+        morph: None,
     };
     mesh.generate_tangents();
     Object {

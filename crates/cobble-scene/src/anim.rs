@@ -126,6 +126,25 @@ impl Keyable for Vec3 {
     }
 }
 
+impl Keyable for f32 {
+    const ANTIPODAL: bool = false;
+    fn is_finite(&self) -> bool {
+        f32::is_finite(*self)
+    }
+    fn blend(a: Self, b: Self, s: f32) -> Self {
+        a + (b - a) * s
+    }
+    fn to_vec4(self) -> Vec4 {
+        Vec4::new(self, 0.0, 0.0, 0.0)
+    }
+    fn from_vec4(v: Vec4) -> Self {
+        v.x
+    }
+    fn tangent(v: Vec4) -> Self {
+        v.x
+    }
+}
+
 impl Keyable for Quat {
     const ANTIPODAL: bool = true;
     fn is_finite(&self) -> bool {

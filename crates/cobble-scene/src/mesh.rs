@@ -39,6 +39,9 @@ pub struct Mesh {
     /// Joint influences per vertex, for an object with a skin
     /// ([`crate::skin`]); `None`: a rigid mesh.
     pub skin_weights: Option<std::sync::Arc<crate::skin::SkinWeights>>,
+    /// Morph targets, for an object whose skin has morph weights
+    /// ([`crate::skin`]); `None`: none.
+    pub morph: Option<std::sync::Arc<crate::skin::Morph>>,
 }
 
 /// A coarser version of a [`Mesh`] (a geometric level of detail).
@@ -122,34 +125,34 @@ impl Mesh {
             }
             v.tangent[3] = if v.tangent[3] < 0.0 { -1.0 } else { 1.0 };
         }
-        // Re-weld identical vertices (with identical joint influences).
-        let skin = self.skin_weights.take();
-        let influence = |s: u32| {
-            skin.as_ref().map_or(([0u16; 4], [0u32; 4]), |w| {
-                (
-                    w.joints[s as usize],
-                    w.weights[s as usize].map(f32::to_bits),
-                )
-            })
-        };
-        type Key = ([u32; 12], [u16; 4], [u32; 4]);
-        let mut map: HashMap<Key, u32> = HashMap::new();
+        // Re-weld identical vertices; where per-vertex data rides along
+        // (joint influences, morph targets), only corners of the same
+        // source vertex, which then keep its data.
+        let per_vertex = self.skin_weights.is_some() || self.morph.is_some();
+        let mut map: HashMap<([u32; 12], u32), u32> = HashMap::new();
         let mut vertices = Vec::new();
-        let mut welded = crate::skin::SkinWeights::default();
+        let mut source = Vec::new();
         let mut indices = Vec::with_capacity(tri.len());
         for (v, &s) in tri.into_iter().zip(&self.indices) {
-            let (j, w) = influence(s);
-            let idx = *map.entry((bits(&v), j, w)).or_insert_with(|| {
+            let key = (bits(&v), if per_vertex { s } else { 0 });
+            let idx = *map.entry(key).or_insert_with(|| {
                 vertices.push(v);
-                welded.joints.push(j);
-                welded.weights.push(w.map(f32::from_bits));
+                source.push(s as usize);
                 (vertices.len() - 1) as u32
             });
             indices.push(idx);
         }
         self.vertices = vertices;
         self.indices = indices;
-        self.skin_weights = skin.map(|_| std::sync::Arc::new(welded));
+        if let Some(w) = self.skin_weights.take() {
+            self.skin_weights = Some(std::sync::Arc::new(crate::skin::SkinWeights {
+                joints: source.iter().map(|&s| w.joints[s]).collect(),
+                weights: source.iter().map(|&s| w.weights[s]).collect(),
+            }));
+        }
+        if let Some(m) = self.morph.take() {
+            self.morph = Some(std::sync::Arc::new(m.remapped(&source)));
+        }
     }
 
     /// A built-in shape with UVs scaled by `tiling`, tangents generated;

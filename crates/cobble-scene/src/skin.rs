@@ -1,8 +1,13 @@
-//! Skinning (docs/gltf.md, "Skins"): a mesh's per-vertex joint influences
-//! ([`SkinWeights`]), an object's skeleton ([`Skin`]: each joint's motion
-//! in world space and its inverse bind matrix), the joint matrices at a
-//! time, and the CPU reference of linear blend skinning that the GPU's
-//! `glsl/skin.comp` must reproduce (tests bake a pose with it).
+//! Deforming meshes (docs/gltf.md, "Skins" and "Morph targets"): a mesh's
+//! per-vertex joint influences ([`SkinWeights`]) and morph targets
+//! ([`Morph`]), an object's [`Skin`] (each joint's motion in world space
+//! and its inverse bind matrix, and the morph weights over time), the
+//! joint matrices and weights at a time, and the CPU reference of
+//! morphing then linear blend skinning that the GPU's `glsl/skin.comp`
+//! must reproduce (tests bake a pose with it, [`pose`]).
+//!
+//! A morphed rigid node is a skin of one joint (its node chain, identity
+//! inverse bind) that every vertex follows with weight 1.
 //!
 //! Invariants (checked by [`Skin::check`], which [`crate::Scene::validate`]
 //! calls for every skinned object):
@@ -41,6 +46,92 @@ pub struct SkinWeights {
     pub weights: Vec<[f32; 4]>,
 }
 
+/// Morph targets most meshes may have.
+pub const MAX_TARGETS: usize = 64;
+
+/// One morph target: displacements of every vertex's position, normal
+/// and tangent (each empty, or one per vertex).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MorphTarget {
+    pub position: Vec<[f32; 3]>,
+    pub normal: Vec<[f32; 3]>,
+    pub tangent: Vec<[f32; 3]>,
+}
+
+/// A mesh's morph targets.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Morph {
+    pub targets: Vec<MorphTarget>,
+}
+
+impl Morph {
+    /// The targets of a mesh whose vertex `i` is vertex `source[i]` of
+    /// this one's.
+    pub fn remapped(&self, source: &[usize]) -> Morph {
+        let pick = |d: &Vec<[f32; 3]>| {
+            if d.is_empty() {
+                Vec::new()
+            } else {
+                source.iter().map(|&s| d[s]).collect()
+            }
+        };
+        Morph {
+            targets: self
+                .targets
+                .iter()
+                .map(|t| MorphTarget {
+                    position: pick(&t.position),
+                    normal: pick(&t.normal),
+                    tangent: pick(&t.tangent),
+                })
+                .collect(),
+        }
+    }
+
+    /// Per target, the largest |position displacement| per axis: a
+    /// vertex morphed with weights `w` moves at most `Σ |wₖ| extentₖ`.
+    pub fn extents(&self) -> Vec<Vec3> {
+        self.targets
+            .iter()
+            .map(|t| {
+                t.position
+                    .iter()
+                    .fold(Vec3::ZERO, |a, d| a.max(Vec3::from(*d).abs()))
+            })
+            .collect()
+    }
+}
+
+/// The morph weights of an object over time: per target its default and,
+/// where animated, its track.
+#[derive(Clone, Debug, Default)]
+pub struct MorphWeights {
+    pub default: Vec<f32>,
+    pub tracks: Vec<Option<crate::anim::Track<f32>>>,
+}
+
+impl MorphWeights {
+    /// The weights at time `t`, into `out` (cleared first).
+    pub fn at(&self, t: f32, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(self.default.iter().enumerate().map(|(k, d)| {
+            self.tracks
+                .get(k)
+                .and_then(|x| x.as_ref())
+                .map_or(*d, |x| x.sample(t))
+        }));
+    }
+
+    /// The last key time of any track.
+    pub fn end(&self) -> f32 {
+        self.tracks
+            .iter()
+            .flatten()
+            .map(|x| x.end())
+            .fold(0.0, f32::max)
+    }
+}
+
 /// One joint of a skin.
 #[derive(Clone, Debug)]
 pub struct Joint {
@@ -52,10 +143,12 @@ pub struct Joint {
     pub inverse_bind: Mat4,
 }
 
-/// The skeleton a skinned object is posed by.
+/// What poses a deforming object: its joints and its morph weights
+/// (`None`: the mesh is not morphed).
 #[derive(Clone, Debug, Default)]
 pub struct Skin {
     pub joints: Vec<Joint>,
+    pub morph: Option<MorphWeights>,
 }
 
 impl Skin {
@@ -70,12 +163,14 @@ impl Skin {
         );
     }
 
-    /// The last key time of any joint's motion (0 when none moves).
+    /// The last key time of any joint's motion or morph weight (0 when
+    /// none moves).
     pub fn end(&self) -> f32 {
+        let morph = self.morph.as_ref().map_or(0.0, MorphWeights::end);
         self.joints
             .iter()
             .map(|j| j.motion.end())
-            .fold(0.0, f32::max)
+            .fold(morph, f32::max)
     }
 
     /// Whether `weights` can be drawn with this skin for `mesh` (the
@@ -93,6 +188,7 @@ impl Skin {
         if self.joints.is_empty() || self.joints.len() > MAX_JOINTS {
             return Err(format!("{} joints (1 to {MAX_JOINTS})", self.joints.len()));
         }
+        self.check_morph(mesh)?;
         for (k, (j, w)) in weights.joints.iter().zip(&weights.weights).enumerate() {
             if w.iter().any(|x| !x.is_finite() || *x < 0.0) {
                 return Err(format!(
@@ -114,6 +210,110 @@ impl Skin {
         }
         Ok(())
     }
+}
+
+impl Skin {
+    /// The morph rules (with weights): weights for every target of the
+    /// mesh (and targets for every weight), finite; each target's arrays empty or
+    /// one per vertex, finite; at most [`MAX_TARGETS`].
+    fn check_morph(&self, mesh: &Mesh) -> Result<(), String> {
+        // Without weights the targets are not applied.
+        let Some(w) = &self.morph else {
+            return Ok(());
+        };
+        let targets = mesh.morph.as_ref().map_or(0, |m| m.targets.len());
+        let weights = w.default.len();
+        if w.tracks.len() != weights {
+            return Err(format!(
+                "{weights} morph weights but {} tracks",
+                w.tracks.len()
+            ));
+        }
+        if targets != weights {
+            return Err(format!("{targets} morph targets but {weights} weights"));
+        }
+        if targets > MAX_TARGETS {
+            return Err(format!("{targets} morph targets (at most {MAX_TARGETS})"));
+        }
+        let (Some(morph), Some(w)) = (&mesh.morph, &self.morph) else {
+            return Ok(());
+        };
+        if let Some(k) = w.default.iter().position(|x| !x.is_finite()) {
+            return Err(format!("morph weight {k} is not finite"));
+        }
+        let n = mesh.vertices.len();
+        for (k, t) in morph.targets.iter().enumerate() {
+            for (what, d) in [
+                ("position", &t.position),
+                ("normal", &t.normal),
+                ("tangent", &t.tangent),
+            ] {
+                if !d.is_empty() && d.len() != n {
+                    return Err(format!(
+                        "morph target {k}: {} {what} displacements for {n} vertices",
+                        d.len()
+                    ));
+                }
+                if let Some(v) = d.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
+                    return Err(format!(
+                        "morph target {k}: {what} displacement {v} is not finite"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `v` (vertex `k` of a mesh with `morph`) displaced by the targets with
+/// `weights` (what `glsl/skin.comp` does before skinning).
+pub fn morph_vertex(v: &Vertex, k: usize, morph: &Morph, weights: &[f32]) -> Vertex {
+    let mut p = Vec3::from(v.position);
+    let mut n = Vec3::from(v.normal);
+    let mut t = Vec3::new(v.tangent[0], v.tangent[1], v.tangent[2]);
+    for (target, w) in morph.targets.iter().zip(weights) {
+        if *w == 0.0 {
+            continue;
+        }
+        let d = |a: &Vec<[f32; 3]>| a.get(k).map_or(Vec3::ZERO, |x| Vec3::from(*x) * *w);
+        p += d(&target.position);
+        n += d(&target.normal);
+        t += d(&target.tangent);
+    }
+    Vertex {
+        position: p.to_array(),
+        normal: n.to_array(),
+        tangent: [t.x, t.y, t.z, v.tangent[3]],
+        uv: v.uv,
+    }
+}
+
+/// The object's mesh posed by `skin` at time `t` on the CPU: morphed by
+/// the weights at `t`, then skinned by the joint matrices at `t` (the
+/// reference the GPU's posing is compared with).
+pub fn pose(mesh: &Mesh, weights: &SkinWeights, skin: &Skin, t: f32) -> Mesh {
+    let mut palette = Vec::new();
+    skin.matrices_at(t, &mut palette);
+    let morphed;
+    let source = match (&mesh.morph, &skin.morph) {
+        (Some(m), Some(w)) => {
+            let mut ws = Vec::new();
+            w.at(t, &mut ws);
+            morphed = Mesh {
+                vertices: mesh
+                    .vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(k, v)| morph_vertex(v, k, m, &ws))
+                    .collect(),
+                indices: mesh.indices.clone(),
+                ..Default::default()
+            };
+            &morphed
+        }
+        _ => mesh,
+    };
+    skin_mesh(source, weights, &palette)
 }
 
 /// Weights normalised to sum 1 (a loader's step; glTF asks exporters
@@ -181,8 +381,7 @@ pub fn skin_mesh(mesh: &Mesh, weights: &SkinWeights, palette: &[Mat4]) -> Mesh {
     Mesh {
         vertices,
         indices: mesh.indices.clone(),
-        lods: Vec::new(),
-        skin_weights: None,
+        ..Default::default()
     }
 }
 
@@ -245,6 +444,7 @@ mod tests {
     fn blended_vertex() {
         let skin = Skin {
             joints: vec![joint(Vec3::ZERO), joint(Vec3::new(2.0, 0.0, 0.0))],
+            morph: None,
         };
         let mut palette = Vec::new();
         skin.matrices_at(0.0, &mut palette);
@@ -270,6 +470,7 @@ mod tests {
     fn checks() {
         let skin = Skin {
             joints: vec![joint(Vec3::ZERO)],
+            morph: None,
         };
         let mesh = Mesh::shape(crate::mesh::Shape::Cube, 1.0);
         let n = mesh.vertices.len();

@@ -948,3 +948,78 @@ fn broken_skins() {
         "{notes}"
     );
 }
+
+/// The morphing sheet (`data/gltf/morph.gltf`): a rigid node whose mesh's
+/// two targets are animated becomes a skin of one joint (the node, at
+/// its translation) with the targets' weights over time; posed on the CPU
+/// the dome rises by its weight.
+#[test]
+fn morph_targets_are_read() {
+    let s = load_scene(&data("morph.gltf")).unwrap();
+    let o = &s.objects[0];
+    let skin = o.skin.as_ref().expect("morphed objects are posed");
+    assert_eq!(skin.joints.len(), 1);
+    let morph = o.mesh.morph.as_ref().expect("targets");
+    assert_eq!(morph.targets.len(), 2);
+    let weights = skin.morph.as_ref().expect("weights");
+    let mut w = Vec::new();
+    for (t, want) in [
+        (0.0, [0.0, 0.0]),
+        (1.0, [1.0, 0.5]),
+        (1.5, [0.5, 0.75]),
+        (2.0, [0.0, 1.0]),
+    ] {
+        weights.at(t, &mut w);
+        assert!(
+            (w[0] - want[0]).abs() < 1e-6 && (w[1] - want[1]).abs() < 1e-6,
+            "t {t}: {w:?}"
+        );
+    }
+    assert!((s.duration() - 3.0).abs() < 1e-6);
+    let sw = o.mesh.skin_weights.as_ref().unwrap();
+    let top = |t: f32| {
+        cobble_scene::skin::pose(&o.mesh, sw, skin, t)
+            .vertices
+            .iter()
+            .map(|v| v.position[1])
+            .fold(f32::MIN, f32::max)
+    };
+    // The node lifts the sheet by 0.25; the dome adds 0.4 at weight 1.
+    assert!((top(0.0) - 0.25).abs() < 1e-5, "{}", top(0.0));
+    assert!((top(1.0) - 0.65).abs() < 1e-5, "{}", top(1.0));
+    assert!((top(0.5) - 0.45).abs() < 1e-5, "{}", top(0.5));
+}
+
+/// Malformed morph targets are errors naming the glTF item.
+#[test]
+fn broken_morph_targets() {
+    let asset = |name: &str| {
+        let d = dir(name);
+        for f in ["morph.bin", "slab_albedo.png", "slab_normal.png"] {
+            std::fs::copy(data(f), d.join(f)).unwrap();
+        }
+        let text = std::fs::read_to_string(data("morph.gltf")).unwrap();
+        (d, serde_json::from_str::<Value>(&text).unwrap())
+    };
+    let (d, mut doc) = asset("morph-weights");
+    doc["meshes"][0]["weights"] = json!([0.5]);
+    fails(
+        &d,
+        &doc,
+        &["meshes[0].weights", "1 weights for the 2 morph targets"],
+    );
+
+    let (d, mut doc) = asset("morph-count");
+    // The dome's displacements for fewer vertices than the sheet has.
+    doc["accessors"][5]["count"] = json!(10);
+    fails(&d, &doc, &["targets[0].POSITION", "10 elements"]);
+
+    let (d, mut doc) = asset("morph-keys");
+    // Seven weight outputs for four keys of two targets.
+    doc["accessors"][10]["count"] = json!(7);
+    fails(&d, &doc, &["animations[0].samplers[0].output", "7 outputs"]);
+
+    let (d, mut doc) = asset("morph-node");
+    doc["nodes"][0]["weights"] = json!([1.0, 2.0, 3.0]);
+    fails(&d, &doc, &["nodes[0].weights", "3 weights"]);
+}

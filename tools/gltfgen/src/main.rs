@@ -7,7 +7,9 @@
 //!   `tools/texgen`, the normals at depth scale [`DEPTH_SCALE`] as cobble
 //!   derives them, so a scene can add the matching height map;
 //! - `bar.gltf` + `bar.bin`: a skinned bar of three joints that bends
-//!   (see [`bar`]), using the slab's images.
+//!   (see [`bar`]), using the slab's images;
+//! - `morph.gltf` + `morph.bin`: a sheet with two animated morph targets
+//!   (see [`morph`]), using the slab's images.
 //!
 //! The scene: node `Root` (translation animated, LINEAR, two keys) with
 //! child `Slab` (rotation and translation CUBICSPLINE, scale STEP), whose
@@ -828,6 +830,222 @@ fn bar() -> (String, Vec<u8>) {
     (text, bin.bytes)
 }
 
+/// Quads per side of the sheet of [`morph`].
+const SHEET_CELLS: usize = 16;
+
+/// The morphing sheet (`morph.gltf` + `morph.bin`): a square sheet of
+/// side 2 in the xz plane, lifted 0.25 by its node, with normals,
+/// tangents and UVs, and two morph targets — a dome of height 0.4
+/// (POSITION and the NORMAL change to the dome's normal) and a sideways
+/// shear of the far half (POSITION, TANGENT) — whose weights the node
+/// animates over 2 s (LINEAR: (0, 0), (1, 0.5), (0, 1), back to (0, 0)
+/// at 3 s; the mesh's default weights are (0, 0)). Material `Stone` uses
+/// the slab's images.
+fn morph() -> (String, Vec<u8>) {
+    let side = SHEET_CELLS + 1;
+    let (mut pos, mut nrm, mut tan, mut uv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut d_dome, mut d_dome_n, mut d_shear, mut d_shear_t) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let dome = |x: f32, z: f32| 0.4 * (1.0 - (x * x + z * z).min(1.0));
+    for j in 0..side {
+        for i in 0..side {
+            let (u, v) = (i as f32 / SHEET_CELLS as f32, j as f32 / SHEET_CELLS as f32);
+            let (x, z) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+            pos.push([x, 0.0, z]);
+            nrm.push([0.0, 1.0, 0.0]);
+            // T = +x; B = cross(N, T) w is image-up (-z, v runs +z): w = +1.
+            tan.push([1.0, 0.0, 0.0, 1.0]);
+            uv.push([2.0 * u, 2.0 * v]);
+            let h = dome(x, z);
+            d_dome.push([0.0, h, 0.0]);
+            // The dome's normal: (-dh/dx, 1, -dh/dz), normalised.
+            let inside = x * x + z * z < 1.0;
+            let g = if inside {
+                Vec3::new(0.8 * x, 1.0, 0.8 * z).normalize()
+            } else {
+                Vec3::Y
+            };
+            d_dome_n.push((g - Vec3::Y).to_array());
+            d_shear.push([0.3 * v * v, 0.0, 0.0]);
+            d_shear_t.push([0.0, 0.0, 0.0]);
+        }
+    }
+    let mut idx = Vec::<u16>::new();
+    for j in 0..SHEET_CELLS as u16 {
+        for i in 0..SHEET_CELLS as u16 {
+            let at = |i: u16, j: u16| j * side as u16 + i;
+            // Counter-clockwise seen from +y.
+            idx.extend([at(i, j), at(i, j + 1), at(i + 1, j)]);
+            idx.extend([at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]);
+        }
+    }
+    let mut bin = Bin::default();
+    let mut view3 = |v: &[[f32; 3]]| bin.view(&floats(v.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_pos = view3(&pos);
+    let v_nrm = view3(&nrm);
+    let v_dome = view3(&d_dome);
+    let v_dome_n = view3(&d_dome_n);
+    let v_shear = view3(&d_shear);
+    let v_shear_t = view3(&d_shear_t);
+    let v_tan = bin.view(&floats(tan.as_flattened()), None, Some(ARRAY_BUFFER));
+    let v_uv = bin.view(&floats(uv.as_flattened()), None, Some(ARRAY_BUFFER));
+    let shorts: Vec<u8> = idx.iter().flat_map(|i| i.to_le_bytes()).collect();
+    let v_idx = bin.view(&shorts, None, Some(ELEMENT_ARRAY_BUFFER));
+    let times = [0.0f32, 1.0, 2.0, 3.0];
+    let v_times = bin.view(&floats(&times), None, None);
+    let v_weights = bin.view(
+        &floats(&[0.0, 0.0, 1.0, 0.5, 0.0, 1.0, 0.0, 0.0]),
+        None,
+        None,
+    );
+    let nv = pos.len();
+    let accessors = vec![
+        accessor(v_pos, 0, "VEC3", FLOAT, nv, Some(min_max(&pos))),
+        accessor(v_nrm, 0, "VEC3", FLOAT, nv, None),
+        accessor(v_tan, 0, "VEC4", FLOAT, nv, None),
+        accessor(v_uv, 0, "VEC2", FLOAT, nv, None),
+        accessor(v_idx, 0, "SCALAR", UNSIGNED_SHORT, idx.len(), None),
+        accessor(v_dome, 0, "VEC3", FLOAT, nv, Some(min_max(&d_dome))),
+        accessor(v_dome_n, 0, "VEC3", FLOAT, nv, None),
+        accessor(v_shear, 0, "VEC3", FLOAT, nv, Some(min_max(&d_shear))),
+        accessor(v_shear_t, 0, "VEC3", FLOAT, nv, None),
+        accessor(
+            v_times,
+            0,
+            "SCALAR",
+            FLOAT,
+            times.len(),
+            Some((vec![0.0], vec![3.0])),
+        ),
+        accessor(v_weights, 0, "SCALAR", FLOAT, 8, None),
+    ];
+    bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
+    let root = obj(vec![
+        (
+            "asset",
+            obj(vec![
+                ("version", s("2.0")),
+                ("generator", s("cobble tools/gltfgen")),
+            ]),
+        ),
+        ("scene", u(0)),
+        (
+            "scenes",
+            J::Arr(vec![obj(vec![("nodes", J::Arr(vec![u(0)]))])]),
+        ),
+        (
+            "nodes",
+            J::Arr(vec![obj(vec![
+                ("name", s("Sheet")),
+                ("mesh", u(0)),
+                ("translation", nums(&[0.0, 0.25, 0.0])),
+            ])]),
+        ),
+        (
+            "meshes",
+            J::Arr(vec![obj(vec![
+                ("name", s("Sheet")),
+                (
+                    "primitives",
+                    J::Arr(vec![obj(vec![
+                        (
+                            "attributes",
+                            obj(vec![
+                                ("POSITION", u(0)),
+                                ("NORMAL", u(1)),
+                                ("TANGENT", u(2)),
+                                ("TEXCOORD_0", u(3)),
+                            ]),
+                        ),
+                        ("indices", u(4)),
+                        ("material", u(0)),
+                        (
+                            "targets",
+                            J::Arr(vec![
+                                obj(vec![("POSITION", u(5)), ("NORMAL", u(6))]),
+                                obj(vec![("POSITION", u(7)), ("TANGENT", u(8))]),
+                            ]),
+                        ),
+                    ])]),
+                ),
+                ("weights", nums(&[0.0, 0.0])),
+            ])]),
+        ),
+        (
+            "materials",
+            J::Arr(vec![obj(vec![
+                ("name", s("Stone")),
+                (
+                    "pbrMetallicRoughness",
+                    obj(vec![
+                        ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
+                        ("baseColorTexture", obj(vec![("index", u(0))])),
+                        ("metallicFactor", n(0.0)),
+                    ]),
+                ),
+                ("normalTexture", obj(vec![("index", u(1))])),
+            ])]),
+        ),
+        (
+            "textures",
+            J::Arr(vec![
+                obj(vec![("sampler", u(0)), ("source", u(0))]),
+                obj(vec![("sampler", u(0)), ("source", u(1))]),
+            ]),
+        ),
+        (
+            "samplers",
+            J::Arr(vec![obj(vec![
+                ("magFilter", u(9729)),
+                ("minFilter", u(9987)),
+                ("wrapS", u(10497)),
+                ("wrapT", u(10497)),
+            ])]),
+        ),
+        (
+            "images",
+            J::Arr(vec![
+                obj(vec![("name", s("albedo")), ("uri", s("slab_albedo.png"))]),
+                obj(vec![("name", s("normal")), ("uri", s("slab_normal.png"))]),
+            ]),
+        ),
+        (
+            "animations",
+            J::Arr(vec![obj(vec![
+                ("name", s("Swell")),
+                (
+                    "samplers",
+                    J::Arr(vec![obj(vec![
+                        ("input", u(9)),
+                        ("output", u(10)),
+                        ("interpolation", s("LINEAR")),
+                    ])]),
+                ),
+                (
+                    "channels",
+                    J::Arr(vec![obj(vec![
+                        ("sampler", u(0)),
+                        ("target", obj(vec![("node", u(0)), ("path", s("weights"))])),
+                    ])]),
+                ),
+            ])]),
+        ),
+        ("accessors", J::Arr(accessors)),
+        ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
+        (
+            "buffers",
+            J::Arr(vec![obj(vec![
+                ("byteLength", u(bin.bytes.len())),
+                ("uri", s("morph.bin")),
+            ])]),
+        ),
+    ]);
+    let mut text = String::new();
+    root.write(&mut text, 0);
+    text.push('\n');
+    (text, bin.bytes)
+}
+
 /// A GLB file: header, JSON chunk (padded with spaces), BIN chunk.
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
@@ -859,7 +1077,8 @@ fn main() -> anyhow::Result<()> {
     let (text, bin) = scene(false, &albedo, &normal);
     let (glb_text, glb_bin) = scene(true, &albedo, &normal);
     let (bar_text, bar_bin) = bar();
-    let files: [(&str, Vec<u8>); 7] = [
+    let (morph_text, morph_bin) = morph();
+    let files: [(&str, Vec<u8>); 9] = [
         ("slab.gltf", text.into_bytes()),
         ("slab.bin", bin),
         ("slab.glb", glb(&glb_text, &glb_bin)),
@@ -867,6 +1086,8 @@ fn main() -> anyhow::Result<()> {
         ("slab_normal.png", normal),
         ("bar.gltf", bar_text.into_bytes()),
         ("bar.bin", bar_bin),
+        ("morph.gltf", morph_text.into_bytes()),
+        ("morph.bin", morph_bin),
     ];
     for (name, bytes) in &files {
         std::fs::write(dir.join(name), bytes)?;

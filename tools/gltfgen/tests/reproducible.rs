@@ -18,7 +18,7 @@ fn a_fresh_run_matches_the_committed_files() {
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 7, "{names:?}");
+    assert_eq!(names.len(), 9, "{names:?}");
     for name in names {
         let fresh = std::fs::read(out.join(&name)).unwrap();
         let kept = std::fs::read(committed.join(&name))

@@ -6,7 +6,8 @@
 //! `SCALE[1]` per axis, keys of 0 included (the rules of
 //! [`crate::validate`]: a key outside is an error naming the sampler's
 //! output and the key; a scale key of 0 hides the node at that time);
-//! morph-target weights and further animations are said in a note.
+//! a `weights` channel gives one track per morph target of the node's
+//! mesh; further animations are said in a note.
 
 use std::collections::HashMap;
 
@@ -27,6 +28,8 @@ pub(super) struct NodeTracks {
     pub(super) translation: Option<Track<Vec3>>,
     pub(super) rotation: Option<Track<Quat>>,
     pub(super) scale: Option<Track<Vec3>>,
+    /// Per morph target of the node's mesh, its weight.
+    pub(super) weights: Option<Vec<Track<f32>>>,
 }
 
 /// A sampler's keys, for a channel's track.
@@ -78,9 +81,18 @@ impl Doc<'_> {
                 if let Some(k) = t.scale.take() {
                     t.scale = Some(k.with_period(duration).map_err(period)?);
                 }
+                if let Some(w) = t.weights.take() {
+                    let w = w.into_iter().map(|k| k.with_period(duration));
+                    t.weights = Some(w.collect::<Result<_, _>>().map_err(period)?);
+                }
             }
         }
-        out.retain(|_, t| t.translation.is_some() || t.rotation.is_some() || t.scale.is_some());
+        out.retain(|_, t| {
+            t.translation.is_some()
+                || t.rotation.is_some()
+                || t.scale.is_some()
+                || t.weights.is_some()
+        });
         Ok(out)
     }
 
@@ -117,10 +129,6 @@ impl Doc<'_> {
         };
         let sitem = format!("animations[0].samplers[{s}]");
         let property = match ch.target.path {
-            Checked::Valid(Property::MorphTargetWeights) => {
-                self.note(&item, "morph target weights ignored");
-                return Ok(None);
-            }
             Checked::Valid(p) => p,
             Checked::Invalid => return Err(self.err(format!("{item}.target.path"), "unknown path")),
         };
@@ -143,7 +151,8 @@ impl Doc<'_> {
         let taken = match property {
             Property::Translation => tracks.translation.is_some(),
             Property::Rotation => tracks.rotation.is_some(),
-            _ => tracks.scale.is_some(),
+            Property::Scale => tracks.scale.is_some(),
+            Property::MorphTargetWeights => tracks.weights.is_some(),
         };
         if taken {
             return Err(self.err(
@@ -162,9 +171,73 @@ impl Doc<'_> {
             Property::Rotation => t.rotation = Some(self.rotation_keys(keys)?),
             Property::Translation => t.translation = Some(self.vector_keys(keys, false)?),
             Property::Scale => t.scale = Some(self.vector_keys(keys, true)?),
-            Property::MorphTargetWeights => {}
+            Property::MorphTargetWeights => {
+                let targets = self.node_targets(node);
+                if targets == 0 {
+                    self.note(
+                        &item,
+                        "weights channel ignored: the node's mesh has no morph targets",
+                    );
+                    return Ok(None);
+                }
+                let w = self.weight_keys(keys, targets)?;
+                out.entry(node).or_default().weights = Some(w);
+            }
         }
         Ok(end)
+    }
+
+    /// Morph targets of node `node`'s mesh (its first primitive's; 0
+    /// without a mesh).
+    pub(super) fn node_targets(&self, node: usize) -> usize {
+        self.root
+            .nodes
+            .get(node)
+            .and_then(|n| n.mesh)
+            .and_then(|m| self.root.meshes.get(m.value()))
+            .and_then(|m| m.primitives.first())
+            .and_then(|p| p.targets.as_ref())
+            .map_or(0, Vec::len)
+    }
+
+    /// A weights channel's tracks, one per target of `targets`: the
+    /// output holds, per key, every target's weight (for `Cubic`: every
+    /// in-tangent, then every value, then every out-tangent).
+    fn weight_keys(&mut self, k: Keys, targets: usize) -> Result<Vec<Track<f32>>, SceneError> {
+        let output = format!("{}.output", k.sitem);
+        let v: Vec<[f32; 1]> = self.vectors(&output, k.output, Components::Signed)?;
+        let per_key = if k.interpolation == Interpolation::Cubic {
+            3
+        } else {
+            1
+        };
+        if v.len() != k.times.len() * per_key * targets {
+            return Err(self.err(
+                output,
+                format!(
+                    "{} outputs for {} keys of {targets} morph targets (needs {})",
+                    v.len(),
+                    k.times.len(),
+                    k.times.len() * per_key * targets
+                ),
+            ));
+        }
+        (0..targets)
+            .map(|t| {
+                let outputs: Vec<Vec4> = v
+                    .chunks_exact(targets)
+                    .map(|c| Vec4::new(c[t][0], 0.0, 0.0, 0.0))
+                    .collect();
+                self.track(
+                    k.sitem,
+                    k.times.clone(),
+                    outputs,
+                    k.interpolation,
+                    |x| x.x,
+                    |x| x.x,
+                )
+            })
+            .collect()
     }
 
     /// A rotation channel's track: unit keys (tangents as they are).

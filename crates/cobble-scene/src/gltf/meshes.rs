@@ -16,6 +16,7 @@ use super::container::Doc;
 use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_VERTICES};
 use crate::mesh::{unit_normal, Mesh, Vertex};
+use crate::skin::MAX_TARGETS;
 
 /// A primitive's vertex attributes as read, each as long as `positions`.
 struct Attributes {
@@ -35,7 +36,12 @@ struct Attributes {
     tangents: Option<Vec<[f32; 4]>>,
     /// JOINTS_0 and WEIGHTS_0 (weights normalised), when both are there.
     skin: Option<Influences>,
+    /// The morph targets' POSITION, NORMAL and TANGENT displacements.
+    morph: Displacements,
 }
+
+/// Per morph target, its POSITION, NORMAL and TANGENT displacements.
+type Displacements = Vec<[Option<Vec<[f32; 3]>>; 3]>;
 
 /// Four joint indices and four weights per vertex.
 type Influences = (Vec<[u16; 4]>, Vec<[f32; 4]>);
@@ -89,9 +95,6 @@ impl Doc<'_> {
             return Ok(None);
         };
         self.check_coordinates(&item, &attrs)?;
-        if prim.targets.is_some() {
-            self.note(&item, "morph targets ignored");
-        }
         let colors = json::mesh::Semantic::Colors(0);
         if prim.attributes.contains_key(&Checked::Valid(colors)) {
             self.note(&item, "COLOR_0 ignored");
@@ -174,6 +177,7 @@ impl Doc<'_> {
             (None, _) => None,
         };
         let skin = self.influences(item, prim, n)?;
+        let morph = self.targets(item, prim, n)?;
         if uv.is_none() {
             self.note(
                 &format!("{item}.attributes"),
@@ -192,7 +196,48 @@ impl Doc<'_> {
             normals,
             tangents,
             skin,
+            morph,
         }))
+    }
+
+    /// The primitive's morph targets over `n` vertices: each target's
+    /// POSITION, NORMAL and TANGENT displacements (FLOAT or normalized
+    /// integers), at most [`MAX_TARGETS`].
+    fn targets(
+        &mut self,
+        item: &str,
+        prim: &json::mesh::Primitive,
+        n: usize,
+    ) -> Result<Displacements, SceneError> {
+        let targets = prim.targets.clone().unwrap_or_default();
+        if targets.len() > MAX_TARGETS {
+            return Err(self.err(
+                format!("{item}.targets"),
+                format!("{} morph targets (at most {MAX_TARGETS})", targets.len()),
+            ));
+        }
+        let mut out = Vec::with_capacity(targets.len());
+        for (k, t) in targets.iter().enumerate() {
+            let read = |what: &str, a: Option<json::Index<json::Accessor>>| {
+                let Some(a) = a else {
+                    return Ok(None);
+                };
+                let user = format!("{item}.targets[{k}].{what}");
+                let v: Vec<[f32; 3]> = self.vectors(&user, a.value(), Components::Signed)?;
+                if v.len() != n {
+                    return Err(
+                        self.err(user, format!("{} elements, but POSITION has {n}", v.len()))
+                    );
+                }
+                Ok(Some(v))
+            };
+            out.push([
+                read("POSITION", t.positions)?,
+                read("NORMAL", t.normals)?,
+                read("TANGENT", t.tangents)?,
+            ]);
+        }
+        Ok(out)
     }
 
     /// The primitive's JOINTS_0 and WEIGHTS_0 over `n` vertices, weights
@@ -360,6 +405,31 @@ impl Doc<'_> {
                     }
                 }
             }
+        }
+        if !attrs.morph.is_empty() {
+            if attrs.normals.is_none() && attrs.morph.iter().any(|t| t[1].is_some()) {
+                self.note(
+                    &format!("{item}.targets"),
+                    "NORMAL displacements ignored: without NORMAL, flat normals are computed",
+                );
+            }
+            let pick = |d: &Option<Vec<[f32; 3]>>| {
+                d.as_ref()
+                    .map(|d| source.iter().map(|&k| d[k as usize]).collect())
+                    .unwrap_or_default()
+            };
+            let flat = attrs.normals.is_none();
+            out.morph = Some(std::sync::Arc::new(crate::skin::Morph {
+                targets: attrs
+                    .morph
+                    .iter()
+                    .map(|[p, n, t]| crate::skin::MorphTarget {
+                        position: pick(p),
+                        normal: if flat { Vec::new() } else { pick(n) },
+                        tangent: pick(t),
+                    })
+                    .collect(),
+            }));
         }
         if let Some((j, w)) = &attrs.skin {
             out.skin_weights = Some(std::sync::Arc::new(crate::skin::SkinWeights {

@@ -26,7 +26,11 @@ use crate::anim::{Motion, NodeMotion, Trs};
 use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_INDICES, MAX_NODE_DEPTH, MAX_VERTICES};
 use crate::scene::{Camera, Light, Object};
-use crate::skin::{Joint, Skin, MAX_JOINTS};
+use crate::skin::{Joint, Skin, SkinWeights, MAX_JOINTS};
+
+/// A node's morph weights: its `weights` and its weights channel's
+/// tracks.
+type NodeWeights = (Option<Vec<f32>>, Option<Vec<crate::anim::Track<f32>>>);
 use crate::validate;
 use ::gltf::json;
 
@@ -326,6 +330,7 @@ impl Doc<'_> {
                 node.skin.map(|s| s.value()),
                 node.children.clone().unwrap_or_default(),
             );
+            let node_weights = node.weights.clone();
             let (nodes, animated) = poses.motion_of(&chain);
             let motion = Motion {
                 nodes,
@@ -344,7 +349,12 @@ impl Doc<'_> {
                 _ => None,
             };
             if let Some(m) = mesh {
-                self.node_objects(&mut w, &item, &node_name, m, (&motion, animated), skin)?;
+                let weights = (
+                    node_weights.clone(),
+                    poses.tracks.get(&n).and_then(|t| t.weights.clone()),
+                );
+                let placed = (&motion, animated);
+                self.node_objects(&mut w, &item, &node_name, m, placed, (skin, &weights))?;
             }
             if let Some(c) = cam {
                 cameras_seen += 1;
@@ -369,6 +379,107 @@ impl Doc<'_> {
             return Err(self.err("scenes", "no triangle primitive to draw"));
         }
         Ok(w)
+    }
+
+    /// Primitive `p` of mesh `m` (`mesh`, drawn by node `item` with the
+    /// node chain's `motion`) with its morph targets given their weights:
+    /// the node's `weights` (else the mesh's, else zeros) and its weights
+    /// channel. A skinned primitive's skin gets them; a rigid one becomes
+    /// a skin of one joint (the node chain) that every vertex follows.
+    /// Targets whose weights are all zero and not animated leave the
+    /// primitive as it is.
+    #[allow(clippy::type_complexity)]
+    fn morphed(
+        &mut self,
+        item: &str,
+        (m, p): (usize, usize),
+        mesh: std::sync::Arc<crate::mesh::Mesh>,
+        skin: Option<(std::sync::Arc<Skin>, std::sync::Arc<SkinWeights>)>,
+        (node_weights, tracks): &NodeWeights,
+        motion: &Motion,
+    ) -> Result<
+        (
+            std::sync::Arc<crate::mesh::Mesh>,
+            Option<(std::sync::Arc<Skin>, std::sync::Arc<SkinWeights>)>,
+        ),
+        SceneError,
+    > {
+        let Some(targets) = mesh
+            .morph
+            .as_ref()
+            .map(|x| x.targets.len())
+            .filter(|n| *n > 0)
+        else {
+            return Ok((mesh, skin));
+        };
+        let mesh_weights = self.root.meshes.get(m).and_then(|x| x.weights.clone());
+        let (default, from) = match (node_weights, mesh_weights) {
+            (Some(w), _) => (w.clone(), format!("{item}.weights")),
+            (None, Some(w)) => (w, format!("meshes[{m}].weights")),
+            (None, None) => (vec![0.0; targets], String::new()),
+        };
+        if default.len() != targets {
+            return Err(self.err(
+                from,
+                format!(
+                    "{} weights for the {targets} morph targets of meshes[{m}].primitives[{p}]",
+                    default.len()
+                ),
+            ));
+        }
+        if let Some(t) = tracks.as_ref().filter(|t| t.len() != targets) {
+            return Err(self.err(
+                format!("meshes[{m}].primitives[{p}].targets"),
+                format!(
+                    "{targets} morph targets, but the node's weights channel animates {} \
+                     (every primitive of a mesh has the same targets)",
+                    t.len()
+                ),
+            ));
+        }
+        if tracks.is_none() && default.iter().all(|w| *w == 0.0) {
+            return Ok((mesh, skin));
+        }
+        let weights = crate::skin::MorphWeights {
+            default,
+            tracks: match tracks {
+                Some(t) => t.iter().cloned().map(Some).collect(),
+                None => vec![None; targets],
+            },
+        };
+        Ok(match skin {
+            Some((s, w)) => (
+                mesh,
+                Some((
+                    std::sync::Arc::new(Skin {
+                        joints: s.joints.clone(),
+                        morph: Some(weights),
+                    }),
+                    w,
+                )),
+            ),
+            None => {
+                let n = mesh.vertices.len();
+                let w = std::sync::Arc::new(SkinWeights {
+                    joints: vec![[0; 4]; n],
+                    weights: vec![[1.0, 0.0, 0.0, 0.0]; n],
+                });
+                let mesh = std::sync::Arc::new(crate::mesh::Mesh {
+                    skin_weights: Some(w.clone()),
+                    ..(*mesh).clone()
+                });
+                let joint = Joint {
+                    name: item.to_string(),
+                    motion: motion.clone(),
+                    inverse_bind: Mat4::IDENTITY,
+                };
+                let skin = Skin {
+                    joints: vec![joint],
+                    morph: Some(weights),
+                };
+                (mesh, Some((std::sync::Arc::new(skin), w)))
+            }
+        })
     }
 
     /// Skin `k`: each joint's world motion (its node chain from its root,
@@ -456,7 +567,7 @@ impl Doc<'_> {
         node_name: &str,
         m: usize,
         (motion, animated): (&Motion, bool),
-        skin: Option<std::sync::Arc<Skin>>,
+        (skin, morph): (Option<std::sync::Arc<Skin>>, &NodeWeights),
     ) -> Result<(), SceneError> {
         let world = motion.transform_at(0.0);
         let Some(count) = self.root.meshes.get(m).map(|x| x.primitives.len()) else {
@@ -478,12 +589,7 @@ impl Doc<'_> {
                 ));
             }
             let skin = match (&skin, &mesh.skin_weights) {
-                (Some(s), Some(weights)) => {
-                    s.check(&mesh, weights).map_err(|e| {
-                        self.err(format!("meshes[{m}].primitives[{p}].attributes"), e)
-                    })?;
-                    Some((s.clone(), weights.clone()))
-                }
+                (Some(s), Some(weights)) => Some((s.clone(), weights.clone())),
                 (Some(_), None) => {
                     self.note(
                         item,
@@ -496,13 +602,16 @@ impl Doc<'_> {
                 }
                 (None, _) => None,
             };
-            // The positions at t = 0: posed by the skin's joints, or placed
-            // by the node's transform.
-            let posed = skin.as_ref().map(|(s, weights)| {
-                let mut palette = Vec::new();
-                s.matrices_at(0.0, &mut palette);
-                crate::skin::skin_mesh(&mesh, weights, &palette)
-            });
+            let (mesh, skin) = self.morphed(item, (m, p), mesh, skin, morph, motion)?;
+            if let Some((s, weights)) = &skin {
+                s.check(&mesh, weights)
+                    .map_err(|e| self.err(format!("meshes[{m}].primitives[{p}]"), e))?;
+            }
+            // The positions at t = 0: posed by the skin, or placed by the
+            // node's transform.
+            let posed = skin
+                .as_ref()
+                .map(|(s, weights)| crate::skin::pose(&mesh, weights, s, 0.0));
             let (exact, checked) = match &posed {
                 Some(p) => (glam::DMat4::IDENTITY, &p.vertices),
                 None => (world.as_dmat4(), &mesh.vertices),
