@@ -892,10 +892,7 @@ fn broken_skins() {
     fails(
         &d,
         &doc,
-        &[
-            "meshes[0].primitives[0].attributes",
-            "joint 2 of a skin of 2 joints",
-        ],
+        &["meshes[0].primitives[0]", "joint 2 of a skin of 2 joints"],
     );
 
     let (d, mut doc) = bar_asset("skin-node");
