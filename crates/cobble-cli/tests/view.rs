@@ -76,6 +76,9 @@ impl Xvfb {
             .args(args)
             .env("DISPLAY", &self.display)
             .env_remove("WAYLAND_DISPLAY")
+            // No session bus: a file dialog (the desktop portal) can never
+            // wait for a person.
+            .env_remove("DBUS_SESSION_BUS_ADDRESS")
             .output()
             .expect("run cobble")
     }
@@ -409,6 +412,30 @@ fn viewer_frame_is_the_render(scene: &str, (frames, fps): (&str, &str), same: &s
         max(&view, &other_frame) > 16,
         "{tag}: the scene did not move between {other} and {same} s"
     );
+}
+
+/// The file dialog (`--set dialog=1`, as Ctrl+O and the panel's `open…`)
+/// on a desktop without a file-dialog portal says so and leaves the scene
+/// as it was: the run is clean and its last frame is the frame without it.
+#[test]
+fn a_file_dialog_without_a_portal_keeps_the_scene() {
+    let x = Xvfb::start();
+    let shot = |name: &str, sets: &[&str]| {
+        let out = tmp(name);
+        let mut args = vec!["view", "--validation", "--frames", "6", "--width", "192"];
+        args.extend(["--height", "128", "--set", "panel=off", "--screenshot"]);
+        args.push(out.to_str().unwrap());
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = x.cobble(&args);
+        clean(&o);
+        (rgb(&out), stderr(&o))
+    };
+    let (plain, _) = shot("dialog-none.png", &[]);
+    let (asked, log) = shot("dialog-asked.png", &["dialog=1@2"]);
+    assert!(log.contains("viewer: no file opened"), "{log}");
+    assert_eq!(plain, asked, "the dialog changed the scene");
 }
 
 /// A scene file of the plane with depth scale `depth` (the camera and

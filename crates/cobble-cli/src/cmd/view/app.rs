@@ -216,6 +216,7 @@ impl App<'_> {
             KeyCode::Escape => event_loop.exit(),
             KeyCode::F1 => p.show_panel = !p.show_panel,
             KeyCode::F12 => self.screenshot_now = true,
+            KeyCode::KeyO if self.modifiers.control_key() => self.open_dialog(),
             KeyCode::Space => p.paused = !p.paused,
             KeyCode::ArrowRight if p.paused => p.time += 1.0 / 60.0,
             KeyCode::ArrowLeft if p.paused => p.time = (p.time - 1.0 / 60.0).max(0.0),
@@ -229,6 +230,31 @@ impl App<'_> {
             }
             KeyCode::Tab => self.camera.toggle_mode(),
             _ => {}
+        }
+    }
+
+    /// Asks for a scene file (TOML, glTF, GLB, OBJ) with the desktop's
+    /// file dialog (on Linux the XDG desktop portal, over D-Bus) and opens
+    /// it as a drop on the window does; a cancelled dialog, or a desktop
+    /// without a portal, leaves the scene as it is (with a line on
+    /// stderr).
+    fn open_dialog(&mut self) {
+        let start = self
+            .watch
+            .as_ref()
+            .and_then(|w| w.scene().parent().map(Path::to_path_buf));
+        let mut dialog = rfd::FileDialog::new()
+            .set_title("Open a scene")
+            .add_filter("scenes", &["toml", "gltf", "glb", "obj"]);
+        if let Some(dir) = start {
+            dialog = dialog.set_directory(dir);
+        }
+        match dialog.pick_file() {
+            Some(path) => self.load(&path, true),
+            None => eprintln!(
+                "viewer: no file opened (the dialog was cancelled, or the desktop has no file \
+                 dialog portal: drop a file on the window instead)"
+            ),
         }
     }
 
@@ -306,6 +332,7 @@ impl App<'_> {
         for (k, v) in edits {
             match k.as_str() {
                 "open" => self.load(Path::new(&v), true),
+                "dialog" => self.open_dialog(),
                 "reload" => {
                     if let Some(p) = self.scene_path.clone() {
                         self.load(&p, false);
@@ -327,6 +354,9 @@ impl App<'_> {
             params.ui(ui, timings, fps);
         });
         state.handle_platform_output(&window, std::mem::take(&mut out.platform_output));
+        if self.params.take_open() {
+            self.open_dialog();
+        }
 
         let size = self.size();
         let gpu = self.gpu.as_mut().expect("initialised with the window");

@@ -65,7 +65,9 @@ pub struct Args {
     /// A panel edit, applied before frame FRAME (default 0):
     /// `[MATERIAL.]KEY=VALUE[@FRAME]`, e.g. `depth_scale=0.1@10`,
     /// `method=pom`, `panel=off`; `open=FILE` opens a scene file as a drop
-    /// on the window does, `reload=1` reloads the current one. Repeatable.
+    /// on the window does, `reload=1` reloads the current one, `dialog=1`
+    /// shows the file dialog as Ctrl+O and the panel's `open…` do.
+    /// Repeatable.
     #[arg(long = "set", value_parser = parse_set)]
     set: Vec<(u64, String, String)>,
     /// Resize (and minimise) the window through 20+ sizes, one per
@@ -136,7 +138,7 @@ pub fn run(cli: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()> 
                     "--set reload: the built-in scene has no file to reload"
                 ))
             }
-            "open" | "reload" => {}
+            "open" | "reload" | "dialog" => {}
             _ => probe.set(k, v).map_err(input)?,
         }
     }

@@ -39,6 +39,9 @@ pub struct Params {
     /// One pass through the scene's animation (0: still).
     pub duration: f32,
     materials_dirty: bool,
+    /// The panel's `open…` button was pressed (the viewer shows the file
+    /// dialog: [`Params::take_open`]).
+    open_requested: bool,
 }
 
 /// GPU time per pass, newest last, in milliseconds.
@@ -91,7 +94,13 @@ impl Params {
             panel_right: 0.0,
             duration,
             materials_dirty: false,
+            open_requested: false,
         }
+    }
+
+    /// Whether the panel asked for the file dialog since the last call.
+    pub fn take_open(&mut self) -> bool {
+        std::mem::take(&mut self.open_requested)
     }
 
     /// Whether material parameters changed since the last call.
@@ -229,7 +238,12 @@ impl Params {
             .resizable(false)
             .default_size(250.0)
             .show(root, |ui| {
-                ui.heading("cobble");
+                ui.horizontal(|ui| {
+                    ui.heading("cobble");
+                    if ui.button("open…").on_hover_text("Ctrl+O").clicked() {
+                        self.open_requested = true;
+                    }
+                });
                 timings_ui(ui, timings, fps);
                 ui.separator();
                 self.shading_ui(ui);

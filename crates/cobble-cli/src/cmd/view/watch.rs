@@ -104,6 +104,11 @@ impl Watch {
         true
     }
 
+    /// The scene's file.
+    pub fn scene(&self) -> &Path {
+        &self.scene
+    }
+
     /// Files watched.
     pub fn count(&self) -> usize {
         self.seen.len()
