@@ -378,6 +378,26 @@ fn lod_blend_ends_where_the_band_says() {
     common::assert_clean(&d);
 }
 
+/// `view` of `p` with the default method, culling on or off: the frame,
+/// the shadow atlas read back and the frame's stats.
+fn render_culled(
+    r: &mut Renderer,
+    p: &mut PreparedScene,
+    view: &View,
+    cull: bool,
+) -> (Frame, Vec<u8>, cobble::FrameStats) {
+    let o = RenderOptions {
+        test: cobble::testing::TestSwitches {
+            cull,
+            ..Default::default()
+        },
+        ..opts(Method::default_method())
+    };
+    let f = r.render(p, view, &o).unwrap();
+    let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
+    (f, atlas, p.last_frame_stats())
+}
+
 /// Culling changes no picture: with it off (everything drawn) and on
 /// (chunks proved outside the view skipped by the colour pass, chunks
 /// whose box lies beyond a tile's side planes skipped by that tile), the
@@ -400,16 +420,7 @@ fn culling_keeps_frame_and_atlas() {
             let c = view.camera.scene_mut().unwrap();
             c.position = c.target + (c.position - c.target) * dist;
             let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
-                let o = RenderOptions {
-                    test: cobble::testing::TestSwitches {
-                        cull,
-                        ..Default::default()
-                    },
-                    ..opts(Method::default_method())
-                };
-                let f = r.render(p, &view, &o).unwrap();
-                let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
-                (f, atlas, p.last_frame_stats())
+                render_culled(r, p, &view, cull)
             };
             let (all, all_atlas, s_all) = render(&mut r, &mut p, false);
             assert_eq!(s_all.culled_casters, 0, "{name}: culling is off");
@@ -477,18 +488,8 @@ fn specks_covering_no_pixel_centre_are_skipped() {
     scene.lights.push(spot);
     let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
     let view = View::of(&scene);
-    let render = |r: &mut Renderer, p: &mut PreparedScene, cull: bool| {
-        let o = RenderOptions {
-            test: cobble::testing::TestSwitches {
-                cull,
-                ..Default::default()
-            },
-            ..opts(Method::default_method())
-        };
-        let f = r.render(p, &view, &o).unwrap();
-        let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
-        (f, atlas, p.last_frame_stats())
-    };
+    let render =
+        |r: &mut Renderer, p: &mut PreparedScene, cull: bool| render_culled(r, p, &view, cull);
     let (all, all_atlas, s_all) = render(&mut r, &mut p, false);
     assert_eq!(
         s_all.empty_chunks + s_all.empty_casters,

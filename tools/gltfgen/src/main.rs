@@ -574,6 +574,52 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
     (text, bin.bytes)
 }
 
+/// The `materials`, `textures`, `samplers` and `images` of an asset whose
+/// one material, `Stone`, uses the slab's images (by file name): albedo
+/// times a base colour factor and the normal map, repeating, trilinear.
+fn stone_material() -> [(&'static str, J); 4] {
+    [
+        (
+            "materials",
+            J::Arr(vec![obj(vec![
+                ("name", s("Stone")),
+                (
+                    "pbrMetallicRoughness",
+                    obj(vec![
+                        ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
+                        ("baseColorTexture", obj(vec![("index", u(0))])),
+                        ("metallicFactor", n(0.0)),
+                    ]),
+                ),
+                ("normalTexture", obj(vec![("index", u(1))])),
+            ])]),
+        ),
+        (
+            "textures",
+            J::Arr(vec![
+                obj(vec![("sampler", u(0)), ("source", u(0))]),
+                obj(vec![("sampler", u(0)), ("source", u(1))]),
+            ]),
+        ),
+        (
+            "samplers",
+            J::Arr(vec![obj(vec![
+                ("magFilter", u(9729)),
+                ("minFilter", u(9987)),
+                ("wrapS", u(10497)),
+                ("wrapT", u(10497)),
+            ])]),
+        ),
+        (
+            "images",
+            J::Arr(vec![
+                obj(vec![("name", s("albedo")), ("uri", s("slab_albedo.png"))]),
+                obj(vec![("name", s("normal")), ("uri", s("slab_normal.png"))]),
+            ]),
+        ),
+    ]
+}
+
 /// Length of the bar of [`bar`] (along +y).
 const BAR_LENGTH: f32 = 2.0;
 /// Half its square cross-section's side.
@@ -720,6 +766,7 @@ fn bar() -> (String, Vec<u8>) {
             ),
         ])
     };
+    let [materials, textures, samplers, images] = stone_material();
     let root = obj(vec![
         (
             "asset",
@@ -768,44 +815,10 @@ fn bar() -> (String, Vec<u8>) {
                 ),
             ])]),
         ),
-        (
-            "materials",
-            J::Arr(vec![obj(vec![
-                ("name", s("Stone")),
-                (
-                    "pbrMetallicRoughness",
-                    obj(vec![
-                        ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
-                        ("baseColorTexture", obj(vec![("index", u(0))])),
-                        ("metallicFactor", n(0.0)),
-                    ]),
-                ),
-                ("normalTexture", obj(vec![("index", u(1))])),
-            ])]),
-        ),
-        (
-            "textures",
-            J::Arr(vec![
-                obj(vec![("sampler", u(0)), ("source", u(0))]),
-                obj(vec![("sampler", u(0)), ("source", u(1))]),
-            ]),
-        ),
-        (
-            "samplers",
-            J::Arr(vec![obj(vec![
-                ("magFilter", u(9729)),
-                ("minFilter", u(9987)),
-                ("wrapS", u(10497)),
-                ("wrapT", u(10497)),
-            ])]),
-        ),
-        (
-            "images",
-            J::Arr(vec![
-                obj(vec![("name", s("albedo")), ("uri", s("slab_albedo.png"))]),
-                obj(vec![("name", s("normal")), ("uri", s("slab_normal.png"))]),
-            ]),
-        ),
+        materials,
+        textures,
+        samplers,
+        images,
         (
             "animations",
             J::Arr(vec![obj(vec![
@@ -920,6 +933,7 @@ fn morph() -> (String, Vec<u8>) {
         accessor(v_weights, 0, "SCALAR", FLOAT, 8, None),
     ];
     bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
+    let [materials, textures, samplers, images] = stone_material();
     let root = obj(vec![
         (
             "asset",
@@ -971,44 +985,10 @@ fn morph() -> (String, Vec<u8>) {
                 ("weights", nums(&[0.0, 0.0])),
             ])]),
         ),
-        (
-            "materials",
-            J::Arr(vec![obj(vec![
-                ("name", s("Stone")),
-                (
-                    "pbrMetallicRoughness",
-                    obj(vec![
-                        ("baseColorFactor", nums(&[0.9, 0.85, 0.8, 1.0])),
-                        ("baseColorTexture", obj(vec![("index", u(0))])),
-                        ("metallicFactor", n(0.0)),
-                    ]),
-                ),
-                ("normalTexture", obj(vec![("index", u(1))])),
-            ])]),
-        ),
-        (
-            "textures",
-            J::Arr(vec![
-                obj(vec![("sampler", u(0)), ("source", u(0))]),
-                obj(vec![("sampler", u(0)), ("source", u(1))]),
-            ]),
-        ),
-        (
-            "samplers",
-            J::Arr(vec![obj(vec![
-                ("magFilter", u(9729)),
-                ("minFilter", u(9987)),
-                ("wrapS", u(10497)),
-                ("wrapT", u(10497)),
-            ])]),
-        ),
-        (
-            "images",
-            J::Arr(vec![
-                obj(vec![("name", s("albedo")), ("uri", s("slab_albedo.png"))]),
-                obj(vec![("name", s("normal")), ("uri", s("slab_normal.png"))]),
-            ]),
-        ),
+        materials,
+        textures,
+        samplers,
+        images,
         (
             "animations",
             J::Arr(vec![obj(vec![
