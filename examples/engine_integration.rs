@@ -236,6 +236,7 @@ pub fn floor(pixel_depth: bool) -> Scene {
         surface: None,
         emissive_map: None,
         sources: Default::default(),
+        uv_maps: Default::default(),
     };
     Scene {
         // Unused: the engine's camera draws every frame.

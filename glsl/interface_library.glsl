@@ -214,6 +214,11 @@ struct Uniforms {
     float metallic;  // Metalness (the metallic-roughness BRDF).
     float roughness;  // Perceptual roughness (the metallic-roughness BRDF; alpha = roughness squared).
     vec4 emissive;  // rgb: emitted radiance (linear), added before exposure; w: the surface map's occlusion strength.
+    vec4 albedo_uv;  // The albedo's own mapping of the texture coordinates, linear part (a, b, c, d): uv' = [a b; c d] uv + offset.
+    vec4 surface_uv;  // The surface map's own mapping, linear part.
+    vec4 emissive_uv;  // The emission map's own mapping, linear part.
+    vec4 uv_offsets;  // xy: the albedo's mapping offset; zw: the surface map's.
+    vec4 emissive_uv_offset;  // xy: the emission map's mapping offset; z: 1 when any colour map has a mapping of its own (else all read the texture coordinates as they are).
 };
 // What the cast reads (depth_scale, n_min, n_max, lod_threshold,
 // lod_band, tex_size, shadow_softening): the host fills it first.

@@ -103,6 +103,27 @@ float self_shadow(vec2 uv_hit, float d_hit, vec3 L, float lod, vec2 dx, vec2 dy,
 // rays), so a parallax pipeline beyond the band computes bit for bit what
 // the bump pipeline computes: the draw-level LOD (docs/material.md) relies
 // on it.
+// A colour map's own mapping of the texture coordinates (a glTF texture's
+// KHR_texture_transform relative to the height map's, docs/gltf.md):
+// uv' = [a b; c d] uv + o with m = (a, b, c, d); its derivatives by the
+// linear part alone.
+vec2 map_uv(vec4 m, vec2 o, vec2 uv) {
+    return vec2(m.x * uv.x + m.y * uv.y, m.z * uv.x + m.w * uv.y) + o;
+}
+
+vec2 map_d(vec4 m, vec2 d) {
+    return vec2(m.x * d.x + m.y * d.y, m.z * d.x + m.w * d.y);
+}
+
+// `tex` sampled at `uv` (derivatives `dx`, `dy`) through mapping (m, o)
+// when the material's colour maps have their own (else as given).
+vec4 sample_mapped(sampler2D tex, vec4 m, vec2 o, vec2 uv, vec2 dx, vec2 dy) {
+    if (u.emissive_uv_offset.z != 0.0) {
+        return textureGrad(tex, map_uv(m, o, uv), map_d(m, dx), map_d(m, dy));
+    }
+    return textureGrad(tex, uv, dx, dy);
+}
+
 void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hit, float w,
             float steps, float lod, vec2 ppd, vec3 V, vec3 Vw, mat3 to_ts, vec3 dpx, vec3 dpy) {
     // Through the band the offset (and so the depth) fades to bump mapping.
@@ -116,7 +137,8 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     float wpu = world_per_uv(dx, dy, dpx, dpy);
     vec3 P = displaced_point(d_eff, V, Vw, wpu);
     vec3 n = decode_normal(uv, dx, dy);
-    vec4 albedo4 = HAS_ALBEDO ? textureGrad(albedo_tex, uv, dx, dy) : vec4(0.7, 0.7, 0.7, 1.0);
+    vec4 albedo4 = HAS_ALBEDO ? sample_mapped(albedo_tex, u.albedo_uv, u.uv_offsets.xy, uv, dx, dy)
+                              : vec4(0.7, 0.7, 0.7, 1.0);
     if (ALPHA_MASK && albedo4.a < u.alpha_cutoff) {
         discard;
     }
@@ -128,7 +150,7 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     float roughness = u.roughness;
     float occlusion = 1.0;
     if (METALLIC_ROUGHNESS && HAS_SURFACE) {
-        vec3 s = textureGrad(surface_tex, uv, dx, dy).rgb;
+        vec3 s = sample_mapped(surface_tex, u.surface_uv, u.uv_offsets.zw, uv, dx, dy).rgb;
         occlusion = mix(1.0, s.r, u.emissive.w);
         roughness *= s.g;
         metallic *= s.b;
@@ -207,7 +229,7 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
     }
     vec3 emitted = u.emissive.rgb;
     if (HAS_EMISSIVE_MAP) {
-        emitted *= textureGrad(emissive_tex, uv, dx, dy).rgb;
+        emitted *= sample_mapped(emissive_tex, u.emissive_uv, u.emissive_uv_offset.xy, uv, dx, dy).rgb;
     }
     vec3 color = tone_map(albedo * diffuse + specular + emitted);
 

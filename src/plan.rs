@@ -173,6 +173,8 @@ pub(crate) struct MaterialLayout {
     pub features: Features,
     /// Height map size in texels.
     pub tex_size: [f32; 2],
+    /// The colour maps' own mappings of the texture coordinates.
+    pub uv_maps: cobble_scene::UvMaps,
     /// The debug label of its draws (made once).
     pub label: String,
 }
@@ -355,8 +357,30 @@ fn uniforms(
             p.emissive[2],
             p.occlusion_strength,
         ],
+        albedo_uv: linear(m.uv_maps.albedo),
+        surface_uv: linear(m.uv_maps.surface),
+        emissive_uv: linear(m.uv_maps.emissive),
+        uv_offsets: {
+            let [a, b] = offset(m.uv_maps.albedo);
+            let [c, d] = offset(m.uv_maps.surface);
+            [a, b, c, d]
+        },
+        emissive_uv_offset: {
+            let [e, f] = offset(m.uv_maps.emissive);
+            [e, f, m.uv_maps.any() as u32 as f32, 0.0]
+        },
         ..MaterialUniforms::mats(model)
     }
+}
+
+/// The linear part of a colour map's mapping (identity without one).
+fn linear(map: Option<cobble_scene::UvAffine>) -> [f32; 4] {
+    map.map_or([1.0, 0.0, 0.0, 1.0], |[a, b, c, d, _, _]| [a, b, c, d])
+}
+
+/// The offset of a colour map's mapping (zero without one).
+fn offset(map: Option<cobble_scene::UvAffine>) -> [f32; 2] {
+    map.map_or([0.0; 2], |[.., e, f]| [e, f])
 }
 
 /// The joint matrices of every skinned object at its time into
@@ -870,6 +894,7 @@ mod tests {
                 features: Features::of(&params, false, (false, false)),
                 params,
                 tex_size: [512.0, 512.0],
+                uv_maps: Default::default(),
                 label: "draw material m".into(),
             }],
             light_layout,

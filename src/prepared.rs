@@ -617,6 +617,7 @@ pub(crate) fn prepare_material(
         params: m.params.clone(),
         features: Features::of(&m.params, textures.albedo.is_some(), textures.maps()),
         tex_size: [ht.width() as f32, ht.height() as f32],
+        uv_maps: m.uv_maps,
         label: format!("draw material {}", m.name),
     };
     let gpu = GpuMaterial {

@@ -386,6 +386,7 @@ impl Recorder {
             surface: None,
             emissive_map: None,
             sources: Default::default(),
+            uv_maps: Default::default(),
         };
         let added = scene.insert_material(&self.device, &self.normals, &material, Some(images))?;
         self.prepare_changed(scene)?;

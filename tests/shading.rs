@@ -123,6 +123,7 @@ fn material(convention: NormalConvention) -> Material {
         surface: None,
         emissive_map: None,
         sources: Default::default(),
+        uv_maps: Default::default(),
     }
 }
 
@@ -468,6 +469,29 @@ fn periodic_map(f: impl Fn(f64, f64) -> [f64; 3]) -> Rgba8Image {
 fn an_emissive_material_matches_the_model() {
     check_ldr("emissive", &emissive(), 0);
     check_ldr("emission map", &emission_mapped(), 0);
+}
+
+/// Colour maps with mappings of their own (a glTF texture's
+/// `KHR_texture_transform` that differs from the height map's: docs/gltf.md):
+/// the albedo turned and scaled, the surface map shifted and squeezed,
+/// the emission map shifted; the model reads each map through its mapping.
+#[test]
+fn colour_maps_with_their_own_mappings_match_the_model() {
+    let (sn, cs) = 0.5f32.sin_cos();
+    let turned = [0.9 * cs, 0.9 * sn, -0.9 * sn, 0.9 * cs, 0.31, -0.17];
+    let mut s = emission_mapped();
+    s.materials[0].uv_maps = cobble::scene::UvMaps {
+        albedo: Some(turned),
+        emissive: Some([1.0, 0.0, 0.0, 1.0, 0.37, 0.11]),
+        ..Default::default()
+    };
+    check_ldr("albedo and emission mapped", &s, 0);
+    let mut s = with_surface(metallic_roughness(three_lights(), 1.0, 0.9));
+    s.materials[0].uv_maps = cobble::scene::UvMaps {
+        surface: Some([0.75, 0.0, 0.1, 0.8, 0.5, 0.25]),
+        ..Default::default()
+    };
+    check_ldr("surface mapped", &s, 0);
 }
 
 /// glTF's metallic-roughness BRDF (docs/lighting.md, "Shading models"):

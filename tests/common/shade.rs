@@ -260,12 +260,21 @@ pub fn metallic_roughness(
 /// model, with every visibility 1 (no shadows).
 pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
     let m = &scene.materials[scene.objects[0].material];
+    // A colour map with its own mapping reads `[a b; c d] uv + (e, f)`.
+    let at = |map: Option<cobble::scene::UvAffine>| {
+        let (u, v) = px.hit;
+        map.map_or((u, v), |[a, b, c, d, e, f]| {
+            let [a, b, c, d, e, f] = [a, b, c, d, e, f].map(f64::from);
+            (a * u + b * v + e, c * u + d * v + f)
+        })
+    };
     // The surface map (metallic-roughness only) scales roughness and
     // metalness and occludes the ambient term, filtered as UNORM.
     let mut own = m.params.clone();
     let mut occlusion = 1.0;
     if let (Brdf::MetallicRoughness, Some(s)) = (own.brdf, &m.surface) {
-        let t = bilinear(s.width, s.height, px.hit.0, px.hit.1, |i, j| {
+        let (su, sv) = at(m.uv_maps.surface);
+        let t = bilinear(s.width, s.height, su, sv, |i, j| {
             let t = texel(s, i, j);
             DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64) / 255.0
         });
@@ -280,10 +289,11 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
         px.hit.1,
         params.normal_convention == cobble::scene::NormalConvention::Dx,
     );
+    let (au, av) = at(m.uv_maps.albedo);
     let a = albedo(
         m.albedo.as_ref().expect("the model needs an albedo map"),
-        px.hit.0,
-        px.hit.1,
+        au,
+        av,
     );
     let surface = plane.point(px.entry.0, px.entry.1);
     let p = plane.point(px.hit.0, px.hit.1)
@@ -353,7 +363,8 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
     // emission map (sRGB, filtered in linear) where there is one.
     let mut emissive = DVec3::from(params.emissive.map(f64::from));
     if let Some(e) = &m.emissive_map {
-        emissive *= albedo(e, px.hit.0, px.hit.1);
+        let (eu, ev) = at(m.uv_maps.emissive);
+        emissive *= albedo(e, eu, ev);
     }
     let exposed = ((a * diffuse + specular + emissive) * scene.exposure as f64).max(DVec3::ZERO);
     let hdr_tol =

@@ -553,6 +553,7 @@ pub unsafe extern "C" fn cobble_scene_add_material(
             surface: None,
             emissive_map: None,
             sources: Default::default(),
+            uv_maps: Default::default(),
         };
         let (k, done) = ctx.renderer.add_material(&mut scene.prepared, &material)?;
         // SAFETY: checked non-null, writable.

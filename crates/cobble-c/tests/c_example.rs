@@ -96,6 +96,7 @@ fn host_material() -> Material {
         surface: None,
         emissive_map: None,
         sources: Default::default(),
+        uv_maps: Default::default(),
     }
 }
 

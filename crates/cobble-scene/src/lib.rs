@@ -37,7 +37,7 @@ pub use limits::MAX_LIGHTS;
 pub use load::{load_scene, parse_scene};
 pub use material::{
     Addressing, BlockLevels, Brdf, Compression, FileBlocks, Filter, HeightConvention, ImageSlot,
-    ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
+    ImageSource, ImageSources, Material, MaterialParams, NormalConvention, UvAffine, UvMaps, Wrap,
 };
 pub use mesh::{Lod, Mesh, Shape, Vertex};
 pub use scene::{Camera, Light, LightKind, Object, Scene, ShadowSettings};

@@ -1360,6 +1360,7 @@ fn build_material(
         surface: None,
         emissive_map: None,
         sources: ImageSources::default(),
+        uv_maps: Default::default(),
     });
     let (normal, normal_origin) = match (source.map(Slot::Normal), bump_normal) {
         (Some(r), bump) => {
@@ -1436,6 +1437,9 @@ fn build_material(
     validate::packed_sizes(params.packed, sizes, (height.width, height.height))
         .map_err(|m| source.param_error(ctx, "packed", m))?;
     let origin = |slot: Slot| source.map(slot).map(|r| r.origin());
+    // An albedo the scene file names replaces the base material's, and
+    // its mapping with it.
+    let uv_maps = overridden_uv_maps(base.uv_maps, origin(Slot::Albedo).is_some());
     Ok(Material {
         name: name.to_string(),
         height,
@@ -1445,6 +1449,7 @@ fn build_material(
         dynamic,
         surface: base.surface,
         emissive_map: base.emissive_map,
+        uv_maps,
         sources: ImageSources {
             height: if flat {
                 base.sources.height
@@ -1458,6 +1463,16 @@ fn build_material(
             albedo_blocks,
         },
     })
+}
+
+/// A base material's colour-map mappings when a scene file's override
+/// replaces its albedo (`replaced`): the new image reads the material's
+/// own texture coordinates.
+fn overridden_uv_maps(base: crate::material::UvMaps, replaced: bool) -> crate::material::UvMaps {
+    crate::material::UvMaps {
+        albedo: base.albedo.filter(|_| !replaced),
+        ..base
+    }
 }
 
 /// The error of a material without a height map, for its source.

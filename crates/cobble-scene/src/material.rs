@@ -267,6 +267,32 @@ pub struct Material {
     /// Where the images came from (for messages about them later, e.g. an
     /// image the GPU cannot hold); empty for materials built in code.
     pub sources: ImageSources,
+    /// How the colour maps read the texture coordinates: their own
+    /// mappings of the UVs the height and normal maps read (a glTF
+    /// texture's `KHR_texture_transform` differing from the base colour's).
+    pub uv_maps: UvMaps,
+}
+
+/// An affine map of texture coordinates, `uv' = [a b; c d] uv + (e, f)`,
+/// as `[a, b, c, d, e, f]`.
+pub type UvAffine = [f32; 6];
+
+/// Per colour map, its mapping of the material's texture coordinates
+/// (`None`: it reads them as the height and normal maps do). Every value
+/// finite.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UvMaps {
+    pub albedo: Option<UvAffine>,
+    /// The surface map (occlusion, roughness, metalness).
+    pub surface: Option<UvAffine>,
+    pub emissive: Option<UvAffine>,
+}
+
+impl UvMaps {
+    /// Whether any map has a mapping of its own.
+    pub fn any(&self) -> bool {
+        self.albedo.is_some() || self.surface.is_some() || self.emissive.is_some()
+    }
 }
 
 /// The scene field and file an image was loaded from.
@@ -356,6 +382,7 @@ impl Material {
             surface: None,
             emissive_map: None,
             sources: ImageSources::default(),
+            uv_maps: UvMaps::default(),
         }
     }
 

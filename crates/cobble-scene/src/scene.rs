@@ -387,6 +387,7 @@ pub fn cobblestone_material() -> Material {
         surface: None,
         emissive_map: None,
         sources: Default::default(),
+        uv_maps: Default::default(),
     }
 }
 

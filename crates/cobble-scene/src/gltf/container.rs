@@ -47,6 +47,8 @@ pub(super) struct Doc<'a> {
     pub(super) material_index: HashMap<(Option<usize>, bool), usize>,
     /// The UV mapping of each glTF material read so far (`uvmap`).
     pub(super) uv_mappings: HashMap<usize, super::uvmap::UvMapping>,
+    /// The colour maps' own mappings of each glTF material read so far.
+    pub(super) uv_maps: HashMap<usize, crate::material::UvMaps>,
     /// Materials built without textures for primitives without
     /// TEXCOORD_0: (index among the built, the glTF material's name, the
     /// first primitive's item).
@@ -133,6 +135,7 @@ impl<'a> Doc<'a> {
             images: HashMap::new(),
             material_index: HashMap::new(),
             uv_mappings: HashMap::new(),
+            uv_maps: HashMap::new(),
             untextured: Vec::new(),
             materials: Vec::new(),
         })

@@ -187,6 +187,12 @@ impl Doc<'_> {
             params.alpha_cutoff = Some(cutoff.clamp(0.0, 1.0));
         }
         self.note_ignored(&item, &m);
+        // Untextured, no map reads UVs.
+        let uv_maps = if textured {
+            self.uv_maps(Some(k))?
+        } else {
+            crate::material::UvMaps::default()
+        };
         Ok(Material {
             name,
             height: HeightMap::flat(),
@@ -197,6 +203,7 @@ impl Doc<'_> {
             surface,
             emissive_map,
             sources,
+            uv_maps,
         })
     }
 

@@ -16,6 +16,7 @@ use serde::Deserialize;
 
 use super::container::Doc;
 use crate::error::SceneError;
+use crate::material::{UvAffine, UvMaps};
 
 /// `KHR_texture_transform` as written (defaults of the extension).
 #[derive(Deserialize, Clone, Copy, PartialEq, Debug)]
@@ -65,6 +66,45 @@ impl UvMapping {
         self.affine
             .is_some_and(|[a, b, c, d, ..]| b != 0.0 || c != 0.0 || a != d || a <= 0.0)
     }
+}
+
+/// Which of a material's maps a texture is.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Albedo,
+    Normal,
+    Surface,
+    Emissive,
+}
+
+/// `texture`'s mapping as a map of the mesh's UVs, which are `tiling`
+/// times `base` of the same set: `tiling · M_t(M_b⁻¹(uv / tiling))`, the
+/// linear part `A_t A_b⁻¹`, the offset `tiling (t_t − A_t A_b⁻¹ t_b)`.
+/// `None` for another set, or a base that is not invertible.
+fn relative(base: &UvMapping, texture: &UvMapping, tiling: f32) -> Option<UvAffine> {
+    if base.set != texture.set {
+        return None;
+    }
+    let full = |m: &UvMapping| m.affine.unwrap_or([1.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+    let ([a, b, c, d, e, f], [p, q, r, s, g, h]) = (full(base), full(texture));
+    let det = a * d - b * c;
+    if !(det.is_finite() && det.abs() > 1e-12) {
+        return None;
+    }
+    // A_b⁻¹ = [d −b; −c a] / det; L = A_t A_b⁻¹.
+    let (ia, ib, ic, id) = (d / det, -b / det, -c / det, a / det);
+    let l = [
+        p * ia + q * ic,
+        p * ib + q * id,
+        r * ia + s * ic,
+        r * ib + s * id,
+    ];
+    let off = [
+        tiling * (g - (l[0] * e + l[1] * f)),
+        tiling * (h - (l[2] * e + l[3] * f)),
+    ];
+    let out = [l[0], l[1], l[2], l[3], off[0], off[1]];
+    out.iter().all(|x| x.is_finite()).then_some(out)
 }
 
 /// The extension's matrix T · R · S (the specification's order): for
@@ -128,28 +168,90 @@ impl Doc<'_> {
         });
         let emissive =
             (m.emissive_texture.as_ref()).map(|i| info(format!("{item}.emissiveTexture"), i));
-        // Every texture the material draws with shares one mapping: the
-        // first one's (the base colour's where it has one).
+        // The mesh's UVs are the first texture's mapping (the base
+        // colour's where it has one): the height and normal maps read them.
+        // A colour map (base colour, surface, emission) whose mapping
+        // differs but reads the same set gets its own mapping of those UVs.
         let mut chosen: Option<(String, UvMapping)> = None;
-        let textures = [base, normal, surface, occlusion, emissive];
-        for (field, tex_coord, ext) in textures.into_iter().flatten() {
+        let mut maps = UvMaps::default();
+        let mut surface_first: Option<(String, UvMapping)> = None;
+        let textures = [
+            (Kind::Albedo, base),
+            (Kind::Normal, normal),
+            (Kind::Surface, surface),
+            (Kind::Surface, occlusion),
+            (Kind::Emissive, emissive),
+        ];
+        for (kind, texture) in textures {
+            let Some((field, tex_coord, ext)) = texture else {
+                continue;
+            };
             let mapping = self.texture_mapping(&field, tex_coord, ext.as_ref())?;
-            match &chosen {
-                None => chosen = Some((field, mapping)),
-                Some((first, used)) if *used != mapping => {
-                    let first = first.clone();
-                    self.note(
-                        &field,
-                        format!(
-                            "its texture coordinates (set or KHR_texture_transform) differ from \
-                             {first}'s: drawn with those (one UV mapping per material)"
-                        ),
-                    );
+            if kind == Kind::Surface {
+                // Metallic-roughness and occlusion are one image: one mapping.
+                match &surface_first {
+                    None => surface_first = Some((field.clone(), mapping)),
+                    Some((first, used)) if *used != mapping => {
+                        let first = first.clone();
+                        self.note(
+                            &field,
+                            format!(
+                                "its texture coordinates (set or KHR_texture_transform) differ \
+                                 from {first}'s, with which it makes one surface map: drawn \
+                                 with those"
+                            ),
+                        );
+                        continue;
+                    }
+                    Some(_) => continue,
                 }
-                Some(_) => {}
+            }
+            let Some((first, used)) = &chosen else {
+                chosen = Some((field, mapping));
+                continue;
+            };
+            if *used == mapping {
+                continue;
+            }
+            let own = match kind {
+                Kind::Normal => None,
+                _ => relative(used, &mapping, self.tiling),
+            };
+            let Some(own) = own else {
+                let first = first.clone();
+                let why = if kind == Kind::Normal {
+                    "the normal map's tangent frame follows the height map's UVs"
+                } else {
+                    "another UV set"
+                };
+                self.note(
+                    &field,
+                    format!(
+                        "its texture coordinates (set or KHR_texture_transform) differ from \
+                         {first}'s: drawn with those ({why})"
+                    ),
+                );
+                continue;
+            };
+            match kind {
+                Kind::Albedo => maps.albedo = Some(own),
+                Kind::Surface => maps.surface = Some(own),
+                Kind::Emissive => maps.emissive = Some(own),
+                Kind::Normal => {}
             }
         }
+        self.uv_maps.insert(k, maps);
         Ok(chosen.map_or(UvMapping::PLAIN, |(_, m)| m))
+    }
+
+    /// The colour maps' own mappings of glTF material `index`'s texture
+    /// coordinates (see [`relative`]); none without a material.
+    pub(super) fn uv_maps(&mut self, index: Option<usize>) -> Result<UvMaps, SceneError> {
+        let Some(k) = index else {
+            return Ok(UvMaps::default());
+        };
+        self.uv_mapping(Some(k))?;
+        Ok(self.uv_maps.get(&k).copied().unwrap_or_default())
     }
 
     /// One texture reference's mapping: its `texCoord` and its
@@ -190,6 +292,58 @@ impl Doc<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A texture's mapping relative to the base's, applied to the mesh's
+    /// UVs (tiling × the base mapping of the file's), gives tiling × the
+    /// texture's own mapping of the file's UVs; another set or a base
+    /// that flattens the UVs gives none.
+    #[test]
+    fn relative_mappings_compose_to_the_textures_own() {
+        let base = UvMapping {
+            set: 0,
+            affine: affine(&Transform {
+                offset: [0.2, -0.4],
+                rotation: 0.7,
+                scale: [1.5, 0.8],
+                tex_coord: None,
+            }),
+        };
+        let texture = UvMapping {
+            set: 0,
+            affine: affine(&Transform {
+                offset: [-0.3, 0.9],
+                rotation: -1.2,
+                scale: [0.6, 2.0],
+                tex_coord: None,
+            }),
+        };
+        let tiling = 3.0;
+        let rel = relative(&base, &texture, tiling).unwrap();
+        let apply = |[a, b, c, d, e, f]: [f32; 6], uv: [f32; 2]| {
+            [a * uv[0] + b * uv[1] + e, c * uv[0] + d * uv[1] + f]
+        };
+        for uv in [[0.0, 0.0], [1.0, 0.0], [0.3, 0.7], [-2.0, 5.0]] {
+            let mesh = base.apply(uv).map(|x| x * tiling);
+            let got = apply(rel, mesh);
+            let want = texture.apply(uv).map(|x| x * tiling);
+            for k in 0..2 {
+                assert!(
+                    (got[k] - want[k]).abs() < 1e-4,
+                    "{uv:?}: {got:?} vs {want:?}"
+                );
+            }
+        }
+        let other = UvMapping { set: 1, ..texture };
+        assert_eq!(relative(&base, &other, 1.0), None);
+        let flat = UvMapping {
+            set: 0,
+            affine: Some([1.0, 2.0, 2.0, 4.0, 0.0, 0.0]),
+        };
+        assert_eq!(relative(&flat, &texture, 1.0), None);
+        // The plain mapping relative to itself is the identity.
+        let same = relative(&UvMapping::PLAIN, &UvMapping::PLAIN, 2.0).unwrap();
+        assert_eq!(same, [1.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+    }
 
     #[test]
     fn the_transform_is_translation_rotation_scale() {
