@@ -218,7 +218,10 @@ struct Uniforms {
     vec4 surface_uv;  // The surface map's own mapping, linear part.
     vec4 emissive_uv;  // The emission map's own mapping, linear part.
     vec4 uv_offsets;  // xy: the albedo's mapping offset; zw: the surface map's.
-    vec4 emissive_uv_offset;  // xy: the emission map's mapping offset; z: 1 when any colour map has a mapping of its own (else all read the texture coordinates as they are).
+    vec4 emissive_uv_offset;  // xy: the emission map's mapping offset; z: 1 when any map has a mapping of its own (else all read the texture coordinates as they are).
+    vec4 normal_uv;  // The normal map's own mapping, linear part L.
+    vec4 normal_uv_offset;  // xy: the normal map's mapping offset.
+    vec4 normal_frame;  // The normal map's texture axes in the height map's tangent frame: xy the unit first column of L⁻¹, zw the unit second (a tangent-space normal (x, y, z) becomes (x·xy + y·zw, z)).
 };
 // What the cast reads (depth_scale, n_min, n_max, lod_threshold,
 // lod_band, tex_size, shadow_softening): the host fills it first.

@@ -369,6 +369,12 @@ fn uniforms(
             let [e, f] = offset(m.uv_maps.emissive);
             [e, f, m.uv_maps.any() as u32 as f32, 0.0]
         },
+        normal_uv: linear(m.uv_maps.normal),
+        normal_uv_offset: {
+            let [e, f] = offset(m.uv_maps.normal);
+            [e, f, 0.0, 0.0]
+        },
+        normal_frame: normal_frame(m.uv_maps.normal),
         ..MaterialUniforms::mats(model)
     }
 }
@@ -376,6 +382,25 @@ fn uniforms(
 /// The linear part of a colour map's mapping (identity without one).
 fn linear(map: Option<cobble_scene::UvAffine>) -> [f32; 4] {
     map.map_or([1.0, 0.0, 0.0, 1.0], |[a, b, c, d, _, _]| [a, b, c, d])
+}
+
+/// The normal map's texture axes in the height map's tangent frame: the
+/// unit columns of the inverse of its mapping's linear part L (the map's
+/// u axis is `∂P/∂uv · L⁻¹ e₁`), identity without one (or a singular L).
+fn normal_frame(map: Option<cobble_scene::UvAffine>) -> [f32; 4] {
+    let Some([a, b, c, d, _, _]) = map else {
+        return [1.0, 0.0, 0.0, 1.0];
+    };
+    let det = a * d - b * c;
+    // L⁻¹ = [d −b; −c a] / det, columns (d, −c) / det and (−b, a) / det.
+    let unit = |x: f32, y: f32| {
+        let l = (x * x + y * y).sqrt();
+        (l > 0.0 && l.is_finite()).then(|| [x / l, y / l])
+    };
+    match (det != 0.0, unit(d / det, -c / det), unit(-b / det, a / det)) {
+        (true, Some([p, q]), Some([r, s])) => [p, q, r, s],
+        _ => [1.0, 0.0, 0.0, 1.0],
+    }
 }
 
 /// The offset of a colour map's mapping (zero without one).

@@ -486,6 +486,15 @@ fn colour_maps_with_their_own_mappings_match_the_model() {
         ..Default::default()
     };
     check_ldr("albedo and emission mapped", &s, 0);
+    // The normal map turned by 0.6 rad, squeezed and shifted: its normals
+    // are turned back into the height map's frame.
+    let (sn, cs) = 0.6f32.sin_cos();
+    let mut s = one_light();
+    s.materials[0].uv_maps = cobble::scene::UvMaps {
+        normal: Some([0.8 * cs, 0.7 * sn, -0.8 * sn, 0.7 * cs, 0.2, 0.45]),
+        ..Default::default()
+    };
+    check_ldr("normal map mapped", &s, 0);
     let mut s = with_surface(metallic_roughness(three_lights(), 1.0, 0.9));
     s.materials[0].uv_maps = cobble::scene::UvMaps {
         surface: Some([0.75, 0.0, 0.1, 0.8, 0.5, 0.25]),

@@ -279,7 +279,7 @@ mod tests {
         }
         assert!(strides > shaders::MATERIAL_VARIANTS.len());
         assert!(checked > shaders::MATERIAL_VARIANTS.len());
-        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 304);
+        assert_eq!(std::mem::size_of::<MaterialUniforms>(), 352);
         assert_eq!(std::mem::size_of::<PassConstants>(), 80);
     }
 

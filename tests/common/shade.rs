@@ -283,12 +283,23 @@ pub fn shade(scene: &Scene, plane: Plane, px: PixelInput) -> Shaded {
         own.metallic = (own.metallic as f64 * t.z) as f32;
     }
     let params = &own;
-    let n = normal(
+    let (nu, nv) = at(m.uv_maps.normal);
+    let mut n = normal(
         m.normal.as_ref().expect("the model needs a normal map"),
-        px.hit.0,
-        px.hit.1,
+        nu,
+        nv,
         params.normal_convention == cobble::scene::NormalConvention::Dx,
     );
+    // A normal map with its own mapping L holds normals in its texture
+    // axes, the columns of L⁻¹ in the height map's frame (unit).
+    if let Some([a, b, c, d, _, _]) = m.uv_maps.normal {
+        let [a, b, c, d] = [a, b, c, d].map(f64::from);
+        let det = a * d - b * c;
+        let t = glam::DVec2::new(d / det, -c / det).normalize();
+        let s = glam::DVec2::new(-b / det, a / det).normalize();
+        let xy = t * n.x + s * n.y;
+        n = DVec3::new(xy.x, xy.y, n.z).normalize();
+    }
     let (au, av) = at(m.uv_maps.albedo);
     let a = albedo(
         m.albedo.as_ref().expect("the model needs an albedo map"),

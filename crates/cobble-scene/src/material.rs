@@ -267,8 +267,8 @@ pub struct Material {
     /// Where the images came from (for messages about them later, e.g. an
     /// image the GPU cannot hold); empty for materials built in code.
     pub sources: ImageSources,
-    /// How the colour maps read the texture coordinates: their own
-    /// mappings of the UVs the height and normal maps read (a glTF
+    /// How the maps other than the height read the texture coordinates:
+    /// their own mappings of the UVs the height map reads (a glTF
     /// texture's `KHR_texture_transform` differing from the base colour's).
     pub uv_maps: UvMaps,
 }
@@ -277,12 +277,15 @@ pub struct Material {
 /// as `[a, b, c, d, e, f]`.
 pub type UvAffine = [f32; 6];
 
-/// Per colour map, its mapping of the material's texture coordinates
-/// (`None`: it reads them as the height and normal maps do). Every value
+/// Per map, its mapping of the material's texture coordinates (`None`: it
+/// reads them as the height map does). Every value
 /// finite.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UvMaps {
     pub albedo: Option<UvAffine>,
+    /// The normal map: the tangent-space normal it holds is turned from
+    /// its own texture axes into the height map's (docs/gltf.md).
+    pub normal: Option<UvAffine>,
     /// The surface map (occlusion, roughness, metalness).
     pub surface: Option<UvAffine>,
     pub emissive: Option<UvAffine>,
@@ -291,7 +294,10 @@ pub struct UvMaps {
 impl UvMaps {
     /// Whether any map has a mapping of its own.
     pub fn any(&self) -> bool {
-        self.albedo.is_some() || self.surface.is_some() || self.emissive.is_some()
+        self.albedo.is_some()
+            || self.normal.is_some()
+            || self.surface.is_some()
+            || self.emissive.is_some()
     }
 }
 

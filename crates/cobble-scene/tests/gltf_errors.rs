@@ -770,9 +770,9 @@ fn metallic_roughness_factors_are_read() {
     assert_eq!(m.params.emissive, [1.0, 0.5, 0.25]);
     assert!(!s.notes.join("\n").contains("emissiveTexture"));
     assert_eq!(m.uv_maps, cobble_scene::UvMaps::default());
-    // A colour map's own KHR_texture_transform over the same set: its own
-    // mapping of the mesh's UVs (here a shift), without a note; the normal
-    // map's differing one is drawn with the mesh's UVs, and said so.
+    // A map's own KHR_texture_transform over the same set: its own
+    // mapping of the mesh's UVs (here a shift, and a scale for the normal
+    // map), without a note.
     doc["materials"][0]["emissiveTexture"]["extensions"] =
         json!({"KHR_texture_transform": {"offset": [0.5, 0.25]}});
     doc["materials"][0]["normalTexture"]["extensions"] =
@@ -781,12 +781,11 @@ fn metallic_roughness_factors_are_read() {
     let s = load_scene(&d.join("m.gltf")).unwrap();
     let m = s.materials.iter().find(|m| m.name == "Stone").unwrap();
     assert_eq!(m.uv_maps.emissive, Some([1.0, 0.0, 0.0, 1.0, 0.5, 0.25]));
+    assert_eq!(m.uv_maps.normal, Some([2.0, 0.0, 0.0, 2.0, 0.0, 0.0]));
     assert_eq!((m.uv_maps.albedo, m.uv_maps.surface), (None, None));
     let notes = s.notes.join("\n");
-    assert!(!notes.contains("emissiveTexture"), "{notes}");
     assert!(
-        notes.contains("normalTexture: its texture coordinates")
-            && notes.contains("tangent frame follows the height map's UVs"),
+        !notes.contains("emissiveTexture") && !notes.contains("normalTexture"),
         "{notes}"
     );
     doc["materials"][0]["emissiveTexture"]

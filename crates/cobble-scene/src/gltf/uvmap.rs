@@ -169,9 +169,9 @@ impl Doc<'_> {
         let emissive =
             (m.emissive_texture.as_ref()).map(|i| info(format!("{item}.emissiveTexture"), i));
         // The mesh's UVs are the first texture's mapping (the base
-        // colour's where it has one): the height and normal maps read them.
-        // A colour map (base colour, surface, emission) whose mapping
-        // differs but reads the same set gets its own mapping of those UVs.
+        // colour's where it has one): the height map reads them. A map
+        // whose mapping differs but reads the same set gets its own
+        // mapping of those UVs.
         let mut chosen: Option<(String, UvMapping)> = None;
         let mut maps = UvMaps::default();
         let mut surface_first: Option<(String, UvMapping)> = None;
@@ -213,31 +213,22 @@ impl Doc<'_> {
             if *used == mapping {
                 continue;
             }
-            let own = match kind {
-                Kind::Normal => None,
-                _ => relative(used, &mapping, self.tiling),
-            };
-            let Some(own) = own else {
+            let Some(own) = relative(used, &mapping, self.tiling) else {
                 let first = first.clone();
-                let why = if kind == Kind::Normal {
-                    "the normal map's tangent frame follows the height map's UVs"
-                } else {
-                    "another UV set"
-                };
                 self.note(
                     &field,
                     format!(
                         "its texture coordinates (set or KHR_texture_transform) differ from \
-                         {first}'s: drawn with those ({why})"
+                         {first}'s: drawn with those (another UV set)"
                     ),
                 );
                 continue;
             };
             match kind {
                 Kind::Albedo => maps.albedo = Some(own),
+                Kind::Normal => maps.normal = Some(own),
                 Kind::Surface => maps.surface = Some(own),
                 Kind::Emissive => maps.emissive = Some(own),
-                Kind::Normal => {}
             }
         }
         self.uv_maps.insert(k, maps);
