@@ -191,6 +191,11 @@
 #endif
 #define ALPHA_MASK_RANGE_MIN 0
 #define ALPHA_MASK_RANGE_MAX 1
+#ifndef UV_MAPS
+#define UV_MAPS false  // some map has its own mapping of the texture coordinates (the object block's albedo_uv … normal_frame)
+#endif
+#define UV_MAPS_RANGE_MIN 0
+#define UV_MAPS_RANGE_MAX 1
 
 // One object's block of the material pipelines: an element of the `objects` storage buffer (std430), copied into the global `u` by each stage's `main`.
 struct Uniforms {
@@ -218,7 +223,7 @@ struct Uniforms {
     vec4 surface_uv;  // The surface map's own mapping, linear part.
     vec4 emissive_uv;  // The emission map's own mapping, linear part.
     vec4 uv_offsets;  // xy: the albedo's mapping offset; zw: the surface map's.
-    vec4 emissive_uv_offset;  // xy: the emission map's mapping offset; z: 1 when any map has a mapping of its own (else all read the texture coordinates as they are).
+    vec4 emissive_uv_offset;  // xy: the emission map's mapping offset (maps with mappings of their own are read through them with `UV_MAPS`).
     vec4 normal_uv;  // The normal map's own mapping, linear part L.
     vec4 normal_uv_offset;  // xy: the normal map's mapping offset.
     vec4 normal_frame;  // The normal map's texture axes in the height map's tangent frame: xy the unit first column of L⁻¹, zw the unit second (a tangent-space normal (x, y, z) becomes (x·xy + y·zw, z)).

@@ -44,7 +44,9 @@ layout(depth_greater) out float gl_FragDepth;
 // A map's own mapping of the texture coordinates (a glTF texture's
 // KHR_texture_transform relative to the height map's, docs/gltf.md):
 // uv' = [a b; c d] uv + o with m = (a, b, c, d); its derivatives by the
-// linear part alone.
+// linear part alone. Only with the UV_MAPS constant (a material whose
+// maps all read the texture coordinates as they are compiles without
+// them); under it, a map without a mapping of its own has the identity.
 vec2 map_uv(vec4 m, vec2 o, vec2 uv) {
     return vec2(m.x * uv.x + m.y * uv.y, m.z * uv.x + m.w * uv.y) + o;
 }
@@ -54,10 +56,9 @@ vec2 map_d(vec4 m, vec2 d) {
 }
 
 vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
-    bool mapped = u.emissive_uv_offset.z != 0.0;
-    vec3 n = (mapped ? textureGrad(normal_tex, map_uv(u.normal_uv, u.normal_uv_offset.xy, uv),
-                                   map_d(u.normal_uv, dx), map_d(u.normal_uv, dy))
-                     : textureGrad(normal_tex, uv, dx, dy)).xyz * 2.0 - 1.0;
+    vec3 n = (UV_MAPS ? textureGrad(normal_tex, map_uv(u.normal_uv, u.normal_uv_offset.xy, uv),
+                                    map_d(u.normal_uv, dx), map_d(u.normal_uv, dy))
+                      : textureGrad(normal_tex, uv, dx, dy)).xyz * 2.0 - 1.0;
     // A two-channel (BC5) map: Z from the unit length, toward +Z.
     if (NORMAL_RG) n.z = sqrt(max(1.0 - dot(n.xy, n.xy), 0.0));
     // Internal tangent space: +Y along +v (image down). OpenGL maps store
@@ -65,7 +66,7 @@ vec3 decode_normal(vec2 uv, vec2 dx, vec2 dy) {
     n.y = NORMAL_DX ? n.y : -n.y;
     // A map with its own mapping holds normals in its own texture axes:
     // turned into the height map's (docs/gltf.md).
-    if (mapped) {
+    if (UV_MAPS) {
         n.xy = n.x * u.normal_frame.xy + n.y * u.normal_frame.zw;
     }
     return safe_dir(n, 1e-3);
@@ -123,10 +124,10 @@ float self_shadow(vec2 uv_hit, float d_hit, vec3 L, float lod, vec2 dx, vec2 dy,
 // rays), so a parallax pipeline beyond the band computes bit for bit what
 // the bump pipeline computes: the draw-level LOD (docs/material.md) relies
 // on it.
-// `tex` sampled at `uv` (derivatives `dx`, `dy`) through mapping (m, o)
-// when the material's colour maps have their own (else as given).
+// `tex` sampled at `uv` (derivatives `dx`, `dy`), through mapping (m, o)
+// with UV_MAPS.
 vec4 sample_mapped(sampler2D tex, vec4 m, vec2 o, vec2 uv, vec2 dx, vec2 dy) {
-    if (u.emissive_uv_offset.z != 0.0) {
+    if (UV_MAPS) {
         return textureGrad(tex, map_uv(m, o, uv), map_d(m, dx), map_d(m, dy));
     }
     return textureGrad(tex, uv, dx, dy);

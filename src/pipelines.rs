@@ -63,11 +63,19 @@ pub struct Features {
     pub emissive_map: bool,
     /// Alpha testing (`alpha_cutoff`, with an albedo map).
     pub alpha_mask: bool,
+    /// Some map has its own mapping of the texture coordinates
+    /// (`Material::uv_maps`).
+    pub uv_maps: bool,
 }
 
 impl Features {
     /// The features of a material's parameters.
-    pub fn of(p: &MaterialParams, has_albedo: bool, maps: (bool, bool)) -> Features {
+    pub fn of(
+        p: &MaterialParams,
+        has_albedo: bool,
+        maps: (bool, bool),
+        uv_maps: &cobble_scene::UvMaps,
+    ) -> Features {
         let (has_surface, has_emissive_map) = maps;
         Features {
             pixel_depth: p.pixel_depth,
@@ -83,6 +91,7 @@ impl Features {
             surface: has_surface && p.brdf == cobble_scene::Brdf::MetallicRoughness,
             emissive_map: has_emissive_map,
             alpha_mask: p.alpha_cutoff.is_some() && has_albedo,
+            uv_maps: uv_maps.any(),
         }
     }
 }
@@ -148,6 +157,7 @@ impl PipelineKey {
                 surface: false,
                 emissive_map: false,
                 alpha_mask: false,
+                uv_maps: false,
                 ..features
             },
             debug_view: 0,
@@ -234,6 +244,7 @@ impl PipelineCache {
             (spec::HAS_SURFACE, f.surface as u32),
             (spec::HAS_EMISSIVE_MAP, f.emissive_map as u32),
             (spec::ALPHA_MASK, f.alpha_mask as u32),
+            (spec::UV_MAPS, f.uv_maps as u32),
             (spec::REVERSED_DEPTH, reversed as u32),
         ];
         values.extend(key.lights.constants());

@@ -367,7 +367,7 @@ fn uniforms(
         },
         emissive_uv_offset: {
             let [e, f] = offset(m.uv_maps.emissive);
-            [e, f, m.uv_maps.any() as u32 as f32, 0.0]
+            [e, f, 0.0, 0.0]
         },
         normal_uv: linear(m.uv_maps.normal),
         normal_uv_offset: {
@@ -916,7 +916,7 @@ mod tests {
             }],
             materials: vec![MaterialLayout {
                 name: "m".into(),
-                features: Features::of(&params, false, (false, false)),
+                features: Features::of(&params, false, (false, false), &Default::default()),
                 params,
                 tex_size: [512.0, 512.0],
                 uv_maps: Default::default(),

@@ -358,7 +358,12 @@ impl PreparedScene {
             return Err(RenderError::Scene(format!("no material {material}")));
         };
         validate(&m.name, &params)?;
-        m.features = Features::of(&params, g.textures.albedo.is_some(), g.textures.maps());
+        m.features = Features::of(
+            &params,
+            g.textures.albedo.is_some(),
+            g.textures.maps(),
+            &m.uv_maps,
+        );
         m.params = params;
         Ok(())
     }
@@ -615,7 +620,12 @@ pub(crate) fn prepare_material(
     let layout = MaterialLayout {
         name: m.name.clone(),
         params: m.params.clone(),
-        features: Features::of(&m.params, textures.albedo.is_some(), textures.maps()),
+        features: Features::of(
+            &m.params,
+            textures.albedo.is_some(),
+            textures.maps(),
+            &m.uv_maps,
+        ),
         tex_size: [ht.width() as f32, ht.height() as f32],
         uv_maps: m.uv_maps,
         label: format!("draw material {}", m.name),

@@ -484,7 +484,7 @@ pub const BLOCKS: &[Block] = &[
             m("surface_uv", "vec4", "The surface map's own mapping, linear part."),
             m("emissive_uv", "vec4", "The emission map's own mapping, linear part."),
             m("uv_offsets", "vec4", "xy: the albedo's mapping offset; zw: the surface map's."),
-            m("emissive_uv_offset", "vec4", "xy: the emission map's mapping offset; z: 1 when any map has a mapping of its own (else all read the texture coordinates as they are)."),
+            m("emissive_uv_offset", "vec4", "xy: the emission map's mapping offset (maps with mappings of their own are read through them with `UV_MAPS`)."),
             m("normal_uv", "vec4", "The normal map's own mapping, linear part L."),
             m("normal_uv_offset", "vec4", "xy: the normal map's mapping offset."),
             m("normal_frame", "vec4", "The normal map's texture axes in the height map's tangent frame: xy the unit first column of L⁻¹, zw the unit second (a tangent-space normal (x, y, z) becomes (x·xy + y·zw, z))."),
@@ -631,6 +631,7 @@ pub mod spec {
     pub const HAS_EMISSIVE_MAP: u32 = 21;
     /// Alpha testing against `alpha_cutoff`.
     pub const ALPHA_MASK: u32 = 22;
+    pub const UV_MAPS: u32 = 23;
 }
 
 /// A boolean specialization constant.
@@ -671,6 +672,7 @@ pub const SPECS: &[SpecDef] = &[
     flag(spec::HAS_SURFACE, "HAS_SURFACE", false, "the material has a surface map: occlusion (R), roughness (G), metalness (B)"),
     flag(spec::HAS_EMISSIVE_MAP, "HAS_EMISSIVE_MAP", false, "the material has an emission map (sRGB) multiplying its emissive factor"),
     flag(spec::ALPHA_MASK, "ALPHA_MASK", false, "discard pixels whose albedo alpha is below alpha_cutoff (glTF MASK)"),
+    flag(spec::UV_MAPS, "UV_MAPS", false, "some map has its own mapping of the texture coordinates (the object block's albedo_uv … normal_frame)"),
 ];
 
 // ---------------------------------------------------------------------------
