@@ -750,16 +750,31 @@ fn texture_transform_and_tex_coord_map_the_uvs() {
     );
     assert!(!notes.contains("extensionsUsed: ignored"), "{notes}");
 
-    // Different mappings: the base colour's is used, with a note.
+    // Different mappings of one set: the mesh's UVs follow the base
+    // colour's; the normal map gets its own mapping of them, which takes
+    // the mesh's UVs to its own transform of the file's, without a note.
     let other = serde_json::json!({"offset": [0.5, 0.0]});
     let s = edited_asset("uv-differ", |d| both(d, other.clone(), xf.clone())).unwrap();
     let (t, _) = slab(&s);
     maps_to(&|uv| [uv[0] as f64 + 0.5, uv[1] as f64], t);
     let notes = s.notes.join("\n");
     assert!(
-        notes.contains("materials[0].normalTexture: its texture coordinates"),
+        !notes.contains("normalTexture: its texture coordinates"),
         "{notes}"
     );
+    let stone = s.materials.iter().find(|m| m.name == "Stone").unwrap();
+    let [a, b, c, d, e, f] = stone.uv_maps.normal.expect("the normal map's own mapping");
+    for uv in [[0.0f32, 0.0], [1.0, 0.0], [0.25, 0.75]] {
+        let mesh = [uv[0] + 0.5, uv[1]];
+        let got = [a * mesh[0] + b * mesh[1] + e, c * mesh[0] + d * mesh[1] + f];
+        let want = transformed(uv, [0.1, 0.2], 0.3, [2.0, 0.5]);
+        for k in 0..2 {
+            assert!(
+                (got[k] as f64 - want[k]).abs() < 1e-5,
+                "{uv:?}: {got:?} vs {want:?}"
+            );
+        }
+    }
 
     // texCoord 1 (set by the extension over the reference's 0) reads
     // TEXCOORD_1, here the same accessor as TEXCOORD_0.
