@@ -1011,3 +1011,62 @@ fn mutated_gltf() {
         )
         .unwrap();
 }
+
+/// Mutated deforming glTF: the skinned bar and the morphing sheet of
+/// `tools/gltfgen`, their JSON edited structurally or their buffers'
+/// bytes mutated. Loading never panics or hangs and every error names
+/// the file; what loads validates, and posing it on the CPU at a few
+/// times (the reference the GPU reproduces) does not panic either.
+#[test]
+fn mutated_deforming_gltf() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/gltf");
+    for name in ["bar", "morph"] {
+        let d = dir(&format!("deforming-{name}"));
+        for f in ["slab_albedo.png", "slab_normal.png"] {
+            std::fs::copy(src.join(f), d.join(f)).unwrap();
+        }
+        let (gltf, bin_name) = (format!("{name}.gltf"), format!("{name}.bin"));
+        let text = std::fs::read_to_string(src.join(&gltf)).unwrap();
+        let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let bin = std::fs::read(src.join(&bin_name)).unwrap();
+        let strategy = (
+            any::<bool>(),
+            prop::collection::vec(json_edit(), 1..4),
+            prop::collection::vec(byte_edit(), 1..3),
+        );
+        runner(1_000)
+            .run(&strategy, |(json_side, json_edits, byte_edits)| {
+                let mut doc = json.clone();
+                let mut b = bin.clone();
+                if json_side {
+                    apply_json(&mut doc, &json_edits);
+                } else {
+                    b = mutate(b, &byte_edits);
+                }
+                std::fs::write(d.join(&gltf), doc.to_string()).unwrap();
+                std::fs::write(d.join(&bin_name), &b).unwrap();
+                let path = d.join(&gltf);
+                let start = Instant::now();
+                match load_scene(&path) {
+                    Err(e) => {
+                        let msg = e.to_string();
+                        prop_assert!(msg.contains(&path.display().to_string()), "{msg}");
+                    }
+                    Ok(scene) => {
+                        prop_assert!(scene.validate().is_ok(), "a loaded scene validates");
+                        for o in &scene.objects {
+                            if let (Some(s), Some(w)) = (&o.skin, &o.mesh.skin_weights) {
+                                for t in [0.0, 0.7, 2.5] {
+                                    let _ = cobble_scene::skin::pose(&o.mesh, w, s, t);
+                                }
+                            }
+                        }
+                    }
+                }
+                let took = start.elapsed();
+                prop_assert!(took < CASE_LIMIT, "{gltf} took {took:?}");
+                Ok(())
+            })
+            .unwrap();
+    }
+}
