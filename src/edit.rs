@@ -104,19 +104,18 @@ impl PreparedScene {
     /// error for an object without a skin.
     pub fn pose_object(&mut self, id: ObjectId, t: f32) -> Result<()> {
         let k = self.object_index(id)?;
-        match (self.layout.objects[k].skin.as_mut(), t.is_finite()) {
-            (Some(skin), true) => {
-                skin.time = t;
-                Ok(())
-            }
-            (skin, _) => Err(RenderError::Option {
-                field: "time",
-                message: match skin {
-                    None => format!("object {} has no skin to pose", id.0),
-                    Some(_) => format!("object {}: time {t} is not finite", id.0),
-                },
-            }),
+        let fault = |message: String| RenderError::Option {
+            field: "time",
+            message,
+        };
+        let Some(skin) = self.layout.objects[k].skin.as_mut() else {
+            return Err(fault(format!("object {} has no skin to pose", id.0)));
+        };
+        if !t.is_finite() {
+            return Err(fault(format!("object {}: time {t} is not finite", id.0)));
         }
+        skin.time = t;
+        Ok(())
     }
 
     /// Sets the model matrix of object `id` (finite, its 3×3 part

@@ -751,14 +751,39 @@ pub(crate) fn prepare_object(
         vk::BufferUsageFlags::STORAGE_BUFFER,
     )?;
     let joints = skin.joints.len();
-    let morph = o.mesh.morph.as_ref().filter(|_| skin.morph.is_some());
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    let floats = crate::skinning::influence_floats(weights);
+    let influences = up.buffer(
+        &o.name,
+        "joint influences",
+        bytemuck::cast_slice(&floats),
+        storage,
+    )?;
+    // The targets only where the skin has weights for them.
+    let morph = o
+        .mesh
+        .morph
+        .as_ref()
+        .filter(|m| skin.morph.is_some() && !m.targets.is_empty());
+    let targets = match morph {
+        Some(m) => {
+            let floats = crate::skinning::target_floats(m, o.mesh.vertices.len());
+            let b = up.buffer(
+                &o.name,
+                "morph targets",
+                bytemuck::cast_slice(&floats),
+                storage,
+            )?;
+            Some((b, m.targets.len()))
+        }
+        None => None,
+    };
     let gpu = crate::skinning::SkinGpu::new(
         up.device,
         &o.name,
         &o.mesh,
-        weights,
-        (joints, morph.is_some()),
-        (slots, up.wait, &mut *up.last),
+        (influences, targets),
+        (joints, slots),
     )?;
     meshes.push(GpuMesh {
         vertices,

@@ -15,10 +15,8 @@
 
 use cobble_scene::skin::SkinWeights;
 use cobble_scene::{Mesh, Vertex};
-use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{
     vk, Access, Buffer, CommandBuffer, ComputeDesc, Descriptor, Device, Memory, Pipeline,
-    SubmitIndex,
 };
 
 use crate::error::Result;
@@ -49,15 +47,15 @@ pub(crate) struct SkinGpu {
     /// The morph targets' displacements (`None`: not morphed).
     targets: Option<Buffer>,
     /// Morph targets.
-    pub target_count: u32,
+    target_count: u32,
     /// Vertices of the mesh.
     vertices: u32,
     /// Joints of the object's skin.
-    pub joints: u32,
+    joints: u32,
 }
 
 /// Joint indices and weights of every vertex as `skin.comp` reads them.
-fn influence_floats(weights: &SkinWeights) -> Vec<f32> {
+pub(crate) fn influence_floats(weights: &SkinWeights) -> Vec<f32> {
     weights
         .joints
         .iter()
@@ -76,7 +74,7 @@ fn influence_floats(weights: &SkinWeights) -> Vec<f32> {
 /// The morph targets' displacements as `skin.comp` reads them: per
 /// target, per vertex of `n`, position, normal and tangent (zeros where a
 /// target has none).
-fn target_floats(morph: &cobble_scene::skin::Morph, n: usize) -> Vec<f32> {
+pub(crate) fn target_floats(morph: &cobble_scene::skin::Morph, n: usize) -> Vec<f32> {
     let mut out = Vec::with_capacity(morph.targets.len() * n * 9);
     for t in &morph.targets {
         for v in 0..n {
@@ -89,48 +87,17 @@ fn target_floats(morph: &cobble_scene::skin::Morph, n: usize) -> Vec<f32> {
 }
 
 impl SkinGpu {
-    /// Uploads `mesh`'s influences (named after object `name`) for a skin
-    /// of `joints` joints, its morph targets where `morphed` (the skin has
-    /// morph weights), and creates `slots` posed buffers. With `wait`
-    /// waits for the upload; raises `last` to it either way.
+    /// The skinning of `mesh` (named after object `name`) for a skin of
+    /// `joints` joints from its uploaded `influences` ([`influence_floats`])
+    /// and morph `targets` ([`target_floats`], with their count; `None`:
+    /// not morphed), with `slots` posed buffers created here.
     pub fn new(
         device: &Device,
         name: &str,
         mesh: &Mesh,
-        weights: &SkinWeights,
-        (joints, morphed): (usize, bool),
-        (slots, wait, last): (usize, bool, &mut SubmitIndex),
+        (influences, targets): (Buffer, Option<(Buffer, usize)>),
+        (joints, slots): (usize, usize),
     ) -> Result<SkinGpu> {
-        let floats = influence_floats(weights);
-        let (influences, done) = upload_buffer_async(
-            device,
-            &format!("{name} joint influences"),
-            bytemuck::cast_slice(&floats),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
-        if wait {
-            device.wait(done)?;
-        }
-        *last = (*last).max(done);
-        let mut target_count = 0;
-        let targets = match (&mesh.morph, morphed) {
-            (Some(m), true) if !m.targets.is_empty() => {
-                target_count = m.targets.len() as u32;
-                let floats = target_floats(m, mesh.vertices.len());
-                let (b, done) = upload_buffer_async(
-                    device,
-                    &format!("{name} morph targets"),
-                    bytemuck::cast_slice(&floats),
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                )?;
-                if wait {
-                    device.wait(done)?;
-                }
-                *last = (*last).max(done);
-                Some(b)
-            }
-            _ => None,
-        };
         let bytes =
             std::mem::size_of_val(mesh.vertices.as_slice()).max(std::mem::size_of::<Vertex>());
         let posed = (0..slots)
@@ -144,6 +111,10 @@ impl SkinGpu {
                 )
             })
             .collect::<cobble_vk::Result<Vec<_>>>()?;
+        let (targets, target_count) = match targets {
+            Some((b, n)) => (Some(b), n as u32),
+            None => (None, 0),
+        };
         Ok(SkinGpu {
             influences,
             posed,

@@ -51,15 +51,9 @@ fn baked(scene: &Scene, t: f32) -> Scene {
     b
 }
 
+/// `method` at 192², with AOVs and depth.
 fn opts(method: Method) -> RenderOptions {
-    RenderOptions {
-        width: 192,
-        height: 192,
-        method,
-        aov: true,
-        read_depth: true,
-        ..Default::default()
-    }
+    common::layout_options(method)
 }
 
 fn render_at(r: &mut Renderer, scene: &Scene, t: f32, o: &RenderOptions) -> Frame {

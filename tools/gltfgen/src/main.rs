@@ -378,13 +378,7 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
     ));
     let texture_info = |index: usize| obj(vec![("index", u(index))]);
     let root = obj(vec![
-        (
-            "asset",
-            obj(vec![
-                ("version", s("2.0")),
-                ("generator", s("cobble tools/gltfgen")),
-            ]),
-        ),
+        asset(),
         ("extensionsUsed", J::Arr(vec![s("KHR_lights_punctual")])),
         (
             "extensions",
@@ -572,6 +566,17 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
     root.write(&mut text, 0);
     text.push('\n');
     (text, bin.bytes)
+}
+
+/// The `asset` entry every file written here starts with.
+fn asset() -> (&'static str, J) {
+    (
+        "asset",
+        obj(vec![
+            ("version", s("2.0")),
+            ("generator", s("cobble tools/gltfgen")),
+        ]),
+    )
 }
 
 /// The `materials`, `textures`, `samplers` and `images` of an asset whose
@@ -768,13 +773,7 @@ fn bar() -> (String, Vec<u8>) {
     };
     let [materials, textures, samplers, images] = stone_material();
     let root = obj(vec![
-        (
-            "asset",
-            obj(vec![
-                ("version", s("2.0")),
-                ("generator", s("cobble tools/gltfgen")),
-            ]),
-        ),
+        asset(),
         ("scene", u(0)),
         (
             "scenes",
@@ -935,13 +934,7 @@ fn morph() -> (String, Vec<u8>) {
     bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
     let [materials, textures, samplers, images] = stone_material();
     let root = obj(vec![
-        (
-            "asset",
-            obj(vec![
-                ("version", s("2.0")),
-                ("generator", s("cobble tools/gltfgen")),
-            ]),
-        ),
+        asset(),
         ("scene", u(0)),
         (
             "scenes",
