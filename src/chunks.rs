@@ -104,6 +104,10 @@ pub(crate) struct MeshLevel {
     /// Largest distance from the full mesh, object units
     /// ([`cobble_scene::Lod::error`]).
     pub error: f32,
+    /// Its triangles' positions when they are at most
+    /// `coverage::MAX_TRIANGLES` (empty otherwise), for proving which
+    /// pixel centres it covers.
+    pub triangles: std::sync::Arc<[[Vec3; 3]]>,
 }
 
 impl Chunk {

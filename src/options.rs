@@ -238,6 +238,10 @@ pub struct TestSwitches {
     /// Coarser mesh levels where their error is under half a pixel (or
     /// tile texel); off, every object draws its full mesh. Default on.
     pub mesh_lod: bool,
+    /// With culling, a small chunk (a coarse level) whose box holds a few
+    /// pixel centres is tested triangle by triangle against them; off,
+    /// only its box is. Default on.
+    pub cull_triangles: bool,
 }
 
 impl Default for TestSwitches {
@@ -247,6 +251,7 @@ impl Default for TestSwitches {
             caster_lod: true,
             cull: true,
             mesh_lod: true,
+            cull_triangles: true,
         }
     }
 }

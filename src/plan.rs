@@ -277,6 +277,9 @@ pub(crate) struct FramePlan {
     pub caster_culled: Vec<bool>,
     /// What the frame draws.
     pub stats: FrameStats,
+    /// Pixels the device's rasterizer may move a vertex by when it snaps
+    /// it to its sub-pixel grid ([`crate::coverage::snap_px`]).
+    pub snap_px: f32,
 }
 
 impl Default for FramePlan {
@@ -299,6 +302,7 @@ impl Default for FramePlan {
             caster_flat: Vec::new(),
             caster_culled: Vec::new(),
             stats: FrameStats::default(),
+            snap_px: crate::coverage::snap_px(crate::coverage::MIN_SUB_PIXEL_BITS),
         }
     }
 }
@@ -596,14 +600,15 @@ pub(crate) fn plan_frame(
         let grid = shading
             .test
             .cull
-            .then(|| SampleGrid::new(&plan.view_proj, &transform, size));
+            .then(|| SampleGrid::new(&plan.view_proj, &transform, size, plan.snap_px));
         let whole_empty = level.is_none()
             && o.chunks.len() > 1
             && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
-        let class = |c: &Chunk| {
-            let c = posed.as_ref().unwrap_or(c);
+        let class = |c: &Chunk, triangles: &[[Vec3; 3]]| {
+            // A posed object's triangles are not where its mesh has them.
+            let (c, triangles) = posed.as_ref().map_or((c, triangles), |p| (p, &[]));
             let (alt, outside) = lod_class(c);
-            let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
+            let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
             (alt, Cover::of(outside, empty))
         };
         let pass = ObjectPass::new(i, o, level, mirrored, [Pipe::Color, Pipe::Bump], shading);
@@ -657,6 +662,9 @@ struct ObjectPass<'a> {
     pipes: [Pipe; 2],
     /// Whether chunks outside the pass's view are skipped.
     cull: bool,
+    /// Whether a small level is tested triangle by triangle for the
+    /// samples it covers.
+    triangles: bool,
 }
 
 /// What a chunk is proved to cover in a pass.
@@ -716,6 +724,17 @@ impl<'a> ObjectPass<'a> {
             template: run_of(o, mirrored),
             pipes,
             cull: shading.test.cull,
+            triangles: shading.test.cull_triangles,
+        }
+    }
+
+    /// The triangles of `level` to test for samples (none when that is
+    /// switched off).
+    fn triangles_of(&self, level: &'a MeshLevel) -> &'a [[Vec3; 3]] {
+        if self.triangles {
+            &level.triangles
+        } else {
+            &[]
         }
     }
 
@@ -728,11 +747,14 @@ impl<'a> ObjectPass<'a> {
         batch: &mut Batcher,
         alt: &mut Vec<bool>,
         culled: &mut Vec<bool>,
-        class: impl Fn(&Chunk) -> (bool, Cover),
+        class: impl Fn(&Chunk, &[[Vec3; 3]]) -> (bool, Cover),
     ) -> PassCounts {
         let chunks = &self.layout.chunks;
         let first = alt.len();
-        let level = self.level.map(|l| (&l.chunk, class(&l.chunk)));
+        // A level is tested triangle by triangle where it is small.
+        let level = self
+            .level
+            .map(|l| (&l.chunk, class(&l.chunk, self.triangles_of(l))));
         let mut n = PassCounts {
             alt: 0,
             alt_drawn: 0,
@@ -741,7 +763,7 @@ impl<'a> ObjectPass<'a> {
             culled: 0,
         };
         for c in chunks.iter() {
-            let (a, cover) = level.map_or_else(|| class(c), |(_, k)| k);
+            let (a, cover) = level.map_or_else(|| class(c, &[]), |(_, k)| k);
             let skip = cover != Cover::Seen && self.cull;
             alt.push(a);
             culled.push(skip);
@@ -815,15 +837,15 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let split = level.is_none() && o.chunks.len() > 1;
             let whole_outside = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
             let whole_flat = split && flat_lod(&o.bound);
-            let grid = shading
-                .test
-                .cull
-                .then(|| SampleGrid::new(&tv.view_proj, &placed.transform, (side, side)));
+            let grid = shading.test.cull.then(|| {
+                SampleGrid::new(&tv.view_proj, &placed.transform, (side, side), plan.snap_px)
+            });
             let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
-            let class = |c: &Chunk| {
-                let c = posed.as_ref().unwrap_or(c);
+            let class = |c: &Chunk, triangles: &[[Vec3; 3]]| {
+                let (c, triangles) = posed.as_ref().map_or((c, triangles), |p| (p, &[]));
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
-                let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample(c));
+                let empty =
+                    || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
                 (whole_flat || flat_lod(c), Cover::of(outside, empty))
             };
             let pipes = [Pipe::Caster, Pipe::FlatCaster];

@@ -22,7 +22,7 @@ use std::sync::Arc;
 use cobble_scene::{MaterialParams, Scene, Vertex};
 use cobble_vk::transfer::upload_buffer_async;
 use cobble_vk::{vk, Buffer, Device, Image, Memory, SubmitIndex, TimestampPool};
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 
 use crate::chunks::{Chunk, MeshLevel};
 use crate::error::{RenderError, Result};
@@ -951,9 +951,24 @@ fn mesh_buffers(
         levels.push(MeshLevel {
             chunk,
             error: lod.error,
+            triangles: small_triangles(&lod.mesh.vertices, &reordered),
         });
     }
     (chunks, levels, vertices, indices)
+}
+
+/// The positions of the triangles `indices` draw of `vertices`, when
+/// they are few enough to be tested one by one for the pixel centres they
+/// cover (`crate::coverage`); none otherwise.
+fn small_triangles(vertices: &[Vertex], indices: &[u32]) -> Arc<[[Vec3; 3]]> {
+    if indices.len() > 3 * crate::coverage::MAX_TRIANGLES {
+        return Arc::from([]);
+    }
+    let at = |i: u32| Vec3::from(vertices[i as usize].position);
+    indices
+        .chunks_exact(3)
+        .map(|t| [at(t[0]), at(t[1]), at(t[2])])
+        .collect()
 }
 
 /// The CPU side of scene object `index` drawing `chunks` (and coarser

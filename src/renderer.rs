@@ -297,8 +297,13 @@ impl Recorder {
             scene.ensure_pyramids(&self.device)?;
         }
         let layout = &scene.layout;
+        // Per material some object draws (not per object: thousands of
+        // objects share a few materials).
+        let mut used = vec![false; layout.materials.len()];
         for o in &layout.objects {
-            let m = &layout.materials[o.material];
+            used[o.material] = true;
+        }
+        for (m, _) in layout.materials.iter().zip(used).filter(|(_, u)| *u) {
             for method in [shading.method, Method::Bump] {
                 let key = color_key(method, m.features, shading, formats, layout.light_layout);
                 self.pipelines.ensure(&self.device, key)?;
@@ -466,6 +471,8 @@ impl Recorder {
         let formats = targets.formats();
         let [_, _, w, h] = targets.rect();
         let size = (w, h);
+        scene.frames[frame.slot].plan.snap_px =
+            crate::coverage::snap_px(self.device.adapter().sub_pixel_bits);
         plan_frame(
             &scene.layout,
             frame.view,

@@ -386,11 +386,22 @@ fn render_culled(
     view: &View,
     cull: bool,
 ) -> (Frame, Vec<u8>, cobble::FrameStats) {
+    let test = cobble::testing::TestSwitches {
+        cull,
+        ..Default::default()
+    };
+    render_switched(r, p, view, test)
+}
+
+/// [`render_culled`] with any test switches.
+fn render_switched(
+    r: &mut Renderer,
+    p: &mut PreparedScene,
+    view: &View,
+    test: cobble::testing::TestSwitches,
+) -> (Frame, Vec<u8>, cobble::FrameStats) {
     let o = RenderOptions {
-        test: cobble::testing::TestSwitches {
-            cull,
-            ..Default::default()
-        },
+        test,
         ..opts(Method::default_method())
     };
     let f = r.render(p, view, &o).unwrap();
@@ -449,11 +460,13 @@ fn culling_keeps_frame_and_atlas() {
 /// Specks smaller than a pixel: a cloud of tiny spheres at scattered
 /// sub-pixel positions, lit by the sun and a spot light with shadow
 /// maps. Culling skips every box proved to cover no pixel centre (colour
-/// pass) or texel centre (tiles, orthographic and perspective), and the
-/// frame (colour, depth, AOVs) and the atlas are bit for bit those of
-/// drawing everything — the rasterizer itself is the check that no
-/// skipped speck would have produced a fragment; both passes did skip
-/// specks, and others were drawn.
+/// pass) or texel centre (tiles, orthographic and perspective), and every
+/// coarse level whose few triangles are proved to miss the few centres
+/// its box holds; the frame (colour, depth, AOVs) and the atlas are bit
+/// for bit those of drawing everything — the rasterizer itself is the
+/// check that no skipped speck would have produced a fragment; both
+/// passes did skip specks, the triangle test more than the boxes alone,
+/// and others were drawn.
 #[test]
 fn specks_covering_no_pixel_centre_are_skipped() {
     let d = common::device();
@@ -499,6 +512,22 @@ fn specks_covering_no_pixel_centre_are_skipped() {
     let (culled, culled_atlas, s) = render(&mut r, &mut p, true);
     eprintln!("specks: {s:?}");
     common::assert_same_frame(&all, &culled, "specks");
+    let boxes_only = cobble::testing::TestSwitches {
+        cull_triangles: false,
+        ..Default::default()
+    };
+    let (boxed, boxed_atlas, s_box) = render_switched(&mut r, &mut p, &view, boxes_only);
+    eprintln!("specks, boxes only: {s_box:?}");
+    common::assert_same_frame(&all, &boxed, "specks, boxes only");
+    assert!(all_atlas == boxed_atlas, "the atlas differs, boxes only");
+    assert!(
+        s.empty_chunks > s_box.empty_chunks && s.empty_casters > s_box.empty_casters,
+        "the triangles prove more specks empty than their boxes: {} > {} chunks, {} > {} casters",
+        s.empty_chunks,
+        s_box.empty_chunks,
+        s.empty_casters,
+        s_box.empty_casters
+    );
     assert!(
         all_atlas == culled_atlas,
         "the shadow atlas differs with culling ({} of {} casters skipped as covering no texel centre)",

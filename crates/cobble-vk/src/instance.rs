@@ -74,6 +74,9 @@ pub struct AdapterInfo {
     pub heaps: Vec<(u64, bool)>,
     /// `maxImageDimension2D`: the largest width or height of a 2D image.
     pub max_image_dimension_2d: u32,
+    /// `subPixelPrecisionBits`: the rasterizer snaps vertices to
+    /// 1/2^bits of a pixel (Vulkan guarantees at least 4).
+    pub sub_pixel_bits: u32,
     pub(crate) raw: vk::PhysicalDevice,
 }
 
@@ -489,6 +492,7 @@ impl Instance {
             features,
             heaps,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            sub_pixel_bits: props.limits.sub_pixel_precision_bits,
             raw: pd,
         }
     }
