@@ -378,7 +378,7 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
         .unwrap_or_default();
     let loaded = crate::obj::load(path, 1.0)?;
     if let Some(object) = loaded.untextured {
-        return Ok(untextured_obj_scene(path, &name, loaded.mesh, &object));
+        return untextured_obj_scene(path, &name, loaded.mesh, &object);
     }
     let mtl = loaded.material?.is_some();
     let mesh = toml::Value::String(name).to_string();
@@ -397,14 +397,21 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
             path.display()
         ));
     }
-    Ok(framed_and_lit(path, scene))
+    framed_and_lit(path, scene)
 }
 
 /// `scene` (an OBJ file's) with a camera framing its objects and the
-/// default sun, each said in a note.
-fn framed_and_lit(path: &Path, mut scene: Scene) -> Scene {
+/// default sun, each said in a note; an error naming the file where no
+/// valid camera frames them.
+fn framed_and_lit(path: &Path, mut scene: Scene) -> Result<Scene, SceneError> {
     let shown = path.display();
-    scene.camera = Camera::framing(crate::scene::framing_bounds(&scene.objects));
+    scene.camera =
+        Camera::framing_checked(crate::scene::framing_bounds(&scene.objects)).map_err(|m| {
+            SceneError::Mesh {
+                path: path.to_path_buf(),
+                message: format!("no camera, and {m}"),
+            }
+        })?;
     scene
         .notes
         .push(format!("{shown}: no camera: one framing the mesh is used"));
@@ -412,14 +419,19 @@ fn framed_and_lit(path: &Path, mut scene: Scene) -> Scene {
     scene
         .notes
         .push(format!("{shown}: no light: a default sun is used"));
-    scene
+    Ok(scene)
 }
 
 /// The scene of an OBJ file without texture coordinates (`object` the
 /// first such object): its mesh with a flat grey material (no maps, no
 /// relief: nothing needs a tangent frame), a framing camera and a default
 /// sun, each said in a note.
-fn untextured_obj_scene(path: &Path, name: &str, mut mesh: Mesh, object: &str) -> Scene {
+fn untextured_obj_scene(
+    path: &Path,
+    name: &str,
+    mut mesh: Mesh,
+    object: &str,
+) -> Result<Scene, SceneError> {
     mesh.generate_tangents();
     let scene = Scene {
         // Replaced by the framing camera (as the scene file's placeholder is).

@@ -78,6 +78,23 @@ impl Camera {
         }
     }
 
+    /// [`Camera::framing`] of `bounds` where that camera obeys the rules
+    /// of every scene's camera; otherwise why not (a box so large that
+    /// the camera framing it would stand beyond ±1e6, for one), naming
+    /// the box.
+    pub(crate) fn framing_checked(bounds: (glam::DVec3, glam::DVec3)) -> Result<Camera, String> {
+        let c = Camera::framing(bounds);
+        match crate::validate::camera(&c) {
+            Ok(()) => Ok(c),
+            Err(crate::SceneError::Field { field, message, .. }) => Err(format!(
+                "the camera framing the objects' box {:?} .. {:?} would break `{field}`: {message}",
+                bounds.0.as_vec3().to_array(),
+                bounds.1.as_vec3().to_array()
+            )),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
     /// World-to-clip for Vulkan (y down in clip space, depth 0..1).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         let view = Mat4::look_at_rh(self.position, self.target, self.up);

@@ -696,7 +696,8 @@ pub(crate) fn placed_in_range(
     Ok(())
 }
 
-fn camera(c: &Camera) -> Result<(), SceneError> {
+/// A camera's rules (its fields named `camera.*`).
+pub(crate) fn camera(c: &Camera) -> Result<(), SceneError> {
     let f = |k: &str| format!("camera.{k}");
     for (k, v) in [("position", c.position), ("target", c.target), ("up", c.up)] {
         coord(v).map_err(|m| fault(f(k), m))?;

@@ -472,6 +472,58 @@ fn ignored_features_are_notes() {
     assert!(c.position.z > 0.5 && c.near > 0.0 && c.far > c.near);
 }
 
+/// A file without a camera whose objects are too large for any valid
+/// camera to frame (the camera would stand beyond ±1e6) is an error
+/// naming the file, the cameras and the box, not a loaded scene that
+/// fails validation; the same file loads under a scene file's camera, and
+/// an OBJ file so large fails the same way.
+#[test]
+fn too_large_to_frame() {
+    let (d, mut doc) = asset("huge");
+    doc["cameras"] = json!([]);
+    if let Some(nodes) = doc["nodes"].as_array_mut() {
+        for n in nodes.iter_mut() {
+            n.as_object_mut().unwrap().remove("camera");
+        }
+    }
+    doc["nodes"][0]["scale"] = json!([9e5, 9e5, 9e5]);
+    let path = d.join("huge.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let e = load_scene(&path)
+        .expect_err("no camera frames it")
+        .to_string();
+    for want in [
+        path.display().to_string().as_str(),
+        "cameras",
+        "no perspective camera",
+        "camera.position",
+        "±1e6",
+    ] {
+        assert!(e.contains(want), "`{want}` not in: {e}");
+    }
+    let scene = d.join("s.toml");
+    let text = "[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                [[objects]]\ngltf = \"huge.gltf\"\n";
+    let s = parse_scene(&scene, text).expect("a scene file's camera");
+    assert!(s.validate().is_ok());
+    let obj = d.join("huge.obj");
+    std::fs::write(
+        &obj,
+        "v -9e5 0 -9e5\nv 9e5 0 -9e5\nv 0 0 9e5\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let e = load_scene(&obj)
+        .expect_err("no camera frames it")
+        .to_string();
+    for want in [
+        obj.display().to_string().as_str(),
+        "no camera",
+        "camera.position",
+    ] {
+        assert!(e.contains(want), "`{want}` not in: {e}");
+    }
+}
+
 /// Malformed files are input errors; valid glTF that cobble does not
 /// read is unsupported, also when a scene file refers to it.
 #[test]

@@ -64,7 +64,13 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
                 "cameras",
                 "no perspective camera: one framing the scene is used",
             );
-            Camera::framing(crate::scene::framing_bounds(&l.objects))
+            Camera::framing_checked(crate::scene::framing_bounds(&l.objects)).map_err(|m| {
+                SceneError::Gltf {
+                    path: l.path.clone(),
+                    item: "cameras".into(),
+                    message: format!("no perspective camera, and {m}"),
+                }
+            })?
         }
     };
     if let Err(m) = crate::validate::light_count(l.lights.len()) {
