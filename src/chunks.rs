@@ -94,6 +94,67 @@ fn min_texel_density(p: [DVec3; 3], uv: [[f64; 2]; 3], tex: [f64; 2]) -> Option<
     Some(smin2.max(0.0).sqrt())
 }
 
+/// Most triangles a chunk may have to be tested triangle by triangle (a
+/// far sphere's coarsest level, the octahedron, has 8).
+pub(crate) const MAX_TRIANGLES: usize = 64;
+
+/// Most distinct positions of such a chunk.
+pub(crate) const MAX_VERTICES: usize = 64;
+
+/// A chunk small enough to be tested triangle by triangle: its distinct
+/// positions and its triangles as indices into them (both empty: too
+/// large, never tested).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SmallMesh {
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u8; 3]>,
+}
+
+/// [`SmallMesh::NONE`], to borrow.
+pub(crate) static NO_TRIANGLES: SmallMesh = SmallMesh::NONE;
+
+impl SmallMesh {
+    /// None: nothing to test.
+    pub const NONE: SmallMesh = SmallMesh {
+        positions: Vec::new(),
+        triangles: Vec::new(),
+    };
+
+    /// The triangles `indices` draw of `positions`, when there are at
+    /// most [`MAX_TRIANGLES`] of them over at most [`MAX_VERTICES`]
+    /// distinct positions; [`SmallMesh::NONE`] otherwise.
+    pub fn of(positions: &[Vec3], indices: &[u32]) -> SmallMesh {
+        if indices.len() > 3 * MAX_TRIANGLES {
+            return SmallMesh::NONE;
+        }
+        let mut mesh = SmallMesh::NONE;
+        let mut seen: Vec<(u32, u8)> = Vec::new();
+        for t in indices.chunks_exact(3) {
+            let mut tri = [0u8; 3];
+            for (slot, &i) in tri.iter_mut().zip(t) {
+                let k = match seen.iter().find(|(j, _)| *j == i) {
+                    Some((_, k)) => *k,
+                    None => {
+                        let Some(&p) = positions.get(i as usize) else {
+                            return SmallMesh::NONE;
+                        };
+                        if mesh.positions.len() == MAX_VERTICES {
+                            return SmallMesh::NONE;
+                        }
+                        mesh.positions.push(p);
+                        let k = (mesh.positions.len() - 1) as u8;
+                        seen.push((i, k));
+                        k
+                    }
+                };
+                *slot = k;
+            }
+            mesh.triangles.push(tri);
+        }
+        mesh
+    }
+}
+
 /// A coarser level of a mesh ([`cobble_scene::Lod`]) as uploaded: one
 /// chunk (its index range in the mesh's index buffer, after the full
 /// mesh's and finer levels', its box and density) and its error.
@@ -104,10 +165,9 @@ pub(crate) struct MeshLevel {
     /// Largest distance from the full mesh, object units
     /// ([`cobble_scene::Lod::error`]).
     pub error: f32,
-    /// Its triangles' positions when they are at most
-    /// `coverage::MAX_TRIANGLES` (empty otherwise), for proving which
-    /// pixel centres it covers.
-    pub triangles: std::sync::Arc<[[Vec3; 3]]>,
+    /// Its triangles when they are few ([`SmallMesh::of`]), for
+    /// proving which pixel centres it covers.
+    pub triangles: std::sync::Arc<SmallMesh>,
 }
 
 impl Chunk {

@@ -25,9 +25,9 @@
 //!   edge's line by more than the vertices can move (snapping and
 //!   rounding) is outside the triangle wherever the rasterizer puts it.
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec4};
 
-use crate::chunks::Chunk;
+use crate::chunks::{Chunk, SmallMesh, MAX_VERTICES, NO_TRIANGLES};
 
 /// Vulkan's least `subPixelPrecisionBits`.
 pub(crate) const MIN_SUB_PIXEL_BITS: u32 = 4;
@@ -53,10 +53,6 @@ const DISTANCE_ULPS: f32 = 64.0;
 
 /// Most pixel centres one box is tested against its triangles for.
 pub(crate) const MAX_CENTRES: usize = 16;
-
-/// Most triangles a chunk may have to be tested triangle by triangle (a
-/// coarse level of a built-in shape has 8 to 128).
-pub(crate) const MAX_TRIANGLES: usize = 64;
 
 /// One object as one pass sees it: object to clip, and what bounds the
 /// rounding of that transform.
@@ -99,14 +95,14 @@ impl SampleGrid {
     /// Whether `chunk`'s box is proved to cover no pixel centre of the
     /// viewport (see the module header); `false` when nothing is proved.
     pub fn covers_no_sample(&self, chunk: &Chunk) -> bool {
-        self.covers_no_sample_of(chunk, &[])
+        self.covers_no_sample_of(chunk, &NO_TRIANGLES)
     }
 
     /// [`SampleGrid::covers_no_sample`], and where the box holds a few
-    /// centres (at most [`MAX_CENTRES`]) and `triangles` (the chunk's own,
-    /// in its box; at most [`MAX_TRIANGLES`]) are given, whether every
-    /// one of those centres is proved outside every triangle.
-    pub fn covers_no_sample_of(&self, chunk: &Chunk, triangles: &[[Vec3; 3]]) -> bool {
+    /// centres (at most [`MAX_CENTRES`]) and `mesh` (the chunk's own
+    /// triangles, in its box) is not empty, whether every one of those
+    /// centres is proved outside every triangle.
+    pub fn covers_no_sample_of(&self, chunk: &Chunk, mesh: &SmallMesh) -> bool {
         let Some(r) = self.rectangle(chunk) else {
             return false;
         };
@@ -115,24 +111,23 @@ impl SampleGrid {
             return true;
         }
         let centres = (last - first + 1.0).element_product();
-        if triangles.is_empty() || triangles.len() > MAX_TRIANGLES || centres > MAX_CENTRES as f32 {
+        if mesh.triangles.is_empty() || centres > MAX_CENTRES as f32 {
             return false;
         }
-        let mut projected = [[Vec2::ZERO; 3]; MAX_TRIANGLES];
+        // Each distinct position once.
+        let mut at = [Vec2::ZERO; MAX_VERTICES];
         let mut largest = self.size.max_element();
-        for (t, tri) in projected.iter_mut().zip(triangles) {
-            for (q, p) in t.iter_mut().zip(tri) {
-                let c = self.to_clip * p.extend(1.0);
-                // In the box, so in front of the eye (w is affine, its
-                // least value on the box is at a corner).
-                if !c.is_finite() || c.w <= 0.0 {
-                    return false;
-                }
-                *q = (Vec2::new(c.x, c.y) / c.w + 1.0) * self.size * 0.5;
-                largest = largest.max(q.abs().max_element());
+        for (q, p) in at.iter_mut().zip(&mesh.positions) {
+            let c = self.to_clip * p.extend(1.0);
+            // In the box, so in front of the eye (w is affine, its least
+            // value on the box is at a corner).
+            if !c.is_finite() || c.w <= 0.0 {
+                return false;
             }
+            *q = (Vec2::new(c.x, c.y) / c.w + 1.0) * self.size * 0.5;
+            largest = largest.max(q.abs().max_element());
         }
-        let projected = &projected[..triangles.len()];
+        let projected = mesh.triangles.iter().map(|t| t.map(|k| at[k as usize]));
         // Each vertex is where the rasterizer puts it within `reach`
         // pixels (both axes' bounds together), plus the rounding of the
         // viewport transform and of the distances below (a few ulps of
@@ -145,7 +140,9 @@ impl SampleGrid {
         (0..=ny).all(|j| {
             (0..=nx).all(|i| {
                 let centre = first + Vec2::new(i as f32, j as f32) + 0.5;
-                projected.iter().all(|t| outside_triangle(centre, t, reach))
+                projected
+                    .clone()
+                    .all(|t| outside_triangle(centre, &t, reach))
             })
         })
     }
@@ -228,6 +225,7 @@ fn outside_triangle(p: Vec2, t: &[Vec2; 3], reach: f32) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chunks::MAX_TRIANGLES;
     use glam::Vec3;
 
     /// A chunk of box `min`..`max`.
@@ -359,7 +357,11 @@ mod tests {
             let hit = |t: &[[f64; 2]; 3]| centres.iter().any(|c| inside(*c, t));
             let any_in = tris.iter().any(hit);
             covered += any_in as u32;
-            let is_proved = g.covers_no_sample_of(&b, &world);
+            let positions: Vec<Vec3> = world.iter().flatten().copied().collect();
+            let indices: Vec<u32> = (0..positions.len() as u32).collect();
+            let mesh = SmallMesh::of(&positions, &indices);
+            assert_eq!(mesh.triangles.len(), n);
+            let is_proved = g.covers_no_sample_of(&b, &mesh);
             if !is_proved {
                 continue;
             }
@@ -390,5 +392,26 @@ mod tests {
             box_held > 100,
             "the triangles prove what boxes cannot: {box_held}"
         );
+    }
+
+    /// A small mesh keeps each distinct position once; a mesh of too
+    /// many triangles or positions, or an index beyond the positions, is
+    /// none (never tested).
+    #[test]
+    fn small_meshes() {
+        let quad = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE];
+        let m = SmallMesh::of(&quad, &[0, 1, 2, 2, 1, 3]);
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [2, 1, 3]]);
+        let many: Vec<u32> = (0..3 * MAX_TRIANGLES as u32 + 3).map(|i| i % 4).collect();
+        assert!(SmallMesh::of(&quad, &many).triangles.is_empty());
+        let spread: Vec<Vec3> = (0..MAX_VERTICES + 3)
+            .map(|i| Vec3::splat(i as f32))
+            .collect();
+        let fan: Vec<u32> = (0..MAX_VERTICES as u32 + 3).collect();
+        assert!(SmallMesh::of(&spread, &fan[..fan.len() / 3 * 3])
+            .triangles
+            .is_empty());
+        assert!(SmallMesh::of(&quad, &[0, 1, 9]).triangles.is_empty());
     }
 }

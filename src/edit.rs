@@ -129,7 +129,7 @@ impl PreparedScene {
             });
         }
         let k = self.object_index(id)?;
-        self.layout.objects[k].transform = transform;
+        self.layout.objects[k].place(transform);
         Ok(())
     }
 

@@ -24,6 +24,7 @@ use glam::{Mat4, Vec3};
 use crate::batch::{Batcher, Pipe, Run, PIPES};
 use crate::camera::{Eye, ViewCamera};
 use crate::chunks::{ortho_lod_lower_bound, Chunk, LodCamera, MeshLevel, Placement};
+use crate::chunks::{SmallMesh, NO_TRIANGLES};
 use crate::coverage::SampleGrid;
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
@@ -139,6 +140,46 @@ pub(crate) struct ObjectLayout {
     /// A skinned object's skeleton and pose (then `transform` is not
     /// applied: the joints place its vertices in the world).
     pub skin: Option<ObjectSkin>,
+    /// The world box of its chunks (least and greatest corner) under the
+    /// transform it was computed for ([`ObjectLayout::place`] keeps it;
+    /// a transform set otherwise makes [`SceneLayout::bounds`] compute it
+    /// afresh).
+    pub world: (Mat4, Vec3, Vec3),
+}
+
+impl ObjectLayout {
+    /// Sets its transform, and its world box if the transform changed.
+    pub fn place(&mut self, transform: Mat4) {
+        if transform != self.world.0 {
+            let (lo, hi) = world_box(&self.chunks, &transform);
+            self.world = (transform, lo, hi);
+        }
+        self.transform = transform;
+    }
+
+    /// Its world box as [`SceneLayout::bounds`] takes it.
+    fn world_box(&self) -> (Vec3, Vec3) {
+        if self.world.0 == self.transform {
+            (self.world.1, self.world.2)
+        } else {
+            world_box(&self.chunks, &self.transform)
+        }
+    }
+}
+
+/// The least and greatest corner of every chunk's box taken to the world
+/// by `transform`.
+pub(crate) fn world_box(chunks: &[Chunk], transform: &Mat4) -> (Vec3, Vec3) {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    for c in chunks {
+        for p in c.corners() {
+            let w = transform.transform_point3(p);
+            min = min.min(w);
+            max = max.max(w);
+        }
+    }
+    (min, max)
 }
 
 /// What planning reads of a skinned object.
@@ -199,21 +240,18 @@ impl SceneLayout {
     pub fn bounds(&self, posed: &[Option<Chunk>]) -> Bounds {
         let mut min = Vec3::splat(f32::INFINITY);
         let mut max = Vec3::splat(f32::NEG_INFINITY);
+        let mut finite = true;
         for (i, o) in self.objects.iter().enumerate() {
-            if let Some(Some(b)) = posed.get(i) {
-                min = min.min(b.min);
-                max = max.max(b.max);
-                continue;
-            }
-            for c in o.chunks.iter() {
-                for p in c.corners() {
-                    let w = o.transform.transform_point3(p);
-                    min = min.min(w);
-                    max = max.max(w);
-                }
-            }
+            let (lo, hi) = match posed.get(i) {
+                Some(Some(b)) => (b.min, b.max),
+                _ => o.world_box(),
+            };
+            // A box with no chunk is (∞, −∞): it adds nothing.
+            finite &= !lo.is_nan() && !hi.is_nan();
+            min = min.min(lo);
+            max = max.max(hi);
         }
-        if !min.is_finite() || !max.is_finite() {
+        if !finite || !min.is_finite() || !max.is_finite() {
             return Bounds {
                 min: Vec3::ZERO,
                 max: Vec3::ZERO,
@@ -604,9 +642,11 @@ pub(crate) fn plan_frame(
         let whole_empty = level.is_none()
             && o.chunks.len() > 1
             && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
-        let class = |c: &Chunk, triangles: &[[Vec3; 3]]| {
+        let class = |c: &Chunk, triangles: &SmallMesh| {
             // A posed object's triangles are not where its mesh has them.
-            let (c, triangles) = posed.as_ref().map_or((c, triangles), |p| (p, &[]));
+            let (c, triangles) = posed
+                .as_ref()
+                .map_or((c, triangles), |p| (p, &NO_TRIANGLES));
             let (alt, outside) = lod_class(c);
             let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
             (alt, Cover::of(outside, empty))
@@ -706,6 +746,20 @@ struct PassCounts {
     culled: u32,
 }
 
+impl PassCounts {
+    /// Counts `times` chunks of class (`alt`, `cover`); returns whether
+    /// they are skipped (culling on and not seen).
+    fn tally(&mut self, alt: bool, cover: Cover, cull: bool, times: u32) -> bool {
+        let skip = cover != Cover::Seen && cull;
+        self.alt += alt as u32 * times;
+        self.alt_drawn += (alt && !skip) as u32 * times;
+        self.outside += (cover == Cover::Outside) as u32 * times;
+        self.empty += (cover == Cover::NoSample) as u32 * times;
+        self.culled += skip as u32 * times;
+        skip
+    }
+}
+
 impl<'a> ObjectPass<'a> {
     /// Object `i` (`o`) drawn with `level` (or its mesh), its runs with
     /// `pipes` and culled as `shading` says.
@@ -730,11 +784,11 @@ impl<'a> ObjectPass<'a> {
 
     /// The triangles of `level` to test for samples (none when that is
     /// switched off).
-    fn triangles_of(&self, level: &'a MeshLevel) -> &'a [[Vec3; 3]] {
+    fn triangles_of(&self, level: &'a MeshLevel) -> &'a SmallMesh {
         if self.triangles {
             &level.triangles
         } else {
-            &[]
+            &NO_TRIANGLES
         }
     }
 
@@ -747,7 +801,7 @@ impl<'a> ObjectPass<'a> {
         batch: &mut Batcher,
         alt: &mut Vec<bool>,
         culled: &mut Vec<bool>,
-        class: impl Fn(&Chunk, &[[Vec3; 3]]) -> (bool, Cover),
+        class: impl Fn(&Chunk, &SmallMesh) -> (bool, Cover),
     ) -> PassCounts {
         let chunks = &self.layout.chunks;
         let first = alt.len();
@@ -762,26 +816,26 @@ impl<'a> ObjectPass<'a> {
             empty: 0,
             culled: 0,
         };
-        for c in chunks.iter() {
-            let (a, cover) = level.map_or_else(|| class(c, &[]), |(_, k)| k);
-            let skip = cover != Cover::Seen && self.cull;
-            alt.push(a);
-            culled.push(skip);
-            n.alt += a as u32;
-            n.alt_drawn += (a && !skip) as u32;
-            n.outside += (cover == Cover::Outside) as u32;
-            n.empty += (cover == Cover::NoSample) as u32;
-            n.culled += skip as u32;
-        }
         let pipe = |a: bool, skip: bool| (!skip).then_some(self.pipes[a as usize]);
         match level {
-            Some((c, _)) => batch.push_chunks(
-                self.object,
-                self.template,
-                std::iter::once((c.first, c.count)),
-                |_| pipe(alt[first], culled[first]),
-            ),
+            // One class for every chunk.
+            Some((c, (a, cover))) => {
+                let skip = n.tally(a, cover, self.cull, chunks.len() as u32);
+                alt.resize(first + chunks.len(), a);
+                culled.resize(first + chunks.len(), skip);
+                batch.push_chunks(
+                    self.object,
+                    self.template,
+                    std::iter::once((c.first, c.count)),
+                    |_| pipe(a, skip),
+                )
+            }
             None => {
+                for c in chunks.iter() {
+                    let (a, cover) = class(c, &NO_TRIANGLES);
+                    alt.push(a);
+                    culled.push(n.tally(a, cover, self.cull, 1));
+                }
                 let (a, skip) = (&alt[first..], &culled[first..]);
                 batch.push_chunks(
                     self.object,
@@ -841,8 +895,10 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
                 SampleGrid::new(&tv.view_proj, &placed.transform, (side, side), plan.snap_px)
             });
             let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
-            let class = |c: &Chunk, triangles: &[[Vec3; 3]]| {
-                let (c, triangles) = posed.as_ref().map_or((c, triangles), |p| (p, &[]));
+            let class = |c: &Chunk, triangles: &SmallMesh| {
+                let (c, triangles) = posed
+                    .as_ref()
+                    .map_or((c, triangles), |p| (p, &NO_TRIANGLES));
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
                 let empty =
                     || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
@@ -935,6 +991,7 @@ mod tests {
                 id: 1.0,
                 scene_index: 0,
                 skin: None,
+                world: (Mat4::NAN, Vec3::ZERO, Vec3::ZERO),
             }],
             materials: vec![MaterialLayout {
                 name: "m".into(),
@@ -1097,7 +1154,7 @@ mod tests {
     #[test]
     fn uniforms_follow_the_object() {
         let (mut scene, lights) = grid(1, false);
-        scene.objects[0].transform = Mat4::from_scale(Vec3::new(-2.0, 1.0, 1.0));
+        scene.objects[0].place(Mat4::from_scale(Vec3::new(-2.0, 1.0, 1.0)));
         let v = view(
             camera(Vec3::new(0.5, 2.0, -2.0), Vec3::new(0.5, 0.0, 0.5)),
             lights,

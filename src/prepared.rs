@@ -299,7 +299,7 @@ impl PreparedScene {
     pub fn pose(&mut self, scene: &Scene, t: f32) {
         for o in &mut self.layout.objects {
             if let Some(so) = scene.objects.get(o.scene_index) {
-                o.transform = so.transform_at(t);
+                o.place(so.transform_at(t));
                 if let Some(skin) = o.skin.as_mut() {
                     skin.time = t;
                 }
@@ -317,7 +317,7 @@ impl PreparedScene {
             .iter_mut()
             .filter(|o| o.scene_index == object)
         {
-            o.transform = transform;
+            o.place(transform);
         }
     }
 
@@ -951,24 +951,17 @@ fn mesh_buffers(
         levels.push(MeshLevel {
             chunk,
             error: lod.error,
-            triangles: small_triangles(&lod.mesh.vertices, &reordered),
+            triangles: Arc::new(crate::chunks::SmallMesh::of(
+                &lod.mesh
+                    .vertices
+                    .iter()
+                    .map(|v| Vec3::from(v.position))
+                    .collect::<Vec<_>>(),
+                &reordered,
+            )),
         });
     }
     (chunks, levels, vertices, indices)
-}
-
-/// The positions of the triangles `indices` draw of `vertices`, when
-/// they are few enough to be tested one by one for the pixel centres they
-/// cover (`crate::coverage`); none otherwise.
-fn small_triangles(vertices: &[Vertex], indices: &[u32]) -> Arc<[[Vec3; 3]]> {
-    if indices.len() > 3 * crate::coverage::MAX_TRIANGLES {
-        return Arc::from([]);
-    }
-    let at = |i: u32| Vec3::from(vertices[i as usize].position);
-    indices
-        .chunks_exact(3)
-        .map(|t| [at(t[0]), at(t[1]), at(t[2])])
-        .collect()
 }
 
 /// The CPU side of scene object `index` drawing `chunks` (and coarser
@@ -981,7 +974,9 @@ pub(crate) fn object_layout(
     chunks: Arc<[Chunk]>,
     levels: Arc<[MeshLevel]>,
 ) -> ObjectLayout {
+    let (lo, hi) = crate::plan::world_box(&chunks, &o.transform);
     ObjectLayout {
+        world: (o.transform, lo, hi),
         bound: crate::chunks::union(&chunks),
         mesh,
         levels,

@@ -1,7 +1,8 @@
 //! `cobble bench --objects`: 10,000 objects render with the validation
 //! layers on (any message fails the run), in a few instanced draws, in
-//! less memory than 300 MB, each count measured in a process of its own;
-//! the CSV, table and plot are written. Times are reported, not asserted.
+//! less memory than 300 MB, each count measured in a process of its own,
+//! with the floor (the spheres seen, as one mesh); the CSV, table and
+//! plot are written. Times are reported, not asserted.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -46,6 +47,18 @@ fn ten_thousand_objects_render_validated() {
     // They are drawn: more of the image is covered than by one.
     assert!(
         column(header, many, "coverage") > 10.0 * column(header, one, "coverage"),
+        "{csv}"
+    );
+    // The floor: the spheres seen (covering a pixel of the object AOV)
+    // drawn as one mesh; some are seen, not more than there are, and the
+    // one sphere of N = 1 is what its coverage says.
+    let seen = column(header, many, "seen");
+    assert!(seen > 0.0 && seen <= 10000.0, "{csv}");
+    assert!(column(header, many, "floor_scene_ms") > 0.0, "{csv}");
+    let one_seen = column(header, one, "seen");
+    assert_eq!(
+        one_seen > 0.0,
+        column(header, one, "coverage") > 0.0,
         "{csv}"
     );
     let peak = column(header, many, "peak_rss_mb");

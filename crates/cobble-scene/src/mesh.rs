@@ -295,15 +295,21 @@ fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> ([f32; 3], [f32; 3], [f32; 2])
 
 /// Removes triangles of no area (two corners at one point, as at a
 /// sphere's poles): they cover no pixel but cost a coarse level's draw
-/// as much as the others.
+/// as much as the others. "No area" is relative: the parametric poles
+/// meet only to the rounding of sin π, so a triangle whose edges'
+/// cross product is under 1e-6 of their lengths' product (a sine of the
+/// angle between them under 1e-6) is one.
 fn drop_degenerate(m: &mut Mesh) {
     let v = &m.vertices;
+    let len2 = |a: [f32; 3]| a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>();
     let keep: Vec<u32> = m
         .indices
         .chunks_exact(3)
         .filter(|t| {
             let [a, b, c] = [t[0], t[1], t[2]].map(|i| v[i as usize].position);
-            cross(sub(b, a), sub(c, a)) != [0.0; 3]
+            let (e1, e2) = (sub(b, a), sub(c, a));
+            let area2 = len2(cross(e1, e2));
+            area2 > 1e-12 * len2(e1) * len2(e2)
         })
         .flatten()
         .copied()
@@ -409,6 +415,29 @@ mod tests {
                 assert!(dot.abs() < 1e-3, "{s:?}: tangent not orthogonal ({dot})");
             }
         }
+    }
+
+    /// No level keeps a triangle of no area: the coarsest sphere is the
+    /// octahedron (8 triangles), and every triangle of every level spans
+    /// an angle whose sine is above 1e-6.
+    #[test]
+    fn levels_drop_triangles_of_no_area() {
+        for s in [Shape::Sphere, Shape::Torus { minor: 0.4 }] {
+            let m = Mesh::shape(s, 2.0);
+            assert!(!m.lods.is_empty(), "{s:?}");
+            for l in &m.lods {
+                for t in l.mesh.indices.chunks_exact(3) {
+                    let [a, b, c] =
+                        [t[0], t[1], t[2]].map(|i| l.mesh.vertices[i as usize].position);
+                    let (e1, e2) = (sub(b, a), sub(c, a));
+                    let n = |v: [f32; 3]| v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
+                    let sine = n(cross(e1, e2)) / (n(e1) * n(e2));
+                    assert!(sine > 1e-6, "{s:?}: a triangle of no area ({sine})");
+                }
+            }
+        }
+        let sphere = Mesh::shape(Shape::Sphere, 2.0);
+        assert_eq!(sphere.lods.last().unwrap().mesh.indices.len(), 3 * 8);
     }
 
     #[test]

@@ -12,7 +12,12 @@
 //! the shadow-map pass (GPU timestamps) and of the CPU time `record` took
 //! (planning and recording), the draw calls, the objects drawn with a
 //! coarser mesh level, the fraction of pixels the spheres cover and its
-//! peak resident memory. The table gives GPU and CPU times as ratios to
+//! peak resident memory. Then the **floor**: the spheres that cover a
+//! pixel (read from the `object` AOV) as one mesh, each its coarsest
+//! level placed by its transform, drawn as one object: the fewest of the
+//! frame's triangles any drawing path must rasterize, with no per-object
+//! work at all; its scene pass (median of K frames) says what the device
+//! charges for them. The table gives GPU and CPU times as ratios to
 //! the first N (on lavapipe only ratios within one run mean anything) and
 //! is written to `objects.csv`, `objects.md` and plotted in `objects.svg`.
 
@@ -55,15 +60,19 @@ pub struct ObjectsRow {
     pub coverage: f64,
     /// Peak resident memory of the whole process, MB.
     pub peak_mb: f64,
+    /// Spheres covering at least one pixel.
+    pub seen: u32,
+    /// Scene pass of the floor (see the module header), ms.
+    pub floor_ms: f64,
 }
 
 /// The CSV header (and the order of [`ObjectsRow::csv`]).
-const HEADER: &str = "objects,prepare_ms,first_frame_ms,first_scene_ms,first_shadow_ms,scene_ms,shadow_ms,record_ms,draws,caster_calls,coarse_objects,empty_chunks,empty_casters,coverage,peak_rss_mb";
+const HEADER: &str = "objects,prepare_ms,first_frame_ms,first_scene_ms,first_shadow_ms,scene_ms,shadow_ms,record_ms,draws,caster_calls,coarse_objects,empty_chunks,empty_casters,coverage,peak_rss_mb,seen,floor_scene_ms";
 
 impl ObjectsRow {
     fn csv(&self) -> String {
         format!(
-            "{},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{:.5},{:.1}",
+            "{},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{:.5},{:.1},{},{:.4}",
             self.objects,
             self.prepare_ms,
             self.first_frame_ms,
@@ -78,13 +87,15 @@ impl ObjectsRow {
             self.empty,
             self.empty_casters,
             self.coverage,
-            self.peak_mb
+            self.peak_mb,
+            self.seen,
+            self.floor_ms
         )
     }
 
     fn parse(line: &str) -> Option<ObjectsRow> {
         let f: Vec<&str> = line.trim().split(',').collect();
-        if f.len() != 15 {
+        if f.len() != 17 {
             return None;
         }
         let n = |i: usize| f[i].parse::<f64>().ok();
@@ -105,6 +116,8 @@ impl ObjectsRow {
             empty_casters: u(12)?,
             coverage: n(13)?,
             peak_mb: n(14)?,
+            seen: u(15)?,
+            floor_ms: n(16)?,
         })
     }
 }
@@ -174,6 +187,37 @@ pub fn run_one(renderer: &mut Renderer, n: u32, size: u32, frames: usize) -> any
     let f = renderer.render(&mut p, &view, &depth_opts)?;
     let depth = f.depth.unwrap_or_default();
     let covered = depth.iter().filter(|d| **d < 1.0).count();
+    // Before the AOV targets of the floor's frame.
+    let peak_mb = peak_rss_mb();
+    let aov_opts = RenderOptions {
+        aov: true,
+        ..opts.clone()
+    };
+    let f = renderer.render(&mut p, &view, &aov_opts)?;
+    drop(p);
+    // The floor: the spheres covering a pixel, as one mesh.
+    let mut seen = vec![false; scene.objects.len()];
+    let ids = f
+        .aov
+        .as_ref()
+        .and_then(|a| a.channel(cobble::scene::aov::OBJECT));
+    for id in ids.unwrap_or_default() {
+        if let Some(s) = seen.get_mut((*id as usize).wrapping_sub(1)) {
+            *s = true;
+        }
+    }
+    let floor_ms = match merged(&scene, &seen) {
+        Some(one) => {
+            let mut p = renderer.prepare(&one, &opts)?;
+            renderer.render(&mut p, &view, &opts)?;
+            let mut ms = Vec::new();
+            for _ in 0..frames {
+                ms.push(renderer.render(&mut p, &view, &opts)?.gpu_ms);
+            }
+            median(ms)
+        }
+        None => 0.0,
+    };
     let row = ObjectsRow {
         objects: n,
         prepare_ms,
@@ -189,10 +233,53 @@ pub fn run_one(renderer: &mut Renderer, n: u32, size: u32, frames: usize) -> any
         empty: stats.empty_chunks,
         empty_casters: stats.empty_casters,
         coverage: covered as f64 / depth.len().max(1) as f64,
-        peak_mb: peak_rss_mb(),
+        peak_mb,
+        seen: seen.iter().filter(|s| **s).count() as u32,
+        floor_ms,
     };
     println!("objects-row {}", row.csv());
     Ok(())
+}
+
+/// `scene` with its objects marked in `keep` as one object: one mesh
+/// holding each one's coarsest level (its mesh where it has none), placed
+/// by its transform (normals by the inverse transpose, tangents by the
+/// transform); `None` when none is kept.
+fn merged(scene: &cobble::scene::Scene, keep: &[bool]) -> Option<cobble::scene::Scene> {
+    use cobble::scene::Mesh;
+    use glam::{Mat4, Vec3};
+    let mut mesh = Mesh::default();
+    let kept = scene.objects.iter().zip(keep).filter(|(_, k)| **k);
+    for (o, _) in kept {
+        let m = o.mesh.lods.last().map_or(&*o.mesh, |l| &l.mesh);
+        let base = mesh.vertices.len() as u32;
+        let normals = o.transform.inverse().transpose();
+        for v in &m.vertices {
+            let mut v = *v;
+            let t = o
+                .transform
+                .transform_vector3(Vec3::from_slice(&v.tangent[..3]));
+            v.position = o.transform.transform_point3(v.position.into()).into();
+            v.normal = normals
+                .transform_vector3(v.normal.into())
+                .normalize_or_zero()
+                .into();
+            let t = t.normalize_or_zero();
+            v.tangent = [t.x, t.y, t.z, v.tangent[3]];
+            mesh.vertices.push(v);
+        }
+        mesh.indices.extend(m.indices.iter().map(|i| i + base));
+    }
+    if mesh.indices.is_empty() {
+        return None;
+    }
+    let mut one = scene.objects.first()?.clone();
+    one.name = "floor".into();
+    one.mesh = std::sync::Arc::new(mesh);
+    one.transform = Mat4::IDENTITY;
+    let mut out = scene.clone();
+    out.objects = vec![one];
+    Some(out)
 }
 
 /// Runs every N in a process of its own; prints the table and writes it
@@ -275,8 +362,8 @@ fn ratio(x: f64, base: f64) -> String {
 fn table(rows: &[ObjectsRow], size: u32) -> String {
     let mut t = format!(
         "{} spheres of radius 0.1 at {size}², {}, one sun with shadow maps; times as ratios to the first row\n\n\
-         | objects | covered | scene pass | shadow maps | first frame: scene pass | shadow maps | record (CPU) | prepare + first frame | draws (shadow) | coarse | no sample (shadow) | peak RSS |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | objects | covered | scene pass | shadow maps | first frame: scene pass | shadow maps | record (CPU) | prepare + first frame | draws (shadow) | coarse | no sample (shadow) | peak RSS | seen | floor: scene pass |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         rows.iter().map(|r| r.objects.to_string()).collect::<Vec<_>>().join(", "),
         Method::default_method().name()
     );
@@ -285,7 +372,7 @@ fn table(rows: &[ObjectsRow], size: u32) -> String {
     };
     for r in rows {
         t.push_str(&format!(
-            "| {} | {:.1}% | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} ({}) | {:.0} MB |\n",
+            "| {} | {:.1}% | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} ({}) | {:.0} MB | {} | {} |\n",
             r.objects,
             r.coverage * 100.0,
             ratio(r.scene_ms, b.scene_ms),
@@ -302,7 +389,9 @@ fn table(rows: &[ObjectsRow], size: u32) -> String {
             r.coarse,
             r.empty,
             r.empty_casters,
-            r.peak_mb
+            r.peak_mb,
+            r.seen,
+            ratio(r.floor_ms, b.scene_ms)
         ));
     }
     t
@@ -315,15 +404,31 @@ fn svg(rows: &[ObjectsRow]) -> String {
     let Some(b) = rows.first() else {
         return String::new();
     };
-    type Figure = (&'static str, &'static str, fn(&ObjectsRow) -> f64);
-    let series: [Figure; 5] = [
-        ("scene pass", "#1f77b4", |r| r.scene_ms),
-        ("shadow maps", "#d62728", |r| r.shadow_ms),
-        ("record (CPU)", "#2ca02c", |r| r.record_ms),
-        ("prepare + first frame", "#9467bd", |r| {
-            r.prepare_ms + r.first_frame_ms
-        }),
-        ("peak RSS", "#7f7f7f", |r| r.peak_mb),
+    // (name, colour, figure, what it is a ratio to: its own N = first
+    // figure, the floor the first scene pass).
+    type Figure = (
+        &'static str,
+        &'static str,
+        fn(&ObjectsRow) -> f64,
+        fn(&ObjectsRow) -> f64,
+    );
+    let series: [Figure; 6] = [
+        ("scene pass", "#1f77b4", |r| r.scene_ms, |r| r.scene_ms),
+        (
+            "floor: scene pass",
+            "#17becf",
+            |r| r.floor_ms,
+            |r| r.scene_ms,
+        ),
+        ("shadow maps", "#d62728", |r| r.shadow_ms, |r| r.shadow_ms),
+        ("record (CPU)", "#2ca02c", |r| r.record_ms, |r| r.record_ms),
+        (
+            "prepare + first frame",
+            "#9467bd",
+            |r| r.prepare_ms + r.first_frame_ms,
+            |r| r.prepare_ms + r.first_frame_ms,
+        ),
+        ("peak RSS", "#7f7f7f", |r| r.peak_mb, |r| r.peak_mb),
     ];
     let lg = |v: f64| v.max(1e-9).log10();
     let (x0, x1) = (
@@ -333,7 +438,7 @@ fn svg(rows: &[ObjectsRow]) -> String {
     );
     let ratios: Vec<f64> = series
         .iter()
-        .flat_map(|(_, _, f)| rows.iter().map(move |r| f(r) / f(b).max(1e-9)))
+        .flat_map(|(_, _, f, base)| rows.iter().map(move |r| f(r) / base(b).max(1e-9)))
         .collect();
     let top = lg(ratios.iter().copied().fold(10.0, f64::max)).ceil();
     let px = |x: f64| m + (lg(x) - x0) / (x1 - x0) * (w - 2.0 * m);
@@ -377,14 +482,14 @@ fn svg(rows: &[ObjectsRow]) -> String {
         w / 2.0,
         h - m + 36.0
     ));
-    for (i, (name, colour, f)) in series.iter().enumerate() {
+    for (i, (name, colour, f, base)) in series.iter().enumerate() {
         let points: Vec<String> = rows
             .iter()
             .map(|r| {
                 format!(
                     "{:.1},{:.1}",
                     px(r.objects as f64),
-                    py(f(r) / f(b).max(1e-9))
+                    py(f(r) / base(b).max(1e-9))
                 )
             })
             .collect();
@@ -423,6 +528,8 @@ mod tests {
             empty_casters: 250,
             coverage: 0.0125,
             peak_mb: 120.0,
+            seen: 60,
+            floor_ms: 2.5,
         };
         assert_eq!(ObjectsRow::parse(&r.csv()), Some(r.clone()));
         assert_eq!(HEADER.split(',').count(), r.csv().split(',').count());
