@@ -199,9 +199,10 @@ struct Rectangle {
 /// Whether `p` is proved outside the triangle whose vertices the
 /// rasterizer puts within `reach` of `t`'s: beyond `reach` of its
 /// bounding rectangle, or some edge's line has the third vertex on one
-/// side (or on it) and `p` beyond `reach` on the other. The moved triangle then lies within `reach` of that closed
-/// half-plane (each moved vertex does, and it is their hull), so `p` is
-/// not in it, nor on its edges.
+/// side (or on it) and `p` beyond `reach` on the other. The moved
+/// triangle then lies within `reach` of that closed half-plane (each
+/// moved vertex does, and it is their hull), so `p` is not in it, nor on
+/// its edges.
 fn outside_triangle(p: Vec2, t: &[Vec2; 3], reach: f32) -> bool {
     // The axes first: they separate a centre beyond the ends of a
     // triangle of no area (a segment), which no edge's line does.
