@@ -135,6 +135,22 @@ impl Bin {
         self.views.push(obj(f));
         self.views.len() - 1
     }
+
+    /// The closing entries of a document whose one buffer this is, at
+    /// `uri`: `accessors`, the views (taken) and the buffer.
+    fn entries(&mut self, accessors: Vec<J>, uri: &str) -> [(&'static str, J); 3] {
+        [
+            ("accessors", J::Arr(accessors)),
+            ("bufferViews", J::Arr(std::mem::take(&mut self.views))),
+            (
+                "buffers",
+                J::Arr(vec![obj(vec![
+                    ("byteLength", u(self.bytes.len())),
+                    ("uri", s(uri)),
+                ])]),
+            ),
+        ]
+    }
 }
 
 fn floats(xs: &[f32]) -> Vec<u8> {
@@ -467,15 +483,7 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
                     "primitives",
                     J::Arr(vec![
                         obj(vec![
-                            (
-                                "attributes",
-                                obj(vec![
-                                    ("POSITION", u(0)),
-                                    ("NORMAL", u(1)),
-                                    ("TANGENT", u(2)),
-                                    ("TEXCOORD_0", u(3)),
-                                ]),
-                            ),
+                            textured_attributes(Vec::new()),
                             ("indices", u(4)),
                             ("material", u(0)),
                         ]),
@@ -562,10 +570,28 @@ fn scene(glb: bool, albedo_png: &[u8], normal_png: &[u8]) -> (String, Vec<u8>) {
         ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
         ("buffers", J::Arr(vec![obj(buffer)])),
     ]);
+    (written(&root), bin.bytes)
+}
+
+/// A document's JSON text, with a final newline.
+fn written(root: &J) -> String {
     let mut text = String::new();
     root.write(&mut text, 0);
     text.push('\n');
-    (text, bin.bytes)
+    text
+}
+
+/// The `attributes` of a primitive whose first four accessors are its
+/// POSITION, NORMAL, TANGENT and TEXCOORD_0, then `more`.
+fn textured_attributes(more: Vec<(&'static str, J)>) -> (&'static str, J) {
+    let mut f = vec![
+        ("POSITION", u(0)),
+        ("NORMAL", u(1)),
+        ("TANGENT", u(2)),
+        ("TEXCOORD_0", u(3)),
+    ];
+    f.extend(more);
+    ("attributes", obj(f))
 }
 
 /// The `asset` entry every file written here starts with.
@@ -772,7 +798,7 @@ fn bar() -> (String, Vec<u8>) {
         ])
     };
     let [materials, textures, samplers, images] = stone_material();
-    let root = obj(vec![
+    let mut fields = vec![
         asset(),
         ("scene", u(0)),
         (
@@ -797,17 +823,7 @@ fn bar() -> (String, Vec<u8>) {
                 (
                     "primitives",
                     J::Arr(vec![obj(vec![
-                        (
-                            "attributes",
-                            obj(vec![
-                                ("POSITION", u(0)),
-                                ("NORMAL", u(1)),
-                                ("TANGENT", u(2)),
-                                ("TEXCOORD_0", u(3)),
-                                ("JOINTS_0", u(4)),
-                                ("WEIGHTS_0", u(5)),
-                            ]),
-                        ),
+                        textured_attributes(vec![("JOINTS_0", u(4)), ("WEIGHTS_0", u(5))]),
                         ("indices", u(6)),
                         ("material", u(0)),
                     ])]),
@@ -826,20 +842,10 @@ fn bar() -> (String, Vec<u8>) {
                 ("channels", J::Arr(vec![channel(0, 2), channel(1, 3)])),
             ])]),
         ),
-        ("accessors", J::Arr(accessors)),
-        ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
-        (
-            "buffers",
-            J::Arr(vec![obj(vec![
-                ("byteLength", u(bin.bytes.len())),
-                ("uri", s("bar.bin")),
-            ])]),
-        ),
-    ]);
-    let mut text = String::new();
-    root.write(&mut text, 0);
-    text.push('\n');
-    (text, bin.bytes)
+    ];
+    fields.extend(bin.entries(accessors, "bar.bin"));
+    let root = obj(fields);
+    (written(&root), bin.bytes)
 }
 
 /// Quads per side of the sheet of [`morph`].
@@ -933,7 +939,7 @@ fn morph() -> (String, Vec<u8>) {
     ];
     bin.bytes.resize(bin.bytes.len().next_multiple_of(4), 0);
     let [materials, textures, samplers, images] = stone_material();
-    let root = obj(vec![
+    let mut fields = vec![
         asset(),
         ("scene", u(0)),
         (
@@ -955,15 +961,7 @@ fn morph() -> (String, Vec<u8>) {
                 (
                     "primitives",
                     J::Arr(vec![obj(vec![
-                        (
-                            "attributes",
-                            obj(vec![
-                                ("POSITION", u(0)),
-                                ("NORMAL", u(1)),
-                                ("TANGENT", u(2)),
-                                ("TEXCOORD_0", u(3)),
-                            ]),
-                        ),
+                        textured_attributes(Vec::new()),
                         ("indices", u(4)),
                         ("material", u(0)),
                         (
@@ -1003,20 +1001,10 @@ fn morph() -> (String, Vec<u8>) {
                 ),
             ])]),
         ),
-        ("accessors", J::Arr(accessors)),
-        ("bufferViews", J::Arr(std::mem::take(&mut bin.views))),
-        (
-            "buffers",
-            J::Arr(vec![obj(vec![
-                ("byteLength", u(bin.bytes.len())),
-                ("uri", s("morph.bin")),
-            ])]),
-        ),
-    ]);
-    let mut text = String::new();
-    root.write(&mut text, 0);
-    text.push('\n');
-    (text, bin.bytes)
+    ];
+    fields.extend(bin.entries(accessors, "morph.bin"));
+    let root = obj(fields);
+    (written(&root), bin.bytes)
 }
 
 /// A GLB file: header, JSON chunk (padded with spaces), BIN chunk.
