@@ -23,13 +23,21 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-/// The asset's JSON, and a directory holding its buffer and images.
+/// The slab's JSON, and a directory `name` holding its buffer and images.
 fn asset(name: &str) -> (PathBuf, Value) {
+    asset_of("slab", name)
+}
+
+/// The JSON of `data/gltf/{file}.gltf` (one of tools/gltfgen's assets,
+/// which all use the slab's images), and a directory `name` holding its
+/// buffer and the images.
+fn asset_of(file: &str, name: &str) -> (PathBuf, Value) {
     let d = dir(name);
-    for f in ["slab.bin", "slab_albedo.png", "slab_normal.png"] {
+    let bin = format!("{file}.bin");
+    for f in [bin.as_str(), "slab_albedo.png", "slab_normal.png"] {
         std::fs::copy(data(f), d.join(f)).unwrap();
     }
-    let text = std::fs::read_to_string(data("slab.gltf")).unwrap();
+    let text = std::fs::read_to_string(data(&format!("{file}.gltf"))).unwrap();
     (d, serde_json::from_str(&text).unwrap())
 }
 
@@ -909,12 +917,7 @@ fn metallic_roughness_factors_are_read() {
 /// The skinned bar's JSON (`data/gltf/bar.gltf`), and a directory holding
 /// its buffer and images.
 fn bar_asset(name: &str) -> (PathBuf, Value) {
-    let d = dir(name);
-    for f in ["bar.bin", "slab_albedo.png", "slab_normal.png"] {
-        std::fs::copy(data(f), d.join(f)).unwrap();
-    }
-    let text = std::fs::read_to_string(data("bar.gltf")).unwrap();
-    (d, serde_json::from_str(&text).unwrap())
+    asset_of("bar", name)
 }
 
 /// The skinned bar loads as one skinned object: the node's transform is
@@ -1069,14 +1072,7 @@ fn morph_targets_are_read() {
 /// Malformed morph targets are errors naming the glTF item.
 #[test]
 fn broken_morph_targets() {
-    let asset = |name: &str| {
-        let d = dir(name);
-        for f in ["morph.bin", "slab_albedo.png", "slab_normal.png"] {
-            std::fs::copy(data(f), d.join(f)).unwrap();
-        }
-        let text = std::fs::read_to_string(data("morph.gltf")).unwrap();
-        (d, serde_json::from_str::<Value>(&text).unwrap())
-    };
+    let asset = |name: &str| asset_of("morph", name);
     let (d, mut doc) = asset("morph-weights");
     doc["meshes"][0]["weights"] = json!([0.5]);
     fails(
