@@ -316,7 +316,8 @@ pub(crate) struct FramePlan {
     /// What the frame draws.
     pub stats: FrameStats,
     /// Pixels the device's rasterizer may move a vertex by when it snaps
-    /// it to its sub-pixel grid ([`crate::coverage::snap_px`]).
+    /// it to its sub-pixel grid ([`crate::coverage::snap_px`]; set with
+    /// the frame slot, Vulkan's least grid by default).
     pub snap_px: f32,
 }
 
@@ -643,15 +644,19 @@ pub(crate) fn plan_frame(
             && o.chunks.len() > 1
             && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
         let class = |c: &Chunk, triangles: &SmallMesh| {
-            // A posed object's triangles are not where its mesh has them.
-            let (c, triangles) = posed
-                .as_ref()
-                .map_or((c, triangles), |p| (p, &NO_TRIANGLES));
             let (alt, outside) = lod_class(c);
             let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
             (alt, Cover::of(outside, empty))
         };
-        let pass = ObjectPass::new(i, o, level, mirrored, [Pipe::Color, Pipe::Bump], shading);
+        let pass = ObjectPass::new(
+            i,
+            o,
+            level,
+            posed,
+            mirrored,
+            [Pipe::Color, Pipe::Bump],
+            shading,
+        );
         let n = pass.push(
             &mut plan.batch,
             &mut plan.chunk_bump,
@@ -705,6 +710,9 @@ struct ObjectPass<'a> {
     /// Whether a small level is tested triangle by triangle for the
     /// samples it covers.
     triangles: bool,
+    /// A skinned object's posed box: what every chunk of it is judged
+    /// by (its triangles are not where its mesh has them).
+    posed: Option<Chunk>,
 }
 
 /// What a chunk is proved to cover in a pass.
@@ -761,12 +769,14 @@ impl PassCounts {
 }
 
 impl<'a> ObjectPass<'a> {
-    /// Object `i` (`o`) drawn with `level` (or its mesh), its runs with
-    /// `pipes` and culled as `shading` says.
+    /// Object `i` (`o`) drawn with `level` (or its mesh), judged by its
+    /// `posed` box when it is skinned, its runs with `pipes` and culled as
+    /// `shading` says.
     fn new(
         i: usize,
         o: &'a ObjectLayout,
         level: Option<&'a MeshLevel>,
+        posed: Option<Chunk>,
         mirrored: bool,
         pipes: [Pipe; 2],
         shading: &Shading,
@@ -779,6 +789,7 @@ impl<'a> ObjectPass<'a> {
             pipes,
             cull: shading.test.cull,
             triangles: shading.test.cull_triangles,
+            posed,
         }
     }
 
@@ -803,6 +814,10 @@ impl<'a> ObjectPass<'a> {
         culled: &mut Vec<bool>,
         class: impl Fn(&Chunk, &SmallMesh) -> (bool, Cover),
     ) -> PassCounts {
+        let class = |c: &Chunk, triangles: &SmallMesh| match &self.posed {
+            Some(p) => class(p, &NO_TRIANGLES),
+            None => class(c, triangles),
+        };
         let chunks = &self.layout.chunks;
         let first = alt.len();
         // A level is tested triangle by triangle where it is small.
@@ -896,16 +911,13 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             });
             let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
             let class = |c: &Chunk, triangles: &SmallMesh| {
-                let (c, triangles) = posed
-                    .as_ref()
-                    .map_or((c, triangles), |p| (p, &NO_TRIANGLES));
                 let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
                 let empty =
                     || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
                 (whole_flat || flat_lod(c), Cover::of(outside, empty))
             };
             let pipes = [Pipe::Caster, Pipe::FlatCaster];
-            let pass = ObjectPass::new(i, o, level, mirrored, pipes, shading);
+            let pass = ObjectPass::new(i, o, level, posed, mirrored, pipes, shading);
             let (flat, culled) = (&mut plan.caster_flat, &mut plan.caster_culled);
             let n = pass.push(&mut plan.batch, flat, culled, class);
             let stats = &mut plan.stats;

@@ -1058,6 +1058,10 @@ fn frame_slot(
         timer: pool(true, "timer")?,
         update_timer: pool(dynamic, "update timer")?,
         submitted: None,
-        plan: FramePlan::default(),
+        // The device's sub-pixel grid, for the plan's coverage proofs.
+        plan: FramePlan {
+            snap_px: crate::coverage::snap_px(device.adapter().sub_pixel_bits),
+            ..FramePlan::default()
+        },
     })
 }

@@ -471,8 +471,6 @@ impl Recorder {
         let formats = targets.formats();
         let [_, _, w, h] = targets.rect();
         let size = (w, h);
-        scene.frames[frame.slot].plan.snap_px =
-            crate::coverage::snap_px(self.device.adapter().sub_pixel_bits);
         plan_frame(
             &scene.layout,
             frame.view,
