@@ -5,11 +5,15 @@
 //! `glsl/file:line: message` and fails the build.
 //!
 //! Variants: the material fragment shader is compiled per method and per
-//! output set (see `material_variants`); everything else once. Each SPIR-V
-//! module is reflected for its set-0 bindings, its uniform and
+//! output set (see `material_variants`); everything else once. Before a
+//! variant compiles, every identifier its `#if`s read must be defined
+//! (`src/interface/directives.rs`: glslang reads an undefined one as 0
+//! without a word). Each SPIR-V module is reflected through rspirv
+//! (`src/interface/reflect.rs`) for its set-0 bindings, its uniform and
 //! push-constant blocks (member offsets) and its specialization constant
 //! ids, so the Rust side can be checked against every compiled variant
-//! (see `src/interface/mod.rs`).
+//! (see `src/interface/mod.rs`); each material variant also gets the word
+//! patch that turns its conservative depth around for reverse-Z.
 //!
 //! The host↔shader interface (`src/interface/table.rs`) is expanded here
 //! into `OUT_DIR`: one GLSL header per pipeline (`interface_<name>.glsl`,
@@ -33,6 +37,14 @@ mod table {
 /// Generators of GLSL, Rust and Markdown from [`table`].
 #[path = "src/interface/generate.rs"]
 mod generate;
+
+/// SPIR-V reflection through rspirv.
+#[path = "src/interface/reflect.rs"]
+mod reflect;
+
+/// The check that every identifier an `#if` reads is defined.
+#[path = "src/interface/directives.rs"]
+mod directives;
 
 /// (stage file, output name, defines) of one compilation.
 type Job = (String, String, Vec<(String, String)>);
@@ -124,18 +136,63 @@ fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let glsl = root.join("glsl");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    println!("cargo:rerun-if-changed=glsl");
-    println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rerun-if-changed=src/method_table.rs");
-    println!("cargo:rerun-if-changed=src/interface/table.rs");
-    println!("cargo:rerun-if-changed=src/interface/generate.rs");
+    for f in [
+        "glsl",
+        "build.rs",
+        "src/method_table.rs",
+        "src/interface/table.rs",
+        "src/interface/generate.rs",
+        "src/interface/reflect.rs",
+        "src/interface/directives.rs",
+    ] {
+        println!("cargo:rerun-if-changed={f}");
+    }
+    write_interface(&out);
+    let compiler = shaderc::Compiler::new().expect("shaderc compiler");
+    let mut gen = Generated::default();
+    let mut failed = Vec::new();
+    for (file, name, defs) in jobs(&glsl) {
+        let path = glsl.join(&file);
+        println!("cargo:rerun-if-changed={}", path.display());
+        let source = std::fs::read_to_string(&path).expect("read shader");
+        let words = directives::Unit::read(&glsl, &out, &file, &source)
+            .and_then(|unit| unit.check(&defs))
+            .and_then(|()| compile(&compiler, &glsl, &out, &file, &source, &defs, true))
+            .and_then(|words| gen.add(&out, &file, &name, &defs, &words));
+        if let Err(msg) = words {
+            failed.push(msg);
+        }
+    }
+    if !failed.is_empty() {
+        // The same condition fails in every variant that reads it: once.
+        let failed: std::collections::BTreeSet<&String> = failed.iter().collect();
+        for f in &failed {
+            for line in f.lines() {
+                println!("cargo:warning={line}");
+            }
+            eprintln!("{f}");
+        }
+        std::process::exit(1);
+    }
+    std::fs::write(
+        out.join("interface.md"),
+        generate::markdown(&gen.variant_names),
+    )
+    .expect("write interface.md");
+    std::fs::write(out.join("shaders.rs"), gen.finish()).expect("write shaders.rs");
+    compile_example_shaders(&compiler, &root, &out);
+}
+
+/// Writes the generated interface: a GLSL header per pipeline, the Rust
+/// block structs and the ray-cast library's header (glsl/cobble.glsl's;
+/// the committed copy in glsl/ is checked equal to it by the interface
+/// tests).
+fn write_interface(out: &Path) {
     for p in table::PIPELINES {
         let header = out.join(format!("interface_{}.glsl", p.name));
         std::fs::write(header, generate::glsl_header(p)).expect("write interface header");
     }
     std::fs::write(out.join("interface.rs"), generate::rust_structs()).expect("write interface.rs");
-    // The ray-cast library's header (glsl/cobble.glsl); the committed copy
-    // in glsl/ is checked equal to it by the interface tests.
     let library: Vec<generate::LibraryMethod> = METHODS
         .iter()
         .zip(METHOD_STEPS)
@@ -147,16 +204,18 @@ fn main() {
         generate::glsl_library_header(&library),
     )
     .expect("write interface_library.glsl");
+}
 
-    let compiler = shaderc::Compiler::new().expect("shaderc compiler");
-    let mut stages: Vec<String> = std::fs::read_dir(&glsl)
+/// Every compilation: each stage under `glsl/` once, `material.frag` once
+/// per variant (see [`material_variants`]).
+fn jobs(glsl: &Path) -> Vec<Job> {
+    let mut stages: Vec<String> = std::fs::read_dir(glsl)
         .expect("read glsl/")
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".vert") || n.ends_with(".frag") || n.ends_with(".comp"))
         .collect();
     stages.sort();
-
     let mut jobs: Vec<Job> = Vec::new();
     for s in &stages {
         if s == "material.frag" {
@@ -165,95 +224,111 @@ fn main() {
             jobs.push((s.clone(), s.replace('.', "_"), Vec::new()));
         }
     }
-    let mut variants = String::from(
-        "/// Every material fragment variant.\npub static MATERIAL_VARIANTS: &[Variant] = &[\n",
-    );
+    jobs
+}
 
-    let mut modules =
-        String::from("/// Every compiled module, reflected.\npub static MODULES: &[Module] = &[\n");
-    let mut variant_names: Vec<String> = Vec::new();
-    let mut generated =
-        String::from("// Generated by build.rs: embedded SPIR-V and reflected set-0 bindings.\n");
-    let mut failed = Vec::new();
-    for (file, name, defs) in &jobs {
-        let path = glsl.join(file);
-        println!("cargo:rerun-if-changed={}", path.display());
-        let source = std::fs::read_to_string(&path).expect("read shader");
-        match compile(&compiler, &glsl, &out, file, &source, defs, true) {
-            Ok(words) => {
-                let spv = out.join(format!("{name}.spv"));
-                let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-                std::fs::write(&spv, bytes).expect("write spv");
-                let upper = name.to_uppercase();
-                writeln!(
-                    generated,
-                    "/// SPIR-V of `glsl/{file}` compiled as `{name}`.\n\
-                     pub static {upper}: &[u8] = include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{name}.spv\"));"
-                )
-                .unwrap();
-                let (blocks, strides) = reflect_blocks(&words);
-                let blocks: Vec<String> = blocks
-                    .iter()
-                    .map(|(b, offsets)| format!("({b}, &{offsets:?})"))
-                    .collect();
-                writeln!(
-                    modules,
-                    "    Module {{ file: {file:?}, name: {name:?}, bindings: {upper}_BINDINGS, blocks: &[{}], strides: &{strides:?}, specs: &{:?} }},",
-                    blocks.join(", "),
-                    reflect_spec_ids(&words)
-                )
-                .unwrap();
-                if file == "material.frag" {
-                    variant_names.push(name.clone());
-                    let get = |k: &str| {
-                        defs.iter()
-                            .find(|(n, _)| n == k)
-                            .map(|(_, v)| v.clone())
-                            .unwrap_or_default()
-                    };
-                    writeln!(
-                        variants,
-                        "    Variant {{ method: {}, pixel_depth: {}, aov: {}, caster: {}, spirv: {upper}, bindings: {upper}_BINDINGS }},",
-                        get("METHOD"),
-                        get("PIXEL_DEPTH") == "1",
-                        get("AOV") == "1",
-                        get("SHADOW_CASTER") == "1"
-                    )
-                    .unwrap();
-                }
-                let bindings = reflect_bindings(&words);
-                let list: Vec<String> = bindings
-                    .iter()
-                    .map(|(b, k)| format!("({b}, {k})"))
-                    .collect();
-                writeln!(
-                    generated,
-                    "/// Set-0 bindings of `{name}`: (binding, kind) with kind 0 sampled, 1 storage image, 2 uniform buffer, 3 storage buffer.\n\
-                     pub static {upper}_BINDINGS: &[(u32, u8)] = &[{}];",
-                    list.join(", ")
-                )
-                .unwrap();
-            }
-            Err(msg) => failed.push(msg),
+/// The text of `shaders.rs` as modules are compiled: the embedded SPIR-V,
+/// every module's reflection and the material variants.
+struct Generated {
+    code: String,
+    modules: String,
+    variants: String,
+    variant_names: Vec<String>,
+}
+
+impl Default for Generated {
+    fn default() -> Self {
+        Generated {
+            code: "// Generated by build.rs: embedded SPIR-V and reflected set-0 bindings.\n".into(),
+            modules: "/// Every compiled module, reflected.\npub static MODULES: &[Module] = &[\n".into(),
+            variants: "/// Every material fragment variant.\npub static MATERIAL_VARIANTS: &[Variant] = &[\n"
+                .into(),
+            variant_names: Vec::new(),
         }
     }
-    if !failed.is_empty() {
-        for f in &failed {
-            for line in f.lines() {
-                println!("cargo:warning={line}");
-            }
-            eprintln!("{f}");
+}
+
+impl Generated {
+    /// Writes `OUT_DIR/<name>.spv` and adds the module compiled from
+    /// `file` with `defs`, reflected.
+    fn add(
+        &mut self,
+        out: &Path,
+        file: &str,
+        name: &str,
+        defs: &[(String, String)],
+        words: &[u32],
+    ) -> Result<(), String> {
+        let module = reflect::load(words).map_err(|e| format!("glsl/{file} as {name}: {e}"))?;
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        std::fs::write(out.join(format!("{name}.spv")), bytes).expect("write spv");
+        let upper = name.to_uppercase();
+        writeln!(
+            self.code,
+            "/// SPIR-V of `glsl/{file}` compiled as `{name}`.\n\
+             pub static {upper}: &[u8] = include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{name}.spv\"));"
+        )
+        .unwrap();
+        let (blocks, strides) = reflect::blocks(&module);
+        let blocks: Vec<String> = blocks
+            .iter()
+            .map(|(b, offsets)| format!("({b}, &{offsets:?})"))
+            .collect();
+        writeln!(
+            self.modules,
+            "    Module {{ file: {file:?}, name: {name:?}, bindings: {upper}_BINDINGS, blocks: &[{}], strides: &{strides:?}, specs: &{:?} }},",
+            blocks.join(", "),
+            reflect::spec_ids(&module)
+        )
+        .unwrap();
+        if file == "material.frag" {
+            let patch = reflect::reverse_depth_patch(words, &module)
+                .map_err(|e| format!("glsl/{file} as {name}: {e}"))?;
+            self.variant(name, defs, &patch);
         }
-        std::process::exit(1);
+        let list: Vec<String> = reflect::bindings(&module)
+            .iter()
+            .map(|(b, k)| format!("({b}, Descriptor::{k:?})"))
+            .collect();
+        writeln!(
+            self.code,
+            "/// Set-0 bindings of `{name}`: (binding, what it holds).\n\
+             pub static {upper}_BINDINGS: &[(u32, Descriptor)] = &[{}];",
+            list.join(", ")
+        )
+        .unwrap();
+        Ok(())
     }
-    variants.push_str("];\n");
-    modules.push_str("];\n");
-    generated.push_str(&variants);
-    generated.push_str(&modules);
-    std::fs::write(out.join("interface.md"), generate::markdown(&variant_names))
-        .expect("write interface.md");
-    std::fs::write(out.join("shaders.rs"), generated).expect("write shaders.rs");
-    compile_example_shaders(&compiler, &root, &out);
+
+    /// Adds a material variant with its defines and reverse-Z patch.
+    fn variant(&mut self, name: &str, defs: &[(String, String)], patch: &[(u32, u32)]) {
+        self.variant_names.push(name.to_string());
+        let get = |k: &str| {
+            defs.iter()
+                .find(|(n, _)| n == k)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_default()
+        };
+        let upper = name.to_uppercase();
+        writeln!(
+            self.variants,
+            "    Variant {{ method: {}, pixel_depth: {}, aov: {}, caster: {}, spirv: {upper}, bindings: {upper}_BINDINGS, reverse_z: &{patch:?} }},",
+            get("METHOD"),
+            get("PIXEL_DEPTH") == "1",
+            get("AOV") == "1",
+            get("SHADOW_CASTER") == "1"
+        )
+        .unwrap();
+    }
+
+    /// The whole of `shaders.rs`.
+    fn finish(mut self) -> String {
+        self.variants.push_str("];\n");
+        self.modules.push_str("];\n");
+        self.code.push_str(&self.variants);
+        self.code.push_str(&self.modules);
+        self.code
+    }
 }
 
 /// The examples' own shaders (`examples/shaders/*`: the host engine's box,
@@ -372,168 +447,4 @@ fn compile(
         return Err(format!("{}{variant}", art.get_warning_messages().trim()));
     }
     Ok(art.as_binary().to_vec())
-}
-
-/// The instructions of a SPIR-V module after its 5-word header: (opcode,
-/// the instruction's words including the first).
-fn instructions(words: &[u32]) -> impl Iterator<Item = (u32, &[u32])> {
-    let mut i = 5;
-    std::iter::from_fn(move || {
-        let first = *words.get(i)?;
-        let len = (first >> 16) as usize;
-        if len == 0 {
-            return None;
-        }
-        let w = &words[i..(i + len).min(words.len())];
-        i += len;
-        Some((first & 0xffff, w))
-    })
-}
-
-/// Minimal SPIR-V reflection: (binding, kind) of every set-0 resource.
-fn reflect_bindings(words: &[u32]) -> Vec<(u32, u8)> {
-    use std::collections::HashMap;
-    let mut binding: HashMap<u32, u32> = HashMap::new();
-    let mut set: HashMap<u32, u32> = HashMap::new();
-    let mut pointer: HashMap<u32, u32> = HashMap::new(); // ptr type -> pointee
-    let mut kind: HashMap<u32, u8> = HashMap::new(); // type id -> kind
-    let mut vars: Vec<(u32, u32, u32)> = Vec::new(); // (id, ptr type, storage class)
-    for (op, w) in instructions(words) {
-        match op {
-            71 if w.len() >= 4 && w[2] == 33 => {
-                binding.insert(w[1], w[3]);
-            }
-            71 if w.len() >= 4 && w[2] == 34 => {
-                set.insert(w[1], w[3]);
-            }
-            27 => {
-                kind.insert(w[1], 0);
-            }
-            25 if w.len() >= 8 && w[7] == 2 => {
-                kind.insert(w[1], 1);
-            }
-            30 => {
-                kind.insert(w[1], 2);
-            }
-            32 if w.len() >= 4 => {
-                pointer.insert(w[1], w[3]);
-            }
-            59 if w.len() >= 4 => vars.push((w[2], w[1], w[3])),
-            _ => {}
-        }
-    }
-    let mut out: Vec<(u32, u8)> = vars
-        .iter()
-        .filter(|(id, _, sc)| {
-            matches!(sc, 0 | 2 | 12) && set.get(id) == Some(&0) && binding.contains_key(id)
-        })
-        .filter_map(|(id, ty, sc)| {
-            if *sc == 12 {
-                // StorageBuffer storage class: a storage buffer.
-                return Some((binding[id], 3));
-            }
-            let pointee = pointer.get(ty)?;
-            Some((binding[id], *kind.get(pointee)?))
-        })
-        .collect();
-    out.sort();
-    out
-}
-
-/// A block's key (binding, or `u32::MAX` for push constants) and its
-/// members' offsets in member order.
-type BlockOffsets = (u32, Vec<u32>);
-
-/// Minimal SPIR-V reflection: every uniform block of set 0 and the
-/// element struct of every set-0 storage buffer holding an array of
-/// structs (keyed by binding), and the push-constant block (keyed
-/// `u32::MAX`), each with its members' offsets in member order, sorted by
-/// key; and (binding, array stride) of every set-0 storage buffer's array.
-fn reflect_blocks(words: &[u32]) -> (Vec<BlockOffsets>, Vec<(u32, u32)>) {
-    use std::collections::HashMap;
-    let mut offsets: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut deco: HashMap<(u32, u32), u32> = HashMap::new(); // (id, decoration) -> value
-    let mut pointer: HashMap<u32, u32> = HashMap::new();
-    let mut first_member: HashMap<u32, u32> = HashMap::new(); // struct -> member 0 type
-    let mut runtime_array: HashMap<u32, u32> = HashMap::new(); // array -> element type
-    let mut vars: Vec<(u32, u32, u32)> = Vec::new(); // (id, ptr type, storage class)
-    for (op, w) in instructions(words) {
-        match op {
-            71 if w.len() >= 4 => {
-                deco.insert((w[1], w[2]), w[3]);
-            }
-            72 if w.len() >= 5 && w[3] == 35 => {
-                offsets.insert((w[1], w[2]), w[4]);
-            }
-            32 if w.len() >= 4 => {
-                pointer.insert(w[1], w[3]);
-            }
-            30 if w.len() >= 3 => {
-                first_member.insert(w[1], w[2]);
-            }
-            29 if w.len() >= 3 => {
-                runtime_array.insert(w[1], w[2]);
-            }
-            59 if w.len() >= 4 && matches!(w[3], 2 | 9 | 12) => vars.push((w[2], w[1], w[3])),
-            _ => {}
-        }
-    }
-    let members_of = |block: u32| -> Vec<u32> {
-        let mut members: Vec<(u32, u32)> = offsets
-            .iter()
-            .filter(|((s, _), _)| *s == block)
-            .map(|((_, m), off)| (*m, *off))
-            .collect();
-        members.sort();
-        members.into_iter().map(|(_, o)| o).collect()
-    };
-    let mut out = Vec::new();
-    let mut strides = Vec::new();
-    for (id, ty, class) in &vars {
-        let key = if *class == 9 {
-            u32::MAX
-        } else if deco.get(&(*id, 34)) == Some(&0) {
-            match deco.get(&(*id, 33)) {
-                Some(b) => *b,
-                None => continue,
-            }
-        } else {
-            continue;
-        };
-        let Some(block) = pointer.get(ty).copied() else {
-            continue;
-        };
-        if *class != 12 {
-            out.push((key, members_of(block)));
-            continue;
-        }
-        // A storage buffer: { element[] }; the element's struct if any.
-        let Some(array) = first_member.get(&block).copied() else {
-            continue;
-        };
-        let Some(element) = runtime_array.get(&array).copied() else {
-            continue;
-        };
-        if let Some(stride) = deco.get(&(array, 6)) {
-            strides.push((key, *stride));
-        }
-        if first_member.contains_key(&element) {
-            out.push((key, members_of(element)));
-        }
-    }
-    out.sort();
-    strides.sort();
-    (out, strides)
-}
-
-/// Minimal SPIR-V reflection: the `SpecId` of every specialization
-/// constant the module declares, sorted.
-fn reflect_spec_ids(words: &[u32]) -> Vec<u32> {
-    let mut ids: Vec<u32> = instructions(words)
-        .filter(|(op, w)| *op == 71 && w.len() >= 4 && w[2] == 1)
-        .map(|(_, w)| w[3])
-        .collect();
-    ids.sort();
-    ids.dedup();
-    ids
 }

@@ -59,10 +59,13 @@ struct RayHit {
 //   REFINE_NONE     the first sample below the surface (steep parallax)
 //   REFINE_BINARY   REFINE_STEPS bisections (relief mapping)
 //   REFINE_ILLINOIS chord, then REFINE_STEPS Illinois secant steps
+//   REFINE_EXACT    no linear search: the exact tier's view ray is
+//                   `exact_cast` (below), not `ray_cast` below
 #define REFINE_CHORD 0
 #define REFINE_NONE 1
 #define REFINE_BINARY 2
 #define REFINE_ILLINOIS 3
+#define REFINE_EXACT 4
 #ifndef REFINE_MODE
 #define REFINE_MODE REFINE_CHORD
 #endif

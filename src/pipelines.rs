@@ -208,7 +208,7 @@ impl PipelineCache {
             return Ok(());
         }
         let f = key.features;
-        let frag = shaders::MATERIAL_VARIANTS
+        let variant = shaders::MATERIAL_VARIANTS
             .iter()
             .find(|v| {
                 v.method == key.method.index()
@@ -216,15 +216,14 @@ impl PipelineCache {
                     && v.aov == (key.formats.aov && !key.caster)
                     && v.caster == key.caster
             })
-            .map(|v| v.spirv)
             .ok_or_else(|| {
                 RenderError::Scene(format!("no shader variant for {}", key.method.name()))
             })?;
         let vs = shaders::words(shaders::MATERIAL_VERT);
         let reversed = key.formats.depth.is_some() && key.formats.depth_convention.reversed();
-        let mut fs = shaders::words(frag);
+        let mut fs = shaders::words(variant.spirv);
         if reversed {
-            reverse_conservative_depth(&mut fs);
+            reverse_conservative_depth(&mut fs, variant.reverse_z);
         }
         let mut values = vec![
             (spec::SHADOWS, f.shadows as u32),
@@ -284,36 +283,16 @@ impl PipelineCache {
     }
 }
 
-/// SPIR-V: `OpExecutionMode` (opcode 16) and the modes `DepthGreater`
-/// (14) and `DepthLess` (15).
-const OP_EXECUTION_MODE: u32 = 16;
-const DEPTH_GREATER: u32 = 14;
-const DEPTH_LESS: u32 = 15;
-
 /// Rewrites a fragment module's conservative depth `DepthGreater` (the
 /// displaced depth is never nearer than the polygon, standard depth) to
 /// `DepthLess` (the same promise under reverse-Z), so one compiled
 /// variant serves both conventions; the shader picks the nearer-or-equal
-/// side with `REVERSED_DEPTH`. Returns how many modes were rewritten.
-pub(crate) fn reverse_conservative_depth(words: &mut [u32]) -> usize {
-    let mut n = 0;
-    let mut i = 5; // after the header
-    while i < words.len() {
-        let (count, op) = ((words[i] >> 16) as usize, words[i] & 0xffff);
-        if count == 0 {
-            break;
-        }
-        if op == OP_EXECUTION_MODE
-            && count == 3
-            && i + 2 < words.len()
-            && words[i + 2] == DEPTH_GREATER
-        {
-            words[i + 2] = DEPTH_LESS;
-            n += 1;
-        }
-        i += count;
+/// side with `REVERSED_DEPTH`. `patch` is the variant's
+/// [`shaders::Variant::reverse_z`] (found by build.rs with rspirv).
+pub(crate) fn reverse_conservative_depth(words: &mut [u32], patch: &[(u32, u32)]) {
+    for &(at, word) in patch {
+        words[at as usize] = word;
     }
-    n
 }
 
 /// Whether `f` is a floating-point colour format.
@@ -344,19 +323,46 @@ mod tests {
         assert_eq!(shaders::MATERIAL_VARIANTS.len(), expected);
     }
 
-    /// Every displaced-depth colour variant declares DepthGreater once,
-    /// and the reverse-Z rewrite turns exactly that into DepthLess; the
-    /// others have nothing to rewrite.
+    /// Every displaced-depth variant's reverse-Z patch changes exactly one
+    /// word, its `OpExecutionMode` operand, from `DepthGreater` to
+    /// `DepthLess` (the two values checked by name with rspirv's own
+    /// parse of the patched module); variants without depth have none.
     #[test]
     fn reverse_z_rewrites_the_conservative_depth_of_depth_variants() {
+        use rspirv::dr::Operand;
+        use rspirv::spirv::ExecutionMode;
+        let modes = |w: &[u32]| -> Vec<ExecutionMode> {
+            let m = rspirv::dr::load_words(w).expect("parse");
+            m.execution_modes
+                .iter()
+                .flat_map(|i| i.operands.iter())
+                .filter_map(|o| match o {
+                    Operand::ExecutionMode(e) => Some(*e),
+                    _ => None,
+                })
+                .collect()
+        };
         for v in shaders::MATERIAL_VARIANTS {
-            let mut w = shaders::words(v.spirv);
-            let before = w.clone();
-            let n = reverse_conservative_depth(&mut w);
-            assert_eq!(n, v.pixel_depth as usize, "method {}", v.method);
+            let before = shaders::words(v.spirv);
+            let mut w = before.clone();
+            reverse_conservative_depth(&mut w, v.reverse_z);
+            assert_eq!(
+                v.reverse_z.len(),
+                v.pixel_depth as usize,
+                "method {}",
+                v.method
+            );
             let changed = w.iter().zip(&before).filter(|(a, b)| a != b).count();
-            assert_eq!(changed, n);
-            assert_eq!(reverse_conservative_depth(&mut w), 0, "DepthLess stays");
+            assert_eq!(changed, v.reverse_z.len());
+            let (a, b) = (modes(&before), modes(&w));
+            let greater = |m: &[ExecutionMode]| m.contains(&ExecutionMode::DepthGreater);
+            let less = |m: &[ExecutionMode]| m.contains(&ExecutionMode::DepthLess);
+            assert_eq!(greater(&a), v.pixel_depth, "method {}", v.method);
+            assert!(
+                !greater(&b) && less(&b) == v.pixel_depth,
+                "method {}",
+                v.method
+            );
         }
     }
 }

@@ -6,7 +6,7 @@
 // interface tests (`src/interface/mod.rs`), the SPIR-V by the pipelines.
 #[allow(dead_code)]
 mod generated {
-    use super::{Module, Variant};
+    use super::{Descriptor, Module, Variant};
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
 pub use generated::*;
@@ -25,11 +25,27 @@ pub struct Variant {
     pub caster: bool,
     /// The SPIR-V module as little-endian bytes (see [`words`]).
     pub spirv: &'static [u8],
-    /// Reflected set-0 bindings: (binding, kind) with kind 0 sampled,
-    /// 1 storage image, 2 uniform buffer, 3 storage buffer (the interface
-    /// tests read them).
+    /// Reflected set-0 bindings (the interface tests read them).
     #[allow(dead_code)]
-    pub bindings: &'static [(u32, u8)],
+    pub bindings: &'static [(u32, Descriptor)],
+    /// (word index, new word) pairs that turn the module's conservative
+    /// depth `DepthGreater` into `DepthLess` for reverse-Z (build.rs
+    /// finds them with rspirv); empty where the variant writes no depth.
+    pub reverse_z: &'static [(u32, u32)],
+}
+
+/// What a reflected set-0 binding holds.
+#[allow(dead_code)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Descriptor {
+    /// A combined image sampler.
+    Sampled,
+    /// A storage image.
+    StorageImage,
+    /// A uniform buffer.
+    UniformBuffer,
+    /// A storage buffer.
+    StorageBuffer,
 }
 
 /// One compiled SPIR-V module, reflected (checked against the interface
@@ -40,9 +56,8 @@ pub struct Module {
     pub file: &'static str,
     /// The compiled variant's name.
     pub name: &'static str,
-    /// Set-0 bindings: (binding, kind) with kind 0 sampled, 1 storage
-    /// image, 2 uniform buffer, 3 storage buffer.
-    pub bindings: &'static [(u32, u8)],
+    /// Set-0 bindings: (binding, what it holds).
+    pub bindings: &'static [(u32, Descriptor)],
     /// Uniform blocks and storage buffers' element structs (keyed by
     /// binding) and the push-constant block (keyed `u32::MAX`): member
     /// offsets in member order.

@@ -137,18 +137,24 @@ pub fn aov_channels() -> Vec<&'static str> {
 #[cfg(test)]
 pub const MARKDOWN: &str = include_str!(concat!(env!("OUT_DIR"), "/interface.md"));
 
+/// The build's check of `#if` conditions (used by `build.rs`; compiled
+/// here for its tests).
+#[cfg(test)]
+mod directives;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::shaders;
 
-    fn kind_code(k: table::Kind) -> u8 {
+    fn kind_code(k: table::Kind) -> shaders::Descriptor {
+        use shaders::Descriptor;
         match k {
-            table::Kind::Sampled => 0,
-            table::Kind::Storage => 1,
-            table::Kind::Uniform => 2,
+            table::Kind::Sampled => Descriptor::Sampled,
+            table::Kind::Storage => Descriptor::StorageImage,
+            table::Kind::Uniform => Descriptor::UniformBuffer,
             // Reflection sees a storage buffer either way.
-            table::Kind::StorageBuffer | table::Kind::OutputBuffer => 3,
+            table::Kind::StorageBuffer | table::Kind::OutputBuffer => Descriptor::StorageBuffer,
         }
     }
 
@@ -166,7 +172,7 @@ mod tests {
     #[test]
     fn bindings_match_every_module() {
         for p in table::PIPELINES {
-            let mut used: Vec<(u32, u8)> = Vec::new();
+            let mut used: Vec<(u32, shaders::Descriptor)> = Vec::new();
             for m in shaders::MODULES
                 .iter()
                 .filter(|m| pipeline_of(m.file).name == p.name)
