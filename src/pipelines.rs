@@ -324,24 +324,12 @@ mod tests {
     }
 
     /// Every displaced-depth variant's reverse-Z patch changes exactly one
-    /// word, its `OpExecutionMode` operand, from `DepthGreater` to
-    /// `DepthLess` (the two values checked by name with rspirv's own
-    /// parse of the patched module); variants without depth have none.
+    /// word (build.rs checks with rspirv that it turns `DepthGreater` into
+    /// `DepthLess` and nothing else), the same word value in every
+    /// variant; variants without depth have none.
     #[test]
     fn reverse_z_rewrites_the_conservative_depth_of_depth_variants() {
-        use rspirv::dr::Operand;
-        use rspirv::spirv::ExecutionMode;
-        let modes = |w: &[u32]| -> Vec<ExecutionMode> {
-            let m = rspirv::dr::load_words(w).expect("parse");
-            m.execution_modes
-                .iter()
-                .flat_map(|i| i.operands.iter())
-                .filter_map(|o| match o {
-                    Operand::ExecutionMode(e) => Some(*e),
-                    _ => None,
-                })
-                .collect()
-        };
+        let mut values = Vec::new();
         for v in shaders::MATERIAL_VARIANTS {
             let before = shaders::words(v.spirv);
             let mut w = before.clone();
@@ -352,17 +340,16 @@ mod tests {
                 "method {}",
                 v.method
             );
-            let changed = w.iter().zip(&before).filter(|(a, b)| a != b).count();
-            assert_eq!(changed, v.reverse_z.len());
-            let (a, b) = (modes(&before), modes(&w));
-            let greater = |m: &[ExecutionMode]| m.contains(&ExecutionMode::DepthGreater);
-            let less = |m: &[ExecutionMode]| m.contains(&ExecutionMode::DepthLess);
-            assert_eq!(greater(&a), v.pixel_depth, "method {}", v.method);
-            assert!(
-                !greater(&b) && less(&b) == v.pixel_depth,
-                "method {}",
-                v.method
-            );
+            let changed: Vec<(u32, u32)> = w
+                .iter()
+                .zip(&before)
+                .filter(|(a, b)| a != b)
+                .map(|(a, b)| (*b, *a))
+                .collect();
+            assert_eq!(changed.len(), v.reverse_z.len(), "method {}", v.method);
+            values.extend(changed);
         }
+        values.dedup();
+        assert_eq!(values.len(), 1, "one mode, one replacement: {values:?}");
     }
 }

@@ -3,7 +3,7 @@
 //! are not drawn, by every method, validation on; the same file with no
 //! cutoff covers them all.
 
-mod common;
+use crate::common;
 
 use cobble::scene::load::load_scene;
 use cobble::{Method, Renderer};

@@ -4,7 +4,7 @@
 //! tangent frame stays right (its pixels parallax like a still one's: the
 //! AOV's ray stays in the tangent plane and the hit on the height field).
 
-mod common;
+use crate::common;
 
 use cobble::scene::anim::{Interpolation, Looping, Motion, NodeMotion, Track, Trs};
 use cobble::scene::{Mesh, Object, Scene, Shape};

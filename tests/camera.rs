@@ -24,7 +24,7 @@
 //! (a silhouette, a UV seam) or at views more grazing than [`MIN_VZ`] are
 //! excluded and counted.
 
-mod common;
+use crate::common;
 #[path = "common/rays.rs"]
 mod rays;
 

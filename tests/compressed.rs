@@ -6,7 +6,7 @@
 //! bump picture as the RGBA8 normals do; and the combinations that cannot
 //! work are refused by name.
 
-mod common;
+use crate::common;
 
 use cobble::scene::bc;
 use cobble::scene::load::load_scene;

@@ -5,7 +5,7 @@
 //! allocate nothing, and a time rendered alone equals that frame of a
 //! sequence bit for bit.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

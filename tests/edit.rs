@@ -7,7 +7,7 @@
 //! AOV shows an added object where it was put and never after it was
 //! removed; and the device allocates only in frames that added something.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

@@ -4,7 +4,7 @@
 //! into cobble's parallax floor; cobble, on the engine's borrowed device,
 //! records into the engine's command buffer loading colour and depth.
 
-mod common;
+use crate::common;
 
 #[path = "../examples/engine_integration.rs"]
 #[allow(dead_code)]

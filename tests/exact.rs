@@ -12,7 +12,7 @@
 //! (LOD below `lod_threshold`, which the hard cases set to 10) is compared
 //! with the mip-0 reference, minified or not.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

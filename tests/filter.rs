@@ -4,7 +4,7 @@
 //! no specular), and many blends of them with `linear`; the height keeps
 //! its bilinear sampler either way.
 
-mod common;
+use crate::common;
 
 use std::collections::HashSet;
 

@@ -5,7 +5,7 @@
 //! creation in steady state, depth read back only on request, textures
 //! shared by source.
 
-mod common;
+use crate::common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -5,7 +5,7 @@
 //! pipeline for the same view: every pixel both draw, bit for bit, with
 //! validation on; and the committed library header is the generated one.
 
-mod common;
+use crate::common;
 
 #[path = "../examples/shader_library.rs"]
 #[allow(dead_code)]

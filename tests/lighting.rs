@@ -4,7 +4,7 @@
 //! the displaced point (and a test-only switch that reads them at the flat
 //! polygon breaks the agreement) and cast with the relief's real profile.
 
-mod common;
+use crate::common;
 
 use cobble::scene::mesh::{Mesh, Shape};
 use cobble::scene::{Light, LightKind, Object, Scene};

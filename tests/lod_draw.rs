@@ -5,7 +5,7 @@
 //! proved beyond the band in an orthographic tile cast their flat polygon,
 //! and the atlas is bit for bit the atlas of the ray-cast casters.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

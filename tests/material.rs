@@ -2,7 +2,7 @@
 //! contract against a CPU bilinear height field, mirrored frames, LOD fade
 //! without popping, close-up smoothness, interpenetration and hard cases.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,7 @@
 //! layout's satisfy the 16-bit one; it takes 4 of the separate layout's 5
 //! or 6 bytes per texel (mips included); and a dynamic material refuses it.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

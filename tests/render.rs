@@ -1,6 +1,6 @@
 //! Render tests of the built-in scenes on the real driver, validation on.
 
-mod common;
+use crate::common;
 
 use cobble::scene::Scene;
 use cobble::View;

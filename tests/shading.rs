@@ -36,7 +36,7 @@
 //! pixels by only about two steps. HDR frames: a per-pixel budget, see
 //! `hdr_matches_the_model_before_the_tone_map`.
 
-mod common;
+use crate::common;
 #[path = "common/shade.rs"]
 mod shade;
 

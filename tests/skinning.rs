@@ -11,7 +11,7 @@
 //!   deforming bar at every time checked;
 //! - they do move: their pixels change between the times.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::sync::Arc;

@@ -18,7 +18,7 @@
 //! search steps through before it brackets the crossing) that each skip
 //! removes.
 
-mod common;
+use crate::common;
 
 use cobble::scene::load::load_scene;
 use cobble::{Method, Renderer};

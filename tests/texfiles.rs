@@ -6,7 +6,7 @@
 //! the rest of the chain on the CPU; formats and options that cannot work
 //! are refused naming the field, the file and the format.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

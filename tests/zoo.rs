@@ -2,7 +2,7 @@
 //! colour-side AOVs everywhere, zero validation messages; and the sanity
 //! relations theory guarantees.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -284,6 +284,21 @@ pub fn reverse_depth_patch(words: &[u32], m: &Module) -> Result<Vec<(u32, u32)>,
     if after.len() != words.len() {
         return Err("the reverse-Z rewrite changed the module's length".into());
     }
+    let modes = |m: &Module| -> Vec<ExecutionMode> {
+        m.execution_modes
+            .iter()
+            .flat_map(|i| i.operands.iter())
+            .filter_map(|o| match o {
+                Operand::ExecutionMode(e) => Some(*e),
+                _ => None,
+            })
+            .collect()
+    };
+    let check = load(&after)?;
+    if modes(&check).contains(&ExecutionMode::DepthGreater) || modes(&check).len() != modes(m).len()
+    {
+        return Err("the reverse-Z rewrite left DepthGreater or lost a mode".into());
+    }
     Ok(words
         .iter()
         .zip(&after)

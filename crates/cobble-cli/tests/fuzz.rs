@@ -4,7 +4,7 @@
 //! message naming the scene file or the image, nothing written).
 //!
 //! Deterministic (a fixed seed); `COBBLE_FUZZ_CASES=2000 cargo test -p
-//! cobble-cli --test fuzz` runs longer, `COBBLE_FUZZ_SEED=n` another
+//! cobble-cli --test suite fuzz::` runs longer, `COBBLE_FUZZ_SEED=n` another
 //! sequence. The loader's own, faster property tests live in
 //! `crates/cobble-scene/tests/`.
 

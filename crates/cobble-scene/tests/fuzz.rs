@@ -13,7 +13,7 @@
 //! on two cores. To run it longer locally:
 //!
 //! ```text
-//! PROPTEST_CASES=100000 cargo test -p cobble-scene --test fuzz --release
+//! PROPTEST_CASES=100000 cargo test -p cobble-scene --test suite fuzz:: --release
 //! ```
 
 use std::path::{Path, PathBuf};
