@@ -151,11 +151,6 @@
 #endif
 #define LINEAR_OUTPUT_RANGE_MIN 0
 #define LINEAR_OUTPUT_RANGE_MAX 1
-#ifndef FLAT_RECEIVER
-#define FLAT_RECEIVER false  // test-only: shadow maps looked up at the flat polygon
-#endif
-#define FLAT_RECEIVER_RANGE_MIN 0
-#define FLAT_RECEIVER_RANGE_MAX 1
 #ifndef PACKED
 #define PACKED false  // the packed layout: heights in the normal texture's alpha
 #endif

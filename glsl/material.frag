@@ -38,9 +38,6 @@ layout(location = 4) flat in uint v_object;
 layout(depth_greater) out float gl_FragDepth;
 #endif
 
-// FLAT_RECEIVER (test-only, docs/lighting.md): shadow maps looked up at the
-// flat polygon instead of the displaced point.
-
 // A map's own mapping of the texture coordinates (a glTF texture's
 // KHR_texture_transform relative to the height map's, docs/gltf.md):
 // uv' = [a b; c d] uv + o with m = (a, b, c, d); its derivatives by the
@@ -218,8 +215,8 @@ void finish(vec2 uv0, vec2 dx, vec2 dy, vec2 hdx, vec2 hdy, vec2 off, float d_hi
             // the self-shadow ray's; beyond, the map's. So the map is read
             // where the ray leaves the relief: each occluder is counted by
             // one of them, never both (docs/lighting.md).
-            vec3 R = FLAT_RECEIVER ? v_world : P;
-            if (!FLAT_RECEIVER && d_eff > 0.0) {
+            vec3 R = P;
+            if (d_eff > 0.0) {
                 float rise = u.depth_scale * d_eff / max(L.z, 0.1);
                 R += Lw * (rise * wpu);
             }

@@ -213,20 +213,14 @@ pub struct Shading {
     /// proved beyond the LOD band are drawn with the bump pipeline, which
     /// computes the same picture.
     pub draw_lod: bool,
-    /// Test-only switches (the same in [`RenderOptions`]).
-    #[doc(hidden)]
-    pub test: TestSwitches,
 }
 
-/// Test-only switches of a frame, each proving that what it turns off
-/// changes the picture only as claimed (the tests of `tests/lighting.rs`
-/// and `tests/lod_draw.rs`). The default is what every frame does.
-#[doc(hidden)]
+/// Switches that turn a planning optimisation off, each for the test that
+/// proves it changes nothing (`tests/lod_draw.rs`); set on a prepared
+/// scene with the `testing` feature (`PreparedScene::set_test_switches`),
+/// never part of a frame's options. The default is what every frame does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TestSwitches {
-    /// Shadow maps looked up at the flat polygon instead of the displaced
-    /// point (proves the displaced lookup matters). Default off.
-    pub flat_shadow_receiver: bool,
     /// The caster pass's draw-level LOD (a chunk proved beyond the band in
     /// an orthographic tile casts its flat polygon); off, every chunk casts
     /// with the method's ray-cast caster. Default on.
@@ -247,7 +241,6 @@ pub struct TestSwitches {
 impl Default for TestSwitches {
     fn default() -> Self {
         TestSwitches {
-            flat_shadow_receiver: false,
             caster_lod: true,
             cull: true,
             mesh_lod: true,
@@ -357,10 +350,6 @@ pub struct RenderOptions {
     /// [`crate::Renderer::prepare`] (the offscreen path uses them in turn).
     /// Default [`crate::FRAMES_IN_FLIGHT`].
     pub frame_slots: usize,
-    /// Test-only switches (`cobble::testing::TestSwitches` with the
-    /// `testing` feature), passed on to [`Shading`].
-    #[doc(hidden)]
-    pub test: TestSwitches,
 }
 
 impl Default for RenderOptions {
@@ -381,7 +370,6 @@ impl Default for RenderOptions {
             background: SKY,
             depth_convention: DepthConvention::Standard,
             frame_slots: cobble_vk::FRAMES_IN_FLIGHT,
-            test: TestSwitches::default(),
         }
     }
 }
@@ -396,7 +384,6 @@ impl RenderOptions {
             samples: self.samples,
             debug_view: self.debug_view,
             draw_lod: self.draw_lod,
-            test: self.test,
         }
     }
 

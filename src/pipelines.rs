@@ -111,8 +111,6 @@ pub struct PipelineKey {
     pub lights: LightLayout,
     /// A shadow-map caster (depth only, docs/lighting.md).
     pub caster: bool,
-    /// Test-only: shadow maps looked up at the flat polygon.
-    pub flat_receiver: bool,
 }
 
 impl PipelineKey {
@@ -135,7 +133,6 @@ impl PipelineKey {
             formats,
             lights,
             caster: false,
-            flat_receiver: false,
         }
     }
 
@@ -169,7 +166,6 @@ impl PipelineKey {
             },
             lights: LightLayout::default(),
             caster: true,
-            flat_receiver: false,
         }
     }
 
@@ -236,7 +232,6 @@ impl PipelineCache {
             (spec::DEBUG_VIEW, key.debug_view),
             (spec::ADDRESSING, f.addressing),
             (spec::LINEAR_OUTPUT, key.linear_output() as u32),
-            (spec::FLAT_RECEIVER, key.flat_receiver as u32),
             (spec::PACKED, f.packed as u32),
             (spec::NORMAL_RG, f.normal_rg as u32),
             (spec::METALLIC_ROUGHNESS, f.metallic_roughness as u32),

@@ -28,7 +28,7 @@ use crate::chunks::{SmallMesh, NO_TRIANGLES};
 use crate::coverage::SampleGrid;
 use crate::gpu::{MaterialUniforms, PassConstants};
 use crate::lights::{light_data, LightLayout, LightUniforms};
-use crate::options::{Method, Shading};
+use crate::options::{Method, Shading, TestSwitches};
 use crate::pipelines::{Features, PipelineKey, TargetFormats};
 use crate::shadows::{AtlasLayout, Bounds, TileView};
 
@@ -232,6 +232,10 @@ pub(crate) struct SceneLayout {
     pub atlas: AtlasLayout,
     /// The scene's shadow-map settings.
     pub shadow_settings: ShadowSettings,
+    /// Switches that turn a planning optimisation off, for the tests that
+    /// prove it changes nothing (`PreparedScene::set_test_switches` with
+    /// the `testing` feature); always the default otherwise.
+    pub test: TestSwitches,
 }
 
 impl SceneLayout {
@@ -355,9 +359,7 @@ pub(crate) fn color_key(
     formats: TargetFormats,
     lights: LightLayout,
 ) -> PipelineKey {
-    let mut key = PipelineKey::new(method, features, shading.debug_view, formats, lights);
-    key.flat_receiver = shading.test.flat_shadow_receiver;
-    key
+    PipelineKey::new(method, features, shading.debug_view, formats, lights)
 }
 
 /// The uniform block of object `o` (material `m`) drawn with `model` for
@@ -612,7 +614,7 @@ pub(crate) fn plan_frame(
         // beyond the band's end is drawn with the bump pipeline, which
         // computes what the method computes there (docs/material.md).
         let band_end = band_end(&m.params, shading);
-        let level = shading
+        let level = scene
             .test
             .mesh_lod
             .then(|| {
@@ -636,7 +638,7 @@ pub(crate) fn plan_frame(
             }
         };
         // Culling also skips what is proved to cover no pixel centre.
-        let grid = shading
+        let grid = scene
             .test
             .cull
             .then(|| SampleGrid::new(&plan.view_proj, &transform, size, plan.snap_px));
@@ -655,7 +657,7 @@ pub(crate) fn plan_frame(
             posed,
             mirrored,
             [Pipe::Color, Pipe::Bump],
-            shading,
+            &scene.test,
         );
         let n = pass.push(
             &mut plan.batch,
@@ -771,7 +773,7 @@ impl PassCounts {
 impl<'a> ObjectPass<'a> {
     /// Object `i` (`o`) drawn with `level` (or its mesh), judged by its
     /// `posed` box when it is skinned, its runs with `pipes` and culled as
-    /// `shading` says.
+    /// the `test` switches say.
     fn new(
         i: usize,
         o: &'a ObjectLayout,
@@ -779,7 +781,7 @@ impl<'a> ObjectPass<'a> {
         posed: Option<Chunk>,
         mirrored: bool,
         pipes: [Pipe; 2],
-        shading: &Shading,
+        test: &TestSwitches,
     ) -> Self {
         ObjectPass {
             object: i as u32,
@@ -787,8 +789,8 @@ impl<'a> ObjectPass<'a> {
             level,
             template: run_of(o, mirrored),
             pipes,
-            cull: shading.test.cull,
-            triangles: shading.test.cull_triangles,
+            cull: test.cull,
+            triangles: test.cull_triangles,
             posed,
         }
     }
@@ -892,32 +894,32 @@ fn plan_casters(scene: &SceneLayout, shading: &Shading, plan: &mut FramePlan) {
             let posed = plan.posed[i];
             let to_clip = tv.view_proj * placed.transform;
             let flat_lod = |c: &Chunk| {
-                shading.test.caster_lod
+                scene.test.caster_lod
                     && !tv.perspective
                     && ortho_lod_lower_bound(c, &placed, tv.texel) >= band_end
             };
             // A coarser level where its error is under a texel of an
             // orthographic tile: one chunk.
-            let level = (shading.test.mesh_lod && !tv.perspective)
+            let level = (scene.test.mesh_lod && !tv.perspective)
                 .then(|| coarsest(&o.levels, placed.stretch / tv.texel))
                 .flatten();
             // The whole mesh first (its box contains every chunk's, its
             // density is their smallest; a level is one chunk of its own).
             let split = level.is_none() && o.chunks.len() > 1;
-            let whole_outside = split && shading.test.cull && outside_clip_xy(&o.bound, &to_clip);
+            let whole_outside = split && scene.test.cull && outside_clip_xy(&o.bound, &to_clip);
             let whole_flat = split && flat_lod(&o.bound);
-            let grid = shading.test.cull.then(|| {
+            let grid = scene.test.cull.then(|| {
                 SampleGrid::new(&tv.view_proj, &placed.transform, (side, side), plan.snap_px)
             });
             let whole_empty = split && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
             let class = |c: &Chunk, triangles: &SmallMesh| {
-                let outside = whole_outside || (shading.test.cull && outside_clip_xy(c, &to_clip));
+                let outside = whole_outside || (scene.test.cull && outside_clip_xy(c, &to_clip));
                 let empty =
                     || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
                 (whole_flat || flat_lod(c), Cover::of(outside, empty))
             };
             let pipes = [Pipe::Caster, Pipe::FlatCaster];
-            let pass = ObjectPass::new(i, o, level, posed, mirrored, pipes, shading);
+            let pass = ObjectPass::new(i, o, level, posed, mirrored, pipes, &scene.test);
             let (flat, culled) = (&mut plan.caster_flat, &mut plan.caster_culled);
             let n = pass.push(&mut plan.batch, flat, culled, class);
             let stats = &mut plan.stats;
@@ -965,7 +967,6 @@ mod tests {
             samples: None,
             debug_view: 0,
             draw_lod,
-            test: Default::default(),
         }
     }
 
@@ -1016,6 +1017,7 @@ mod tests {
             light_layout,
             atlas,
             shadow_settings: settings,
+            test: Default::default(),
         };
         (scene, lights)
     }

@@ -222,6 +222,7 @@ impl PreparedScene {
                     light_layout,
                     atlas: atlas_layout,
                     shadow_settings: scene.shadows,
+                    test: Default::default(),
                 },
                 meshes,
                 gpu_materials,
@@ -408,6 +409,15 @@ impl PreparedScene {
         };
         let ts = timer.read_ns()?;
         Ok(Some((ts[1] - ts[0]) / 1e6))
+    }
+
+    /// Turns planning optimisations off (culling, mesh levels, the
+    /// casters' draw-level LOD) for the frames recorded from now on, for
+    /// the tests that prove each changes no picture. With the `testing`
+    /// feature.
+    #[cfg(feature = "testing")]
+    pub fn set_test_switches(&mut self, switches: crate::options::TestSwitches) {
+        self.layout.test = switches;
     }
 
     /// The stamp state image of material `material` (tests: read it back

@@ -332,15 +332,22 @@ fn hits_box(o: Vec3, dir: Vec3, c: Vec3, h: f32) -> bool {
     t0 <= t1
 }
 
+/// Where the CPU model receives a pixel's shadow: at the displaced hit (what
+/// cobble does) or at the flat polygon (what it must not do).
+#[derive(Clone, Copy, PartialEq)]
+enum Receiver {
+    Displaced,
+    Flat,
+}
+
 /// Floor pixels where the rendered map visibility (< 0.5 shadowed)
-/// disagrees with the CPU's box shadow and no CPU shadow boundary lies
-/// within `k` pixels; and the floor pixels compared.
+/// disagrees with the CPU's box shadow received at `receiver` and no CPU
+/// shadow boundary lies within `k` pixels; and the floor pixels compared.
 fn far_mismatches(
     scene: &Scene,
     f: &Frame,
-    toward: Vec3,
-    c: Vec3,
-    h: f32,
+    (toward, c, h): (Vec3, Vec3, f32),
+    receiver: Receiver,
     k: i32,
 ) -> (usize, usize) {
     let aov = f.aov.as_ref().unwrap();
@@ -375,11 +382,14 @@ fn far_mismatches(
             continue;
         };
         let hit = [px.entry[0] + px.ppd[0] * t, px.entry[1] + px.ppd[1] * t];
-        let p = Vec3::new(
-            hit[0] as f32 * 2.0 - 1.0,
-            -(t * ds * 2.0) as f32,
-            hit[1] as f32 * 2.0 - 1.0,
-        );
+        let p = match receiver {
+            Receiver::Displaced => Vec3::new(
+                hit[0] as f32 * 2.0 - 1.0,
+                -(t * ds * 2.0) as f32,
+                hit[1] as f32 * 2.0 - 1.0,
+            ),
+            Receiver::Flat => entry,
+        };
         *slot = Some(hits_box(p, toward.normalize(), c, h));
     }
     let rendered = |kk: usize| radiance(f, kk)[0] < 0.5;
@@ -431,10 +441,11 @@ fn far_mismatches(
 /// Receiving at the displaced point: a box above a deep relief under a
 /// steep light. Where the CPU (hits from `cobble-truth`, light rays against
 /// the box) says shadow, the map says shadow, up to 2 pixels from the CPU
-/// boundary (at most 0.2% of the floor beyond); the same lookup at the flat
-/// polygon puts the boundary elsewhere (ten times as many disagreements
-/// far from it). Measured at 256²: 2 of 44,753 floor pixels, against 332
-/// for the flat lookup.
+/// boundary (at most 2 floor pixels beyond); the CPU model receiving at
+/// the flat polygon puts the boundary elsewhere (the same frame disagrees
+/// with it ten times as often far from its boundary, so a renderer that
+/// looked the map up there would fail). Measured at 256²: 0 of 44,753
+/// floor pixels, against 453 for the flat model.
 #[test]
 fn shadow_is_received_at_the_displaced_point() {
     let d = common::device();
@@ -449,7 +460,7 @@ fn shadow_is_received_at_the_displaced_point() {
         ..hdr(256)
     };
     let f = render(&mut r, &scene, &opts);
-    let (far, compared) = far_mismatches(&scene, &f, toward, c, h, 2);
+    let (far, compared) = far_mismatches(&scene, &f, (toward, c, h), Receiver::Displaced, 2);
     let shadowed = (0..(f.width * f.height) as usize)
         .filter(|&k| radiance(&f, k)[0] < 0.5)
         .count();
@@ -460,19 +471,14 @@ fn shadow_is_received_at_the_displaced_point() {
     );
     // docs/lighting.md quotes this bound.
     assert!(far <= 2, "{far} of {compared} far disagreements");
-    let flat = RenderOptions {
-        test: cobble::testing::TestSwitches {
-            flat_shadow_receiver: true,
-            ..Default::default()
-        },
-        ..opts
-    };
-    let g = render(&mut r, &scene, &flat);
-    let (far_flat, _) = far_mismatches(&scene, &g, toward, c, h, 2);
-    eprintln!("flat lookup: {far_flat} far disagreements");
+    // The same frame against a model that receives at the flat polygon:
+    // a renderer that looked the map up there would fail the bound above
+    // by about as many pixels as this disagrees.
+    let (far_flat, _) = far_mismatches(&scene, &f, (toward, c, h), Receiver::Flat, 2);
+    eprintln!("against a flat lookup: {far_flat} far disagreements");
     assert!(
         far_flat > 10 * far.max(10),
-        "the flat lookup should miss: {far_flat}"
+        "the flat lookup should differ: {far_flat}"
     );
     common::assert_clean(&d);
 }

@@ -211,14 +211,11 @@ fn atlas(
     view: &View,
     caster_lod: bool,
 ) -> (Vec<u8>, cobble::FrameStats) {
-    let o = RenderOptions {
-        test: cobble::testing::TestSwitches {
-            caster_lod,
-            ..Default::default()
-        },
-        ..opts(Method::default_method())
-    };
-    r.render(p, view, &o).unwrap();
+    p.set_test_switches(cobble::testing::TestSwitches {
+        caster_lod,
+        ..Default::default()
+    });
+    r.render(p, view, &opts(Method::default_method())).unwrap();
     (
         read_image(r.device(), p.shadow_atlas()).unwrap(),
         p.last_frame_stats(),
@@ -400,11 +397,8 @@ fn render_switched(
     view: &View,
     test: cobble::testing::TestSwitches,
 ) -> (Frame, Vec<u8>, cobble::FrameStats) {
-    let o = RenderOptions {
-        test,
-        ..opts(Method::default_method())
-    };
-    let f = r.render(p, view, &o).unwrap();
+    p.set_test_switches(test);
+    let f = r.render(p, view, &opts(Method::default_method())).unwrap();
     let atlas = read_image(r.device(), p.shadow_atlas()).unwrap();
     (f, atlas, p.last_frame_stats())
 }
@@ -577,14 +571,11 @@ fn mesh_levels_move_silhouettes_under_a_pixel() {
     let mut p = r.prepare(&scene, &opts(Method::default_method())).unwrap();
     let view = View::of(&scene);
     let render = |r: &mut Renderer, p: &mut PreparedScene, mesh_lod: bool| {
-        let o = RenderOptions {
-            test: cobble::testing::TestSwitches {
-                mesh_lod,
-                ..Default::default()
-            },
-            ..opts(Method::default_method())
-        };
-        let f = r.render(p, &view, &o).unwrap();
+        p.set_test_switches(cobble::testing::TestSwitches {
+            mesh_lod,
+            ..Default::default()
+        });
+        let f = r.render(p, &view, &opts(Method::default_method())).unwrap();
         (f, p.last_frame_stats())
     };
     let (full, s_full) = render(&mut r, &mut p, false);

@@ -614,8 +614,6 @@ pub mod spec {
     pub const MAP_MASK: u32 = 13;
     /// Linear output to a float target (no tone map).
     pub const LINEAR_OUTPUT: u32 = 14;
-    /// Test-only: shadow maps looked up at the flat polygon.
-    pub const FLAT_RECEIVER: u32 = 15;
     /// The packed layout.
     pub const PACKED: u32 = 16;
     /// Reverse-Z depth (the displaced depth is the nearer of the two
@@ -664,7 +662,6 @@ pub const SPECS: &[SpecDef] = &[
     int(spec::SHADOW_MASK, "SHADOW_MASK", 1, 0, MASK_MAX, "bit i: light i casts shadows"),
     int(spec::MAP_MASK, "MAP_MASK", 0, 0, MASK_MAX, "bit i: light i has a shadow map"),
     flag(spec::LINEAR_OUTPUT, "LINEAR_OUTPUT", false, "the colour target stores linear HDR radiance (no tone map)"),
-    flag(spec::FLAT_RECEIVER, "FLAT_RECEIVER", false, "test-only: shadow maps looked up at the flat polygon"),
     flag(spec::PACKED, "PACKED", false, "the packed layout: heights in the normal texture's alpha"),
     flag(spec::REVERSED_DEPTH, "REVERSED_DEPTH", false, "reverse-Z targets: depth decreases with distance (GREATER test)"),
     flag(spec::NORMAL_RG, "NORMAL_RG", false, "the normal map holds X and Y (BC5): Z = sqrt(1 - X² - Y²)"),

@@ -389,7 +389,6 @@ impl App<'_> {
             samples: None,
             debug_view: self.params.debug_view,
             draw_lod: true,
-            test: Default::default(),
         };
         let last_frame = self.args.frames.is_some_and(|n| frame_no + 1 >= n)
             && self.storm_step >= self.storm.len();
