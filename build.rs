@@ -276,7 +276,7 @@ impl Generated {
             .collect();
         writeln!(
             self.modules,
-            "    Module {{ file: {file:?}, name: {name:?}, bindings: {upper}_BINDINGS, blocks: &[{}], strides: &{strides:?}, specs: &{:?} }},",
+            "    Module {{ file: {file:?}, name: {name:?}, spirv: {upper}, bindings: {upper}_BINDINGS, blocks: &[{}], strides: &{strides:?}, specs: &{:?} }},",
             blocks.join(", "),
             reflect::spec_ids(&module)
         )

@@ -62,10 +62,12 @@
 // only modules of its own layer listed before it or of layers below
 // (`tests/layers.rs` checks it):
 //   interface: error, shaders, interface, options, gpu, camera, lights
-//   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines
+//   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines,
+//     cache
 //   frame: batch, plan, prepared, edit, renderer
 //   offscreen (on top, optional): offscreen
 mod batch;
+mod cache;
 mod camera;
 mod chunks;
 mod compressed;
@@ -87,6 +89,7 @@ mod shadows;
 mod skinning;
 mod texture;
 
+pub use cache::{spirv_hash, unwrap_pipeline_cache, wrap_pipeline_cache, StaleCache};
 pub use camera::{projection, CameraMatrices, DepthConvention, ViewCamera};
 pub use cobble_scene as scene;
 pub use cobble_scene::aov::{self, Aov};

@@ -56,6 +56,8 @@ pub struct Module {
     pub file: &'static str,
     /// The compiled variant's name.
     pub name: &'static str,
+    /// The SPIR-V module as little-endian bytes.
+    pub spirv: &'static [u8],
     /// Set-0 bindings: (binding, what it holds).
     pub bindings: &'static [(u32, Descriptor)],
     /// Uniform blocks and storage buffers' element structs (keyed by

@@ -32,6 +32,7 @@ const ORDER: &[(&str, &[&str])] = &[
             "chunks",
             "coverage",
             "pipelines",
+            "cache",
         ],
     ),
     ("frame", &["batch", "plan", "prepared", "edit", "renderer"]),

@@ -24,6 +24,7 @@ mod lighting;
 mod lod_draw;
 mod material;
 mod packed;
+mod pipeline_cache;
 mod render;
 mod shading;
 mod skinning;

@@ -279,13 +279,19 @@ int main(int argc, char **argv) {
     VkFence fence;
     VK(vkCreateFence(device, &fi, NULL, &fence));
 
+    /* The engine's pipeline cache: cobble creates its pipelines through it. */
+    VkPipelineCacheCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    VkPipelineCache pipeline_cache;
+    VK(vkCreatePipelineCache(device, &pci, NULL, &pipeline_cache));
+
     /* cobble on the engine's device, the scene prepared for its targets. */
     CobbleDeviceInfo info = {.instance = instance,
                              .physical_device = pd,
                              .device = device,
                              .queue_family = family,
                              .queue = queue,
-                             .debug_utils = (uint32_t)validation};
+                             .debug_utils = (uint32_t)validation,
+                             .pipeline_cache = (uint64_t)(uintptr_t)pipeline_cache};
     CobbleContext *ctx = NULL;
     COBBLE(cobble_context_create(&info, &ctx));
     CobbleTargets targets = {.color_format = VK_FORMAT_R8G8B8A8_SRGB,
@@ -432,6 +438,7 @@ int main(int argc, char **argv) {
     cobble_scene_destroy(scene);
     cobble_context_destroy(ctx);
     VK(vkDeviceWaitIdle(device));
+    vkDestroyPipelineCache(device, pipeline_cache, NULL);
     vkDestroyFence(device, fence, NULL);
     vkDestroyCommandPool(device, pool, NULL);
     vkDestroyBuffer(device, readback, NULL);

@@ -53,6 +53,10 @@ typedef struct CobbleDeviceInfo {
   // Nonzero if the instance enabled `VK_EXT_debug_utils`: cobble names
   // its objects, labels its commands and listens to validation too.
   uint32_t debug_utils;
+  // `VkPipelineCache` of the device that every pipeline cobble creates
+  // goes through (the engine's own, saved and destroyed by the engine
+  // after the context), or 0 for none.
+  uint64_t pipeline_cache;
 } CobbleDeviceInfo;
 
 // The attachments a scene's pipelines are created for.

@@ -156,6 +156,10 @@ pub struct CobbleDeviceInfo {
     /// Nonzero if the instance enabled `VK_EXT_debug_utils`: cobble names
     /// its objects, labels its commands and listens to validation too.
     pub debug_utils: u32,
+    /// `VkPipelineCache` of the device that every pipeline cobble creates
+    /// goes through (the engine's own, saved and destroyed by the engine
+    /// after the context), or 0 for none.
+    pub pipeline_cache: u64,
 }
 
 /// cobble on the engine's device: a renderer and the engine's images it
@@ -267,6 +271,11 @@ pub unsafe extern "C" fn cobble_context_create(
                 vk::Queue::from_raw(info.queue as u64),
             )?
         };
+        if info.pipeline_cache != 0 {
+            // SAFETY: the engine's live cache of this device, which
+            // outlives the context (caller's contract).
+            unsafe { device.use_pipeline_cache(vk::PipelineCache::from_raw(info.pipeline_cache)) };
+        }
         let renderer = Renderer::new(device)?;
         let ctx = Box::new(CobbleContext {
             renderer,

@@ -1,7 +1,8 @@
 //! The one way every subcommand reaches the GPU: the instance (its
 //! validation log handed to `main`, which reports it at exit), the adapter
 //! `COBBLE_DEVICE` or the default choice picks, the device (presenting to
-//! a window's surface for the viewer) and the renderer on it.
+//! a window's surface for the viewer), its pipeline cache (kept on disk
+//! between runs, `pipeline_disk`) and the renderer on it.
 //!
 //! Invariant: the log is published as soon as the instance exists, before
 //! anything else can fail, so every validation message of the run is
@@ -11,14 +12,18 @@ use std::sync::Arc;
 
 use cobble::vk::{Device, Instance, InstanceDesc, Surface, ValidationLog};
 use cobble::Renderer;
+
+use crate::pipeline_disk::DiskCache;
 use raw_window_handle::RawDisplayHandle;
 
 /// Where the validation log of the run goes (set once the instance exists).
 pub type LogSlot<'a> = &'a mut Option<Arc<ValidationLog>>;
 
-/// A device and the renderer on it.
+/// A device, its pipeline cache's file and the renderer on it. Whoever
+/// creates pipelines saves the cache when done ([`DiskCache::save`]).
 pub struct Gpu {
     pub renderer: Renderer,
+    pub cache: DiskCache,
 }
 
 impl Gpu {
@@ -52,8 +57,11 @@ impl Gpu {
             Some(surface) => Device::with_surface(instance, adapter, surface)?,
             None => Device::with_adapter(instance, adapter)?,
         };
+        // Before the renderer: it creates pipelines of its own.
+        let cache = DiskCache::open(&device);
         Ok(Gpu {
             renderer: Renderer::new(device)?,
+            cache,
         })
     }
 }

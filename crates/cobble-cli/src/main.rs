@@ -16,6 +16,7 @@ mod error;
 mod frames;
 mod gpu;
 mod output;
+mod pipeline_disk;
 
 use std::process::ExitCode;
 use std::sync::Arc;

@@ -49,7 +49,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -141,7 +141,7 @@ fn committed(rel: &str) -> Table {
 }
 
 fn cobble(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cobble"))
+    crate::common::cobble()
         .args(args)
         .output()
         .expect("run cobble")

@@ -4,12 +4,12 @@
 //! work.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const SCENE: &str = "data/scenes/animated-sidewalk.toml";
 
 fn cobble(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cobble"))
+    crate::common::cobble()
         .current_dir(root())
         .args(args)
         .output()

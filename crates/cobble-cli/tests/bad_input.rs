@@ -2,7 +2,6 @@
 //! field, exit status 2, no panic, and no output file.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad_input");
@@ -44,7 +43,7 @@ fn render(name: &str, scene_text: &str) -> (Option<i32>, String, bool) {
     std::fs::write(&scene, scene_text).unwrap();
     let out = d.join(format!("{name}.png"));
     let _ = std::fs::remove_file(&out);
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args([
             "render",
             scene.to_str().unwrap(),
@@ -85,7 +84,7 @@ fn good_scene_renders() {
 #[test]
 fn missing_scene_file() {
     let out = dir().join("missing.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args([
             "render",
             "/nonexistent/scene.toml",
@@ -259,7 +258,7 @@ fn obj_without_uvs() {
 fn scene_path_that_is_a_directory() {
     let out = dir().join("dir.png");
     let (code, err, wrote) = {
-        let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        let o = crate::common::cobble()
             .args([
                 "render",
                 dir().to_str().unwrap(),

@@ -1,10 +1,10 @@
 //! End-to-end tests of the `cobble` binary: exit codes, messages, outputs.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn cobble(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cobble"))
+    crate::common::cobble()
         .args(args)
         .output()
         .expect("run cobble")
@@ -81,7 +81,7 @@ fn default_scene_renders_with_aov() {
 #[test]
 fn missing_driver_is_a_clear_error_with_exit_2() {
     let out = tmp("nodriver.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args(["render", "--out", out.to_str().unwrap()])
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")

@@ -9,7 +9,7 @@
 //! `crates/cobble-scene/tests/`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 /// xorshift64*: small, deterministic, good enough to pick mutations.
@@ -148,7 +148,7 @@ fn dir() -> PathBuf {
 
 /// Runs `cobble render scene` with a deadline: (exit code, stderr).
 fn render(scene: &Path, out: &Path, deadline: Duration) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let mut child = crate::common::cobble()
         .args([
             "render",
             scene.to_str().unwrap(),

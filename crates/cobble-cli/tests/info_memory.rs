@@ -4,8 +4,6 @@
 //! max pyramid, which only the exact tier reads and `info` prepares for
 //! the default method).
 
-use std::process::Command;
-
 /// Σ over a full mip chain of an n × n map (n a power of two) of the
 /// level's texels, per mip-0 texel: 1 + 1/4 + … + 1/n².
 fn full_chain(n: u32) -> f64 {
@@ -30,7 +28,7 @@ fn info_reports_bytes_per_texel_of_the_default_scene() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../data/scenes/sidewalk.toml"
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args(["info", scene, "--validation"])
         .output()
         .expect("run cobble");
@@ -77,7 +75,7 @@ fn info_reports_two_bytes_per_texel_with_block_compression() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../data/perf/typical-bc.toml"
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args(["info", scene, "--validation"])
         .output()
         .expect("run cobble");

@@ -5,7 +5,6 @@
 //! plot are written. Times are reported, not asserted.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 fn column(header: &str, row: &str, name: &str) -> f64 {
     let k = header
@@ -19,7 +18,7 @@ fn column(header: &str, row: &str, name: &str) -> f64 {
 fn ten_thousand_objects_render_validated() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("objects-bench");
     let _ = std::fs::remove_dir_all(&dir);
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args(["--validation", "bench", "--objects", "1,10000"])
         .args(["--frames", "2", "--size", "256", "--out"])
         .arg(&dir)

@@ -3,10 +3,10 @@
 //! leaves no file, partial file or directory behind.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn cobble(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cobble"))
+    crate::common::cobble()
         .args(args)
         .output()
         .expect("run cobble")

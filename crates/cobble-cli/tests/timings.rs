@@ -2,7 +2,6 @@
 //! the scene pass and of the dynamic height update, and the chunks drawn.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -11,7 +10,7 @@ fn root() -> PathBuf {
 fn render(scene: &str, out: &str) -> (String, String) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("timings");
     std::fs::create_dir_all(&dir).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .current_dir(root())
         .args([
             "render",

@@ -72,7 +72,7 @@ impl Xvfb {
     }
 
     fn cobble(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_cobble"))
+        crate::common::cobble()
             .args(args)
             .env("DISPLAY", &self.display)
             .env_remove("WAYLAND_DISPLAY")
@@ -316,7 +316,7 @@ fn bad_view_arguments_exit_2_before_a_window() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
     }
     // No display at all: a clear error, exit 2.
-    let o = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let o = crate::common::cobble()
         .args(["view", "--frames", "1"])
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
@@ -517,7 +517,7 @@ fn opened_and_changed_files_are_shown() {
     let live = dir.join("live.toml");
     plane_scene(&live, 0.02);
     let shot = tmp("reload-live.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cobble"))
+    let mut child = crate::common::cobble()
         .args([
             "view",
             live.to_str().unwrap(),

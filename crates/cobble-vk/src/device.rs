@@ -79,6 +79,29 @@ pub(crate) struct DeviceShared {
     /// `textureCompressionBC` was enabled (by cobble, on its own device).
     /// (Set once, right after creation.)
     pub(crate) bc: AtomicBool,
+    /// The pipeline cache every pipeline is created with (null: none);
+    /// set through `cache`'s methods of [`Device`].
+    pub(crate) pipeline_cache: Mutex<CacheSlot>,
+}
+
+/// The device's pipeline cache: a handle (null for none) and whether
+/// cobble created it (and destroys it) or the host lent it.
+#[derive(Default)]
+pub(crate) struct CacheSlot {
+    pub(crate) handle: vk::PipelineCache,
+    pub(crate) owned: bool,
+}
+
+impl CacheSlot {
+    /// Destroys the cache if cobble owns it and empties the slot.
+    pub(crate) fn release(&mut self, raw: &ash::Device) {
+        if self.owned && self.handle != vk::PipelineCache::null() {
+            // SAFETY: cobble's own cache; pipeline creation holds the slot's
+            // lock, so nothing uses it meanwhile.
+            unsafe { raw.destroy_pipeline_cache(self.handle, None) };
+        }
+        *self = CacheSlot::default();
+    }
 }
 
 /// A position on the device timeline: the value one submission signals.
@@ -342,6 +365,7 @@ impl Device {
                 submit_lock: Mutex::new(()),
                 submitted: AtomicU64::new(0),
                 garbage: Mutex::new(Vec::new()),
+                pipeline_cache: Mutex::new(Default::default()),
                 owned,
                 bc: AtomicBool::new(false),
             }),
@@ -572,6 +596,15 @@ pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
 }
 
 impl DeviceShared {
+    /// The pipeline cache pipelines are created with (null for none).
+    /// Vulkan synchronises a cache's use by pipeline creation itself.
+    pub(crate) fn pipeline_cache_handle(&self) -> vk::PipelineCache {
+        self.pipeline_cache
+            .lock()
+            .map(|s| s.handle)
+            .unwrap_or_default()
+    }
+
     pub(crate) fn set_name<H: Handle + Copy>(&self, handle: H, name: &str) {
         if handle.as_raw() == 0 {
             return;
@@ -691,6 +724,9 @@ impl Drop for DeviceShared {
         self.collect(u64::MAX);
         if let Ok(mut a) = self.allocator.lock() {
             a.take();
+        }
+        if let Ok(mut slot) = self.pipeline_cache.lock() {
+            slot.release(&self.raw);
         }
         // SAFETY: all children are destroyed and the allocator is dropped;
         // a borrowed device is its engine's to destroy.

@@ -77,6 +77,13 @@ pub struct AdapterInfo {
     /// `subPixelPrecisionBits`: the rasterizer snaps vertices to
     /// 1/2^bits of a pixel (Vulkan guarantees at least 4).
     pub sub_pixel_bits: u32,
+    /// `vendorID` of the device properties.
+    pub vendor_id: u32,
+    /// `deviceID` of the device properties.
+    pub device_id: u32,
+    /// `pipelineCacheUUID`: pipeline cache data is valid only for a device
+    /// and driver reporting the same one.
+    pub pipeline_cache_uuid: [u8; 16],
     pub(crate) raw: vk::PhysicalDevice,
 }
 
@@ -493,6 +500,9 @@ impl Instance {
             heaps,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
             sub_pixel_bits: props.limits.sub_pixel_precision_bits,
+            vendor_id: props.vendor_id,
+            device_id: props.device_id,
+            pipeline_cache_uuid: props.pipeline_cache_uuid,
             raw: pd,
         }
     }

@@ -23,7 +23,8 @@
 //! 4. `conv`: conversions to Vulkan and `gpu-allocator` values;
 //! 5. `validation`, then `instance`, then `surface`, then `device`;
 //! 6. resources: `resource` (buffers, images, samplers), `sync`,
-//!    `pipeline`, `query`, which do not import each other;
+//!    `pipeline`, `query`, `cache` (the device's pipeline cache), which do
+//!    not import each other;
 //! 7. `command`, then `transfer`, then `swapchain`.
 //!
 //! Each type is defined in its layer and re-exported where it was always
@@ -32,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod access;
+pub mod cache;
 pub mod command;
 pub mod conv;
 pub mod device;

@@ -312,7 +312,7 @@ impl Pipeline {
         let created = unsafe {
             shared
                 .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+                .create_graphics_pipelines(shared.pipeline_cache_handle(), &[info], None)
         };
         first_pipeline(created, "vkCreateGraphicsPipelines")
     }
@@ -345,7 +345,7 @@ impl Pipeline {
             let created = unsafe {
                 shared
                     .raw
-                    .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+                    .create_compute_pipelines(shared.pipeline_cache_handle(), &[info], None)
             };
             first_pipeline(created, "vkCreateComputePipelines")
         })();

@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["instance"],
     &["surface"],
     &["device"],
-    &["resource", "sync", "pipeline", "query"],
+    &["resource", "sync", "pipeline", "query", "cache"],
     &["command"],
     &["transfer"],
     &["swapchain"],

@@ -100,12 +100,23 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
     check_outputs(&shots)?;
     let scene = super::load_or_builtin(args.scene.as_deref(), &args.builtin)?;
     super::print_notes(&scene);
-    let mut renderer = Gpu::open(desc, log)?.renderer;
+    let Gpu {
+        mut renderer,
+        cache,
+    } = Gpu::open(desc, log)?;
+    let started = std::time::Instant::now();
     let mut prepared = renderer.prepare(&scene, &opts).with_context(|| {
         args.scene
             .as_ref()
             .map_or("the built-in scene".into(), |p| p.display().to_string())
     })?;
+    if args.timings {
+        println!(
+            "prepare {:.1} ms (CPU wall time: uploads, pipelines), pipeline cache {}",
+            started.elapsed().as_secs_f64() * 1e3,
+            cache.start()
+        );
+    }
     let progress = shots.progress();
     for shot in shots.iter() {
         let msg = render_shot(
@@ -128,6 +139,7 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
     if let Some(bar) = progress {
         bar.finish();
     }
+    cache.save(renderer.device());
     Ok(())
 }
 

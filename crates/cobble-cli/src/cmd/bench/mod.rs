@@ -116,9 +116,26 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
         )
         .map(|_| ());
     }
-    let mut renderer = Gpu::open(desc, log)?.renderer;
+    let Gpu {
+        mut renderer,
+        cache,
+    } = Gpu::open(desc, log)?;
+    let run = on_gpu(&mut renderer, args, (size, frames), methods, samples, out);
+    cache.save(renderer.device());
+    run
+}
+
+/// The benchmarks that run on the one device `renderer` holds.
+fn on_gpu(
+    renderer: &mut cobble::Renderer,
+    args: &Args,
+    (size, frames): (u32, usize),
+    methods: Vec<Method>,
+    samples: Vec<u32>,
+    out: Option<PathBuf>,
+) -> anyhow::Result<()> {
     if let Some(n) = args.objects_one {
-        return objects::run_one(&mut renderer, n, size, frames);
+        return objects::run_one(renderer, n, size, frames);
     }
     if args.lights {
         let (scene, name) = if args.scenes.is_file() {
@@ -131,15 +148,7 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
         } else {
             (Scene::sidewalk(), "sidewalk".to_string())
         };
-        return lights::run(
-            &mut renderer,
-            &scene,
-            &name,
-            size,
-            frames,
-            args.out.as_deref(),
-        )
-        .map(|_| ());
+        return lights::run(renderer, &scene, &name, size, frames, args.out.as_deref()).map(|_| ());
     }
     let sweep = sweep::BenchArgs {
         scenes: args.scenes.clone(),
@@ -152,7 +161,7 @@ pub fn run(args: &Args, desc: &InstanceDesc, log: LogSlot) -> anyhow::Result<()>
         draw_lod: !args.no_draw_lod,
         reference: args.reference,
     };
-    sweep::run(&sweep, &mut renderer).map(|_| ())
+    sweep::run(&sweep, renderer).map(|_| ())
 }
 
 /// Checks that the output directory `dir` can be created: creates it (and

@@ -66,6 +66,8 @@ pub struct ViewGpu {
     ui_timers: Vec<Option<TimestampPool>>,
     pub prepared: PreparedScene,
     pub renderer: Renderer,
+    /// The pipeline cache's file, saved at teardown.
+    cache: crate::pipeline_disk::DiskCache,
     surface: ManuallyDrop<Surface>,
     frame: u64,
     /// Set on resize, out-of-date or suboptimal: recreate before the next
@@ -92,7 +94,10 @@ impl ViewGpu {
         size: (u32, u32),
         present: PresentArg,
     ) -> anyhow::Result<ViewGpu> {
-        let mut renderer = opened.renderer;
+        let crate::gpu::Gpu {
+            mut renderer,
+            cache,
+        } = opened;
         let opts = cobble::RenderOptions {
             method: params.method,
             quality: params.quality,
@@ -158,6 +163,7 @@ impl ViewGpu {
             ui_timers,
             prepared,
             renderer,
+            cache,
             surface: ManuallyDrop::new(surface),
             frame: 0,
             stale: false,
@@ -486,6 +492,7 @@ fn is_srgb(f: vk::Format) -> bool {
 impl Drop for ViewGpu {
     fn drop(&mut self) {
         let _ = self.device().wait_idle();
+        self.cache.save(self.renderer.device());
         self.egui_pending.clear();
         // SAFETY: the device is idle; each field is dropped exactly once,
         // egui's resources and the swapchain before the device (dropped
