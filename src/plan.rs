@@ -585,6 +585,33 @@ pub(crate) fn plan_frame(
     let chunk_total = scene.objects.iter().map(|o| o.chunks.len()).sum();
     plan.batch
         .reserve(chunk_total, 1 + scene.atlas.tiles as usize);
+    plan_pipelines(scene, shading, formats, plan);
+    let mut stats = FrameStats::default();
+    let pass = ColorPass {
+        view,
+        shading,
+        lod_camera: &lod_camera,
+        lod_on,
+        size,
+    };
+    for (i, o) in scene.objects.iter().enumerate() {
+        plan_object(scene, &pass, (i, o), plan, &mut stats);
+    }
+    plan.batch.finish_pass();
+    stats.draws = plan.batch.pass(0).len() as u32;
+    plan.stats = stats;
+    plan_casters(scene, shading, plan);
+    Ok(())
+}
+
+/// The pipelines of every material this frame: colour with the method and
+/// with bump, the method's caster and the flat one.
+fn plan_pipelines(
+    scene: &SceneLayout,
+    shading: &Shading,
+    formats: TargetFormats,
+    plan: &mut FramePlan,
+) {
     plan.pipelines.clear();
     for m in &scene.materials {
         let key = |method| color_key(method, m.features, shading, formats, scene.light_layout);
@@ -595,91 +622,110 @@ pub(crate) fn plan_frame(
             PipelineKey::caster(Method::Bump, m.features),
         ]);
     }
-    let mut stats = FrameStats::default();
-    for (i, o) in scene.objects.iter().enumerate() {
-        let m = &scene.materials[o.material];
-        // A skinned object is drawn in world space, judged by its posed box.
-        let posed = plan.posed[i];
-        let transform = if posed.is_some() {
-            Mat4::IDENTITY
-        } else {
-            o.transform
-        };
-        plan.uniforms
-            .push(uniforms(view, shading, (o, transform), m));
-        let mirrored = glam::Mat3::from_mat4(transform).determinant() < 0.0;
-        let placed = Placement::new(transform);
-        plan.objects.push(ObjectPlan { mirrored, placed });
-        // Draw-level LOD: a chunk whose every pixel is proved at or
-        // beyond the band's end is drawn with the bump pipeline, which
-        // computes what the method computes there (docs/material.md).
-        let band_end = band_end(&m.params, shading);
-        let level = scene
-            .test
-            .mesh_lod
-            .then(|| {
-                let px = lod_camera.pixels_per_unit(&o.bound, &o.transform);
-                coarsest(&o.levels, placed.stretch * px)
-            })
-            .flatten();
-        // The whole mesh first: beyond the band (or outside the view) as
-        // a whole, so is every chunk (a level is one chunk of its own).
-        let whole = (lod_on && level.is_none() && o.chunks.len() > 1)
-            .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
-            .filter(|lod| *lod >= band_end);
-        let lod_class = |c: &Chunk| match (lod_on, whole) {
-            // Density 0: never beyond the band; outside when its box is.
-            _ if posed.is_some() => (false, outside_clip_xy(c, &plan.view_proj)),
-            (false, _) => (false, false),
-            (true, Some(lod)) => (true, lod == f32::INFINITY),
-            (true, None) => {
-                let lod = lod_camera.lod_lower_bound(c, &placed);
-                (lod >= band_end, lod == f32::INFINITY)
-            }
-        };
-        // Culling also skips what is proved to cover no pixel centre.
-        let grid = scene
-            .test
-            .cull
-            .then(|| SampleGrid::new(&plan.view_proj, &transform, size, plan.snap_px));
-        let whole_empty = level.is_none()
-            && o.chunks.len() > 1
-            && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
-        let class = |c: &Chunk, triangles: &SmallMesh| {
-            let (alt, outside) = lod_class(c);
-            let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
-            (alt, Cover::of(outside, empty))
-        };
-        let pass = ObjectPass::new(
-            i,
-            o,
-            level,
-            posed,
-            mirrored,
-            [Pipe::Color, Pipe::Bump],
-            &scene.test,
-        );
-        let n = pass.push(
-            &mut plan.batch,
-            &mut plan.chunk_bump,
-            &mut plan.chunk_culled,
-            class,
-        );
-        stats.chunks += o.chunks.len() as u32;
-        stats.outside_chunks += n.outside;
-        stats.empty_chunks += n.empty;
-        stats.bump_chunks += if shading.method == Method::Bump {
-            o.chunks.len() as u32
-        } else {
-            n.alt
-        };
-        stats.coarse_objects += pass.level.is_some() as u32;
-    }
-    plan.batch.finish_pass();
-    stats.draws = plan.batch.pass(0).len() as u32;
-    plan.stats = stats;
-    plan_casters(scene, shading, plan);
-    Ok(())
+}
+
+/// What the colour pass's planning of each object reads.
+struct ColorPass<'a> {
+    view: &'a View,
+    shading: &'a Shading,
+    lod_camera: &'a LodCamera,
+    lod_on: bool,
+    size: (u32, u32),
+}
+
+/// Plans object `i` (`o`) in the colour pass: its uniforms, its placement,
+/// its mesh level and the class of each chunk (method or bump, culled),
+/// counted in `stats`.
+fn plan_object(
+    scene: &SceneLayout,
+    pass_of: &ColorPass,
+    (i, o): (usize, &ObjectLayout),
+    plan: &mut FramePlan,
+    stats: &mut FrameStats,
+) {
+    let ColorPass {
+        view,
+        shading,
+        lod_camera,
+        lod_on,
+        size,
+    } = *pass_of;
+    let m = &scene.materials[o.material];
+    // A skinned object is drawn in world space, judged by its posed box.
+    let posed = plan.posed[i];
+    let transform = if posed.is_some() {
+        Mat4::IDENTITY
+    } else {
+        o.transform
+    };
+    plan.uniforms
+        .push(uniforms(view, shading, (o, transform), m));
+    let mirrored = glam::Mat3::from_mat4(transform).determinant() < 0.0;
+    let placed = Placement::new(transform);
+    plan.objects.push(ObjectPlan { mirrored, placed });
+    // Draw-level LOD: a chunk whose every pixel is proved at or
+    // beyond the band's end is drawn with the bump pipeline, which
+    // computes what the method computes there (docs/material.md).
+    let band_end = band_end(&m.params, shading);
+    let level = scene
+        .test
+        .mesh_lod
+        .then(|| {
+            let px = lod_camera.pixels_per_unit(&o.bound, &o.transform);
+            coarsest(&o.levels, placed.stretch * px)
+        })
+        .flatten();
+    // The whole mesh first: beyond the band (or outside the view) as
+    // a whole, so is every chunk (a level is one chunk of its own).
+    let whole = (lod_on && level.is_none() && o.chunks.len() > 1)
+        .then(|| lod_camera.lod_lower_bound(&o.bound, &placed))
+        .filter(|lod| *lod >= band_end);
+    let lod_class = |c: &Chunk| match (lod_on, whole) {
+        // Density 0: never beyond the band; outside when its box is.
+        _ if posed.is_some() => (false, outside_clip_xy(c, &plan.view_proj)),
+        (false, _) => (false, false),
+        (true, Some(lod)) => (true, lod == f32::INFINITY),
+        (true, None) => {
+            let lod = lod_camera.lod_lower_bound(c, &placed);
+            (lod >= band_end, lod == f32::INFINITY)
+        }
+    };
+    // Culling also skips what is proved to cover no pixel centre.
+    let grid = scene
+        .test
+        .cull
+        .then(|| SampleGrid::new(&plan.view_proj, &transform, size, plan.snap_px));
+    let whole_empty =
+        level.is_none() && o.chunks.len() > 1 && grid.is_some_and(|g| g.covers_no_sample(&o.bound));
+    let class = |c: &Chunk, triangles: &SmallMesh| {
+        let (alt, outside) = lod_class(c);
+        let empty = || whole_empty || grid.is_some_and(|g| g.covers_no_sample_of(c, triangles));
+        (alt, Cover::of(outside, empty))
+    };
+    let pass = ObjectPass::new(
+        i,
+        o,
+        level,
+        posed,
+        mirrored,
+        [Pipe::Color, Pipe::Bump],
+        &scene.test,
+    );
+    let n = pass.push(
+        &mut plan.batch,
+        &mut plan.chunk_bump,
+        &mut plan.chunk_culled,
+        class,
+    );
+    stats.chunks += o.chunks.len() as u32;
+    stats.outside_chunks += n.outside;
+    stats.empty_chunks += n.empty;
+    stats.bump_chunks += if shading.method == Method::Bump {
+        o.chunks.len() as u32
+    } else {
+        n.alt
+    };
+    stats.coarse_objects += pass.level.is_some() as u32;
 }
 
 /// Largest error, in pixels (or shadow-map texels), of a coarser mesh

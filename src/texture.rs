@@ -798,22 +798,7 @@ pub(crate) fn prepare_upload(
     wait: bool,
 ) -> Result<(MaterialTextures, SubmitIndex)> {
     let bc = material.params.compression == Compression::Bc;
-    if let Some(l) = lent {
-        l.check()?;
-        if bc {
-            return Err(RenderError::Option {
-                field: "compression",
-                message: format!(
-                    "material `{}`: a lent material samples the engine's images as they are: \
-                     compression = \"bc\" does not apply",
-                    material.name
-                ),
-            });
-        }
-    }
-    if bc {
-        compressed::check_support(device, material)?;
-    }
+    check_sources(device, material, lent, bc)?;
     let h = &material.height;
     let name = &material.name;
     let p = &material.params;
@@ -861,6 +846,80 @@ pub(crate) fn prepare_upload(
             img
         }
     };
+    let (albedo, surface, emissive) =
+        upload_colour_maps(c, device, material, (lent, cache, albedo_key), st)?;
+    // The packed layout: normal and height in one RGBA8 texture, which
+    // then serves as both (the separate images are dropped unless another
+    // material uses them).
+    let mut keep_packed = None;
+    let (height, normal) = if p.packed {
+        let (packed, view, pipe) = pack(device, c, material, &height, &normal, &sampler)?;
+        keep_packed = Some((view, pipe));
+        (packed.clone(), packed)
+    } else {
+        (height, normal)
+    };
+    cmd.end_label();
+    let done = cmd.submit(&[])?;
+    drop((staging, keep_view, keep_packed));
+    if wait {
+        device.wait(done)?;
+    }
+    let textures = MaterialTextures {
+        height,
+        normal,
+        albedo,
+        surface,
+        emissive,
+        maxmip: None,
+        sampler,
+        colour_sampler,
+    };
+    cache.remember((height_key, normal_key, albedo_key), &textures, p.packed);
+    Ok((textures, done))
+}
+
+/// A lent material's images are checked (and it cannot be compressed);
+/// compression needs the device's BC formats.
+fn check_sources(
+    device: &Device,
+    material: &Material,
+    lent: Option<&LentImages>,
+    bc: bool,
+) -> Result<()> {
+    if let Some(l) = lent {
+        l.check()?;
+        if bc {
+            return Err(RenderError::Option {
+                field: "compression",
+                message: format!(
+                    "material `{}`: a lent material samples the engine's images as they are: \
+                     compression = \"bc\" does not apply",
+                    material.name
+                ),
+            });
+        }
+    }
+    if bc {
+        compressed::check_support(device, material)?;
+    }
+    Ok(())
+}
+
+/// A material's albedo, surface and emission images, where it has them.
+type ColourMaps = (Option<Arc<Image>>, Option<Arc<Image>>, Option<Arc<Image>>);
+
+/// The colour maps of `material` (albedo, surface, emission): the lent or
+/// cached image, else uploaded by `c`; `None` where the material has none
+/// (or, for the surface map, its BRDF does not read one).
+fn upload_colour_maps(
+    c: &mut CommandBuffer,
+    device: &Device,
+    material: &Material,
+    (lent, cache, albedo_key): (Option<&LentImages>, &TextureCache, Option<Source>),
+    st: &mut Vec<cobble_vk::Buffer>,
+) -> Result<ColourMaps> {
+    let p = &material.params;
     let cached_albedo = match lent {
         Some(l) => l.albedo.clone(),
         None => albedo_key.and_then(|k| cache.images.get(&k)).cloned(),
@@ -898,35 +957,7 @@ pub(crate) fn prepare_upload(
         )?),
         None => None,
     };
-    // The packed layout: normal and height in one RGBA8 texture, which
-    // then serves as both (the separate images are dropped unless another
-    // material uses them).
-    let mut keep_packed = None;
-    let (height, normal) = if p.packed {
-        let (packed, view, pipe) = pack(device, c, material, &height, &normal, &sampler)?;
-        keep_packed = Some((view, pipe));
-        (packed.clone(), packed)
-    } else {
-        (height, normal)
-    };
-    cmd.end_label();
-    let done = cmd.submit(&[])?;
-    drop((staging, keep_view, keep_packed));
-    if wait {
-        device.wait(done)?;
-    }
-    let textures = MaterialTextures {
-        height,
-        normal,
-        albedo,
-        surface,
-        emissive,
-        maxmip: None,
-        sampler,
-        colour_sampler,
-    };
-    cache.remember((height_key, normal_key, albedo_key), &textures, p.packed);
-    Ok((textures, done))
+    Ok((albedo, surface, emissive))
 }
 
 impl TextureCache {

@@ -17,6 +17,7 @@ mod engine;
 mod exact;
 mod filter;
 mod frames;
+mod function_length;
 mod layers;
 mod lean;
 mod library;

@@ -32,8 +32,8 @@ use crate::images::{Bump, HeightMap, Rgba8Image};
 use crate::limits::MAX_COORD;
 use crate::locate::Spans;
 use crate::material::{
-    Addressing, BlockLevels, Brdf, Compression, Filter, HeightConvention, ImageSlot as Slot,
-    ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
+    Addressing, BlockLevels, Brdf, Compression, FileBlocks, Filter, HeightConvention,
+    ImageSlot as Slot, ImageSource, ImageSources, Material, MaterialParams, NormalConvention, Wrap,
 };
 use crate::mesh::{Mesh, Shape};
 use crate::obj::{self, MtlMap, MtlMaterial};
@@ -645,7 +645,9 @@ fn expose_lights(
     Ok(())
 }
 
-fn light(ctx: &Ctx, i: usize, l: &LightDef, photometric: bool) -> Result<Light, SceneError> {
+/// Light `i`'s kind (`kind`, directional by default), with every key it
+/// sets being one of that kind's.
+fn light_kind(ctx: &Ctx, i: usize, l: &LightDef) -> Result<LightKind, SceneError> {
     let f = |k: &str| format!("lights[{i}].{k}");
     let kind = match &l.kind {
         None => LightKind::Directional,
@@ -680,6 +682,12 @@ fn light(ctx: &Ctx, i: usize, l: &LightDef, photometric: bool) -> Result<Light, 
             ),
         ));
     }
+    Ok(kind)
+}
+
+fn light(ctx: &Ctx, i: usize, l: &LightDef, photometric: bool) -> Result<Light, SceneError> {
+    let f = |k: &str| format!("lights[{i}].{k}");
+    let kind = light_kind(ctx, i, l)?;
     let color = ctx.fit(&f("color"), validate::color(Vec3::from(l.color.0)))?;
     let intensity = if photometric {
         ctx.fit(
@@ -1362,18 +1370,7 @@ fn build_material(
     let Some(height) = height else {
         return Err(missing_height(ctx, source));
     };
-    let base = base.unwrap_or_else(|| Material {
-        name: String::new(),
-        height: HeightMap::flat(),
-        normal: None,
-        albedo: None,
-        params: MaterialParams::default(),
-        dynamic: None,
-        surface: None,
-        emissive_map: None,
-        sources: ImageSources::default(),
-        uv_maps: Default::default(),
-    });
+    let base = base.unwrap_or_else(blank_base);
     let (normal, normal_origin) = match (source.map(Slot::Normal), bump_normal) {
         (Some(r), bump) => {
             if bump.is_some() {
@@ -1400,40 +1397,9 @@ fn build_material(
     }
     // A glTF base's sampler wrapping holds unless `source` sets one.
     let mut params = material_params(ctx, source, &m, &base.params)?;
-    let (height_blocks, normal_blocks) = (
-        height_blocks.map(|b: BlockLevels| b.levels),
-        normal_blocks.map(|b: BlockLevels| b.levels),
-    );
-    let files_blocks = [
-        (Slot::Height, &height_blocks),
-        (Slot::Normal, &normal_blocks),
-    ];
-    if let Some((slot, _)) = files_blocks.iter().find(|(_, b)| b.is_some()) {
-        let file = source
-            .map(*slot)
-            .map(|r| r.origin().file)
-            .unwrap_or_default();
-        let format = if *slot == Slot::Height { "BC4" } else { "BC5" };
-        if params.compression == Compression::None && m.compression.is_some() {
-            return Err(source.param_error(
-                ctx,
-                "compression",
-                format!(
-                    "`{}` ({file}) holds {format} blocks, which are uploaded as they are: \
-                     remove `compression = \"none\"`, or give an uncompressed image",
-                    slot.key()
-                ),
-            ));
-        }
-        params.compression = Compression::Bc;
-    }
-    params
-        .validate()
-        .map_err(|(field, message)| source.param_error(ctx, field, message))?;
-    validate::packed_static(params.packed, dynamic_def.is_some())
-        .map_err(|m| source.param_error(ctx, "packed", m))?;
-    validate::compression(&params, dynamic_def.is_some())
-        .map_err(|m| source.param_error(ctx, "compression", m))?;
+    let (height_blocks, normal_blocks) =
+        files_compression(ctx, source, &m, &mut params, (height_blocks, normal_blocks))?;
+    check_params(ctx, source, &params, dynamic_def.is_some())?;
     let dynamic = match &dynamic_def {
         Some(v) => Some(dynamic_material(
             ctx,
@@ -1475,6 +1441,82 @@ fn build_material(
             albedo_blocks,
         },
     })
+}
+
+/// The base of a material that overrides none: no maps, default
+/// parameters.
+fn blank_base() -> Material {
+    Material {
+        name: String::new(),
+        height: HeightMap::flat(),
+        normal: None,
+        albedo: None,
+        params: MaterialParams::default(),
+        dynamic: None,
+        surface: None,
+        emissive_map: None,
+        sources: ImageSources::default(),
+        uv_maps: Default::default(),
+    }
+}
+
+/// Maps read from texture files that hold BC blocks are uploaded as they
+/// are, so they make the material compressed; a scene file that asks for
+/// `compression = "none"` then is an error naming the file. Returns the
+/// height's and normal's block levels.
+fn files_compression(
+    ctx: &Ctx,
+    source: &Source,
+    m: &MaterialDef,
+    params: &mut MaterialParams,
+    (height_blocks, normal_blocks): (Option<BlockLevels>, Option<BlockLevels>),
+) -> Result<(Option<FileBlocks>, Option<FileBlocks>), SceneError> {
+    let (height_blocks, normal_blocks) = (
+        height_blocks.map(|b: BlockLevels| b.levels),
+        normal_blocks.map(|b: BlockLevels| b.levels),
+    );
+    let files_blocks = [
+        (Slot::Height, &height_blocks),
+        (Slot::Normal, &normal_blocks),
+    ];
+    if let Some((slot, _)) = files_blocks.iter().find(|(_, b)| b.is_some()) {
+        let file = source
+            .map(*slot)
+            .map(|r| r.origin().file)
+            .unwrap_or_default();
+        let format = if *slot == Slot::Height { "BC4" } else { "BC5" };
+        if params.compression == Compression::None && m.compression.is_some() {
+            return Err(source.param_error(
+                ctx,
+                "compression",
+                format!(
+                    "`{}` ({file}) holds {format} blocks, which are uploaded as they are: \
+                     remove `compression = \"none\"`, or give an uncompressed image",
+                    slot.key()
+                ),
+            ));
+        }
+        params.compression = Compression::Bc;
+    }
+    Ok((height_blocks, normal_blocks))
+}
+
+/// The parameters' ranges, and what a dynamic material cannot be (packed,
+/// compressed), as errors naming the field.
+fn check_params(
+    ctx: &Ctx,
+    source: &Source,
+    params: &MaterialParams,
+    dynamic: bool,
+) -> Result<(), SceneError> {
+    params
+        .validate()
+        .map_err(|(field, message)| source.param_error(ctx, field, message))?;
+    validate::packed_static(params.packed, dynamic)
+        .map_err(|m| source.param_error(ctx, "packed", m))?;
+    validate::compression(params, dynamic)
+        .map_err(|m| source.param_error(ctx, "compression", m))?;
+    Ok(())
 }
 
 /// A base material's colour-map mappings when a scene file's override
@@ -1626,6 +1668,52 @@ fn object_scale(ctx: &Ctx, field: &str, scale: Option<Scale>) -> Result<Vec3, Sc
     Ok(scale)
 }
 
+/// The overrides of glTF object `i` (the file at `path`, `included`): a
+/// table per material name the file's scene uses with textures (a height
+/// map needs texture coordinates). Returns the materials no table gives a
+/// height (drawn flat).
+fn check_overrides<'a>(
+    ctx: &Ctx,
+    i: usize,
+    path: &Path,
+    included: &'a crate::gltf::Included,
+    tables: &BTreeMap<String, MaterialDef>,
+) -> Result<Vec<&'a str>, SceneError> {
+    let field = |k: &str| format!("objects[{i}].{k}");
+    // A height map needs texture coordinates: not on a material that a
+    // primitive without them also draws.
+    for (_, base, item) in &included.untextured {
+        if tables.get(base).and_then(|d| d.height.as_ref()).is_some() {
+            return Err(ctx.field(
+                field(&format!("overrides.{base}.height")),
+                format!(
+                    "material `{base}` of {} is also drawn by {item}, which has no TEXCOORD_0: \
+                     a height map needs texture coordinates",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    // The materials a table may name: not the untextured variants.
+    let names = crate::gltf::textured_names(&included.materials, &included.untextured);
+    if let Some(name) = tables.keys().find(|k| !names.contains(&k.as_str())) {
+        return Err(ctx.field(
+            field(&format!("overrides.{name}")),
+            format!(
+                "no material `{name}` is used by the scene of {} (its materials: {})",
+                path.display(),
+                names.join(", ")
+            ),
+        ));
+    }
+    let flat: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| tables.get(*n).and_then(|d| d.height.as_ref()).is_none())
+        .collect();
+    Ok(flat)
+}
+
 /// A `gltf = "FILE"` object (docs/gltf.md): the file's objects placed by
 /// `translate`, `rotate` and `scale`, with UVs × `tiling` (named
 /// `NAME/NODE` when the object has a `name`), and its materials, each
@@ -1665,9 +1753,9 @@ fn gltf_objects(
         scale,
     };
     let path = ctx.resolve(&field("gltf"), spec)?;
-    let included = crate::gltf::include(&path, tiling, placement)
+    let mut included = crate::gltf::include(&path, tiling, placement)
         .map_err(|e| e.referenced(ctx.path, field("gltf")))?;
-    notes.extend(included.notes);
+    notes.append(&mut included.notes);
     let tables = match &o.overrides {
         None => Default::default(),
         Some(Overrides::Named(tables)) => tables.clone(),
@@ -1679,37 +1767,7 @@ fn gltf_objects(
             ))
         }
     };
-    // A height map needs texture coordinates: not on a material that a
-    // primitive without them also draws.
-    for (_, base, item) in &included.untextured {
-        if tables.get(base).and_then(|d| d.height.as_ref()).is_some() {
-            return Err(ctx.field(
-                field(&format!("overrides.{base}.height")),
-                format!(
-                    "material `{base}` of {} is also drawn by {item}, which has no TEXCOORD_0: \
-                     a height map needs texture coordinates",
-                    path.display()
-                ),
-            ));
-        }
-    }
-    // The materials a table may name: not the untextured variants.
-    let names = crate::gltf::textured_names(&included.materials, &included.untextured);
-    if let Some(name) = tables.keys().find(|k| !names.contains(&k.as_str())) {
-        return Err(ctx.field(
-            field(&format!("overrides.{name}")),
-            format!(
-                "no material `{name}` is used by the scene of {} (its materials: {})",
-                path.display(),
-                names.join(", ")
-            ),
-        ));
-    }
-    let flat: Vec<&str> = names
-        .iter()
-        .copied()
-        .filter(|n| tables.get(*n).and_then(|d| d.height.as_ref()).is_none())
-        .collect();
+    let flat = check_overrides(ctx, i, &path, &included, &tables)?;
     notes.extend(crate::gltf::flat_note(&path, &flat));
     let first = materials.len();
     for (k, base) in included.materials.into_iter().enumerate() {

@@ -74,18 +74,22 @@ struct TexelImage {
     size: (u32, u32),
 }
 
-/// The images of `m` and the height map's mip-0 texel count. Computed
-/// here from the loaded material and those formats, since the prepared
-/// scene exposes only each material's byte total
-/// (`PreparedScene::material_memory`), not its images.
-fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
+/// Bytes of an image of `format` with `mips` levels.
+fn bytes(format: cobble::vk::vk::Format, w: u32, h: u32, mips: u32) -> u64 {
+    cobble::vk::conv::image_bytes(format, w, h, mips).unwrap_or(0)
+}
+
+/// Bytes of an image of `format` with its full mip chain.
+fn full(format: cobble::vk::vk::Format, w: u32, h: u32) -> u64 {
+    bytes(format, w, h, cobble::vk::ImageDesc::full_mips(w, h))
+}
+
+/// The height image of `m` (the dynamic field's R32F, else the map's R8
+/// or R16) and its mip-0 size.
+fn height_image(m: &cobble::scene::Material) -> (u32, u32, TexelImage) {
     use cobble::scene::images::HeightData;
-    use cobble::vk::{vk, ImageDesc};
-    let bytes = |format: vk::Format, w: u32, h: u32, mips: u32| {
-        cobble::vk::conv::image_bytes(format, w, h, mips).unwrap_or(0)
-    };
-    let full = |format, w, h| bytes(format, w, h, ImageDesc::full_mips(w, h));
-    let (w, h, height) = match &m.dynamic {
+    use cobble::vk::vk;
+    match &m.dynamic {
         Some(d) => (
             d.size,
             d.size,
@@ -114,7 +118,52 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
                 },
             )
         }
+    }
+}
+
+/// The colour maps' images of `m` (albedo, the surface map where the BRDF
+/// reads it, emission), pushed to `v`.
+fn colour_images(m: &cobble::scene::Material, v: &mut Vec<TexelImage>) {
+    use cobble::vk::vk;
+    // An RGBA8 image with its full chain (`srgb`: the sRGB format).
+    let rgba8 = |label, img: &cobble::scene::Rgba8Image, srgb: bool| {
+        let (format, name) = if srgb {
+            (vk::Format::R8G8B8A8_SRGB, "RGBA8 sRGB")
+        } else {
+            (vk::Format::R8G8B8A8_UNORM, "RGBA8")
+        };
+        TexelImage {
+            label,
+            format: name,
+            bytes: full(format, img.width, img.height),
+            size: (img.width, img.height),
+        }
     };
+    if let Some(a) = &m.albedo {
+        v.push(rgba8("albedo", a, true));
+    } else if let Some(b) = &m.sources.albedo_blocks {
+        v.push(TexelImage {
+            label: "albedo",
+            format: b.format.name(),
+            bytes: b.levels.iter().map(|l| l.len() as u64).sum(),
+            size: (b.width, b.height),
+        });
+    }
+    if let (Some(sm), cobble_scene::Brdf::MetallicRoughness) = (&m.surface, m.params.brdf) {
+        v.push(rgba8("surface", sm, false));
+    }
+    if let Some(e) = &m.emissive_map {
+        v.push(rgba8("emission", e, true));
+    }
+}
+
+/// The images of `m` and the height map's mip-0 texel count. Computed
+/// here from the loaded material and those formats, since the prepared
+/// scene exposes only each material's byte total
+/// (`PreparedScene::material_memory`), not its images.
+fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
+    use cobble::vk::vk;
+    let (w, h, height) = height_image(m);
     let (nw, nh) = match (&m.normal, &m.dynamic) {
         (Some(n), None) => (n.width, n.height),
         _ => (w, h),
@@ -163,36 +212,7 @@ fn texel_images(m: &cobble::scene::Material) -> (u64, Vec<TexelImage>) {
             },
         ]
     };
-    // An RGBA8 image with its full chain (`srgb`: the sRGB format).
-    let rgba8 = |label, img: &cobble::scene::Rgba8Image, srgb: bool| {
-        let (format, name) = if srgb {
-            (vk::Format::R8G8B8A8_SRGB, "RGBA8 sRGB")
-        } else {
-            (vk::Format::R8G8B8A8_UNORM, "RGBA8")
-        };
-        TexelImage {
-            label,
-            format: name,
-            bytes: full(format, img.width, img.height),
-            size: (img.width, img.height),
-        }
-    };
-    if let Some(a) = &m.albedo {
-        v.push(rgba8("albedo", a, true));
-    } else if let Some(b) = &m.sources.albedo_blocks {
-        v.push(TexelImage {
-            label: "albedo",
-            format: b.format.name(),
-            bytes: b.levels.iter().map(|l| l.len() as u64).sum(),
-            size: (b.width, b.height),
-        });
-    }
-    if let (Some(sm), cobble_scene::Brdf::MetallicRoughness) = (&m.surface, m.params.brdf) {
-        v.push(rgba8("surface", sm, false));
-    }
-    if let Some(e) = &m.emissive_map {
-        v.push(rgba8("emission", e, true));
-    }
+    colour_images(m, &mut v);
     // The pyramid exists only once a method that reads it is prepared;
     // `run` prepares with the default method.
     if RenderOptions::default().method.reads_pyramid() {

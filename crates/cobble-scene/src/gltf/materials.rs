@@ -68,6 +68,63 @@ impl Doc<'_> {
         };
         let m = m.clone();
         let name = m.name.clone().unwrap_or_else(|| format!("material{k}"));
+        let mut sources = ImageSources::default();
+        let mut params = flat;
+        let (albedo, normal) =
+            self.colour_and_normal(&item, &m, textured, &mut params, &mut sources)?;
+        params.emissive = self.emissive(&item, &m)?;
+        // glTF's BRDF with the file's factors (the scene file may override).
+        let pbr = &m.pbr_metallic_roughness;
+        let (metallic, roughness) = (pbr.metallic_factor.0, pbr.roughness_factor.0);
+        for (key, v) in [("metallicFactor", metallic), ("roughnessFactor", roughness)] {
+            if !v.is_finite() {
+                return Err(self.err(format!("{item}.pbrMetallicRoughness.{key}"), "not finite"));
+            }
+        }
+        params.brdf = crate::material::Brdf::MetallicRoughness;
+        params.metallic = metallic.clamp(0.0, 1.0);
+        params.roughness = roughness.clamp(0.0, 1.0);
+        let (surface, emissive_map) =
+            self.surface_and_emission(&item, &m, textured, &mut params)?;
+        if m.alpha_mode == Checked::Valid(json::material::AlphaMode::Mask) {
+            let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+            if !cutoff.is_finite() {
+                return Err(self.err(format!("{item}.alphaCutoff"), "not finite"));
+            }
+            params.alpha_cutoff = Some(cutoff.clamp(0.0, 1.0));
+        }
+        self.note_ignored(&item, &m);
+        // Untextured, no map reads UVs.
+        let uv_maps = if textured {
+            self.uv_maps(Some(k))?
+        } else {
+            crate::material::UvMaps::default()
+        };
+        Ok(Material {
+            name,
+            height: HeightMap::flat(),
+            normal,
+            albedo,
+            params,
+            dynamic: None,
+            surface,
+            emissive_map,
+            sources,
+            uv_maps,
+        })
+    }
+
+    /// The base colour (texture tinted by `baseColorFactor`, or the factor
+    /// alone) and normal map of material `item` (`m`), their sources, and
+    /// the addressing and magnification of the first one's sampler.
+    fn colour_and_normal(
+        &mut self,
+        item: &str,
+        m: &json::Material,
+        textured: bool,
+        params: &mut MaterialParams,
+        sources: &mut ImageSources,
+    ) -> Result<(Option<Rgba8Image>, Option<Rgba8Image>), SceneError> {
         let pbr = &m.pbr_metallic_roughness;
         let factor = pbr.base_color_factor.0;
         if factor.iter().any(|x| !x.is_finite()) {
@@ -77,8 +134,6 @@ impl Doc<'_> {
             ));
         }
         let factor = factor.map(|x| x.clamp(0.0, 1.0));
-        let mut sources = ImageSources::default();
-        let mut params = flat;
         // The texture whose sampler set the addressing and magnification.
         let mut wrapping: Option<(String, (Addressing, Filter))> = None;
         let albedo = match &pbr.base_color_texture {
@@ -128,17 +183,19 @@ impl Doc<'_> {
             }
             _ => None,
         };
-        params.emissive = self.emissive(&item, &m)?;
-        // glTF's BRDF with the file's factors (the scene file may override).
-        let (metallic, roughness) = (pbr.metallic_factor.0, pbr.roughness_factor.0);
-        for (key, v) in [("metallicFactor", metallic), ("roughnessFactor", roughness)] {
-            if !v.is_finite() {
-                return Err(self.err(format!("{item}.pbrMetallicRoughness.{key}"), "not finite"));
-            }
-        }
-        params.brdf = crate::material::Brdf::MetallicRoughness;
-        params.metallic = metallic.clamp(0.0, 1.0);
-        params.roughness = roughness.clamp(0.0, 1.0);
+        Ok((albedo, normal))
+    }
+
+    /// The surface map (metallic-roughness in G and B, occlusion in R) and
+    /// emission map of material `item` (`m`), with the occlusion strength.
+    fn surface_and_emission(
+        &mut self,
+        item: &str,
+        m: &json::Material,
+        textured: bool,
+        params: &mut MaterialParams,
+    ) -> Result<(Option<Rgba8Image>, Option<Rgba8Image>), SceneError> {
+        let pbr = &m.pbr_metallic_roughness;
         // The metallic-roughness (G, B) and occlusion (R) textures as one
         // surface map, read with the material's texture coordinates.
         let mr = match &pbr.metallic_roughness_texture {
@@ -179,32 +236,7 @@ impl Doc<'_> {
                 );
             }
         }
-        if m.alpha_mode == Checked::Valid(json::material::AlphaMode::Mask) {
-            let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
-            if !cutoff.is_finite() {
-                return Err(self.err(format!("{item}.alphaCutoff"), "not finite"));
-            }
-            params.alpha_cutoff = Some(cutoff.clamp(0.0, 1.0));
-        }
-        self.note_ignored(&item, &m);
-        // Untextured, no map reads UVs.
-        let uv_maps = if textured {
-            self.uv_maps(Some(k))?
-        } else {
-            crate::material::UvMaps::default()
-        };
-        Ok(Material {
-            name,
-            height: HeightMap::flat(),
-            normal,
-            albedo,
-            params,
-            dynamic: None,
-            surface,
-            emissive_map,
-            sources,
-            uv_maps,
-        })
+        Ok((surface, emissive_map))
     }
 
     /// Material `item`'s emitted radiance: `emissiveFactor` ×

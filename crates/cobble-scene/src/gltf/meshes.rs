@@ -437,6 +437,14 @@ impl Doc<'_> {
                 weights: source.iter().map(|&k| w[k as usize]).collect(),
             }));
         }
+        self.tangents(item, &attrs, &mut out);
+        out
+    }
+
+    /// The file's tangents of `attrs` where they are usable (finite, of
+    /// nonzero length, and the texture axes not turned by a transform),
+    /// else MikkTSpace tangents of `out`, each fallback noted.
+    fn tangents(&mut self, item: &str, attrs: &Attributes, out: &mut Mesh) {
         if attrs.turned && attrs.tangents.is_some() {
             self.note(
                 &format!("{item}.attributes.TANGENT"),
@@ -473,7 +481,6 @@ impl Doc<'_> {
                 out.generate_tangents();
             }
         }
-        out
     }
 }
 

@@ -397,22 +397,18 @@ fn table(rows: &[ObjectsRow], size: u32) -> String {
     t
 }
 
-/// The curves: each figure as a ratio to the first row against N, both
-/// axes logarithmic.
-fn svg(rows: &[ObjectsRow]) -> String {
-    let (w, h, m) = (640.0, 400.0, 60.0);
-    let Some(b) = rows.first() else {
-        return String::new();
-    };
-    // (name, colour, figure, what it is a ratio to: its own N = first
-    // figure, the floor the first scene pass).
-    type Figure = (
-        &'static str,
-        &'static str,
-        fn(&ObjectsRow) -> f64,
-        fn(&ObjectsRow) -> f64,
-    );
-    let series: [Figure; 6] = [
+/// One series of the plot: (name, colour, figure, what it is a ratio to:
+/// its own N = first figure, the floor the first scene pass).
+type Figure = (
+    &'static str,
+    &'static str,
+    fn(&ObjectsRow) -> f64,
+    fn(&ObjectsRow) -> f64,
+);
+
+/// The plot's figures.
+fn series() -> [Figure; 6] {
+    [
         ("scene pass", "#1f77b4", |r| r.scene_ms, |r| r.scene_ms),
         (
             "floor: scene pass",
@@ -429,7 +425,17 @@ fn svg(rows: &[ObjectsRow]) -> String {
             |r| r.prepare_ms + r.first_frame_ms,
         ),
         ("peak RSS", "#7f7f7f", |r| r.peak_mb, |r| r.peak_mb),
-    ];
+    ]
+}
+
+/// The curves: each figure as a ratio to the first row against N, both
+/// axes logarithmic.
+fn svg(rows: &[ObjectsRow]) -> String {
+    let (w, h, m) = (640.0, 400.0, 60.0);
+    let Some(b) = rows.first() else {
+        return String::new();
+    };
+    let series = series();
     let lg = |v: f64| v.max(1e-9).log10();
     let (x0, x1) = (
         lg(b.objects as f64),

@@ -323,8 +323,8 @@ impl App<'_> {
         }
     }
 
-    fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
-        let frame_no = self.drawn;
+    /// Applies the `--set` script's edits for frame `frame_no`.
+    fn apply_script(&mut self, frame_no: u64) -> anyhow::Result<()> {
         let edits: Vec<(String, String)> = (self.args.script.iter())
             .filter(|(at, ..)| *at == frame_no)
             .map(|(_, k, v)| (k.clone(), v.clone()))
@@ -341,6 +341,34 @@ impl App<'_> {
                 _ => self.params.set(&k, &v).map_err(crate::error::input)?,
             }
         }
+        Ok(())
+    }
+
+    /// The view at time `t`: the scene's lights, the viewer's camera and
+    /// exposure, and the first directional light steered by the drag (or
+    /// the drag following it).
+    fn view_at(&mut self, t: f32) -> View {
+        self.camera.follow(&self.scene.camera_at(t));
+        let mut view = View::at(&self.scene, t);
+        view.camera = self.camera.camera().into();
+        view.exposure = self.params.exposure;
+        let sun = view
+            .lights
+            .iter_mut()
+            .find(|l| l.kind == cobble::scene::LightKind::Directional);
+        if let Some(sun) = sun {
+            if self.light_user {
+                sun.direction = self.light.direction();
+            } else {
+                self.light = LightControl::from_direction(sun.direction);
+            }
+        }
+        view
+    }
+
+    fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let frame_no = self.drawn;
+        self.apply_script(frame_no)?;
         self.poll_files();
         self.advance_clock();
         let t = self.params.time;
@@ -359,6 +387,7 @@ impl App<'_> {
         }
 
         let size = self.size();
+        let view = self.view_at(t);
         let gpu = self.gpu.as_mut().expect("initialised with the window");
         gpu.queue_ui_textures(&mut out);
         if self.params.take_dirty() {
@@ -367,22 +396,6 @@ impl App<'_> {
             }
         }
         gpu.prepared.pose(&self.scene, t);
-        self.camera.follow(&self.scene.camera_at(t));
-        let mut view = View::at(&self.scene, t);
-        view.camera = self.camera.camera().into();
-        view.exposure = self.params.exposure;
-        // The drag steers the first directional light.
-        let sun = view
-            .lights
-            .iter_mut()
-            .find(|l| l.kind == cobble::scene::LightKind::Directional);
-        if let Some(sun) = sun {
-            if self.light_user {
-                sun.direction = self.light.direction();
-            } else {
-                self.light = LightControl::from_direction(sun.direction);
-            }
-        }
         let shading = Shading {
             method: self.params.method,
             quality: self.params.quality,
