@@ -6,8 +6,10 @@
 #
 # The set: every scene in data/scenes and data/perf with the default method
 # (PNG and the float AOV EXR, at t = 0 and t = 1.5), and
-# data/perf/typical.toml with every method. 256x256, so the whole set takes a
-# few minutes on lavapipe. The EXR writer compresses blocks on a thread pool
+# data/perf/typical.toml with every method, 256x256; and `cobble bench` over
+# data/hardcases at 128x128 with its timing columns (gpu_ms, ns_per_pixel,
+# update_ms) cut, so every error column is compared. Under a minute on
+# lavapipe. The EXR writer compresses blocks on a thread pool
 # and writes them as they finish (line order unspecified), so the renders
 # run with one pool thread: the same pixels then give the same bytes. A refactor that must not change behaviour renders
 # the set with the build before it and the build after it and compares.
@@ -35,7 +37,18 @@ render)
   done
   render_one "$bin" "$out" "builtin-sidewalk" --builtin sidewalk
   render_one "$bin" "$out" "builtin-plane" --builtin plane
-  (cd "$out" && sha256sum -- *.png *.exr >sums)
+  RAYON_NUM_THREADS=1 "$bin" bench --scenes data/hardcases --size 128 --frames 1 --out "$out/bench" >/dev/null
+  python3 - "$out/bench/results.csv" "$out/bench-errors.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+keep = [c for c in rows[0] if c not in ("gpu_ms", "ns_per_pixel", "update_ms")]
+with open(sys.argv[2], "w", newline="") as f:
+    w = csv.DictWriter(f, keep, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+PY
+  rm -r "$out/bench"
+  (cd "$out" && sha256sum -- *.png *.exr bench-errors.csv >sums)
   echo "$(wc -l <"$out/sums") files in $out"
   ;;
 compare)

@@ -279,8 +279,7 @@ pub fn looks_like_normal_map(img: &Rgba8Image) -> bool {
         && blue_up as f32 >= NORMAL_MAP_MIN_BLUE_SHARE * n as f32
 }
 
-/// Largest side of an image accepted, in pixels (PNG, JPEG and EXR).
-pub const IMAGE_MAX_SIDE: u32 = 16384;
+pub use crate::limits::IMAGE_MAX_SIDE;
 
 /// Most pixels a PNG or JPEG may claim per byte of its file (plus
 /// [`IMAGE_MIN_CLAIM`]): far above what their compression reaches (deflate

@@ -103,3 +103,14 @@ pub const SHADOW_SOFTENING: f32 = 1.0;
 
 /// Most ray-cast samples of a material (`n_max`; `n_min` at least 1).
 pub const MAX_SAMPLES: u32 = 256;
+
+/// Largest side of an image accepted, in pixels (PNG, JPEG and EXR; also
+/// texture containers' mip 0).
+pub const IMAGE_MAX_SIDE: u32 = 16384;
+
+/// The EV100 values a scene may give (deep night to beyond sunlit snow).
+pub const EV100: [f32; 2] = [-10.0, 24.0];
+
+/// Largest photometric intensity read as given (lux or candela); above it
+/// the value is lowered to it with a note.
+pub const MAX_PHOTOMETRIC: f32 = 1e9;

@@ -230,15 +230,6 @@ impl Default for MaterialParams {
     }
 }
 
-impl MaterialParams {
-    /// Checks ranges ([`crate::limits`]: the same rules for every scene
-    /// format and for [`Scene::validate`](crate::Scene::validate)); the
-    /// error names the field.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        crate::validate::material_params(self)
-    }
-}
-
 /// A parallax material: maps plus parameters.
 #[derive(Clone, Debug)]
 pub struct Material {

@@ -38,10 +38,10 @@ pub struct Mesh {
     pub lods: Vec<Lod>,
     /// Joint influences per vertex, for an object with a skin
     /// ([`crate::skin`]); `None`: a rigid mesh.
-    pub skin_weights: Option<std::sync::Arc<crate::skin::SkinWeights>>,
+    pub skin_weights: Option<std::sync::Arc<SkinWeights>>,
     /// Morph targets, for an object whose skin has morph weights
     /// ([`crate::skin`]); `None`: none.
-    pub morph: Option<std::sync::Arc<crate::skin::Morph>>,
+    pub morph: Option<std::sync::Arc<Morph>>,
 }
 
 /// A coarser version of a [`Mesh`] (a geometric level of detail).
@@ -145,7 +145,7 @@ impl Mesh {
         self.vertices = vertices;
         self.indices = indices;
         if let Some(w) = self.skin_weights.take() {
-            self.skin_weights = Some(std::sync::Arc::new(crate::skin::SkinWeights {
+            self.skin_weights = Some(std::sync::Arc::new(SkinWeights {
                 joints: source.iter().map(|&s| w.joints[s]).collect(),
                 weights: source.iter().map(|&s| w.weights[s]).collect(),
             }));
@@ -390,6 +390,92 @@ pub(crate) fn unit_normal(n: [f32; 3]) -> [f32; 3] {
     } else {
         [0.0, 1.0, 0.0]
     }
+}
+
+/// The joint influences of a mesh's vertices: four joint indices (into
+/// the skin of the object drawing it) and four weights per vertex.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SkinWeights {
+    pub joints: Vec<[u16; 4]>,
+    pub weights: Vec<[f32; 4]>,
+}
+
+/// One morph target: displacements of every vertex's position, normal
+/// and tangent (each empty, or one per vertex).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MorphTarget {
+    pub position: Vec<[f32; 3]>,
+    pub normal: Vec<[f32; 3]>,
+    pub tangent: Vec<[f32; 3]>,
+}
+
+/// A mesh's morph targets.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Morph {
+    pub targets: Vec<MorphTarget>,
+}
+
+impl Morph {
+    /// The targets of a mesh whose vertex `i` is vertex `source[i]` of
+    /// this one's.
+    pub fn remapped(&self, source: &[usize]) -> Morph {
+        let pick = |d: &Vec<[f32; 3]>| {
+            if d.is_empty() {
+                Vec::new()
+            } else {
+                source.iter().map(|&s| d[s]).collect()
+            }
+        };
+        Morph {
+            targets: self
+                .targets
+                .iter()
+                .map(|t| MorphTarget {
+                    position: pick(&t.position),
+                    normal: pick(&t.normal),
+                    tangent: pick(&t.tangent),
+                })
+                .collect(),
+        }
+    }
+
+    /// Per target, the largest |position displacement| per axis: a
+    /// vertex morphed with weights `w` moves at most `Σ |wₖ| extentₖ`.
+    pub fn extents(&self) -> Vec<glam::Vec3> {
+        self.targets
+            .iter()
+            .map(|t| {
+                t.position
+                    .iter()
+                    .fold(glam::Vec3::ZERO, |a, d| a.max(glam::Vec3::from(*d).abs()))
+            })
+            .collect()
+    }
+}
+
+/// The box of every vertex of a mesh and its levels (f64), `None` for no
+/// vertex.
+pub(crate) type MeshBox = Option<(glam::DVec3, glam::DVec3)>;
+
+/// The [`MeshBox`] of `m`.
+pub(crate) fn mesh_box(m: &Mesh) -> MeshBox {
+    let levels = std::iter::once(m).chain(m.lods.iter().map(|l| &l.mesh));
+    let mut it = levels
+        .flat_map(|l| l.vertices.iter())
+        .map(|v| glam::DVec3::from(v.position.map(f64::from)));
+    let first = it.next()?;
+    Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
+/// The eight corners of the box `lo`–`hi`.
+pub(crate) fn box_corners(lo: glam::DVec3, hi: glam::DVec3) -> [glam::DVec3; 8] {
+    std::array::from_fn(|k| {
+        glam::DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
 }
 
 #[cfg(test)]

@@ -20,12 +20,7 @@ use glam::DVec3;
 
 use crate::scene::{Light, LightKind};
 
-/// The EV100 values a scene may give (deep night to beyond sunlit snow).
-pub const EV100: [f32; 2] = [-10.0, 24.0];
-
-/// Largest photometric intensity read as given (lux or candela); above it
-/// the value is lowered to it with a note.
-pub const MAX_PHOTOMETRIC: f32 = 1e9;
+pub use crate::limits::{EV100, MAX_PHOTOMETRIC};
 
 /// Relative intensity per lux (or candela at 1 unit) at exposure `ev100`.
 pub fn scale(ev100: f32) -> f32 {

@@ -4,7 +4,6 @@
 use glam::{Mat4, Vec3};
 
 use crate::anim::{CameraPath, Motion, Track};
-use crate::error::SceneError;
 use crate::images::{HeightMap, Rgba8Image};
 use crate::material::{Material, MaterialParams};
 use crate::mesh::{Mesh, Shape};
@@ -56,7 +55,7 @@ impl Camera {
         // Corner c at view depth d + z (z along forward from the centre)
         // is inside when |x|, |y| ≤ slope (d + z).
         let mut dist = radius * 1.05;
-        for corner in crate::validate::box_corners(lo, hi) {
+        for corner in crate::mesh::box_corners(lo, hi) {
             let c = corner - centre;
             let (x, y, z) = (c.dot(right), c.dot(up), c.dot(forward));
             dist = dist.max(x.abs().max(y.abs()) / slope - z);
@@ -75,23 +74,6 @@ impl Camera {
             fov_y_deg: fov as f32,
             near: near as f32,
             far: far as f32,
-        }
-    }
-
-    /// [`Camera::framing`] of `bounds` where that camera obeys the rules
-    /// of every scene's camera; otherwise why not (a box so large that
-    /// the camera framing it would stand beyond ±1e6, for one), naming
-    /// the box.
-    pub(crate) fn framing_checked(bounds: (glam::DVec3, glam::DVec3)) -> Result<Camera, String> {
-        let c = Camera::framing(bounds);
-        match crate::validate::camera(&c) {
-            Ok(()) => Ok(c),
-            Err(crate::SceneError::Field { field, message, .. }) => Err(format!(
-                "the camera framing the objects' box {:?} .. {:?} would break `{field}`: {message}",
-                bounds.0.as_vec3().to_array(),
-                bounds.1.as_vec3().to_array()
-            )),
-            Err(e) => Err(e.to_string()),
         }
     }
 
@@ -338,14 +320,14 @@ pub(crate) fn framing_bounds(objects: &[Object]) -> (glam::DVec3, glam::DVec3) {
         for v in &o.mesh.vertices {
             add(at_rest.transform_point3(DVec3::from(v.position.map(f64::from))));
         }
-        let (Some(m), Some((mlo, mhi))) = (&o.motion, crate::validate::mesh_box(&o.mesh)) else {
+        let (Some(m), Some((mlo, mhi))) = (&o.motion, crate::mesh::mesh_box(&o.mesh)) else {
             continue;
         };
         let end = m.end().max(0.0);
         for k in 0..=FRAMING_SAMPLES {
             let t = end * k as f32 / FRAMING_SAMPLES as f32;
             let w = m.transform_at(t).as_dmat4();
-            for c in crate::validate::box_corners(mlo, mhi) {
+            for c in crate::mesh::box_corners(mlo, mhi) {
                 add(w.transform_point3(c));
             }
         }
@@ -413,55 +395,6 @@ pub fn cobblestone_material() -> Material {
 pub const BUILT_IN_CODE: &str = "<scene built in code>";
 
 impl Scene {
-    /// Checks the scene against the rules a loaded scene satisfies (the
-    /// same rules, [`crate::limits`], as the scene-file and glTF loaders
-    /// apply), for a scene built or changed in code: the camera (position,
-    /// target and `up` within ±`MAX_COORD`, a defined view, field of view,
-    /// near, far and their ratio); at most `MAX_LIGHTS` lights, each with
-    /// its colour, intensity, unit direction (directional, spot), position
-    /// and range (point, spot) and cone angles (spot) in range; ambient,
-    /// exposure and shadow settings; every material's parameters (and
-    /// `packed` and `dynamic` with its images); at least one object, each
-    /// with a material index in range, a mesh of finite vertices and
-    /// in-range triangle indices, `uv_max` within `TILING`, and a finite
-    /// transform placing every vertex within ±`MAX_COORD` (a singular one,
-    /// from a zero scale, is accepted: the object is flat or invisible).
-    /// Keyframe tracks are not checked here: [`Track`]'s constructors
-    /// check their keys.
-    ///
-    /// A value the loaders would bring to cobble's limits with a note (an
-    /// intensity above 1000, a spot cone above 89°, a near plane below
-    /// 1e-4, ...) is an error here: a scene built in code is used as it
-    /// is, so it must already be within them.
-    ///
-    /// The first fault is a [`SceneError::Field`] whose `path` is
-    /// [`BUILT_IN_CODE`] and whose `field` names the `Scene` field at
-    /// fault by its Rust path: `objects[2].transform`,
-    /// `lights[0].intensity`, `materials[1].depth_scale`,
-    /// `camera.fov_y_deg`. Every scene [`load_scene`](crate::load_scene)
-    /// returns passes.
-    pub fn validate(&self) -> Result<(), SceneError> {
-        crate::validate::scene(self)
-    }
-
-    /// The rules of [`Scene::validate`] for one object added to a prepared
-    /// scene of `materials` materials; the field is `object.…`.
-    pub fn validate_object(o: &Object, materials: usize) -> Result<(), SceneError> {
-        crate::validate::lone_object(o, materials)
-    }
-
-    /// The rules of [`Scene::validate`] for one material added to a
-    /// prepared scene; the field is `material.…`.
-    pub fn validate_material(m: &Material) -> Result<(), SceneError> {
-        crate::validate::lone_material(m)
-    }
-
-    /// The rules of [`Scene::validate`] for a prepared scene's lights
-    /// replaced; the field is `lights[i].…`.
-    pub fn validate_lights(lights: &[Light]) -> Result<(), SceneError> {
-        crate::validate::lights(lights)
-    }
-
     /// The camera at time `t` (seconds). A scene file's camera path is
     /// checked at its keys; where, between them, it would bring the
     /// target onto the position or the view direction onto `up` (an

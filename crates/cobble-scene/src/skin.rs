@@ -34,73 +34,13 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::anim::Motion;
 use crate::mesh::{Mesh, Vertex};
+pub use crate::mesh::{Morph, MorphTarget, SkinWeights};
 
 /// Most joints one skin may have.
 pub const MAX_JOINTS: usize = 1024;
 
-/// The joint influences of a mesh's vertices: four joint indices (into
-/// the skin of the object drawing it) and four weights per vertex.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SkinWeights {
-    pub joints: Vec<[u16; 4]>,
-    pub weights: Vec<[f32; 4]>,
-}
-
 /// Morph targets most meshes may have.
 pub const MAX_TARGETS: usize = 64;
-
-/// One morph target: displacements of every vertex's position, normal
-/// and tangent (each empty, or one per vertex).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MorphTarget {
-    pub position: Vec<[f32; 3]>,
-    pub normal: Vec<[f32; 3]>,
-    pub tangent: Vec<[f32; 3]>,
-}
-
-/// A mesh's morph targets.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Morph {
-    pub targets: Vec<MorphTarget>,
-}
-
-impl Morph {
-    /// The targets of a mesh whose vertex `i` is vertex `source[i]` of
-    /// this one's.
-    pub fn remapped(&self, source: &[usize]) -> Morph {
-        let pick = |d: &Vec<[f32; 3]>| {
-            if d.is_empty() {
-                Vec::new()
-            } else {
-                source.iter().map(|&s| d[s]).collect()
-            }
-        };
-        Morph {
-            targets: self
-                .targets
-                .iter()
-                .map(|t| MorphTarget {
-                    position: pick(&t.position),
-                    normal: pick(&t.normal),
-                    tangent: pick(&t.tangent),
-                })
-                .collect(),
-        }
-    }
-
-    /// Per target, the largest |position displacement| per axis: a
-    /// vertex morphed with weights `w` moves at most `Σ |wₖ| extentₖ`.
-    pub fn extents(&self) -> Vec<Vec3> {
-        self.targets
-            .iter()
-            .map(|t| {
-                t.position
-                    .iter()
-                    .fold(Vec3::ZERO, |a, d| a.max(Vec3::from(*d).abs()))
-            })
-            .collect()
-    }
-}
 
 /// The morph weights of an object over time: per target its default and,
 /// where animated, its track.

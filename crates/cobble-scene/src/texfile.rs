@@ -14,9 +14,9 @@
 //! `max(1, w >> l) × max(1, h >> l)` and holds exactly
 //! [`TexFormat::level_bytes`] bytes, all inside the file (so nothing is
 //! allocated for a size the file cannot hold); both sides are at most
-//! [`IMAGE_MAX_SIDE`](crate::images::IMAGE_MAX_SIDE).
+//! [`IMAGE_MAX_SIDE`](crate::limits::IMAGE_MAX_SIDE).
 
-use crate::images::IMAGE_MAX_SIDE;
+use crate::limits::IMAGE_MAX_SIDE;
 
 /// The formats cobble reads from a container.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

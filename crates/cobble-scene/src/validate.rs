@@ -35,6 +35,7 @@ use crate::limits::{
 };
 use crate::material::{Compression, HeightConvention, Material, MaterialParams};
 use crate::mesh::Mesh;
+pub(crate) use crate::mesh::{box_corners, mesh_box, MeshBox};
 use crate::scene::{view_fault, Camera, Light, LightKind, Object, Scene, ViewFault, BUILT_IN_CODE};
 
 /// A rule's verdict: the value, or what is wrong with it.
@@ -232,10 +233,10 @@ pub(crate) fn intensity(v: f32) -> Fit<f32> {
 }
 
 /// A photometric light intensity (lux or candela): finite and at least
-/// 0; above [`MAX_PHOTOMETRIC`](crate::photometric::MAX_PHOTOMETRIC) it
+/// 0; above [`MAX_PHOTOMETRIC`](crate::limits::MAX_PHOTOMETRIC) it
 /// is lowered to it.
 pub(crate) fn photometric_intensity(v: f32) -> Fit<f32> {
-    use crate::photometric::MAX_PHOTOMETRIC;
+    use crate::limits::MAX_PHOTOMETRIC;
     if !(v.is_finite() && v >= 0.0) {
         return Err(format!("must be finite and at least 0, got {v:?}"));
     }
@@ -244,9 +245,9 @@ pub(crate) fn photometric_intensity(v: f32) -> Fit<f32> {
     })
 }
 
-/// A camera exposure value (EV100) in [`EV100`](crate::photometric::EV100).
+/// A camera exposure value (EV100) in [`EV100`](crate::limits::EV100).
 pub(crate) fn ev100(v: f32) -> Rule<f32> {
-    closed(v, crate::photometric::EV100, "")
+    closed(v, crate::limits::EV100, "")
 }
 
 /// The ambient level: in [0, [`MAX_RADIANCE`]].
@@ -616,10 +617,6 @@ pub(crate) fn scene(s: &Scene) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// The box of every vertex of a mesh and its levels (f64), `None` for no
-/// vertex.
-pub(crate) type MeshBox = Option<(glam::DVec3, glam::DVec3)>;
-
 /// The rules of [`scene`] for one object added to a scene of `materials`
 /// materials (fields `object.…`).
 pub(crate) fn lone_object(o: &Object, materials: usize) -> Result<(), SceneError> {
@@ -642,27 +639,6 @@ pub(crate) fn lights(lights: &[Light]) -> Result<(), SceneError> {
         light(l).map_err(|(k, m)| fault(format!("lights[{i}].{k}"), m))?;
     }
     Ok(())
-}
-
-/// The [`MeshBox`] of `m`.
-pub(crate) fn mesh_box(m: &Mesh) -> MeshBox {
-    let levels = std::iter::once(m).chain(m.lods.iter().map(|l| &l.mesh));
-    let mut it = levels
-        .flat_map(|l| l.vertices.iter())
-        .map(|v| glam::DVec3::from(v.position.map(f64::from)));
-    let first = it.next()?;
-    Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
-}
-
-/// The eight corners of the box `lo`–`hi`.
-pub(crate) fn box_corners(lo: glam::DVec3, hi: glam::DVec3) -> [glam::DVec3; 8] {
-    std::array::from_fn(|k| {
-        glam::DVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        )
-    })
 }
 
 /// Whether `exact` places every vertex of `m` (and of its levels) within
@@ -830,4 +806,83 @@ fn one_mesh(m: &Mesh) -> Rule<()> {
         ));
     }
     Ok(())
+}
+
+impl Scene {
+    /// Checks the scene against the rules a loaded scene satisfies (the
+    /// same rules, [`crate::limits`], as the scene-file and glTF loaders
+    /// apply), for a scene built or changed in code: the camera (position,
+    /// target and `up` within ±`MAX_COORD`, a defined view, field of view,
+    /// near, far and their ratio); at most `MAX_LIGHTS` lights, each with
+    /// its colour, intensity, unit direction (directional, spot), position
+    /// and range (point, spot) and cone angles (spot) in range; ambient,
+    /// exposure and shadow settings; every material's parameters (and
+    /// `packed` and `dynamic` with its images); at least one object, each
+    /// with a material index in range, a mesh of finite vertices and
+    /// in-range triangle indices, `uv_max` within `TILING`, and a finite
+    /// transform placing every vertex within ±`MAX_COORD` (a singular one,
+    /// from a zero scale, is accepted: the object is flat or invisible).
+    /// Keyframe tracks are not checked here: [`Track`]'s constructors
+    /// check their keys.
+    ///
+    /// A value the loaders would bring to cobble's limits with a note (an
+    /// intensity above 1000, a spot cone above 89°, a near plane below
+    /// 1e-4, ...) is an error here: a scene built in code is used as it
+    /// is, so it must already be within them.
+    ///
+    /// The first fault is a [`SceneError::Field`] whose `path` is
+    /// [`BUILT_IN_CODE`] and whose `field` names the `Scene` field at
+    /// fault by its Rust path: `objects[2].transform`,
+    /// `lights[0].intensity`, `materials[1].depth_scale`,
+    /// `camera.fov_y_deg`. Every scene [`load_scene`](crate::load_scene)
+    /// returns passes.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        scene(self)
+    }
+
+    /// The rules of [`Scene::validate`] for one object added to a prepared
+    /// scene of `materials` materials; the field is `object.…`.
+    pub fn validate_object(o: &Object, materials: usize) -> Result<(), SceneError> {
+        lone_object(o, materials)
+    }
+
+    /// The rules of [`Scene::validate`] for one material added to a
+    /// prepared scene; the field is `material.…`.
+    pub fn validate_material(m: &Material) -> Result<(), SceneError> {
+        lone_material(m)
+    }
+
+    /// The rules of [`Scene::validate`] for a prepared scene's lights
+    /// replaced; the field is `lights[i].…`.
+    pub fn validate_lights(lights: &[Light]) -> Result<(), SceneError> {
+        self::lights(lights)
+    }
+}
+
+impl Camera {
+    /// [`Camera::framing`] of `bounds` where that camera obeys the rules
+    /// of every scene's camera; otherwise why not (a box so large that
+    /// the camera framing it would stand beyond ±1e6, for one), naming
+    /// the box.
+    pub(crate) fn framing_checked(bounds: (glam::DVec3, glam::DVec3)) -> Result<Camera, String> {
+        let c = Camera::framing(bounds);
+        match camera(&c) {
+            Ok(()) => Ok(c),
+            Err(crate::SceneError::Field { field, message, .. }) => Err(format!(
+                "the camera framing the objects' box {:?} .. {:?} would break `{field}`: {message}",
+                bounds.0.as_vec3().to_array(),
+                bounds.1.as_vec3().to_array()
+            )),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+}
+
+impl MaterialParams {
+    /// Checks ranges ([`crate::limits`]: the same rules for every scene
+    /// format and for [`Scene::validate`](crate::Scene::validate)); the
+    /// error names the field.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        material_params(self)
+    }
 }

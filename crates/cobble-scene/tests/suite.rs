@@ -8,7 +8,10 @@ mod dynamic;
 mod fuzz;
 mod gltf;
 mod gltf_errors;
+mod layers;
 mod lights;
 mod load;
+#[path = "../../cobble-vk/tests/reader.rs"]
+mod reader;
 mod reliability;
 mod validate;

@@ -4,6 +4,8 @@
 //! form no cycle. A new module must be given a layer here.
 
 use std::collections::BTreeSet;
+
+use crate::reader::{code, refs};
 use std::path::Path;
 
 /// Bottom first. A module may refer to modules of lower layers only, not
@@ -25,71 +27,6 @@ const LAYERS: &[&[&str]] = &[
 
 fn layer_of(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&module))
-}
-
-/// The code of `text` without comments (`//` to the end of the line,
-/// doc comments included), string literals or character literals.
-fn code(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut chars = text.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '/' if chars.peek() == Some(&'/') => {
-                for c in chars.by_ref() {
-                    if c == '\n' {
-                        out.push('\n');
-                        break;
-                    }
-                }
-            }
-            '"' => {
-                let mut escaped = false;
-                for c in chars.by_ref() {
-                    match c {
-                        '\\' if !escaped => escaped = true,
-                        '"' if !escaped => break,
-                        _ => escaped = false,
-                    }
-                }
-                out.push_str("\"\"");
-            }
-            // A one-character literal such as '"' (lifetimes pass through).
-            '\'' if chars.clone().nth(1) == Some('\'') => {
-                chars.nth(1);
-                out.push_str("' '");
-            }
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// Every path segment that follows `crate::` in `code`, reading grouped
-/// imports (`crate::{a::X, b}`) as references to each group member.
-fn crate_refs(code: &str) -> Vec<String> {
-    let mut refs = Vec::new();
-    let mut rest = code;
-    while let Some(i) = rest.find("crate::") {
-        rest = &rest[i + "crate::".len()..];
-        let after = rest.trim_start();
-        if let Some(group) = after.strip_prefix('{') {
-            let end = group.find('}').unwrap_or(group.len());
-            for item in group[..end].split(',') {
-                let path = item.trim().split("::").next().unwrap_or("");
-                let name = path.split_whitespace().next().unwrap_or("");
-                if !name.is_empty() {
-                    refs.push(name.to_string());
-                }
-            }
-        } else {
-            let name: String = after
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_')
-                .collect();
-            refs.push(name);
-        }
-    }
-    refs
 }
 
 fn modules(src: &Path) -> Vec<(String, String)> {
@@ -117,7 +54,7 @@ fn modules_import_only_lower_layers() {
             problems.push(format!("src/{name}.rs is in no layer of tests/layers.rs"));
             continue;
         };
-        for r in crate_refs(&code(&text)) {
+        for r in refs(&code(&text), "crate::") {
             match layer_of(&r) {
                 Some(l) if l < own => {}
                 Some(_) => problems.push(format!(
@@ -144,5 +81,5 @@ fn modules_import_only_lower_layers() {
 #[test]
 fn the_reader_sees_through_comments_strings_and_groups() {
     let text = "use crate::{a::X, b as c};\n// crate::c\nlet s = \"crate::d\";\n/// [`crate::e`]\nlet q = '\"';\nfn f() { crate::g::h() }";
-    assert_eq!(crate_refs(&code(text)), ["a", "b", "g"]);
+    assert_eq!(refs(&code(text), "crate::"), ["a", "b", "g"]);
 }

@@ -6,3 +6,4 @@
 
 mod device;
 mod layers;
+mod reader;

@@ -17,7 +17,6 @@ use json::validation::Checked;
 
 use super::accessors::Components;
 use super::container::Doc;
-use super::nodes::unit_rotation;
 use crate::anim::{Interpolation, Keyable, Looping, Track};
 use crate::error::SceneError;
 use crate::validate;
@@ -332,4 +331,10 @@ impl Doc<'_> {
         };
         made.map_err(|e| self.err(format!("{sitem}.input"), e.to_string()))
     }
+}
+
+/// `q` (x, y, z, w) normalised, or `None` when it is zero or not finite.
+pub(super) fn unit_rotation(q: Vec4) -> Option<Quat> {
+    let l = q.length();
+    (q.is_finite() && l > 1e-6 && l.is_finite()).then(|| Quat::from_vec4(q / l))
 }

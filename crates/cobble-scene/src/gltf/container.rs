@@ -21,11 +21,11 @@ use std::path::{Path, PathBuf};
 use ::gltf::json;
 use json::validation::{Checked, Validate};
 
-use super::meshes::Primitive;
 use crate::error::SceneError;
 use crate::images::Rgba8Image;
 use crate::limits::MAX_GLTF_BYTES;
 use crate::material::Material;
+use crate::mesh::Mesh;
 
 pub(super) struct Doc<'a> {
     pub(super) path: &'a Path,
@@ -46,7 +46,7 @@ pub(super) struct Doc<'a> {
     /// Built materials by (glTF material, textured).
     pub(super) material_index: HashMap<(Option<usize>, bool), usize>,
     /// The UV mapping of each glTF material read so far (`uvmap`).
-    pub(super) uv_mappings: HashMap<usize, super::uvmap::UvMapping>,
+    pub(super) uv_mappings: HashMap<usize, UvMapping>,
     /// The colour maps' own mappings of each glTF material read so far.
     pub(super) uv_maps: HashMap<usize, crate::material::UvMaps>,
     /// Materials built without textures for primitives without
@@ -54,6 +54,21 @@ pub(super) struct Doc<'a> {
     /// first primitive's item).
     pub(super) untextured: Vec<(usize, String, String)>,
     pub(super) materials: Vec<Material>,
+}
+
+/// A primitive's mesh, its glTF material (None: the default) and whether
+/// it has texture coordinates (without, its material is drawn without
+/// textures: docs/gltf.md).
+pub(super) type Primitive = (std::sync::Arc<Mesh>, Option<usize>, bool);
+
+/// The UVs a material's textures read.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub(super) struct UvMapping {
+    /// The TEXCOORD_n set.
+    pub set: u32,
+    /// `uv' = [a b; c d] uv + (e, f)` as `[a, b, c, d, e, f]`; `None` for
+    /// the identity.
+    pub affine: Option<[f32; 6]>,
 }
 
 /// A GLB file's JSON and BIN chunks.

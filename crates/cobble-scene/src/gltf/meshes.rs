@@ -12,7 +12,7 @@ use glam::Vec3;
 use json::validation::Checked;
 
 use super::accessors::Components;
-use super::container::Doc;
+use super::container::{Doc, Primitive};
 use crate::error::SceneError;
 use crate::limits::{MAX_COORD, MAX_VERTICES};
 use crate::mesh::{unit_normal, Mesh, Vertex};
@@ -45,11 +45,6 @@ type Displacements = Vec<[Option<Vec<[f32; 3]>>; 3]>;
 
 /// Four joint indices and four weights per vertex.
 type Influences = (Vec<[u16; 4]>, Vec<[f32; 4]>);
-
-/// A primitive's mesh, its glTF material (None: the default) and whether
-/// it has texture coordinates (without, its material is drawn without
-/// textures: docs/gltf.md).
-pub(super) type Primitive = (std::sync::Arc<Mesh>, Option<usize>, bool);
 
 impl Doc<'_> {
     /// Mesh `m`'s primitive `p` (cached): `None` when it is skipped.

@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use glam::{DVec3, Mat3, Mat4, Quat, Vec3, Vec4};
 
 use super::accessors::Components;
-use super::animation::NodeTracks;
+use super::animation::{unit_rotation, NodeTracks};
 use super::container::Doc;
 use crate::anim::{Motion, NodeMotion, Trs};
 use crate::error::SceneError;
@@ -230,11 +230,6 @@ fn take_apart(m: Mat4) -> (Vec3, Quat, Vec3) {
     (s, q, m.w_axis.truncate())
 }
 
-/// `q` (x, y, z, w) normalised, or `None` when it is zero or not finite.
-pub(super) fn unit_rotation(q: Vec4) -> Option<Quat> {
-    let l = q.length();
-    (q.is_finite() && l > 1e-6 && l.is_finite()).then(|| Quat::from_vec4(q / l))
-}
 /// What the walk of the scene's nodes gives.
 pub(super) struct Walked {
     pub(super) objects: Vec<Object>,

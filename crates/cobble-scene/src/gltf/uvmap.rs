@@ -14,7 +14,7 @@
 use ::gltf::json;
 use serde::Deserialize;
 
-use super::container::Doc;
+use super::container::{Doc, UvMapping};
 use crate::error::SceneError;
 use crate::material::{UvAffine, UvMaps};
 
@@ -33,16 +33,6 @@ struct Transform {
 
 fn unit_scale() -> [f32; 2] {
     [1.0, 1.0]
-}
-
-/// The UVs a material's textures read.
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub(super) struct UvMapping {
-    /// The TEXCOORD_n set.
-    pub set: u32,
-    /// `uv' = [a b; c d] uv + (e, f)` as `[a, b, c, d, e, f]`; `None` for
-    /// the identity.
-    pub affine: Option<[f32; 6]>,
 }
 
 impl UvMapping {
