@@ -592,6 +592,41 @@ fn clip(poly: &Poly, plane: Vec4) -> Poly {
     out
 }
 
+/// The least and greatest corner of every chunk's box taken to the world
+/// by `transform`.
+pub(crate) fn world_box(chunks: &[Chunk], transform: &Mat4) -> (Vec3, Vec3) {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    for c in chunks {
+        for p in c.corners() {
+            let w = transform.transform_point3(p);
+            min = min.min(w);
+            max = max.max(w);
+        }
+    }
+    (min, max)
+}
+
+/// Whether `chunk`'s box, taken to clip space by `to_clip`, lies entirely
+/// beyond one of the side planes (x = ±w, y = ±w): then no triangle of it
+/// reaches the viewport, whatever its depth. Clip coordinates are linear
+/// in the position, so eight corners beyond one plane put the whole box
+/// beyond it (conservative: a box straddling the view is never culled).
+pub(crate) fn outside_clip_xy(chunk: &Chunk, to_clip: &Mat4) -> bool {
+    let mut out = [true; 4];
+    for p in chunk.corners() {
+        let c = *to_clip * p.extend(1.0);
+        if !c.is_finite() {
+            return false;
+        }
+        out[0] &= c.x > c.w;
+        out[1] &= c.x < -c.w;
+        out[2] &= c.y > c.w;
+        out[3] &= c.y < -c.w;
+    }
+    out.iter().any(|o| *o)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -984,7 +984,7 @@ pub(crate) fn object_layout(
     chunks: Arc<[Chunk]>,
     levels: Arc<[MeshLevel]>,
 ) -> ObjectLayout {
-    let (lo, hi) = crate::plan::world_box(&chunks, &o.transform);
+    let (lo, hi) = crate::chunks::world_box(&chunks, &o.transform);
     ObjectLayout {
         world: (o.transform, lo, hi),
         bound: crate::chunks::union(&chunks),

@@ -11,6 +11,7 @@ mod alpha;
 mod animation;
 mod camera;
 mod compressed;
+mod cycles;
 mod dynamic;
 mod edit;
 mod engine;
@@ -26,6 +27,8 @@ mod lod_draw;
 mod material;
 mod packed;
 mod pipeline_cache;
+#[path = "../crates/cobble-vk/tests/reader.rs"]
+mod reader;
 mod render;
 mod shading;
 mod skinning;
