@@ -38,6 +38,10 @@ mod table {
 #[path = "src/interface/generate.rs"]
 mod generate;
 
+/// What a reflected binding holds (shared with `src/shaders.rs`).
+#[path = "src/interface/descriptor.rs"]
+mod descriptor;
+
 /// SPIR-V reflection through rspirv.
 #[path = "src/interface/reflect.rs"]
 mod reflect;
@@ -143,6 +147,7 @@ fn main() {
         "src/interface/table.rs",
         "src/interface/generate.rs",
         "src/interface/reflect.rs",
+        "src/interface/descriptor.rs",
         "src/interface/directives.rs",
     ] {
         println!("cargo:rerun-if-changed={f}");

@@ -34,19 +34,9 @@ pub struct Variant {
     pub reverse_z: &'static [(u32, u32)],
 }
 
-/// What a reflected set-0 binding holds.
-#[allow(dead_code)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Descriptor {
-    /// A combined image sampler.
-    Sampled,
-    /// A storage image.
-    StorageImage,
-    /// A uniform buffer.
-    UniformBuffer,
-    /// A storage buffer.
-    StorageBuffer,
-}
+#[path = "interface/descriptor.rs"]
+mod descriptor;
+pub use descriptor::Descriptor;
 
 /// One compiled SPIR-V module, reflected (checked against the interface
 /// table by `crate::interface`'s tests).

@@ -16,19 +16,7 @@ use rspirv::binary::Assemble as _;
 use rspirv::dr::{Instruction, Module, Operand};
 use rspirv::spirv::{Decoration, ExecutionMode, Op, StorageClass};
 
-/// What a reflected set-0 binding holds, as the generated `shaders.rs`
-/// spells it (`Descriptor::…`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Descriptor {
-    /// A combined image sampler.
-    Sampled,
-    /// A storage image.
-    StorageImage,
-    /// A uniform buffer.
-    UniformBuffer,
-    /// A storage buffer.
-    StorageBuffer,
-}
+pub use super::descriptor::Descriptor;
 
 /// A block's key (binding, or `u32::MAX` for push constants) and its
 /// members' offsets in member order.

@@ -21,12 +21,7 @@ fn root() -> PathBuf {
 }
 
 fn dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("animation")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::fresh_dir("animation", name)
 }
 
 fn pixels(p: &Path) -> Vec<u8> {

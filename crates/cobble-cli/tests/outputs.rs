@@ -18,12 +18,7 @@ fn stderr(o: &Output) -> String {
 
 /// A fresh, empty directory for one test.
 fn fresh(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("outputs")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::fresh_dir("outputs", name)
 }
 
 /// Every entry below `dir`, for "nothing was left" assertions.

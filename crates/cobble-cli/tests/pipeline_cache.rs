@@ -11,12 +11,7 @@ use std::process::Output;
 
 /// A fresh directory for one test's cache.
 fn fresh(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("pipeline-cache-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::fresh_dir("pipeline-cache-tests", name)
 }
 
 /// `cobble render --timings` of the default scene at 64² with its cache

@@ -17,3 +17,14 @@ pub fn cobble() -> Command {
     c.env("COBBLE_CACHE_DIR", cache_dir());
     c
 }
+
+/// A fresh, empty directory `name` of the test file `file` under the
+/// build's temporary directory.
+pub fn fresh_dir(file: &str, name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(file)
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
