@@ -27,9 +27,8 @@ use glam::Mat4;
 use crate::error::{RenderError, Result};
 use crate::gpu::MaterialUniforms;
 use crate::lights::LightLayout;
-use crate::prepared::{
-    instance_capacity, joint_capacity, prepare_object, MeshUpload, PreparedScene, Retired,
-};
+use crate::meshes::MeshUpload;
+use crate::prepared::{instance_capacity, joint_capacity, prepare_object, PreparedScene, Retired};
 use crate::shadows::{AtlasLayout, ShadowAtlas};
 use crate::texture::LentImages;
 
@@ -57,7 +56,7 @@ fn no_object(id: ObjectId) -> RenderError {
 impl PreparedScene {
     /// Adds `object` (validated as a scene file's object, its material an
     /// index into the prepared materials), uploading its mesh unless one
-    /// already prepared is the same (see [`crate::prepared::MeshCache`]).
+    /// already prepared is the same (see [`crate::meshes::MeshCache`]).
     /// Returns its id and the last upload's index (the upload is left in
     /// flight unless the scene was prepared waiting).
     pub(crate) fn insert_object(

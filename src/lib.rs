@@ -64,7 +64,7 @@
 //   interface: error, shaders, interface, options, gpu, camera, lights
 //   GPU passes and resources: texture, dynamic, shadows, chunks, pipelines,
 //     cache
-//   frame: batch, plan, prepared, edit, renderer
+//   frame: batch, plan, meshes, prepared, edit, renderer
 //   offscreen (on top, optional): offscreen
 mod batch;
 mod cache;
@@ -78,6 +78,7 @@ mod error;
 mod gpu;
 mod interface;
 mod lights;
+mod meshes;
 mod offscreen;
 mod options;
 mod pipelines;

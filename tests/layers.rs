@@ -35,7 +35,10 @@ const ORDER: &[(&str, &[&str])] = &[
             "cache",
         ],
     ),
-    ("frame", &["batch", "plan", "prepared", "edit", "renderer"]),
+    (
+        "frame",
+        &["batch", "plan", "meshes", "prepared", "edit", "renderer"],
+    ),
     ("offscreen", &["offscreen"]),
 ];
 
