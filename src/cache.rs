@@ -67,9 +67,12 @@ const FNV_START: u64 = 0xcbf2_9ce4_8422_2325;
 /// A hash of every SPIR-V module this build embeds (a cache made for other
 /// shaders holds nothing this build can use).
 pub fn spirv_hash() -> u64 {
-    shaders::MODULES
-        .iter()
-        .fold(FNV_START, |h, m| fnv(m.spirv, fnv(m.name.as_bytes(), h)))
+    static HASH: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *HASH.get_or_init(|| {
+        shaders::MODULES
+            .iter()
+            .fold(FNV_START, |h, m| fnv(m.spirv, fnv(m.name.as_bytes(), h)))
+    })
 }
 
 /// The header fields that identify the device and the build.

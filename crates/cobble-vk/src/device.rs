@@ -597,12 +597,19 @@ pub(crate) fn create_timeline(device: &ash::Device) -> Result<vk::Semaphore> {
 
 impl DeviceShared {
     /// The pipeline cache pipelines are created with (null for none).
-    /// Vulkan synchronises a cache's use by pipeline creation itself.
     pub(crate) fn pipeline_cache_handle(&self) -> vk::PipelineCache {
-        self.pipeline_cache
-            .lock()
-            .map(|s| s.handle)
-            .unwrap_or_default()
+        self.with_pipeline_cache(|cache| cache)
+    }
+
+    /// Runs `f` with the pipeline cache (null for none) while the slot is
+    /// locked, so the cache cannot be replaced, and an owned one
+    /// destroyed, while `f` creates pipelines with it. (Vulkan synchronises
+    /// concurrent pipeline creation through one cache itself.)
+    pub(crate) fn with_pipeline_cache<T>(&self, f: impl FnOnce(vk::PipelineCache) -> T) -> T {
+        match self.pipeline_cache.lock() {
+            Ok(slot) => f(slot.handle),
+            Err(_) => f(vk::PipelineCache::null()),
+        }
     }
 
     pub(crate) fn set_name<H: Handle + Copy>(&self, handle: H, name: &str) {

@@ -308,12 +308,11 @@ impl Pipeline {
             .dynamic_state(&dy)
             .layout(layout)
             .push_next(&mut rendering);
-        // SAFETY: every pointer in `info` outlives the call.
-        let created = unsafe {
-            shared
-                .raw
-                .create_graphics_pipelines(shared.pipeline_cache_handle(), &[info], None)
-        };
+        // SAFETY: every pointer in `info` outlives the call; the cache
+        // stays alive while the slot is locked.
+        let created = shared.with_pipeline_cache(|cache| unsafe {
+            shared.raw.create_graphics_pipelines(cache, &[info], None)
+        });
         first_pipeline(created, "vkCreateGraphicsPipelines")
     }
 
@@ -341,12 +340,11 @@ impl Pipeline {
             let info = vk::ComputePipelineCreateInfo::default()
                 .stage(stage)
                 .layout(layout.pipeline);
-            // SAFETY: pointers outlive the call.
-            let created = unsafe {
-                shared
-                    .raw
-                    .create_compute_pipelines(shared.pipeline_cache_handle(), &[info], None)
-            };
+            // SAFETY: pointers outlive the call; the cache stays alive
+            // while the slot is locked.
+            let created = shared.with_pipeline_cache(|cache| unsafe {
+                shared.raw.create_compute_pipelines(cache, &[info], None)
+            });
             first_pipeline(created, "vkCreateComputePipelines")
         })();
         Self::finish(
